@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,8 @@ from cadquad._decompose import SCHEMES, decompose
 from cadquad._domain import as_domain, resolve_interior_point
 from cadquad._mesh import QuadMesh
 from cadquad._refine import plan_counts, refine, refine_paper_quad
-from cadquad.errors import MeshTooLargeError, ParameterError
+from cadquad._region import GENERAL_SCHEMES
+from cadquad.errors import MeshTooLargeError, NonConvexError, ParameterError
 
 __all__ = [
     "mesh",
@@ -38,7 +40,14 @@ DEFAULT_DIVISIONS_MAPPED = 8
 DEFAULT_SCHEME = "mapped"
 
 #: Whether each scheme smooths by default.
-DEFAULT_SMOOTH = {"mapped": True, "quads": False, "fan": False}
+DEFAULT_SMOOTH = {"mapped": True, "quads": False, "fan": False, "pieces": True, "triangles": True}
+
+#: The scheme for domains the convex schemes cannot take (concave corners, holes,
+#: curved edges, CAD faces), chosen by measurement (``benchmarks/cad_quality.py``).
+DEFAULT_GENERAL_SCHEME = "pieces"
+
+#: Extensions of CAD files, read with build123d.
+CAD_SUFFIXES = (".step", ".stp", ".brep")
 
 #: How the interior point is picked when none is given: the area centroid, as in
 #: the paper. Chosen by measurement (``benchmarks/interior_point.py``): over the
@@ -59,15 +68,24 @@ def mesh(
     interior_point: Any = None,
     numbering: str = "default",
     smooth: bool | str | None = None,
+    strict: bool = False,
+    tolerance: float | None = None,
 ) -> QuadMesh:
-    """Mesh a convex polygon with all-quadrilateral elements (Rathod et al.).
+    """Mesh a planar domain or the planar faces of a CAD shape with all-quadrilateral elements.
+
+    A convex polygon is meshed by the schemes of Rathod et al.; a concave one, one with
+    holes, and CAD faces (with curved edges) by conforming pieces that the paper's split
+    meshes (``scheme="pieces"``, :mod:`cadquad._general`); CAD input goes through
+    :func:`cadquad.cad.mesh_shape` (build123d), see there for ``strict`` and ``tolerance``.
 
     Parameters
     ----------
-    domain : sequence of (x, y), shapely.Polygon, path or model name
+    domain : sequence of (x, y), shapely geometry, build123d shape, path or model name
         The polygon's vertices (either orientation; a repeated closing vertex is
-        dropped), a shapely ``Polygon`` without holes, a path to a ``.json`` /
-        ``.geojson`` polygon file, or a bundled model name (``cadquad.models.names()``).
+        dropped), a shapely ``Polygon`` (holes allowed) or ``MultiPolygon``, a
+        build123d ``Face`` / ``Sketch`` / ``Part`` / ``Solid`` / ``Compound``, a path to
+        a ``.step`` / ``.stp`` / ``.brep`` file, a ``.json`` / ``.geojson`` polygon
+        file, or a bundled model name (``cadquad.models.names()``).
     divisions : int, optional
         The paper's ``n``: even, at least 2. Every side of every subregion is
         divided into ``n`` equal parts (for ``"mapped"``: every side of every
@@ -77,8 +95,12 @@ def mesh(
         smallest even ``n`` that achieves it. Give ``divisions`` or ``size``, not
         both; with neither, ``n = 4`` (:data:`DEFAULT_DIVISIONS`) for the paper's
         schemes and ``n = 8`` for ``"mapped"`` (:data:`DEFAULT_DIVISIONS_MAPPED`).
-    scheme : {"mapped", "quads", "fan"}, optional
-        ``"mapped"`` (the default, :data:`DEFAULT_SCHEME`): structured grids on
+    scheme : {"mapped", "quads", "fan", "pieces", "triangles"}, optional
+        ``"pieces"`` (the default for concave polygons, holes and CAD faces): Delaunay
+        triangles merged greedily into convex quadrilaterals, each piece split as in
+        the paper; ``"triangles"``: the same without merging (every piece a six-node
+        triangle, split into three quads). Convex polygons only:
+        ``"mapped"`` (the default for them, :data:`DEFAULT_SCHEME`): structured grids on
         a few logical quadrilaterals, smoothed; the best quads, see
         :mod:`cadquad._mapped`. ``"quads"``: the paper's quadrilateral subregions
         around the interior point (Figs 7-8); a quadrilateral is its own
@@ -97,6 +119,12 @@ def mesh(
         Smooth the mesh afterwards (:meth:`QuadMesh.smoothed`); never inverts.
         Default (None): on for ``"mapped"``, off for the paper's schemes, which
         stay exactly the paper's (:data:`DEFAULT_SMOOTH`).
+    strict : bool
+        CAD input: refuse a shape with a non-planar face (default: skip it, with a
+        warning naming it).
+    tolerance : float, optional
+        CAD input: the chord tolerance, the largest distance allowed between a
+        curved edge and the mesh's straight boundary edges (default ``size / 50``).
 
     Returns
     -------
@@ -123,19 +151,41 @@ def mesh(
     >>> bool(m.validate().quads.shape[0] == 3 * 6 * m.divisions**2 // 4)
     True
     """
-    if scheme is None:  # the paper's numbering is the paper's scheme
-        scheme = "quads" if numbering == "paper" else DEFAULT_SCHEME
-    if scheme not in SCHEMES:
+    given = scheme
+    if scheme is not None and scheme not in SCHEMES:
         raise ParameterError(f"unknown scheme {scheme!r}; choose one of: {', '.join(SCHEMES)}")
     if numbering not in NUMBERINGS:
         raise ParameterError(f"unknown numbering {numbering!r}; choose one of: {', '.join(NUMBERINGS)}")
+    _check_divisions_and_size(divisions, size)
+    if _is_cad(domain):
+        from cadquad.cad import mesh_shape
+
+        if divisions is not None:
+            raise ParameterError("CAD shapes are meshed by size: give size=, not divisions=")
+        return mesh_shape(
+            domain,
+            size=size,
+            scheme=scheme or DEFAULT_GENERAL_SCHEME,
+            smooth=True if smooth is None else smooth,
+            strict=strict,
+            tolerance=tolerance,
+        )
+    region = _general_region(domain, scheme)
+    if region is not None:
+        return _mesh_general(region, divisions, size, scheme or DEFAULT_GENERAL_SCHEME, numbering, smooth)
+    if scheme is None:  # the paper's numbering is the paper's scheme
+        scheme = "quads" if numbering == "paper" else DEFAULT_SCHEME
     if scheme == "mapped" and numbering != "default":
         raise ParameterError("numbering='paper' is the paper's scheme; scheme='mapped' has its own numbering")
-    _check_divisions_and_size(divisions, size)
     if smooth is None:
         smooth = DEFAULT_SMOOTH[scheme]
-    dom = as_domain(domain)
-
+    try:
+        dom = as_domain(domain)
+    except NonConvexError as exc:
+        raise NonConvexError(
+            f"{exc}; scheme {given!r} needs a convex polygon: leave scheme unset (or use "
+            f"{' or '.join(repr(g) for g in GENERAL_SCHEMES)}) for concave domains"
+        ) from None
     choice: dict[str, int] = {}  # the mapped layout, chosen once
 
     def make(shrink: float) -> QuadMesh:
@@ -170,6 +220,84 @@ def mesh(
         # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.
         out = _paper(dom, divisions if size is None else None, size, "quads", interior_point, "default")
     return out
+
+
+def _is_cad(domain: Any) -> bool:
+    """A build123d / OCP shape, or a path to a CAD file."""
+    if isinstance(domain, (str, os.PathLike)):
+        return os.fspath(domain).lower().endswith(CAD_SUFFIXES)
+    mod = type(domain).__module__ or ""
+    return mod.startswith(("build123d", "OCP")) or hasattr(domain, "wrapped") and hasattr(domain, "faces")
+
+
+def _general_region(domain: Any, scheme: str | None) -> Any:
+    """The shapely region to mesh with a general scheme, or None for the convex path:
+    a general scheme asked for, or (no scheme given) holes, several parts or a
+    concave outline."""
+    import shapely
+
+    from cadquad._region import as_region
+
+    if isinstance(domain, shapely.geometry.base.BaseGeometry):
+        raw: Any = domain
+    elif isinstance(domain, (str, os.PathLike)) or (
+        hasattr(domain, "vertices") and hasattr(domain, "source")
+    ):
+        raw = None  # a polygon file or bundled model: vertices, read by as_domain
+    else:
+        raw = domain
+    if scheme in GENERAL_SCHEMES:
+        return as_region(raw if raw is not None else _vertices_of(domain))
+    if scheme is not None:
+        return None
+    if isinstance(raw, shapely.MultiPolygon) or (isinstance(raw, shapely.Polygon) and len(raw.interiors)):
+        return as_region(raw)
+    try:
+        as_domain(domain)
+    except NonConvexError:
+        return as_region(raw if raw is not None else _vertices_of(domain))
+    return None
+
+
+def _vertices_of(domain: Any) -> Any:
+    """The raw vertices of a polygon file or bundled model (not yet validated)."""
+    if isinstance(domain, (str, os.PathLike)):
+        from cadquad._polyfile import load_polygon_source
+
+        return load_polygon_source(domain)[0]
+    return domain.vertices
+
+
+def _mesh_general(
+    region: Any, divisions: Any, size: Any, scheme: str, numbering: str, smooth: Any
+) -> QuadMesh:
+    from cadquad._region import default_size, mesh_region, size_for_divisions
+
+    if numbering != "default":
+        raise ParameterError(
+            f"numbering='paper' is the paper's numbering of a quadrilateral; not for {scheme!r}"
+        )
+    if size is None:
+        size = size_for_divisions(region, divisions) if divisions is not None else default_size(region)
+    smooth = DEFAULT_SMOOTH[scheme] if smooth is None else smooth
+    _check_memory(*_general_estimate(region, float(size)), what=f"size = {float(size):.3g}")
+    out = mesh_region(region, float(size), scheme, smooth)
+    longest = _longest_edge(out)
+    if longest > float(size) * (1 + 1e-9):
+        raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
+    return out
+
+
+def _general_estimate(region: Any, size: float) -> tuple[int, int, int, int]:
+    """Nodes and quads of a general mesh, about (area / size^2 and the boundary's share)."""
+    per_area = region.area / size**2
+    per_length = region.length / size
+    if not math.isfinite(per_area) or per_area > 1e12:
+        raise MeshTooLargeError(
+            f"size={size!r} asks for about {per_area:.3g} quads on a region of area {region.area:.6g}; far too many"
+        )
+    quads = int(1.5 * per_area + 2 * per_length) + 16
+    return quads + int(per_length), quads, 0, 0
 
 
 def _strictly_convex(m: QuadMesh) -> bool:

@@ -48,7 +48,9 @@ from cadquad._quality import scaled_jacobian
 
 __all__ = ["Plan", "decompose", "SCHEMES", "triangle_split_quality"]
 
-SCHEMES = ("quads", "fan", "mapped")
+#: Every scheme: the convex ones (the paper's ``"quads"`` and ``"fan"``, and
+#: ``"mapped"``), then the general ones (:data:`cadquad._region.GENERAL_SCHEMES`).
+SCHEMES = ("quads", "fan", "mapped", "pieces", "triangles")
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cadquad import _tolerance as tol
-from cadquad._quality import corner_cross, quad_areas
+from cadquad._quality import corner_cross, quad_areas, quad_areas_3d
 from cadquad.errors import InvalidMeshError
 
 __all__ = ["QuadMesh", "ELEMENT_NODES"]
@@ -68,7 +68,9 @@ class QuadMesh:
     cell_sets : mapping of str to (C,) int64
         Named sets of elements (indices into ``quads`` / ``elements``).
     polygon : (k, 2) float64, optional
-        The domain's boundary, counter-clockwise.
+        The domain's boundary, counter-clockwise (convex domains).
+    region : shapely.Polygon or shapely.MultiPolygon, optional
+        The domain of a mesh of a general planar region (holes, concave corners).
     divisions : int, optional
         The paper's ``n``.
     scheme, numbering : str, optional
@@ -84,6 +86,9 @@ class QuadMesh:
         corner quads (for ``triangle6``, the three-quad split of each triangle).
     smoothing : SmoothReport, optional
         What :meth:`smoothed` did, on a smoothed mesh.
+    cad : cadquad.cad.CadInfo, optional
+        For a mesh of CAD faces: the faces' names, outward normals and areas, and the
+        faces skipped.
 
     All arrays are read-only; operations return new meshes.
 
@@ -104,6 +109,7 @@ class QuadMesh:
     edge_sets: Mapping[str, NDArray[np.int64]] = field(default_factory=dict)
     cell_sets: Mapping[str, NDArray[np.int64]] = field(default_factory=dict)
     polygon: NDArray[np.float64] | None = None
+    region: Any = None
     divisions: int | None = None
     scheme: str | None = None
     numbering: str = "default"
@@ -112,6 +118,7 @@ class QuadMesh:
     element_type: str = "quad"
     elements: NDArray[np.int64] | None = None
     smoothing: Any = None
+    cad: Any = None
 
     def __post_init__(self) -> None:
         setter = object.__setattr__
@@ -198,8 +205,21 @@ class QuadMesh:
 
     @property
     def area(self) -> float:
-        """Sum of the quads' areas (2-D meshes)."""
-        return float(quad_areas(self.points, self.quads).sum())
+        """Sum of the quads' areas (in 3-D, of each quad's two triangles split along 0-2)."""
+        if self.points.shape[1] == 2:
+            return float(quad_areas(self.points, self.quads).sum())
+        return float(quad_areas_3d(self.points, self.quads).sum())
+
+    @property
+    def is_watertight(self) -> bool:
+        """Every edge in exactly two quads, running opposite ways (a closed, oriented surface)."""
+        return bool(len(self.edges)) and bool(np.all(self.edge_counts == 2)) and self._directed_once()
+
+    def _directed_once(self) -> bool:
+        q = self.quads
+        directed = q[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
+        n = np.int64(max(len(self.points), 1))
+        return len(np.unique(directed[:, 0] * n + directed[:, 1])) == len(directed)
 
     @cached_property
     def bandwidth(self) -> int:
@@ -273,7 +293,7 @@ class QuadMesh:
         if q.size and (q.min() < 0 or q.max() >= n):
             return [f"quad node indices span {q.min()}..{q.max()} but there are {n} points"]
         if p.shape[1] != 2:
-            return out  # 3-D checks belong to the CAD stage
+            return self._problems_3d()
         used = np.bincount(q.ravel(), minlength=n)
         unused = np.flatnonzero(used == 0)
         if unused.size:
@@ -298,10 +318,29 @@ class QuadMesh:
         if len(np.unique(directed[:, 0] * np.int64(n) + directed[:, 1])) != len(directed):
             out.append("an edge is used twice in the same direction (inconsistent orientation)")
         euler = n - len(self.edges) + len(q)
-        if euler != 1:
+        want_euler, what = 1, "1"
+        if self.region is not None:
+            parts = getattr(self.region, "geoms", [self.region])
+            holes = sum(len(g.interiors) for g in parts)
+            want_euler, what = len(parts) - holes, f"{len(parts)} part(s) - {holes} hole(s)"
+        if euler != want_euler:
             out.append(
-                f"Euler characteristic V - E + F = {n} - {len(self.edges)} + {len(q)} = {euler}, expected 1"
+                f"Euler characteristic V - E + F = {n} - {len(self.edges)} + {len(q)} = {euler}, expected {what}"
             )
+        if self.region is not None:
+            import shapely
+
+            want, got = float(self.region.area), self.area
+            if abs(got - want) > tol.REL_AREA_CHECK * abs(want):
+                out.append(f"quad areas sum to {got:.17g}, the region's area is {want:.17g}")
+            bnodes = np.unique(self.boundary_edges)
+            d = shapely.distance(self.region.boundary, shapely.points(p[bnodes]))
+            far = d > tol.REL_LENGTH * scale * 10
+            if far.any():
+                i = int(bnodes[np.argmax(d)])
+                out.append(
+                    f"{int(far.sum())} boundary node(s) off the boundary, worst node {i} at distance {d.max():.3g}"
+                )
         if self.polygon is not None:
             from cadquad._domain import _signed_area
 
@@ -317,6 +356,44 @@ class QuadMesh:
                 out.append(
                     f"{int(far.sum())} boundary node(s) off the boundary, worst node {i} at distance {d.max():.3g}"
                 )
+        return out
+
+    def _problems_3d(self) -> list[str]:
+        """The checks of a 3-D mesh of planar CAD faces: nodes used and distinct, edges in
+        at most two quads with consistent orientation, every quad strictly convex and
+        counter-clockwise about its face's outward normal, and every face's quads adding
+        up to its area (within the chord tolerance's share for curved edges)."""
+        out: list[str] = []
+        p, q = self.points, self.quads
+        n = len(p)
+        used = np.bincount(q.ravel(), minlength=n)
+        unused = np.flatnonzero(used == 0)
+        if unused.size:
+            out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
+        scale = tol.model_scale(p) if n else 1.0
+        dup = _coincident_pair(p, tol.REL_LENGTH * scale)
+        if dup is not None:
+            i, j = dup
+            out.append(f"nodes {i} and {j} coincide at ({', '.join(f'{c:.6g}' for c in p[i])})")
+        if (self.edge_counts > 2).any():
+            out.append(f"{int((self.edge_counts > 2).sum())} edge(s) shared by more than two quads")
+        if not self._directed_once():
+            out.append("an edge is used twice in the same direction (inconsistent orientation)")
+        if self.cad is not None:
+            for name, normal, area in zip(self.cad.faces, self.cad.normals, self.cad.areas, strict=True):
+                cells = self.cell_sets[name]
+                xyz = p[q[cells]]
+                e = np.roll(xyz, -1, axis=1) - xyz
+                cross = np.cross(np.roll(e, 1, axis=1), e) @ normal
+                bad = np.flatnonzero((cross <= 0).any(axis=1))
+                if bad.size:
+                    out.append(
+                        f"{name}: {bad.size} quad(s) not strictly convex and counter-clockwise about "
+                        f"the face's normal, first quad {int(cells[bad[0]])}"
+                    )
+                got = float(quad_areas_3d(p, q[cells]).sum())
+                if abs(got - area) > 1e-3 * area:
+                    out.append(f"{name}: quad areas sum to {got:.9g}, the face's area is {area:.9g}")
         return out
 
     # -- output ----------------------------------------------------------------------
@@ -346,9 +423,11 @@ def _coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | No
         return None
     h = 2.0 * eps
     ref = p.min(axis=0)
-    for shift in ((0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)):
-        cell = np.floor((p - ref) / h + np.array(shift)).astype(np.int64)
-        order = np.lexsort((cell[:, 1], cell[:, 0]))
+    d = p.shape[1]
+    shifts = np.array(np.meshgrid(*[[0.0, 0.5]] * d, indexing="ij")).reshape(d, -1).T
+    for shift in shifts:  # 2^d shifted grids
+        cell = np.floor((p - ref) / h + shift).astype(np.int64)
+        order = np.lexsort(cell.T[::-1])
         c = cell[order]
         same = np.flatnonzero((c[1:] == c[:-1]).all(axis=1))
         for s in same[:16]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["corner_cross", "scaled_jacobian", "quad_areas"]
+__all__ = ["corner_cross", "scaled_jacobian", "quad_areas", "quad_areas_3d"]
 
 
 def _edges(xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -76,3 +76,10 @@ def quad_areas(points: NDArray[np.float64], quads: NDArray[np.int64]) -> NDArray
     x, y = p[..., 0], p[..., 1]
     # Shoelace by the diagonals: 2A = (P2 - P0) x (P3 - P1).
     return 0.5 * ((x[:, 2] - x[:, 0]) * (y[:, 3] - y[:, 1]) - (y[:, 2] - y[:, 0]) * (x[:, 3] - x[:, 1]))
+
+
+def quad_areas_3d(points: NDArray[np.float64], quads: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Area of each (planar) quad in 3-D: half the norm of its diagonals' cross product."""
+    ref = points[0] if len(points) else np.zeros(3)
+    p = points[quads] - ref
+    return 0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1)

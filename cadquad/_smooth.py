@@ -167,16 +167,26 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
     return p - step[:, None] * grad
 
 
-def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+def _edge_lengths(xy: NDArray[np.float64]) -> NDArray[np.float64]:
     e = np.roll(xy, -1, axis=1) - xy
-    return np.sqrt((e * e).sum(axis=-1)).min(axis=1)
+    return np.sqrt((e * e).sum(axis=-1))
+
+
+def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    return _edge_lengths(xy).min(axis=1)
 
 
 def smooth(
-    mesh: QuadMesh, *, method: str = DEFAULT_SMOOTHING, sweeps: int = 30, tol: float = 1e-4
+    mesh: QuadMesh,
+    *,
+    method: str = DEFAULT_SMOOTHING,
+    sweeps: int = 30,
+    tol: float = 1e-4,
+    max_edge: float | None = None,
 ) -> tuple[QuadMesh, SmoothReport]:
     """Smooth ``mesh`` (see the module docstring); stop after ``sweeps`` sweeps or when
-    the largest accepted move is below ``tol`` times the mean edge length.
+    the largest accepted move is below ``tol`` times the mean edge length. With
+    ``max_edge``, no move makes an edge longer than that (or longer than it was).
 
     Examples
     --------
@@ -203,6 +213,9 @@ def smooth(
     h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
     movable = topo.free | topo.slide
     len0 = _shortest_edge(p0[mesh.quads])
+    cap = None
+    if max_edge is not None:
+        cap = np.maximum(_edge_lengths(p0[mesh.quads]).max(axis=1), max_edge)
     s_idx = topo.slide
     gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
     gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
@@ -232,11 +245,16 @@ def smooth(
         # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
         # to a near-degenerate 1e-6 unless it already was that bad.
         limit = np.minimum(sj, max(floor, 1e-6))
-        new_len = _shortest_edge(cand[mesh.quads])
+        lengths = _edge_lengths(cand[mesh.quads])
+        new_len = lengths.min(axis=1)
+        new_max = lengths.max(axis=1)
         while True:
             # Worse than allowed, or an edge shrunk below a quarter of its original length
-            # (scaled Jacobians do not see size: this keeps quads from collapsing).
+            # (scaled Jacobians do not see size: this keeps quads from collapsing), or
+            # grown beyond the size asked for.
             bad = (new_sj < limit) | (new_len < 0.25 * len0)
+            if cap is not None:
+                bad |= new_max > cap
             if not bad.any():
                 break
             back = np.zeros(len(p), dtype=bool)
@@ -250,7 +268,9 @@ def smooth(
             # Only the quads of the nodes just put back changed: evaluate those again.
             touched = np.flatnonzero(back[mesh.quads].any(axis=1))
             new_sj[touched] = scaled_jacobian(cand[mesh.quads[touched]])
-            new_len[touched] = _shortest_edge(cand[mesh.quads[touched]])
+            lengths = _edge_lengths(cand[mesh.quads[touched]])
+            new_len[touched] = lengths.min(axis=1)
+            new_max[touched] = lengths.max(axis=1)
         step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
         gain = float(new_sj.mean() - sj.mean())
         p, sj = cand, new_sj

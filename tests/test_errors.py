@@ -18,8 +18,9 @@ def test_non_convex_names_the_reflex_vertex_and_angle():
     with pytest.raises(
         errors.NonConvexError, match=r"interior angle 2\d\d\.\d deg at vertex 3 \(x=0\.5, y=0\.4\)"
     ) as ei:
-        cadquad.mesh(poly)
+        cadquad.mesh(poly, scheme="quads")  # the paper's scheme needs a convex polygon
     assert isinstance(ei.value, ValueError)
+    assert "leave scheme unset" in str(ei.value)  # and the error says what takes a concave one
     want = 180 + 2 * np.degrees(np.arctan(0.6 / 0.5))
     assert f"{want:.1f}" in str(ei.value)
 
@@ -27,7 +28,7 @@ def test_non_convex_names_the_reflex_vertex_and_angle():
 def test_non_convex_reports_user_vertex_index_for_clockwise_input():
     poly = [(0, 0), (1, 0), (1, 1), (0.5, 0.4), (0, 1)][::-1]  # reflex vertex is now index 1
     with pytest.raises(errors.NonConvexError, match=r"at vertex 1 \(x=0\.5, y=0\.4\)"):
-        cadquad.mesh(poly)
+        cadquad.mesh(poly, scheme="mapped")
 
 
 def test_self_intersecting():
@@ -64,7 +65,8 @@ def test_unknown_name_lists_the_models():
 def test_holes_are_refused_by_the_convex_core():
     p = shapely.Polygon(SQUARE, [[(0.4, 0.4), (0.6, 0.4), (0.6, 0.6)]])
     with pytest.raises(errors.DomainError, match="1 hole"):
-        cadquad.mesh(p)
+        cadquad.mesh(p, scheme="quads")
+    assert cadquad.mesh(p).validate().scheme == "pieces"  # the default takes it
 
 
 @pytest.mark.parametrize(

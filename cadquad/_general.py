@@ -1,0 +1,441 @@
+"""General planar domains: non-convex polygons, holes, curved boundaries.
+
+The pipeline, for one planar face given by its discretized boundary loops:
+
+1. **Pieces.** Interior nodes on a lattice aligned with the face's minimum
+   rotated rectangle (spacing ``s``, matched to the rectangle so that a
+   rectangle's lattice meets its boundary nodes exactly), kept at least
+   ``0.45 s`` from the boundary and outside every boundary segment's diametral
+   circle; a Delaunay triangulation of boundary and interior nodes (scipy's
+   Qhull), keeping the triangles inside. Every boundary segment must be an edge;
+   one that is not is reported so the caller can split it (see
+   :class:`MissingSegments`).
+2. **Greedy merge.** Pairs of triangles sharing an edge merge into convex
+   quadrilaterals, best first: in each round every triangle picks its best
+   partner, and pairs that picked each other merge (a locally dominant
+   matching, the same result as sorting all pairs by quality and taking them
+   greedily, in a few vectorized rounds). A pair merges only if the quad's
+   scaled Jacobian is at least :data:`MERGE_MIN_SJ`.
+3. **The paper's split, n = 2.** Every piece edge gets one midpoint node (on the
+   true curve for a boundary segment, given by the caller); each triangle is
+   the paper's six-node triangle and splits into 3 quads at its centroid and
+   edge midpoints (eqs. (7)-(8)); each quadrilateral splits into 4 at its
+   centre. Conforming by construction: a piece edge's midpoint is numbered
+   once, by the edge.
+4. **Smoothing** of the interior nodes (:mod:`cadquad._smooth`); boundary nodes
+   stay on the boundary exactly, where the caller put them.
+
+All steps are vectorized; the only loops run over merge rounds and smoothing
+sweeps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from cadquad._quality import scaled_jacobian
+from cadquad.errors import DomainError
+
+__all__ = ["PlanarPieces", "MissingSegments", "triangulate", "merge_pairs", "split_pieces", "MERGE_MIN_SJ"]
+
+#: Pairs of triangles merge into a quadrilateral piece only if its scaled
+#: Jacobian is at least this (chosen by measurement, ``benchmarks/cad_quality.py``).
+MERGE_MIN_SJ = 0.5
+
+#: Interior lattice nodes keep at least this many spacings from the boundary.
+BOUNDARY_CLEARANCE = 0.45
+
+
+class MissingSegments(DomainError):
+    """Boundary segments the Delaunay triangulation did not recover (other
+    boundary nodes lie inside their diametral circles): split them and retry."""
+
+    def __init__(self, segments: NDArray[np.int64]) -> None:
+        self.segments = segments
+        super().__init__(f"{len(segments)} boundary segment(s) not recovered by the triangulation")
+
+
+@dataclass(frozen=True)
+class PlanarPieces:
+    """Triangles and quadrilaterals covering a face, sharing whole edges."""
+
+    points: NDArray[np.float64]  # (N, 2): the boundary nodes first, then interior nodes
+    triangles: NDArray[np.int64]  # (T, 3) counter-clockwise
+    quads: NDArray[np.int64]  # (Q, 4) counter-clockwise, convex
+
+
+#: How fast the node spacing may grow away from a finer boundary: the size field
+#: is ``min_j (len_j + GRADING * distance to segment j)``.
+GRADING = 0.5
+
+#: A lattice cell is split in four while the size field at its centre is below
+#: this fraction of its side (so spacings halve towards fine boundary segments).
+SPLIT_BELOW = 0.8
+
+
+def _interior_nodes(
+    polygon: shapely.Polygon, a: NDArray[np.float64], b: NDArray[np.float64], spacing: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Interior nodes: a rectangular lattice over the polygon's minimum rotated
+    rectangle (spacings ``<= spacing`` dividing its sides exactly, so a rectangle's
+    lattice meets its boundary nodes), refined like a quadtree towards boundary
+    segments shorter than the spacing. Returns the nodes and each node's spacing."""
+    from scipy.spatial import cKDTree
+
+    rect = shapely.minimum_rotated_rectangle(polygon)
+    c = np.asarray(rect.exterior.coords)[:4]
+    ex, ey = c[1] - c[0], c[3] - c[0]
+    lx, ly = float(np.hypot(*ex)), float(np.hypot(*ey))
+    if lx == 0 or ly == 0:
+        return np.zeros((0, 2)), np.zeros(0)
+    mx = max(1, math.ceil(lx / spacing - 1e-9))
+    my = max(1, math.ceil(ly / spacing - 1e-9))
+    step = max(lx / mx, ly / my)
+    # Size field from the boundary segments, sampled at their ends and middles.
+    t = np.array([0.0, 0.5])
+    samples = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
+    seg_len = np.repeat(np.hypot(*(b - a).T), len(t))
+    tree = cKDTree(samples)
+    kq = min(16, len(samples))
+
+    def size_at(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        d, j = tree.query(p, k=kq)
+        d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
+        return np.minimum((seg_len[j] + GRADING * d).min(axis=1), spacing)
+
+    def to_xy(ij: NDArray[np.float64], cells_x: int, cells_y: int) -> NDArray[np.float64]:
+        return c[0] + (ij[:, :1] / cells_x) * ex + (ij[:, 1:] / cells_y) * ey
+
+    # Level 0: every lattice node; cells flagged for splitting by the size field.
+    i, j = np.meshgrid(np.arange(mx + 1), np.arange(my + 1), indexing="ij")
+    nodes = [np.column_stack([i.ravel(), j.ravel()]).astype(np.float64) / [mx, my]]
+    level_of = [np.zeros(len(nodes[0]))]
+    ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
+    cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
+    nx, ny = mx, my
+    for level in range(1, 40):
+        centre = to_xy(cells + 0.5, nx, ny)
+        cells = cells[size_at(centre) < SPLIT_BELOW * step / 2 ** (level - 1)]
+        if not len(cells) or step / 2**level < 1e-9 * max(lx, ly):
+            break
+        nx, ny = 2 * nx, 2 * ny
+        kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
+        kids = np.unique(kids, axis=0)
+        nodes.append(kids.astype(np.float64) / [nx, ny])
+        level_of.append(np.full(len(kids), float(level)))
+        cells = (2 * cells[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)
+    uv = np.concatenate(nodes)
+    lev = np.concatenate(level_of)
+    xy = c[0] + uv[:, :1] * ex + uv[:, 1:] * ey
+    inside = shapely.contains_xy(polygon, xy[:, 0], xy[:, 1])
+    return xy[inside], step / 2 ** lev[inside]
+
+
+def triangulate(
+    coarse: NDArray[np.float64],
+    segments: NDArray[np.int64],
+    polygon: shapely.Polygon,
+    spacing: float,
+    *,
+    extra: NDArray[np.float64] | None = None,
+) -> PlanarPieces:
+    """Delaunay triangles of the boundary nodes ``coarse`` and a lattice of interior
+    nodes, the boundary ``segments`` (pairs of indices into ``coarse``, the domain
+    on their left) all recovered as edges.
+
+    Raises
+    ------
+    MissingSegments
+        Listing the segments that are not edges of the triangulation.
+    """
+    from scipy.spatial import cKDTree
+
+    a, b = coarse[segments[:, 0]], coarse[segments[:, 1]]
+    mid = 0.5 * (a + b)
+    half = 0.5 * np.hypot(*(b - a).T)
+    if extra is not None:
+        inner = extra  # interior nodes of an earlier round, plus what it added
+    else:
+        inner, own = _interior_nodes(polygon, a, b, spacing)
+    if len(inner) and extra is None:
+        # Clearance from the boundary, measured against points every quarter segment:
+        # a node keeps BOUNDARY_CLEARANCE of its own spacing, or of the nearest
+        # segment's length if that is longer (but no more than ... of either).
+        t = np.linspace(0.0, 1.0, 5)
+        dense = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
+        seg_len = np.repeat(2 * half, len(t))
+        d, k = cKDTree(dense).query(inner)
+        local = np.minimum(own, seg_len[k])
+        keep = d >= BOUNDARY_CLEARANCE * np.maximum(local, 0.5 * own)
+        inner = inner[keep]
+    if len(inner):
+        # No interior node inside a boundary segment's diametral circle (so every
+        # segment is a Gabriel edge with respect to the interior nodes): checked
+        # against the nearest few segment midpoints, then exactly for any segment
+        # the triangulation misses.
+        k = min(8, len(mid))
+        d, j = cKDTree(mid).query(inner, k=k)
+        inner = inner[~(d.reshape(len(inner), k) < half[j.reshape(len(inner), k)]).any(axis=1)]
+    for _ in range(3):
+        pts = np.vstack([coarse, inner])
+        tri, missing = _delaunay_inside(pts, segments, polygon)
+        if not missing.size:
+            break
+        # Interior nodes inside a missed segment's diametral circle go, and again.
+        far = np.ones(len(inner), dtype=bool)
+        for s in missing:  # a loop over the (few) missed segments
+            far &= np.hypot(*(inner - mid[s]).T) >= half[s]
+        if far.all():
+            break
+        inner = inner[far]
+    if missing.size:
+        raise MissingSegments(missing)
+    return PlanarPieces(pts, tri, np.zeros((0, 4), dtype=np.int64))
+
+
+def _delaunay_inside(
+    pts: NDArray[np.float64], segments: NDArray[np.int64], polygon: shapely.Polygon
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Counter-clockwise Delaunay triangles of ``pts`` inside ``polygon``, and the
+    boundary segments that are not their edges."""
+    from scipy.spatial import Delaunay
+
+    tri = Delaunay(pts, qhull_options="Qbb Qc Qz Q12 Qt").simplices.astype(np.int64)
+    p = pts[tri]
+    cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
+        p[:, 2, 0] - p[:, 0, 0]
+    )
+    flip = cross < 0
+    tri[flip] = tri[flip][:, [0, 2, 1]]
+    tri = tri[cross != 0]
+    g = pts[tri].mean(axis=1)
+    tri = tri[shapely.contains_xy(polygon, g[:, 0], g[:, 1])]
+    n = np.int64(len(pts))
+    directed = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    have = np.sort(directed[:, 0] * n + directed[:, 1])
+    want = segments[:, 0] * n + segments[:, 1]
+    if not len(have):
+        return tri, np.arange(len(segments))
+    pos = np.minimum(np.searchsorted(have, want), len(have) - 1)
+    return tri, np.flatnonzero(have[pos] != want)
+
+
+def merge_pairs(pieces: PlanarPieces, min_sj: float = MERGE_MIN_SJ) -> PlanarPieces:
+    """Merge pairs of triangles sharing an edge into convex quadrilaterals, best first."""
+    tri = pieces.triangles
+    pts = pieces.points
+    nt = len(tri)
+    if nt < 2:
+        return pieces
+    n = np.int64(len(pts))
+    # Half-edges: triangle t, local edge j runs tri[t, j] -> tri[t, j+1]; opposite tri[t, j+2].
+    he = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    owner = np.repeat(np.arange(nt), 3)
+    opp = tri[:, [2, 0, 1]].reshape(-1)
+    key = he[:, 0] * n + he[:, 1]
+    twin_key = he[:, 1] * n + he[:, 0]
+    order = np.argsort(key)
+    pos = np.searchsorted(key[order], twin_key)
+    pos = np.minimum(pos, len(key) - 1)
+    has_twin = key[order][pos] == twin_key
+    twin = np.where(has_twin, order[pos], -1)
+    # Each interior edge once: the half-edge with the smaller index.
+    cand = np.flatnonzero(twin > np.arange(len(he)))
+    t1, t2 = owner[cand], owner[twin[cand]]
+    # Quad a -> d -> b -> c where edge a -> b is in t1 with opposite c, and t2 holds b -> a opposite d.
+    a, b = he[cand, 0], he[cand, 1]
+    c, d = opp[cand], opp[twin[cand]]
+    quad = np.stack([a, d, b, c], axis=1)
+    sj = scaled_jacobian(pts[quad])
+    ok = sj >= min_sj
+    cand_t1, cand_t2, quad, sj = t1[ok], t2[ok], quad[ok], sj[ok]
+    # Distinct integer weights: the rank by quality, ties broken by position, so no
+    # two pairs ever tie (a tie could let both take the same triangle).
+    weight = np.empty(len(sj), dtype=np.int64)
+    weight[np.argsort(-sj, kind="stable")] = np.arange(len(sj), 0, -1)
+    alive = np.ones(len(sj), dtype=bool)
+    free = np.ones(nt, dtype=bool)
+    chosen = np.zeros(len(sj), dtype=bool)
+    while alive.any():
+        idx = np.flatnonzero(alive)
+        best = np.full(nt, -1, dtype=np.int64)
+        np.maximum.at(best, cand_t1[idx], weight[idx])
+        np.maximum.at(best, cand_t2[idx], weight[idx])
+        win = idx[(best[cand_t1[idx]] == weight[idx]) & (best[cand_t2[idx]] == weight[idx])]
+        if not win.size:  # cannot happen: the best live pair is best for both its triangles
+            break
+        chosen[win] = True
+        free[cand_t1[win]] = False
+        free[cand_t2[win]] = False
+        alive &= free[cand_t1] & free[cand_t2]
+    return PlanarPieces(pts, tri[free], quad[chosen])
+
+
+def split_pieces(
+    pieces: PlanarPieces, boundary_mid: NDArray[np.int64], segments: NDArray[np.int64], n_fixed: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """The paper's split at n = 2 of every piece: triangles into 3 quads, quadrilaterals into 4.
+
+    ``boundary_mid[i]`` is the node (numbered ``>= len(pieces.points)`` by the caller's
+    convention: an index into the caller's midpoint block, see below) of boundary
+    segment ``segments[i]``. Nodes are numbered: the pieces' points, then the
+    boundary midpoints (``n_fixed`` of them, in the caller's order), then the interior
+    edge midpoints, then the piece centres.
+
+    Returns
+    -------
+    points : (N, 2) float64
+        With the boundary midpoints' rows left as zeros for the caller to fill.
+    quads : (M, 4) int64
+    piece_of_quad : (M,) int64
+        Which piece each quad came from (triangles first, then quadrilaterals).
+    """
+    pts = pieces.points
+    tri, qd = pieces.triangles, pieces.quads
+    npts = len(pts)
+    n = np.int64(npts)
+    edges = np.concatenate(
+        [tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), qd[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)]
+    )
+    key = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
+    ukey, inv = np.unique(key, return_inverse=True)
+    inv = inv.ravel()
+    ue = np.stack([ukey // n, ukey % n], axis=1)
+    # Boundary segments take the caller's midpoints; the other edges get new ones.
+    seg_key = np.minimum(segments[:, 0], segments[:, 1]) * n + np.maximum(segments[:, 0], segments[:, 1])
+    is_boundary = np.zeros(len(ukey), dtype=bool)
+    where = np.searchsorted(ukey, seg_key)
+    is_boundary[where] = True
+    mid_node = np.empty(len(ukey), dtype=np.int64)
+    mid_node[where] = npts + boundary_mid
+    inner_edges = np.flatnonzero(~is_boundary)
+    mid_node[inner_edges] = npts + n_fixed + np.arange(len(inner_edges))
+    n_mid = npts + n_fixed + len(inner_edges)
+    centre = n_mid + np.arange(len(tri) + len(qd))
+    total = n_mid + len(tri) + len(qd)
+    out = np.zeros((total, 2))
+    out[:npts] = pts
+    out[npts + n_fixed : n_mid] = 0.5 * (pts[ue[inner_edges, 0]] + pts[ue[inner_edges, 1]])
+    out[n_mid : n_mid + len(tri)] = pts[tri].mean(axis=1)
+    out[n_mid + len(tri) :] = pts[qd].mean(axis=1)
+    mt = mid_node[inv[: 3 * len(tri)]].reshape(-1, 3)  # midpoints of edges 01, 12, 20
+    mq = mid_node[inv[3 * len(tri) :]].reshape(-1, 4)  # midpoints of edges 01, 12, 23, 30
+    ct, cq = centre[: len(tri)], centre[len(tri) :]
+    # Corner k's quad: corner, midpoint of the edge leaving it, centre, midpoint of the edge arriving.
+    qt = np.stack(
+        [np.stack([tri[:, k], mt[:, k], ct, mt[:, (k + 2) % 3]], axis=1) for k in range(3)], axis=1
+    ).reshape(-1, 4)
+    qq = np.stack(
+        [np.stack([qd[:, k], mq[:, k], cq, mq[:, (k + 3) % 4]], axis=1) for k in range(4)], axis=1
+    ).reshape(-1, 4)
+    piece = np.concatenate([np.repeat(np.arange(len(tri)), 3), len(tri) + np.repeat(np.arange(len(qd)), 4)])
+    return out, np.concatenate([qt, qq]), piece
+
+
+@dataclass(frozen=True)
+class FaceMesh:
+    """The quads of one face: nodes ``0 .. n_boundary - 1`` are the caller's boundary
+    nodes (the coarse nodes of every loop, then their midpoints, in loop order)."""
+
+    points: NDArray[np.float64]
+    quads: NDArray[np.int64]
+    n_boundary: int
+    pieces: PlanarPieces
+
+
+def mesh_loops(
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    size: float,
+    *,
+    smooth: bool | str = True,
+    merge: bool = True,
+) -> FaceMesh:
+    """Mesh the face bounded by ``loops`` with quads no longer than ``size``.
+
+    Parameters
+    ----------
+    loops : list of (coarse, mid)
+        Each closed loop as its coarse nodes ``(m, 2)`` (segment ``i`` joins node ``i``
+        to node ``i + 1``, the last back to the first) and the ``(m, 2)`` midpoint of
+        each segment (on the true curve). The outer loop first and counter-clockwise,
+        then the holes, clockwise: the face lies on the left of every segment. No
+        coarse segment may be longer than ``2 size``.
+    size : float
+        No quad edge longer than this.
+    smooth : bool or str
+        Smooth the interior nodes (:func:`cadquad._smooth.smooth`'s methods).
+    merge : bool
+        Merge triangle pairs into quadrilateral pieces (else every piece is a triangle,
+        split into three quads as in the paper).
+    """
+    from cadquad._mesh import QuadMesh
+    from cadquad._smooth import DEFAULT_SMOOTHING
+    from cadquad._smooth import smooth as smooth_mesh
+
+    coarse = np.concatenate([c for c, _ in loops])
+    mids = np.concatenate([m for _, m in loops])
+    starts = np.cumsum([0] + [len(c) for c, _ in loops])
+    segments = np.concatenate(
+        [
+            np.stack([np.arange(lo, hi), np.r_[np.arange(lo + 1, hi), lo]], axis=1)
+            for lo, hi in zip(starts[:-1], starts[1:], strict=True)
+        ]
+    ).astype(np.int64)
+    polygon = shapely.Polygon(loops[0][0], [c for c, _ in loops[1:]])
+    if not polygon.is_valid:
+        raise DomainError(f"the face's boundary is not a valid polygon: {shapely.is_valid_reason(polygon)}")
+    nb = len(coarse)
+    for attempt in range(6):
+        spacing = 2.0 * size * 0.85**attempt
+        extra = None
+        for _ in range(6):
+            pieces = triangulate(coarse, segments, polygon, spacing, extra=extra)
+            if merge:
+                pieces = merge_pairs(pieces)
+            long_mid = _long_edge_midpoints(pieces, 2.0 * size)
+            if not len(long_mid):
+                break
+            # Piece edges longer than 2 size would give quad edges longer than size:
+            # their midpoints join the interior nodes, and the pieces are made again.
+            extra = np.vstack([pieces.points[nb:], long_mid])
+        if not len(long_mid):
+            break
+        # A midpoint that would hide a boundary segment was refused: start again,
+        # finer (this has not been seen to take more than one more attempt).
+    points, quads, _ = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
+    points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
+    # Renumber so that the boundary (coarse nodes, then midpoints) comes first.
+    n_in = len(pieces.points) - nb
+    order = np.r_[
+        np.arange(nb),
+        len(pieces.points) + np.arange(len(mids)),
+        nb + np.arange(n_in),
+        np.arange(len(pieces.points) + len(mids), len(points)),
+    ]
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    points, quads = points[order], rank[quads]
+    if smooth:
+        method = smooth if isinstance(smooth, str) else DEFAULT_SMOOTHING
+        m, _report = smooth_mesh(QuadMesh(points, quads), method=method, max_edge=size)
+        points = np.array(m.points)
+    return FaceMesh(points, quads, nb + len(mids), pieces)
+
+
+def _long_edge_midpoints(pieces: PlanarPieces, limit: float) -> NDArray[np.float64]:
+    """Midpoints of the piece edges longer than ``limit``."""
+    e = np.concatenate(
+        [
+            pieces.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2),
+            pieces.quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2),
+        ]
+    )
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    p = pieces.points
+    long = np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T) > limit * (1 + 1e-9)
+    return 0.5 * (p[e[long, 0]] + p[e[long, 1]])

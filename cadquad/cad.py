@@ -1,0 +1,500 @@
+"""CAD input: the planar faces of build123d shapes and STEP / BREP files, meshed conformingly.
+
+The pipeline (:func:`mesh_shape`):
+
+1. **Load.** A build123d ``Face`` / ``Sketch`` / ``Part`` / ``Solid`` / ``Compound`` /
+   ``Shell``, a closed planar ``Wire``, or a ``.step`` / ``.stp`` / ``.brep`` path
+   (build123d's ``import_step`` / ``import_brep``). build123d is imported here only,
+   on first use.
+2. **Faces.** ``shape.faces()`` in build123d's order. A face whose surface is not a
+   plane is skipped with a :class:`NonPlanarFaceWarning` naming it, or refused with
+   ``strict=True``.
+3. **Edges, once.** Every edge of a meshed face is divided once, on the true curve,
+   into ``2 m`` pieces: ``m`` coarse segments no longer than ``2 size`` (and, on a
+   curve, turning at most 30 degrees and keeping the chord error of the final
+   pieces within ``tolerance``), each with its midpoint. Lines and circles are
+   evaluated in closed form with NumPy, other curves with build123d's
+   ``positions`` (length mode). Both faces of a shared edge use these nodes, so
+   the mesh is conforming across faces; a closed solid of planar faces gives a
+   watertight quad surface.
+4. **Each face** in its own frame, ``Plane(face)`` (origin at the face's centre,
+   ``z`` its outward normal, which build123d orients for reversed faces): the outer
+   loop counter-clockwise and the holes clockwise in 2-D, meshed by
+   :func:`cadquad._general.mesh_loops`, lifted back: quads are counter-clockwise
+   about the face's outward normal.
+
+Sets, with stable names in build123d's order: ``cell_sets["face_i"]`` (the quads of
+``shape.faces()[i]``), ``point_sets["face_i"]`` (its nodes), ``point_sets["edge_j"]``
+and ``edge_sets["edge_j"]`` (the nodes and mesh edges along ``shape.edges()[j]``, in
+the edge's own direction).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from cadquad import _tolerance as tol
+from cadquad._mesh import QuadMesh
+from cadquad.errors import DegenerateDomainError, DomainError, FormatError, ParameterError
+
+__all__ = ["mesh_shape", "load_shape", "NonPlanarFaceWarning", "CadInfo", "MAX_TURN_DEG", "DEFAULT_CHORD"]
+
+#: Largest turn of a curved edge over one coarse segment (two mesh edges), degrees.
+MAX_TURN_DEG = 30.0
+
+#: Default chord tolerance, as a fraction of ``size``.
+DEFAULT_CHORD = 1.0 / 50.0
+
+
+class NonPlanarFaceWarning(UserWarning):
+    """A face of the shape is not planar and was not meshed."""
+
+
+@dataclass(frozen=True)
+class CadInfo:
+    """What a CAD mesh was made from (``QuadMesh.cad``).
+
+    Attributes
+    ----------
+    faces : tuple of str
+        The meshed faces' names (``"face_i"``).
+    normals, origins : (F, 3) float64
+        Each meshed face's outward unit normal and frame origin.
+    areas : (F,) float64
+        Each meshed face's area, by build123d.
+    skipped : tuple of str
+        Faces not meshed (not planar), as ``"face_i (CYLINDER)"``.
+    tolerance : float
+        The chord tolerance used.
+    """
+
+    faces: tuple[str, ...]
+    normals: NDArray[np.float64]
+    origins: NDArray[np.float64]
+    areas: NDArray[np.float64]
+    skipped: tuple[str, ...]
+    tolerance: float
+
+
+def _build123d() -> Any:
+    from cadquad._optional import require
+
+    return require("build123d", "cad")
+
+
+def load_shape(obj: Any) -> Any:
+    """The build123d shape of ``obj``: itself, or the shape in a STEP / BREP file.
+
+    Raises
+    ------
+    FormatError
+        The file is missing or cannot be read.
+    DomainError
+        The object is not a shape, or an open wire.
+    """
+    bd = _build123d()
+    if isinstance(obj, (str, os.PathLike)):
+        path = os.fspath(obj)
+        if not os.path.isfile(path):
+            raise FormatError(f"no such CAD file: {path!r}")
+        suffix = os.path.splitext(path)[1].lower()
+        try:
+            shape = bd.import_brep(path) if suffix == ".brep" else bd.import_step(path)
+        except Exception as exc:  # OCP raises plain exceptions, or ValueError
+            raise FormatError(f"could not read {path!r} as {suffix[1:].upper()}: {exc}") from None
+        if shape is None or shape.wrapped is None or shape.wrapped.IsNull():
+            raise FormatError(f"{path!r} holds no shape")
+        return shape
+    if not isinstance(obj, bd.Shape):
+        raise DomainError(f"expected a build123d shape or a CAD file path, got {type(obj).__name__}")
+    if isinstance(obj, bd.Wire) or (not obj.faces() and obj.wires()):
+        wires = [obj] if isinstance(obj, bd.Wire) else list(obj.wires())
+        faces = []
+        for w in wires:
+            if not w.is_closed:
+                a, b = w @ 0, w @ 1
+                raise DomainError(
+                    f"the wire is open: its ends are {(a - b).length:.6g} apart, at "
+                    f"({a.X:.6g}, {a.Y:.6g}, {a.Z:.6g}) and ({b.X:.6g}, {b.Y:.6g}, {b.Z:.6g})"
+                )
+            faces.append(bd.Face(w))
+        return bd.Compound(faces) if len(faces) > 1 else faces[0]
+    return obj
+
+
+def mesh_shape(
+    obj: Any,
+    *,
+    size: float | None = None,
+    scheme: str = "pieces",
+    smooth: bool | str = True,
+    strict: bool = False,
+    tolerance: float | None = None,
+) -> QuadMesh:
+    """Mesh every planar face of a CAD shape; conforming across shared edges.
+
+    Parameters
+    ----------
+    obj : build123d shape or path
+        See :func:`load_shape`.
+    size : float, optional
+        No quad edge longer than this (default: a twentieth of the bounding box's
+        diagonal). Must be positive and no larger than the shape.
+    scheme : {"pieces", "triangles"}
+        See :func:`cadquad.mesh`.
+    smooth : bool or str
+        Smooth each face's interior nodes.
+    strict : bool
+        Refuse non-planar faces instead of skipping them with a warning.
+    tolerance : float, optional
+        Chord tolerance: the largest distance from a curved edge to the mesh's
+        boundary edges along it (default ``size / 50``).
+
+    Returns
+    -------
+    QuadMesh
+        ``points`` (N, 3), quads counter-clockwise about each face's outward normal,
+        the sets described in the module docstring, and :attr:`QuadMesh.cad`.
+
+    Examples
+    --------
+    >>> import build123d as bd
+    >>> m = mesh_shape(bd.Box(4, 2, 1), size=0.5)
+    >>> m.points.shape[1], len(m.cell_sets), bool(m.is_watertight)
+    (3, 6, True)
+    """
+    from cadquad._general import MissingSegments, mesh_loops
+    from cadquad._region import GENERAL_SCHEMES
+
+    bd = _build123d()
+    if scheme not in GENERAL_SCHEMES:
+        raise ParameterError(
+            f"scheme {scheme!r} is for convex polygons; CAD faces take one of: {', '.join(GENERAL_SCHEMES)}"
+        )
+    shape = load_shape(obj)
+    faces = list(shape.faces())
+    all_edges = list(shape.edges())
+    if not faces:
+        raise DomainError(f"the shape ({type(shape).__name__}) has no faces to mesh")
+    bb = shape.bounding_box()
+    extent = float(max(bb.size.X, bb.size.Y, bb.size.Z))
+    scale = float(bb.diagonal) or 1.0
+    if size is None:
+        size = scale / 20.0
+    size = float(size)
+    if not math.isfinite(size) or size <= 0:
+        raise ParameterError(f"size must be a positive finite number, got {size!r}")
+    if size > scale:
+        raise ParameterError(
+            f"size={size:.6g} is larger than the shape itself (bounding box {bb.size.X:.6g} x "
+            f"{bb.size.Y:.6g} x {bb.size.Z:.6g}, diagonal {scale:.6g})"
+        )
+    chord = size * DEFAULT_CHORD if tolerance is None else float(tolerance)
+    if not math.isfinite(chord) or chord <= 0:
+        raise ParameterError(f"tolerance must be a positive finite number, got {tolerance!r}")
+
+    planar, skipped = [], []
+    for i, f in enumerate(faces):
+        if f.geom_type == bd.GeomType.PLANE:
+            planar.append(i)
+        else:
+            skipped.append(f"face_{i} ({f.geom_type.name})")
+    if not planar:
+        raise DomainError(f"the shape has no planar face: {', '.join(skipped)}")
+    if skipped:
+        msg = f"{len(skipped)} non-planar face(s) not meshed: {', '.join(skipped)}"
+        if strict:
+            raise DomainError(msg + " (strict=True)")
+        warnings.warn(msg, NonPlanarFaceWarning, stacklevel=3)
+    tiny = tol.REL_LENGTH * max(scale, extent) * 1e3
+    for i in planar:
+        a = float(faces[i].area)
+        if a <= tiny * tiny:
+            raise DegenerateDomainError(
+                f"face_{i} is smaller than the tolerance: area {a:.3g} (tolerance {tiny:.3g} squared)"
+            )
+
+    edge_index = {e: j for j, e in enumerate(all_edges)}
+    # The loops of every planar face: (edge index, forward?) in traversal order.
+    face_loops: dict[int, list[list[tuple[int, bool]]]] = {}
+    used_edges: set[int] = set()
+    for i in planar:
+        f = faces[i]
+        loops = []
+        for w in [f.outer_wire(), *f.inner_wires()]:
+            loop = []
+            for e in w.edges():
+                j = edge_index[e]
+                loop.append((j, _same_direction(e, all_edges[j])))
+                used_edges.add(j)
+            loops.append(loop)
+        face_loops[i] = loops
+
+    counts = {j: _initial_count(all_edges[j], size, chord) for j in sorted(used_edges)}
+    for _attempt in range(8):
+        disc = _Discretization(all_edges, counts, bd)
+        face_meshes, failed = {}, set()
+        for i in planar:
+            try:
+                face_meshes[i] = _mesh_face(
+                    faces[i], i, face_loops[i], disc, size, scheme, smooth, mesh_loops
+                )
+            except MissingSegments as exc:
+                failed.update(exc.edges)  # type: ignore[attr-defined]
+        if not failed:
+            break
+        # Other boundary nodes hide these edges' segments from the triangulation:
+        # divide them finer, for every face that holds them, and mesh again.
+        for j in failed:
+            counts[j] *= 2
+    else:
+        raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
+    return _assemble(faces, planar, face_meshes, disc, skipped, chord, scheme)
+
+
+def _same_direction(e: Any, ref: Any) -> bool:
+    """Whether edge ``e`` (as a wire holds it) runs the same way as ``ref`` (the shape's)."""
+    return bool(e.is_forward == ref.is_forward)
+
+
+def _initial_count(edge: Any, size: float, chord: float) -> int:
+    """Coarse segments of an edge: at most ``2 size`` long; on a curve, turning at
+    most :data:`MAX_TURN_DEG` each and with final pieces within the chord tolerance."""
+    length = float(edge.length)
+    m = max(1, math.ceil(length / (2.0 * size) - 1e-9))
+    kind = edge.geom_type.name
+    if kind == "LINE":
+        return m
+    if kind == "CIRCLE":
+        r = float(edge.radius)
+        turn = length / r
+    else:  # measure the turn on a fine sampling
+        pts = np.array(
+            [tuple(v) for v in edge.positions(np.linspace(0, length, 129).tolist(), _length_mode())]
+        )
+        d = np.diff(pts, axis=0)
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+        turn = float(np.arccos(np.clip((d[1:] * d[:-1]).sum(axis=1), -1, 1)).sum())
+        r = length / max(turn, 1e-300)
+    m = max(m, math.ceil(turn / math.radians(MAX_TURN_DEG) - 1e-9))
+    if chord < r:
+        # A final piece turning phi has sagitta r (1 - cos(phi / 2)) <= chord.
+        phi = 2.0 * math.acos(1.0 - chord / r)
+        m = max(m, math.ceil(turn / (2.0 * phi) - 1e-9))
+    if edge.is_closed:
+        m = max(m, 3)  # a closed edge is at least a triangle of coarse segments
+    return m
+
+
+def _length_mode() -> Any:
+    return _build123d().PositionMode.LENGTH
+
+
+class _Discretization:
+    """Global node numbering of the edges: the vertices first, then each edge's inner nodes."""
+
+    def __init__(self, edges: list[Any], counts: dict[int, int], bd: Any) -> None:
+        self.counts = counts
+        vertex_index: dict[Any, int] = {}
+        vertex_xyz: list[tuple[float, float, float]] = []
+        self.nodes: dict[int, NDArray[np.int64]] = {}
+        self.xyz: dict[int, NDArray[np.float64]] = {}
+        ends = {}
+        for j in counts:
+            e = edges[j]
+            vs = []
+            for v in (e.vertices()[0], e.vertices()[-1]) if not e.is_closed else (e.vertices()[0],) * 2:
+                if v not in vertex_index:
+                    vertex_index[v] = len(vertex_xyz)
+                    vertex_xyz.append(tuple(v))
+                vs.append(vertex_index[v])
+            # The edge's own direction: from the vertex at its start.
+            start = np.array(tuple(e @ 0))
+            if np.linalg.norm(start - np.array(vertex_xyz[vs[0]])) > np.linalg.norm(
+                start - np.array(vertex_xyz[vs[1]])
+            ):
+                vs = vs[::-1]
+            ends[j] = vs
+        n = len(vertex_xyz)
+        self.vertices = np.array(vertex_xyz, dtype=np.float64).reshape(-1, 3)
+        for j in counts:
+            k = 2 * counts[j]
+            pts = _edge_points(edges[j], k)
+            pts[0], pts[-1] = self.vertices[ends[j][0]], self.vertices[ends[j][1]]
+            ids = np.empty(k + 1, dtype=np.int64)
+            ids[0], ids[-1] = ends[j]
+            ids[1:-1] = n + np.arange(k - 1)
+            n += k - 1
+            self.nodes[j] = ids
+            self.xyz[j] = pts
+        self.n_nodes = n
+
+    def points(self) -> NDArray[np.float64]:
+        out = np.empty((self.n_nodes, 3))
+        out[: len(self.vertices)] = self.vertices
+        for j, ids in self.nodes.items():
+            out[ids[1:-1]] = self.xyz[j][1:-1]
+        return out
+
+
+def _edge_points(edge: Any, k: int) -> NDArray[np.float64]:
+    """``k + 1`` points at equal arc length along the edge, in its own direction."""
+    kind = edge.geom_type.name
+    a, b = np.array(tuple(edge @ 0)), np.array(tuple(edge @ 1))
+    t = np.linspace(0.0, 1.0, k + 1)
+    if kind == "LINE":
+        return a + t[:, None] * (b - a)
+    if kind == "CIRCLE":
+        pts = _circle_points(edge, t)
+        if pts is not None and np.linalg.norm(pts[0] - a) <= 1e-9 * max(1.0, float(edge.radius)):
+            return pts
+    length = float(edge.length)
+    return np.array(
+        [tuple(v) for v in edge.positions((t * length).tolist(), _length_mode())], dtype=np.float64
+    )
+
+
+def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """Points of a circular edge at fractions ``t`` of its length, in closed form."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.TopAbs import TopAbs_REVERSED
+
+    ad = BRepAdaptor_Curve(edge.wrapped)
+    circ = ad.Circle()
+    c = circ.Location()
+    xa, ya = circ.XAxis().Direction(), circ.YAxis().Direction()
+    r = circ.Radius()
+    u0, u1 = ad.FirstParameter(), ad.LastParameter()
+    if edge.wrapped.Orientation() == TopAbs_REVERSED:
+        u0, u1 = u1, u0
+    u = u0 + t * (u1 - u0)
+    cu, su = np.cos(u)[:, None], np.sin(u)[:, None]
+    return (
+        np.array([c.X(), c.Y(), c.Z()])
+        + r * cu * np.array([xa.X(), xa.Y(), xa.Z()])
+        + r * su * np.array([ya.X(), ya.Y(), ya.Z()])
+    )
+
+
+@dataclass(frozen=True)
+class _FaceResult:
+    points: NDArray[np.float64]  # (n_inner, 3): the face's own new nodes
+    quads: NDArray[np.int64]  # local numbering: boundary ids first (see ids)
+    ids: NDArray[np.int64]  # global id of each local boundary node
+    normal: NDArray[np.float64]
+    origin: NDArray[np.float64]
+
+
+def _mesh_face(
+    face: Any,
+    index: int,
+    loops: list[list[tuple[int, bool]]],
+    disc: _Discretization,
+    size: float,
+    scheme: str,
+    smooth: Any,
+    mesh_loops: Any,
+) -> _FaceResult:
+    from cadquad._general import MissingSegments
+
+    bd = _build123d()
+    plane = bd.Plane(face)
+    o = np.array(tuple(plane.origin))
+    x, y, z = (np.array(tuple(v)) for v in (plane.x_dir, plane.y_dir, plane.z_dir))
+    frame = np.stack([x, y], axis=1)
+    loops2d, ids_coarse, ids_mid, seg_edge = [], [], [], []
+    all_xyz = disc.points()
+    for r, loop in enumerate(loops):
+        ids, owner = [], []
+        for j, fwd in loop:
+            nodes = disc.nodes[j] if fwd else disc.nodes[j][::-1]
+            ids.append(nodes[:-1])
+            owner.append(np.full(len(nodes) - 1, j))
+        gid = np.concatenate(ids)
+        own = np.concatenate(owner)
+        uv = (all_xyz[gid] - o) @ frame
+        area = _signed_area(uv)
+        if (area < 0) == (r == 0):  # outer loop counter-clockwise, holes clockwise
+            # Reversed, still starting at the same vertex; segment p now runs the other
+            # way along what was segment K - 1 - p.
+            gid, own = np.roll(gid[::-1], 1), own[::-1]
+            uv = (all_xyz[gid] - o) @ frame
+        # Every edge has an even number of pieces and the loop starts at an edge's first
+        # node, so the coarse nodes are the even positions.
+        loops2d.append((uv[0::2], uv[1::2]))
+        ids_coarse.append(gid[0::2])
+        ids_mid.append(gid[1::2])
+        seg_edge.append(own[0::2])
+    poly = shapely.Polygon(loops2d[0][0], [c for c, _ in loops2d[1:]])
+    if not poly.is_valid:
+        raise DomainError(f"face_{index}'s boundary is not a valid polygon: {shapely.is_valid_reason(poly)}")
+    try:
+        fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces")
+    except MissingSegments as exc:
+        seg_owner = np.concatenate(seg_edge)
+        exc.edges = {int(j) for j in seg_owner[exc.segments]}  # type: ignore[attr-defined]
+        raise
+    ids = np.concatenate([*ids_coarse, *ids_mid])
+    inner = fm.points[fm.n_boundary :]
+    return _FaceResult(o + inner @ frame.T, fm.quads, ids, z, o)
+
+
+def _signed_area(v: NDArray[np.float64]) -> float:
+    d = v - v[0]
+    return 0.5 * float(np.dot(d[:, 0], np.roll(d[:, 1], -1)) - np.dot(np.roll(d[:, 0], -1), d[:, 1]))
+
+
+def _assemble(
+    faces: list[Any],
+    planar: list[int],
+    results: dict[int, _FaceResult],
+    disc: _Discretization,
+    skipped: list[str],
+    chord: float,
+    scheme: str,
+) -> QuadMesh:
+    n = disc.n_nodes
+    pts = [disc.points()]
+    quads, cell_sets, point_sets = [], {}, {}
+    nq = 0
+    for i in planar:
+        r = results[i]
+        nb = len(r.ids)
+        glob = np.concatenate([r.ids, n + np.arange(len(r.points))])
+        q = glob[r.quads]
+        quads.append(q)
+        pts.append(r.points)
+        cell_sets[f"face_{i}"] = nq + np.arange(len(q))
+        point_sets[f"face_{i}"] = np.unique(q)
+        nq += len(q)
+        n += len(r.points)
+        del nb
+    edge_sets = {}
+    for j, ids in disc.nodes.items():
+        point_sets[f"edge_{j}"] = ids
+        edge_sets[f"edge_{j}"] = np.stack([ids[:-1], ids[1:]], axis=1)
+    info = CadInfo(
+        faces=tuple(f"face_{i}" for i in planar),
+        normals=np.array([results[i].normal for i in planar]),
+        origins=np.array([results[i].origin for i in planar]),
+        areas=np.array([float(faces[i].area) for i in planar]),
+        skipped=tuple(skipped),
+        tolerance=chord,
+    )
+    return QuadMesh(
+        points=np.concatenate(pts),
+        quads=np.concatenate(quads),
+        point_sets=point_sets,
+        edge_sets=edge_sets,
+        cell_sets=cell_sets,
+        scheme=scheme,
+        cad=info,
+    )
