@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import shapely
@@ -67,6 +68,7 @@ class PlanarPieces:
     points: NDArray[np.float64]  # (N, 2): the boundary nodes first, then interior nodes
     triangles: NDArray[np.int64]  # (T, 3) counter-clockwise
     quads: NDArray[np.int64]  # (Q, 4) counter-clockwise, convex
+    n_direct: int = 0  # the first quads are lattice cells taken as they are
 
 
 #: How fast the node spacing may grow away from a finer boundary: the size field
@@ -92,7 +94,7 @@ def _interior_nodes(
     ex, ey = c[1] - c[0], c[3] - c[0]
     lx, ly = float(np.hypot(*ex)), float(np.hypot(*ey))
     if lx == 0 or ly == 0:
-        return np.zeros((0, 2)), np.zeros(0)
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=np.int64), None
     mx = max(1, math.ceil(lx / spacing - 1e-9))
     my = max(1, math.ceil(ly / spacing - 1e-9))
     step = max(lx / mx, ly / my)
@@ -118,9 +120,12 @@ def _interior_nodes(
     ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
     cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
     nx, ny = mx, my
+    flagged0 = np.zeros((mx, my), dtype=bool)
     for level in range(1, 40):
         centre = to_xy(cells + 0.5, nx, ny)
         cells = cells[size_at(centre) < SPLIT_BELOW * step / 2 ** (level - 1)]
+        if level == 1:
+            flagged0[cells[:, 0], cells[:, 1]] = True
         if not len(cells) or step / 2**level < 1e-9 * max(lx, ly):
             break
         nx, ny = 2 * nx, 2 * ny
@@ -133,7 +138,40 @@ def _interior_nodes(
     lev = np.concatenate(level_of)
     xy = c[0] + uv[:, :1] * ex + uv[:, 1:] * ey
     inside = shapely.contains_xy(polygon, xy[:, 0], xy[:, 1])
-    return xy[inside], step / 2 ** lev[inside]
+    lat_id = np.full(len(uv), -1, dtype=np.int64)
+    lat_id[: (mx + 1) * (my + 1)] = np.arange((mx + 1) * (my + 1))
+    lattice = _Lattice(c[0], ex, ey, mx, my, flagged0)
+    return xy[inside], step / 2 ** lev[inside], lat_id[inside], lattice
+
+
+@dataclass(frozen=True)
+class _Lattice:
+    """The level-0 lattice: origin, the two side vectors it spans, cells per side, and
+    which cells the size field split."""
+
+    origin: NDArray[np.float64]
+    ex: NDArray[np.float64]
+    ey: NDArray[np.float64]
+    mx: int
+    my: int
+    flagged: NDArray[np.bool_]
+
+    def cell_of(self, p: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        d = p - self.origin
+        u = (d @ self.ex) / (self.ex @ self.ex) * self.mx
+        v = (d @ self.ey) / (self.ey @ self.ey) * self.my
+        return np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
+
+
+@dataclass
+class _Interior:
+    """Interior nodes, and the lattice cells deep inside, which are pieces as they are."""
+
+    inner: NDArray[np.float64]
+    deep: NDArray[np.bool_]  # nodes all of whose cells are direct: not triangulated
+    direct: NDArray[np.int64]  # (D, 4) direct cells, indices into inner, counter-clockwise
+    lattice: _Lattice | None
+    direct_mask: NDArray[np.bool_] | None
 
 
 def triangulate(
@@ -142,11 +180,16 @@ def triangulate(
     polygon: shapely.Polygon,
     spacing: float,
     *,
-    extra: NDArray[np.float64] | None = None,
-) -> PlanarPieces:
+    state: _Interior | None = None,
+    add: NDArray[np.float64] | None = None,
+    direct: bool = True,
+) -> tuple[PlanarPieces, _Interior]:
     """Delaunay triangles of the boundary nodes ``coarse`` and a lattice of interior
     nodes, the boundary ``segments`` (pairs of indices into ``coarse``, the domain
-    on their left) all recovered as edges.
+    on their left) all recovered as edges. Lattice cells well inside (clear of the
+    boundary by :data:`DIRECT_CLEARANCE` spacings and of any refined cell) are
+    quadrilateral pieces as they are; only the rest is triangulated. ``state`` and
+    ``add``: the interior of an earlier call, and nodes to add to it.
 
     Raises
     ------
@@ -158,48 +201,136 @@ def triangulate(
     a, b = coarse[segments[:, 0]], coarse[segments[:, 1]]
     mid = 0.5 * (a + b)
     half = 0.5 * np.hypot(*(b - a).T)
-    if extra is not None:
-        inner = extra  # interior nodes of an earlier round, plus what it added
-    else:
-        inner, own = _interior_nodes(polygon, a, b, spacing)
-    if len(inner) and extra is None:
-        # Clearance from the boundary, measured against points every quarter segment:
-        # a node keeps BOUNDARY_CLEARANCE of its own spacing, or of the nearest
-        # segment's length if that is longer (but no more than ... of either).
+    if state is None:
+        inner, own, lat_id, lattice = _interior_nodes(polygon, a, b, spacing)
         t = np.linspace(0.0, 1.0, 5)
         dense = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
-        seg_len = np.repeat(2 * half, len(t))
-        d, k = cKDTree(dense).query(inner)
-        local = np.minimum(own, seg_len[k])
-        keep = d >= BOUNDARY_CLEARANCE * np.maximum(local, 0.5 * own)
-        inner = inner[keep]
-    if len(inner):
-        # No interior node inside a boundary segment's diametral circle (so every
-        # segment is a Gabriel edge with respect to the interior nodes): checked
-        # against the nearest few segment midpoints, then exactly for any segment
-        # the triangulation misses.
-        k = min(8, len(mid))
-        d, j = cKDTree(mid).query(inner, k=k)
-        inner = inner[~(d.reshape(len(inner), k) < half[j.reshape(len(inner), k)]).any(axis=1)]
+        dense_tree = cKDTree(dense)
+        if len(inner):
+            # Clearance from the boundary, measured against points every quarter segment:
+            # a node keeps BOUNDARY_CLEARANCE of its own spacing, or of the nearest
+            # segment's length if that is shorter (but at least half its spacing's share).
+            seg_len = np.repeat(2 * half, len(t))
+            d, k = dense_tree.query(inner)
+            local = np.minimum(own, seg_len[k])
+            keep = d >= BOUNDARY_CLEARANCE * np.maximum(local, 0.5 * own)
+            inner, lat_id = inner[keep], lat_id[keep]
+        if len(inner):
+            # No interior node inside a boundary segment's diametral circle (so every
+            # segment is a Gabriel edge with respect to the interior nodes): checked
+            # against the nearest few segment midpoints, then exactly for any segment
+            # the triangulation misses.
+            k = min(8, len(mid))
+            d, j = cKDTree(mid).query(inner, k=k)
+            keep = ~(d.reshape(len(inner), k) < half[j.reshape(len(inner), k)]).any(axis=1)
+            inner, lat_id = inner[keep], lat_id[keep]
+        state = _direct_cells(inner, lat_id, lattice, polygon, dense_tree, direct)
+    elif add is not None and len(add):
+        state = _Interior(
+            np.vstack([state.inner, add]),
+            np.r_[state.deep, np.zeros(len(add), dtype=bool)],
+            state.direct,
+            state.lattice,
+            state.direct_mask,
+        )
+    nb = len(coarse)
     for _ in range(3):
-        pts = np.vstack([coarse, inner])
-        tri, missing = _delaunay_inside(pts, segments, polygon)
+        band = np.flatnonzero(~state.deep)
+        sub = np.vstack([coarse, state.inner[band]])
+        to_full = np.r_[np.arange(nb), nb + band]
+        tri, missing = _delaunay_inside(sub, segments, polygon, state)
+        tri = to_full[tri]
         if not missing.size:
             break
         # Interior nodes inside a missed segment's diametral circle go, and again.
-        far = np.ones(len(inner), dtype=bool)
+        far = np.ones(len(state.inner), dtype=bool)
         for s in missing:  # a loop over the (few) missed segments
-            far &= np.hypot(*(inner - mid[s]).T) >= half[s]
+            far &= np.hypot(*(state.inner - mid[s]).T) >= half[s]
+        far |= state.deep
         if far.all():
             break
-        inner = inner[far]
+        state = _drop_nodes(state, far)
     if missing.size:
         raise MissingSegments(missing)
-    return PlanarPieces(pts, tri, np.zeros((0, 4), dtype=np.int64))
+    pts = np.vstack([coarse, state.inner])
+    direct_quads = nb + state.direct
+    if len(direct_quads) and not _staircase_recovered(tri, direct_quads, len(pts)):
+        # An edge of the deep cells is not a Delaunay edge: triangulate everything.
+        return triangulate(coarse, segments, polygon, spacing, direct=False)
+    return PlanarPieces(pts, tri, direct_quads, len(direct_quads)), state
+
+
+#: Lattice cells whose centre is at least this many spacings from the boundary, and
+#: with no refined cell around, are pieces as they are (not triangulated).
+DIRECT_CLEARANCE = 1.6
+
+
+def _direct_cells(
+    inner: NDArray[np.float64],
+    lat_id: NDArray[np.int64],
+    lattice: _Lattice | None,
+    polygon: shapely.Polygon,
+    dense_tree: Any,
+    enabled: bool,
+) -> _Interior:
+    none = _Interior(inner, np.zeros(len(inner), dtype=bool), np.zeros((0, 4), dtype=np.int64), lattice, None)
+    if lattice is None or not enabled or lattice.mx < 3 or lattice.my < 3:
+        return none
+    mx, my = lattice.mx, lattice.my
+    node_at = np.full((mx + 1) * (my + 1), -1, dtype=np.int64)
+    ok = lat_id >= 0
+    node_at[lat_id[ok]] = np.flatnonzero(ok)
+    node_at = node_at.reshape(mx + 1, my + 1)
+    # Not refined, and no refined neighbour (8-neighbourhood).
+    f = np.pad(lattice.flagged, 1)
+    near = np.zeros((mx, my), dtype=bool)
+    for di in (0, 1, 2):  # a loop over the 3 x 3 stencil
+        for dj in (0, 1, 2):
+            near |= f[di : di + mx, dj : dj + my]
+    ci, cj = np.nonzero(~near)
+    corners = np.stack(
+        [node_at[ci, cj], node_at[ci + 1, cj], node_at[ci + 1, cj + 1], node_at[ci, cj + 1]], axis=1
+    )
+    ok = (corners >= 0).all(axis=1)
+    ci, cj, corners = ci[ok], cj[ok], corners[ok]
+    centre = (
+        lattice.origin + ((ci + 0.5) / mx)[:, None] * lattice.ex + ((cj + 0.5) / my)[:, None] * lattice.ey
+    )
+    step = max(np.hypot(*lattice.ex) / mx, np.hypot(*lattice.ey) / my)
+    d, _ = dense_tree.query(centre)
+    ok = (d >= DIRECT_CLEARANCE * step) & shapely.contains_xy(polygon, centre[:, 0], centre[:, 1])
+    ci, cj, corners = ci[ok], cj[ok], corners[ok]
+    if not len(corners):
+        return none
+    if lattice.ex[0] * lattice.ey[1] - lattice.ex[1] * lattice.ey[0] < 0:
+        corners = corners[:, ::-1]
+    mask = np.zeros((mx, my), dtype=bool)
+    mask[ci, cj] = True
+    deep = np.bincount(corners.ravel(), minlength=len(inner)) == 4
+    return _Interior(inner, deep, corners, lattice, mask)
+
+
+def _drop_nodes(state: _Interior, keep: NDArray[np.bool_]) -> _Interior:
+    new = np.cumsum(keep) - 1
+    return _Interior(state.inner[keep], state.deep[keep], new[state.direct], state.lattice, state.direct_mask)
+
+
+def _staircase_recovered(tri: NDArray[np.int64], quads: NDArray[np.int64], n_points: int) -> bool:
+    """Whether every outer edge of the direct cells is an edge of a triangle (run the other way)."""
+    n = np.int64(n_points)
+    qe = quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
+    fwd = qe[:, 0] * n + qe[:, 1]
+    rev = qe[:, 1] * n + qe[:, 0]
+    outer = ~np.isin(rev, fwd)
+    te = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    return bool(np.isin(rev[outer], te[:, 0] * n + te[:, 1]).all())
 
 
 def _delaunay_inside(
-    pts: NDArray[np.float64], segments: NDArray[np.int64], polygon: shapely.Polygon
+    pts: NDArray[np.float64],
+    segments: NDArray[np.int64],
+    polygon: shapely.Polygon,
+    state: _Interior | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Counter-clockwise Delaunay triangles of ``pts`` inside ``polygon``, and the
     boundary segments that are not their edges."""
@@ -214,7 +345,15 @@ def _delaunay_inside(
     tri[flip] = tri[flip][:, [0, 2, 1]]
     tri = tri[cross != 0]
     g = pts[tri].mean(axis=1)
-    tri = tri[shapely.contains_xy(polygon, g[:, 0], g[:, 1])]
+    keep = shapely.contains_xy(polygon, g[:, 0], g[:, 1])
+    if state is not None and state.direct_mask is not None:
+        i, j = state.lattice.cell_of(g)  # type: ignore[union-attr]
+        mx, my = state.direct_mask.shape
+        inside = (i >= 0) & (i < mx) & (j >= 0) & (j < my)
+        in_direct = np.zeros(len(g), dtype=bool)
+        in_direct[inside] = state.direct_mask[i[inside], j[inside]]
+        keep &= ~in_direct
+    tri = tri[keep]
     n = np.int64(len(pts))
     directed = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
     have = np.sort(directed[:, 0] * n + directed[:, 1])
@@ -273,7 +412,7 @@ def merge_pairs(pieces: PlanarPieces, min_sj: float = MERGE_MIN_SJ) -> PlanarPie
         free[cand_t1[win]] = False
         free[cand_t2[win]] = False
         alive &= free[cand_t1] & free[cand_t2]
-    return PlanarPieces(pts, tri[free], quad[chosen])
+    return PlanarPieces(pts, tri[free], np.concatenate([pieces.quads, quad[chosen]]), pieces.n_direct)
 
 
 def split_pieces(
@@ -392,22 +531,23 @@ def mesh_loops(
     nb = len(coarse)
     for attempt in range(6):
         spacing = 2.0 * size * 0.85**attempt
-        extra = None
+        state, add = None, None
+        before = math.inf
         for _ in range(6):
-            pieces = triangulate(coarse, segments, polygon, spacing, extra=extra)
+            pieces, state = triangulate(coarse, segments, polygon, spacing, state=state, add=add)
             if merge:
                 pieces = merge_pairs(pieces)
-            long_mid = _long_edge_midpoints(pieces, 2.0 * size)
-            if not len(long_mid):
+            add = _long_edge_midpoints(pieces, 2.0 * size)
+            if not len(add) or len(add) >= before:
                 break
             # Piece edges longer than 2 size would give quad edges longer than size:
             # their midpoints join the interior nodes, and the pieces are made again.
-            extra = np.vstack([pieces.points[nb:], long_mid])
-        if not len(long_mid):
+            before = len(add)
+        if not len(add):
             break
         # A midpoint that would hide a boundary segment was refused: start again,
-        # finer (this has not been seen to take more than one more attempt).
-    points, quads, _ = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
+        # finer.
+    points, quads, piece = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
     points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
     # Renumber so that the boundary (coarse nodes, then midpoints) comes first.
     n_in = len(pieces.points) - nb
@@ -421,9 +561,18 @@ def mesh_loops(
     rank[order] = np.arange(len(order))
     points, quads = points[order], rank[quads]
     if smooth:
-        method = smooth if isinstance(smooth, str) else DEFAULT_SMOOTHING
-        m, _report = smooth_mesh(QuadMesh(points, quads), method=method, max_edge=size)
-        points = np.array(m.points)
+        # Only the quads of triangulated pieces move: the lattice cells taken as they
+        # are stay (their nodes on the band's edge are the band's fixed boundary).
+        t = len(pieces.triangles)
+        band = np.flatnonzero((piece < t) | (piece >= t + pieces.n_direct))
+        if len(band):
+            sub = quads[band]
+            nodes, local = np.unique(sub, return_inverse=True)
+            method = smooth if isinstance(smooth, str) else DEFAULT_SMOOTHING
+            m, _report = smooth_mesh(
+                QuadMesh(points[nodes], local.reshape(-1, 4)), method=method, max_edge=size
+            )
+            points[nodes] = m.points
     return FaceMesh(points, quads, nb + len(mids), pieces)
 
 
