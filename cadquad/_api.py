@@ -46,6 +46,10 @@ DEFAULT_SMOOTH = {"mapped": True, "quads": False, "fan": False, "pieces": True, 
 #: curved edges, CAD faces), chosen by measurement (``benchmarks/cad_quality.py``).
 DEFAULT_GENERAL_SCHEME = "pieces"
 
+#: When the default mapped scheme gives more than this many times ``area / size^2``
+#: quads (a very short side), the general scheme takes over.
+_MAPPED_BLOWUP = 2.0
+
 #: Extensions of CAD files, read with build123d.
 CAD_SUFFIXES = (".step", ".stp", ".brep")
 
@@ -215,6 +219,19 @@ def mesh(
             # A layout whose chains hold many short sides can keep one edge long: the
             # paper's scheme meets any size exactly, so it takes over.
             out = _paper(dom, None, size, "quads", interior_point, "default")
+    if (
+        given is None
+        and size is not None
+        and scheme == "mapped"
+        and len(out.quads) > _MAPPED_BLOWUP * dom.area / size**2
+    ):
+        # A very short side makes the mapped layouts divide whole patches finely; the
+        # pieces grade locally instead (the count stays within 3x of a square's).
+        import shapely
+
+        return _mesh_general(
+            shapely.Polygon(dom.vertices), None, size, DEFAULT_GENERAL_SCHEME, numbering, None
+        )
     if scheme == "mapped" and not _strictly_convex(out):
         # Last safety net for extreme slivers (angles of a tenth of a degree), where
         # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.

@@ -75,6 +75,11 @@ class PlanarPieces:
 #: is ``min_j (len_j + GRADING * distance to segment j)``.
 GRADING = 0.5
 
+#: Boundary segments shorter than this fraction of the spacing refine the lattice as
+#: if they were this long: a very short edge must not blow up the count (measured
+#: in ``benchmarks/cad_quality.py``: the count stays within 3x of a square's).
+MIN_REFINED = 0.25
+
 #: A lattice cell is split in four while the size field at its centre is below
 #: this fraction of its side (so spacings halve towards fine boundary segments).
 SPLIT_BELOW = 0.8
@@ -108,7 +113,7 @@ def _interior_nodes(
     def size_at(p: NDArray[np.float64]) -> NDArray[np.float64]:
         d, j = tree.query(p, k=kq)
         d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
-        return np.minimum((seg_len[j] + GRADING * d).min(axis=1), spacing)
+        return np.minimum((np.maximum(seg_len[j], MIN_REFINED * spacing) + GRADING * d).min(axis=1), spacing)
 
     def to_xy(ij: NDArray[np.float64], cells_x: int, cells_y: int) -> NDArray[np.float64]:
         return c[0] + (ij[:, :1] / cells_x) * ex + (ij[:, 1:] / cells_y) * ey
@@ -234,30 +239,33 @@ def triangulate(
             state.direct_mask,
         )
     nb = len(coarse)
-    for _ in range(3):
-        band = np.flatnonzero(~state.deep)
-        sub = np.vstack([coarse, state.inner[band]])
-        to_full = np.r_[np.arange(nb), nb + band]
-        tri, missing = _delaunay_inside(sub, segments, polygon, state)
-        tri = to_full[tri]
-        if not missing.size:
-            break
-        # Interior nodes inside a missed segment's diametral circle go, and again.
-        far = np.ones(len(state.inner), dtype=bool)
-        for s in missing:  # a loop over the (few) missed segments
-            far &= np.hypot(*(state.inner - mid[s]).T) >= half[s]
-        far |= state.deep
-        if far.all():
-            break
-        state = _drop_nodes(state, far)
-    if missing.size:
-        raise MissingSegments(missing)
-    pts = np.vstack([coarse, state.inner])
-    direct_quads = nb + state.direct
-    if len(direct_quads) and not _staircase_recovered(tri, direct_quads, len(pts)):
-        # An edge of the deep cells is not a Delaunay edge: triangulate everything.
-        return triangulate(coarse, segments, polygon, spacing, direct=False)
-    return PlanarPieces(pts, tri, direct_quads, len(direct_quads)), state
+    while True:
+        for _ in range(3):
+            band = np.flatnonzero(~state.deep)
+            sub = np.vstack([coarse, state.inner[band]])
+            to_full = np.r_[np.arange(nb), nb + band]
+            tri, missing = _delaunay_inside(sub, segments, polygon, state)
+            tri = to_full[tri]
+            if not missing.size:
+                break
+            # Interior nodes inside a missed segment's diametral circle go, and again.
+            far = np.ones(len(state.inner), dtype=bool)
+            for s in missing:  # a loop over the (few) missed segments
+                far &= np.hypot(*(state.inner - mid[s]).T) >= half[s]
+            far |= state.deep
+            if far.all():
+                break
+            state = _drop_nodes(state, far)
+        if missing.size:
+            raise MissingSegments(missing)
+        pts = np.vstack([coarse, state.inner])
+        direct_quads = nb + state.direct
+        if not len(direct_quads) or _staircase_recovered(tri, direct_quads, len(pts)):
+            return PlanarPieces(pts, tri, direct_quads, len(direct_quads)), state
+        # An edge of the deep cells is not a Delaunay edge: triangulate every node.
+        state = _Interior(
+            state.inner, np.zeros(len(state.inner), dtype=bool), np.zeros((0, 4), dtype=np.int64), None, None
+        )
 
 
 #: Lattice cells whose centre is at least this many spacings from the boundary, and
@@ -336,7 +344,13 @@ def _delaunay_inside(
     boundary segments that are not their edges."""
     from scipy.spatial import Delaunay
 
-    tri = Delaunay(pts, qhull_options="Qbb Qc Qz Q12 Qt").simplices.astype(np.int64)
+    # Four far corners keep the domain's boundary off the convex hull, where Qhull
+    # would leave flat triangles along runs of collinear boundary nodes.
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    c, r = 0.5 * (lo + hi), 2.0 * float(np.max(hi - lo))
+    far = c + r * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    tri = Delaunay(np.vstack([pts, far]), qhull_options="Qbb Qc Qz Q12 Qt").simplices.astype(np.int64)
+    tri = tri[(tri < len(pts)).all(axis=1)]
     p = pts[tri]
     cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
         p[:, 2, 0] - p[:, 0, 0]
@@ -512,6 +526,24 @@ def mesh_loops(
         Merge triangle pairs into quadrilateral pieces (else every piece is a triangle,
         split into three quads as in the paper).
     """
+    mids_given = np.concatenate([m for _, m in loops])
+    # Work in unit coordinates: Qhull's and the clearance tests' tolerances are then
+    # the same for a part in metres or micrometres.
+    allc = np.concatenate([c for c, _ in loops])
+    shift = 0.5 * (allc.min(axis=0) + allc.max(axis=0))
+    unit = float(np.max(allc.max(axis=0) - allc.min(axis=0))) or 1.0
+    loops = [((c - shift) / unit, (m - shift) / unit) for c, m in loops]
+    out = _mesh_unit_loops(loops, size / unit, smooth, merge)
+    points = out.points * unit + shift
+    # Boundary nodes exactly as the caller gave them.
+    points[: out.n_boundary] = np.concatenate([allc, np.concatenate([m for _, m in loops]) * unit + shift])
+    points[len(allc) : out.n_boundary] = mids_given
+    return FaceMesh(points, out.quads, out.n_boundary, out.pieces)
+
+
+def _mesh_unit_loops(
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]], size: float, smooth: bool | str, merge: bool
+) -> FaceMesh:
     from cadquad._mesh import QuadMesh
     from cadquad._smooth import DEFAULT_SMOOTHING
     from cadquad._smooth import smooth as smooth_mesh
@@ -537,7 +569,7 @@ def mesh_loops(
             pieces, state = triangulate(coarse, segments, polygon, spacing, state=state, add=add)
             if merge:
                 pieces = merge_pairs(pieces)
-            add = _long_edge_midpoints(pieces, 2.0 * size)
+            add = _long_edge_midpoints(pieces, 2.0 * size, nb)
             if not len(add) or len(add) >= before:
                 break
             # Piece edges longer than 2 size would give quad edges longer than size:
@@ -576,15 +608,19 @@ def mesh_loops(
     return FaceMesh(points, quads, nb + len(mids), pieces)
 
 
-def _long_edge_midpoints(pieces: PlanarPieces, limit: float) -> NDArray[np.float64]:
-    """Midpoints of the piece edges longer than ``limit``."""
+def _long_edge_midpoints(pieces: PlanarPieces, limit: float, n_boundary: int = 0) -> NDArray[np.float64]:
+    """Points splitting the piece edges longer than ``limit``: the midpoint, or for an
+    edge from the boundary inwards the point at 0.4 of it from the inner end (so the
+    new node keeps clear of the boundary segments' circles)."""
     e = np.concatenate(
         [
             pieces.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2),
             pieces.quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2),
         ]
     )
-    e = np.unique(np.sort(e, axis=1), axis=0)
+    e = np.unique(np.sort(e, axis=1), axis=0)  # the smaller index first: a boundary node if any
     p = pieces.points
     long = np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T) > limit * (1 + 1e-9)
-    return 0.5 * (p[e[long, 0]] + p[e[long, 1]])
+    e = e[long]
+    t = np.where((e[:, 0] < n_boundary) & (e[:, 1] >= n_boundary), 0.6, 0.5)[:, None]
+    return p[e[:, 0]] + t * (p[e[:, 1]] - p[e[:, 0]])

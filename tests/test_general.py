@@ -1,0 +1,139 @@
+"""General planar regions: concave polygons and holes, meshed by pieces (scheme "pieces" / "triangles")."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+import shapely.affinity
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import cadquad
+from cadquad import errors
+
+L_SHAPE = [(0, 0), (6, 0), (6, 1), (1, 1), (1, 4), (0, 4)]
+NOTCH = [(0, 0), (10, 0), (10, 10), (6, 10), (5, 3), (4, 10), (0, 10)]
+PLATE = shapely.box(0, 0, 100, 60).difference(
+    shapely.unary_union([shapely.Point(x, y).buffer(5, quad_segs=8) for x in (15, 85) for y in (10, 50)])
+)
+DISK = shapely.Point(0, 0).buffer(10, quad_segs=32).difference(shapely.Point(3, 0).buffer(3, quad_segs=16))
+
+
+def longest_edge(m):
+    e = m.points[m.edges[:, 0]] - m.points[m.edges[:, 1]]
+    return float(np.hypot(*e.T).max())
+
+
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+@pytest.mark.parametrize(
+    "domain, size, holes",
+    [(L_SHAPE, 0.2, 0), (NOTCH, 0.4, 0), (PLATE, 3.0, 4), (DISK, 0.8, 1)],
+    ids=["L", "notch", "plate", "disk"],
+)
+def test_every_invariant_holds(domain, size, holes, scheme):
+    m = cadquad.mesh(domain, size=size, scheme=scheme)
+    m.validate()  # convex CCW quads, conformity, no duplicate/unused nodes, area, boundary, Euler
+    region = shapely.Polygon(domain) if not isinstance(domain, shapely.Polygon) else domain
+    assert m.area == pytest.approx(region.area, rel=1e-10)
+    assert len(m.points) - len(m.edges) + len(m.quads) == 1 - holes
+    assert longest_edge(m) <= size * (1 + 1e-9)
+    # No quad centroid inside a hole (nor outside the region).
+    c = m.points[m.quads].mean(axis=1)
+    assert shapely.contains_xy(region, c[:, 0], c[:, 1]).all()
+    for hole in region.interiors:
+        assert not shapely.contains_xy(shapely.Polygon(hole), c[:, 0], c[:, 1]).any()
+
+
+def test_the_default_takes_concave_polygons_and_holes():
+    assert cadquad.mesh(L_SHAPE, size=0.5).scheme == "pieces"
+    assert cadquad.mesh(PLATE, size=5.0).scheme == "pieces"
+    assert cadquad.mesh("six_sided").scheme == "mapped"  # convex input keeps its scheme
+
+
+def test_point_sets_follow_each_side_and_hole():
+    m = cadquad.mesh(PLATE, size=4.0)
+    ext = np.asarray(shapely.orient_polygons(PLATE).exterior.coords)
+    for i in range(len(ext) - 1):
+        nodes = m.point_sets[f"side_{i}"]
+        a, b = ext[i], ext[i + 1]
+        p = m.points[nodes]
+        cross = (b[0] - a[0]) * (p[:, 1] - a[1]) - (b[1] - a[1]) * (p[:, 0] - a[0])
+        assert np.abs(cross).max() <= 1e-9 * np.hypot(*(b - a)) * 100
+        np.testing.assert_allclose(p[0], a, atol=1e-12)
+        np.testing.assert_allclose(p[-1], b, atol=1e-12)
+    hole_sides = [k for k in m.point_sets if k.startswith("hole")]
+    assert len(hole_sides) == sum(len(r.coords) - 1 for r in PLATE.interiors)
+
+
+def test_merging_beats_the_plain_split():
+    merged = cadquad.quality(cadquad.mesh(PLATE, size=2.0, scheme="pieces")).scaled_jacobian
+    split = cadquad.quality(cadquad.mesh(PLATE, size=2.0, scheme="triangles")).scaled_jacobian
+    assert merged.mean() > split.mean() + 0.1
+    assert merged.min() > 0.3
+
+
+def test_a_rectangle_is_a_perfect_grid():
+    m = cadquad.mesh(shapely.box(0, 0, 3, 2), size=0.25, scheme="pieces")
+    assert cadquad.quality(m).scaled_jacobian.min() == pytest.approx(1.0)
+    assert len(m.quads) == 12 * 8
+
+
+@pytest.mark.parametrize(
+    "name, domain",
+    [
+        ("sliver", shapely.box(0, 0, 40, 0.5)),
+        ("short edge 1e-3", shapely.Polygon([(0, 0), (5, 0), (5, 5 - 1e-3), (5 - 1e-3, 5), (0, 5)])),
+        (
+            "short edge 1e-6",
+            shapely.Polygon([(0, 0), (6, 0), (6, 1), (1, 1), (1, 1 + 1e-6), (1 - 1e-6, 4), (0, 4)]),
+        ),
+    ],
+)
+def test_short_edges_and_slivers_do_not_blow_up_the_count(name, domain):
+    side = math.sqrt(domain.area)
+    square = len(cadquad.mesh(shapely.box(0, 0, side, side), size=0.5).quads)
+    m = cadquad.mesh(domain, size=0.5).validate()
+    assert len(m.quads) <= 3 * square, (name, len(m.quads), square)
+
+
+def test_multipolygon_parts_are_separate_cell_sets():
+    mp = shapely.MultiPolygon([shapely.box(0, 0, 1, 1), shapely.box(3, 0, 5, 1)])
+    m = cadquad.mesh(mp, size=0.25).validate()
+    assert set(m.cell_sets) == {"part0", "part1"}
+    assert len(m.cell_sets["part0"]) + len(m.cell_sets["part1"]) == len(m.quads)
+
+
+def test_bad_general_input():
+    with pytest.raises(errors.SelfIntersectionError, match="Self-intersection"):
+        cadquad.mesh([(0, 0), (2, 2), (2, 0), (0, 2)], scheme="pieces")
+    with pytest.raises(errors.ParameterError, match="positive"):
+        cadquad.mesh(L_SHAPE, size=0.0)
+    with pytest.raises(errors.ParameterError, match="unknown scheme"):
+        cadquad.mesh(L_SHAPE, scheme="paving")
+
+
+@st.composite
+def star_with_hole(draw):
+    k = draw(st.integers(5, 14))
+    r = np.array(draw(st.lists(st.floats(0.4, 1.0), min_size=k, max_size=k)))
+    gaps = np.array(draw(st.lists(st.floats(0.1, 1.0), min_size=k, max_size=k)))
+    t = 2 * np.pi * np.cumsum(gaps) / gaps.sum()  # angles at least a few degrees apart
+    poly = shapely.Polygon(np.column_stack([r * np.cos(t), r * np.sin(t)]))
+    if not poly.is_valid or poly.area < 0.05:
+        poly = shapely.Point(0, 0).buffer(0.8, quad_segs=4)
+    if draw(st.booleans()):
+        hole = shapely.Point(0, 0).buffer(draw(st.floats(0.05, 0.2)), quad_segs=draw(st.integers(1, 6)))
+        if poly.buffer(-0.05).contains(hole):
+            poly = poly.difference(hole)
+    scale = draw(st.sampled_from([1e-3, 1.0, 1e4]))
+    return shapely.affinity.scale(poly, scale, scale, origin=(0, 0)), scale
+
+
+@settings(deadline=None)
+@given(star_with_hole(), st.sampled_from([0.05, 0.1, 0.2]))
+def test_random_concave_regions(case, rel_size):
+    poly, scale = case
+    m = cadquad.mesh(poly, size=rel_size * scale)
+    m.validate()
+    assert longest_edge(m) <= rel_size * scale * (1 + 1e-9)
