@@ -380,7 +380,9 @@ class QuadMesh:
         if not self._directed_once():
             out.append("an edge is used twice in the same direction (inconsistent orientation)")
         if self.cad is not None:
-            for name, normal, area in zip(self.cad.faces, self.cad.normals, self.cad.areas, strict=True):
+            for name, normal, area, slack in zip(
+                self.cad.faces, self.cad.normals, self.cad.areas, self.cad.area_slack, strict=True
+            ):
                 cells = self.cell_sets[name]
                 xyz = p[q[cells]]
                 e = np.roll(xyz, -1, axis=1) - xyz
@@ -392,7 +394,7 @@ class QuadMesh:
                         f"the face's normal, first quad {int(cells[bad[0]])}"
                     )
                 got = float(quad_areas_3d(p, q[cells]).sum())
-                if abs(got - area) > 1e-3 * area:
+                if abs(got - area) > slack + tol.REL_AREA_CHECK * area:
                     out.append(f"{name}: quad areas sum to {got:.9g}, the face's area is {area:.9g}")
         return out
 

@@ -70,6 +70,9 @@ class CadInfo:
         Each meshed face's outward unit normal and frame origin.
     areas : (F,) float64
         Each meshed face's area, by build123d.
+    area_slack : (F,) float64
+        How far the mesh's area may be from it: the chord tolerance times the length
+        of the face's curved edges (chords cut inside convex curves, outside holes).
     skipped : tuple of str
         Faces not meshed (not planar), as ``"face_i (CYLINDER)"``.
     tolerance : float
@@ -80,6 +83,7 @@ class CadInfo:
     normals: NDArray[np.float64]
     origins: NDArray[np.float64]
     areas: NDArray[np.float64]
+    area_slack: NDArray[np.float64]
     skipped: tuple[str, ...]
     tolerance: float
 
@@ -110,8 +114,8 @@ def load_shape(obj: Any) -> Any:
             shape = bd.import_brep(path) if suffix == ".brep" else bd.import_step(path)
         except Exception as exc:  # OCP raises plain exceptions, or ValueError
             raise FormatError(f"could not read {path!r} as {suffix[1:].upper()}: {exc}") from None
-        if shape is None or shape.wrapped is None or shape.wrapped.IsNull():
-            raise FormatError(f"{path!r} holds no shape")
+        if shape is None or getattr(shape, "_wrapped", None) is None or shape.wrapped.IsNull():
+            raise FormatError(f"could not read {path!r} as {suffix[1:].upper()}: the file holds no shape")
         return shape
     if not isinstance(obj, bd.Shape):
         raise DomainError(f"expected a build123d shape or a CAD file path, got {type(obj).__name__}")
@@ -486,6 +490,12 @@ def _assemble(
         normals=np.array([results[i].normal for i in planar]),
         origins=np.array([results[i].origin for i in planar]),
         areas=np.array([float(faces[i].area) for i in planar]),
+        area_slack=np.array(
+            [
+                chord * sum(float(e.length) for e in faces[i].edges() if e.geom_type.name != "LINE")
+                for i in planar
+            ]
+        ),
         skipped=tuple(skipped),
         tolerance=chord,
     )
