@@ -229,9 +229,14 @@ def mesh(
         # pieces grade locally instead (the count stays within 3x of a square's).
         import shapely
 
-        return _mesh_general(
-            shapely.Polygon(dom.vertices), None, size, DEFAULT_GENERAL_SCHEME, numbering, None
-        )
+        from cadquad.errors import CadquadError
+
+        try:
+            return _mesh_general(
+                shapely.Polygon(dom.vertices), None, size, DEFAULT_GENERAL_SCHEME, numbering, None
+            )
+        except CadquadError:  # a sliver the pieces cannot take either: keep the mapped mesh
+            pass
     if scheme == "mapped" and not _strictly_convex(out):
         # Last safety net for extreme slivers (angles of a tenth of a degree), where
         # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.
