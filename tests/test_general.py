@@ -145,10 +145,13 @@ def test_random_concave_regions(case, rel_size):
     assert longest_edge(m) <= rel_size * scale * (1 + 1e-9)
 
 
-@pytest.mark.xfail(reason="open bug: a boundary chord stays longer than size", strict=True)
+@pytest.mark.xfail(
+    reason="open bug: an edge stays longer than size", raises=errors.MeshTooLargeError, strict=True
+)
 def test_size_on_a_star_with_a_thin_spike():
-    r = [1.0, 0.6, 1.0, 0.45, 1.0, 0.7, 0.4, 1.0]
-    t = np.linspace(0, 2 * np.pi, len(r), endpoint=False) + 0.05 * np.arange(len(r)) ** 2
-    poly = shapely.Polygon(np.column_stack([np.multiply(r, np.cos(t)), np.multiply(r, np.sin(t))]))
+    r = np.array([0.673, 0.578, 0.734, 0.779, 0.579, 0.865, 0.905, 0.415])
+    gaps = np.array([0.19, 0.551, 0.153, 0.276, 0.885, 0.999, 0.858, 0.248])
+    t = 2 * np.pi * np.cumsum(gaps) / gaps.sum()
+    poly = shapely.Polygon(np.column_stack([r * np.cos(t), r * np.sin(t)]))
     m = cadquad.mesh(shapely.affinity.scale(poly, 1e-3, 1e-3, origin=(0, 0)), size=5e-5)
     assert longest_edge(m) <= 5e-5 * (1 + 1e-9)
