@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import shapely
@@ -85,70 +84,6 @@ MIN_REFINED = 0.25
 SPLIT_BELOW = 0.8
 
 
-def _interior_nodes(
-    polygon: shapely.Polygon, a: NDArray[np.float64], b: NDArray[np.float64], spacing: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Interior nodes: a rectangular lattice over the polygon's minimum rotated
-    rectangle (spacings ``<= spacing`` dividing its sides exactly, so a rectangle's
-    lattice meets its boundary nodes), refined like a quadtree towards boundary
-    segments shorter than the spacing. Returns the nodes and each node's spacing."""
-    from scipy.spatial import cKDTree
-
-    rect = shapely.minimum_rotated_rectangle(polygon)
-    c = np.asarray(rect.exterior.coords)[:4]
-    ex, ey = c[1] - c[0], c[3] - c[0]
-    lx, ly = float(np.hypot(*ex)), float(np.hypot(*ey))
-    if lx == 0 or ly == 0:
-        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=np.int64), None
-    mx = max(1, math.ceil(lx / spacing - 1e-9))
-    my = max(1, math.ceil(ly / spacing - 1e-9))
-    step = max(lx / mx, ly / my)
-    # Size field from the boundary segments, sampled at their ends and middles.
-    t = np.array([0.0, 0.5])
-    samples = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
-    seg_len = np.repeat(np.hypot(*(b - a).T), len(t))
-    tree = cKDTree(samples)
-    kq = min(16, len(samples))
-
-    def size_at(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        d, j = tree.query(p, k=kq)
-        d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
-        return np.minimum((np.maximum(seg_len[j], MIN_REFINED * spacing) + GRADING * d).min(axis=1), spacing)
-
-    def to_xy(ij: NDArray[np.float64], cells_x: int, cells_y: int) -> NDArray[np.float64]:
-        return c[0] + (ij[:, :1] / cells_x) * ex + (ij[:, 1:] / cells_y) * ey
-
-    # Level 0: every lattice node; cells flagged for splitting by the size field.
-    i, j = np.meshgrid(np.arange(mx + 1), np.arange(my + 1), indexing="ij")
-    nodes = [np.column_stack([i.ravel(), j.ravel()]).astype(np.float64) / [mx, my]]
-    level_of = [np.zeros(len(nodes[0]))]
-    ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
-    cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
-    nx, ny = mx, my
-    flagged0 = np.zeros((mx, my), dtype=bool)
-    for level in range(1, 40):
-        centre = to_xy(cells + 0.5, nx, ny)
-        cells = cells[size_at(centre) < SPLIT_BELOW * step / 2 ** (level - 1)]
-        if level == 1:
-            flagged0[cells[:, 0], cells[:, 1]] = True
-        if not len(cells) or step / 2**level < 1e-9 * max(lx, ly):
-            break
-        nx, ny = 2 * nx, 2 * ny
-        kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
-        kids = np.unique(kids, axis=0)
-        nodes.append(kids.astype(np.float64) / [nx, ny])
-        level_of.append(np.full(len(kids), float(level)))
-        cells = (2 * cells[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)
-    uv = np.concatenate(nodes)
-    lev = np.concatenate(level_of)
-    xy = c[0] + uv[:, :1] * ex + uv[:, 1:] * ey
-    inside = shapely.contains_xy(polygon, xy[:, 0], xy[:, 1])
-    lat_id = np.full(len(uv), -1, dtype=np.int64)
-    lat_id[: (mx + 1) * (my + 1)] = np.arange((mx + 1) * (my + 1))
-    lattice = _Lattice(c[0], ex, ey, mx, my, flagged0)
-    return xy[inside], step / 2 ** lev[inside], lat_id[inside], lattice
-
-
 @dataclass(frozen=True)
 class _Lattice:
     """The level-0 lattice: origin, the two side vectors it spans, cells per side, and
@@ -177,6 +112,170 @@ class _Interior:
     direct: NDArray[np.int64]  # (D, 4) direct cells, indices into inner, counter-clockwise
     lattice: _Lattice | None
     direct_mask: NDArray[np.bool_] | None
+    outer: NDArray[np.int64] | None = None  # (E, 2) the direct region's outer edges, into inner
+
+
+def _interior(
+    polygon: shapely.Polygon,
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    spacing: float,
+    direct: bool = True,
+) -> _Interior:
+    """Interior nodes: a rectangular lattice over the polygon's minimum rotated
+    rectangle (spacings ``<= spacing`` dividing its sides exactly, so a rectangle's
+    lattice meets its boundary nodes), refined like a quadtree towards boundary
+    segments shorter than the spacing, kept clear of the boundary; and the lattice
+    cells deep inside, which are pieces as they are.
+
+    One nearest-boundary query per lattice cell decides, for most of the face, what
+    the exact tests would: a cell far from the boundary is not refined, its corner
+    nodes need no clearance test, and it may be taken as it is.
+    """
+    from scipy.spatial import cKDTree
+
+    none = _Interior(np.zeros((0, 2)), np.zeros(0, dtype=bool), np.zeros((0, 4), dtype=np.int64), None, None)
+    rect = shapely.minimum_rotated_rectangle(polygon)
+    c = np.asarray(rect.exterior.coords)[:4]
+    ex, ey = c[1] - c[0], c[3] - c[0]
+    lx, ly = float(np.hypot(*ex)), float(np.hypot(*ey))
+    if lx == 0 or ly == 0:
+        return none
+    mx = max(1, math.ceil(lx / spacing - 1e-9))
+    my = max(1, math.ceil(ly / spacing - 1e-9))
+    step = max(lx / mx, ly / my)
+    seg = np.hypot(*(b - a).T)
+    half = 0.5 * seg
+    mid = 0.5 * (a + b)
+    # The boundary, sampled every quarter segment: distances to it within a sixteenth
+    # of a segment.
+    t = np.linspace(0.0, 1.0, 5)
+    dense = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
+    dense_len = np.repeat(seg, len(t))
+    tree = cKDTree(dense)
+    kq = min(16, len(dense))
+
+    def size_at(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        d, j = tree.query(p, k=kq)
+        d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
+        return np.minimum(
+            (np.maximum(dense_len[j], MIN_REFINED * spacing) + GRADING * d).min(axis=1), spacing
+        )
+
+    def to_xy(ij: NDArray[np.float64], cells_x: int, cells_y: int) -> NDArray[np.float64]:
+        return c[0] + (ij[:, :1] / cells_x) * ex + (ij[:, 1:] / cells_y) * ey
+
+    ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
+    cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
+    centre = to_xy(cells + 0.5, mx, my)
+    d0 = tree.query(centre)[0].reshape(mx, my)
+    in0 = shapely.contains_xy(polygon, centre[:, 0], centre[:, 1]).reshape(mx, my)
+    # The size field is at least MIN_REFINED spacings plus GRADING times the distance:
+    # only cells near the boundary can need refining.
+    near = (d0 < FAR * step).ravel()
+    flagged0 = np.zeros(mx * my, dtype=bool)
+    flagged0[near] = size_at(centre[near]) < SPLIT_BELOW * step
+    flagged0 = flagged0.reshape(mx, my)
+    nodes, level_of = [], []
+    cells = cells[flagged0.ravel()]
+    nx, ny = mx, my
+    for level in range(1, 40):
+        if not len(cells) or step / 2**level < 1e-9 * max(lx, ly):
+            break
+        nx, ny = 2 * nx, 2 * ny
+        kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
+        kids = np.unique(kids, axis=0)
+        nodes.append(kids.astype(np.float64) / [nx, ny])
+        level_of.append(np.full(len(kids), float(level)))
+        cells = (2 * cells[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)
+        cells = cells[size_at(to_xy(cells + 0.5, nx, ny)) < SPLIT_BELOW * step / 2**level]
+    # Level-0 nodes: safe (no test needed) when every cell around is inside and far.
+    pad_d = np.pad(d0, 1, constant_values=-np.inf)
+    pad_in = np.pad(in0, 1, constant_values=False)
+    around_d = np.minimum.reduce([pad_d[1:, 1:], pad_d[:-1, 1:], pad_d[1:, :-1], pad_d[:-1, :-1]])
+    around_in = pad_in[1:, 1:] & pad_in[:-1, 1:] & pad_in[1:, :-1] & pad_in[:-1, :-1]
+    safe = (around_d >= FAR * step) & around_in  # (mx + 1, my + 1)
+    ni, nj = np.meshgrid(np.arange(mx + 1), np.arange(my + 1), indexing="ij")
+    lat = np.flatnonzero(~safe.ravel())
+    cand_uv = np.concatenate([np.column_stack([ni.ravel()[lat] / mx, nj.ravel()[lat] / my]), *nodes])
+    cand_level = np.concatenate([np.zeros(len(lat)), *level_of])
+    cand_lat = np.r_[lat, np.full(len(cand_uv) - len(lat), -1)]
+    cand = c[0] + cand_uv[:, :1] * ex + cand_uv[:, 1:] * ey
+    keep = shapely.contains_xy(polygon, cand[:, 0], cand[:, 1])
+    if keep.any():
+        own = step / 2**cand_level
+        idx = np.flatnonzero(keep)
+        # Clearance: BOUNDARY_CLEARANCE of the node's own spacing, or of the nearest
+        # segment's length if that is shorter (but at least half its spacing's share).
+        d, k = tree.query(cand[idx])
+        local = np.minimum(own[idx], dense_len[k])
+        ok = d >= BOUNDARY_CLEARANCE * np.maximum(local, 0.5 * own[idx])
+        # No node inside a boundary segment's diametral circle (every segment then a
+        # Gabriel edge with respect to the interior nodes), against the nearest few
+        # segment midpoints; the triangulation checks the rest.
+        kk = min(8, len(mid))
+        dm, jm = cKDTree(mid).query(cand[idx], k=kk)
+        dm, jm = dm.reshape(len(idx), kk), jm.reshape(len(idx), kk)
+        ok &= ~(dm < half[jm]).any(axis=1)
+        keep[idx] = ok
+    safe_id = np.flatnonzero(safe.ravel())
+    inner = np.concatenate(
+        [
+            c[0] + (safe_id // (my + 1) / mx)[:, None] * ex + (safe_id % (my + 1) / my)[:, None] * ey,
+            cand[keep],
+        ]
+    )
+    lat_id = np.r_[safe_id, cand_lat[keep]]
+    lattice = _Lattice(c[0], ex, ey, mx, my, flagged0)
+    state = _Interior(
+        inner, np.zeros(len(inner), dtype=bool), np.zeros((0, 4), dtype=np.int64), lattice, None
+    )
+    if not direct or mx < 3 or my < 3:
+        return state
+    # Direct cells: far inside, not refined, no refined neighbour, all corners present.
+    node_at = np.full((mx + 1) * (my + 1), -1, dtype=np.int64)
+    ok = lat_id >= 0
+    node_at[lat_id[ok]] = np.flatnonzero(ok)
+    node_at = node_at.reshape(mx + 1, my + 1)
+    f = np.pad(flagged0, 1)
+    refined_near = np.zeros((mx, my), dtype=bool)
+    for di in (0, 1, 2):  # a loop over the 3 x 3 stencil
+        for dj in (0, 1, 2):
+            refined_near |= f[di : di + mx, dj : dj + my]
+    ci, cj = np.nonzero(~refined_near & in0 & (d0 >= DIRECT_CLEARANCE * step))
+    corners = np.stack(
+        [node_at[ci, cj], node_at[ci + 1, cj], node_at[ci + 1, cj + 1], node_at[ci, cj + 1]], axis=1
+    )
+    ok = (corners >= 0).all(axis=1)
+    ci, cj, corners = ci[ok], cj[ok], corners[ok]
+    if not len(corners):
+        return state
+    mask = np.zeros((mx, my), dtype=bool)
+    mask[ci, cj] = True
+    # The direct region's outer edges, for the check that the triangulation has them:
+    # sides whose neighbour cell is not direct (side k joins corners k and k + 1).
+    pm = np.pad(mask, 1)
+    neighbour = [
+        pm[1 + ci, cj],
+        pm[2 + ci, 1 + cj],
+        pm[1 + ci, 2 + cj],
+        pm[ci, 1 + cj],
+    ]  # below, right, above, left
+    outer = [corners[~nb][:, [k, (k + 1) % 4]] for k, nb in enumerate(neighbour)]
+    if ex[0] * ey[1] - ex[1] * ey[0] < 0:
+        corners = corners[:, ::-1]
+    deep = np.bincount(corners.ravel(), minlength=len(inner)) == 4
+    return _Interior(inner, deep, corners, lattice, mask, np.concatenate(outer))
+
+
+#: Cells whose centre is this many spacings from the boundary need no refinement and
+#: no clearance tests for their corners.
+FAR = 2.0
+
+
+#: Lattice cells whose centre is at least this many spacings from the boundary, and
+#: with no refined cell around, are pieces as they are (not triangulated).
+DIRECT_CLEARANCE = 1.6
 
 
 def triangulate(
@@ -201,35 +300,12 @@ def triangulate(
     MissingSegments
         Listing the segments that are not edges of the triangulation.
     """
-    from scipy.spatial import cKDTree
 
     a, b = coarse[segments[:, 0]], coarse[segments[:, 1]]
     mid = 0.5 * (a + b)
     half = 0.5 * np.hypot(*(b - a).T)
     if state is None:
-        inner, own, lat_id, lattice = _interior_nodes(polygon, a, b, spacing)
-        t = np.linspace(0.0, 1.0, 5)
-        dense = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
-        dense_tree = cKDTree(dense)
-        if len(inner):
-            # Clearance from the boundary, measured against points every quarter segment:
-            # a node keeps BOUNDARY_CLEARANCE of its own spacing, or of the nearest
-            # segment's length if that is shorter (but at least half its spacing's share).
-            seg_len = np.repeat(2 * half, len(t))
-            d, k = dense_tree.query(inner)
-            local = np.minimum(own, seg_len[k])
-            keep = d >= BOUNDARY_CLEARANCE * np.maximum(local, 0.5 * own)
-            inner, lat_id = inner[keep], lat_id[keep]
-        if len(inner):
-            # No interior node inside a boundary segment's diametral circle (so every
-            # segment is a Gabriel edge with respect to the interior nodes): checked
-            # against the nearest few segment midpoints, then exactly for any segment
-            # the triangulation misses.
-            k = min(8, len(mid))
-            d, j = cKDTree(mid).query(inner, k=k)
-            keep = ~(d.reshape(len(inner), k) < half[j.reshape(len(inner), k)]).any(axis=1)
-            inner, lat_id = inner[keep], lat_id[keep]
-        state = _direct_cells(inner, lat_id, lattice, polygon, dense_tree, direct)
+        state = _interior(polygon, a, b, spacing, direct)
     elif add is not None and len(add):
         state = _Interior(
             np.vstack([state.inner, add]),
@@ -237,6 +313,7 @@ def triangulate(
             state.direct,
             state.lattice,
             state.direct_mask,
+            state.outer,
         )
     nb = len(coarse)
     while True:
@@ -260,7 +337,7 @@ def triangulate(
             raise MissingSegments(missing)
         pts = np.vstack([coarse, state.inner])
         direct_quads = nb + state.direct
-        if not len(direct_quads) or _staircase_recovered(tri, direct_quads, len(pts)):
+        if not len(direct_quads) or _staircase_recovered(tri, nb + state.outer, len(pts)):
             return PlanarPieces(pts, tri, direct_quads, len(direct_quads)), state
         # An edge of the deep cells is not a Delaunay edge: triangulate every node.
         state = _Interior(
@@ -268,70 +345,26 @@ def triangulate(
         )
 
 
-#: Lattice cells whose centre is at least this many spacings from the boundary, and
-#: with no refined cell around, are pieces as they are (not triangulated).
-DIRECT_CLEARANCE = 1.6
-
-
-def _direct_cells(
-    inner: NDArray[np.float64],
-    lat_id: NDArray[np.int64],
-    lattice: _Lattice | None,
-    polygon: shapely.Polygon,
-    dense_tree: Any,
-    enabled: bool,
-) -> _Interior:
-    none = _Interior(inner, np.zeros(len(inner), dtype=bool), np.zeros((0, 4), dtype=np.int64), lattice, None)
-    if lattice is None or not enabled or lattice.mx < 3 or lattice.my < 3:
-        return none
-    mx, my = lattice.mx, lattice.my
-    node_at = np.full((mx + 1) * (my + 1), -1, dtype=np.int64)
-    ok = lat_id >= 0
-    node_at[lat_id[ok]] = np.flatnonzero(ok)
-    node_at = node_at.reshape(mx + 1, my + 1)
-    # Not refined, and no refined neighbour (8-neighbourhood).
-    f = np.pad(lattice.flagged, 1)
-    near = np.zeros((mx, my), dtype=bool)
-    for di in (0, 1, 2):  # a loop over the 3 x 3 stencil
-        for dj in (0, 1, 2):
-            near |= f[di : di + mx, dj : dj + my]
-    ci, cj = np.nonzero(~near)
-    corners = np.stack(
-        [node_at[ci, cj], node_at[ci + 1, cj], node_at[ci + 1, cj + 1], node_at[ci, cj + 1]], axis=1
-    )
-    ok = (corners >= 0).all(axis=1)
-    ci, cj, corners = ci[ok], cj[ok], corners[ok]
-    centre = (
-        lattice.origin + ((ci + 0.5) / mx)[:, None] * lattice.ex + ((cj + 0.5) / my)[:, None] * lattice.ey
-    )
-    step = max(np.hypot(*lattice.ex) / mx, np.hypot(*lattice.ey) / my)
-    d, _ = dense_tree.query(centre)
-    ok = (d >= DIRECT_CLEARANCE * step) & shapely.contains_xy(polygon, centre[:, 0], centre[:, 1])
-    ci, cj, corners = ci[ok], cj[ok], corners[ok]
-    if not len(corners):
-        return none
-    if lattice.ex[0] * lattice.ey[1] - lattice.ex[1] * lattice.ey[0] < 0:
-        corners = corners[:, ::-1]
-    mask = np.zeros((mx, my), dtype=bool)
-    mask[ci, cj] = True
-    deep = np.bincount(corners.ravel(), minlength=len(inner)) == 4
-    return _Interior(inner, deep, corners, lattice, mask)
-
-
 def _drop_nodes(state: _Interior, keep: NDArray[np.bool_]) -> _Interior:
     new = np.cumsum(keep) - 1
-    return _Interior(state.inner[keep], state.deep[keep], new[state.direct], state.lattice, state.direct_mask)
+    outer = None if state.outer is None else new[state.outer]
+    return _Interior(
+        state.inner[keep], state.deep[keep], new[state.direct], state.lattice, state.direct_mask, outer
+    )
 
 
-def _staircase_recovered(tri: NDArray[np.int64], quads: NDArray[np.int64], n_points: int) -> bool:
-    """Whether every outer edge of the direct cells is an edge of a triangle (run the other way)."""
+def _staircase_recovered(tri: NDArray[np.int64], outer: NDArray[np.int64], n_points: int) -> bool:
+    """Whether every outer edge of the direct cells is an edge of a triangle."""
     n = np.int64(n_points)
-    qe = quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
-    fwd = qe[:, 0] * n + qe[:, 1]
-    rev = qe[:, 1] * n + qe[:, 0]
-    outer = ~np.isin(rev, fwd)
     te = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    return bool(np.isin(rev[outer], te[:, 0] * n + te[:, 1]).all())
+    have = np.sort(np.minimum(te[:, 0], te[:, 1]) * n + np.maximum(te[:, 0], te[:, 1]))
+    want = np.minimum(outer[:, 0], outer[:, 1]) * n + np.maximum(outer[:, 0], outer[:, 1])
+    if not len(want):
+        return True
+    if not len(have):
+        return False
+    pos = np.minimum(np.searchsorted(have, want), len(have) - 1)
+    return bool(np.all(have[pos] == want))
 
 
 def _delaunay_inside(
@@ -611,16 +644,17 @@ def _mesh_unit_loops(
 def _long_edge_midpoints(pieces: PlanarPieces, limit: float, n_boundary: int = 0) -> NDArray[np.float64]:
     """Points splitting the piece edges longer than ``limit``: the midpoint, or for an
     edge from the boundary inwards the point at 0.4 of it from the inner end (so the
-    new node keeps clear of the boundary segments' circles)."""
+    new node keeps clear of the boundary segments' circles). Direct lattice cells are
+    no longer than the spacing and are not looked at."""
+    band_quads = pieces.quads[pieces.n_direct :]
     e = np.concatenate(
         [
             pieces.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2),
-            pieces.quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2),
+            band_quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2),
         ]
     )
-    e = np.unique(np.sort(e, axis=1), axis=0)  # the smaller index first: a boundary node if any
     p = pieces.points
     long = np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T) > limit * (1 + 1e-9)
-    e = e[long]
+    e = np.unique(np.sort(e[long], axis=1), axis=0)  # the smaller index first: a boundary node if any
     t = np.where((e[:, 0] < n_boundary) & (e[:, 1] >= n_boundary), 0.6, 0.5)[:, None]
     return p[e[:, 0]] + t * (p[e[:, 1]] - p[e[:, 0]])
