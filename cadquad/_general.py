@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import shapely
@@ -121,6 +122,7 @@ def _interior(
     b: NDArray[np.float64],
     spacing: float,
     direct: bool = True,
+    segments: NDArray[np.int64] | None = None,
 ) -> _Interior:
     """Interior nodes: a rectangular lattice over the polygon's minimum rotated
     rectangle (spacings ``<= spacing`` dividing its sides exactly, so a rectangle's
@@ -218,14 +220,36 @@ def _interior(
         dm, jm = dm.reshape(len(idx), kk), jm.reshape(len(idx), kk)
         ok &= ~(dm < half[jm]).any(axis=1)
         keep[idx] = ok
+    layer = np.zeros((0, 2))
+    if LAYER and segments is not None and keep.any():
+
+        def snap(q: NDArray[np.float64]) -> NDArray[np.float64]:
+            # A layer node near a lattice node takes its place exactly: a face whose
+            # sides follow the lattice keeps its perfect grid.
+            dl = q - c[0]
+            u = np.rint((dl @ ex) / (ex @ ex) * mx)
+            v = np.rint((dl @ ey) / (ey @ ey) * my)
+            snapped = c[0] + (u / mx)[:, None] * ex + (v / my)[:, None] * ey
+            close = np.hypot(*(snapped - q).T) < LAYER_SNAP * step
+            return np.where(close[:, None], snapped, q)
+
+        layer = _layer_nodes(a, b, segments, polygon, tree, mid, half, snap)
+        if len(layer):
+            # Lattice nodes give way to the layer: none within LAYER_CLEARANCE of their
+            # own spacing of a layer node.
+            idx = np.flatnonzero(keep)
+            own = step / 2 ** cand_level[idx]
+            d = cKDTree(layer).query(cand[idx])[0]
+            keep[idx] = d >= LAYER_CLEARANCE * own
     safe_id = np.flatnonzero(safe.ravel())
     inner = np.concatenate(
         [
             c[0] + (safe_id // (my + 1) / mx)[:, None] * ex + (safe_id % (my + 1) / my)[:, None] * ey,
             cand[keep],
+            layer,
         ]
     )
-    lat_id = np.r_[safe_id, cand_lat[keep]]
+    lat_id = np.r_[safe_id, cand_lat[keep], np.full(len(layer), -1)]
     lattice = _Lattice(c[0], ex, ey, mx, my, flagged0)
     state = _Interior(
         inner, np.zeros(len(inner), dtype=bool), np.zeros((0, 4), dtype=np.int64), lattice, None
@@ -269,8 +293,82 @@ def _interior(
 
 
 #: Cells whose centre is this many spacings from the boundary need no refinement and
-#: no clearance tests for their corners.
-FAR = 2.0
+#: no clearance tests for their corners (nor a test against the boundary layer).
+FAR = 3.2
+
+#: Whether a layer of nodes follows the boundary, one segment length inside it: the
+#: boundary segments and the layer then make near-rectangles that merge into quads.
+LAYER = True
+
+#: Lattice nodes keep this many of their spacings from every layer node.
+LAYER_CLEARANCE = 0.75
+
+
+def _layer_nodes(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    segments: NDArray[np.int64],
+    polygon: shapely.Polygon,
+    tree: Any,
+    mid: NDArray[np.float64],
+    half: NDArray[np.float64],
+    snap: Any = None,
+) -> NDArray[np.float64]:
+    """One node inside each coarse boundary node, along the bisector of its two
+    segments' inward normals, as far from each segment as the segments are long; those
+    outside, too near the boundary elsewhere (thin parts), inside a segment's diametral
+    circle, or too near another layer node are left out."""
+    from scipy.spatial import cKDTree
+
+    n = int(segments.max()) + 1
+    prev = np.empty(n, dtype=np.int64)
+    prev[segments[:, 1]] = np.arange(len(segments))  # the segment ending at each node
+    seg = b - a
+    length = np.hypot(*seg.T)
+    normal = np.column_stack([-seg[:, 1], seg[:, 0]]) / length[:, None]  # the face is on the left
+    out_seg = np.empty(n, dtype=np.int64)
+    out_seg[segments[:, 0]] = np.arange(len(segments))
+    n_out, n_in = normal[out_seg], normal[prev]
+    cos_turn = (n_out * n_in).sum(axis=1)
+    bis = n_out + n_in
+    norm = np.hypot(*bis.T)
+    ok = cos_turn > -0.5  # no node at a corner sharper than 60 degrees (or turning back)
+    bis = bis / np.maximum(norm, 1e-300)[:, None]
+    d = 0.5 * (length[out_seg] + length[prev]) * LAYER_DEPTH
+    reach = d / np.maximum(np.sqrt(0.5 * (1 + cos_turn)), 0.5)
+    p = a[out_seg] + reach[:, None] * bis
+    if snap is not None:
+        p = snap(p)
+    ok &= shapely.contains_xy(polygon, p[:, 0], p[:, 1])
+    dist = tree.query(p)[0]
+    ok &= dist >= 0.8 * d
+    kk = min(8, len(mid))
+    dm, jm = cKDTree(mid).query(p, k=kk)
+    ok &= ~(dm.reshape(len(p), kk) < half[jm.reshape(len(p), kk)]).any(axis=1)
+    p, d = p[ok], d[ok]
+    p, first = np.unique(p, axis=0, return_index=True)  # snapped onto the same lattice node
+    d = d[first]
+    if len(p) > 1:
+        # Of two layer nodes closer than half their depth, the later goes.
+        pairs = cKDTree(p).query_pairs(r=0.5 * float(d.min()), output_type="ndarray")
+        close = pairs[
+            np.hypot(*(p[pairs[:, 0]] - p[pairs[:, 1]]).T) < 0.5 * np.minimum(d[pairs[:, 0]], d[pairs[:, 1]])
+        ]
+        drop = np.zeros(len(p), dtype=bool)
+        drop[np.maximum(close[:, 0], close[:, 1])] = True
+        p = p[~drop]
+    return p
+
+
+#: A layer node within this many spacings of a lattice node moves onto it.
+LAYER_SNAP = 0.3
+
+#: Whether smoothing is followed by a search that raises the worst quads
+#: (:func:`cadquad._smooth.improve_worst`).
+IMPROVE_WORST = True
+
+#: How deep the layer sits, as a fraction of its segments' length.
+LAYER_DEPTH = 0.9
 
 
 #: Lattice cells whose centre is at least this many spacings from the boundary, and
@@ -305,7 +403,7 @@ def triangulate(
     mid = 0.5 * (a + b)
     half = 0.5 * np.hypot(*(b - a).T)
     if state is None:
-        state = _interior(polygon, a, b, spacing, direct)
+        state = _interior(polygon, a, b, spacing, direct, segments)
     elif add is not None and len(add):
         state = _Interior(
             np.vstack([state.inner, add]),
@@ -578,7 +676,7 @@ def _mesh_unit_loops(
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]], size: float, smooth: bool | str, merge: bool
 ) -> FaceMesh:
     from cadquad._mesh import QuadMesh
-    from cadquad._smooth import DEFAULT_SMOOTHING
+    from cadquad._smooth import DEFAULT_SMOOTHING, improve_worst
     from cadquad._smooth import smooth as smooth_mesh
 
     coarse = np.concatenate([c for c, _ in loops])
@@ -638,6 +736,11 @@ def _mesh_unit_loops(
                 QuadMesh(points[nodes], local.reshape(-1, 4)), method=method, max_edge=size
             )
             points[nodes] = m.points
+            if IMPROVE_WORST:
+                sub_mesh = QuadMesh(points[nodes], local.reshape(-1, 4))
+                free = np.ones(len(nodes), dtype=bool)
+                free[np.unique(sub_mesh.boundary_edges)] = False
+                points[nodes] = improve_worst(points[nodes], sub_mesh.quads, free, max_edge=size)
     return FaceMesh(points, quads, nb + len(mids), pieces)
 
 

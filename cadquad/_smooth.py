@@ -287,3 +287,102 @@ def smooth(
     p.flags.writeable = False
     report = SmoothReport(method, done, before_min, float(sj.min()), before_mean, float(sj.mean()), moved)
     return replace(mesh, points=p, smoothing=report), report
+
+
+#: :func:`improve_worst` works each round on the quads within this much of the worst.
+WORST_BAND = 0.15
+
+
+def improve_worst(
+    points: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    *,
+    below: float = 0.75,
+    rounds: int = 40,
+    max_edge: float | None = None,
+) -> NDArray[np.float64]:
+    """Raise the worst scaled Jacobians by moving free nodes of quads below ``below``.
+
+    Each round takes the free nodes of the bad quads, keeps an independent set of them
+    (no two in one quad, so their moves do not interact), tries eight moves of each (a
+    step of a fifth of its shortest edge, shrinking when nothing helps), and keeps the
+    move that most raises the smallest scaled Jacobian of the node's quads. A move is
+    kept only if it raises that minimum, so no quad drops below the worst it helped,
+    and never if it makes an edge longer than ``max_edge`` (or shorter than a quarter
+    of the node's shortest edge).
+    Vectorized over the nodes of a round; the loop is over rounds.
+    """
+    p = np.array(points, dtype=np.float64)
+    n = len(p)
+    flat = quads.ravel()
+    order = np.argsort(flat, kind="stable")
+    node_of_slot = flat[order]
+    quad_of_slot = order // 4
+    corner_of_slot = order % 4
+    counts = np.bincount(flat, minlength=n)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+    scale = np.full(n, 0.2)
+    rng = np.random.default_rng(0)
+    sj = scaled_jacobian(p[quads])
+    idle = 0
+    for _ in range(rounds):
+        # The worst first: quads within a band above the current minimum.
+        bad = np.flatnonzero(sj < min(below, float(sj.min(initial=1.0)) + WORST_BAND))
+        if not len(bad):
+            break
+        nodes = np.unique(quads[bad].ravel())
+        nodes = nodes[free[nodes]]
+        if not len(nodes):
+            break
+        # Independent set: a node goes if its random priority beats every other
+        # candidate's in each of its quads (slots are grouped by node: reduceat).
+        pri = np.full(n, -1.0)
+        pri[nodes] = rng.random(len(nodes))
+        slot, owner, group = _slots(nodes, counts, starts)
+        sq = quad_of_slot[slot]
+        beats = pri[node_of_slot[slot]] >= pri[quads[sq]].max(axis=1)
+        keep = np.logical_and.reduceat(beats, group)
+        nodes = nodes[keep]
+        slot, owner, group = _slots(nodes, counts, starts)
+        sq, sc = quad_of_slot[slot], corner_of_slot[slot]
+        xy = p[quads[sq]]  # (S, 4, 2)
+        edge = np.hypot(*(np.roll(xy, -1, axis=1) - xy).transpose(2, 0, 1))
+        shortest = np.minimum.reduceat(edge.min(axis=1), group)
+        best = np.minimum.reduceat(sj[sq], group)
+        best_k = np.full(len(nodes), -1)
+        step = scale[nodes] * shortest
+        rows = np.arange(len(sq))
+        for k in range(len(dirs)):  # eight trial moves, each vectorized over the nodes
+            trial = xy.copy()
+            trial[rows, sc] += step[owner, None] * dirs[k]
+            val = scaled_jacobian(trial)
+            le = np.hypot(*(np.roll(trial, -1, axis=1) - trial).transpose(2, 0, 1))
+            ok_len = le.min(axis=1) >= 0.25 * shortest[owner]
+            if max_edge is not None:
+                ok_len &= le.max(axis=1) <= max_edge * (1 + 1e-12)
+            worst = np.minimum.reduceat(np.where(ok_len, val, -np.inf), group)
+            better = worst > best + 1e-9
+            best[better], best_k[better] = worst[better], k
+        moved = best_k >= 0
+        p[nodes[moved]] += step[moved, None] * dirs[best_k[moved]]
+        scale[nodes[~moved]] *= 0.5  # nothing helped: try closer next time
+        touched = sq[moved[owner]]
+        sj[touched] = scaled_jacobian(p[quads[touched]])
+        idle = 0 if moved.any() else idle + 1
+        if idle >= 3 or float(scale[nodes].max(initial=0.0)) < 1e-3:
+            break
+    return p
+
+
+def _slots(
+    nodes: NDArray[np.int64], counts: NDArray[np.int64], starts: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The CSR slots of ``nodes`` (each node's quads, contiguous), the node each slot
+    belongs to (as an index into ``nodes``), and where each node's slots start."""
+    cnt = counts[nodes]
+    group = np.cumsum(cnt) - cnt
+    slot = np.repeat(starts[nodes], cnt) + (np.arange(int(cnt.sum())) - np.repeat(group, cnt))
+    return slot, np.repeat(np.arange(len(nodes)), cnt), group
