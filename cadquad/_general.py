@@ -85,6 +85,26 @@ MIN_REFINED = 0.25
 SPLIT_BELOW = 0.8
 
 
+def _min_rectangle(
+    points: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The minimum-area rectangle holding ``points``: a corner and its two side vectors
+    (counter-clockwise). Rotating calipers over the convex hull's edge directions,
+    vectorized; shapely's ``minimum_rotated_rectangle`` was seen to return a flat
+    rectangle for a valid polygon, so cadquad finds its own."""
+    from scipy.spatial import ConvexHull
+
+    hull = points[ConvexHull(points).vertices]
+    e = np.roll(hull, -1, axis=0) - hull
+    u = e / np.hypot(*e.T)[:, None]  # (H, 2) candidate directions
+    v = np.column_stack([-u[:, 1], u[:, 0]])
+    pu, pv = hull @ u.T, hull @ v.T  # (P, H)
+    lo_u, hi_u, lo_v, hi_v = pu.min(axis=0), pu.max(axis=0), pv.min(axis=0), pv.max(axis=0)
+    k = int(np.argmin((hi_u - lo_u) * (hi_v - lo_v)))
+    corner = lo_u[k] * u[k] + lo_v[k] * v[k]
+    return corner, (hi_u[k] - lo_u[k]) * u[k], (hi_v[k] - lo_v[k]) * v[k]
+
+
 @dataclass(frozen=True)
 class _Lattice:
     """The level-0 lattice: origin, the two side vectors it spans, cells per side, and
@@ -137,9 +157,8 @@ def _interior(
     from scipy.spatial import cKDTree
 
     none = _Interior(np.zeros((0, 2)), np.zeros(0, dtype=bool), np.zeros((0, 4), dtype=np.int64), None, None)
-    rect = shapely.minimum_rotated_rectangle(polygon)
-    c = np.asarray(rect.exterior.coords)[:4]
-    ex, ey = c[1] - c[0], c[3] - c[0]
+    corner, ex, ey = _min_rectangle(np.asarray(polygon.exterior.coords)[:-1])
+    c = corner[None, :]  # c[0]: the lattice origin
     lx, ly = float(np.hypot(*ex)), float(np.hypot(*ey))
     if lx == 0 or ly == 0:
         return none

@@ -130,12 +130,6 @@ def star_with_hole(draw):
     return shapely.affinity.scale(poly, scale, scale, origin=(0, 0)), scale
 
 
-@pytest.mark.xfail(
-    reason="open bug: on some random star shapes (thin spikes) the pieces leave an edge longer than size; "
-    "the reproducer is test_size_on_a_star_with_a_thin_spike",
-    raises=errors.MeshTooLargeError,
-    strict=False,
-)
 @settings(deadline=None)
 @given(star_with_hole(), st.sampled_from([0.05, 0.1, 0.2]))
 def test_random_concave_regions(case, rel_size):
@@ -145,10 +139,9 @@ def test_random_concave_regions(case, rel_size):
     assert longest_edge(m) <= rel_size * scale * (1 + 1e-9)
 
 
-@pytest.mark.xfail(
-    reason="open bug: an edge stays longer than size", raises=errors.MeshTooLargeError, strict=True
-)
 def test_size_on_a_star_with_a_thin_spike():
+    # Found by the property test: shapely's minimum_rotated_rectangle returned a flat
+    # rectangle for this (valid) polygon at this scale, so the face had no lattice.
     r = np.array([0.673, 0.578, 0.734, 0.779, 0.579, 0.865, 0.905, 0.415])
     gaps = np.array([0.19, 0.551, 0.153, 0.276, 0.885, 0.999, 0.858, 0.248])
     t = 2 * np.pi * np.cumsum(gaps) / gaps.sum()
