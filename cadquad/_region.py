@@ -60,13 +60,16 @@ def as_region(domain: Any) -> shapely.Polygon | shapely.MultiPolygon:
 
 
 def _ring_loop(
-    ring: NDArray[np.float64], size: float
+    ring: NDArray[np.float64], size: float, factor: NDArray[np.int64] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
-    """Coarse nodes, coarse-segment midpoints and the side of each segment of one ring."""
+    """Coarse nodes, coarse-segment midpoints and the side of each segment of one ring
+    (each side's count multiplied by ``factor``)."""
     v = ring[:-1] if np.array_equal(ring[0], ring[-1]) else ring
     w = np.roll(v, -1, axis=0)
     length = np.hypot(*(w - v).T)
     m = np.maximum(1, np.ceil(length / (2.0 * size) - 1e-9)).astype(np.int64)
+    if factor is not None:
+        m = m * factor
     side = np.repeat(np.arange(len(v)), m)
     start = np.cumsum(m) - m
     t = (np.arange(m.sum()) - start[side]) / m[side]
@@ -86,7 +89,7 @@ def mesh_region(
     from its first vertex), ``"hole{j}_side_i"`` for the holes' sides (clockwise, the
     region on the left), prefixed ``"part{p}_"`` for each polygon of a MultiPolygon.
     """
-    from cadquad._general import mesh_loops
+    from cadquad._general import MissingSegments, mesh_loops
 
     polys = list(region.geoms) if isinstance(region, shapely.MultiPolygon) else [region]
     all_points, all_quads = [], []
@@ -98,12 +101,27 @@ def mesh_region(
         rings = [np.asarray(poly.exterior.coords) - origin] + [
             np.asarray(r.coords) - origin for r in poly.interiors
         ]
-        loops, sides = [], []
-        for ring in rings:
-            coarse, mid, side = _ring_loop(ring, size)
-            loops.append((coarse, mid))
-            sides.append(side)
-        fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces")
+        factors = [np.ones(len(r) - 1, dtype=np.int64) for r in rings]
+        for _attempt in range(8):
+            loops, sides = [], []
+            for ring, factor in zip(rings, factors, strict=True):
+                coarse, mid, side = _ring_loop(ring, size, factor)
+                loops.append((coarse, mid))
+                sides.append(side)
+            try:
+                fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces")
+                break
+            except MissingSegments as exc:
+                # Other boundary nodes hide these segments from the triangulation (a
+                # narrow gap): divide their sides finer and mesh again.
+                starts = np.cumsum([0] + [len(c) for c, _ in loops])
+                for s_idx in exc.segments:
+                    r = int(np.searchsorted(starts, s_idx, side="right") - 1)
+                    factors[r][sides[r][s_idx - starts[r]]] *= 2
+        else:
+            raise DomainError(
+                f"could not recover the boundary of polygon {p}: a gap narrower than the tolerance?"
+            )
         nb = sum(len(c) for c, _ in loops)
         prefix = f"part{p}_" if len(polys) > 1 else ""
         base = 0
