@@ -85,6 +85,54 @@ MIN_REFINED = 0.25
 SPLIT_BELOW = 0.8
 
 
+def _cell_distances(
+    centre: NDArray[np.float64],
+    dense: NDArray[np.float64],
+    tree: Any,
+    polygon: shapely.Polygon,
+    origin: NDArray[np.float64],
+    ex: NDArray[np.float64],
+    ey: NDArray[np.float64],
+    mx: int,
+    my: int,
+    reach: float,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Distance from each lattice cell's centre to the boundary (``inf`` beyond
+    ``reach``) and whether the centre is inside, as (mx, my) arrays.
+
+    The boundary's samples are binned into cells and a Euclidean distance transform
+    (scipy.ndimage) bounds every cell's distance from below; only cells that bound
+    puts within ``reach`` are measured exactly (k-d tree) and tested with shapely.
+    The far cells form regions with no boundary in them: one test per region says
+    whether it is inside.
+    """
+    from scipy import ndimage
+
+    du, dv = np.hypot(*ex) / mx, np.hypot(*ey) / my
+    d = dense - origin
+    i = np.clip(np.floor((d @ ex) / (ex @ ex) * mx).astype(np.int64), 0, mx - 1)
+    j = np.clip(np.floor((d @ ey) / (ey @ ey) * my).astype(np.int64), 0, my - 1)
+    mark = np.ones((mx, my), dtype=bool)
+    mark[i, j] = False
+    bound = ndimage.distance_transform_edt(mark, sampling=(du, dv)) - np.hypot(du, dv)
+    near = bound < reach
+    d0 = np.full((mx, my), np.inf)
+    inside = np.zeros((mx, my), dtype=bool)
+    flat_near = near.ravel()
+    if flat_near.any():
+        pts = centre[flat_near]
+        d0.ravel()[flat_near] = tree.query(pts)[0]
+        inside.ravel()[flat_near] = shapely.contains_xy(polygon, pts[:, 0], pts[:, 1])
+    far = ~near
+    if far.any():
+        labels, n = ndimage.label(far)
+        first = ndimage.minimum_position(np.arange(mx * my).reshape(mx, my), labels, np.arange(1, n + 1))
+        rep = np.array([centre[int(a) * my + int(b)] for a, b in first]).reshape(-1, 2)  # one per region
+        region_in = shapely.contains_xy(polygon, rep[:, 0], rep[:, 1])
+        inside[far] = region_in[labels[far] - 1]
+    return d0, inside
+
+
 def _min_rectangle(
     points: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -189,8 +237,7 @@ def _interior(
     ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
     cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
     centre = to_xy(cells + 0.5, mx, my)
-    d0 = tree.query(centre)[0].reshape(mx, my)
-    in0 = shapely.contains_xy(polygon, centre[:, 0], centre[:, 1]).reshape(mx, my)
+    d0, in0 = _cell_distances(centre, dense, tree, polygon, c[0], ex, ey, mx, my, (FAR + 1.0) * step)
     # The size field is at least MIN_REFINED spacings plus GRADING times the distance:
     # only cells near the boundary can need refining.
     near = (d0 < FAR * step).ravel()
