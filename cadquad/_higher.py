@@ -51,6 +51,8 @@ def second_order(mesh: QuadMesh, kind: str = "quad8") -> QuadMesh:
         numbering=mesh.numbering,
         interior_point=mesh.interior_point,
         subregions=mesh.subregions,
+        region=mesh.region,
+        cad=mesh.cad,
     )
     if kind == "triangle6":
         if mesh.triangles6 is None:
@@ -74,6 +76,11 @@ def second_order(mesh: QuadMesh, kind: str = "quad8") -> QuadMesh:
     edge_key = edges[:, 0] * np.int64(n) + edges[:, 1]
     edge_of_side = np.searchsorted(edge_key, key)  # (M, 4)
     mids = 0.5 * (p[edges[:, 0]] + p[edges[:, 1]])
+    if mesh.cad is not None and len(mesh.cad.curve_edges):
+        # Along a curved CAD edge the mid-edge node lies on the curve, not on the chord.
+        ce = mesh.cad.curve_edges
+        ck = np.minimum(ce[:, 0], ce[:, 1]) * np.int64(n) + np.maximum(ce[:, 0], ce[:, 1])
+        mids[np.searchsorted(edge_key, ck)] = mesh.cad.curve_points
     parts = [p, mids]
     elements = [q, n + edge_of_side]
     if kind == "quad9":

@@ -294,7 +294,7 @@ class QuadMesh:
             return [f"quad node indices span {q.min()}..{q.max()} but there are {n} points"]
         if p.shape[1] != 2:
             return self._problems_3d()
-        used = np.bincount(q.ravel(), minlength=n)
+        used = np.bincount(self.cells[1].ravel(), minlength=n)  # second-order nodes count too
         unused = np.flatnonzero(used == 0)
         if unused.size:
             out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
@@ -317,7 +317,7 @@ class QuadMesh:
         directed = q[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
         if len(np.unique(directed[:, 0] * np.int64(n) + directed[:, 1])) != len(directed):
             out.append("an edge is used twice in the same direction (inconsistent orientation)")
-        euler = n - len(self.edges) + len(q)
+        euler = len(np.unique(q)) - len(self.edges) + len(q)  # corner nodes only
         want_euler, what = 1, "1"
         if self.region is not None:
             parts = getattr(self.region, "geoms", [self.region])
@@ -366,7 +366,7 @@ class QuadMesh:
         out: list[str] = []
         p, q = self.points, self.quads
         n = len(p)
-        used = np.bincount(q.ravel(), minlength=n)
+        used = np.bincount(self.cells[1].ravel(), minlength=n)  # second-order nodes count too
         unused = np.flatnonzero(used == 0)
         if unused.size:
             out.append(f"{unused.size} unused node(s), first {int(unused[0])}")

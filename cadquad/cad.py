@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -77,6 +77,11 @@ class CadInfo:
         Faces not meshed (not planar), as ``"face_i (CYLINDER)"``.
     tolerance : float
         The chord tolerance used.
+    curve_edges : (B, 2) int64
+        The mesh edges along curved CAD edges (node pairs) ...
+    curve_points : (B, 3) float64
+        ... and the point of the curve halfway between their nodes: where
+        :meth:`QuadMesh.second_order` puts their mid-edge nodes.
     """
 
     faces: tuple[str, ...]
@@ -86,6 +91,8 @@ class CadInfo:
     area_slack: NDArray[np.float64]
     skipped: tuple[str, ...]
     tolerance: float
+    curve_edges: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 def _build123d() -> Any:
@@ -329,9 +336,13 @@ class _Discretization:
             ends[j] = vs
         n = len(vertex_xyz)
         self.vertices = np.array(vertex_xyz, dtype=np.float64).reshape(-1, 3)
+        self.curve_mid: dict[int, NDArray[np.float64]] = {}
         for j in counts:
             k = 2 * counts[j]
-            pts = _edge_points(edges[j], k)
+            fine = _edge_points(edges[j], 2 * k)  # the nodes, and halfway between them
+            pts = fine[0::2].copy()
+            if edges[j].geom_type.name != "LINE":
+                self.curve_mid[j] = fine[1::2]  # mid-edge nodes of second-order elements
             pts[0], pts[-1] = self.vertices[ends[j][0]], self.vertices[ends[j][1]]
             ids = np.empty(k + 1, dtype=np.int64)
             ids[0], ids[-1] = ends[j]
@@ -498,6 +509,11 @@ def _assemble(
         ),
         skipped=tuple(skipped),
         tolerance=chord,
+        curve_edges=np.concatenate(
+            [np.zeros((0, 2), dtype=np.int64)]
+            + [np.stack([disc.nodes[j][:-1], disc.nodes[j][1:]], axis=1) for j in disc.curve_mid]
+        ),
+        curve_points=np.concatenate([np.zeros((0, 3))] + [disc.curve_mid[j] for j in disc.curve_mid]),
     )
     return QuadMesh(
         points=np.concatenate(pts),

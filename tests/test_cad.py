@@ -179,3 +179,23 @@ def test_cad_errors(tmp_path):
         cadquad.mesh(bd.Compound([bd.Face(bd.Rectangle(10, 10).wire()), tiny]), size=1.0)
     with pytest.raises(errors.ParameterError, match="divisions"):
         cadquad.mesh(box, divisions=4)
+
+
+def test_second_order_nodes_lie_on_the_cad_curves():
+    m = mesh("fillet_sketch", size=3.0)
+    q8 = m.second_order("quad8")
+    q8.validate()
+    edges = bd.import_step(MODELS / "fillet_sketch.step").edges()
+    curved = 0
+    for key, nodes in q8.point_sets.items():
+        if not key.startswith("edge_"):
+            continue
+        e = edges[int(key.split("_")[1])]
+        mids = nodes[1::2]  # corner, mid-edge, corner, ... along the edge
+        d = max(e.distance_to(bd.Vector(*q8.points[i])) for i in mids)
+        assert d <= 1e-9 * max(1.0, e.length), key
+        if e.geom_type != bd.GeomType.LINE:
+            curved += 1
+            chord = 0.5 * (q8.points[nodes[0:-1:2]] + q8.points[nodes[2::2]])
+            assert max(e.distance_to(bd.Vector(*c)) for c in chord) > 1e-3  # a chord midpoint would be off
+    assert curved >= 5
