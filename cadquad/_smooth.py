@@ -354,18 +354,20 @@ def improve_worst(
         best = np.minimum.reduceat(sj[sq], group)
         best_k = np.full(len(nodes), -1)
         step = scale[nodes] * shortest
+        # The eight trial moves at once: (8, S, 4, 2).
+        trial = np.broadcast_to(xy, (len(dirs), *xy.shape)).copy()
         rows = np.arange(len(sq))
-        for k in range(len(dirs)):  # eight trial moves, each vectorized over the nodes
-            trial = xy.copy()
-            trial[rows, sc] += step[owner, None] * dirs[k]
-            val = scaled_jacobian(trial)
-            le = np.hypot(*(np.roll(trial, -1, axis=1) - trial).transpose(2, 0, 1))
-            ok_len = le.min(axis=1) >= 0.25 * shortest[owner]
-            if max_edge is not None:
-                ok_len &= le.max(axis=1) <= max_edge * (1 + 1e-12)
-            worst = np.minimum.reduceat(np.where(ok_len, val, -np.inf), group)
-            better = worst > best + 1e-9
-            best[better], best_k[better] = worst[better], k
+        trial[:, rows, sc] += step[owner][None, :, None] * dirs[:, None, :]
+        val = scaled_jacobian(trial.reshape(-1, 4, 2)).reshape(len(dirs), -1)
+        le = np.sqrt(((np.roll(trial, -1, axis=2) - trial) ** 2).sum(axis=-1))  # (8, S, 4)
+        ok_len = le.min(axis=2) >= 0.25 * shortest[owner][None, :]
+        if max_edge is not None:
+            ok_len &= le.max(axis=2) <= max_edge * (1 + 1e-12)
+        worst = np.minimum.reduceat(np.where(ok_len, val, -np.inf), group, axis=1)  # (8, nodes)
+        k_best = worst.argmax(axis=0)
+        w_best = worst[k_best, np.arange(len(nodes))]
+        better = w_best > best + 1e-9
+        best_k[better] = k_best[better]
         moved = best_k >= 0
         p[nodes[moved]] += step[moved, None] * dirs[best_k[moved]]
         scale[nodes[~moved]] *= 0.5  # nothing helped: try closer next time
