@@ -767,6 +767,13 @@ def _mesh_unit_loops(
             if merge:
                 pieces = merge_pairs(pieces)
             add = _long_edge_midpoints(pieces, 2.0 * size, nb)
+            if not len(add):
+                # A boundary midpoint on a convex curve sits beyond its chord, which can
+                # stretch the quads of its piece past size: those pieces get a node at
+                # their centre.
+                points, quads, piece = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
+                points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
+                add = _overlong_piece_centres(pieces, points, quads, piece, size)
             if not len(add) or len(add) >= before:
                 break
             # Piece edges longer than 2 size would give quad edges longer than size:
@@ -808,6 +815,27 @@ def _mesh_unit_loops(
                 free[np.unique(sub_mesh.boundary_edges)] = False
                 points[nodes] = improve_worst(points[nodes], sub_mesh.quads, free, max_edge=size)
     return FaceMesh(points, quads, nb + len(mids), pieces)
+
+
+def _overlong_piece_centres(
+    pieces: PlanarPieces,
+    points: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    piece: NDArray[np.int64],
+    size: float,
+) -> NDArray[np.float64]:
+    """Centres of the pieces whose split quads have an edge longer than ``size``."""
+    xy = points[quads]
+    longest = np.sqrt(((np.roll(xy, -1, axis=1) - xy) ** 2).sum(axis=-1)).max(axis=1)
+    bad = np.unique(piece[longest > size * (1 + 1e-9)])
+    if not len(bad):
+        return np.zeros((0, 2))
+    t = len(pieces.triangles)
+    tri = bad[bad < t]
+    qd = bad[bad >= t] - t
+    return np.concatenate(
+        [pieces.points[pieces.triangles[tri]].mean(axis=1), pieces.points[pieces.quads[qd]].mean(axis=1)]
+    )
 
 
 def _long_edge_midpoints(pieces: PlanarPieces, limit: float, n_boundary: int = 0) -> NDArray[np.float64]:

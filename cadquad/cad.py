@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 from cadquad import _tolerance as tol
 from cadquad._mesh import QuadMesh
-from cadquad.errors import DegenerateDomainError, DomainError, FormatError, ParameterError
+from cadquad.errors import DegenerateDomainError, DomainError, FormatError, MeshTooLargeError, ParameterError
 
 __all__ = ["mesh_shape", "load_shape", "NonPlanarFaceWarning", "CadInfo", "MAX_TURN_DEG", "DEFAULT_CHORD"]
 
@@ -268,7 +268,12 @@ def mesh_shape(
             counts[j] *= 2
     else:
         raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
-    return _assemble(faces, planar, face_meshes, disc, skipped, chord, scheme)
+    out = _assemble(faces, planar, face_meshes, disc, skipped, chord, scheme)
+    e = out.points[out.edges[:, 0]] - out.points[out.edges[:, 1]]
+    longest = float(np.sqrt((e * e).sum(axis=1)).max())
+    if longest > size * (1 + 1e-9):
+        raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
+    return out
 
 
 def _same_direction(e: Any, ref: Any) -> bool:
@@ -371,10 +376,30 @@ def _edge_points(edge: Any, k: int) -> NDArray[np.float64]:
         pts = _circle_points(edge, t)
         if pts is not None and np.linalg.norm(pts[0] - a) <= 1e-9 * max(1.0, float(edge.radius)):
             return pts
-    length = float(edge.length)
-    return np.array(
-        [tuple(v) for v in edge.positions((t * length).tolist(), _length_mode())], dtype=np.float64
-    )
+    return _abscissa_points(edge, k)
+
+
+def _abscissa_points(edge: Any, k: int) -> NDArray[np.float64]:
+    """``k + 1`` points at equal arc length along any curve (OpenCascade's
+    ``GCPnts_UniformAbscissa``), in the edge's own direction. build123d's length
+    mode was seen to space an ellipse's points by parameter, not by length."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GCPnts import GCPnts_UniformAbscissa
+    from OCP.TopAbs import TopAbs_REVERSED
+
+    ad = BRepAdaptor_Curve(edge.wrapped)
+    u0, u1 = ad.FirstParameter(), ad.LastParameter()
+    ua = GCPnts_UniformAbscissa(ad, k + 1, u0, u1, 1e-12 * max(1.0, float(edge.length)))
+    if not ua.IsDone() or ua.NbPoints() != k + 1:
+        length = float(edge.length)
+        t = np.linspace(0.0, 1.0, k + 1)
+        return np.array([tuple(v) for v in edge.positions((t * length).tolist(), _length_mode())])
+    pts = []
+    for i in range(1, k + 2):  # OpenCascade evaluates one point per call
+        p = ad.Value(ua.Parameter(i))
+        pts.append((p.X(), p.Y(), p.Z()))
+    out = np.array(pts, dtype=np.float64)
+    return out[::-1].copy() if edge.wrapped.Orientation() == TopAbs_REVERSED else out
 
 
 def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | None:

@@ -199,3 +199,34 @@ def test_second_order_nodes_lie_on_the_cad_curves():
             chord = 0.5 * (q8.points[nodes[0:-1:2]] + q8.points[nodes[2::2]])
             assert max(e.distance_to(bd.Vector(*c)) for c in chord) > 1e-3  # a chord midpoint would be off
     assert curved >= 5
+
+
+@pytest.mark.parametrize("which", ["ellipse", "spline", "cylinder caps"])
+def test_curves_meet_the_size_with_nodes_on_the_curve(which):
+    if which == "ellipse":
+        with bd.BuildSketch() as sk:
+            bd.Ellipse(10, 4)
+            bd.Rectangle(3, 1, mode=bd.Mode.SUBTRACT)
+        shape, h = sk.sketch, 0.4
+    elif which == "spline":
+        with bd.BuildSketch() as sk:
+            with bd.BuildLine():
+                bd.Spline((0, 0), (5, 3), (10, -1), (15, 2), (20, 0))
+                bd.Polyline((20, 0), (20, -8), (0, -8), (0, 0))
+            bd.make_face()
+        shape, h = sk.sketch, 0.4
+    else:
+        shape, h = bd.Cylinder(3, 5), 0.12
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPlanarFaceWarning)
+        m = cadquad.mesh(shape, size=h).validate()
+    e = m.points[m.edges[:, 0]] - m.points[m.edges[:, 1]]
+    assert np.linalg.norm(e, axis=1).max() <= h * (1 + 1e-9)
+    edges = shape.edges()
+    for key, nodes in m.point_sets.items():
+        if key.startswith("edge_") and edges[int(key.split("_")[1])].geom_type != bd.GeomType.LINE:
+            curve = edges[int(key.split("_")[1])]
+            p = m.points[nodes]
+            assert max(curve.distance_to(bd.Vector(*x)) for x in p[:: max(1, len(p) // 8)]) < 1e-9
+            gaps = np.linalg.norm(np.diff(p, axis=0), axis=1)
+            assert gaps.max() <= 1.01 * gaps.min() + 1e-12  # equal arc lengths: near-equal chords
