@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from cadquad import _tolerance as tol
 from cadquad._mesh import QuadMesh
-from cadquad.errors import DegenerateDomainError, DomainError, SelfIntersectionError
+from cadquad.errors import DegenerateDomainError, DomainError, MeshTooLargeError, SelfIntersectionError
 
 __all__ = ["as_region", "mesh_region", "GENERAL_SCHEMES"]
 
@@ -115,9 +115,19 @@ def mesh_region(
                 # Other boundary nodes hide these segments from the triangulation (a
                 # narrow gap): divide their sides finer and mesh again.
                 starts = np.cumsum([0] + [len(c) for c, _ in loops])
-                for s_idx in exc.segments:
-                    r = int(np.searchsorted(starts, s_idx, side="right") - 1)
-                    factors[r][sides[r][s_idx - starts[r]]] *= 2
+                hit = {
+                    (r, int(sides[r][s_idx - starts[r]]))
+                    for s_idx in exc.segments
+                    for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
+                }
+                for r, side_index in hit:  # each side once, however many of its segments
+                    factors[r][side_index] *= 2
+                if max(int(f.max()) for f in factors) > 64:
+                    raise MeshTooLargeError(
+                        f"polygon {p}: the triangulation cannot recover its boundary unless sides are "
+                        f"divided more than 64 times finer than size={size!r} asks (a gap or sliver "
+                        "far narrower than the size); use a smaller size"
+                    ) from None
         else:
             raise DomainError(
                 f"could not recover the boundary of polygon {p}: a gap narrower than the tolerance?"
