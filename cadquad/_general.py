@@ -575,7 +575,7 @@ def _delaunay_inside(
     return tri, np.flatnonzero(have[pos] != want)
 
 
-def merge_pairs(pieces: PlanarPieces, min_sj: float = MERGE_MIN_SJ) -> PlanarPieces:
+def merge_pairs(pieces: PlanarPieces, min_sj: float | None = None) -> PlanarPieces:
     """Merge pairs of triangles sharing an edge into convex quadrilaterals, best first."""
     tri = pieces.triangles
     pts = pieces.points
@@ -602,7 +602,7 @@ def merge_pairs(pieces: PlanarPieces, min_sj: float = MERGE_MIN_SJ) -> PlanarPie
     c, d = opp[cand], opp[twin[cand]]
     quad = np.stack([a, d, b, c], axis=1)
     sj = scaled_jacobian(pts[quad])
-    ok = sj >= min_sj
+    ok = sj >= (MERGE_MIN_SJ if min_sj is None else min_sj)
     cand_t1, cand_t2, quad, sj = t1[ok], t2[ok], quad[ok], sj[ok]
     # Distinct integer weights: the rank by quality, ties broken by position, so no
     # two pairs ever tie (a tie could let both take the same triangle).

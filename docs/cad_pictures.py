@@ -1,0 +1,81 @@
+"""Draw the README's pictures of CAD meshes: ``python docs/cad_pictures.py``.
+
+The top face of the plate with bolt holes, coloured by scaled Jacobian, and the
+L-bracket's watertight surface mesh in an isometric view (matplotlib).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import build123d as bd
+import matplotlib
+import numpy as np
+
+import cadquad
+from cadquad.cad import NonPlanarFaceWarning
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+MODELS = HERE.parent / "models" / "cad"
+
+
+def plate_top_face() -> Path:
+    plate = bd.import_step(MODELS / "plate_with_holes.step")
+    top = plate.faces().sort_by(bd.Axis.Z)[-1]
+    m = cadquad.mesh(top, size=2.0)
+    sj = cadquad.quality(m).scaled_jacobian
+    fig, ax = plt.subplots(figsize=(9, 5.6))
+    from matplotlib.collections import PolyCollection
+
+    pc = PolyCollection(m.points[m.quads][..., :2], array=sj, cmap="RdYlBu", edgecolors="k", linewidths=0.25)
+    pc.set_clim(0.0, 1.0)
+    ax.add_collection(pc)
+    ax.autoscale()
+    ax.set_aspect("equal")
+    ax.set_title(
+        f"plate_with_holes.step, top face, size 2: {len(m.quads)} quads, "
+        f"scaled Jacobian min {sj.min():.3f}, mean {sj.mean():.3f}"
+    )
+    fig.colorbar(pc, ax=ax, label="scaled Jacobian", shrink=0.8)
+    out = HERE / "plate_with_holes_top.png"
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    return out
+
+
+def bracket_3d() -> Path:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPlanarFaceWarning)
+        m = cadquad.mesh(MODELS / "l_bracket.step", size=2.5)
+    fig = plt.figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection="3d")
+    face_of = np.empty(len(m.quads), dtype=np.int64)
+    for k, name in enumerate(m.cad.faces):
+        face_of[m.cell_sets[name]] = k
+    colours = plt.cm.tab20(face_of % 20)
+    ax.add_collection3d(
+        Poly3DCollection(m.points[m.quads], facecolors=colours, edgecolors="k", linewidths=0.3)
+    )
+    lo, hi = m.points.min(axis=0), m.points.max(axis=0)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(hi - lo)
+    ax.view_init(elev=25, azim=-60)
+    ax.set_axis_off()
+    ax.set_title(
+        f"l_bracket.step, size 2.5: {len(m.quads)} quads on {len(m.cad.faces)} faces, "
+        f"watertight: {m.is_watertight}"
+    )
+    out = HERE / "l_bracket_3d.png"
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    return out
+
+
+if __name__ == "__main__":
+    for path in (plate_top_face(), bracket_3d()):
+        print(path)
