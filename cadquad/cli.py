@@ -33,12 +33,15 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cadquad {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    m = sub.add_parser("mesh", help="mesh a polygon and write the mesh and a picture")
+    m = sub.add_parser(
+        "mesh", help="mesh a polygon or a CAD part's planar faces; write the mesh and a picture"
+    )
     m.add_argument(
         "input",
         nargs="?",
         metavar="INPUT",
-        help="a .json/.geojson polygon file or a bundled model name (default: the paper's eight-sided polygon)",
+        help="a .json/.geojson polygon file, a .step/.stp/.brep CAD file (every planar face) or a bundled "
+        "model name (default: the paper's eight-sided polygon)",
     )
     m.add_argument(
         "-o", "--output", metavar="OUT", help="mesh file to write (default: <model name>.obj here)"
@@ -46,7 +49,12 @@ def _build_parser() -> argparse.ArgumentParser:
     g = m.add_mutually_exclusive_group()
     g.add_argument("--divisions", "-n", type=int, metavar="N", help="the paper's n: even, >= 2 (default 4)")
     g.add_argument("--size", type=float, metavar="H", help="target element size: no quad edge longer than H")
-    m.add_argument("--scheme", default=None, choices=SCHEMES, help="meshing scheme (default: mapped)")
+    m.add_argument(
+        "--scheme",
+        default=None,
+        choices=SCHEMES,
+        help="meshing scheme (default: mapped for convex polygons, pieces otherwise)",
+    )
     m.add_argument("--no-smooth", action="store_true", help="do not smooth (mapped smooths by default)")
     m.add_argument(
         "--interior-point",
@@ -65,6 +73,15 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("--picture", metavar="PATH", help="picture file (default: OUT with .png)")
     m.add_argument("--no-picture", action="store_true", help="write the mesh only")
     m.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
+    m.add_argument(
+        "--strict", action="store_true", help="CAD input: refuse non-planar faces (default: skip them)"
+    )
+    m.add_argument(
+        "--tolerance",
+        type=float,
+        metavar="T",
+        help="CAD input: chord tolerance on curved edges (default size/50)",
+    )
 
     sub.add_parser("models", help="list the bundled models")
     sub.add_parser("formats", help="list the file formats cadquad writes and reads")
@@ -150,25 +167,44 @@ def _interior(text: str | None, meta: dict[str, Any]) -> Any:
 
 def _mesh(args: argparse.Namespace) -> int:
     from cadquad import models
-    from cadquad._api import mesh
+    from cadquad._api import _is_cad, _vertices_of, mesh
     from cadquad._domain import as_domain
+    from cadquad.errors import NonConvexError
 
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     source = args.input if args.input is not None else models.DEFAULT
-    domain = as_domain(source)
-    name = domain.name or Path(str(source)).stem
+    metadata: dict[str, Any] = {}
+    if _is_cad(source):  # a STEP / BREP file: every planar face
+        domain: Any = source
+        name = Path(str(source)).stem
+    else:
+        try:
+            dom = as_domain(source)
+            domain, name, metadata = dom, dom.name or Path(str(source)).stem, dom.metadata
+        except NonConvexError:  # concave: mesh() takes it (or says which schemes cannot)
+            domain, name = _vertices_of(source), Path(str(source)).stem
     out = Path(args.output) if args.output else Path(f"{name}.obj")
 
     t0 = time.perf_counter()
-    m = mesh(
-        domain,
-        divisions=args.divisions,
-        size=args.size,
-        scheme=args.scheme,
-        smooth=False if args.no_smooth else None,
-        interior_point=_interior(args.interior_point, domain.metadata),
-        numbering=args.numbering,
-    )
+    extra = {}
+    if _is_cad(source):
+        extra = {"strict": args.strict, "tolerance": args.tolerance}
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = mesh(
+            domain,
+            divisions=args.divisions,
+            size=args.size,
+            scheme=args.scheme,
+            smooth=False if args.no_smooth else None,
+            interior_point=_interior(args.interior_point, metadata),
+            numbering=args.numbering,
+            **extra,
+        )
+    for w in caught:  # e.g. the non-planar faces of a CAD part, skipped
+        print(f"cadquad: warning: {w.message}", file=sys.stderr)
     t_mesh = time.perf_counter() - t0
     notes = []
     if args.second_order:

@@ -122,3 +122,29 @@ def test_second_order_and_rcm_from_the_command_line(tmp_path, capsys):
     assert [c.type for c in meshio.read(out).cells][0] == "quad8"
     assert main(["mesh", "six_sided", "--second-order", "quad8", "-o", str(tmp_path / "s.obj")]) == 2
     assert "cannot hold second-order" in capsys.readouterr().err
+
+
+def test_a_step_part_to_calculix_input(tmp_path, capsys):
+    from pathlib import Path
+
+    import meshio
+
+    step = Path(__file__).resolve().parent.parent / "models" / "cad" / "plate_with_holes.step"
+    out = tmp_path / "plate.inp"
+    assert main(["mesh", str(step), "--size", "4", "-o", str(out), "--no-picture"]) == 0
+    captured = capsys.readouterr()
+    assert "plate_with_holes:" in captured.out and "scheme pieces" in captured.out
+    assert "cadquad: warning: 4 non-planar face(s) not meshed: face_6 (CYLINDER)" in captured.err
+    text = out.read_text()
+    assert "*ELEMENT, TYPE=S4" in text and "*NSET, NSET=face_0" in text.replace("NSET=FACE_0", "NSET=face_0")
+    back = meshio.read(out)
+    assert back.points.shape[1] == 3 and sum(len(c.data) for c in back.cells if c.type == "quad") > 0
+
+
+def test_a_concave_polygon_file_uses_the_general_scheme(tmp_path, capsys):
+    poly = tmp_path / "ell.json"
+    poly.write_text(json.dumps({"vertices": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}))
+    assert main(["mesh", str(poly), "--size", "0.25", "-o", str(tmp_path / "ell.obj"), "--no-picture"]) == 0
+    assert "scheme pieces" in capsys.readouterr().out
+    assert main(["mesh", str(poly), "--scheme", "quads"]) == 2
+    assert "needs a convex polygon" in capsys.readouterr().err
