@@ -12,7 +12,7 @@ _EXTRA = {
     "build123d": "cad",
     "trimesh": "export",
     "meshio": "export",
-    "scipy": "export",
+    "scipy": "all",  # a core dependency: only missing from a broken install
     "gmsh": "bench",
 }
 
