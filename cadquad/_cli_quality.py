@@ -120,12 +120,18 @@ def _load(args: argparse.Namespace) -> tuple[Any, str]:
             )
         return read(source), Path(source).stem
 
-    from cadquad._api import mesh
-    from cadquad._domain import as_domain
+    import warnings
 
-    domain = as_domain(source)
-    m = mesh(domain, divisions=divisions, size=size, scheme=scheme)
-    return m, domain.name or Path(source).stem
+    from cadquad._api import mesh
+    from cadquad.cli import resolve_source
+
+    domain, name, _meta = resolve_source(source)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = mesh(domain, divisions=divisions, size=size, scheme=scheme)
+    for w in caught:  # e.g. the non-planar faces of a CAD part, skipped
+        print(f"cadquad: warning: {w.message}", file=sys.stderr)
+    return m, name
 
 
 def _check_picture_path(path: Path) -> None:

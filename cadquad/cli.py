@@ -165,24 +165,30 @@ def _interior(text: str | None, meta: dict[str, Any]) -> Any:
     return text
 
 
-def _mesh(args: argparse.Namespace) -> int:
-    from cadquad import models
-    from cadquad._api import _is_cad, _vertices_of, mesh
+def resolve_source(source: str) -> tuple[Any, str, dict[str, Any]]:
+    """What ``cadquad.mesh`` gets for a command-line INPUT, its name, and its metadata: a
+    CAD file as its path, a convex polygon as a validated domain, a concave one as its
+    vertices (``mesh`` then takes it, or says which schemes cannot)."""
+    from cadquad._api import _is_cad, _vertices_of
     from cadquad._domain import as_domain
     from cadquad.errors import NonConvexError
 
+    if _is_cad(source):  # a STEP / BREP file: every planar face
+        return source, Path(str(source)).stem, {}
+    try:
+        dom = as_domain(source)
+    except NonConvexError:
+        return _vertices_of(source), Path(str(source)).stem, {}
+    return dom, dom.name or Path(str(source)).stem, dom.metadata
+
+
+def _mesh(args: argparse.Namespace) -> int:
+    from cadquad import models
+    from cadquad._api import _is_cad, mesh
+
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     source = args.input if args.input is not None else models.DEFAULT
-    metadata: dict[str, Any] = {}
-    if _is_cad(source):  # a STEP / BREP file: every planar face
-        domain: Any = source
-        name = Path(str(source)).stem
-    else:
-        try:
-            dom = as_domain(source)
-            domain, name, metadata = dom, dom.name or Path(str(source)).stem, dom.metadata
-        except NonConvexError:  # concave: mesh() takes it (or says which schemes cannot)
-            domain, name = _vertices_of(source), Path(str(source)).stem
+    domain, name, metadata = resolve_source(source)
     out = Path(args.output) if args.output else Path(f"{name}.obj")
 
     t0 = time.perf_counter()

@@ -148,3 +148,18 @@ def test_a_concave_polygon_file_uses_the_general_scheme(tmp_path, capsys):
     assert "scheme pieces" in capsys.readouterr().out
     assert main(["mesh", str(poly), "--scheme", "quads"]) == 2
     assert "needs a convex polygon" in capsys.readouterr().err
+
+
+def test_quality_of_a_step_part(tmp_path, capsys):
+    from pathlib import Path
+
+    from cadquad import _cli_quality
+
+    step = Path(__file__).resolve().parent.parent / "models" / "cad" / "l_bracket.step"
+    picture = tmp_path / "q.png"
+    assert main(["quality", str(step), "--size", "4", "--picture", str(picture)]) == 0
+    out = capsys.readouterr().out
+    m = cadquad.mesh(step, size=4)
+    assert out.startswith(f"l_bracket: {len(m.quads)} quads, {len(m.points)} nodes")
+    assert "scaled_jacobian" in out and picture.stat().st_size > 1000
+    assert _cli_quality  # the subcommand module is the one the CLI runs
