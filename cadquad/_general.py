@@ -758,6 +758,7 @@ def _mesh_unit_loops(
     if not polygon.is_valid:
         raise DomainError(f"the face's boundary is not a valid polygon: {shapely.is_valid_reason(polygon)}")
     nb = len(coarse)
+    split: tuple[PlanarPieces, tuple[Any, Any, Any]] | None = None
     for attempt in range(6):
         spacing = 2.0 * size * 0.85**attempt
         state, add = None, None
@@ -773,6 +774,7 @@ def _mesh_unit_loops(
                 # their centre.
                 points, quads, piece = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
                 points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
+                split = (pieces, (points, quads, piece))  # reused below if these pieces stay
                 add = _overlong_piece_centres(pieces, points, quads, piece, size)
             if not len(add) or len(add) >= before:
                 break
@@ -783,8 +785,11 @@ def _mesh_unit_loops(
             break
         # A midpoint that would hide a boundary segment was refused: start again,
         # finer.
-    points, quads, piece = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
-    points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
+    if split is None or split[0] is not pieces:
+        points, quads, piece = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
+        points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
+    else:
+        points, quads, piece = split[1]
     # Renumber so that the boundary (coarse nodes, then midpoints) comes first.
     n_in = len(pieces.points) - nb
     order = np.r_[

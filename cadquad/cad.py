@@ -269,8 +269,8 @@ def mesh_shape(
     else:
         raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
     out = _assemble(faces, planar, face_meshes, disc, skipped, chord, scheme)
-    e = out.points[out.edges[:, 0]] - out.points[out.edges[:, 1]]
-    longest = float(np.sqrt((e * e).sum(axis=1)).max())
+    xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
+    longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
     if longest > size * (1 + 1e-9):
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
     return out
