@@ -182,6 +182,7 @@ class _Interior:
     lattice: _Lattice | None
     direct_mask: NDArray[np.bool_] | None
     outer: NDArray[np.int64] | None = None  # (E, 2) the direct region's outer edges, into inner
+    qhull: Any = None  # the band's incremental Qhull triangulation, while nodes are only added
 
 
 def _interior(
@@ -478,6 +479,7 @@ def triangulate(
             state.lattice,
             state.direct_mask,
             state.outer,
+            state.qhull,
         )
     nb = len(coarse)
     while True:
@@ -541,13 +543,27 @@ def _delaunay_inside(
     boundary segments that are not their edges."""
     from scipy.spatial import Delaunay
 
-    # Four far corners keep the domain's boundary off the convex hull, where Qhull
-    # would leave flat triangles along runs of collinear boundary nodes.
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    c, r = 0.5 * (lo + hi), 2.0 * float(np.max(hi - lo))
-    far = c + r * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    tri = Delaunay(np.vstack([pts, far]), qhull_options="Qbb Qc Qz Q12 Qt").simplices.astype(np.int64)
-    tri = tri[(tri < len(pts)).all(axis=1)]
+    cached = None if state is None else state.qhull
+    if cached is not None and cached[1] <= len(pts):
+        # Only nodes were added since: Qhull inserts them into its triangulation.
+        qh, n0 = cached
+        if len(pts) > qh.npoints - 4:
+            qh.add_points(pts[qh.npoints - 4 :])
+    else:
+        # Four far corners keep the domain's boundary off the convex hull, where Qhull
+        # would leave flat triangles along runs of collinear boundary nodes.
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        c, r = 0.5 * (lo + hi), 2.0 * float(np.max(hi - lo))
+        far = c + r * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+        qh = Delaunay(np.vstack([pts, far]), qhull_options="Qc Q12 Qt", incremental=True)
+        n0 = len(pts)
+        if state is not None:
+            state.qhull = (qh, n0)
+    raw = qh.simplices.astype(np.int64)
+    # Qhull's points: the first n0, the four far corners, then the added ones.
+    index = np.r_[np.arange(n0), np.full(4, -1), n0 + np.arange(qh.npoints - n0 - 4)]
+    tri = index[raw]
+    tri = tri[(tri >= 0).all(axis=1)]
     p = pts[tri]
     cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
         p[:, 2, 0] - p[:, 0, 0]
