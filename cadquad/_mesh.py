@@ -294,15 +294,8 @@ class QuadMesh:
             return [f"quad node indices span {q.min()}..{q.max()} but there are {n} points"]
         if p.shape[1] != 2:
             return self._problems_3d()
-        used = np.bincount(self.cells[1].ravel(), minlength=n)  # second-order nodes count too
-        unused = np.flatnonzero(used == 0)
-        if unused.size:
-            out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
+        out += self._node_problems()
         scale = tol.model_scale(p) if n else 1.0
-        dup = _coincident_pair(p, tol.REL_LENGTH * scale)
-        if dup is not None:
-            i, j = dup
-            out.append(f"nodes {i} and {j} coincide at (x={p[i, 0]:.6g}, y={p[i, 1]:.6g})")
         cross = corner_cross(p[q] - p[q[:, :1]])
         bad = np.flatnonzero((cross <= 0).any(axis=1))
         if bad.size:
@@ -358,6 +351,21 @@ class QuadMesh:
                 )
         return out
 
+    def _node_problems(self) -> list[str]:
+        """Unused nodes (second-order nodes count as used) and coincident nodes."""
+        out: list[str] = []
+        p = self.points
+        n = len(p)
+        unused = np.flatnonzero(np.bincount(self.cells[1].ravel(), minlength=n) == 0)
+        if unused.size:
+            out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
+        dup = _coincident_pair(p, tol.REL_LENGTH * (tol.model_scale(p) if n else 1.0))
+        if dup is not None:
+            i, j = dup
+            where = ", ".join(f"{a}={c:.6g}" for a, c in zip("xyz", p[i], strict=False))
+            out.append(f"nodes {i} and {j} coincide at ({where})")
+        return out
+
     def _problems_3d(self) -> list[str]:
         """The checks of a 3-D mesh of planar CAD faces: nodes used and distinct, edges in
         at most two quads with consistent orientation, every quad strictly convex and
@@ -365,16 +373,7 @@ class QuadMesh:
         up to its area (within the chord tolerance's share for curved edges)."""
         out: list[str] = []
         p, q = self.points, self.quads
-        n = len(p)
-        used = np.bincount(self.cells[1].ravel(), minlength=n)  # second-order nodes count too
-        unused = np.flatnonzero(used == 0)
-        if unused.size:
-            out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
-        scale = tol.model_scale(p) if n else 1.0
-        dup = _coincident_pair(p, tol.REL_LENGTH * scale)
-        if dup is not None:
-            i, j = dup
-            out.append(f"nodes {i} and {j} coincide at ({', '.join(f'{c:.6g}' for c in p[i])})")
+        out += self._node_problems()
         if (self.edge_counts > 2).any():
             out.append(f"{int((self.edge_counts > 2).sum())} edge(s) shared by more than two quads")
         if not self._directed_once():
