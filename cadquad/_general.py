@@ -80,6 +80,18 @@ GRADING = 0.5
 #: in ``benchmarks/cad_quality.py``: the count stays within 3x of a square's).
 MIN_REFINED = 0.25
 
+#: A boundary loop shorter than this many spacings (a small hole) is graded down to
+#: its own segments, whatever MIN_REFINED says.
+SMALL_LOOP = 4.0
+
+
+def _loop_of_segment(segments: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Which closed loop each segment belongs to (segments run loop by loop, each loop's
+    last segment returning to its first node)."""
+    closes = segments[:, 1] < segments[:, 0]  # the segment back to the loop's start
+    return np.concatenate([[0], np.cumsum(closes)[:-1]]).astype(np.int64)
+
+
 #: A lattice cell is split in four while the size field at its centre is below
 #: this fraction of its side (so spacings halve towards fine boundary segments).
 SPLIT_BELOW = 0.8
@@ -222,15 +234,22 @@ def _interior(
     t = np.linspace(0.0, 1.0, 5)
     dense = (a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]).reshape(-1, 2)
     dense_len = np.repeat(seg, len(t))
+    # A short segment refines as if MIN_REFINED spacings long, so one very short edge
+    # does not blow up the count; but a whole small loop (a small hole) is graded to
+    # its own size, or its quads would be flat.
+    floor = np.full(len(seg), MIN_REFINED * spacing)
+    if segments is not None:
+        loop = _loop_of_segment(segments)
+        perimeter = np.bincount(loop, weights=seg)
+        floor[perimeter[loop] < SMALL_LOOP * spacing] = 0.0
+    dense_floor = np.repeat(floor, len(t))
     tree = cKDTree(dense)
     kq = min(16, len(dense))
 
     def size_at(p: NDArray[np.float64]) -> NDArray[np.float64]:
         d, j = tree.query(p, k=kq)
         d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
-        return np.minimum(
-            (np.maximum(dense_len[j], MIN_REFINED * spacing) + GRADING * d).min(axis=1), spacing
-        )
+        return np.minimum((np.maximum(dense_len[j], dense_floor[j]) + GRADING * d).min(axis=1), spacing)
 
     def to_xy(ij: NDArray[np.float64], cells_x: int, cells_y: int) -> NDArray[np.float64]:
         return c[0] + (ij[:, :1] / cells_x) * ex + (ij[:, 1:] / cells_y) * ey
