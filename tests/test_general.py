@@ -148,3 +148,11 @@ def test_size_on_a_star_with_a_thin_spike():
     poly = shapely.Polygon(np.column_stack([r * np.cos(t), r * np.sin(t)]))
     m = cadquad.mesh(shapely.affinity.scale(poly, 1e-3, 1e-3, origin=(0, 0)), size=5e-5)
     assert longest_edge(m) <= 5e-5 * (1 + 1e-9)
+
+
+def test_a_tiny_hole_is_graded_not_flattened():
+    region = shapely.box(0, 0, 20, 10).difference(shapely.Point(5, 5).buffer(0.01, quad_segs=8))
+    for size in (4.0, 1.0):
+        m = cadquad.mesh(region, size=size).validate()
+        assert cadquad.quality(m).scaled_jacobian.min() > 0.3, size
+        assert longest_edge(m) <= size * (1 + 1e-9)
