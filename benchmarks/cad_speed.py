@@ -93,6 +93,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _gmsh_common import calibrate_size, start_gmsh
 from numpy.typing import NDArray
 
 import cadquad
@@ -304,13 +305,8 @@ class Gmsh:
     """One Gmsh session; every run imports the STEP file afresh."""
 
     def __init__(self) -> None:
-        import gmsh
-
-        self.gmsh = gmsh
-        gmsh.initialize(readConfigFiles=False)
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("General.NumThreads", 1)
-        self.version = gmsh.option.getString("General.Version")
+        self.gmsh, self.version = start_gmsh()
+        gmsh = self.gmsh
         unit = gmsh.option.getString("Geometry.OCCTargetUnit")
         scaling = gmsh.option.getNumber("Geometry.OCCScaling")
         self.units = (
@@ -432,35 +428,19 @@ class Gmsh:
         # of each, Blossom about 1 of 2.
         per_triangle = 3.0 if method == "subdivision" else 0.5
         h = math.sqrt(per_triangle * area / (math.sqrt(3.0) / 4.0) / target)
-        runs: list[GmshRun] = []
-
-        def off(r: GmshRun) -> float:
-            return abs(len(r.quads) / target - 1.0)
-
-        power = 0.5
-        for _ in range(CALIBRATION_RUNS):
-            r = self.run(path, method, h)
-            c = len(r.quads)
-            power = 2.0 * power if runs and c == len(runs[-1].quads) else 0.5
-            runs.append(r)
-            log(f"    {method}: h = {h:.4g} -> {c:,} quads ({r.total_s:.2f} s)")
-            if c and off(r) <= CALIBRATION_STOP:
-                break
-            h = h * min(2.0, max(0.5, (c / target) ** power)) if c else h / 2.0
-        for _ in range(CALIBRATION_RUNS):
-            if min(off(r) for r in runs) <= COUNT_TOLERANCE:
-                break
-            fine = [r.h for r in runs if len(r.quads) > target]  # too many quads: h too small
-            coarse = [r.h for r in runs if len(r.quads) < target]
-            if not fine or not coarse:
-                break
-            lo, hi = max(fine), min(coarse)
-            if not lo < hi:
-                break  # counts not monotonic in h: no bracket to bisect
-            r = self.run(path, method, math.sqrt(lo * hi))
-            log(f"    {method}: h = {r.h:.4g} -> {len(r.quads):,} quads ({r.total_s:.2f} s)")
-            runs.append(r)
-        return min(runs, key=off), runs
+        return calibrate_size(
+            lambda size: self.run(path, method, size),
+            lambda r: len(r.quads),
+            lambda r: r.h,
+            h,
+            target,
+            runs=CALIBRATION_RUNS,
+            stop=CALIBRATION_STOP,
+            tolerance=COUNT_TOLERANCE,
+            on_run=lambda r: log(
+                f"    {method}: h = {r.h:.4g} -> {len(r.quads):,} quads ({r.total_s:.2f} s)"
+            ),
+        )
 
 
 # --------------------------------------------------------------------------- rows

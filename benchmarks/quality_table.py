@@ -65,6 +65,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _gmsh_common import calibrate_size, start_gmsh
 from numpy.typing import NDArray
 
 import cadquad
@@ -451,13 +452,7 @@ class Gmsh:
     """One Gmsh session; every run builds a fresh model."""
 
     def __init__(self) -> None:
-        import gmsh
-
-        self.gmsh = gmsh
-        gmsh.initialize(readConfigFiles=False)
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("General.NumThreads", 1)
-        self.version = gmsh.option.getString("General.Version")
+        self.gmsh, self.version = start_gmsh()
 
     def close(self) -> None:
         self.gmsh.finalize()
@@ -520,33 +515,16 @@ class Gmsh:
         doubles the next step's exponent. Returns the closest run and all runs."""
         # Frontal triangles of size h have area sqrt(3) h^2 / 4; subdivision makes 3 quads of each.
         h = math.sqrt(3.0 * polygon_area(vertices) / (math.sqrt(3.0) / 4.0) / target)
-        runs: list[GmshRun] = []
-
-        def off(r: GmshRun) -> float:
-            return abs(len(r.quads) / target - 1.0)
-
-        power = 0.5
-        for _ in range(CALIBRATION_RUNS):
-            r = self.run(vertices, method, h, extend)
-            c = len(r.quads)
-            power = 2.0 * power if runs and c == len(runs[-1].quads) else 0.5
-            runs.append(r)
-            if c and off(r) <= CALIBRATION_STOP:
-                break
-            h = h * min(2.0, max(0.5, (c / target) ** power)) if c else h / 2.0
-        for _ in range(CALIBRATION_RUNS):
-            if min(off(r) for r in runs) <= COUNT_TOLERANCE:
-                break
-            fine = [r.h for r in runs if len(r.quads) > target]  # too many quads: h too small
-            coarse = [r.h for r in runs if len(r.quads) < target]
-            if not fine or not coarse:
-                break
-            lo, hi = max(fine), min(coarse)
-            if not lo < hi:
-                break  # counts not monotonic in h: no bracket to bisect
-            runs.append(self.run(vertices, method, math.sqrt(lo * hi), extend))
-        best = min(runs, key=off)
-        return best, runs
+        return calibrate_size(
+            lambda size: self.run(vertices, method, size, extend),
+            lambda r: len(r.quads),
+            lambda r: r.h,
+            h,
+            target,
+            runs=CALIBRATION_RUNS,
+            stop=CALIBRATION_STOP,
+            tolerance=COUNT_TOLERANCE,
+        )
 
 
 def oriented_mesh(run: GmshRun) -> tuple[cadquad.QuadMesh, bool]:

@@ -1,0 +1,73 @@
+"""What the Gmsh benchmarks share: starting a quiet single-threaded session, and calibrating
+Gmsh's element size to a target quad count."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+R = TypeVar("R")
+
+
+def calibrate_size(
+    run: Callable[[float], R],
+    count: Callable[[R], int],
+    size_of: Callable[[R], float],
+    h: float,
+    target: int,
+    *,
+    runs: int = 6,
+    stop: float = 0.05,
+    tolerance: float = 0.10,
+    on_run: Callable[[R], Any] | None = None,
+) -> tuple[R, list[R]]:
+    """Run at ``h``, then ``h *= (count / target) ** 0.5`` up to ``runs`` times, stopping
+    within ``stop``; a step that leaves the count unchanged (a plateau) doubles the next
+    step's exponent. If still beyond ``tolerance`` (the count jumps when a side's number
+    of segments changes), up to as many bisections in ``log h`` of the bracket found.
+    Returns the closest run and all runs."""
+    done: list[R] = []
+
+    def off(r: R) -> float:
+        return abs(count(r) / target - 1.0)
+
+    def go(size: float) -> R:
+        r = run(size)
+        done.append(r)
+        if on_run is not None:
+            on_run(r)
+        return r
+
+    power = 0.5
+    for _ in range(runs):
+        before = count(done[-1]) if done else None
+        r = go(h)
+        c = count(r)
+        power = 2.0 * power if before is not None and c == before else 0.5
+        if c and off(r) <= stop:
+            break
+        h = h * min(2.0, max(0.5, (c / target) ** power)) if c else h / 2.0
+    for _ in range(runs):
+        if min(off(r) for r in done) <= tolerance:
+            break
+        fine = [size_of(r) for r in done if count(r) > target]  # too many quads: h too small
+        coarse = [size_of(r) for r in done if count(r) < target]
+        if not fine or not coarse:
+            break
+        lo, hi = max(fine), min(coarse)
+        if not lo < hi:
+            break  # counts not monotonic in h: no bracket to bisect
+        go(math.sqrt(lo * hi))
+    return min(done, key=off), done
+
+
+def start_gmsh() -> tuple[Any, str]:
+    """Initialize Gmsh quietly, single-threaded, without config files; return the module
+    and its version."""
+    import gmsh
+
+    gmsh.initialize(readConfigFiles=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.option.setNumber("General.NumThreads", 1)
+    return gmsh, gmsh.option.getString("General.Version")
