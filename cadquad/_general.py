@@ -32,7 +32,7 @@ sweeps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -69,6 +69,7 @@ class PlanarPieces:
     triangles: NDArray[np.int64]  # (T, 3) counter-clockwise
     quads: NDArray[np.int64]  # (Q, 4) counter-clockwise, convex
     n_direct: int = 0  # the first quads are lattice cells taken as they are
+    pentagons: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 5), dtype=np.int64))
 
 
 #: How fast the node spacing may grow away from a finer boundary: the size field
@@ -449,6 +450,10 @@ def _layer_nodes(
 #: A layer node within this many spacings of a lattice node moves onto it.
 LAYER_SNAP = 0.3
 
+#: Rounds in which triangles left over by the pair merge join a neighbouring
+#: quadrilateral as a pentagon (split into five quads) where that splits better.
+ABSORB_TRIANGLES = 1
+
 #: Whether smoothing is followed by a search that raises the worst quads
 #: (:func:`cadquad._smooth.improve_worst`).
 IMPROVE_WORST = True
@@ -661,6 +666,84 @@ def merge_pairs(pieces: PlanarPieces, min_sj: float | None = None) -> PlanarPiec
     return PlanarPieces(pts, tri[free], np.concatenate([pieces.quads, quad[chosen]]), pieces.n_direct)
 
 
+def _split_quality(
+    points: NDArray[np.float64], polys: NDArray[np.int64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The worst scaled Jacobian and the longest edge of the n = 2 split of each convex
+    k-gon (straight-edge midpoints), as :func:`split_pieces` would make it."""
+    k = polys.shape[1]
+    p = points[polys]  # (M, k, 2)
+    centre = p.mean(axis=1)
+    mid = 0.5 * (p + np.roll(p, -1, axis=1))  # mid[:, j]: the edge j -> j + 1
+    quads = np.stack([p, mid, np.broadcast_to(centre[:, None, :], p.shape), np.roll(mid, 1, axis=1)], axis=2)
+    q = quads.reshape(-1, 4, 2)
+    longest = np.sqrt(((np.roll(q, -1, axis=1) - q) ** 2).sum(axis=-1)).max(axis=1)
+    return scaled_jacobian(q).reshape(-1, k).min(axis=1), longest.reshape(-1, k).max(axis=1)
+
+
+def absorb_triangles(pieces: PlanarPieces, size: float) -> PlanarPieces:
+    """Merge each triangle left over by :func:`merge_pairs` into a neighbouring merged
+    quadrilateral where the convex pentagon they make splits into better quads than the
+    two did (a triangle's three quads are the worst of a mesh) and no quad edge passes
+    ``size``: in one round, triangles and quadrilaterals that picked each other."""
+    tri, qd, nd = pieces.triangles, pieces.quads, pieces.n_direct
+    pts = pieces.points
+    if not len(tri) or len(qd) <= nd:
+        return pieces
+    n = np.int64(len(pts))
+    merged = np.arange(nd, len(qd))
+    # Triangle edge a -> b (opposite corner c) against quad edge b -> a.
+    t_idx = np.repeat(np.arange(len(tri)), 3)
+    a = tri.ravel()
+    b = tri[:, [1, 2, 0]].ravel()
+    c = tri[:, [2, 0, 1]].ravel()
+    q_idx = np.repeat(merged, 4)
+    qa = qd[merged].ravel()
+    qb = qd[merged][:, [1, 2, 3, 0]].ravel()
+    pos = np.repeat(np.arange(4)[None, :], len(merged), axis=0).ravel()
+    qkey = qb * n + qa  # as the triangle would run it
+    order = np.argsort(qkey)
+    skey = qkey[order]
+    tkey = a * n + b
+    at = np.minimum(np.searchsorted(skey, tkey), len(skey) - 1)
+    hit = skey[at] == tkey
+    if not hit.any():
+        return pieces
+    t = t_idx[hit]
+    slot = order[at[hit]]
+    q, i = q_idx[slot], pos[slot]
+    quad = qd[q]
+    rows = np.arange(len(q))
+    # The pentagon a, x, y, b, c: the quad from a round to b, then the triangle's corner.
+    pent = np.stack(
+        [quad[rows, (i + 1) % 4], quad[rows, (i + 2) % 4], quad[rows, (i + 3) % 4], quad[rows, i], c[hit]],
+        axis=1,
+    )
+    xy = pts[pent]
+    e = np.roll(xy, -1, axis=1) - xy
+    prev = np.roll(e, 1, axis=1)
+    convex = ((prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]) > 0).all(axis=1)
+    new, longest = _split_quality(pts, pent)
+    old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])
+    gain = np.where(convex & (longest <= size * (1 + 1e-9)), new - old, -np.inf)
+    ok = gain > 1e-3
+    if not ok.any():
+        return pieces
+    t, q, pent, gain = t[ok], q[ok], pent[ok], gain[ok]
+    weight = np.empty(len(gain), dtype=np.int64)
+    weight[np.argsort(-gain, kind="stable")] = np.arange(len(gain), 0, -1)
+    best_t = np.full(len(tri), -1, dtype=np.int64)
+    best_q = np.full(len(qd), -1, dtype=np.int64)
+    np.maximum.at(best_t, t, weight)
+    np.maximum.at(best_q, q, weight)
+    take = (best_t[t] == weight) & (best_q[q] == weight)
+    keep_t = np.ones(len(tri), dtype=bool)
+    keep_t[t[take]] = False
+    keep_q = np.ones(len(qd), dtype=bool)
+    keep_q[q[take]] = False  # never a direct cell: only merged quads were candidates
+    return PlanarPieces(pts, tri[keep_t], qd[keep_q], nd, np.concatenate([pieces.pentagons, pent[take]]))
+
+
 def split_pieces(
     pieces: PlanarPieces, boundary_mid: NDArray[np.int64], segments: NDArray[np.int64], n_fixed: int
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
@@ -681,12 +764,14 @@ def split_pieces(
         Which piece each quad came from (triangles first, then quadrilaterals).
     """
     pts = pieces.points
-    tri, qd = pieces.triangles, pieces.quads
+    groups = [pieces.triangles, pieces.quads, pieces.pentagons]  # k = 3, 4, 5 corners
     npts = len(pts)
     n = np.int64(npts)
-    edges = np.concatenate(
-        [tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), qd[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)]
-    )
+    rings = [
+        g[:, np.stack([np.arange(g.shape[1]), np.roll(np.arange(g.shape[1]), -1)], axis=1).ravel()]
+        for g in groups
+    ]
+    edges = np.concatenate([r.reshape(-1, 2) for r in rings])
     key = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
     ukey, inv = np.unique(key, return_inverse=True)
     inv = inv.ravel()
@@ -701,25 +786,27 @@ def split_pieces(
     inner_edges = np.flatnonzero(~is_boundary)
     mid_node[inner_edges] = npts + n_fixed + np.arange(len(inner_edges))
     n_mid = npts + n_fixed + len(inner_edges)
-    centre = n_mid + np.arange(len(tri) + len(qd))
-    total = n_mid + len(tri) + len(qd)
-    out = np.zeros((total, 2))
+    n_pieces = sum(len(g) for g in groups)
+    out = np.zeros((n_mid + n_pieces, 2))
     out[:npts] = pts
     out[npts + n_fixed : n_mid] = 0.5 * (pts[ue[inner_edges, 0]] + pts[ue[inner_edges, 1]])
-    out[n_mid : n_mid + len(tri)] = pts[tri].mean(axis=1)
-    out[n_mid + len(tri) :] = pts[qd].mean(axis=1)
-    mt = mid_node[inv[: 3 * len(tri)]].reshape(-1, 3)  # midpoints of edges 01, 12, 20
-    mq = mid_node[inv[3 * len(tri) :]].reshape(-1, 4)  # midpoints of edges 01, 12, 23, 30
-    ct, cq = centre[: len(tri)], centre[len(tri) :]
-    # Corner k's quad: corner, midpoint of the edge leaving it, centre, midpoint of the edge arriving.
-    qt = np.stack(
-        [np.stack([tri[:, k], mt[:, k], ct, mt[:, (k + 2) % 3]], axis=1) for k in range(3)], axis=1
-    ).reshape(-1, 4)
-    qq = np.stack(
-        [np.stack([qd[:, k], mq[:, k], cq, mq[:, (k + 3) % 4]], axis=1) for k in range(4)], axis=1
-    ).reshape(-1, 4)
-    piece = np.concatenate([np.repeat(np.arange(len(tri)), 3), len(tri) + np.repeat(np.arange(len(qd)), 4)])
-    return out, np.concatenate([qt, qq]), piece
+    quads, piece = [], []
+    e_off, p_off = 0, 0
+    for g in groups:  # a loop over the three piece shapes
+        k, count = g.shape[1], len(g)
+        m = mid_node[inv[e_off : e_off + k * count]].reshape(-1, k)  # midpoints of edges j -> j + 1
+        centre = n_mid + p_off + np.arange(count)
+        out[centre] = pts[g].mean(axis=1)
+        # Corner j's quad: corner, midpoint of the edge leaving it, centre, midpoint of the edge arriving.
+        quads.append(
+            np.stack(
+                [np.stack([g[:, j], m[:, j], centre, m[:, (j - 1) % k]], axis=1) for j in range(k)], axis=1
+            ).reshape(-1, 4)
+        )
+        piece.append(p_off + np.repeat(np.arange(count), k))
+        e_off += k * count
+        p_off += count
+    return out, np.concatenate(quads), np.concatenate(piece)
 
 
 @dataclass(frozen=True)
@@ -802,6 +889,8 @@ def _mesh_unit_loops(
             pieces, state = triangulate(coarse, segments, polygon, spacing, state=state, add=add)
             if merge:
                 pieces = merge_pairs(pieces)
+                for _ in range(int(ABSORB_TRIANGLES)):  # rounds
+                    pieces = absorb_triangles(pieces, size)
             add = _long_edge_midpoints(pieces, 2.0 * size, nb)
             if not len(add):
                 # A boundary midpoint on a convex curve sits beyond its chord, which can
@@ -870,11 +959,17 @@ def _overlong_piece_centres(
     bad = np.unique(piece[longest > size * (1 + 1e-9)])
     if not len(bad):
         return np.zeros((0, 2))
-    t = len(pieces.triangles)
+    t, q = len(pieces.triangles), len(pieces.quads)
     tri = bad[bad < t]
-    qd = bad[bad >= t] - t
+    qd = bad[(bad >= t) & (bad < t + q)] - t
+    pe = bad[bad >= t + q] - t - q
+    p = pieces.points
     return np.concatenate(
-        [pieces.points[pieces.triangles[tri]].mean(axis=1), pieces.points[pieces.quads[qd]].mean(axis=1)]
+        [
+            p[pieces.triangles[tri]].mean(axis=1),
+            p[pieces.quads[qd]].mean(axis=1),
+            p[pieces.pentagons[pe]].mean(axis=1),
+        ]
     )
 
 
