@@ -81,9 +81,10 @@ GRADING = 0.5
 #: in ``benchmarks/cad_quality.py``: the count stays within 3x of a square's).
 MIN_REFINED = 0.25
 
-#: A boundary loop shorter than this many spacings (a small hole) is graded down to
-#: its own segments, whatever MIN_REFINED says.
-SMALL_LOOP = 4.0
+#: A boundary loop whose bounding box is smaller across than this many spacings (a
+#: small hole, not a long thin slot) is graded down to its own segments, whatever
+#: MIN_REFINED says.
+SMALL_LOOP = 1.0
 
 
 def _loop_of_segment(segments: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -241,8 +242,13 @@ def _interior(
     floor = np.full(len(seg), MIN_REFINED * spacing)
     if segments is not None:
         loop = _loop_of_segment(segments)
-        perimeter = np.bincount(loop, weights=seg)
-        floor[perimeter[loop] < SMALL_LOOP * spacing] = 0.0
+        n_loops = int(loop.max()) + 1
+        lo = np.full((n_loops, 2), np.inf)
+        hi = np.full((n_loops, 2), -np.inf)
+        np.minimum.at(lo, loop, a)
+        np.maximum.at(hi, loop, a)
+        diameter = np.hypot(*(hi - lo).T)
+        floor[diameter[loop] < SMALL_LOOP * spacing] = 0.0
     dense_floor = np.repeat(floor, len(t))
     tree = cKDTree(dense)
     kq = min(16, len(dense))

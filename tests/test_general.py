@@ -156,3 +156,12 @@ def test_a_tiny_hole_is_graded_not_flattened():
         m = cadquad.mesh(region, size=size).validate()
         assert cadquad.quality(m).scaled_jacobian.min() > 0.25, size  # 0.005 before small loops were graded
         assert longest_edge(m) <= size * (1 + 1e-9)
+
+
+def test_a_long_thin_slot_is_not_graded_like_a_small_hole():
+    # Its perimeter is short next to a coarse size, but it is long: grading it to its
+    # 0.05 ends once gave 556 quads and a worst scaled Jacobian of 0.011 here.
+    region = shapely.box(0, 0, 20, 10).difference(shapely.box(2.5, 4.975, 17.5, 5.025))
+    m = cadquad.mesh(region, size=4.0).validate()
+    assert len(m.quads) < 100
+    assert cadquad.quality(m).scaled_jacobian.min() > 0.3
