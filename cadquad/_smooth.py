@@ -299,7 +299,7 @@ def improve_worst(
     free: NDArray[np.bool_],
     *,
     below: float = 0.75,
-    rounds: int = 40,
+    rounds: int = 100,
     max_edge: float | None = None,
 ) -> NDArray[np.float64]:
     """Raise the worst scaled Jacobians by moving free nodes of quads below ``below``.
