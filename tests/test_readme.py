@@ -46,3 +46,12 @@ def test_error_examples_are_real_messages():
         with pytest.raises(cadquad.CadquadError) as ei:
             cadquad.mesh(*args, **kw)
         assert str(ei.value) in README
+
+
+def test_cad_example_runs(tmp_path, monkeypatch):
+    code = re.findall(r"```python\n(.*?)```", README, flags=re.S)[1]
+    assert "l_bracket.step" in code
+    monkeypatch.chdir(tmp_path)
+    code = code.replace('"models/cad/', f'"{ROOT / "models" / "cad"}/')
+    exec(compile(code, "README.md (CAD)", "exec"), {})
+    assert (tmp_path / "bracket.inp").stat().st_size > 0
