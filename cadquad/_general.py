@@ -430,6 +430,20 @@ def _layer_nodes(
     d = 0.5 * (length[out_seg] + length[prev]) * LAYER_DEPTH
     reach = d / np.maximum(np.sqrt(0.5 * (1 + cos_turn)), 0.5)
     p = a[out_seg] + reach[:, None] * bis
+    if LAYER_REFLEX:
+        # At a reflex corner (a right turn, the face on the left) also a node along each
+        # segment's own normal: the corner's 270 degrees then split into three quads.
+        d_in, d_out = seg[prev], seg[out_seg]
+        reflex = np.flatnonzero(
+            d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] < -1e-9 * length[prev] * length[out_seg]
+        )
+        corner = a[out_seg][reflex]
+        extra = np.concatenate(
+            [corner + d[reflex, None] * n_in[reflex], corner + d[reflex, None] * n_out[reflex]]
+        )
+        p = np.concatenate([p, extra])
+        ok = np.concatenate([ok, np.ones(len(extra), dtype=bool)])
+        d = np.concatenate([d, d[reflex], d[reflex]])
     if snap is not None:
         p = snap(p)
     ok &= shapely.contains_xy(polygon, p[:, 0], p[:, 1])
@@ -452,6 +466,9 @@ def _layer_nodes(
         p = p[~drop]
     return p
 
+
+#: Whether reflex corners get two more layer nodes, along their segments' normals.
+LAYER_REFLEX = True
 
 #: A layer node within this many spacings of a lattice node moves onto it.
 LAYER_SNAP = 0.3
