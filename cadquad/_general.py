@@ -434,9 +434,8 @@ def _layer_nodes(
         # At a reflex corner (a right turn, the face on the left) also a node along each
         # segment's own normal: the corner's 270 degrees then split into three quads.
         d_in, d_out = seg[prev], seg[out_seg]
-        reflex = np.flatnonzero(
-            d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] < -1e-9 * length[prev] * length[out_seg]
-        )
+        right = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] < -1e-9 * length[prev] * length[out_seg]
+        reflex = np.flatnonzero(right & (cos_turn < REFLEX_COS))  # a real corner, not a curve's gentle turn
         corner = a[out_seg][reflex]
         extra = np.concatenate(
             [corner + d[reflex, None] * n_in[reflex], corner + d[reflex, None] * n_out[reflex]]
@@ -467,8 +466,11 @@ def _layer_nodes(
     return p
 
 
-#: Whether reflex corners get two more layer nodes, along their segments' normals.
+#: Whether reflex corners get two more layer nodes, along their segments' normals ...
 LAYER_REFLEX = True
+
+#: ... at corners turning more than 45 degrees (the cosine of the turn below this).
+REFLEX_COS = 0.7
 
 #: A layer node within this many spacings of a lattice node moves onto it.
 LAYER_SNAP = 0.3

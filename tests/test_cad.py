@@ -20,12 +20,12 @@ NAMES = ["plate_with_holes", "slotted_plate", "l_bracket", "flange_hex", "fillet
 # so that a Qhull release that breaks a tie differently does not fail the run; the area
 # depends only on the boundary nodes and is compared to 1e-9.
 FINGERPRINTS = {
-    "plate_with_holes": (2312, 2402, 6, False, 13938.8343),
-    "slotted_plate": (1976, 2026, 14, False, 12969.4171),
+    "plate_with_holes": (2192, 2282, 6, False, 13938.8343),
+    "slotted_plate": (1972, 2022, 14, False, 12969.4171),
     "l_bracket": (672, 672, 12, True, 7568.0000),
-    "flange_hex": (2308, 2504, 8, False, 8921.0208),
-    "fillet_sketch": (522, 576, 1, False, 3588.2353),
-    "tilted_face": (259, 298, 1, False, 1522.3543),
+    "flange_hex": (2284, 2480, 8, False, 8921.0208),
+    "fillet_sketch": (536, 590, 1, False, 3588.2353),
+    "tilted_face": (261, 300, 1, False, 1522.3543),
 }
 
 
