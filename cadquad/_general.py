@@ -435,7 +435,10 @@ def _layer_nodes(
         # segment's own normal: the corner's 270 degrees then split into three quads.
         d_in, d_out = seg[prev], seg[out_seg]
         right = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] < -1e-9 * length[prev] * length[out_seg]
-        reflex = np.flatnonzero(right & (cos_turn < REFLEX_COS))  # a real corner, not a curve's gentle turn
+        even = np.minimum(length[prev], length[out_seg]) >= 0.25 * np.maximum(length[prev], length[out_seg])
+        # A real corner (not a curve's gentle turn) between segments of like length (not a
+        # very short edge, whose extra nodes would only crowd it).
+        reflex = np.flatnonzero(right & (cos_turn < REFLEX_COS) & even)
         corner = a[out_seg][reflex]
         extra = np.concatenate(
             [corner + d[reflex, None] * n_in[reflex], corner + d[reflex, None] * n_out[reflex]]
