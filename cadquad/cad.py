@@ -98,7 +98,7 @@ class CadInfo:
 def _build123d() -> Any:
     from cadquad._optional import require
 
-    return require("build123d", "cad")
+    return require("build123d", "CAD input (build123d shapes, STEP and BREP files)")
 
 
 def load_shape(obj: Any) -> Any:
