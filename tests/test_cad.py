@@ -230,3 +230,19 @@ def test_curves_meet_the_size_with_nodes_on_the_curve(which):
             assert max(curve.distance_to(bd.Vector(*x)) for x in p[:: max(1, len(p) // 8)]) < 1e-9
             gaps = np.linalg.norm(np.diff(p, axis=0), axis=1)
             assert gaps.max() <= 1.01 * gaps.min() + 1e-12  # equal arc lengths: near-equal chords
+
+
+def test_without_build123d_the_error_names_the_extra(monkeypatch, tmp_path):
+    # Seen for real in a venv with only cadquad[plot]; here the import is made to fail.
+    import importlib
+
+    real = importlib.import_module
+
+    def no_build123d(name, *args):
+        if name.split(".")[0] == "build123d":
+            raise ImportError("No module named 'build123d'")
+        return real(name, *args)
+
+    monkeypatch.setattr(importlib, "import_module", no_build123d)
+    with pytest.raises(errors.MissingDependencyError, match=r"pip install 'cadquad\[cad\]'"):
+        cadquad.mesh(MODELS / "l_bracket.step", size=4.0)
