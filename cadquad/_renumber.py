@@ -60,4 +60,5 @@ def renumbered(mesh: QuadMesh) -> QuadMesh:
         elements=remap(mesh.elements),
         point_sets={k: new[v] for k, v in mesh.point_sets.items()},
         edge_sets={k: new[v] for k, v in mesh.edge_sets.items()},
+        cad=None if mesh.cad is None else replace(mesh.cad, curve_edges=new[mesh.cad.curve_edges]),
     )

@@ -246,3 +246,15 @@ def test_without_build123d_the_error_names_the_extra(monkeypatch, tmp_path):
     monkeypatch.setattr(importlib, "import_module", no_build123d)
     with pytest.raises(errors.MissingDependencyError, match=r"pip install 'cadquad\[cad\]'"):
         cadquad.mesh(MODELS / "l_bracket.step", size=4.0)
+
+
+def test_renumbering_keeps_second_order_nodes_on_the_curves():
+    m = mesh("fillet_sketch", size=3.0).renumbered()
+    q8 = m.second_order("quad8").validate()
+    edges = bd.import_step(MODELS / "fillet_sketch.step").edges()
+    for key, nodes in q8.point_sets.items():
+        if key.startswith("edge_"):
+            e = edges[int(key.split("_")[1])]
+            assert max(e.distance_to(bd.Vector(*q8.points[i])) for i in nodes[1::2]) <= 1e-9 * max(
+                1.0, e.length
+            )
