@@ -43,7 +43,9 @@ DEFAULT_SCHEME = "mapped"
 DEFAULT_SMOOTH = {"mapped": True, "quads": False, "fan": False, "pieces": True, "triangles": True}
 
 #: The scheme for domains the convex schemes cannot take (concave corners, holes,
-#: curved edges, CAD faces), chosen by measurement (``benchmarks/cad_quality.py``).
+#: curved edges, CAD faces), chosen by measurement: on the plate with four holes
+#: (README), merged pieces beat the plain three-quad split ("triangles") on the
+#: worst quad, the mean and the count.
 DEFAULT_GENERAL_SCHEME = "pieces"
 
 #: When the default mapped scheme gives more than this many times ``area / size^2``

@@ -1,32 +1,40 @@
 """General planar domains: non-convex polygons, holes, curved boundaries.
 
-The pipeline, for one planar face given by its discretized boundary loops:
+The pipeline, for one planar face given by its discretized boundary loops (in
+unit coordinates, so that tolerances do not depend on the part's units):
 
-1. **Pieces.** Interior nodes on a lattice aligned with the face's minimum
-   rotated rectangle (spacing ``s``, matched to the rectangle so that a
-   rectangle's lattice meets its boundary nodes exactly), kept at least
-   ``0.45 s`` from the boundary and outside every boundary segment's diametral
-   circle; a Delaunay triangulation of boundary and interior nodes (scipy's
-   Qhull), keeping the triangles inside. Every boundary segment must be an edge;
-   one that is not is reported so the caller can split it (see
-   :class:`MissingSegments`).
-2. **Greedy merge.** Pairs of triangles sharing an edge merge into convex
-   quadrilaterals, best first: in each round every triangle picks its best
-   partner, and pairs that picked each other merge (a locally dominant
-   matching, the same result as sorting all pairs by quality and taking them
-   greedily, in a few vectorized rounds). A pair merges only if the quad's
-   scaled Jacobian is at least :data:`MERGE_MIN_SJ`.
-3. **The paper's split, n = 2.** Every piece edge gets one midpoint node (on the
-   true curve for a boundary segment, given by the caller); each triangle is
-   the paper's six-node triangle and splits into 3 quads at its centroid and
-   edge midpoints (eqs. (7)-(8)); each quadrilateral splits into 4 at its
-   centre. Conforming by construction: a piece edge's midpoint is numbered
-   once, by the edge.
-4. **Smoothing** of the interior nodes (:mod:`cadquad._smooth`); boundary nodes
-   stay on the boundary exactly, where the caller put them.
+1. **Interior nodes** (:func:`_interior`). A lattice aligned with the face's
+   minimum-area rectangle (spacing ``s``, matched to the rectangle so that a
+   rectangle's lattice meets its boundary nodes exactly), refined like a
+   quadtree towards short boundary segments (never below :data:`MIN_REFINED`
+   spacings, except around a small hole), kept clear of the boundary and
+   outside every boundary segment's diametral circle; plus a layer of nodes one
+   segment length inside the boundary (:func:`_layer_nodes`). Lattice cells far
+   inside are pieces as they are (a distance transform finds them).
+2. **Triangles** (:func:`triangulate`). A Delaunay triangulation of the band
+   near the boundary (scipy's Qhull, incremental as nodes are added), keeping
+   the triangles inside. Every boundary segment must be an edge; one that is not
+   is reported so the caller can divide it finer (:class:`MissingSegments`).
+3. **Greedy merge** (:func:`merge_pairs`, :func:`absorb_triangles`). Pairs of
+   triangles sharing an edge merge into convex quadrilaterals, best first: in
+   each round every triangle picks its best partner, and pairs that picked each
+   other merge (a locally dominant matching: the same result as sorting all
+   pairs by quality and taking them greedily, in a few vectorized rounds), if
+   the quad's scaled Jacobian is at least :data:`MERGE_MIN_SJ`. A triangle left
+   over joins a neighbouring quad as a pentagon where that splits better.
+4. **The paper's split, n = 2** (:func:`split_pieces`). Every piece edge gets one
+   midpoint node (on the true curve for a boundary segment, given by the
+   caller); each piece splits at its centre and edge midpoints: a triangle (the
+   paper's six-node triangle, eqs. (7)-(8)) into 3 quads, a quadrilateral into
+   4, a pentagon into 5. Conforming by construction: a piece edge's midpoint is
+   numbered once, by the edge. Pieces that would give an edge longer than the
+   size get more nodes and the pieces are made again.
+5. **Smoothing** of the band's nodes (:mod:`cadquad._smooth`), then
+   :func:`cadquad._smooth.improve_worst`; boundary nodes stay on the boundary
+   exactly, where the caller put them.
 
-All steps are vectorized; the only loops run over merge rounds and smoothing
-sweeps.
+All steps are vectorized; the loops run over rounds (merging, node insertion,
+smoothing sweeps), never over nodes or elements.
 """
 
 from __future__ import annotations
@@ -45,7 +53,8 @@ from cadquad.errors import DomainError
 __all__ = ["PlanarPieces", "MissingSegments", "triangulate", "merge_pairs", "split_pieces", "MERGE_MIN_SJ"]
 
 #: Pairs of triangles merge into a quadrilateral piece only if its scaled
-#: Jacobian is at least this (chosen by measurement, ``benchmarks/cad_quality.py``).
+#: Jacobian is at least this (0.2 to 0.65 measured on seven CAD cases gave the same
+#: worst and mean quads within noise; 0.5 is the middle).
 MERGE_MIN_SJ = 0.5
 
 #: Interior lattice nodes keep at least this many spacings from the boundary.
@@ -78,7 +87,7 @@ GRADING = 0.5
 
 #: Boundary segments shorter than this fraction of the spacing refine the lattice as
 #: if they were this long: a very short edge must not blow up the count (measured
-#: in ``benchmarks/cad_quality.py``: the count stays within 3x of a square's).
+#: in ``tests/test_general.py``: it stays within 3x of a square's; 1/8 gave 3.25x).
 MIN_REFINED = 0.25
 
 #: A boundary loop whose bounding box is smaller across than this many spacings (a
