@@ -141,11 +141,19 @@ def mesh(
     Raises
     ------
     DomainError
-        A non-convex, self-intersecting, degenerate or non-finite polygon.
+        A self-intersecting, degenerate or non-finite polygon; a non-convex one under a
+        convex-only scheme; a CAD shape with no planar face, an open wire, a face below
+        the tolerance, or (``strict=True``) a non-planar face.
+    FormatError
+        A file that does not exist or does not load.
     ParameterError
-        Bad ``divisions``, ``size``, ``scheme``, ``numbering`` or interior point.
+        Bad ``divisions``, ``size`` (for CAD input also: larger than the shape),
+        ``scheme``, ``numbering``, ``tolerance`` or interior point.
     MeshTooLargeError
-        The mesh would not fit in memory (checked before allocating).
+        The mesh would not fit in memory (checked before allocating), or ``size``
+        cannot be met.
+    MissingDependencyError
+        CAD input without build123d (``pip install 'cadquad[cad]'``).
 
     Examples
     --------
