@@ -89,7 +89,14 @@ def plot(
         if isinstance(title, str):
             text = title
         else:
-            text = f"Mesh with {m} four-noded quadrilateral elements & nodes = {len(p)}"
+            kind = {
+                "quad": "four-noded quadrilateral",
+                "quad8": "eight-noded quadrilateral",
+                "quad9": "nine-noded quadrilateral",
+                "triangle6": "six-noded triangular",
+            }[mesh.element_type]
+            count = m if mesh.element_type == "quad" else len(mesh.cells[1])
+            text = f"Mesh with {count} {kind} elements & nodes = {len(p)}"
             bits = []
             if mesh.scheme:
                 bits.append(f"scheme '{mesh.scheme}'")

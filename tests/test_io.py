@@ -152,3 +152,18 @@ def test_obj_reader_takes_index_triples_and_refuses_what_it_cannot_hold(tmp_path
     (tmp_path / "c.obj").write_text("v 0 x 0\n")
     with pytest.raises(errors.FormatError, match="malformed OBJ"):
         cadquad.read(tmp_path / "c.obj")
+
+
+def test_picture_title_names_the_element_type():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    m = cadquad.mesh("six_sided", divisions=4, scheme="quads")
+    assert "four-noded quadrilateral" in m.plot().get_title()
+    q8 = m.second_order("quad8")
+    assert (
+        f"{len(q8.quads)} eight-noded quadrilateral elements & nodes = {len(q8.points)}"
+        in q8.plot().get_title()
+    )
+    t6 = m.second_order("triangle6")
+    assert f"{len(t6.elements)} six-noded triangular" in t6.plot().get_title()
