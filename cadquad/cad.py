@@ -26,7 +26,7 @@ The pipeline (:func:`mesh_shape`):
 Sets, with stable names in build123d's order: ``cell_sets["face_i"]`` (the quads of
 ``shape.faces()[i]``), ``point_sets["face_i"]`` (its nodes), ``point_sets["edge_j"]``
 and ``edge_sets["edge_j"]`` (the nodes and mesh edges along ``shape.edges()[j]``, in
-the edge's own direction).
+the edge's own direction) and ``cell_sets["edge_j"]`` (the quads with a side on it).
 """
 
 from __future__ import annotations
@@ -136,9 +136,32 @@ def load_shape(obj: Any) -> Any:
                     f"the wire is open: its ends are {(a - b).length:.6g} apart, at "
                     f"({a.X:.6g}, {a.Y:.6g}, {a.Z:.6g}) and ({b.X:.6g}, {b.Y:.6g}, {b.Z:.6g})"
                 )
+            _check_wire_simple(w)
             faces.append(bd.Face(w))
         return bd.Compound(faces) if len(faces) > 1 else faces[0]
     return obj
+
+
+def _check_wire_simple(wire: Any) -> None:
+    """Refuse a closed wire that crosses itself, naming where (sampled along the wire,
+    in the plane that fits it best)."""
+    from cadquad.errors import SelfIntersectionError
+
+    pts = np.array([tuple(v) for v in wire.positions(np.linspace(0.0, 1.0, 257)[:-1].tolist())])
+    centred = pts - pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    uv = centred @ vt[:2].T
+    ring = shapely.Polygon(uv)
+    if not ring.is_valid:
+        import re
+
+        reason = shapely.is_valid_reason(ring)
+        found = re.findall(r"[-+0-9.eE]+", reason.split("[", 1)[-1]) if "[" in reason else []
+        where = ""
+        if len(found) >= 2:  # the point shapely names, back in 3-D
+            x, y, z = pts.mean(axis=0) + float(found[0]) * vt[0] + float(found[1]) * vt[1]
+            where = f" near ({x:.6g}, {y:.6g}, {z:.6g})"
+        raise SelfIntersectionError(f"the wire crosses itself{where}: {reason.split('[')[0]}")
 
 
 def mesh_shape(
@@ -179,8 +202,8 @@ def mesh_shape(
     --------
     >>> import build123d as bd
     >>> m = mesh_shape(bd.Box(4, 2, 1), size=0.5)
-    >>> m.points.shape[1], len(m.cell_sets), bool(m.is_watertight)
-    (3, 6, True)
+    >>> m.points.shape[1], len(m.cad.faces), len(m.edge_sets), bool(m.is_watertight)
+    (3, 6, 12, True)
     """
     from cadquad._general import MissingSegments, mesh_loops
     from cadquad._region import GENERAL_SCHEMES
@@ -492,6 +515,32 @@ def _signed_area(v: NDArray[np.float64]) -> float:
     return 0.5 * float(np.dot(d[:, 0], np.roll(d[:, 1], -1)) - np.dot(np.roll(d[:, 0], -1), d[:, 1]))
 
 
+def _edge_cells(
+    quads: NDArray[np.int64], edge_sets: dict[str, NDArray[np.int64]], n: int
+) -> dict[str, NDArray[np.int64]]:
+    """For each CAD edge, the quads with a side on it (one per side on an open edge,
+    two on an edge shared by two faces), sorted."""
+    if not edge_sets:
+        return {}
+    side = quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
+    key = np.minimum(side[:, 0], side[:, 1]) * np.int64(n) + np.maximum(side[:, 0], side[:, 1])
+    order = np.argsort(key, kind="stable")
+    skey, owner = key[order], order // 4
+    names = list(edge_sets)
+    pairs = np.concatenate([edge_sets[k] for k in names])
+    want = np.minimum(pairs[:, 0], pairs[:, 1]) * np.int64(n) + np.maximum(pairs[:, 0], pairs[:, 1])
+    lo, hi = np.searchsorted(skey, want, side="left"), np.searchsorted(skey, want, side="right")
+    # At most two quads hold a side: the first and, where there is one, the second.
+    first = owner[np.minimum(lo, len(skey) - 1)]
+    second = np.where(hi - lo > 1, owner[np.minimum(lo + 1, len(skey) - 1)], -1)
+    counts = np.cumsum([len(edge_sets[k]) for k in names])[:-1]
+    out = {}
+    for name, a, b in zip(names, np.split(first, counts), np.split(second, counts), strict=True):
+        cells = np.concatenate([a, b[b >= 0]])
+        out[name] = np.unique(cells)
+    return out
+
+
 def _assemble(
     faces: list[Any],
     planar: list[int],
@@ -507,7 +556,6 @@ def _assemble(
     nq = 0
     for i in planar:
         r = results[i]
-        nb = len(r.ids)
         glob = np.concatenate([r.ids, n + np.arange(len(r.points))])
         q = glob[r.quads]
         quads.append(q)
@@ -516,11 +564,11 @@ def _assemble(
         point_sets[f"face_{i}"] = np.unique(q)
         nq += len(q)
         n += len(r.points)
-        del nb
     edge_sets = {}
     for j, ids in disc.nodes.items():
         point_sets[f"edge_{j}"] = ids
         edge_sets[f"edge_{j}"] = np.stack([ids[:-1], ids[1:]], axis=1)
+    cell_sets.update(_edge_cells(np.concatenate(quads), edge_sets, n))
     info = CadInfo(
         faces=tuple(f"face_{i}" for i in planar),
         normals=np.array([results[i].normal for i in planar]),

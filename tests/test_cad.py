@@ -258,3 +258,18 @@ def test_renumbering_keeps_second_order_nodes_on_the_curves():
             assert max(e.distance_to(bd.Vector(*q8.points[i])) for i in nodes[1::2]) <= 1e-9 * max(
                 1.0, e.length
             )
+
+
+def test_cell_sets_per_cad_edge_hold_the_quads_along_it():
+    m = mesh("l_bracket", size=4.0)
+    for key, pairs in m.edge_sets.items():
+        cells = m.cell_sets[key]
+        assert len(cells) == 2 * len(pairs)  # every edge of a closed solid lies on two faces
+        sides = np.sort(m.quads[cells][:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 4, 2), axis=2)
+        on_edge = (sides[:, :, None, :] == np.sort(pairs, axis=1)[None, None]).all(axis=3).any(axis=2)
+        assert on_edge.any(axis=1).all()
+
+
+def test_a_self_intersecting_wire_is_named():
+    with pytest.raises(errors.SelfIntersectionError, match=r"crosses itself near \(1, 1, 0\)"):
+        cadquad.mesh(bd.Polyline((0, 0), (2, 2), (2, 0), (0, 2), close=True), size=0.2)
