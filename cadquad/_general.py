@@ -40,7 +40,7 @@ smoothing sweeps), never over nodes or elements.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -52,6 +52,8 @@ from cadquad.errors import DomainError
 
 __all__ = ["PlanarPieces", "MissingSegments", "triangulate", "merge_pairs", "split_pieces", "MERGE_MIN_SJ"]
 
+# -- tuning constants, each chosen or checked by measurement where it says so ------------
+
 #: Pairs of triangles merge into a quadrilateral piece only if its scaled
 #: Jacobian is at least this (0.2 to 0.65 measured on seven CAD cases gave the same
 #: worst and mean quads within noise; 0.5 is the middle).
@@ -59,6 +61,59 @@ MERGE_MIN_SJ = 0.5
 
 #: Interior lattice nodes keep at least this many spacings from the boundary.
 BOUNDARY_CLEARANCE = 0.45
+
+#: How fast the node spacing may grow away from a finer boundary: the size field
+#: is ``min_j (len_j + GRADING * distance to segment j)``.
+GRADING = 0.5
+
+#: Boundary segments shorter than this fraction of the spacing refine the lattice as
+#: if they were this long: a very short edge must not blow up the count (measured
+#: in ``tests/test_general.py``: it stays within 3x of a square's; 1/8 gave 3.25x).
+MIN_REFINED = 0.25
+
+#: A boundary loop whose bounding box is smaller across than this many spacings (a
+#: small hole, not a long thin slot) is graded down to its own segments, whatever
+#: MIN_REFINED says.
+SMALL_LOOP = 1.0
+
+#: A lattice cell is split in four while the size field at its centre is below
+#: this fraction of its side (so spacings halve towards fine boundary segments).
+SPLIT_BELOW = 0.8
+
+#: Cells whose centre is this many spacings from the boundary need no refinement and
+#: no clearance tests for their corners (nor a test against the boundary layer).
+FAR = 3.2
+
+#: Whether a layer of nodes follows the boundary, one segment length inside it: the
+#: boundary segments and the layer then make near-rectangles that merge into quads.
+LAYER = True
+
+#: Lattice nodes keep this many of their spacings from every layer node.
+LAYER_CLEARANCE = 0.75
+
+#: Whether reflex corners get two more layer nodes, along their segments' normals ...
+LAYER_REFLEX = True
+
+#: ... at corners turning more than 45 degrees (the cosine of the turn below this).
+REFLEX_COS = 0.7
+
+#: A layer node within this many spacings of a lattice node moves onto it.
+LAYER_SNAP = 0.3
+
+#: Rounds in which triangles left over by the pair merge join a neighbouring
+#: quadrilateral as a pentagon (split into five quads) where that splits better.
+ABSORB_TRIANGLES = 1
+
+#: Whether smoothing is followed by a search that raises the worst quads
+#: (:func:`cadquad._smooth.improve_worst`).
+IMPROVE_WORST = True
+
+#: How deep the layer sits, as a fraction of its segments' length.
+LAYER_DEPTH = 0.9
+
+#: Lattice cells whose centre is at least this many spacings from the boundary, and
+#: with no refined cell around, are pieces as they are (not triangulated).
+DIRECT_CLEARANCE = 1.6
 
 
 class MissingSegments(DomainError):
@@ -81,21 +136,6 @@ class PlanarPieces:
     pentagons: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 5), dtype=np.int64))
 
 
-#: How fast the node spacing may grow away from a finer boundary: the size field
-#: is ``min_j (len_j + GRADING * distance to segment j)``.
-GRADING = 0.5
-
-#: Boundary segments shorter than this fraction of the spacing refine the lattice as
-#: if they were this long: a very short edge must not blow up the count (measured
-#: in ``tests/test_general.py``: it stays within 3x of a square's; 1/8 gave 3.25x).
-MIN_REFINED = 0.25
-
-#: A boundary loop whose bounding box is smaller across than this many spacings (a
-#: small hole, not a long thin slot) is graded down to its own segments, whatever
-#: MIN_REFINED says.
-SMALL_LOOP = 1.0
-
-
 def _loop_of_segment(segments: NDArray[np.int64]) -> NDArray[np.int64]:
     """Which closed loop each segment belongs to (segments run loop by loop, each loop's
     last segment returning to its first node)."""
@@ -103,9 +143,35 @@ def _loop_of_segment(segments: NDArray[np.int64]) -> NDArray[np.int64]:
     return np.concatenate([[0], np.cumsum(closes)[:-1]]).astype(np.int64)
 
 
-#: A lattice cell is split in four while the size field at its centre is below
-#: this fraction of its side (so spacings halve towards fine boundary segments).
-SPLIT_BELOW = 0.8
+@dataclass(frozen=True)
+class _Lattice:
+    """The level-0 lattice: origin, the two side vectors it spans, cells per side, and
+    which cells the size field split."""
+
+    origin: NDArray[np.float64]
+    ex: NDArray[np.float64]
+    ey: NDArray[np.float64]
+    mx: int
+    my: int
+    flagged: NDArray[np.bool_] | None = None
+
+    def xy(self, ij: NDArray[np.float64], per_cell: int = 1) -> NDArray[np.float64]:
+        """Points at lattice coordinates ``ij`` (N, 2), counted in cells of level 0
+        divided ``per_cell`` times each way."""
+        return (
+            self.origin
+            + (ij[:, :1] / (self.mx * per_cell)) * self.ex
+            + (ij[:, 1:] / (self.my * per_cell)) * self.ey
+        )
+
+    def uv(self, p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Lattice coordinates of points ``p``, in level-0 cells."""
+        d = p - self.origin
+        return (d @ self.ex) / (self.ex @ self.ex) * self.mx, (d @ self.ey) / (self.ey @ self.ey) * self.my
+
+    def cell_of(self, p: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        u, v = self.uv(p)
+        return np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
 
 
 def _cell_distances(
@@ -113,11 +179,7 @@ def _cell_distances(
     dense: NDArray[np.float64],
     tree: Any,
     polygon: shapely.Polygon,
-    origin: NDArray[np.float64],
-    ex: NDArray[np.float64],
-    ey: NDArray[np.float64],
-    mx: int,
-    my: int,
+    lattice: _Lattice,
     reach: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Distance from each lattice cell's centre to the boundary (``inf`` beyond
@@ -131,10 +193,10 @@ def _cell_distances(
     """
     from scipy import ndimage
 
-    du, dv = np.hypot(*ex) / mx, np.hypot(*ey) / my
-    d = dense - origin
-    i = np.clip(np.floor((d @ ex) / (ex @ ex) * mx).astype(np.int64), 0, mx - 1)
-    j = np.clip(np.floor((d @ ey) / (ey @ ey) * my).astype(np.int64), 0, my - 1)
+    mx, my = lattice.mx, lattice.my
+    du, dv = np.hypot(*lattice.ex) / mx, np.hypot(*lattice.ey) / my
+    i, j = lattice.cell_of(dense)
+    i, j = np.clip(i, 0, mx - 1), np.clip(j, 0, my - 1)
     mark = np.ones((mx, my), dtype=bool)
     mark[i, j] = False
     bound = ndimage.distance_transform_edt(mark, sampling=(du, dv)) - np.hypot(du, dv)
@@ -176,25 +238,6 @@ def _min_rectangle(
     return corner, (hi_u[k] - lo_u[k]) * u[k], (hi_v[k] - lo_v[k]) * v[k]
 
 
-@dataclass(frozen=True)
-class _Lattice:
-    """The level-0 lattice: origin, the two side vectors it spans, cells per side, and
-    which cells the size field split."""
-
-    origin: NDArray[np.float64]
-    ex: NDArray[np.float64]
-    ey: NDArray[np.float64]
-    mx: int
-    my: int
-    flagged: NDArray[np.bool_]
-
-    def cell_of(self, p: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        d = p - self.origin
-        u = (d @ self.ex) / (self.ex @ self.ex) * self.mx
-        v = (d @ self.ey) / (self.ey @ self.ey) * self.my
-        return np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
-
-
 @dataclass
 class _Interior:
     """Interior nodes, and the lattice cells deep inside, which are pieces as they are."""
@@ -230,13 +273,13 @@ def _interior(
 
     none = _Interior(np.zeros((0, 2)), np.zeros(0, dtype=bool), np.zeros((0, 4), dtype=np.int64), None, None)
     corner, ex, ey = _min_rectangle(np.asarray(polygon.exterior.coords)[:-1])
-    c = corner[None, :]  # c[0]: the lattice origin
     lx, ly = float(np.hypot(*ex)), float(np.hypot(*ey))
     if lx == 0 or ly == 0:
         return none
     mx = max(1, math.ceil(lx / spacing - 1e-9))
     my = max(1, math.ceil(ly / spacing - 1e-9))
     step = max(lx / mx, ly / my)
+    grid = _Lattice(corner, ex, ey, mx, my)
     seg = np.hypot(*(b - a).T)
     half = 0.5 * seg
     mid = 0.5 * (a + b)
@@ -260,6 +303,7 @@ def _interior(
         floor[diameter[loop] < SMALL_LOOP * spacing] = 0.0
     dense_floor = np.repeat(floor, len(t))
     tree = cKDTree(dense)
+    mid_tree = cKDTree(mid)
     kq = min(16, len(dense))
 
     def size_at(p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -267,32 +311,27 @@ def _interior(
         d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
         return np.minimum((np.maximum(dense_len[j], dense_floor[j]) + GRADING * d).min(axis=1), spacing)
 
-    def to_xy(ij: NDArray[np.float64], cells_x: int, cells_y: int) -> NDArray[np.float64]:
-        return c[0] + (ij[:, :1] / cells_x) * ex + (ij[:, 1:] / cells_y) * ey
-
     ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
     cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
-    centre = to_xy(cells + 0.5, mx, my)
-    d0, in0 = _cell_distances(centre, dense, tree, polygon, c[0], ex, ey, mx, my, (FAR + 1.0) * step)
+    centre = grid.xy(cells + 0.5)
+    d0, in0 = _cell_distances(centre, dense, tree, polygon, grid, (FAR + 1.0) * step)
     # The size field is at least MIN_REFINED spacings plus GRADING times the distance:
     # only cells near the boundary can need refining.
     near = (d0 < FAR * step).ravel()
     flagged0 = np.zeros(mx * my, dtype=bool)
     flagged0[near] = size_at(centre[near]) < SPLIT_BELOW * step
     flagged0 = flagged0.reshape(mx, my)
-    nodes, level_of = [], []
+    nodes, level_of = [], []  # refined nodes, in level-0 cells, and their levels
     cells = cells[flagged0.ravel()]
-    nx, ny = mx, my
     for level in range(1, 40):
         if not len(cells) or step / 2**level < 1e-9 * max(lx, ly):
             break
-        nx, ny = 2 * nx, 2 * ny
         kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
         kids = np.unique(kids, axis=0)
-        nodes.append(kids.astype(np.float64) / [nx, ny])
+        nodes.append(kids.astype(np.float64) / 2**level)
         level_of.append(np.full(len(kids), float(level)))
         cells = (2 * cells[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)
-        cells = cells[size_at(to_xy(cells + 0.5, nx, ny)) < SPLIT_BELOW * step / 2**level]
+        cells = cells[size_at(grid.xy(cells + 0.5, 2**level)) < SPLIT_BELOW * step / 2**level]
     # Level-0 nodes: safe (no test needed) when every cell around is inside and far.
     pad_d = np.pad(d0, 1, constant_values=-np.inf)
     pad_in = np.pad(in0, 1, constant_values=False)
@@ -301,10 +340,10 @@ def _interior(
     safe = (around_d >= FAR * step) & around_in  # (mx + 1, my + 1)
     ni, nj = np.meshgrid(np.arange(mx + 1), np.arange(my + 1), indexing="ij")
     lat = np.flatnonzero(~safe.ravel())
-    cand_uv = np.concatenate([np.column_stack([ni.ravel()[lat] / mx, nj.ravel()[lat] / my]), *nodes])
+    cand_ij = np.concatenate([np.column_stack([ni.ravel()[lat], nj.ravel()[lat]]).astype(np.float64), *nodes])
     cand_level = np.concatenate([np.zeros(len(lat)), *level_of])
-    cand_lat = np.r_[lat, np.full(len(cand_uv) - len(lat), -1)]
-    cand = c[0] + cand_uv[:, :1] * ex + cand_uv[:, 1:] * ey
+    cand_lat = np.r_[lat, np.full(len(cand_ij) - len(lat), -1)]
+    cand = grid.xy(cand_ij)
     keep = shapely.contains_xy(polygon, cand[:, 0], cand[:, 1])
     if keep.any():
         own = step / 2**cand_level
@@ -314,13 +353,7 @@ def _interior(
         d, k = tree.query(cand[idx])
         local = np.minimum(own[idx], dense_len[k])
         ok = d >= BOUNDARY_CLEARANCE * np.maximum(local, 0.5 * own[idx])
-        # No node inside a boundary segment's diametral circle (every segment then a
-        # Gabriel edge with respect to the interior nodes), against the nearest few
-        # segment midpoints; the triangulation checks the rest.
-        kk = min(8, len(mid))
-        dm, jm = cKDTree(mid).query(cand[idx], k=kk)
-        dm, jm = dm.reshape(len(idx), kk), jm.reshape(len(idx), kk)
-        ok &= ~(dm < half[jm]).any(axis=1)
+        ok &= _off_diametral_circles(cand[idx], mid_tree, half)
         keep[idx] = ok
     layer = np.zeros((0, 2))
     if LAYER and segments is not None and keep.any():
@@ -328,14 +361,12 @@ def _interior(
         def snap(q: NDArray[np.float64]) -> NDArray[np.float64]:
             # A layer node near a lattice node takes its place exactly: a face whose
             # sides follow the lattice keeps its perfect grid.
-            dl = q - c[0]
-            u = np.rint((dl @ ex) / (ex @ ex) * mx)
-            v = np.rint((dl @ ey) / (ey @ ey) * my)
-            snapped = c[0] + (u / mx)[:, None] * ex + (v / my)[:, None] * ey
+            u, v = grid.uv(q)
+            snapped = grid.xy(np.column_stack([np.rint(u), np.rint(v)]))
             close = np.hypot(*(snapped - q).T) < LAYER_SNAP * step
             return np.where(close[:, None], snapped, q)
 
-        layer = _layer_nodes(a, b, segments, polygon, tree, mid, half, snap)
+        layer = _layer_nodes(a, b, segments, polygon, tree, mid_tree, half, snap)
         if len(layer):
             # Lattice nodes give way to the layer: none within LAYER_CLEARANCE of their
             # own spacing of a layer node.
@@ -346,15 +377,15 @@ def _interior(
     safe_id = np.flatnonzero(safe.ravel())
     inner = np.concatenate(
         [
-            c[0] + (safe_id // (my + 1) / mx)[:, None] * ex + (safe_id % (my + 1) / my)[:, None] * ey,
+            grid.xy(np.column_stack([safe_id // (my + 1), safe_id % (my + 1)]).astype(np.float64)),
             cand[keep],
             layer,
         ]
     )
     lat_id = np.r_[safe_id, cand_lat[keep], np.full(len(layer), -1)]
-    lattice = _Lattice(c[0], ex, ey, mx, my, flagged0)
-    state = _Interior(
-        inner, np.zeros(len(inner), dtype=bool), np.zeros((0, 4), dtype=np.int64), lattice, None
+    lattice = replace(grid, flagged=flagged0)
+    state = _no_direct(
+        _Interior(inner, np.zeros(0, dtype=bool), np.zeros((0, 4), dtype=np.int64), lattice, None)
     )
     if not direct or mx < 3 or my < 3:
         return state
@@ -391,19 +422,19 @@ def _interior(
     if ex[0] * ey[1] - ex[1] * ey[0] < 0:
         corners = corners[:, ::-1]
     deep = np.bincount(corners.ravel(), minlength=len(inner)) == 4
-    return _Interior(inner, deep, corners, lattice, mask, np.concatenate(outer))
+    return replace(state, deep=deep, direct=corners, direct_mask=mask, outer=np.concatenate(outer))
 
 
-#: Cells whose centre is this many spacings from the boundary need no refinement and
-#: no clearance tests for their corners (nor a test against the boundary layer).
-FAR = 3.2
-
-#: Whether a layer of nodes follows the boundary, one segment length inside it: the
-#: boundary segments and the layer then make near-rectangles that merge into quads.
-LAYER = True
-
-#: Lattice nodes keep this many of their spacings from every layer node.
-LAYER_CLEARANCE = 0.75
+def _off_diametral_circles(
+    p: NDArray[np.float64], mid_tree: Any, half: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """Which points lie outside the diametral circle of every boundary segment (so each
+    segment stays a Gabriel edge with respect to them), checked against the nearest
+    few segment midpoints (``mid_tree``; ``half``: the segments' half-lengths); the
+    triangulation checks the rest."""
+    k = min(8, mid_tree.n)
+    d, j = mid_tree.query(p, k=k)
+    return ~(d.reshape(len(p), k) < half[j.reshape(len(p), k)]).any(axis=1)
 
 
 def _layer_nodes(
@@ -412,7 +443,7 @@ def _layer_nodes(
     segments: NDArray[np.int64],
     polygon: shapely.Polygon,
     tree: Any,
-    mid: NDArray[np.float64],
+    mid_tree: Any,
     half: NDArray[np.float64],
     snap: Any = None,
 ) -> NDArray[np.float64]:
@@ -460,9 +491,7 @@ def _layer_nodes(
     ok &= shapely.contains_xy(polygon, p[:, 0], p[:, 1])
     dist = tree.query(p)[0]
     ok &= dist >= 0.8 * d
-    kk = min(8, len(mid))
-    dm, jm = cKDTree(mid).query(p, k=kk)
-    ok &= ~(dm.reshape(len(p), kk) < half[jm.reshape(len(p), kk)]).any(axis=1)
+    ok &= _off_diametral_circles(p, mid_tree, half)
     p, d = p[ok], d[ok]
     p, first = np.unique(p, axis=0, return_index=True)  # snapped onto the same lattice node
     d = d[first]
@@ -476,32 +505,6 @@ def _layer_nodes(
         drop[np.maximum(close[:, 0], close[:, 1])] = True
         p = p[~drop]
     return p
-
-
-#: Whether reflex corners get two more layer nodes, along their segments' normals ...
-LAYER_REFLEX = True
-
-#: ... at corners turning more than 45 degrees (the cosine of the turn below this).
-REFLEX_COS = 0.7
-
-#: A layer node within this many spacings of a lattice node moves onto it.
-LAYER_SNAP = 0.3
-
-#: Rounds in which triangles left over by the pair merge join a neighbouring
-#: quadrilateral as a pentagon (split into five quads) where that splits better.
-ABSORB_TRIANGLES = 1
-
-#: Whether smoothing is followed by a search that raises the worst quads
-#: (:func:`cadquad._smooth.improve_worst`).
-IMPROVE_WORST = True
-
-#: How deep the layer sits, as a fraction of its segments' length.
-LAYER_DEPTH = 0.9
-
-
-#: Lattice cells whose centre is at least this many spacings from the boundary, and
-#: with no refined cell around, are pieces as they are (not triangulated).
-DIRECT_CLEARANCE = 1.6
 
 
 def triangulate(
@@ -533,14 +536,8 @@ def triangulate(
     if state is None:
         state = _interior(polygon, a, b, spacing, direct, segments)
     elif add is not None and len(add):
-        state = _Interior(
-            np.vstack([state.inner, add]),
-            np.r_[state.deep, np.zeros(len(add), dtype=bool)],
-            state.direct,
-            state.lattice,
-            state.direct_mask,
-            state.outer,
-            state.qhull,
+        state = replace(
+            state, inner=np.vstack([state.inner, add]), deep=np.r_[state.deep, np.zeros(len(add), dtype=bool)]
         )
     nb = len(coarse)
     while True:
@@ -567,31 +564,57 @@ def triangulate(
         if not len(direct_quads) or _staircase_recovered(tri, nb + state.outer, len(pts)):
             return PlanarPieces(pts, tri, direct_quads, len(direct_quads)), state
         # An edge of the deep cells is not a Delaunay edge: triangulate every node.
-        state = _Interior(
-            state.inner, np.zeros(len(state.inner), dtype=bool), np.zeros((0, 4), dtype=np.int64), None, None
-        )
+        state = _no_direct(state)
 
 
 def _drop_nodes(state: _Interior, keep: NDArray[np.bool_]) -> _Interior:
+    """``state`` without the nodes not in ``keep`` (Qhull's triangulation starts again)."""
     new = np.cumsum(keep) - 1
     outer = None if state.outer is None else new[state.outer]
-    return _Interior(
-        state.inner[keep], state.deep[keep], new[state.direct], state.lattice, state.direct_mask, outer
+    return replace(
+        state,
+        inner=state.inner[keep],
+        deep=state.deep[keep],
+        direct=new[state.direct],
+        outer=outer,
+        qhull=None,
     )
+
+
+def _no_direct(state: _Interior) -> _Interior:
+    """``state`` with every node triangulated: no direct cells."""
+    return replace(
+        state,
+        deep=np.zeros(len(state.inner), dtype=bool),
+        direct=np.zeros((0, 4), dtype=np.int64),
+        direct_mask=None,
+        outer=None,
+        qhull=None,
+    )
+
+
+def _keys(pairs: NDArray[np.int64], n: int, *, directed: bool = True) -> NDArray[np.int64]:
+    """One int64 key per node pair ``a * n + b`` (``directed=False``: smaller node first)."""
+    a, b = pairs[:, 0], pairs[:, 1]
+    if not directed:
+        a, b = np.minimum(a, b), np.maximum(a, b)
+    return a * np.int64(n) + b
+
+
+def _find(
+    sorted_keys: NDArray[np.int64], keys: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    """Where each of ``keys`` is in ``sorted_keys``, and whether it is there at all."""
+    if not len(sorted_keys):
+        return np.zeros(len(keys), dtype=np.int64), np.zeros(len(keys), dtype=bool)
+    pos = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
+    return pos, sorted_keys[pos] == keys
 
 
 def _staircase_recovered(tri: NDArray[np.int64], outer: NDArray[np.int64], n_points: int) -> bool:
     """Whether every outer edge of the direct cells is an edge of a triangle."""
-    n = np.int64(n_points)
-    te = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    have = np.sort(np.minimum(te[:, 0], te[:, 1]) * n + np.maximum(te[:, 0], te[:, 1]))
-    want = np.minimum(outer[:, 0], outer[:, 1]) * n + np.maximum(outer[:, 0], outer[:, 1])
-    if not len(want):
-        return True
-    if not len(have):
-        return False
-    pos = np.minimum(np.searchsorted(have, want), len(have) - 1)
-    return bool(np.all(have[pos] == want))
+    have = np.sort(_keys(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), n_points, directed=False))
+    return bool(_find(have, _keys(outer, n_points, directed=False))[1].all())
 
 
 def _delaunay_inside(
@@ -642,14 +665,8 @@ def _delaunay_inside(
         in_direct[inside] = state.direct_mask[i[inside], j[inside]]
         keep &= ~in_direct
     tri = tri[keep]
-    n = np.int64(len(pts))
-    directed = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    have = np.sort(directed[:, 0] * n + directed[:, 1])
-    want = segments[:, 0] * n + segments[:, 1]
-    if not len(have):
-        return tri, np.arange(len(segments))
-    pos = np.minimum(np.searchsorted(have, want), len(have) - 1)
-    return tri, np.flatnonzero(have[pos] != want)
+    have = np.sort(_keys(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), len(pts)))
+    return tri, np.flatnonzero(~_find(have, _keys(segments, len(pts)))[1])
 
 
 def merge_pairs(pieces: PlanarPieces, min_sj: float | None = None) -> PlanarPieces:
@@ -664,12 +681,9 @@ def merge_pairs(pieces: PlanarPieces, min_sj: float | None = None) -> PlanarPiec
     he = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
     owner = np.repeat(np.arange(nt), 3)
     opp = tri[:, [2, 0, 1]].reshape(-1)
-    key = he[:, 0] * n + he[:, 1]
-    twin_key = he[:, 1] * n + he[:, 0]
+    key = _keys(he, n)
     order = np.argsort(key)
-    pos = np.searchsorted(key[order], twin_key)
-    pos = np.minimum(pos, len(key) - 1)
-    has_twin = key[order][pos] == twin_key
+    pos, has_twin = _find(key[order], _keys(he[:, ::-1], n))
     twin = np.where(has_twin, order[pos], -1)
     # Each interior edge once: the half-edge with the smaller index.
     cand = np.flatnonzero(twin > np.arange(len(he)))
@@ -740,10 +754,7 @@ def absorb_triangles(pieces: PlanarPieces, size: float) -> PlanarPieces:
     pos = np.repeat(np.arange(4)[None, :], len(merged), axis=0).ravel()
     qkey = qb * n + qa  # as the triangle would run it
     order = np.argsort(qkey)
-    skey = qkey[order]
-    tkey = a * n + b
-    at = np.minimum(np.searchsorted(skey, tkey), len(skey) - 1)
-    hit = skey[at] == tkey
+    at, hit = _find(qkey[order], a * n + b)
     if not hit.any():
         return pieces
     t = t_idx[hit]
@@ -892,7 +903,7 @@ def mesh_loops(
     out = _mesh_unit_loops(loops, size / unit, smooth, merge)
     points = out.points * unit + shift
     # Boundary nodes exactly as the caller gave them.
-    points[: out.n_boundary] = np.concatenate([allc, np.concatenate([m for _, m in loops]) * unit + shift])
+    points[: len(allc)] = allc
     points[len(allc) : out.n_boundary] = mids_given
     return FaceMesh(points, out.quads, out.n_boundary, out.pieces)
 
@@ -971,15 +982,13 @@ def _mesh_unit_loops(
             sub = quads[band]
             nodes, local = np.unique(sub, return_inverse=True)
             method = smooth if isinstance(smooth, str) else DEFAULT_SMOOTHING
-            m, _report = smooth_mesh(
-                QuadMesh(points[nodes], local.reshape(-1, 4)), method=method, max_edge=size
-            )
+            band_mesh = QuadMesh(points[nodes], local.reshape(-1, 4))
+            m, _report = smooth_mesh(band_mesh, method=method, max_edge=size)
             points[nodes] = m.points
-            if IMPROVE_WORST:
-                sub_mesh = QuadMesh(points[nodes], local.reshape(-1, 4))
+            if IMPROVE_WORST:  # same topology: band_mesh's edge table, built by the smoothing, serves
                 free = np.ones(len(nodes), dtype=bool)
-                free[np.unique(sub_mesh.boundary_edges)] = False
-                points[nodes] = improve_worst(points[nodes], sub_mesh.quads, free, max_edge=size)
+                free[band_mesh.boundary_edges.ravel()] = False
+                points[nodes] = improve_worst(m.points, band_mesh.quads, free, max_edge=size)
     return FaceMesh(points, quads, nb + len(mids), pieces)
 
 

@@ -42,6 +42,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad import _tolerance as tol
+from cadquad._domain import _signed_area
 from cadquad._mesh import QuadMesh
 from cadquad.errors import DegenerateDomainError, DomainError, FormatError, MeshTooLargeError, ParameterError
 
@@ -205,7 +206,7 @@ def mesh_shape(
     >>> m.points.shape[1], len(m.cad.faces), len(m.edge_sets), bool(m.is_watertight)
     (3, 6, 12, True)
     """
-    from cadquad._general import MissingSegments, mesh_loops
+    from cadquad._general import MissingSegments
     from cadquad._region import GENERAL_SCHEMES
 
     bd = _build123d()
@@ -274,13 +275,11 @@ def mesh_shape(
 
     counts = {j: _initial_count(all_edges[j], size, chord) for j in sorted(used_edges)}
     for _attempt in range(8):
-        disc = _Discretization(all_edges, counts, bd)
+        disc = _Discretization(all_edges, counts)
         face_meshes, failed = {}, set()
         for i in planar:
             try:
-                face_meshes[i] = _mesh_face(
-                    faces[i], i, face_loops[i], disc, size, scheme, smooth, mesh_loops
-                )
+                face_meshes[i] = _mesh_face(faces[i], i, face_loops[i], disc, size, scheme, smooth)
             except MissingSegments as exc:
                 failed.update(exc.edges)  # type: ignore[attr-defined]
         if not failed:
@@ -340,7 +339,7 @@ def _length_mode() -> Any:
 class _Discretization:
     """Global node numbering of the edges: the vertices first, then each edge's inner nodes."""
 
-    def __init__(self, edges: list[Any], counts: dict[int, int], bd: Any) -> None:
+    def __init__(self, edges: list[Any], counts: dict[int, int]) -> None:
         self.counts = counts
         vertex_index: dict[Any, int] = {}
         vertex_xyz: list[tuple[float, float, float]] = []
@@ -379,13 +378,11 @@ class _Discretization:
             self.nodes[j] = ids
             self.xyz[j] = pts
         self.n_nodes = n
-
-    def points(self) -> NDArray[np.float64]:
-        out = np.empty((self.n_nodes, 3))
-        out[: len(self.vertices)] = self.vertices
-        for j, ids in self.nodes.items():
-            out[ids[1:-1]] = self.xyz[j][1:-1]
-        return out
+        # Every node's coordinates, once (each face reads its loops from them).
+        self.points = np.empty((n, 3))
+        self.points[: len(self.vertices)] = self.vertices
+        for j, ids in self.nodes.items():  # a loop over CAD edges
+            self.points[ids[1:-1]] = self.xyz[j][1:-1]
 
 
 def _edge_points(edge: Any, k: int) -> NDArray[np.float64]:
@@ -464,9 +461,8 @@ def _mesh_face(
     size: float,
     scheme: str,
     smooth: Any,
-    mesh_loops: Any,
 ) -> _FaceResult:
-    from cadquad._general import MissingSegments
+    from cadquad._general import MissingSegments, mesh_loops
 
     bd = _build123d()
     plane = bd.Plane(face)
@@ -474,7 +470,7 @@ def _mesh_face(
     x, y, z = (np.array(tuple(v)) for v in (plane.x_dir, plane.y_dir, plane.z_dir))
     frame = np.stack([x, y], axis=1)
     loops2d, ids_coarse, ids_mid, seg_edge = [], [], [], []
-    all_xyz = disc.points()
+    all_xyz = disc.points
     for r, loop in enumerate(loops):
         ids, owner = [], []
         for j, fwd in loop:
@@ -496,23 +492,17 @@ def _mesh_face(
         ids_coarse.append(gid[0::2])
         ids_mid.append(gid[1::2])
         seg_edge.append(own[0::2])
-    poly = shapely.Polygon(loops2d[0][0], [c for c, _ in loops2d[1:]])
-    if not poly.is_valid:
-        raise DomainError(f"face_{index}'s boundary is not a valid polygon: {shapely.is_valid_reason(poly)}")
     try:
         fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces")
     except MissingSegments as exc:
         seg_owner = np.concatenate(seg_edge)
         exc.edges = {int(j) for j in seg_owner[exc.segments]}  # type: ignore[attr-defined]
         raise
+    except DomainError as exc:  # mesh_loops checks the loops: say which face
+        raise DomainError(f"face_{index}: {exc}") from None
     ids = np.concatenate([*ids_coarse, *ids_mid])
     inner = fm.points[fm.n_boundary :]
     return _FaceResult(o + inner @ frame.T, fm.quads, ids, z, o)
-
-
-def _signed_area(v: NDArray[np.float64]) -> float:
-    d = v - v[0]
-    return 0.5 * float(np.dot(d[:, 0], np.roll(d[:, 1], -1)) - np.dot(np.roll(d[:, 0], -1), d[:, 1]))
 
 
 def _edge_cells(
@@ -551,7 +541,7 @@ def _assemble(
     scheme: str,
 ) -> QuadMesh:
     n = disc.n_nodes
-    pts = [disc.points()]
+    pts = [disc.points]
     quads, cell_sets, point_sets = [], {}, {}
     nq = 0
     for i in planar:
