@@ -34,7 +34,9 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -46,7 +48,19 @@ from cadquad._domain import _signed_area
 from cadquad._mesh import QuadMesh
 from cadquad.errors import DegenerateDomainError, DomainError, FormatError, MeshTooLargeError, ParameterError
 
-__all__ = ["mesh_shape", "load_shape", "NonPlanarFaceWarning", "CadInfo", "MAX_TURN_DEG", "DEFAULT_CHORD"]
+__all__ = [
+    "mesh_shape",
+    "mesh_topology",
+    "load_shape",
+    "topology",
+    "Topology",
+    "CadFace",
+    "CadEdge",
+    "NonPlanarFaceWarning",
+    "CadInfo",
+    "MAX_TURN_DEG",
+    "DEFAULT_CHORD",
+]
 
 #: Largest turn of a curved edge over one coarse segment (two mesh edges), degrees.
 MAX_TURN_DEG = 30.0
@@ -165,6 +179,76 @@ def _check_wire_simple(wire: Any) -> None:
         raise SelfIntersectionError(f"the wire crosses itself{where}: {reason.split('[')[0]}")
 
 
+@dataclass(frozen=True)
+class CadEdge:
+    """One CAD edge, as the mesher needs it; any CAD kernel can supply these.
+
+    Attributes
+    ----------
+    kind : str
+        ``"LINE"``, ``"CIRCLE"`` or another curve's name (``"BSPLINE"``, ``"ELLIPSE"``, ...).
+    length : float
+        Arc length.
+    start, end : int
+        Indices into :attr:`Topology.vertices` of the edge's ends, in its own
+        direction (equal for a closed edge).
+    sample : callable
+        ``sample(k)`` gives ``k + 1`` points (``(k + 1, 3)``) at equal arc length along
+        the true curve, from ``start`` to ``end``.
+    radius : float
+        The radius of a circle (0 otherwise).
+    """
+
+    kind: str
+    length: float
+    start: int
+    end: int
+    sample: Callable[[int], NDArray[np.float64]]
+    radius: float = 0.0
+
+
+@dataclass(frozen=True)
+class CadFace:
+    """One CAD face.
+
+    Attributes
+    ----------
+    kind : str
+        ``"PLANE"`` or the surface's name (``"CYLINDER"``, ...); only planes are meshed.
+    area : float
+        The face's area, by the CAD kernel.
+    loops : tuple of tuple of int
+        Indices into :attr:`Topology.edges` of each wire's edges, the outer wire first,
+        in any order and direction: the mesher chains them by their vertices.
+    origin, normal, x_dir : (3,) float64
+        For a plane: a point of it, its outward unit normal (the face's orientation
+        taken into account) and a unit vector in it. Unused otherwise.
+    """
+
+    kind: str
+    area: float
+    loops: tuple[tuple[int, ...], ...]
+    origin: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    normal: NDArray[np.float64] = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    x_dir: NDArray[np.float64] = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+
+
+@dataclass(frozen=True)
+class Topology:
+    """A CAD shape's faces, edges and vertices, with stable indices (``face_i``,
+    ``edge_j``): what :func:`mesh_topology` meshes. :func:`topology` builds it from a
+    build123d shape; ``plugins/freecad`` builds it from a FreeCAD ``Part.Shape``."""
+
+    faces: tuple[CadFace, ...]
+    edges: tuple[CadEdge, ...]
+    vertices: NDArray[np.float64]  # (V, 3)
+    bbox: NDArray[np.float64]  # (3,): the bounding box's sides
+
+    @property
+    def diagonal(self) -> float:
+        return float(np.linalg.norm(self.bbox))
+
+
 def mesh_shape(
     obj: Any,
     *,
@@ -180,18 +264,8 @@ def mesh_shape(
     ----------
     obj : build123d shape or path
         See :func:`load_shape`.
-    size : float, optional
-        No quad edge longer than this (default: a twentieth of the bounding box's
-        diagonal). Must be positive and no larger than the shape.
-    scheme : {"pieces", "triangles"}
-        See :func:`cadquad.mesh`.
-    smooth : bool or str
-        Smooth each face's interior nodes.
-    strict : bool
-        Refuse non-planar faces instead of skipping them with a warning.
-    tolerance : float, optional
-        Chord tolerance: the largest distance from a curved edge to the mesh's
-        boundary edges along it (default ``size / 50``).
+    size, scheme, smooth, strict, tolerance
+        See :func:`mesh_topology`.
 
     Returns
     -------
@@ -206,42 +280,85 @@ def mesh_shape(
     >>> m.points.shape[1], len(m.cad.faces), len(m.edge_sets), bool(m.is_watertight)
     (3, 6, 12, True)
     """
-    from cadquad._general import MissingSegments
+    _check_scheme(scheme)
+    return mesh_topology(
+        topology(load_shape(obj)), size=size, scheme=scheme, smooth=smooth, strict=strict, tolerance=tolerance
+    )
+
+
+def _check_scheme(scheme: str) -> None:
     from cadquad._region import GENERAL_SCHEMES
 
-    bd = _build123d()
     if scheme not in GENERAL_SCHEMES:
         raise ParameterError(
             f"scheme {scheme!r} is for convex polygons; CAD faces take one of: {', '.join(GENERAL_SCHEMES)}"
         )
-    shape = load_shape(obj)
-    faces = list(shape.faces())
-    all_edges = list(shape.edges())
-    if not faces:
-        raise DomainError(f"the shape ({type(shape).__name__}) has no faces to mesh")
-    bb = shape.bounding_box()
-    extent = float(max(bb.size.X, bb.size.Y, bb.size.Z))
-    scale = float(bb.diagonal) or 1.0
+
+
+def mesh_topology(
+    topo: Topology,
+    *,
+    size: float | None = None,
+    scheme: str = "pieces",
+    smooth: bool | str = True,
+    strict: bool = False,
+    tolerance: float | None = None,
+    faces: Sequence[int] | None = None,
+) -> QuadMesh:
+    """Mesh the planar faces of a :class:`Topology`; conforming across shared edges.
+
+    Parameters
+    ----------
+    topo : Topology
+        The shape, from :func:`topology` or another CAD kernel's adapter.
+    size : float, optional
+        No quad edge longer than this (default: a twentieth of the bounding box's
+        diagonal). Must be positive and no larger than the shape.
+    scheme : {"pieces", "triangles"}
+        See :func:`cadquad.mesh`.
+    smooth : bool or str
+        Smooth each face's interior nodes.
+    strict : bool
+        Refuse non-planar faces instead of skipping them with a warning.
+    tolerance : float, optional
+        Chord tolerance: the largest distance from a curved edge to the mesh's
+        boundary edges along it (default ``size / 50``).
+    faces : sequence of int, optional
+        Mesh only these faces (indices into ``topo.faces``; default all). Their
+        shared edges are still divided once.
+    """
+    from cadquad._general import MissingSegments
+
+    _check_scheme(scheme)
+    if not topo.faces:
+        raise DomainError("the shape has no faces to mesh")
+    chosen = list(range(len(topo.faces))) if faces is None else sorted({int(i) for i in faces})
+    bad = [i for i in chosen if not 0 <= i < len(topo.faces)]
+    if bad:
+        raise ParameterError(
+            f"no face {bad[0]}: the shape has {len(topo.faces)} faces (0 to {len(topo.faces) - 1})"
+        )
+    if not chosen:
+        raise ParameterError("no faces chosen to mesh")
+    scale = topo.diagonal or 1.0
+    extent = float(np.max(topo.bbox))
     if size is None:
         size = scale / 20.0
     size = float(size)
     if not math.isfinite(size) or size <= 0:
         raise ParameterError(f"size must be a positive finite number, got {size!r}")
     if size > scale:
+        bx, by, bz = (float(v) for v in topo.bbox)
         raise ParameterError(
-            f"size={size:.6g} is larger than the shape itself (bounding box {bb.size.X:.6g} x "
-            f"{bb.size.Y:.6g} x {bb.size.Z:.6g}, diagonal {scale:.6g})"
+            f"size={size:.6g} is larger than the shape itself (bounding box {bx:.6g} x "
+            f"{by:.6g} x {bz:.6g}, diagonal {scale:.6g})"
         )
     chord = size * DEFAULT_CHORD if tolerance is None else float(tolerance)
     if not math.isfinite(chord) or chord <= 0:
         raise ParameterError(f"tolerance must be a positive finite number, got {tolerance!r}")
 
-    planar, skipped = [], []
-    for i, f in enumerate(faces):
-        if f.geom_type == bd.GeomType.PLANE:
-            planar.append(i)
-        else:
-            skipped.append(f"face_{i} ({f.geom_type.name})")
+    planar = [i for i in chosen if topo.faces[i].kind == "PLANE"]
+    skipped = [f"face_{i} ({topo.faces[i].kind})" for i in chosen if topo.faces[i].kind != "PLANE"]
     if not planar:
         raise DomainError(f"the shape has no planar face: {', '.join(skipped)}")
     if skipped:
@@ -251,35 +368,22 @@ def mesh_shape(
         warnings.warn(msg, NonPlanarFaceWarning, stacklevel=3)
     tiny = tol.REL_LENGTH * max(scale, extent) * 1e3
     for i in planar:
-        a = float(faces[i].area)
+        a = topo.faces[i].area
         if a <= tiny * tiny:
             raise DegenerateDomainError(
                 f"face_{i} is smaller than the tolerance: area {a:.3g} (tolerance {tiny:.3g} squared)"
             )
 
-    edge_index = {e: j for j, e in enumerate(all_edges)}
     # The loops of every planar face: (edge index, forward?) in traversal order.
-    face_loops: dict[int, list[list[tuple[int, bool]]]] = {}
-    used_edges: set[int] = set()
-    for i in planar:
-        f = faces[i]
-        loops = []
-        for w in [f.outer_wire(), *f.inner_wires()]:
-            loop = []
-            for e in w.edges():
-                j = edge_index[e]
-                loop.append((j, _same_direction(e, all_edges[j])))
-                used_edges.add(j)
-            loops.append(loop)
-        face_loops[i] = loops
-
-    counts = {j: _initial_count(all_edges[j], size, chord) for j in sorted(used_edges)}
+    face_loops = {i: [_chain(loop, topo.edges, i) for loop in topo.faces[i].loops] for i in planar}
+    used = sorted({j for i in planar for loop in face_loops[i] for j, _ in loop})
+    counts = {j: _initial_count(topo.edges[j], size, chord) for j in used}
     for _attempt in range(8):
-        disc = _Discretization(all_edges, counts)
+        disc = _Discretization(topo, counts)
         face_meshes, failed = {}, set()
         for i in planar:
             try:
-                face_meshes[i] = _mesh_face(faces[i], i, face_loops[i], disc, size, scheme, smooth)
+                face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth)
             except MissingSegments as exc:
                 failed.update(exc.edges)  # type: ignore[attr-defined]
         if not failed:
@@ -290,7 +394,7 @@ def mesh_shape(
             counts[j] *= 2
     else:
         raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
-    out = _assemble(faces, planar, face_meshes, disc, skipped, chord, scheme)
+    out = _assemble(topo, planar, face_meshes, disc, skipped, chord, scheme)
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
     if longest > size * (1 + 1e-9):
@@ -298,27 +402,45 @@ def mesh_shape(
     return out
 
 
-def _same_direction(e: Any, ref: Any) -> bool:
-    """Whether edge ``e`` (as a wire holds it) runs the same way as ``ref`` (the shape's)."""
-    return bool(e.is_forward == ref.is_forward)
+def _chain(loop: Sequence[int], edges: Sequence[CadEdge], face: int) -> list[tuple[int, bool]]:
+    """A wire's edges in traversal order, each with whether the walk runs along its
+    own direction: walked by shared vertices, so any CAD kernel's edge order will do.
+    (A loop over a wire's CAD edges, not over mesh nodes.)"""
+    left = list(loop)
+    j = left.pop(0)
+    # Walk on into the next edge listed, if it touches only one end of the first: a
+    # kernel that lists a wire's edges in order is then followed in its direction.
+    nxt = {edges[left[0]].start, edges[left[0]].end} if left else set()
+    fwd = not (edges[j].start in nxt and edges[j].end not in nxt)
+    out = [(j, fwd)]
+    at, home = (edges[j].end, edges[j].start) if fwd else (edges[j].start, edges[j].end)
+    while left:
+        for k, e in enumerate(left):
+            if edges[e].start == at or edges[e].end == at:
+                fwd = edges[e].start == at
+                out.append((e, fwd))
+                at = edges[e].end if fwd else edges[e].start
+                left.pop(k)
+                break
+        else:
+            raise DomainError(f"face_{face}: a wire is not closed: no edge continues from vertex {at}")
+    if at != home:
+        raise DomainError(f"face_{face}: a wire is not closed: it ends at vertex {at}, not {home}")
+    return out
 
 
-def _initial_count(edge: Any, size: float, chord: float) -> int:
+def _initial_count(edge: CadEdge, size: float, chord: float) -> int:
     """Coarse segments of an edge: at most ``2 size`` long; on a curve, turning at
     most :data:`MAX_TURN_DEG` each and with final pieces within the chord tolerance."""
-    length = float(edge.length)
+    length = edge.length
     m = max(1, math.ceil(length / (2.0 * size) - 1e-9))
-    kind = edge.geom_type.name
-    if kind == "LINE":
+    if edge.kind == "LINE":
         return m
-    if kind == "CIRCLE":
-        r = float(edge.radius)
+    if edge.kind == "CIRCLE":
+        r = edge.radius
         turn = length / r
     else:  # measure the turn on a fine sampling
-        pts = np.array(
-            [tuple(v) for v in edge.positions(np.linspace(0, length, 129).tolist(), _length_mode())]
-        )
-        d = np.diff(pts, axis=0)
+        d = np.diff(edge.sample(128), axis=0)
         d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
         turn = float(np.arccos(np.clip((d[1:] * d[:-1]).sum(axis=1), -1, 1)).sum())
         r = length / max(turn, 1e-300)
@@ -327,52 +449,38 @@ def _initial_count(edge: Any, size: float, chord: float) -> int:
         # A final piece turning phi has sagitta r (1 - cos(phi / 2)) <= chord.
         phi = 2.0 * math.acos(1.0 - chord / r)
         m = max(m, math.ceil(turn / (2.0 * phi) - 1e-9))
-    if edge.is_closed:
+    if edge.start == edge.end:
         m = max(m, 3)  # a closed edge is at least a triangle of coarse segments
     return m
-
-
-def _length_mode() -> Any:
-    return _build123d().PositionMode.LENGTH
 
 
 class _Discretization:
     """Global node numbering of the edges: the vertices first, then each edge's inner nodes."""
 
-    def __init__(self, edges: list[Any], counts: dict[int, int]) -> None:
+    def __init__(self, topo: Topology, counts: dict[int, int]) -> None:
         self.counts = counts
-        vertex_index: dict[Any, int] = {}
-        vertex_xyz: list[tuple[float, float, float]] = []
+        # Only the vertices of edges in use, renumbered in order of first use.
+        ends = np.array([(topo.edges[j].start, topo.edges[j].end) for j in counts], dtype=np.int64).reshape(
+            -1, 2
+        )
+        used, first = np.unique(ends.ravel(), return_index=True)
+        used = used[np.argsort(first)]
+        new = np.full(len(topo.vertices), -1, dtype=np.int64)
+        new[used] = np.arange(len(used))
+        n = len(used)
+        self.vertices = topo.vertices[used].reshape(-1, 3)
         self.nodes: dict[int, NDArray[np.int64]] = {}
         self.xyz: dict[int, NDArray[np.float64]] = {}
-        ends = {}
-        for j in counts:
-            e = edges[j]
-            vs = []
-            for v in (e.vertices()[0], e.vertices()[-1]) if not e.is_closed else (e.vertices()[0],) * 2:
-                if v not in vertex_index:
-                    vertex_index[v] = len(vertex_xyz)
-                    vertex_xyz.append(tuple(v))
-                vs.append(vertex_index[v])
-            # The edge's own direction: from the vertex at its start.
-            start = np.array(tuple(e @ 0))
-            if np.linalg.norm(start - np.array(vertex_xyz[vs[0]])) > np.linalg.norm(
-                start - np.array(vertex_xyz[vs[1]])
-            ):
-                vs = vs[::-1]
-            ends[j] = vs
-        n = len(vertex_xyz)
-        self.vertices = np.array(vertex_xyz, dtype=np.float64).reshape(-1, 3)
         self.curve_mid: dict[int, NDArray[np.float64]] = {}
-        for j in counts:
-            k = 2 * counts[j]
-            fine = _edge_points(edges[j], 2 * k)  # the nodes, and halfway between them
+        for (j, k), (a, b) in zip(counts.items(), new[ends], strict=True):  # a loop over CAD edges
+            k = 2 * k
+            fine = topo.edges[j].sample(2 * k)  # the nodes, and halfway between them
             pts = fine[0::2].copy()
-            if edges[j].geom_type.name != "LINE":
+            if topo.edges[j].kind != "LINE":
                 self.curve_mid[j] = fine[1::2]  # mid-edge nodes of second-order elements
-            pts[0], pts[-1] = self.vertices[ends[j][0]], self.vertices[ends[j][1]]
+            pts[0], pts[-1] = self.vertices[a], self.vertices[b]
             ids = np.empty(k + 1, dtype=np.int64)
-            ids[0], ids[-1] = ends[j]
+            ids[0], ids[-1] = a, b
             ids[1:-1] = n + np.arange(k - 1)
             n += k - 1
             self.nodes[j] = ids
@@ -383,6 +491,59 @@ class _Discretization:
         self.points[: len(self.vertices)] = self.vertices
         for j, ids in self.nodes.items():  # a loop over CAD edges
             self.points[ids[1:-1]] = self.xyz[j][1:-1]
+
+
+# --- build123d ---------------------------------------------------------------------
+
+
+def topology(shape: Any) -> Topology:
+    """The :class:`Topology` of a build123d shape, in build123d's order of faces and edges."""
+    bd = _build123d()
+    from OCP.TopExp import TopExp
+
+    faces = list(shape.faces())
+    all_edges = list(shape.edges())
+    vertices = list(shape.vertices())
+    vertex_index = {v: k for k, v in enumerate(vertices)}
+    vxyz = np.array([tuple(v) for v in vertices], dtype=np.float64).reshape(-1, 3)
+    edge_index = {e: j for j, e in enumerate(all_edges)}
+    edges = []
+    for e in all_edges:
+        # The edge's own direction (its orientation taken into account), from its first vertex.
+        a = vertex_index[bd.Vertex(TopExp.FirstVertex_s(e.wrapped, True))]
+        b = vertex_index[bd.Vertex(TopExp.LastVertex_s(e.wrapped, True))]
+        kind = e.geom_type.name
+        edges.append(
+            CadEdge(
+                kind=kind,
+                length=float(e.length),
+                start=a,
+                end=b,
+                sample=partial(_edge_points, e),
+                radius=float(e.radius) if kind == "CIRCLE" else 0.0,
+            )
+        )
+    out_faces = []
+    for f in faces:
+        kind = f.geom_type.name
+        if f.geom_type == bd.GeomType.PLANE:
+            loops = tuple(tuple(edge_index[e] for e in w.edges()) for w in [f.outer_wire(), *f.inner_wires()])
+            plane = bd.Plane(f)
+            o, z, x = (np.array(tuple(v), dtype=np.float64) for v in (plane.origin, plane.z_dir, plane.x_dir))
+            out_faces.append(CadFace(kind, float(f.area), loops, o, z, x))
+        else:  # not meshed: no loops needed (a sphere's poles are edges the shape does not list)
+            out_faces.append(CadFace(kind, float(f.area), ()))
+    bb = shape.bounding_box()
+    return Topology(
+        faces=tuple(out_faces),
+        edges=tuple(edges),
+        vertices=vxyz,
+        bbox=np.array([bb.size.X, bb.size.Y, bb.size.Z], dtype=np.float64),
+    )
+
+
+def _length_mode() -> Any:
+    return _build123d().PositionMode.LENGTH
 
 
 def _edge_points(edge: Any, k: int) -> NDArray[np.float64]:
@@ -454,7 +615,7 @@ class _FaceResult:
 
 
 def _mesh_face(
-    face: Any,
+    face: CadFace,
     index: int,
     loops: list[list[tuple[int, bool]]],
     disc: _Discretization,
@@ -464,11 +625,8 @@ def _mesh_face(
 ) -> _FaceResult:
     from cadquad._general import MissingSegments, mesh_loops
 
-    bd = _build123d()
-    plane = bd.Plane(face)
-    o = np.array(tuple(plane.origin))
-    x, y, z = (np.array(tuple(v)) for v in (plane.x_dir, plane.y_dir, plane.z_dir))
-    frame = np.stack([x, y], axis=1)
+    o, z, x = face.origin, face.normal, face.x_dir
+    frame = np.stack([x, np.cross(z, x)], axis=1)
     loops2d, ids_coarse, ids_mid, seg_edge = [], [], [], []
     all_xyz = disc.points
     for r, loop in enumerate(loops):
@@ -531,8 +689,14 @@ def _edge_cells(
     return out
 
 
+def _curve_length(topo: Topology, i: int) -> float:
+    """The length of face ``i``'s curved edges."""
+    edges = {j for loop in topo.faces[i].loops for j in loop}
+    return sum(topo.edges[j].length for j in edges if topo.edges[j].kind != "LINE")
+
+
 def _assemble(
-    faces: list[Any],
+    topo: Topology,
     planar: list[int],
     results: dict[int, _FaceResult],
     disc: _Discretization,
@@ -563,13 +727,8 @@ def _assemble(
         faces=tuple(f"face_{i}" for i in planar),
         normals=np.array([results[i].normal for i in planar]),
         origins=np.array([results[i].origin for i in planar]),
-        areas=np.array([float(faces[i].area) for i in planar]),
-        area_slack=np.array(
-            [
-                chord * sum(float(e.length) for e in faces[i].edges() if e.geom_type.name != "LINE")
-                for i in planar
-            ]
-        ),
+        areas=np.array([topo.faces[i].area for i in planar]),
+        area_slack=np.array([chord * _curve_length(topo, i) for i in planar]),
         skipped=tuple(skipped),
         tolerance=chord,
         curve_edges=np.concatenate(
