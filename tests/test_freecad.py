@@ -228,3 +228,21 @@ def test_gui_command_under_xvfb(freecad_env, tmp_path):
     assert sorted(r["panel_faces"]) == sorted(r["faces"]) and len(r["faces"]) == 2
     assert r["quads"] > 500
     assert shot.stat().st_size > 10_000 and shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_readme_freecad_example_runs(freecad_env, tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    code = [c for c in re.findall(r"```python\n(.*?)```", readme, flags=re.S) if "CadQuadFreeCAD" in c]
+    assert len(code) == 1
+    script = tmp_path / "readme_example.py"
+    script.write_text(
+        "import json, FreeCAD, Part\n"
+        "doc = FreeCAD.newDocument('readme')\n"
+        "part_obj = doc.addObject('Part::Feature', 'Part')\n"
+        "part_obj.Shape = Part.makeBox(40, 20, 10).cut(Part.makeCylinder(4, 10, FreeCAD.Vector(20, 10, 0)))\n"
+        + code[0]
+        + "\nprint('CADQUAD-RESULT ' + json.dumps(dict(faces=list(mesh_obj.Faces), "
+        "quads=mesh_obj.FemMesh.QuadrangleCount, nodes=mesh_obj.FemMesh.NodeCount, order=mesh_obj.Order)))\n"
+    )
+    r = _result(_run([_exe("freecadcmd"), str(script)], freecad_env))
+    assert r["faces"] == ["Face2", "Face6"] and r["order"] == 2 and r["quads"] > 0

@@ -13,6 +13,24 @@ import Part
 from PySide import QtCore, QtGui
 
 
+def grab_window(path):
+    """The whole FreeCAD window as a PNG. Under Xvfb a widget grab leaves the OpenGL
+    3-D view blank, so the view is rendered off-screen and painted into its place."""
+    mw = Gui.getMainWindow()
+    picture = mw.grab()
+    area = mw.findChild(QtGui.QMdiArea)
+    sub = area.activeSubWindow() if area is not None else None
+    target = sub.widget() if sub is not None else area
+    rect = QtCore.QRect(target.mapTo(mw, QtCore.QPoint(0, 0)), target.size())
+    tmp = path + ".view.png"
+    Gui.activeDocument().activeView().saveImage(tmp, rect.width(), rect.height(), "White")
+    painter = QtGui.QPainter(picture)
+    painter.drawImage(rect, QtGui.QImage(tmp))
+    painter.end()
+    os.remove(tmp)
+    picture.save(path)
+
+
 def run():
     out = {}
     try:
@@ -36,11 +54,17 @@ def run():
             for i, f in enumerate(shape.Faces)
             if f.Surface.TypeId == "Part::GeomPlane" and abs(f.CenterOfMass.y) < 1e-9
         ]
+        view = Gui.activeDocument().activeView()
+        view.viewIsometric()
+        view.fitAll()
         Gui.Selection.clearSelection()
         for name in top + front:
             Gui.Selection.addSelection(doc.Name, obj.Name, name)
         Gui.runCommand(CadQuadGui.COMMAND)
         panel = CadQuadGui.last_panel
+        Gui.updateGui()
+        if os.environ.get("CADQUAD_PANEL"):  # the task panel, as the user sees it
+            grab_window(os.environ["CADQUAD_PANEL"])
         out["panel_faces"] = panel.faces
         panel.size.setValue(float(os.environ.get("CADQUAD_SIZE", "2.5")))
         panel.order.setCurrentIndex(0)
@@ -53,13 +77,18 @@ def run():
             nodes=mesh_obj.FemMesh.NodeCount,
         )
         obj.ViewObject.Transparency = 70
-        view = Gui.activeDocument().activeView()
+        Gui.Selection.clearSelection()
         view.viewIsometric()
         view.fitAll()
         Gui.updateGui()
         shot = os.environ["CADQUAD_SHOT"]
         view.saveImage(shot, 1200, 800, "White")
         out["shot"] = shot
+        window = os.environ.get("CADQUAD_WINDOW")
+        if window:  # the whole FreeCAD window: the tree, the workbench's toolbar
+            Gui.Selection.clearSelection()
+            Gui.updateGui()
+            grab_window(window)
     except Exception:
         out["error"] = traceback.format_exc()
     print("CADQUAD-RESULT " + json.dumps(out), flush=True)

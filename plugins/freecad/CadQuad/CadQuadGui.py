@@ -17,7 +17,7 @@ def selected_faces():
         obj = sel.Object
         if getattr(obj, "Shape", None) is None or obj.Shape.isNull():
             continue
-        faces = [name for name in sel.SubElementNames if name.startswith("Face")]
+        faces = sorted({n for n in sel.SubElementNames if n.startswith("Face")}, key=lambda n: int(n[4:]))
         return obj, faces
     return None, []
 
@@ -50,17 +50,17 @@ class TaskPanel:
         self.size.setValue(_default_size(obj.Shape))
         self.size.setSuffix(" mm")
         self.size.setToolTip("No quad edge longer than this")
-        layout.addRow("Element size", self.size)
+        layout.addRow("Size", self.size)
         self.scheme = QtGui.QComboBox()
         self.scheme.addItems(list(CadQuadFreeCAD.SCHEMES))
         self.scheme.setToolTip("pieces: merged triangle pairs split as in the paper (best quality)")
         layout.addRow("Scheme", self.scheme)
-        self.smooth = QtGui.QCheckBox("Smooth interior nodes")
+        self.smooth = QtGui.QCheckBox("interior nodes")
         self.smooth.setChecked(True)
-        layout.addRow("Smoothing", self.smooth)
+        layout.addRow("Smooth", self.smooth)
         self.order = QtGui.QComboBox()
         self.order.addItems(["1: 4-node quads", "2: 8-node quads"])
-        layout.addRow("Element order", self.order)
+        layout.addRow("Order", self.order)
 
     def options(self):
         return dict(
