@@ -22,6 +22,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+import cadquad
+
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = Path(__file__).resolve().parent / "freecad"
 
@@ -77,6 +79,25 @@ def _mesh_part(env, tmp_path, case, size, order=1, faces=None):
     out = _run([_exe("freecadcmd"), str(SCRIPTS / "mesh_part.py")], run_env)
     assert "CADQUAD-DONE Fem::FemMeshObject" in out, out[-4000:]
     return dict(np.load(npz)), out
+
+
+def _build123d_twin(case):
+    """The same part built with build123d, meshed by cadquad's build123d path: the
+    FreeCAD plugin's counts should match it (the edges divide the same way; only the
+    loops' starting vertices may differ)."""
+    import build123d as bd
+
+    if case == "plate":
+        part = bd.Box(100, 60, 5, align=bd.Align.MIN)
+        for x, y, r in [(20, 15, 5), (80, 15, 5), (20, 45, 5), (80, 45, 5), (50, 30, 12)]:
+            part -= bd.Pos(x, y, 0) * bd.Cylinder(
+                r, 5, align=(bd.Align.CENTER, bd.Align.CENTER, bd.Align.MIN)
+            )
+    else:
+        pts = [(0, 0), (60, 0), (60, 8), (8, 8), (8, 40), (0, 40)]
+        part = bd.extrude(bd.Face(bd.Polyline(*pts, close=True)), 30)
+        part -= bd.Pos(30, 0, 10) * bd.Box(12, 8, 10, align=bd.Align.MIN)
+    return part
 
 
 def _sides(elems):
@@ -135,6 +156,10 @@ def test_plate_with_holes(freecad_env, tmp_path):
     assert "5 non-planar face(s) not meshed: Face7 (CYLINDER)" in out
     _check_common(d, 100.0)
     assert int(d["quads"]) == pytest.approx(3036, rel=0.02)  # fingerprint
+    with pytest.warns(UserWarning, match="5 non-planar face"):
+        twin = cadquad.mesh(_build123d_twin("plate"), size=3.0)
+    assert int(d["quads"]) == pytest.approx(len(twin.quads), rel=0.02)
+    assert len(d["nodes"]) == pytest.approx(len(twin.points), rel=0.02)
     assert float(d["min_sj"]) > 0.5 and float(d["mean_sj"]) > 0.9
 
 
@@ -153,6 +178,9 @@ def test_l_bracket_is_watertight(freecad_env, tmp_path):
     )
     assert vol == pytest.approx(float(d["volume"]), rel=1e-9)
     assert int(d["quads"]) == pytest.approx(2208, rel=0.02)  # fingerprint
+    twin = cadquad.mesh(_build123d_twin("bracket"), size=2.0)
+    assert int(d["quads"]) == pytest.approx(len(twin.quads), rel=0.02)
+    assert len(d["nodes"]) == pytest.approx(len(twin.points), rel=0.02)
 
 
 def test_selected_faces_and_eight_node_quads(freecad_env, tmp_path):
