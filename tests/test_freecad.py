@@ -16,6 +16,7 @@ import os
 import re
 import shutil
 import subprocess
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import cadquad
+from cadquad.cad import NonPlanarFaceWarning
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = Path(__file__).resolve().parent / "freecad"
@@ -193,6 +195,30 @@ def test_selected_faces_and_eight_node_quads(freecad_env, tmp_path):
     mids = d["nodes"][d["elems"][:, 4:] - 1]
     chord_mid = 0.5 * (corners + np.roll(corners, -1, axis=1))
     assert np.abs(mids - chord_mid).max() < 0.05 * 3.0
+
+
+def test_many_shapes_and_the_step_models(freecad_env):
+    """Fillets, chamfers, an ellipse, a B-spline, a tilted plane, a compound, a reversed
+    face, a thin slot, and models/cad's STEP files read by FreeCAD's own importer: each
+    meshed, its area that of its planar faces, no edge over the size, no bad quad; and
+    the STEP models as cadquad meshes them through build123d."""
+    env = dict(freecad_env, CADQUAD_MODELS=str(ROOT / "models" / "cad"))
+    r = _result(_run([_exe("freecadcmd"), str(SCRIPTS / "sweep.py")], env))
+    assert len(r) == 15
+    for name, c in r.items():
+        assert isinstance(c, dict), f"{name}: {c}"
+        assert c["fem_quads"] == c["quads"] > 0, name
+        assert c["faces"] == c["planar"], name
+        assert abs(c["area"] - c["planar_area"]) <= c["slack"] + 1e-9 * c["planar_area"], name
+        assert c["longest"] <= c["size"] * (1 + 1e-9), name
+        assert c["min_sj"] > 0.4, name
+        if name.startswith("step:"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", NonPlanarFaceWarning)
+                twin = cadquad.mesh(ROOT / "models" / "cad" / name[5:], size=c["size"])
+            assert len(twin.cad.faces) == c["faces"], name
+            assert twin.area == pytest.approx(c["area"], rel=1e-9), name
+            assert c["quads"] == pytest.approx(len(twin.quads), rel=0.03), name
 
 
 def test_bad_input_is_named(freecad_env, tmp_path):
