@@ -866,6 +866,44 @@ class FaceMesh:
     quads: NDArray[np.int64]
     n_boundary: int
     pieces: PlanarPieces
+    #: The quads that smoothing moved (the triangulated band; the lattice cells taken
+    #: as they are stay): where :func:`improve_faces` works.
+    band: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+
+
+def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64]]:
+    """Each face's points after :func:`cadquad._smooth.improve_worst` on its band, all
+    faces in one call (so its rounds are paid once, not once per face). The band's
+    own boundary (the face's boundary, and where the band meets the lattice cells)
+    stays put."""
+    from cadquad._smooth import improve_worst
+
+    out = [f.points.copy() for f in faces]
+    work = [k for k, f in enumerate(faces) if len(f.band)]
+    if not IMPROVE_WORST or not work:
+        return out
+    pts, quads, group, nodes_of = [], [], [], []
+    offset = 0
+    for k in work:
+        f = faces[k]
+        nodes, local = np.unique(f.quads[f.band], return_inverse=True)
+        pts.append(f.points[nodes])
+        quads.append(local.reshape(-1, 4) + offset)
+        group.append(np.full(len(f.band), k))
+        nodes_of.append(nodes)
+        offset += len(nodes)
+    q = np.concatenate(quads)
+    side = np.sort(q[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1)
+    key = side[:, 0] * np.int64(offset) + side[:, 1]
+    uniq, count = np.unique(key, return_counts=True)
+    edge_nodes = uniq[count == 1]
+    free = np.ones(offset, dtype=bool)
+    free[edge_nodes // offset] = False
+    free[edge_nodes % offset] = False
+    moved = improve_worst(np.concatenate(pts), q, free, max_edge=size, group=np.concatenate(group))
+    for k, nodes, lo in zip(work, nodes_of, np.cumsum([0] + [len(n) for n in nodes_of])[:-1], strict=True):
+        out[k][nodes] = moved[lo : lo + len(nodes)]
+    return out
 
 
 def mesh_loops(
@@ -874,6 +912,7 @@ def mesh_loops(
     *,
     smooth: bool | str = True,
     merge: bool = True,
+    improve: bool = True,
 ) -> FaceMesh:
     """Mesh the face bounded by ``loops`` with quads no longer than ``size``.
 
@@ -892,6 +931,9 @@ def mesh_loops(
     merge : bool
         Merge triangle pairs into quadrilateral pieces (else every piece is a triangle,
         split into three quads as in the paper).
+    improve : bool
+        After smoothing, raise the worst quads (:func:`improve_faces`). ``False`` leaves
+        that to the caller, who may do many faces at once.
     """
     mids_given = np.concatenate([m for _, m in loops])
     # Work in unit coordinates: Qhull's and the clearance tests' tolerances are then
@@ -905,14 +947,17 @@ def mesh_loops(
     # Boundary nodes exactly as the caller gave them.
     points[: len(allc)] = allc
     points[len(allc) : out.n_boundary] = mids_given
-    return FaceMesh(points, out.quads, out.n_boundary, out.pieces)
+    fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band)
+    if improve and len(fm.band):
+        fm = replace(fm, points=improve_faces([fm], size)[0])
+    return fm
 
 
 def _mesh_unit_loops(
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]], size: float, smooth: bool | str, merge: bool
 ) -> FaceMesh:
     from cadquad._mesh import QuadMesh
-    from cadquad._smooth import DEFAULT_SMOOTHING, improve_worst
+    from cadquad._smooth import DEFAULT_SMOOTHING
     from cadquad._smooth import smooth as smooth_mesh
 
     coarse = np.concatenate([c for c, _ in loops])
@@ -973,6 +1018,7 @@ def _mesh_unit_loops(
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     points, quads = points[order], rank[quads]
+    band = np.zeros(0, dtype=np.int64)
     if smooth:
         # Only the quads of triangulated pieces move: the lattice cells taken as they
         # are stay (their nodes on the band's edge are the band's fixed boundary).
@@ -985,11 +1031,7 @@ def _mesh_unit_loops(
             band_mesh = QuadMesh(points[nodes], local.reshape(-1, 4))
             m, _report = smooth_mesh(band_mesh, method=method, max_edge=size)
             points[nodes] = m.points
-            if IMPROVE_WORST:  # same topology: band_mesh's edge table, built by the smoothing, serves
-                free = np.ones(len(nodes), dtype=bool)
-                free[band_mesh.boundary_edges.ravel()] = False
-                points[nodes] = improve_worst(m.points, band_mesh.quads, free, max_edge=size)
-    return FaceMesh(points, quads, nb + len(mids), pieces)
+    return FaceMesh(points, quads, nb + len(mids), pieces, band)
 
 
 def _overlong_piece_centres(

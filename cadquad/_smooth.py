@@ -292,6 +292,9 @@ def smooth(
 #: :func:`improve_worst` works each round on the quads within this much of the worst.
 WORST_BAND = 0.15
 
+#: :func:`improve_worst` works on the quads within this many rings of the bad ones.
+WORST_RINGS = 3
+
 
 def improve_worst(
     points: NDArray[np.float64],
@@ -301,6 +304,7 @@ def improve_worst(
     below: float = 0.75,
     rounds: int = 100,
     max_edge: float | None = None,
+    group: NDArray[np.int64] | None = None,
 ) -> NDArray[np.float64]:
     """Raise the worst scaled Jacobians by moving free nodes of quads below ``below``.
 
@@ -311,9 +315,54 @@ def improve_worst(
     kept only if it raises that minimum, so no quad drops below the worst it helped,
     and never if it makes an edge longer than ``max_edge`` (or shorter than a quarter
     of the node's shortest edge).
+
+    Only the quads within :data:`WORST_RINGS` rings of those below ``below`` take part
+    (a node that is also in a quad outside them stays), so the rounds cost what the bad
+    region holds, not the whole mesh. ``group`` (one label per quad, non-decreasing:
+    say the faces of a part, meshed one after another) makes "the worst" each group's
+    own, so one call serves many faces at once.
     Vectorized over the nodes of a round; the loop is over rounds.
     """
     p = np.array(points, dtype=np.float64)
+    sj = scaled_jacobian(p[quads])
+    region = sj < below
+    if not region.any():
+        return p
+    n = len(p)
+    for _ in range(WORST_RINGS):
+        near = np.zeros(n, dtype=bool)
+        near[quads[region].ravel()] = True
+        region = near[quads].any(axis=1)
+    rq = np.flatnonzero(region)
+    nodes, local = np.unique(quads[rq], return_inverse=True)
+    local = local.reshape(-1, 4)
+    inside = (
+        np.bincount(local.ravel(), minlength=len(nodes)) == np.bincount(quads.ravel(), minlength=n)[nodes]
+    )
+    p[nodes] = _improve_region(
+        p[nodes],
+        local,
+        free[nodes] & inside,
+        sj[rq],
+        below,
+        rounds,
+        max_edge,
+        None if group is None else group[rq],
+    )
+    return p
+
+
+def _improve_region(
+    p: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    sj: NDArray[np.float64],
+    below: float,
+    rounds: int,
+    max_edge: float | None,
+    group: NDArray[np.int64] | None,
+) -> NDArray[np.float64]:
+    """:func:`improve_worst`'s rounds on one region (``sj``: its quads' values)."""
     n = len(p)
     flat = quads.ravel()
     order = np.argsort(flat, kind="stable")
@@ -326,11 +375,17 @@ def improve_worst(
     dirs = np.column_stack([np.cos(angles), np.sin(angles)])
     scale = np.full(n, 0.2)
     rng = np.random.default_rng(0)
-    sj = scaled_jacobian(p[quads])
+    if group is not None:  # each group's quads are contiguous
+        first = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+        which = np.cumsum(np.r_[True, group[1:] != group[:-1]]) - 1
     idle = 0
     for _ in range(rounds):
-        # The worst first: quads within a band above the current minimum.
-        bad = np.flatnonzero(sj < min(below, float(sj.min(initial=1.0)) + WORST_BAND))
+        # The worst first: quads within a band above the current minimum (each group's).
+        if group is None:
+            bad = np.flatnonzero(sj < min(below, float(sj.min(initial=1.0)) + WORST_BAND))
+        else:
+            worst = np.minimum.reduceat(sj, first)[which]
+            bad = np.flatnonzero(sj < np.minimum(below, worst + WORST_BAND))
         if not len(bad):
             break
         nodes = np.unique(quads[bad].ravel())
@@ -341,31 +396,40 @@ def improve_worst(
         # candidate's in each of its quads (slots are grouped by node: reduceat).
         pri = np.full(n, -1.0)
         pri[nodes] = rng.random(len(nodes))
-        slot, owner, group = _slots(nodes, counts, starts)
+        slot, owner, grp = _slots(nodes, counts, starts)
         sq = quad_of_slot[slot]
         beats = pri[node_of_slot[slot]] >= pri[quads[sq]].max(axis=1)
-        keep = np.logical_and.reduceat(beats, group)
+        keep = np.logical_and.reduceat(beats, grp)
         nodes = nodes[keep]
-        slot, owner, group = _slots(nodes, counts, starts)
+        slot, owner, grp = _slots(nodes, counts, starts)
         sq, sc = quad_of_slot[slot], corner_of_slot[slot]
-        xy = p[quads[sq]]  # (S, 4, 2)
-        edge = np.hypot(*(np.roll(xy, -1, axis=1) - xy).transpose(2, 0, 1))
-        shortest = np.minimum.reduceat(edge.min(axis=1), group)
-        best = np.minimum.reduceat(sj[sq], group)
+        # Each slot's quad from the moving corner on: a (moves), b, c (opposite), d.
+        ring = quads[sq][np.arange(len(sq))[:, None], (sc[:, None] + np.arange(4)) % 4]
+        a, b, c, d = (p[ring[:, k]] for k in range(4))
+        bc, cd = c - b, d - c
+        l_bc, l_cd = np.hypot(bc[:, 0], bc[:, 1]), np.hypot(cd[:, 0], cd[:, 1])
+        l_ab0, l_da0 = np.hypot(*(b - a).T), np.hypot(*(a - d).T)
+        shortest = np.minimum.reduceat(np.minimum(np.minimum(l_ab0, l_da0), np.minimum(l_bc, l_cd)), grp)
+        best = np.minimum.reduceat(sj[sq], grp)
         best_k = np.full(len(nodes), -1)
         step = scale[nodes] * shortest
-        # The eight trial moves at once: (8, S, 4, 2).
-        trial = np.broadcast_to(xy, (len(dirs), *xy.shape)).copy()
-        rows = np.arange(len(sq))
-        trial[:, rows, sc] += step[owner][None, :, None] * dirs[:, None, :]
-        val = scaled_jacobian(trial.reshape(-1, 4, 2)).reshape(len(dirs), -1)
-        le = np.sqrt(((np.roll(trial, -1, axis=2) - trial) ** 2).sum(axis=-1))  # (8, S, 4)
-        ok_len = le.min(axis=2) >= 0.25 * shortest[owner][None, :]
+        # The eight trial positions of a at once, (8, S, 2); only the three corners next
+        # to a and its two sides change (the scaled Jacobian, corner by corner).
+        at = a[None] + step[owner][None, :, None] * dirs[:, None, :]
+        da, ab = at - d, b - at
+        l_da, l_ab = np.hypot(da[..., 0], da[..., 1]), np.hypot(ab[..., 0], ab[..., 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            at_c = np.where(l_bc * l_cd > 0, _cross(bc, cd) / (l_bc * l_cd), -1.0)
+            at_a = np.where(l_da * l_ab > 0, _cross(da, ab) / (l_da * l_ab), -1.0)
+            at_b = np.where(l_ab * l_bc > 0, _cross(ab, bc) / (l_ab * l_bc), -1.0)
+            at_d = np.where(l_cd * l_da > 0, _cross(cd, da) / (l_cd * l_da), -1.0)
+        val = np.minimum(np.minimum(at_a, at_b), np.minimum(at_d, at_c))  # (8, S)
+        ok_len = np.minimum(np.minimum(l_da, l_ab), np.minimum(l_bc, l_cd)) >= 0.25 * shortest[owner]
         if max_edge is not None:
-            ok_len &= le.max(axis=2) <= max_edge * (1 + 1e-12)
-        worst = np.minimum.reduceat(np.where(ok_len, val, -np.inf), group, axis=1)  # (8, nodes)
-        k_best = worst.argmax(axis=0)
-        w_best = worst[k_best, np.arange(len(nodes))]
+            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= max_edge * (1 + 1e-12)
+        low = np.minimum.reduceat(np.where(ok_len, val, -np.inf), grp, axis=1)  # (8, nodes)
+        k_best = low.argmax(axis=0)
+        w_best = low[k_best, np.arange(len(nodes))]
         better = w_best > best + 1e-9
         best_k[better] = k_best[better]
         moved = best_k >= 0
@@ -377,6 +441,11 @@ def improve_worst(
         if idle >= 3 or float(scale[nodes].max(initial=0.0)) < 1e-3:
             break
     return p
+
+
+def _cross(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The 2-D cross product ``u_x v_y - u_y v_x`` over the last axis."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def _slots(

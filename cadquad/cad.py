@@ -35,7 +35,7 @@ import math
 import os
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Any
 
@@ -327,7 +327,7 @@ def mesh_topology(
         Mesh only these faces (indices into ``topo.faces``; default all). Their
         shared edges are still divided once.
     """
-    from cadquad._general import MissingSegments
+    from cadquad._general import MissingSegments, improve_faces
 
     _check_scheme(scheme)
     if not topo.faces:
@@ -394,6 +394,11 @@ def mesh_topology(
             counts[j] *= 2
     else:
         raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
+    # The worst quads of every face raised in one pass, then each face lifted to 3-D.
+    raised = improve_faces([face_meshes[i].mesh for i in planar], size)
+    for i, pts in zip(planar, raised, strict=True):
+        r = face_meshes[i]
+        face_meshes[i] = replace(r, points=r.origin + pts[r.mesh.n_boundary :] @ r.frame.T)
     out = _assemble(topo, planar, face_meshes, disc, skipped, chord, scheme)
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
@@ -607,7 +612,9 @@ def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | N
 
 @dataclass(frozen=True)
 class _FaceResult:
-    points: NDArray[np.float64]  # (n_inner, 3): the face's own new nodes
+    mesh: Any  # the face's cadquad._general.FaceMesh, in its 2-D frame
+    frame: NDArray[np.float64]  # (3, 2): the frame's x and y axes
+    points: NDArray[np.float64]  # (n_inner, 3): the face's own new nodes, once lifted
     quads: NDArray[np.int64]  # local numbering: boundary ids first (see ids)
     ids: NDArray[np.int64]  # global id of each local boundary node
     normal: NDArray[np.float64]
@@ -651,7 +658,7 @@ def _mesh_face(
         ids_mid.append(gid[1::2])
         seg_edge.append(own[0::2])
     try:
-        fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces")
+        fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False)
     except MissingSegments as exc:
         seg_owner = np.concatenate(seg_edge)
         exc.edges = {int(j) for j in seg_owner[exc.segments]}  # type: ignore[attr-defined]
@@ -659,8 +666,7 @@ def _mesh_face(
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
     ids = np.concatenate([*ids_coarse, *ids_mid])
-    inner = fm.points[fm.n_boundary :]
-    return _FaceResult(o + inner @ frame.T, fm.quads, ids, z, o)
+    return _FaceResult(fm, frame, np.zeros((0, 3)), fm.quads, ids, z, o)
 
 
 def _edge_cells(
