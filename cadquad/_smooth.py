@@ -295,6 +295,10 @@ WORST_BAND = 0.15
 #: :func:`improve_worst` works on the quads within this many rings of the bad ones.
 WORST_RINGS = 3
 
+#: A node whose move helped tries a step this much longer next round (up to 0.4 of
+#: its shortest edge); one whose moves did not, half as long.
+WORST_GROW = 1.5
+
 
 def improve_worst(
     points: NDArray[np.float64],
@@ -302,7 +306,7 @@ def improve_worst(
     free: NDArray[np.bool_],
     *,
     below: float = 0.75,
-    rounds: int = 100,
+    rounds: int = 150,
     max_edge: float | None = None,
     group: NDArray[np.int64] | None = None,
 ) -> NDArray[np.float64]:
@@ -310,11 +314,12 @@ def improve_worst(
 
     Each round takes the free nodes of the bad quads, keeps an independent set of them
     (no two in one quad, so their moves do not interact), tries eight moves of each (a
-    step of a fifth of its shortest edge, shrinking when nothing helps), and keeps the
+    step of a fifth of its shortest edge, longer after a move that helped, shorter
+    when nothing helps), and keeps the
     move that most raises the smallest scaled Jacobian of the node's quads. A move is
     kept only if it raises that minimum, so no quad drops below the worst it helped,
     and never if it makes an edge longer than ``max_edge`` (or shorter than a quarter
-    of the node's shortest edge).
+    of the node's shortest edge at the start).
 
     Only the quads within :data:`WORST_RINGS` rings of those below ``below`` take part
     (a node that is also in a quad outside them stays), so the rounds cost what the bad
@@ -375,6 +380,13 @@ def _improve_region(
     dirs = np.column_stack([np.cos(angles), np.sin(angles)])
     scale = np.full(n, 0.2)
     rng = np.random.default_rng(0)
+    # No side may end shorter than a quarter of the node's shortest side at the start
+    # (against the current one, sides could shrink a little every round, to nothing).
+    xy0 = p[quads]
+    side0 = np.hypot(*(np.roll(xy0, -1, axis=1) - xy0).transpose(2, 0, 1)).min(axis=1)
+    floor = np.full(n, np.inf)
+    np.minimum.at(floor, quads, side0[:, None])
+    floor *= 0.25
     if group is not None:  # each group's quads are contiguous
         first = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
         which = np.cumsum(np.r_[True, group[1:] != group[:-1]]) - 1
@@ -424,7 +436,7 @@ def _improve_region(
             at_b = np.where(l_ab * l_bc > 0, _cross(ab, bc) / (l_ab * l_bc), -1.0)
             at_d = np.where(l_cd * l_da > 0, _cross(cd, da) / (l_cd * l_da), -1.0)
         val = np.minimum(np.minimum(at_a, at_b), np.minimum(at_d, at_c))  # (8, S)
-        ok_len = np.minimum(np.minimum(l_da, l_ab), np.minimum(l_bc, l_cd)) >= 0.25 * shortest[owner]
+        ok_len = np.minimum(l_da, l_ab) >= floor[nodes][owner]
         if max_edge is not None:
             ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= max_edge * (1 + 1e-12)
         low = np.minimum.reduceat(np.where(ok_len, val, -np.inf), grp, axis=1)  # (8, nodes)
@@ -435,6 +447,7 @@ def _improve_region(
         moved = best_k >= 0
         p[nodes[moved]] += step[moved, None] * dirs[best_k[moved]]
         scale[nodes[~moved]] *= 0.5  # nothing helped: try closer next time
+        scale[nodes[moved]] = np.minimum(scale[nodes[moved]] * WORST_GROW, 0.4)
         touched = sq[moved[owner]]
         sj[touched] = scaled_jacobian(p[quads[touched]])
         idle = 0 if moved.any() else idle + 1
