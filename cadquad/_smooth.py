@@ -387,31 +387,36 @@ def _improve_region(
     floor = np.full(n, np.inf)
     np.minimum.at(floor, quads, side0[:, None])
     floor *= 0.25
-    if group is not None:  # each group's quads are contiguous
-        first = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
-        which = np.cumsum(np.r_[True, group[1:] != group[:-1]]) - 1
+    # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
+    # each group's are contiguous), adding any that a move brings below.
+    cand = np.flatnonzero(sj < below)
+    pri = np.full(n, -1.0)
     idle = 0
     for _ in range(rounds):
-        # The worst first: quads within a band above the current minimum (each group's).
-        if group is None:
-            bad = np.flatnonzero(sj < min(below, float(sj.min(initial=1.0)) + WORST_BAND))
-        else:
-            worst = np.minimum.reduceat(sj, first)[which]
-            bad = np.flatnonzero(sj < np.minimum(below, worst + WORST_BAND))
-        if not len(bad):
+        cand = cand[sj[cand] < below]
+        if not len(cand):
             break
+        # The worst first: quads within a band above the current minimum (each group's).
+        low_c = sj[cand]
+        if group is None:
+            bad = cand[low_c < float(low_c.min()) + WORST_BAND]
+        else:
+            g = group[cand]
+            new_g = np.r_[True, g[1:] != g[:-1]]
+            worst = np.minimum.reduceat(low_c, np.flatnonzero(new_g))[np.cumsum(new_g) - 1]
+            bad = cand[low_c < worst + WORST_BAND]
         nodes = np.unique(quads[bad].ravel())
         nodes = nodes[free[nodes]]
         if not len(nodes):
             break
         # Independent set: a node goes if its random priority beats every other
         # candidate's in each of its quads (slots are grouped by node: reduceat).
-        pri = np.full(n, -1.0)
         pri[nodes] = rng.random(len(nodes))
         slot, owner, grp = _slots(nodes, counts, starts)
         sq = quad_of_slot[slot]
         beats = pri[node_of_slot[slot]] >= pri[quads[sq]].max(axis=1)
         keep = np.logical_and.reduceat(beats, grp)
+        pri[nodes] = -1.0
         nodes = nodes[keep]
         slot, owner, grp = _slots(nodes, counts, starts)
         sq, sc = quad_of_slot[slot], corner_of_slot[slot]
@@ -450,6 +455,7 @@ def _improve_region(
         scale[nodes[moved]] = np.minimum(scale[nodes[moved]] * WORST_GROW, 0.4)
         touched = sq[moved[owner]]
         sj[touched] = scaled_jacobian(p[quads[touched]])
+        cand = np.union1d(cand, touched[sj[touched] < below])
         idle = 0 if moved.any() else idle + 1
         if idle >= 3 or float(scale[nodes].max(initial=0.0)) < 1e-3:
             break

@@ -165,3 +165,29 @@ def test_a_long_thin_slot_is_not_graded_like_a_small_hole():
     m = cadquad.mesh(region, size=4.0).validate()
     assert len(m.quads) < 100
     assert cadquad.quality(m).scaled_jacobian.min() > 0.3
+
+
+def test_improve_worst_never_collapses_a_side():
+    # Found by the property test: on this 1e-6 sliver, longer trial steps let a side
+    # shrink by a quarter per round against the then-current shortest side, to 1e-9
+    # of the part. The floor is now the node's shortest side when the search starts.
+    from cadquad._smooth import improve_worst
+
+    poly = np.array(
+        [[8.95617672e-07, 1.09641941e-08], [9.98463808e-07, 1.66532029e-08], [9.84461628e-07, 1.86871874e-08],
+         [9.26706311e-07, 1.97003894e-08], [3.44122599e-07, 1.53115894e-08], [-5.32195945e-07, -6.90249367e-10],
+         [-9.43564921e-07, -1.29270482e-08], [-9.08136275e-07, -1.98102787e-08], [-4.93521412e-07, -1.71899761e-08],
+         [4.02162129e-07, -2.23698346e-09]]
+    )  # fmt: skip
+    scale = float(np.hypot(*(poly.max(0) - poly.min(0))))
+    m = cadquad.mesh(poly, size=scale / 8)
+    side = np.linalg.norm(m.points[m.edges[:, 0]] - m.points[m.edges[:, 1]], axis=1)
+    assert side.min() > 1e-4 * scale
+    # And directly: a quarter of each node's shortest side at the start is the floor.
+    p = m.points.copy()
+    before = np.linalg.norm(p[m.edges[:, 0]] - p[m.edges[:, 1]], axis=1).min()
+    free = np.ones(len(p), dtype=bool)
+    free[m.boundary_edges.ravel()] = False
+    q = improve_worst(p, m.quads, free, below=1.0, rounds=400)
+    after = np.linalg.norm(q[m.edges[:, 0]] - q[m.edges[:, 1]], axis=1).min()
+    assert after >= 0.25 * before * (1 - 1e-12)
