@@ -391,6 +391,7 @@ def _improve_region(
     # each group's are contiguous), adding any that a move brings below.
     cand = np.flatnonzero(sj < below)
     pri = np.full(n, -1.0)
+    mark = np.zeros(n, dtype=bool)
     idle = 0
     for _ in range(rounds):
         cand = cand[sj[cand] < below]
@@ -405,7 +406,9 @@ def _improve_region(
             new_g = np.r_[True, g[1:] != g[:-1]]
             worst = np.minimum.reduceat(low_c, np.flatnonzero(new_g))[np.cumsum(new_g) - 1]
             bad = cand[low_c < worst + WORST_BAND]
-        nodes = np.unique(quads[bad].ravel())
+        mark[quads[bad]] = True
+        nodes = np.flatnonzero(mark)  # the bad quads' nodes, once each (sorted)
+        mark[nodes] = False
         nodes = nodes[free[nodes]]
         if not len(nodes):
             break
@@ -424,8 +427,7 @@ def _improve_region(
         ring = quads[sq][np.arange(len(sq))[:, None], (sc[:, None] + np.arange(4)) % 4]
         a, b, c, d = (p[ring[:, k]] for k in range(4))
         bc, cd = c - b, d - c
-        l_bc, l_cd = np.hypot(bc[:, 0], bc[:, 1]), np.hypot(cd[:, 0], cd[:, 1])
-        l_ab0, l_da0 = np.hypot(*(b - a).T), np.hypot(*(a - d).T)
+        l_bc, l_cd, l_ab0, l_da0 = (_norm(v) for v in (bc, cd, b - a, a - d))
         shortest = np.minimum.reduceat(np.minimum(np.minimum(l_ab0, l_da0), np.minimum(l_bc, l_cd)), grp)
         best = np.minimum.reduceat(sj[sq], grp)
         best_k = np.full(len(nodes), -1)
@@ -434,7 +436,7 @@ def _improve_region(
         # to a and its two sides change (the scaled Jacobian, corner by corner).
         at = a[None] + step[owner][None, :, None] * dirs[:, None, :]
         da, ab = at - d, b - at
-        l_da, l_ab = np.hypot(da[..., 0], da[..., 1]), np.hypot(ab[..., 0], ab[..., 1])
+        l_da, l_ab = _norm(da), _norm(ab)
         with np.errstate(divide="ignore", invalid="ignore"):
             at_c = np.where(l_bc * l_cd > 0, _cross(bc, cd) / (l_bc * l_cd), -1.0)
             at_a = np.where(l_da * l_ab > 0, _cross(da, ab) / (l_da * l_ab), -1.0)
@@ -460,6 +462,11 @@ def _improve_region(
         if idle >= 3 or float(scale[nodes].max(initial=0.0)) < 1e-3:
             break
     return p
+
+
+def _norm(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The length of 2-D vectors over the last axis (``np.hypot`` is slower)."""
+    return np.sqrt(u[..., 0] * u[..., 0] + u[..., 1] * u[..., 1])
 
 
 def _cross(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
