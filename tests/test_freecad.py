@@ -281,6 +281,9 @@ def test_gui_command_under_xvfb(freecad_env, tmp_path):
     assert r["accepted"] and r["type_id"] == "Fem::FemMeshObject"
     assert sorted(r["panel_faces"]) == sorted(r["faces"]) and len(r["faces"]) == 2
     assert r["quads"] > 500
+    assert r["after_undo"] == ["Part::Feature"]  # Edit > Undo takes the mesh away again
+    assert r["curved_accepted"] is False and r["curved_objects"] == ["Part::Feature"]
+    assert len(r["curved_said"]) == 1 and "not planar: Face7 (CYLINDER)" in r["curved_said"][0]
     assert shot.stat().st_size > 10_000 and shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -89,6 +89,23 @@ def run():
             Gui.Selection.clearSelection()
             Gui.updateGui()
             grab_window(window)
+        # The command is one undoable step.
+        doc.undo()
+        out["after_undo"] = [o.TypeId for o in doc.Objects]
+        # A curved face selected: the panel says which, in its message box (recorded
+        # here instead of shown: a modal box would wait for a click), and keeps open.
+        said = []
+        QtGui.QMessageBox.critical = lambda parent, title, text: said.append(text)
+        curved = next(
+            f"Face{i + 1}" for i, f in enumerate(shape.Faces) if f.Surface.TypeId != "Part::GeomPlane"
+        )
+        Gui.Selection.clearSelection()
+        Gui.Selection.addSelection(doc.Name, obj.Name, curved)
+        Gui.runCommand(CadQuadGui.COMMAND)
+        out["curved_accepted"] = bool(CadQuadGui.last_panel.accept())
+        out["curved_said"] = said
+        out["curved_objects"] = [o.TypeId for o in doc.Objects]
+        Gui.Control.closeDialog()
     except Exception:
         out["error"] = traceback.format_exc()
     print("CADQUAD-RESULT " + json.dumps(out), flush=True)

@@ -74,16 +74,20 @@ class TaskPanel:
         import CadQuadFreeCAD
         from PySide import QtCore, QtGui
 
+        doc = self.obj.Document
         QtGui.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
+        doc.openTransaction("Quad mesh")  # one step for Edit > Undo
         try:
             self.result = CadQuadFreeCAD.mesh_faces(self.obj, self.faces or None, **self.options())
         except Exception as exc:  # cadquad's errors name the problem: show it, keep the panel
+            doc.abortTransaction()
             QtGui.QApplication.restoreOverrideCursor()
             FreeCAD.Console.PrintError(f"CadQuad: {exc}\n")
             QtGui.QMessageBox.critical(self.form, "Quad mesh", str(exc))
             return False
-        QtGui.QApplication.restoreOverrideCursor()
         _show(self.result)
+        doc.commitTransaction()
+        QtGui.QApplication.restoreOverrideCursor()
         FreeCAD.Console.PrintMessage(
             f"CadQuad: {self.result.Quads} quads on {len(self.result.Faces)} faces of {self.obj.Label}, "
             f"scaled Jacobian worst {self.result.MinScaledJacobian:.3f}, mean {self.result.MeanScaledJacobian:.3f}\n"
