@@ -275,8 +275,12 @@ def test_gui_command_under_xvfb(freecad_env, tmp_path):
         _exe("freecad"),
         str(SCRIPTS / "gui_command.py"),
     ]
-    _run(cmd, env)
+    out = _run(cmd, env)
     r = json.loads(Path(f"{shot}.json").read_text())
+    # The report view says what was made, how fast and how good.
+    assert re.search(
+        r"CadQuad: \d+ quads on 2 faces of Plate in [0-9.]+ s, scaled Jacobian worst 0\.\d+", out
+    ), out[-3000:]
     assert "error" not in r, r.get("error")
     assert r["accepted"] and r["type_id"] == "Fem::FemMeshObject"
     assert sorted(r["panel_faces"]) == sorted(r["faces"]) and len(r["faces"]) == 2

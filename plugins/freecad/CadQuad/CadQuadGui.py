@@ -1,5 +1,7 @@
 """The GUI command "Quad-mesh selected faces" and its task panel."""
 
+import time
+
 import CadQuadResources
 import FreeCAD
 import FreeCADGui as Gui
@@ -75,6 +77,10 @@ class TaskPanel:
         from PySide import QtCore, QtGui
 
         doc = self.obj.Document
+        what = ", ".join(self.faces) if self.faces else "all planar faces"
+        Gui.getMainWindow().statusBar().showMessage(f"CadQuad: meshing {self.obj.Label} ({what})...")
+        Gui.updateGui()
+        start = time.perf_counter()
         QtGui.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
         doc.openTransaction("Quad mesh")  # one step for Edit > Undo
         try:
@@ -82,6 +88,7 @@ class TaskPanel:
         except Exception as exc:  # cadquad's errors name the problem: show it, keep the panel
             doc.abortTransaction()
             QtGui.QApplication.restoreOverrideCursor()
+            Gui.getMainWindow().statusBar().clearMessage()
             FreeCAD.Console.PrintError(f"CadQuad: {exc}\n")
             QtGui.QMessageBox.critical(self.form, "Quad mesh", str(exc))
             return False
@@ -89,9 +96,11 @@ class TaskPanel:
         doc.commitTransaction()
         QtGui.QApplication.restoreOverrideCursor()
         FreeCAD.Console.PrintMessage(
-            f"CadQuad: {self.result.Quads} quads on {len(self.result.Faces)} faces of {self.obj.Label}, "
-            f"scaled Jacobian worst {self.result.MinScaledJacobian:.3f}, mean {self.result.MeanScaledJacobian:.3f}\n"
+            f"CadQuad: {self.result.Quads} quads on {len(self.result.Faces)} faces of {self.obj.Label} "
+            f"in {time.perf_counter() - start:.2f} s, scaled Jacobian worst {self.result.MinScaledJacobian:.3f}, "
+            f"mean {self.result.MeanScaledJacobian:.3f}\n"
         )
+        Gui.getMainWindow().statusBar().clearMessage()
         Gui.Control.closeDialog()
         return True
 
