@@ -221,6 +221,40 @@ def test_many_shapes_and_the_step_models(freecad_env):
             assert c["quads"] == pytest.approx(len(twin.quads), rel=0.03), name
 
 
+def test_a_sketch_gives_the_faces_its_wires_bound(freecad_env, tmp_path):
+    script = tmp_path / "sketch.py"
+    script.write_text(
+        "import json, math, FreeCAD, Part, Sketcher, CadQuadFreeCAD\n"
+        "from FreeCAD import Vector as V\n"
+        "doc = FreeCAD.newDocument('sketch')\n"
+        "def sketch(name, closed):\n"
+        "    sk = doc.addObject('Sketcher::SketchObject', name)\n"
+        "    pts = [V(0, 0, 0), V(40, 0, 0), V(40, 20, 0), V(0, 20, 0)]\n"
+        "    for a, b in list(zip(pts, pts[1:] + pts[:1]))[: 4 if closed else 3]:\n"
+        "        sk.addGeometry(Part.LineSegment(a, b))\n"
+        "    sk.addGeometry(Part.Circle(V(20, 10, 0), V(0, 0, 1), 5))\n"
+        "    doc.recompute()\n"
+        "    return sk\n"
+        "sk = sketch('Plate', True)\n"
+        "m = CadQuadFreeCAD.mesh(sk.Shape, size=2.0)\n"
+        "mesh_obj = CadQuadFreeCAD.mesh_faces(sk, size=2.0)\n"
+        "found = [len(mesh_obj.FemMesh.getNodesByEdge(e)) for e in sk.Shape.Edges]\n"
+        "out = dict(quads=mesh_obj.Quads, faces=list(mesh_obj.Faces), area=m.area, slack=m.cad.area_slack.sum(),\n"
+        "           exact=800 - 25 * math.pi, found=found)\n"
+        "try:\n"
+        "    CadQuadFreeCAD.mesh_faces(sketch('Open', False), size=2.0)\n"
+        "except ValueError as exc:\n"
+        "    out['open'] = str(exc)\n"
+        "print('CADQUAD-RESULT ' + json.dumps(out))\n"
+    )
+    r = _result(_run([_exe("freecadcmd"), str(script)], freecad_env))
+    assert r["faces"] == ["Face1"] and r["quads"] > 0
+    assert abs(r["area"] - r["exact"]) <= r["slack"] + 1e-9  # the hole is a hole
+    # FEM constraints can reference the sketch's own edges: FreeCAD finds the nodes on each.
+    assert len(r["found"]) == 5 and min(r["found"]) >= 3
+    assert "wire 1 of its 2 is open: its ends are 20 apart" in r["open"]
+
+
 def test_bad_input_is_named(freecad_env, tmp_path):
     script = tmp_path / "bad.py"
     script.write_text(

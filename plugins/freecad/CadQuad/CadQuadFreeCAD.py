@@ -30,7 +30,7 @@ import cadquad
 from cadquad.cad import CadEdge, CadFace, NonPlanarFaceWarning, Topology, mesh_topology
 from cadquad.quality import quality
 
-__all__ = ["mesh_faces", "topology", "to_fem_mesh", "planar_faces", "SCHEMES", "ORDERS"]
+__all__ = ["mesh_faces", "mesh", "topology", "to_fem_mesh", "planar_faces", "with_faces", "SCHEMES", "ORDERS"]
 
 #: The schemes a CAD face takes (see :func:`cadquad.mesh`); the first is the default.
 SCHEMES = ("pieces", "triangles")
@@ -125,8 +125,31 @@ def topology(shape) -> Topology:
     return Topology(tuple(faces), tuple(edges), vxyz, np.array([bb.XLength, bb.YLength, bb.ZLength]))
 
 
+def with_faces(shape):
+    """``shape`` itself if it has faces; for a sketch (closed wires, no faces), the
+    planar faces its wires bound, holes included (FreeCAD's "bullseye" face maker)."""
+    if shape.Faces or not shape.Wires:
+        return shape
+    for k, w in enumerate(shape.Wires):
+        if not w.isClosed():
+            a, b = w.OrderedVertexes[0].Point, w.OrderedVertexes[-1].Point
+            raise ValueError(
+                f"the shape has no faces, and wire {k + 1} of its {len(shape.Wires)} is open: its ends are "
+                f"{(a - b).Length:.6g} apart, at ({a.x:.6g}, {a.y:.6g}, {a.z:.6g}) and ({b.x:.6g}, {b.y:.6g}, {b.z:.6g})"
+            )
+    import Part
+
+    try:
+        return Part.makeFace(shape.Wires, "Part::FaceMakerBullseye")
+    except Exception as exc:  # Part.OCCError: the wires do not bound planar faces
+        raise ValueError(
+            f"the shape has no faces, and its closed wires do not bound planar faces: {exc}"
+        ) from None
+
+
 def planar_faces(shape) -> list[str]:
-    """The names (``"FaceN"``) of the shape's planar faces."""
+    """The names (``"FaceN"``) of the shape's planar faces (a sketch's: see :func:`with_faces`)."""
+    shape = with_faces(shape)
     return [f"Face{i + 1}" for i, f in enumerate(shape.Faces) if _kind(f.Surface) == "PLANE"]
 
 
@@ -165,6 +188,7 @@ def mesh(shape, faces=None, *, size, scheme=None, order=1, smooth=True, toleranc
         scheme = SCHEMES[0]
     if order not in ORDERS:
         raise ValueError(f"order must be 1 (4-node quads) or 2 (8-node quads), got {order!r}")
+    shape = with_faces(shape)
     chosen = _face_indices(shape, faces)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", NonPlanarFaceWarning)
@@ -205,7 +229,9 @@ def mesh_faces(obj, faces=None, *, size, scheme=None, order=1, smooth=True, tole
     Parameters
     ----------
     obj : App.DocumentObject
-        A Part object (anything with a ``Shape``), in a document.
+        A Part object (anything with a ``Shape``), in a document. A sketch (closed
+        wires and no faces) gives the faces its wires bound (:func:`with_faces`),
+        numbered ``Face1`` ... in that order.
     faces : list of str, optional
         FreeCAD face names such as ``"Face6"``. Default: every planar face (the others
         are skipped with a warning naming them). A named face that is not planar is
