@@ -199,12 +199,12 @@ def test_selected_faces_and_eight_node_quads(freecad_env, tmp_path):
 
 def test_many_shapes_and_the_step_models(freecad_env):
     """Fillets, chamfers, an ellipse, a B-spline, a tilted plane, a compound, a reversed
-    face, a thin slot, and models/cad's STEP files read by FreeCAD's own importer: each
+    face, a thin slot, a PartDesign body, and models/cad's STEP files read by FreeCAD's own importer: each
     meshed, its area that of its planar faces, no edge over the size, no bad quad; and
     the STEP models as cadquad meshes them through build123d."""
     env = dict(freecad_env, CADQUAD_MODELS=str(ROOT / "models" / "cad"))
     r = _result(_run([_exe("freecadcmd"), str(SCRIPTS / "sweep.py")], env))
-    assert len(r) == 15
+    assert len(r) == 16
     for name, c in r.items():
         assert isinstance(c, dict), f"{name}: {c}"
         assert c["fem_quads"] == c["quads"] > 0, name

@@ -1,6 +1,6 @@
 # Run by tests/test_freecad.py in FreeCAD (freecadcmd): the plugin on many kinds of
 # FreeCAD shapes (fillets, chamfers, an ellipse, a B-spline, a tilted plane, a compound,
-# a shell with a reversed face, a thin slot) and on the STEP models of models/cad read
+# a shell with a reversed face, a thin slot, a PartDesign body) and on the STEP models of models/cad read
 # with FreeCAD's own importer. Prints one JSON line: per case, what was meshed.
 #
 # Environment: CADQUAD_MODELS (the models/cad folder).
@@ -15,6 +15,29 @@ import Part
 from FreeCAD import Vector as V
 
 from cadquad.quality import quality
+
+doc = FreeCAD.newDocument("sweep")
+
+
+def partdesign_body():
+    """A PartDesign body as a user makes one: a sketch (a 50 x 30 rectangle round a
+    hole), padded 5, two edges filleted."""
+    body = doc.addObject("PartDesign::Body", "Body")
+    sketch = body.newObject("Sketcher::SketchObject", "Sketch")
+    pts = [V(0, 0, 0), V(50, 0, 0), V(50, 30, 0), V(0, 30, 0)]
+    for a, b in zip(pts, pts[1:] + pts[:1], strict=True):
+        sketch.addGeometry(Part.LineSegment(a, b))
+    sketch.addGeometry(Part.Circle(V(25, 15, 0), V(0, 0, 1), 6))
+    doc.recompute()
+    pad = body.newObject("PartDesign::Pad", "Pad")
+    pad.Profile = sketch
+    pad.Length = 5
+    doc.recompute()
+    fillet = body.newObject("PartDesign::Fillet", "Fillet")
+    fillet.Base = (pad, ["Edge1", "Edge3"])
+    fillet.Radius = 2
+    doc.recompute()
+    return body
 
 
 def shapes():
@@ -38,11 +61,11 @@ def shapes():
     yield "thin_slot", Part.makeBox(50, 20, 4).cut(Part.makeBox(30, 0.2, 4, V(10, 9.9, 0))), 1.0
     shell = Part.makeShell([Part.makePlane(10, 10).reversed(), Part.makePlane(10, 10, V(10, 0, 0))])
     yield "shell_reversed", shell, 1.0
+    yield "partdesign_pad_fillet", partdesign_body().Shape, 2.0
     for path in sorted(glob.glob(os.path.join(os.environ["CADQUAD_MODELS"], "*.step"))):
         yield "step:" + os.path.basename(path), Part.read(path), 2.0
 
 
-doc = FreeCAD.newDocument("sweep")
 out = {}
 for name, shape, size in shapes():
     try:
