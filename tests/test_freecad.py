@@ -45,15 +45,21 @@ def freecad_env(tmp_path_factory):
     _exe("freecadcmd")
     base = tmp_path_factory.mktemp("freecad")
     env = dict(os.environ, FREECAD_USER_DATA=f"{base / 'user'}/", CADQUAD_FREECAD_VENV=str(base / "venv"))
-    r = subprocess.run(
-        ["bash", str(ROOT / "plugins/freecad/install.sh")],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "installed: cadquad" in r.stdout, r.stdout
+    # Twice: running install.sh again updates what it made (and a broken venv it finds
+    # is made afresh, which the second run exercises once the first venv's pip is gone).
+    for run in range(2):
+        if run:
+            shutil.rmtree(base / "venv" / "lib" / "python3.11" / "site-packages" / "pip", ignore_errors=True)
+        r = subprocess.run(
+            ["bash", str(ROOT / "plugins/freecad/install.sh")],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=900,
+        )
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert re.search(r"^FreeCAD \d+\.\d+\.\d+: Python 3\.\d+, numpy ", r.stdout, flags=re.M), r.stdout
+        assert "installed: cadquad" in r.stdout, r.stdout
     assert (base / "user" / "Mod" / "CadQuad").resolve() == ROOT / "plugins/freecad/CadQuad"
     assert (base / "user" / "QuadMeshSelectedFaces.FCMacro").exists()
     return env

@@ -38,19 +38,22 @@ fi
 # FreeCAD ignores a FREECAD_USER_DATA folder that does not exist yet.
 if [ -n "${FREECAD_USER_DATA:-}" ]; then mkdir -p "$FREECAD_USER_DATA"; fi
 # What FreeCAD's Python is: its executable's version, numpy, and the user data folder.
-info="$("$fc" -c "import sys, FreeCAD, numpy; print('CADQUAD-INFO', '%d.%d' % sys.version_info[:2], sys.prefix, numpy.__version__, FreeCAD.getUserAppDataDir(), FreeCAD.getUserMacroDir(True))" 2>/dev/null | grep '^CADQUAD-INFO' || true)"
+info="$("$fc" -c "import sys, FreeCAD, numpy; print('CADQUAD-INFO', '.'.join(FreeCAD.Version()[:3]), '%d.%d' % sys.version_info[:2], sys.prefix, numpy.__version__, FreeCAD.getUserAppDataDir(), FreeCAD.getUserMacroDir(True))" 2>/dev/null | grep '^CADQUAD-INFO' || true)"
 if [ -z "$info" ]; then
     echo "install.sh: $fc could not import numpy; FreeCAD's Python needs numpy (Debian: python3-numpy)" >&2
     exit 1
 fi
-read -r _ pyver prefix npver userdata macrodir <<<"$info"
+read -r _ fcver pyver prefix npver userdata macrodir <<<"$info"
 userdata="${userdata%/}"; macrodir="${macrodir%/}"
 # The interpreter FreeCAD embeds (not whatever python3 is first on PATH, say an active venv's).
 python="$prefix/bin/python$pyver"
 [ -x "$python" ] || { echo "install.sh: FreeCAD runs Python $pyver from $prefix, but $python is missing" >&2; exit 1; }
-echo "FreeCAD: $("$fc" --version 2>/dev/null | head -1); Python $pyver, numpy $npver; user data $userdata"
+echo "FreeCAD $fcver: Python $pyver, numpy $npver; user data $userdata"
 
-"$python" -m venv --system-site-packages "$venv"
+# Run again, install.sh updates the venv it made; one that does not work is made afresh.
+if ! "$venv/bin/python" -c "import pip, subprocess" >/dev/null 2>&1; then
+    "$python" -m venv --clear --system-site-packages "$venv"
+fi
 constraints="$(mktemp)"
 trap 'rm -f "$constraints"' EXIT
 echo "numpy==$npver" >"$constraints"
