@@ -876,6 +876,7 @@ def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64
     faces in one call (so its rounds are paid once, not once per face). The band's
     own boundary (the face's boundary, and where the band meets the lattice cells)
     stays put."""
+    from cadquad._mesh import QuadMesh
     from cadquad._smooth import improve_worst
 
     out = [f.points.copy() for f in faces]
@@ -892,15 +893,10 @@ def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64
         group.append(np.full(len(f.band), k))
         nodes_of.append(nodes)
         offset += len(nodes)
-    q = np.concatenate(quads)
-    side = np.sort(q[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1)
-    key = side[:, 0] * np.int64(offset) + side[:, 1]
-    uniq, count = np.unique(key, return_counts=True)
-    edge_nodes = uniq[count == 1]
+    band = QuadMesh(np.concatenate(pts), np.concatenate(quads))
     free = np.ones(offset, dtype=bool)
-    free[edge_nodes // offset] = False
-    free[edge_nodes % offset] = False
-    moved = improve_worst(np.concatenate(pts), q, free, max_edge=size, group=np.concatenate(group))
+    free[band.boundary_edges.ravel()] = False
+    moved = improve_worst(band.points, band.quads, free, max_edge=size, group=np.concatenate(group))
     for k, nodes, lo in zip(work, nodes_of, np.cumsum([0] + [len(n) for n in nodes_of])[:-1], strict=True):
         out[k][nodes] = moved[lo : lo + len(nodes)]
     return out

@@ -382,10 +382,8 @@ def _improve_region(
     rng = np.random.default_rng(0)
     # No side may end shorter than a quarter of the node's shortest side at the start
     # (against the current one, sides could shrink a little every round, to nothing).
-    xy0 = p[quads]
-    side0 = np.hypot(*(np.roll(xy0, -1, axis=1) - xy0).transpose(2, 0, 1)).min(axis=1)
     floor = np.full(n, np.inf)
-    np.minimum.at(floor, quads, side0[:, None])
+    np.minimum.at(floor, quads, _shortest_edge(p[quads])[:, None])
     floor *= 0.25
     # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
     # each group's are contiguous), adding any that a move brings below.

@@ -397,8 +397,7 @@ def mesh_topology(
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
     raised = improve_faces([face_meshes[i].mesh for i in planar], size)
     for i, pts in zip(planar, raised, strict=True):
-        r = face_meshes[i]
-        face_meshes[i] = replace(r, points=r.origin + pts[r.mesh.n_boundary :] @ r.frame.T)
+        face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
     out = _assemble(topo, planar, face_meshes, disc, skipped, chord, scheme)
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
@@ -614,11 +613,14 @@ def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | N
 class _FaceResult:
     mesh: Any  # the face's cadquad._general.FaceMesh, in its 2-D frame
     frame: NDArray[np.float64]  # (3, 2): the frame's x and y axes
-    points: NDArray[np.float64]  # (n_inner, 3): the face's own new nodes, once lifted
-    quads: NDArray[np.int64]  # local numbering: boundary ids first (see ids)
     ids: NDArray[np.int64]  # global id of each local boundary node
     normal: NDArray[np.float64]
     origin: NDArray[np.float64]
+
+    @property
+    def points(self) -> NDArray[np.float64]:
+        """(n_inner, 3): the face's own new nodes, lifted to 3-D."""
+        return self.origin + self.mesh.points[self.mesh.n_boundary :] @ self.frame.T
 
 
 def _mesh_face(
@@ -666,7 +668,7 @@ def _mesh_face(
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
     ids = np.concatenate([*ids_coarse, *ids_mid])
-    return _FaceResult(fm, frame, np.zeros((0, 3)), fm.quads, ids, z, o)
+    return _FaceResult(fm, frame, ids, z, o)
 
 
 def _edge_cells(
@@ -716,14 +718,15 @@ def _assemble(
     nq = 0
     for i in planar:
         r = results[i]
-        glob = np.concatenate([r.ids, n + np.arange(len(r.points))])
-        q = glob[r.quads]
+        inner = r.points
+        glob = np.concatenate([r.ids, n + np.arange(len(inner))])
+        q = glob[r.mesh.quads]
         quads.append(q)
-        pts.append(r.points)
+        pts.append(inner)
         cell_sets[f"face_{i}"] = nq + np.arange(len(q))
         point_sets[f"face_{i}"] = np.unique(q)
         nq += len(q)
-        n += len(r.points)
+        n += len(inner)
     edge_sets = {}
     for j, ids in disc.nodes.items():
         point_sets[f"edge_{j}"] = ids

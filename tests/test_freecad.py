@@ -138,22 +138,18 @@ def _check_common(d, scale):
         assert signed.sum() == pytest.approx(d["face_areas"][k], rel=2e-3)
     # Every node FreeCAD finds on a CAD edge is on it (measured by FreeCAD), and the
     # nodes it finds run along the edge as a chain of mesh sides: none is missed.
-    side_keys = {tuple(s) for s in np.sort(_sides(elems), axis=1).tolist()}
+    uniq, count = np.unique(np.sort(_sides(elems), axis=1), axis=0, return_counts=True)
     for j in d["edges"]:
         found, dist = d[f"found_edge{j}"], d[f"dist_edge{j}"]
         assert len(found) >= 2, f"edge {j}: FreeCAD finds {len(found)} nodes on it"
         assert dist.max() < 1e-9 * scale, f"edge {j}: a node {dist.max():.3g} off it"
-        inside = set(found.tolist())
-        chain = sum(1 for a, b in side_keys if a in inside and b in inside)
+        chain = int(np.isin(uniq, found).all(axis=1).sum())
         closed = len(found) >= 3 and chain == len(found)
         assert chain == len(found) - 1 or closed, f"edge {j}: {len(found)} nodes but {chain} sides along it"
     # Every boundary side of the mesh lies on a CAD edge.
-    s = np.sort(_sides(elems), axis=1)
-    uniq, count = np.unique(s, axis=0, return_counts=True)
     assert count.max() <= 2  # conforming: no side in three quads
-    on_edges = set(np.concatenate([d[f"found_edge{j}"] for j in d["edges"]]).tolist())
-    boundary = uniq[count == 1]
-    assert all(a in on_edges and b in on_edges for a, b in boundary.tolist())
+    on_edges = np.concatenate([d[f"found_edge{j}"] for j in d["edges"]])
+    assert np.isin(uniq[count == 1], on_edges).all()
     return uniq, count
 
 
