@@ -15,7 +15,7 @@ midpoints.
 
 from __future__ import annotations
 
-from cadquad import errors, models
+from cadquad import _fork, errors, models
 from cadquad._api import DEFAULT_DIVISIONS, DEFAULT_INTERIOR_POINT, DEFAULT_SCHEME, DEFAULT_SMOOTH, mesh
 from cadquad._decompose import SCHEMES
 from cadquad._mesh import QuadMesh
@@ -24,6 +24,8 @@ from cadquad.formats import read
 from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, quality, summary
 
 __version__ = "0.1.0"
+
+_fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._fork)
 
 __all__ = [
     "mesh",

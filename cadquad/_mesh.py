@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from types import MappingProxyType
 from typing import Any
@@ -153,6 +153,14 @@ class QuadMesh:
             a.flags.writeable = False
             subs.append(a)
         setter(self, "subregions", tuple(subs))
+
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        # Pickle the fields only (plain dicts for the read-only set mappings, which
+        # cannot be pickled; no cached topology), so results travel between processes.
+        state = {f.name: getattr(self, f.name) for f in fields(self)}
+        for key in ("point_sets", "edge_sets", "cell_sets"):
+            state[key] = dict(state[key])
+        return (_unpickle, (state,))
 
     def __repr__(self) -> str:
         extra = ""
@@ -415,6 +423,10 @@ class QuadMesh:
         from cadquad.plot import plot
 
         return plot(self, ax=ax, **options)
+
+
+def _unpickle(state: dict[str, Any]) -> QuadMesh:
+    return QuadMesh(**state)
 
 
 def _coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | None:
