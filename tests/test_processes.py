@@ -40,7 +40,7 @@ def _same(a: cadquad.QuadMesh, b: cadquad.QuadMesh) -> None:
 )
 def test_meshes_pickle(make):
     m = make()
-    m.edges  # a cached property is not part of the pickle, and does not break it
+    assert len(m.edges)  # a cached property is not part of the pickle, and does not break it
     back = pickle.loads(pickle.dumps(m))
     _same(m, back)
     if m.cad is not None:
