@@ -177,7 +177,7 @@ def mesh(
         if divisions is not None:
             raise ParameterError("CAD shapes are meshed by size: give size=, not divisions=")
         return mesh_shape(
-            domain,
+            _cad_model(domain) or domain,
             size=size,
             scheme=scheme or DEFAULT_GENERAL_SCHEME,
             smooth=True if smooth is None else smooth,
@@ -255,11 +255,20 @@ def mesh(
 
 
 def _is_cad(domain: Any) -> bool:
-    """A build123d / OCP shape, or a path to a CAD file."""
+    """A build123d / OCP shape, a path to a CAD file, or a bundled CAD part's name."""
     if isinstance(domain, (str, os.PathLike)):
-        return os.fspath(domain).lower().endswith(CAD_SUFFIXES)
+        return os.fspath(domain).lower().endswith(CAD_SUFFIXES) or _cad_model(domain) is not None
     mod = type(domain).__module__ or ""
     return mod.startswith(("build123d", "OCP")) or hasattr(domain, "wrapped") and hasattr(domain, "faces")
+
+
+def _cad_model(domain: Any) -> Any:
+    """The STEP file of a bundled CAD part named ``domain`` (not shadowing a file of that name)."""
+    from cadquad import models
+
+    if isinstance(domain, str) and not os.path.exists(domain):
+        return models.cad_path(domain)
+    return None
 
 
 def _general_region(domain: Any, scheme: str | None) -> Any:

@@ -40,7 +40,7 @@ def load_polygon_source(source: str | os.PathLike[str]) -> tuple[Any, str | None
             return m.vertices, m.name, dict(m.metadata)
         raise FormatError(
             f"no such polygon file or bundled model: {str(source)!r} "
-            f"(bundled models: {', '.join(models.names())})"
+            f"(bundled models: {', '.join(models.names())}; CAD parts: {', '.join(models.cad_names())})"
         )
     if path.is_dir():
         raise FormatError(f"{str(path)!r} is a folder, not a polygon file")

@@ -41,7 +41,7 @@ def _build_parser() -> argparse.ArgumentParser:
         nargs="?",
         metavar="INPUT",
         help="a .json/.geojson polygon file, a .step/.stp/.brep CAD file (every planar face) or a bundled "
-        "model name (default: the paper's eight-sided polygon)",
+        "model or CAD part name, see 'cadquad models' (default: the paper's eight-sided polygon)",
     )
     m.add_argument(
         "-o", "--output", metavar="OUT", help="mesh file to write (default: <model name>.obj here)"
@@ -134,6 +134,8 @@ def _models() -> int:
             print(f"{name:34s} alias of {models.ALIASES[name]}")
         else:
             print(f"{name:34s} {models.load(name).description}")
+    for name in models.cad_names():
+        print(f"{name:34s} CAD part (STEP): {models.cad_description(name)}")
     return 0
 
 

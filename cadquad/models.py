@@ -11,6 +11,12 @@ Examples
 >>> m = models.load("eight_sided")
 >>> m.name, len(m.vertices), m.interior_point
 ('p5_case09_eight_sided', 8, (0.5, 0.5))
+
+The sample CAD parts (STEP files built by the build123d scripts beside them in
+``models/cad``) are reachable by name too, wherever cadquad is installed:
+
+>>> "l_bracket" in models.cad_names() and models.cad_path("l_bracket").suffix
+'.step'
 """
 
 from __future__ import annotations
@@ -23,7 +29,17 @@ from typing import Any
 
 from cadquad.errors import FormatError
 
-__all__ = ["Model", "names", "load", "DEFAULT", "ALIASES", "models_dir"]
+__all__ = [
+    "Model",
+    "names",
+    "load",
+    "DEFAULT",
+    "ALIASES",
+    "models_dir",
+    "cad_names",
+    "cad_path",
+    "cad_description",
+]
 
 #: The model ``cadquad mesh`` meshes when given no input: the paper's eight-sided polygon.
 DEFAULT = "p5_case09_eight_sided"
@@ -88,3 +104,27 @@ def load(name: str) -> Model:
         interior_point=None if ip is None else (float(ip[0]), float(ip[1])),
         metadata={k: v for k, v in data.items() if k != "vertices"},
     )
+
+
+@lru_cache(maxsize=1)
+def _cad_index() -> dict[str, Path]:
+    return {p.stem: p for p in sorted((models_dir() / "cad").glob("*.step"))}
+
+
+def cad_names() -> list[str]:
+    """Names of the bundled sample CAD parts (``cadquad.mesh("l_bracket", size=2)``)."""
+    return list(_cad_index())
+
+
+def cad_path(name: str) -> Path | None:
+    """The STEP file of the bundled CAD part ``name``, or None if there is none by that name."""
+    return _cad_index().get(name) if isinstance(name, str) else None
+
+
+def cad_description(name: str) -> str:
+    """The first line of the docstring of the build123d script that made part ``name``."""
+    script = _cad_index()[name].with_suffix(".py")
+    if not script.is_file():
+        return ""
+    text = script.read_text(encoding="utf-8").lstrip()
+    return text.strip('"').splitlines()[0].strip('" ') if text.startswith('"""') else ""
