@@ -82,7 +82,7 @@ def test_failed_write_leaves_nothing_and_keeps_the_old_file(m, tmp_path, monkeyp
         raise OSError("disk full")
 
     monkeypatch.setitem(formats._FORMATS, "obj", formats.Format("obj", fmt.extensions, broken, fmt.reader))
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(errors.FormatError, match=r"cannot write '.*m\.obj': disk full"):
         m.write(f)
     assert f.read_text() == "old contents\n"
     assert sorted(os.listdir(tmp_path)) == ["m.obj"]

@@ -79,12 +79,36 @@ _SPECS = {
 
 
 def _dim_tags(mm: Any) -> np.ndarray:
-    """Gmsh entity of every node: the curve of its side for boundary nodes (a corner
-    takes the later side), else surface 1."""
+    """Gmsh entity of every node: a boundary node belongs to one of the curves (sides) it
+    lies on, every other node to surface 1.
+
+    meshio writes only the entities that own a node, and its reader fails on elements of
+    an entity it did not see; so every curve must own a node, even a side of one edge
+    whose two ends are corners. The curves with the fewest nodes choose first; a curve
+    left with none takes a node from a curve that has two or more."""
     dim_tags = np.tile(np.array([2, 1], dtype=np.int64), (len(mm.points), 1))
+    owner = np.full(len(mm.points), -1, dtype=np.int64)
+    curves = {}  # entity tag -> its nodes
     for block, geo in zip(mm.cells[1:], mm.cell_data["gmsh:geometrical"][1:], strict=True):
-        dim_tags[block.data.ravel(), 0] = 1
-        dim_tags[block.data.ravel(), 1] = np.repeat(geo, block.data.shape[1])
+        tags = np.repeat(np.asarray(geo), block.data.shape[1])
+        nodes = block.data.ravel()
+        for t in np.unique(tags):  # a loop over sides, not nodes
+            curves[int(t)] = np.unique(np.concatenate([curves.get(int(t), []), nodes[tags == t]])).astype(
+                np.int64
+            )
+    count = dict.fromkeys(curves, 0)
+    for t in sorted(curves, key=lambda t: len(curves[t])):
+        free = curves[t][owner[curves[t]] < 0]
+        if not len(free):
+            held = [n for n in curves[t] if count[int(owner[n])] > 1]
+            free = np.array(held[:1], dtype=np.int64)
+            for n in free:
+                count[int(owner[n])] -= 1
+        owner[free] = t
+        count[t] += len(free)
+    on_curve = owner >= 0
+    dim_tags[on_curve, 0] = 1
+    dim_tags[on_curve, 1] = owner[on_curve]
     return dim_tags
 
 
@@ -130,6 +154,26 @@ def _reader(name: str, spec: _Spec):
     return read
 
 
+def _options(spec: _Spec):
+    def names() -> tuple[str, ...]:
+        """The keyword options of meshio's writer for the format (passed on to it)."""
+        import importlib
+        import inspect
+
+        require("meshio", f"writing {spec.meshio_format}")
+        writer = importlib.import_module(f"meshio.{spec.meshio_format}").write
+        if spec.meshio_format == "xdmf":  # write(*args, **kwargs) hands everything to its writer class
+            writer = importlib.import_module("meshio.xdmf.main").XdmfWriter.__init__
+        params = list(inspect.signature(writer).parameters.values())
+        named = [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+        named = named[named.index("mesh") + 1 :]
+        if spec.meshio_format == "vtk":  # write(..., fmt_version, **kwargs) passes binary= on
+            named.append("binary")
+        return tuple(named)
+
+    return names
+
+
 for _name, _spec in _SPECS.items():
     register(
         Format(
@@ -139,5 +183,6 @@ for _name, _spec in _SPECS.items():
             _reader(_name, _spec),
             _spec.description,
             max_order=2,
+            options=_options(_spec),
         )
     )

@@ -22,6 +22,19 @@ def _writer(kind: str):
     return write_picture
 
 
-register(Format("png", (".png",), _writer("png"), None, "picture (matplotlib)", max_order=2))
-register(Format("svg", (".svg",), _writer("svg"), None, "vector picture (matplotlib)", max_order=2))
-register(Format("pdf", (".pdf",), _writer("pdf"), None, "vector picture (matplotlib)", max_order=2))
+def _options() -> tuple[str, ...]:
+    return ("dpi", "figsize", "numbers", "base", "subregions", "title")  # savefig, figure and plot
+
+
+for _kind, _what in (("png", "picture"), ("svg", "vector picture"), ("pdf", "vector picture")):
+    register(
+        Format(
+            _kind,
+            (f".{_kind}",),
+            _writer(_kind),
+            None,
+            f"{_what} (matplotlib)",
+            max_order=2,
+            options=_options,
+        )
+    )
