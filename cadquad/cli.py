@@ -124,6 +124,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("cadquad: interrupted", file=sys.stderr)
         return 130
+    except MemoryError as exc:  # an allocation no estimate foresaw: still one line
+        print(f"cadquad: error: out of memory: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug: one line, and the traceback on request
+        import os
+
+        if os.environ.get("CADQUAD_TRACEBACK"):
+            raise
+        print(
+            f"cadquad: internal error (please report it): {type(exc).__name__}: {exc} "
+            "(set CADQUAD_TRACEBACK=1 to see where)".replace("\n", " "),
+            file=sys.stderr,
+        )
+        return 1
 
 
 def _models() -> int:
