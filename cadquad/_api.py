@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from cadquad import _tolerance as tol
+from cadquad import _memory
 from cadquad._decompose import SCHEMES, decompose
 from cadquad._domain import as_domain, resolve_interior_point
 from cadquad._mesh import QuadMesh
@@ -51,6 +51,12 @@ DEFAULT_GENERAL_SCHEME = "pieces"
 #: When the default mapped scheme gives more than this many times ``area / size^2``
 #: quads (a very short side), the general scheme takes over.
 _MAPPED_BLOWUP = 2.0
+
+
+class MappedTooFine(Exception):
+    """The default mapped layout would need more than ``_MAPPED_BLOWUP`` times the quads
+    of a square grid of the same area (a very short side): the pieces take over."""
+
 
 #: Extensions of CAD files, read with build123d.
 CAD_SUFFIXES = (".step", ".stp", ".brep")
@@ -201,52 +207,54 @@ def mesh(
             f"{' or '.join(repr(g) for g in GENERAL_SCHEMES)}) for concave domains"
         ) from None
     choice: dict[str, int] = {}  # the mapped layout, chosen once
+    # With the default scheme and a size, a mapped layout dividing whole patches finely
+    # (a very short side) is not even built: the pieces grade locally instead.
+    blowup = given is None and size is not None and scheme == "mapped"
+    cap = _MAPPED_BLOWUP * dom.area / float(size) ** 2 if blowup else None
 
-    def make(shrink: float) -> QuadMesh:
+    def generate(shrink: float) -> QuadMesh:
         h = None if size is None else float(size) * shrink
         if scheme == "mapped":
-            out = _mapped(dom, divisions, h, interior_point, choice)
-        else:
-            out = _paper(dom, divisions, h, scheme, interior_point, numbering)
-        if smooth:
-            out = out.smoothed(method=smooth if isinstance(smooth, str) else None)
-        return out
+            return _mapped(dom, divisions, h, interior_point, choice, max_quads=cap)
+        return _paper(dom, divisions, h, scheme, interior_point, numbering)
 
-    out = make(1.0)
-    if size is not None:
-        # The paper's schemes meet the size exactly by construction; mapped grids and
-        # smoothing may stretch an edge a little: tighten the target until they do.
-        shrink = 1.0
-        for _ in range(12):
-            longest = _longest_edge(out)
-            if longest <= size * (1 + 1e-9):
-                break
-            shrink *= min(0.97, 0.99 * size / longest)  # at least 3% tighter each time
-            out = make(shrink)
-        else:
-            if scheme != "mapped":
-                raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge stays {longest:.6g}")
-            # A layout whose chains hold many short sides can keep one edge long: the
-            # paper's scheme meets any size exactly, so it takes over.
-            out = _paper(dom, None, size, "quads", interior_point, "default")
-    if (
-        given is None
-        and size is not None
-        and scheme == "mapped"
-        and len(out.quads) > _MAPPED_BLOWUP * dom.area / size**2
-    ):
-        # A very short side makes the mapped layouts divide whole patches finely; the
-        # pieces grade locally instead (the count stays within 3x of a square's).
+    try:
+        out = generate(1.0)
+        if size is not None:
+            # The paper's schemes meet the size exactly by construction; a mapped grid may
+            # stretch an edge a little: tighten its target until it does. Only the grid is
+            # made again (milliseconds), never the smoothing, which keeps every edge within
+            # the size itself (max_edge).
+            shrink = 1.0
+            for _ in range(12):
+                longest = _longest_edge(out)
+                if longest <= size * (1 + 1e-9):
+                    break
+                shrink *= min(0.97, 0.99 * size / longest)  # at least 3% tighter each time
+                out = generate(shrink)
+            else:
+                if scheme != "mapped":
+                    raise MeshTooLargeError(
+                        f"could not meet size={size!r}: the longest edge stays {longest:.6g}"
+                    )
+                # A layout whose chains hold many short sides can keep one edge long: the
+                # paper's scheme meets any size exactly, so it takes over.
+                out = _paper(dom, None, size, "quads", interior_point, "default")
+    except MappedTooFine:
         import shapely
 
         from cadquad.errors import CadquadError
 
-        try:
+        try:  # the pieces' count stays within 3x of a square's
             return _mesh_general(
                 shapely.Polygon(dom.vertices), None, size, DEFAULT_GENERAL_SCHEME, numbering, None
             )
-        except CadquadError:  # a sliver the pieces cannot take either: keep the mapped mesh
-            pass
+        except CadquadError:  # a sliver the pieces cannot take either: the mapped mesh after all
+            cap = None
+            out = generate(1.0)
+    if smooth:
+        method = smooth if isinstance(smooth, str) else None
+        out = out.smoothed(method=method, max_edge=None if size is None else float(size))
     if scheme == "mapped" and not _strictly_convex(out):
         # Last safety net for extreme slivers (angles of a tenth of a degree), where
         # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.
@@ -321,7 +329,11 @@ def _mesh_general(
     if size is None:
         size = size_for_divisions(region, divisions) if divisions is not None else default_size(region)
     smooth = DEFAULT_SMOOTH[scheme] if smooth is None else smooth
-    _check_memory(*_general_estimate(region, float(size)), what=f"size = {float(size):.3g}")
+    _check_memory(
+        *_general_estimate(region, float(size)),
+        what=f"size = {float(size):.3g}",
+        per_quad=_memory.GENERAL_BYTES_PER_QUAD,
+    )
     out = mesh_region(region, float(size), scheme, smooth)
     longest = _longest_edge(out)
     if longest > float(size) * (1 + 1e-9):
@@ -375,8 +387,15 @@ def _longest_edge(m: QuadMesh) -> float:
 
 
 def _mapped(
-    dom: Any, divisions: Any, size: Any, interior_point: Any, choice: dict[str, int] | None = None
+    dom: Any,
+    divisions: Any,
+    size: Any,
+    interior_point: Any,
+    choice: dict[str, int] | None = None,
+    max_quads: float | None = None,
 ) -> QuadMesh:
+    """The mapped mesh; raises :class:`MappedTooFine` when its layout needs more than
+    ``max_quads`` quads (checked on the layout's counts, before anything is built)."""
     from cadquad._mapped import mapped_mesh
 
     v = dom.vertices
@@ -391,12 +410,17 @@ def _mapped(
         raise MeshTooLargeError(
             f"size={h!r} asks for about {per_side:.3g} elements across a domain of area {dom.area:.6g}; far too many"
         )
-    estimate = int(2 * per_side**2) + 16  # quads; the layouts stay within about twice area / h^2
-    _check_memory(estimate, estimate, 0, 0, what=f"h = {h:.3g}")
+    what = f"h = {h:.3g}" if size is not None else f"n = {n}"
+
+    def budget(n_nodes: int, n_quads: int) -> None:  # the chosen layout's exact counts
+        if max_quads is not None and n_quads > max_quads:
+            raise MappedTooFine(n_quads)
+        _check_memory(n_nodes, n_quads, 0, 0, what=what, per_quad=_memory.MAPPED_BYTES_PER_QUAD)
+
     points = [ip - origin]
     if interior_point is None:  # also try the centre of the largest inscribed circle
         points.append(resolve_interior_point(dom, "inscribed") - origin)
-    made = mapped_mesh(local, points, h, None if size is not None else int(n), choice)
+    made = mapped_mesh(local, points, h, None if size is not None else int(n), choice, budget=budget)
     if made is None:  # no structured layout is valid: the paper's quads instead
         return _paper(dom, divisions, size, "quads", interior_point, "default")
     pts, quads, _layout, patches = made
@@ -547,22 +571,6 @@ def _divisions_for_size(corners: np.ndarray, triangles: np.ndarray, size: float)
     return n
 
 
-def _available_memory() -> int | None:
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        import os
-
-        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 def estimate_bytes(n_nodes: int, n_quads: int, n_t6: int, n: int) -> int:
     """Peak memory of a refinement: the outputs plus one subregion's index template."""
     outputs = 16 * n_nodes + 32 * n_quads + 56 * n_t6
@@ -570,19 +578,12 @@ def estimate_bytes(n_nodes: int, n_quads: int, n_t6: int, n: int) -> int:
     return outputs + template
 
 
-def _check_memory(n_nodes: int, n_quads: int, n_t6: int, n: int, what: str | None = None) -> None:
-    need = estimate_bytes(n_nodes, n_quads, n_t6, n)
-    have = _available_memory()
-    if have is not None and need > tol.MEMORY_FRACTION * have:
-        raise MeshTooLargeError(
-            f"the mesh would have {n_quads:,} quads and {n_nodes:,} nodes ({what or f'n = {n}'}) and need about "
-            f"{_human(need)}; this machine has {_human(have)} available. Use fewer divisions or a larger size."
-        )
-
-
-def _human(b: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
-        if b < 1024 or unit == "EiB":
-            return f"{b:.1f} {unit}"
-        b /= 1024
-    return f"{b:.1f} EiB"
+def _check_memory(
+    n_nodes: int, n_quads: int, n_t6: int, n: int, what: str | None = None, per_quad: int | None = None
+) -> None:
+    need = (
+        estimate_bytes(n_nodes, n_quads, n_t6, n) if per_quad is None else per_quad * n_quads + 64 * n_nodes
+    )
+    _memory.check(
+        need, f"the mesh would have {n_quads:,} quads and {n_nodes:,} nodes ({what or f'n = {n}'}) and"
+    )

@@ -25,6 +25,7 @@ by construction. Every interior node is regular except the patch corners.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -326,15 +327,22 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
     return np.vstack(pts)
 
 
+def layout_counts(lay: Layout) -> tuple[int, int]:
+    """The nodes and quads :func:`refine_layout` makes of ``lay`` (without making them)."""
+    unique = [(a, b) for (a, b) in lay.sides if a < b]
+    n_side = sum(lay.count[key] - 1 for key in unique)
+    n_inner = sum((lay.divisions(a, b) - 1) * (lay.divisions(b, c) - 1) for a, b, c, _ in lay.patches)
+    n_quads = sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
+    return len(lay.corners) + n_side + n_inner, n_quads
+
+
 def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Structured grids on every patch by transfinite interpolation: points and quads."""
     corners = np.array(lay.corners)
     nc = len(corners)
     unique = [(a, b) for (a, b) in lay.sides if a < b]
-    n_side = sum(lay.count[key] - 1 for key in unique)
-    n_inner = sum((lay.divisions(a, b) - 1) * (lay.divisions(b, c) - 1) for a, b, c, _ in lay.patches)
-    n_quads = sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
-    coords = np.empty((nc + n_side + n_inner, 2), dtype=np.float64)
+    n_nodes, n_quads = layout_counts(lay)
+    coords = np.empty((n_nodes, 2), dtype=np.float64)
     quads = np.empty((n_quads, 4), dtype=np.int64)
     coords[:nc] = corners
     ids: dict[tuple[int, int], NDArray[np.int64]] = {}
@@ -415,13 +423,16 @@ def mapped_mesh(
     h: float,
     n: int | None = None,
     choice: dict[str, int] | None = None,
+    budget: Callable[[int, int], None] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], str, tuple[NDArray[np.float64], ...]] | None:
     """The best valid layout's points and quads (worst scaled Jacobian first, then the
     mean, then the fewest quads), or None when no layout gives strictly convex quads.
 
     Sides get ``ceil(length / h)`` divisions (tied where patches demand), or all ``n``.
     ``choice`` remembers the chosen layout between calls for the same polygon (the size
-    loop of :func:`cadquad.mesh` calls again with a smaller ``h``)."""
+    loop of :func:`cadquad.mesh` calls again with a smaller ``h``). ``budget(nodes, quads)``
+    is called with the chosen layout's counts before its grids are built (it raises to
+    refuse them: too many for memory, or for the caller)."""
     from cadquad._quality import scaled_jacobian
 
     # Choose the layout on a coarse version (about 600 quads, or n <= 8), then refine only
@@ -457,6 +468,8 @@ def mapped_mesh(
     chosen = build(h, n)[best[1]]
     if chosen is None:
         return None
+    if budget is not None:
+        budget(*layout_counts(chosen))
     pts, quads = refine_layout(chosen)
     if not _valid(pts[quads], area):
         return None

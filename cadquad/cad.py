@@ -378,6 +378,7 @@ def mesh_topology(
     face_loops = {i: [_chain(loop, topo.edges, i) for loop in topo.faces[i].loops] for i in planar}
     used = sorted({j for i in planar for loop in face_loops[i] for j, _ in loop})
     counts = {j: _initial_count(topo.edges[j], size, chord) for j in used}
+    _check_memory(topo, planar, used, counts, size)
     for _attempt in range(8):
         disc = _Discretization(topo, counts)
         face_meshes, failed = {}, set()
@@ -404,6 +405,27 @@ def mesh_topology(
     if longest > size * (1 + 1e-9):
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
     return out
+
+
+def _check_memory(
+    topo: Topology, planar: list[int], used: list[int], counts: dict[int, int], size: float
+) -> None:
+    """Refuse a size that would not fit in memory before any edge is divided: the quads
+    of the faces (about 1.5 per ``size^2`` of area, 2 per ``size`` of boundary, as the
+    general mesher makes them) at the measured peak bytes per quad."""
+    from cadquad import _memory
+
+    area = sum(topo.faces[i].area for i in planar)
+    boundary = 2.0 * sum(2 * counts[j] for j in used)  # mesh edges on CAD edges, each seen by two faces
+    quads = 1.5 * area / size**2 + 2.0 * boundary + 16 * len(planar)
+    if not math.isfinite(quads):
+        quads = float("inf")
+    _memory.check(
+        int(min(quads, 1e30) * _memory.GENERAL_BYTES_PER_QUAD),
+        f"size={size:.6g} on {len(planar)} planar face(s) of total area {area:.6g} would give about "
+        f"{quads:,.0f} quads, which",
+        hint="Use a larger size.",
+    )
 
 
 def _chain(loop: Sequence[int], edges: Sequence[CadEdge], face: int) -> list[tuple[int, bool]]:

@@ -109,7 +109,7 @@ def test_interior_point_must_be_strictly_inside(point, pattern):
 def test_too_large_is_refused_before_allocating():
     with pytest.raises(
         errors.MeshTooLargeError,
-        match=r"would have [\d,]+ quads .* need about [\d.]+ [PTEG]iB; this machine has",
+        match=r"would have [\d,]+ quads .* need about [\d.]+ [PTEG]iB; this process has",
     ):
         cadquad.mesh("six_sided", divisions=2_000_000)
     with pytest.raises(errors.MeshTooLargeError, match="size="):
