@@ -93,11 +93,14 @@ def second_order(mesh: QuadMesh, kind: str = "quad8") -> QuadMesh:
     point_sets = {}
     for name, nodes in mesh.point_sets.items():
         nodes = np.asarray(nodes)
-        if len(nodes) > 1 and _consecutive_are_edges(nodes, edge_key, n):
-            mid = lookup(nodes[:-1], nodes[1:])
-            out = np.empty(2 * len(nodes) - 1, dtype=np.int64)
-            out[0::2], out[1::2] = nodes, mid
-            point_sets[name] = out
+        # A ring (a closed CAD edge lists its seam node once) gets its closing edge's mid-edge node too.
+        ring = len(nodes) > 2 and _consecutive_are_edges(nodes[[-1, 0]], edge_key, n)
+        chain = np.append(nodes, nodes[0]) if ring else nodes
+        if len(chain) > 1 and _consecutive_are_edges(chain, edge_key, n):
+            mid = lookup(chain[:-1], chain[1:])
+            out = np.empty(2 * len(chain) - 1, dtype=np.int64)
+            out[0::2], out[1::2] = chain, mid
+            point_sets[name] = out[:-1] if ring else out
         else:
             point_sets[name] = nodes
     return QuadMesh(

@@ -282,6 +282,7 @@ class QuadMesh:
             Listing every failed check with its numbers.
         """
         problems = self._problems()
+        problems += repeated_set_members(self)
         if problems:
             raise InvalidMeshError("invalid mesh:\n  - " + "\n  - ".join(problems))
         return self
@@ -415,6 +416,34 @@ class QuadMesh:
         from cadquad.plot import plot
 
         return plot(self, ax=ax, **options)
+
+
+def repeated_set_members(mesh: QuadMesh) -> list[str]:
+    """One message per point, cell or edge set that lists a member more than once.
+
+    A solver sums over a set's list: a node listed twice doubles its load and its
+    share of a total reaction. An edge is the same edge either way round."""
+    out = []
+    n = np.int64(max(len(mesh.points), 1))
+    kinds = (
+        ("point", "node", mesh.point_sets),
+        ("cell", "cell", mesh.cell_sets),
+        ("edge", "edge", mesh.edge_sets),
+    )
+    for kind, what, sets in kinds:
+        for name, members in sets.items():  # a loop over set names
+            m = np.asarray(members, dtype=np.int64)
+            key = (m.min(axis=1) * n + m.max(axis=1)) if kind == "edge" and m.ndim == 2 else m.ravel()
+            s = np.sort(key)
+            twice = np.unique(s[1:][s[1:] == s[:-1]])
+            if twice.size:
+                first = int(twice[0])
+                label = f"edge (nodes {first // n}, {first % n})" if kind == "edge" else f"{what} {first}"
+                out.append(
+                    f"{kind} set {name!r} lists {twice.size} {what}(s) more than once ({len(key)} members, "
+                    f"{np.unique(s).size} distinct), first {label}"
+                )
+    return out
 
 
 def _coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | None:

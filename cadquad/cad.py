@@ -26,7 +26,8 @@ The pipeline (:func:`mesh_shape`):
 Sets, with stable names in build123d's order: ``cell_sets["face_i"]`` (the quads of
 ``shape.faces()[i]``), ``point_sets["face_i"]`` (its nodes), ``point_sets["edge_j"]``
 and ``edge_sets["edge_j"]`` (the nodes and mesh edges along ``shape.edges()[j]``, in
-the edge's own direction) and ``cell_sets["edge_j"]`` (the quads with a side on it).
+the edge's own direction; a closed edge's seam node is listed once, first) and
+``cell_sets["edge_j"]`` (the quads with a side on it). No set lists a member twice.
 """
 
 from __future__ import annotations
@@ -729,7 +730,8 @@ def _assemble(
         n += len(inner)
     edge_sets = {}
     for j, ids in disc.nodes.items():
-        point_sets[f"edge_{j}"] = ids
+        # A closed edge (a hole's circle) starts and ends at its seam vertex: list it once.
+        point_sets[f"edge_{j}"] = ids[:-1] if ids[0] == ids[-1] else ids
         edge_sets[f"edge_{j}"] = np.stack([ids[:-1], ids[1:]], axis=1)
     cell_sets.update(_edge_cells(np.concatenate(quads), edge_sets, n))
     info = CadInfo(
