@@ -122,8 +122,8 @@ def block(lines: list[str], header: str) -> list[str]:
 
 
 def surface_faces(lines: list[str], name: str) -> np.ndarray:
-    """(n, 2) int: the 1-based element ids and face numbers of surface ``name``."""
-    rows = [re.fullmatch(r"(\d+), [SE](\d)", s) for s in block(lines, f"*SURFACE, TYPE=ELEMENT, NAME={name}")]
+    """(n, 2) int: the 1-based element ids and face numbers of the surface of edge set ``name``."""
+    rows = [re.fullmatch(r"(\d+), [SE](\d)", s) for s in block(lines, f"*SURFACE, TYPE=ELEMENT, NAME=S_{name}")]
     assert all(rows)
     return np.array([[int(r[1]), int(r[2])] for r in rows if r], dtype=np.int64).reshape(-1, 2)
 
@@ -138,9 +138,11 @@ def test_round_trip_through_meshio(plate, tmp_path):
     assert np.all(mm.points[:, 2] == 0)
     assert [c.type for c in mm.cells] == ["quad"]
     assert np.array_equal(mm.cells[0].data, plate.quads)
-    assert sorted(mm.point_sets) == sorted(plate.point_sets)
+    # meshio sees the deck's names: N_<name> per point set, and NALL (every node).
+    assert sorted(mm.point_sets) == sorted(["NALL"] + [f"N_{k}" for k in plate.point_sets])
     for k, v in plate.point_sets.items():
-        assert np.array_equal(mm.point_sets[k], v)
+        assert np.array_equal(mm.point_sets[f"N_{k}"], v)
+    assert np.array_equal(mm.point_sets["NALL"], np.arange(len(plate.points)))
     assert np.array_equal(mm.cell_sets["EALL"][0], np.arange(len(plate.quads)))
     assert sum(ln.startswith("*SURFACE") for ln in lines) == len(plate.edge_sets)
 
@@ -162,7 +164,8 @@ def test_surfaces_hold_exactly_the_side_edges(name, tmp_path):
 def test_second_order_surfaces(plate, kind, tmp_path):
     m = elevated(plate, kind)
     f = tmp_path / "m.inp"
-    m.write(f, element="S9R5" if kind == "quad9" else None)
+    nine = dict(element="S9R5", dialect="abaqus") if kind == "quad9" else {}
+    m.write(f, **nine)
     lines = read_deck(f)
     _, cells = m.cells
     k = 3 if kind == "triangle6" else 4
@@ -177,40 +180,50 @@ def test_second_order_surfaces(plate, kind, tmp_path):
     half = {s: np.column_stack([c[:-1], c[1:]]) for s, c in m.point_sets.items()}
     m2 = cadquad.QuadMesh(m.points, m.quads, edge_sets=half, element_type=kind, elements=cells)
     f2 = tmp_path / "m2.inp"
-    m2.write(f2, element="S9R5" if kind == "quad9" else None)
+    m2.write(f2, **nine)
     for side in half:
         assert np.array_equal(surface_faces(read_deck(f2), side), surface_faces(lines, side))
 
 
+def placed(m: cadquad.QuadMesh, where: str) -> cadquad.QuadMesh:
+    """``m`` as it is (``"2d"``), with 3-D points at ``z = 0`` (``"flat"``), or at
+    ``z = 1`` (``"lifted"``: planar, but not in the x-y plane)."""
+    if where == "2d":
+        return m
+    z = np.zeros(len(m.points)) + (where == "lifted")
+    return cadquad.QuadMesh(
+        np.column_stack([m.points, z]), m.quads, element_type=m.element_type, elements=m.elements
+    )
+
+
 @pytest.mark.parametrize(
-    ("kind", "dim", "element", "want"),
+    ("kind", "where", "options", "want"),
     [
-        ("quad", 2, None, "CPS4"),
-        ("quad", 2, "cpe4r", "CPE4R"),
-        ("quad", 2, "CAX4", "CAX4"),
-        ("quad", 2, "S4R", "S4R"),
-        ("quad", 3, None, "S4"),
-        ("quad8", 2, None, "CPS8"),
-        ("quad8", 2, "CAX8R", "CAX8R"),
-        ("quad8", 3, None, "S8R"),
-        ("quad9", 2, "S9R5", "S9R5"),
-        ("quad9", 3, None, "S9R5"),
-        ("triangle6", 2, None, "CPS6"),
-        ("triangle6", 2, "CPE6", "CPE6"),
-        ("triangle6", 3, None, "STRI65"),
+        ("quad", "2d", {}, "CPS4"),
+        ("quad", "2d", dict(element="cpe4r"), "CPE4R"),
+        ("quad", "2d", dict(element="CAX4"), "CAX4"),
+        ("quad", "2d", dict(element="S4R"), "S4R"),
+        ("quad", "flat", {}, "CPS4"),  # every z == 0: plane stress
+        ("quad", "flat", dict(element="s4"), "S4"),  # shells on request
+        ("quad", "lifted", {}, "S4"),
+        ("quad", "lifted", dict(dialect="abaqus"), "S4"),
+        ("quad8", "2d", {}, "CPS8"),
+        ("quad8", "2d", dict(element="CAX8R"), "CAX8R"),
+        ("quad8", "flat", {}, "CPS8"),
+        ("quad8", "lifted", {}, "S8"),  # CalculiX by default
+        ("quad8", "lifted", dict(dialect="abaqus"), "S8R"),
+        ("quad9", "2d", dict(element="S9R5", dialect="abaqus"), "S9R5"),
+        ("quad9", "lifted", dict(dialect="abaqus"), "S9R5"),
+        ("triangle6", "2d", {}, "CPS6"),
+        ("triangle6", "2d", dict(element="CPE6"), "CPE6"),
+        ("triangle6", "lifted", {}, "S6"),
+        ("triangle6", "lifted", dict(dialect="abaqus"), "STRI65"),
     ],
 )
-def test_element_choices(plate, tmp_path, kind, dim, element, want):
-    m = plate if kind == "quad" else elevated(plate, kind)
-    if dim == 3:
-        m = cadquad.QuadMesh(
-            np.column_stack([m.points, np.zeros(len(m.points))]),
-            m.quads,
-            element_type=m.element_type,
-            elements=m.elements,
-        )
+def test_element_choices(plate, tmp_path, kind, where, options, want):
+    m = placed(plate if kind == "quad" else elevated(plate, kind), where)
     f = tmp_path / "m.inp"
-    m.write(f, element=element)
+    m.write(f, **options)
     lines = read_deck(f)
     assert f"*ELEMENT, TYPE={want}, ELSET=EALL" in lines
     _, cells = m.cells
@@ -224,12 +237,12 @@ def test_element_choices(plate, tmp_path, kind, dim, element, want):
 def test_calculix_dialect_names_and_shell_edges(tmp_path):
     g = grid(dim=3)
     f = tmp_path / "g.inp"
-    g.write(f, dialect="calculix")
+    g.write(f, element="S4")  # CalculiX, the default dialect
     assert "*ELEMENT, TYPE=S4, ELSET=EALL" in read_deck(f)
     calculix = surface_faces(read_deck(f), RIGHT)
-    g.write(f)  # Abaqus: shell edges E1..E4; CalculiX: S3..S6 (S1, S2 are bottom and top)
+    g.write(f, element="S4", dialect="abaqus")  # Abaqus: shell edges E1..E4; CalculiX: S3..S6 (S1, S2: faces)
     abaqus = surface_faces(read_deck(f), RIGHT)
-    assert "E" in block(read_deck(f), f"*SURFACE, TYPE=ELEMENT, NAME={RIGHT}")[0]
+    assert "E" in block(read_deck(f), f"*SURFACE, TYPE=ELEMENT, NAME=S_{RIGHT}")[0]
     assert np.array_equal(calculix[:, 1], abaqus[:, 1] + 2)
     assert sorted(set(abaqus[:, 1])) == [1, 2, 3, 4]  # the rotated grid puts the right side on every face
     q8 = elevated(grid(), "quad8")
@@ -247,27 +260,30 @@ def test_calculix_dialect_names_and_shell_edges(tmp_path):
             "quad",
             2,
             dict(element="C3D8"),
+            r"in calculix; choose one of: CPS4, CPS4R, CPE4, CPE4R, CAX4, CAX4R, S4, S4R$",
+        ),
+        (
+            "quad",
+            2,
+            dict(element="C3D8", dialect="abaqus"),
             r"choose one of: CPS4, CPS4R, CPE4, CPE4R, CAX4, CAX4R, S4, S4R, S4R5",
         ),
         ("quad8", 2, dict(element="CPS4"), r"'CPS4' does not fit quad8 cells \(8 nodes\)"),
-        ("quad8", 2, dict(element="S8"), r"S8 is a calculix element: pass dialect='calculix'"),
-        ("triangle6", 2, dict(element="S6"), r"S6 is a calculix element"),
-        ("triangle6", 2, dict(element="STRI65", dialect="calculix"), r"STRI65 is a abaqus element"),
+        ("quad8", 2, dict(element="S8", dialect="abaqus"), r"S8 is a calculix element: pass dialect='calculix'"),
+        ("quad8", 2, dict(element="S8R5"), r"S8R5 is a abaqus element: pass dialect='abaqus'"),
+        ("triangle6", 2, dict(element="S6", dialect="abaqus"), r"S6 is a calculix element"),
+        ("triangle6", 2, dict(element="STRI65"), r"STRI65 is a abaqus element"),
         ("quad9", 2, {}, r"no quad9 plane element .*quad8 \(CPS8\).*element='S9R5'"),
-        ("quad9", 2, dict(element="CPS9"), r"no nine-node plane element.*choose one of: S9R5"),
-        ("quad9", 3, dict(dialect="calculix"), r"calculix has no quad9 shell element"),
+        ("quad9", 0, {}, r"no quad9 plane element"),  # 3-D points, every z == 0: a plane mesh
+        ("quad9", 2, dict(element="CPS9", dialect="abaqus"), r"no nine-node plane element.*choose one of: S9R5"),
+        ("quad9", 3, {}, r"calculix has no quad9 shell element.*or pass dialect='abaqus' \(S9R5\)"),
         ("quad", 2, dict(dialect="nastran"), r"unknown dialect 'nastran'; choose one of: abaqus, calculix"),
     ],
 )
 def test_element_errors(plate, tmp_path, kind, dim, options, match):
     m = plate if kind == "quad" else elevated(plate, kind)
-    if dim == 3:
-        m = cadquad.QuadMesh(
-            np.column_stack([m.points, np.ones(len(m.points))]),
-            m.quads,
-            element_type=m.element_type,
-            elements=m.elements,
-        )
+    if dim != 2:
+        m = placed(m, "lifted" if dim == 3 else "flat")
     with pytest.raises(errors.FormatError, match=match):
         m.write(tmp_path / "m.inp", **options)
     assert os.listdir(tmp_path) == []  # the failed write left nothing behind
@@ -288,9 +304,11 @@ def test_point_errors(plate, tmp_path):
     [
         (dict(point_sets={"side 0": [0]}), r"point set name 'side 0' is not an Abaqus name"),
         (dict(point_sets={"0side": [0]}), r"'0side' is not an Abaqus name: it must start with a letter"),
-        (dict(cell_sets={"a" * 81: [0]}), r"at most 80 characters \(it has 81\)"),
+        (dict(cell_sets={"a" * 79: [0]}), r"at most 78 characters \(it has 79; the deck names it E_<name>, at most 80\)"),
         (dict(point_sets={"Left": [0], "LEFT": [1]}), r"point set names 'LEFT' and 'Left' are the same name"),
-        (dict(cell_sets={"eall": [0]}), r"'eall' and the set of all elements are the same name"),
+        (dict(edge_sets={"top": [[0, 1]], "TOP": [[1, 2]]}), r"edge set names 'TOP' and 'top' are the same name"),
+        (dict(point_sets={"p": [3, 1, 3, 3]}), r"point set 'p' lists 1 node\(s\) more than once \(4 members, 2 distinct\)"),
+        (dict(cell_sets={"c": [0, 2, 2]}), r"cell set 'c' lists 1 cell\(s\) more than once .*first cell 2"),
         (
             dict(point_sets={"p": [0, 99]}),
             r"point set 'p' holds indices 0\.\.99, but there are only 57 points",
@@ -319,13 +337,13 @@ def test_at_most_16_ids_a_line(plate, tmp_path):
     f = tmp_path / "m.inp"
     m.write(f)
     lines = read_deck(f)
-    counts = [len(s.split(",")) for s in block(lines, "*NSET, NSET=all_nodes")]
+    counts = [len(s.split(",")) for s in block(lines, "*NSET, NSET=N_all_nodes")]
     assert counts == [16, 16, 16, n - 48]
-    assert [len(s.split(",")) for s in block(lines, "*ELSET, ELSET=first32")] == [16, 16]
-    assert block(lines, "*NSET, NSET=one") == ["4"]
+    assert [len(s.split(",")) for s in block(lines, "*ELSET, ELSET=E_first32")] == [16, 16]
+    assert block(lines, "*NSET, NSET=N_one") == ["4"]
     mm = meshio.read(f)
-    assert np.array_equal(mm.point_sets["all_nodes"], np.arange(n))
-    assert np.array_equal(np.concatenate(mm.cell_sets["odd"]), np.arange(1, len(plate.quads), 2))
+    assert np.array_equal(mm.point_sets["N_all_nodes"], np.arange(n))
+    assert np.array_equal(np.concatenate(mm.cell_sets["E_odd"]), np.arange(1, len(plate.quads), 2))
 
 
 def test_registered_for_inp():
@@ -363,7 +381,7 @@ def analysis(m: cadquad.QuadMesh, load: str, shell: bool) -> str:
     """The analysis deck around ``*INCLUDE, INPUT=mesh.inp``."""
     corner = int(np.argmin(np.hypot(*m.points[:, :2].T)))  # the node at (0, 0)
     if load == "dload":
-        loading = f"*DLOAD\n{RIGHT}, P, {-SIGMA!r}\n"  # negative pressure pulls
+        loading = f"*DLOAD\nS_{RIGHT}, P, {-SIGMA!r}\n"  # negative pressure pulls
     else:
         nodes, fx = consistent_forces(m, RIGHT, F)
         loading = "*CLOAD\n" + ("%d, 1, %r\n" * len(nodes)) % tuple(
@@ -375,7 +393,7 @@ def analysis(m: cadquad.QuadMesh, load: str, shell: bool) -> str:
         f"*NSET, NSET=NODES, GENERATE\n1, {len(m.points)}, 1\n"
         f"*MATERIAL, NAME=STEEL\n*ELASTIC\n{E!r}, {NU!r}\n"
         f"{section}, ELSET=EALL, MATERIAL=STEEL\n{T!r}\n"
-        f"*BOUNDARY\n{LEFT}, 1, 1, 0.\n{corner + 1}, 2, 2, 0.\n"
+        f"*BOUNDARY\nN_{LEFT}, 1, 1, 0.\n{corner + 1}, 2, 2, 0.\n"
         + ("NODES, 3, 3, 0.\n" if shell else "")
         + f"*STEP\n*STATIC\n{loading}*NODE PRINT, NSET=NODES\nU\n*EL PRINT, ELSET=EALL\nS\n*END STEP\n"
     )
@@ -458,5 +476,5 @@ def test_calculix_shell_edge_surface(ccx, tmp_path):
     # CalculiX expands S4 into C3D8I bricks, exact for a constant stress on parallelograms
     # only, so the shell runs on the rotated grid; it checks the CalculiX shell edge labels S3..S6.
     m = grid(dim=3)
-    out = run_ccx(ccx, tmp_path, m, dialect="calculix")
+    out = run_ccx(ccx, tmp_path, m, element="S4")
     assert_exact(errors_vs_exact(m, out))

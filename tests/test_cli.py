@@ -136,7 +136,7 @@ def test_a_step_part_to_calculix_input(tmp_path, capsys):
     assert "plate_with_holes:" in captured.out and "scheme pieces" in captured.out
     assert "cadquad: warning: 4 non-planar face(s) not meshed: face_6 (CYLINDER)" in captured.err
     text = out.read_text()
-    assert "*ELEMENT, TYPE=S4" in text and "*NSET, NSET=face_0" in text.replace("NSET=FACE_0", "NSET=face_0")
+    assert "*ELEMENT, TYPE=S4" in text and "*NSET, NSET=N_face_0" in text
     back = meshio.read(out)
     assert back.points.shape[1] == 3 and sum(len(c.data) for c in back.cells if c.type == "quad") > 0
 

@@ -4,21 +4,30 @@ Written natively and vectorized (one ``%``-format per block, no Python loop over
 nodes or elements), with element names chosen per cell type rather than guessed.
 The file holds the mesh only (no materials, steps or loads), so an analysis deck
 can ``*INCLUDE`` it or be appended to it. Abaqus and CalculiX read the same deck
-except for shells (element names and edge labels), hence ``dialect=``. Checked
-against real CalculiX runs in ``tests/test_calculix.py``. Reading is left to
-meshio (``meshio.read("mesh.inp")``).
+except for shells (element names and edge labels), hence ``dialect=`` (CalculiX
+by default). Checked against real CalculiX runs in ``tests/test_calculix.py``.
+
+Set names get a prefix per kind, because a cadquad mesh has point, cell and edge
+sets of one name (``edge_3``) and CalculiX applies a ``*DSLOAD`` on a surface that
+shares its name with an element set as nothing, without an error: node sets are
+``N_<name>``, element sets ``E_<name>``, surfaces ``S_<name>``, plus ``NALL`` (every
+node) and ``EALL`` (every element). :func:`read_inp` reads a deck cadquad wrote
+natively and gives the original names back; other decks go through meshio.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import re
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad._mesh import ELEMENT_NODES
+from cadquad._mesh import ELEMENT_NODES, repeated_set_members
 from cadquad.errors import FormatError
 from cadquad.formats import Format, register
 from cadquad.formats._ascii import write_table
@@ -26,7 +35,17 @@ from cadquad.formats._ascii import write_table
 if TYPE_CHECKING:
     from cadquad._mesh import QuadMesh
 
-__all__ = ["write_inp", "PLANE_ELEMENTS", "SHELL_ELEMENTS", "DIALECTS", "ALL_ELEMENTS_SET"]
+__all__ = [
+    "write_inp",
+    "read_inp",
+    "PLANE_ELEMENTS",
+    "SHELL_ELEMENTS",
+    "DIALECTS",
+    "DEFAULT_DIALECT",
+    "ALL_ELEMENTS_SET",
+    "ALL_NODES_SET",
+    "SET_PREFIXES",
+]
 
 #: In-plane elements (plane stress ``CPS``, plane strain ``CPE``, axisymmetric ``CAX``)
 #: per cell type; they need the points in the x-y plane (``x = r >= 0`` for ``CAX``).
@@ -59,13 +78,36 @@ SHELL_ELEMENTS: dict[str, dict[str, tuple[str, ...]]] = {
 #: The dialects :func:`write_inp` knows.
 DIALECTS = tuple(SHELL_ELEMENTS)
 
-#: The element set holding every element.
-ALL_ELEMENTS_SET = "EALL"
+#: The dialect of a deck written without ``dialect=``: the solver the README uses.
+DEFAULT_DIALECT = "calculix"
 
-#: Abaqus limits: 16 entries per data line of a set, 80 characters per name.
+#: The element set holding every element, and the node set holding every node.
+ALL_ELEMENTS_SET = "EALL"
+ALL_NODES_SET = "NALL"
+
+#: The prefix of each kind of set in the deck (names must be unique across node
+#: sets, element sets and surfaces, ignoring case).
+SET_PREFIXES = {"point": "N_", "cell": "E_", "edge": "S_"}
+
+#: Abaqus limits: 16 entries per data line of a set, 80 characters per name (CalculiX
+#: refuses longer names too).
 _PER_LINE = 16
 _MAX_NAME = 80
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+#: The first characters of every deck cadquad writes: how :func:`read_inp` knows one.
+_SIGNATURE = "** cadquad:"
+#: Comment lines carrying a six-node triangle mesh's quads (solvers skip ``**`` lines).
+_QUADS_TAG = "**Q "
+
+#: Node order of an element mirrored in its plane: the corners reversed from the
+#: first, the mid-edge nodes following their edges (the centre stays).
+_MIRRORED = {
+    "quad": [0, 3, 2, 1],
+    "quad8": [0, 3, 2, 1, 7, 6, 5, 4],
+    "quad9": [0, 3, 2, 1, 7, 6, 5, 4, 8],
+    "triangle6": [0, 2, 1, 5, 4, 3],
+}
 
 
 def write_inp(
@@ -73,26 +115,39 @@ def write_inp(
     path: str | os.PathLike[str],
     *,
     element: str | None = None,
-    dialect: str = "abaqus",
+    dialect: str = DEFAULT_DIALECT,
 ) -> None:
-    """Write ``mesh`` as an Abaqus / CalculiX input deck (the mesh part of it).
+    """Write ``mesh`` as a CalculiX / Abaqus input deck (the mesh part of it).
 
     The deck holds, in this order:
 
     - ``*NODE``: every point with 1-based id ``i + 1`` and three coordinates
       (``z = 0`` for 2-D points);
     - ``*ELEMENT, TYPE=<element>, ELSET=EALL``: every element of ``mesh.cells``,
-      1-based ids, node order unchanged (meshio's order of corner, mid-edge and
-      centre nodes is Abaqus' order);
-    - ``*NSET, NSET=<name>`` per point set and ``*ELSET, ELSET=<name>`` per cell
-      set, at most 16 ids a line (Abaqus' limit);
-    - ``*SURFACE, TYPE=ELEMENT, NAME=<name>`` per edge set: one ``element id, face``
-      line for each element face holding edges of the set, so that ``*DLOAD`` /
-      ``*DSLOAD`` can put a pressure on a side (negative pressure pulls). Faces
-      of plane elements are ``S1`` (nodes 1-2), ``S2`` (2-3), ``S3`` (3-4) and
-      ``S4`` (4-1), or ``S3`` (3-1) on triangles. Shell edges are ``E1`` ... ``E4``
-      in Abaqus and ``S3`` ... ``S6`` in CalculiX (which numbers the shell's
-      bottom and top faces ``S1``, ``S2``).
+      1-based ids, in meshio's node order (corners, mid-edge nodes, centre), which is
+      Abaqus' order. Plane elements must run counter-clockwise in x-y, so a plane
+      element that does not (the quads of a CAD face in the x-y plane whose outward
+      normal is -z) is written mirrored: corners reversed from the first, mid-edge
+      nodes following their edges (``quad8``: 0, 3, 2, 1, 7, 6, 5, 4); the header
+      comment says how many. Shells keep the mesh's order (it gives their normal);
+    - ``*NSET, NSET=NALL, GENERATE``: every node;
+    - ``*NSET, NSET=N_<name>`` per point set and ``*ELSET, ELSET=E_<name>`` per cell
+      set, members in the set's order, at most 16 ids a line (Abaqus' limit);
+    - ``*SURFACE, TYPE=ELEMENT, NAME=S_<name>`` per edge set: one ``element id, face``
+      line for each element face holding edges of the set, in the set's order, so
+      that ``*DLOAD`` / ``*DSLOAD`` can put a pressure on a side (negative pressure
+      pulls). Faces of plane elements are ``S1`` (nodes 1-2), ``S2`` (2-3), ``S3``
+      (3-4) and ``S4`` (4-1), or ``S3`` (3-1) on triangles, counted on the element as
+      written. Shell edges are ``S3`` ... ``S6`` in CalculiX (which numbers the
+      shell's bottom and top faces ``S1``, ``S2``) and ``E1`` ... ``E4`` in Abaqus.
+
+    Set names: a cadquad mesh has point, cell and edge sets of the same name
+    (``edge_3``), but the solvers need names unique across node sets, element
+    sets and surfaces, ignoring case (CalculiX applies a ``*DSLOAD`` on a surface
+    that shares its name with an element set as nothing). So each kind gets a
+    prefix: ``*CLOAD`` / ``*BOUNDARY`` on ``N_edge_3``, ``*DSLOAD`` on ``S_edge_3``,
+    sections on ``E_face_0`` or ``EALL``. :func:`cadquad.read` of the deck gives the
+    names without their prefixes back.
 
     No materials, sections or steps: ``*INCLUDE, INPUT=mesh.inp`` the file from
     an analysis deck, or append the analysis to it.
@@ -109,11 +164,13 @@ def write_inp(
         axisymmetric elements (both dialects): ``quad``: CPS4, CPS4R, CPE4,
         CPE4R, CAX4, CAX4R; ``quad8``: CPS8, CPS8R, CPE8, CPE8R, CAX8, CAX8R;
         ``triangle6``: CPS6, CPE6, CAX6; none for ``quad9`` (neither program has
-        a nine-node plane element). Shells: see :data:`SHELL_ELEMENTS` (Abaqus:
-        S4, S4R, S4R5, S8R, S8R5, STRI65, S9R5; CalculiX: S4, S4R, S8, S8R, S6).
-        Default: plane stress (CPS4, CPS8, CPS6) for 2-D points, the dialect's
-        first shell (S4, S8R or S8, STRI65 or S6, S9R5) for 3-D points.
-    dialect : {"abaqus", "calculix"}
+        a nine-node plane element). Shells: see :data:`SHELL_ELEMENTS` (CalculiX:
+        S4, S4R, S8, S8R, S6; Abaqus: S4, S4R, S4R5, S8R, S8R5, STRI65, S9R5).
+        Default: plane stress (CPS4, CPS8, CPS6) when every point has ``z == 0``
+        (2-D meshes, and CAD meshes of faces in the x-y plane), the dialect's first
+        shell (S4; S8 or S8R; S6 or STRI65; S9R5 in Abaqus) otherwise. ``"S4"``
+        writes a flat mesh as shells.
+    dialect : {"calculix", "abaqus"}
         Which program reads the deck; it decides the shell names and the shell
         edge labels only.
 
@@ -123,9 +180,10 @@ def write_inp(
         For an element name that does not fit the cell type or the dialect (the
         message lists the allowed ones), plane elements on points off the x-y
         plane, axisymmetric elements at ``x < 0``, set names that are not Abaqus
-        names (a letter, then letters, digits or ``_``, at most 80 characters,
-        unique ignoring case), non-finite coordinates, or an edge that no element
-        face holds.
+        names (a letter, then letters, digits or ``_``, at most 80 characters with
+        the prefix, so 78 without; unique ignoring case), a set listing a member
+        twice, non-finite coordinates, or an edge that no element face holds.
+        Nothing is written then.
 
     Examples
     --------
@@ -140,43 +198,52 @@ def write_inp(
     '2, 4.0, 0.0, 0.0'
     >>> [ln for ln in lines if ln.startswith("*ELEMENT")]
     ['*ELEMENT, TYPE=CPE4, ELSET=EALL']
-    >>> i = lines.index("*SURFACE, TYPE=ELEMENT, NAME=side_1")
-    >>> lines[i + 1 : i + 3]  # the right side (x = 4): face 2-3 of element 4, face 3-4 of element 6
-    ['4, S2', '6, S3']
+    >>> i = lines.index("*SURFACE, TYPE=ELEMENT, NAME=S_side_1")
+    >>> lines[i + 1 : i + 3]  # the right side (x = 4), upwards: face 3-4 of element 6, face 2-3 of element 4
+    ['6, S3', '4, S2']
+    >>> sorted(cadquad.read(path).edge_sets) == sorted(m.edge_sets)
+    True
     """
     if dialect not in SHELL_ELEMENTS:
         raise FormatError(f"unknown dialect {dialect!r}; choose one of: {', '.join(DIALECTS)}")
     cell_type, cells = mesh.cells
     cells = np.asarray(cells, dtype=np.int64)
     points = np.asarray(mesh.points, dtype=np.float64)
-    name, shell = _element_name(cell_type, element, points.shape[1], dialect)
+    flat = points.shape[1] == 2 or bool(np.all(points[:, 2] == 0))
+    name, shell = _element_name(cell_type, element, flat, dialect)
     _check_points(points, name, shell)
     _check_sets(mesh, len(points), len(cells))
+    mirrored = 0
+    if not shell:
+        cells, mirrored = _counter_clockwise(cell_type, cells, points)
     xyz = np.column_stack([points, np.zeros(len(points))]) if points.shape[1] == 2 else points
     head = (
-        f"** cadquad: {len(points)} nodes, {len(cells)} {name} elements ({cell_type}), "
+        f"{_SIGNATURE} {len(points)} nodes, {len(cells)} {name} elements ({cell_type}), "
         f"{len(mesh.point_sets)} node sets, {len(mesh.cell_sets)} element sets, "
-        f"{len(mesh.edge_sets)} side surfaces ({dialect})\n*NODE\n"
+        f"{len(mesh.edge_sets)} side surfaces ({dialect})\n"
+        f"** sets: node sets N_<name>, element sets E_<name>, surfaces S_<name>; "
+        f"{ALL_NODES_SET}: every node, {ALL_ELEMENTS_SET}: every element\n"
     )
+    if mirrored:
+        head += (
+            f"** {mirrored} elements clockwise in x-y (a face whose normal is -z) are written mirrored, "
+            "counter-clockwise\n"
+        )
+    head += "*NODE\n"
     parts = [f"*ELEMENT, TYPE={name}, ELSET={ALL_ELEMENTS_SET}\n"]
     elements = np.column_stack([np.arange(1, len(cells) + 1), cells + 1])
-    tail = []
+    tail = [f"*NSET, NSET={ALL_NODES_SET}, GENERATE\n1, {max(len(points), 1)}, 1\n"] if len(points) else []
     for key, nodes in mesh.point_sets.items():
-        tail += [f"*NSET, NSET={key}\n", _id_lines(np.asarray(nodes, dtype=np.int64) + 1)]
+        tail += [f"*NSET, NSET=N_{key}\n", _id_lines(np.asarray(nodes, dtype=np.int64) + 1)]
     for key, elems in mesh.cell_sets.items():
-        tail += [f"*ELSET, ELSET={key}\n", _id_lines(np.asarray(elems, dtype=np.int64) + 1)]
-    if not shell:
-        label, first = "S", 1
-    elif dialect == "abaqus":
-        label, first = "E", 1  # Abaqus' edge-based surfaces of shells
-    else:
-        label, first = "S", 3  # CalculiX: S1, S2 are the shell's bottom and top, S3... its edges
+        tail += [f"*ELSET, ELSET=E_{key}\n", _id_lines(np.asarray(elems, dtype=np.int64) + 1)]
+    label, first = _face_labels(shell, dialect)
     index = _FaceIndex(cell_type, cells, len(points)) if mesh.edge_sets else None
     for key, edges in mesh.edge_sets.items():
-        elem, face = index.faces(np.asarray(edges, dtype=np.int64), key)
+        elem, face = index.faces(np.asarray(edges, dtype=np.int64).reshape(-1, 2), key)
         lines = np.column_stack([elem + 1, face + first]).ravel().tolist()
         tail += [
-            f"*SURFACE, TYPE=ELEMENT, NAME={key}\n",
+            f"*SURFACE, TYPE=ELEMENT, NAME=S_{key}\n",
             (f"%d, {label}%d\n" * len(elem)) % tuple(lines),
         ]
     ids = np.arange(1, len(points) + 1)
@@ -186,25 +253,58 @@ def write_inp(
         write_table(f, b"", [ids, xyz[:, 0], xyz[:, 1], xyz[:, 2]], sep=b", ")
         f.write(parts[0].encode("ascii"))
         write_table(f, b"", list(elements.T), sep=b", ")
+        if cell_type == "triangle6":  # the quads are not elements: keep them for read_inp
+            f.write(b"** the quads of the six-node triangle mesh (for cadquad.read)\n")
+            write_table(f, _QUADS_TAG.encode("ascii"), list((mesh.quads + 1).T), sep=b", ")
         f.write("".join(tail).encode("ascii"))
 
 
-def _element_name(cell_type: str, element: str | None, dim: int, dialect: str) -> tuple[str, bool]:
+def _face_labels(shell: bool, dialect: str) -> tuple[str, int]:
+    """The letter and first number of the element faces a side surface names."""
+    if not shell:
+        return "S", 1
+    if dialect == "abaqus":
+        return "E", 1  # Abaqus' edge-based surfaces of shells
+    return "S", 3  # CalculiX: S1, S2 are the shell's bottom and top, S3... its edges
+
+
+def _counter_clockwise(
+    cell_type: str, cells: NDArray[np.int64], points: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], int]:
+    """``cells`` with every element that is clockwise in x-y mirrored (see
+    :data:`_MIRRORED`), and how many were."""
+    k = 3 if cell_type == "triangle6" else 4
+    xy = points[:, :2][cells[:, :k]]  # (M, k, 2)
+    nxt = np.roll(xy, -1, axis=1)
+    twice_area = (xy[..., 0] * nxt[..., 1] - nxt[..., 0] * xy[..., 1]).sum(axis=1)
+    cw = twice_area < 0
+    if not cw.any():
+        return cells, 0
+    out = cells.copy()
+    out[cw] = cells[cw][:, _MIRRORED[cell_type]]
+    return out, int(cw.sum())
+
+
+def _element_name(cell_type: str, element: str | None, flat: bool, dialect: str) -> tuple[str, bool]:
     """The element name for ``cell_type`` in ``dialect``, and whether it is a shell."""
     plane, shell = PLANE_ELEMENTS[cell_type], SHELL_ELEMENTS[dialect][cell_type]
     allowed = ", ".join(plane + shell) or "none"
     if element is None:
-        if dim == 2 and plane:
+        if flat and plane:
             return plane[0], False
-        if dim == 3 and shell:
+        if not flat and shell:
             return shell[0], True
-        if dim == 2:  # only quad9 has no plane element
-            flat = ", or as a flat shell with element='S9R5' (dialect='abaqus')"
+        if flat:  # only quad9 has no plane element
             raise FormatError(
                 f"Abaqus and CalculiX have no {cell_type} plane element (no nine-node plane stress, plane strain "
-                f"or axisymmetric quad); write the mesh as quad8 (CPS8) or quad (CPS4){flat}"
+                f"or axisymmetric quad); write the mesh as quad8 (CPS8) or quad (CPS4), or as a flat shell with "
+                f"element='S9R5' (dialect='abaqus')"
             )
-        raise FormatError(f"{dialect} has no {cell_type} shell element; write the mesh as quad8 or quad")
+        other = [d for d in DIALECTS if d != dialect and SHELL_ELEMENTS[d][cell_type]]
+        hint = f", or pass dialect={other[0]!r} ({SHELL_ELEMENTS[other[0]][cell_type][0]})" if other else ""
+        raise FormatError(
+            f"{dialect} has no {cell_type} shell element; write the mesh as quad8 or quad{hint}"
+        )
     name = str(element).strip().upper()
     if name in plane:
         return name, False
@@ -244,37 +344,45 @@ def _check_points(points: NDArray[np.float64], name: str, shell: bool) -> None:
 
 
 def _check_sets(mesh: QuadMesh, n_points: int, n_cells: int) -> None:
-    """Refuse set names that are not Abaqus names and set members out of range.
+    """Refuse set names that are not Abaqus names, members out of range and members
+    listed twice.
 
     Abaqus names start with a letter and hold letters, digits and ``_``, at most
-    80 characters; Abaqus ignores case, so two names of one kind that differ only
-    in case would clash, as would a cell set named EALL. Names are refused rather
-    than rewritten so that the user's names reach the solver unchanged."""
+    80 characters (with the prefix); Abaqus and CalculiX ignore case, so two names of
+    one kind that differ only in case would clash. Names are refused rather than
+    rewritten so that the user's names reach the solver unchanged (behind their
+    prefix); a repeated member would count twice in a solver's sums."""
     kinds = (
         ("point", mesh.point_sets, n_points),
         ("cell", mesh.cell_sets, n_cells),
         ("edge", mesh.edge_sets, n_points),
     )
     for kind, sets, size in kinds:
-        seen = {ALL_ELEMENTS_SET: "the set of all elements"} if kind == "cell" else {}
-        for key, members in sets.items():
-            if not _NAME.match(key) or len(key) > _MAX_NAME:
+        prefix = SET_PREFIXES[kind]
+        seen: dict[str, str] = {}
+        for key, members in sets.items():  # a loop over set names
+            full = prefix + key
+            if not _NAME.match(key) or len(full) > _MAX_NAME:
                 raise FormatError(
                     f"{kind} set name {key!r} is not an Abaqus name: it must start with a letter, hold only "
-                    f"letters, digits and '_', and have at most {_MAX_NAME} characters (it has {len(key)})"
+                    f"letters, digits and '_', and have at most {_MAX_NAME - len(prefix)} characters (it has "
+                    f"{len(key)}; the deck names it {prefix}<name>, at most {_MAX_NAME})"
                 )
-            clash = seen.get(key.upper())
+            clash = seen.get(full.upper())
             if clash is not None:
                 raise FormatError(
-                    f"{kind} set names {key!r} and {clash} are the same name to Abaqus (it ignores case)"
+                    f"{kind} set names {key!r} and {clash} are the same name to Abaqus and CalculiX (they ignore case)"
                 )
-            seen[key.upper()] = repr(key)
+            seen[full.upper()] = repr(key)
             m = np.asarray(members)
             if m.size and (m.min() < 0 or m.max() >= size):
                 raise FormatError(
                     f"{kind} set {key!r} holds indices {int(m.min())}..{int(m.max())}, but there are only {size} "
                     f"{'elements' if kind == 'cell' else 'points'}"
                 )
+    repeated = repeated_set_members(mesh)
+    if repeated:
+        raise FormatError(f"{repeated[0]}; a solver would count it twice in loads and reactions")
 
 
 def _id_lines(ids: NDArray[np.int64]) -> str:
@@ -310,8 +418,8 @@ class _FaceIndex:
         self.width, self.k = a.shape[1], k
 
     def faces(self, edges: NDArray[np.int64], key: str) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        """The (element, local face) pairs, 0-based, whose faces hold ``edges``; several
-        edges on one face give that face once."""
+        """The (element, local face) pairs, 0-based, whose faces hold ``edges``, in the
+        order of the edges; several edges on one face give that face once."""
         if edges.size == 0:
             return np.empty(0, np.int64), np.empty(0, np.int64)
         query = np.minimum(edges[:, 0], edges[:, 1]) * self.n + np.maximum(edges[:, 0], edges[:, 1])
@@ -327,17 +435,194 @@ class _FaceIndex:
         cnt = hi - lo
         starts = np.repeat(lo - np.cumsum(cnt) + cnt, cnt)
         slot = self.order[starts + np.arange(int(cnt.sum()))]
-        found = np.unique(np.column_stack([slot // self.width, slot % self.width % self.k]), axis=0)
+        pairs = np.column_stack([slot // self.width, slot % self.width % self.k])
+        _, first = np.unique(pairs, axis=0, return_index=True)
+        found = pairs[np.sort(first)]  # each face once, where the set first reaches it
         return found[:, 0], found[:, 1]
 
 
 def read_inp(path: str | os.PathLike[str]) -> QuadMesh:
-    """Read an ``.inp`` deck's quads and node sets back, through meshio's Abaqus reader."""
+    """Read an ``.inp`` deck into a :class:`~cadquad.QuadMesh`.
+
+    A deck cadquad wrote (it starts with ``** cadquad:``) is read natively and
+    comes back as written: the points (2-D for plane elements, 3-D for shells), the
+    elements in the file's node order (mirrored elements stay mirrored, see
+    :func:`write_inp`), the point, cell and edge sets under their own names (the
+    ``N_`` / ``E_`` / ``S_`` prefixes taken off; ``NALL`` and ``EALL`` left out), each
+    edge set as its surface's element faces (corner node pairs, in the file's order
+    and the element's direction). Sets written into the deck by hand without a
+    prefix keep their names. Other decks go through meshio's Abaqus reader.
+
+    Raises
+    ------
+    FormatError
+        Naming the file, for anything that cannot be read (meshio's reader exits
+        the process on element types it does not know; that is caught here).
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            start = f.read(len(_SIGNATURE))
+    except OSError as exc:
+        raise FormatError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    if start != _SIGNATURE.encode("ascii"):
+        return _read_through_meshio(path)
+    try:
+        return _read_own_deck(path)
+    except FormatError as exc:
+        raise FormatError(f"cannot read {str(path)!r}: {exc}") from None
+    except (ValueError, IndexError, KeyError, UnicodeDecodeError) as exc:
+        raise FormatError(f"cannot read {str(path)!r} as the cadquad deck it says it is: {exc}") from None
+
+
+def _read_through_meshio(path: Path) -> QuadMesh:
     from cadquad._meshio import from_meshio
     from cadquad._optional import require
+    from cadquad.errors import CadquadError
 
     meshio = require("meshio", "reading Abaqus input")
-    return from_meshio(meshio.read(path, file_format="abaqus"))
+    said = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mm = meshio.read(path, file_format="abaqus")
+        return from_meshio(mm)
+    except (Exception, SystemExit) as exc:  # meshio's reader calls sys.exit on element types it lacks
+        if isinstance(exc, CadquadError):
+            detail = str(exc)
+        else:
+            detail = " ".join(said.getvalue().split()) or str(exc) or type(exc).__name__
+        raise FormatError(f"cannot read {str(path)!r} as an Abaqus deck (through meshio): {detail}") from None
+
+
+#: Every element name cadquad writes, and its cell type.
+_CELL_TYPE = {
+    name: kind
+    for table in (PLANE_ELEMENTS, *SHELL_ELEMENTS.values())
+    for kind, names in table.items()
+    for name in names
+}
+
+
+def _keyword(line: str) -> tuple[str, dict[str, str]]:
+    """``*NSET, NSET=N_a, GENERATE`` as ``("NSET", {"NSET": "N_a", "GENERATE": ""})``."""
+    head, *rest = (s.strip() for s in line.split(","))
+    params = {}
+    for item in rest:
+        k, _, v = item.partition("=")
+        params[k.strip().upper()] = v.strip()
+    return head.lstrip("*").strip().upper(), params
+
+
+def _numbers(text: str, dtype: type) -> NDArray:
+    """Every comma- or blank-separated number in ``text`` (one array, in order)."""
+    return np.array(text.replace(",", " ").split(), dtype=dtype)
+
+
+def _unprefixed(name: str, prefix: str) -> str:
+    return name[len(prefix) :] if name.startswith(prefix) else name
+
+
+def _read_own_deck(path: Path) -> QuadMesh:
+    """The native reader for the decks :func:`write_inp` writes (a loop over keywords)."""
+    from cadquad._mesh import QuadMesh
+
+    text = path.read_text(encoding="ascii")
+    quad_rows = re.findall(r"^\*\*Q (.*)$", text, flags=re.M)
+    body = re.sub(r"^\*\*.*(?:\n|\Z)", "", text, flags=re.M)  # comment lines out
+    keys = list(re.finditer(r"^\*(.*)$", body, flags=re.M))
+    nodes = conn = None
+    name = ""
+    point_sets: dict[str, NDArray[np.int64]] = {}
+    cell_sets: dict[str, NDArray[np.int64]] = {}
+    surfaces: dict[str, str] = {}
+    for at, key in enumerate(keys):  # a loop over keyword lines (sets), not data lines
+        end = keys[at + 1].start() if at + 1 < len(keys) else len(body)
+        data = body[key.end() : end]
+        word, params = _keyword(key[1])
+        if word == "NODE":
+            nodes = _numbers(data, np.float64).reshape(-1, 4)
+        elif word == "ELEMENT":
+            name = params.get("TYPE", "").upper()
+            if name not in _CELL_TYPE:
+                raise FormatError(f"element type {name or '(none)'} is not one cadquad writes")
+            width = ELEMENT_NODES[_CELL_TYPE[name]] + 1
+            conn = _numbers(data, np.int64).reshape(-1, width)
+        elif word in ("NSET", "ELSET"):
+            set_name = params.get(word, "")
+            if set_name == ALL_NODES_SET:
+                continue
+            ids = _numbers(data, np.int64)
+            if "GENERATE" in params:
+                a, b, *step = ids.tolist()
+                ids = np.arange(a, b + 1, step[0] if step else 1, dtype=np.int64)
+            if word == "NSET":
+                point_sets[_unprefixed(set_name, SET_PREFIXES["point"])] = ids - 1
+            else:
+                cell_sets[_unprefixed(set_name, SET_PREFIXES["cell"])] = ids - 1
+        elif word == "SURFACE" and params.get("TYPE", "ELEMENT").upper() == "ELEMENT":
+            surfaces[_unprefixed(params.get("NAME", ""), SET_PREFIXES["edge"])] = data
+    if nodes is None or conn is None:
+        raise FormatError("the deck has no *NODE or no *ELEMENT block")
+    n, m = len(nodes), len(conn)
+    if not np.array_equal(nodes[:, 0], np.arange(1, n + 1)):
+        raise FormatError(f"the node ids are not 1..{n} in order")
+    if not np.array_equal(conn[:, 0], np.arange(1, m + 1)):
+        raise FormatError(f"the element ids are not 1..{m} in order")
+    cells = conn[:, 1:] - 1
+    for kind, sets, size in (("node", point_sets, n), ("element", cell_sets, m), ("node", {"": cells}, n)):
+        for key, ids in sets.items():
+            if ids.size and (ids.min() < 0 or ids.max() >= size):
+                where = f"set {key!r}" if key else "the elements"
+                raise FormatError(
+                    f"{where} name {kind}s {int(ids.min()) + 1}..{int(ids.max()) + 1} of {size}"
+                )
+    cell_type = _CELL_TYPE[name]
+    shell = name not in PLANE_ELEMENTS[cell_type]
+    edge_sets = {key: _surface_edges(data, key, cells, cell_type, shell) for key, data in surfaces.items()}
+    points = nodes[:, 1:]
+    if not shell and np.all(points[:, 2] == 0):
+        points = points[:, :2]
+    kw: dict = {}
+    if cell_type == "quad":
+        quads = cells
+    elif cell_type == "triangle6":
+        if not quad_rows:
+            raise FormatError("a six-node triangle deck without the '**Q' lines that hold its quads")
+        quads = _numbers("\n".join(quad_rows), np.int64).reshape(-1, 4) - 1
+        kw = {"element_type": cell_type, "elements": cells, "triangles6": _paper_triangles(cells, quads)}
+    else:
+        quads = cells[:, :4]
+        kw = {"element_type": cell_type, "elements": cells}
+    return QuadMesh(
+        points=points, quads=quads, point_sets=point_sets, edge_sets=edge_sets, cell_sets=cell_sets, **kw
+    )
+
+
+def _surface_edges(
+    data: str, key: str, cells: NDArray[np.int64], cell_type: str, shell: bool
+) -> NDArray[np.int64]:
+    """The corner node pairs of a surface's ``element, face`` lines."""
+    letter = "E" if "E" in data else "S"
+    rows = _numbers(data.replace(letter, " "), np.int64).reshape(-1, 2)
+    first = 3 if shell and letter == "S" else 1  # see _face_labels
+    k = 3 if cell_type == "triangle6" else 4
+    elem, face = rows[:, 0] - 1, rows[:, 1] - first
+    bad = np.flatnonzero((elem < 0) | (elem >= len(cells)) | (face < 0) | (face >= k))
+    if bad.size:
+        i = int(bad[0])
+        raise FormatError(f"surface {key!r}: no face {letter}{rows[i, 1]} on element {rows[i, 0]}")
+    return np.column_stack([cells[elem, face], cells[elem, (face + 1) % k]])
+
+
+def _paper_triangles(cells: NDArray[np.int64], quads: NDArray[np.int64]) -> NDArray[np.int64] | None:
+    """The paper's seven-column triangles, when the quads are each triangle's three
+    (its centroid first in each, eq. (7)); else ``None``."""
+    from cadquad._refine import QUAD_OF_T6
+
+    if len(quads) != 3 * len(cells):
+        return None
+    t7 = np.column_stack([cells, quads[0::3, 0]])
+    return t7 if np.array_equal(t7[:, QUAD_OF_T6.ravel()].reshape(-1, 4), quads) else None
 
 
 register(
@@ -346,7 +631,7 @@ register(
         (".inp",),
         write_inp,
         read_inp,
-        "Abaqus / CalculiX input deck: nodes, elements, node sets and side surfaces",
+        "CalculiX / Abaqus input deck: nodes, elements, node and element sets, side surfaces",
         max_order=2,
     )
 )
