@@ -68,6 +68,17 @@ def _build_parser() -> argparse.ArgumentParser:
         help="write second-order elements (Q8, Q9, or the paper's six-node triangles)",
     )
     m.add_argument(
+        "--element",
+        metavar="NAME",
+        help=".inp output: the element (CPS4, CPE4, CAX4, S4, S8, ...; default plane stress for a mesh in the "
+        "x-y plane, shells otherwise)",
+    )
+    m.add_argument(
+        "--dialect",
+        choices=("calculix", "abaqus"),
+        help=".inp output: the solver that reads the deck (default calculix; decides the shell names)",
+    )
+    m.add_argument(
         "--rcm", action="store_true", help="renumber nodes (reverse Cuthill-McKee) and report the bandwidth"
     )
     m.add_argument("--picture", metavar="PATH", help="picture file (default: OUT with .png)")
@@ -190,6 +201,14 @@ def _mesh(args: argparse.Namespace) -> int:
     source = args.input if args.input is not None else models.DEFAULT
     domain, name, metadata = resolve_source(source)
     out = Path(args.output) if args.output else Path(f"{name}.obj")
+    deck = {k: v for k, v in (("element", args.element), ("dialect", args.dialect)) if v is not None}
+    if deck and out.suffix.lower() != ".inp":
+        from cadquad.errors import ParameterError
+
+        given = " and ".join(f"--{k}" for k in deck)
+        raise ParameterError(
+            f"{given} only apply to .inp output (CalculiX / Abaqus), not to {str(out)!r}; write -o NAME.inp"
+        )
 
     t0 = time.perf_counter()
     extra = {}
@@ -225,7 +244,7 @@ def _mesh(args: argparse.Namespace) -> int:
         say(f"meshed {len(m.quads):,} quads in {t_mesh:.2f} s; writing {out} ...")
     written = []
     if out.suffix.lower() not in PICTURE_SUFFIXES:
-        m.write(out)
+        m.write(out, **deck)
         written.append(str(out))
     picture = None
     if args.picture:
