@@ -196,7 +196,8 @@ def test_second_order_nodes_lie_on_the_cad_curves():
         assert d <= 1e-9 * max(1.0, e.length), key
         if e.geom_type != bd.GeomType.LINE:
             curved += 1
-            chord = 0.5 * (q8.points[nodes[0:-1:2]] + q8.points[nodes[2::2]])
+            corners = nodes[0::2]  # a closed edge lists its seam node once
+            chord = 0.5 * (q8.points[corners[:-1]] + q8.points[corners[1:]])
             assert max(e.distance_to(bd.Vector(*c)) for c in chord) > 1e-3  # a chord midpoint would be off
     assert curved >= 5
 

@@ -123,7 +123,9 @@ def block(lines: list[str], header: str) -> list[str]:
 
 def surface_faces(lines: list[str], name: str) -> np.ndarray:
     """(n, 2) int: the 1-based element ids and face numbers of the surface of edge set ``name``."""
-    rows = [re.fullmatch(r"(\d+), [SE](\d)", s) for s in block(lines, f"*SURFACE, TYPE=ELEMENT, NAME=S_{name}")]
+    rows = [
+        re.fullmatch(r"(\d+), [SE](\d)", s) for s in block(lines, f"*SURFACE, TYPE=ELEMENT, NAME=S_{name}")
+    ]
     assert all(rows)
     return np.array([[int(r[1]), int(r[2])] for r in rows if r], dtype=np.int64).reshape(-1, 2)
 
@@ -269,13 +271,23 @@ def test_calculix_dialect_names_and_shell_edges(tmp_path):
             r"choose one of: CPS4, CPS4R, CPE4, CPE4R, CAX4, CAX4R, S4, S4R, S4R5",
         ),
         ("quad8", 2, dict(element="CPS4"), r"'CPS4' does not fit quad8 cells \(8 nodes\)"),
-        ("quad8", 2, dict(element="S8", dialect="abaqus"), r"S8 is a calculix element: pass dialect='calculix'"),
+        (
+            "quad8",
+            2,
+            dict(element="S8", dialect="abaqus"),
+            r"S8 is a calculix element: pass dialect='calculix'",
+        ),
         ("quad8", 2, dict(element="S8R5"), r"S8R5 is a abaqus element: pass dialect='abaqus'"),
         ("triangle6", 2, dict(element="S6", dialect="abaqus"), r"S6 is a calculix element"),
         ("triangle6", 2, dict(element="STRI65"), r"STRI65 is a abaqus element"),
         ("quad9", 2, {}, r"no quad9 plane element .*quad8 \(CPS8\).*element='S9R5'"),
         ("quad9", 0, {}, r"no quad9 plane element"),  # 3-D points, every z == 0: a plane mesh
-        ("quad9", 2, dict(element="CPS9", dialect="abaqus"), r"no nine-node plane element.*choose one of: S9R5"),
+        (
+            "quad9",
+            2,
+            dict(element="CPS9", dialect="abaqus"),
+            r"no nine-node plane element.*choose one of: S9R5",
+        ),
         ("quad9", 3, {}, r"calculix has no quad9 shell element.*or pass dialect='abaqus' \(S9R5\)"),
         ("quad", 2, dict(dialect="nastran"), r"unknown dialect 'nastran'; choose one of: abaqus, calculix"),
     ],
@@ -304,10 +316,19 @@ def test_point_errors(plate, tmp_path):
     [
         (dict(point_sets={"side 0": [0]}), r"point set name 'side 0' is not an Abaqus name"),
         (dict(point_sets={"0side": [0]}), r"'0side' is not an Abaqus name: it must start with a letter"),
-        (dict(cell_sets={"a" * 79: [0]}), r"at most 78 characters \(it has 79; the deck names it E_<name>, at most 80\)"),
+        (
+            dict(cell_sets={"a" * 79: [0]}),
+            r"at most 78 characters \(it has 79; the deck names it E_<name>, at most 80\)",
+        ),
         (dict(point_sets={"Left": [0], "LEFT": [1]}), r"point set names 'LEFT' and 'Left' are the same name"),
-        (dict(edge_sets={"top": [[0, 1]], "TOP": [[1, 2]]}), r"edge set names 'TOP' and 'top' are the same name"),
-        (dict(point_sets={"p": [3, 1, 3, 3]}), r"point set 'p' lists 1 node\(s\) more than once \(4 members, 2 distinct\)"),
+        (
+            dict(edge_sets={"top": [[0, 1]], "TOP": [[1, 2]]}),
+            r"edge set names 'TOP' and 'top' are the same name",
+        ),
+        (
+            dict(point_sets={"p": [3, 1, 3, 3]}),
+            r"point set 'p' lists 1 node\(s\) more than once \(4 members, 2 distinct\)",
+        ),
         (dict(cell_sets={"c": [0, 2, 2]}), r"cell set 'c' lists 1 cell\(s\) more than once .*first cell 2"),
         (
             dict(point_sets={"p": [0, 99]}),
@@ -478,3 +499,205 @@ def test_calculix_shell_edge_surface(ccx, tmp_path):
     m = grid(dim=3)
     out = run_ccx(ccx, tmp_path, m, element="S4")
     assert_exact(errors_vs_exact(m, out))
+
+
+# -- every load type through every kind of written set (issue 11) ------------------------
+#
+# A plate with a hole, fixed at the hole (the node set of a closed curved edge), loaded on
+# one outer side: the total reaction at the hole (*NODE PRINT, TOTALS=ONLY) must balance
+# the load exactly, whatever the mesh. A node listed twice in the hole's set adds its
+# reaction twice (the seam node read 4.5 % high); a surface that shares its name with an
+# element set takes no load at all in CalculiX (zero reaction, exit status 0).
+
+PULL = 10.0  # pressure magnitude; *DSLOAD / *DLOAD with P = -PULL pull on the side
+FORCE = 1.5  # *CLOAD per node of the loaded side, in x
+HOLED = dict(width=10.0, height=4.0, radius=1.0)
+MODELS_CAD = Path(__file__).resolve().parent.parent / "models" / "cad"
+
+
+def holed_plate(placement: str) -> tuple[object, np.ndarray]:
+    """A 10 x 4 rectangle with a radius 1 hole at its centre, as a build123d face: in the
+    x-y plane (outward normal +z), in it with normal -z (its quads clockwise in x-y),
+    or tilted out of it; and the direction of its long axis (the pulled side's outward
+    normal)."""
+    import build123d as bd
+
+    face = bd.Rectangle(HOLED["width"], HOLED["height"]) - bd.Circle(HOLED["radius"])
+    if placement == "xy":
+        return face, np.array([1.0, 0.0, 0.0])
+    if placement == "-z":
+        return bd.Plane.XY.reverse() * face, np.array([1.0, 0.0, 0.0])
+    rot = bd.Rot(30, 0, 20)
+    return rot * face, np.array(tuple((rot * bd.Pos(1, 0, 0)).position))
+
+
+def hole_and_side(m: cadquad.QuadMesh, axis: np.ndarray, radius: float, centre=(0.0, 0.0, 0.0)):
+    """The CAD edge names of the hole (every node at ``radius`` from ``centre``) and of the
+    outer side farthest along ``axis``."""
+    xyz = np.column_stack([m.points, np.zeros(len(m.points))]) if m.points.shape[1] == 2 else m.points
+    edges = [k for k in m.edge_sets if k.startswith("edge_")]
+    dist = {k: np.linalg.norm(xyz[m.point_sets[k]] - centre, axis=1) for k in edges}
+    hole = [k for k in edges if np.allclose(dist[k], radius, rtol=1e-9)]
+    assert len(hole) == 1, hole
+    side = max(edges, key=lambda k: float(xyz[m.point_sets[k]].mean(axis=0) @ axis))
+    return hole[0], side
+
+
+def total_reactions(
+    ccx: str, folder: Path, mesh_file: str, *, shell: bool, fixed: str, load: str
+) -> np.ndarray:
+    """Run ccx on an analysis deck around ``mesh_file`` (in ``folder``): ``fixed`` held in
+    x, y and z, ``load`` applied; return the total reaction force over ``fixed``."""
+    section = "*SHELL SECTION" if shell else "*SOLID SECTION"
+    (folder / "job.inp").write_text(
+        f"*INCLUDE, INPUT={mesh_file}\n*MATERIAL, NAME=STEEL\n*ELASTIC\n{E!r}, {NU!r}\n"
+        f"{section}, ELSET=EALL, MATERIAL=STEEL\n{T!r}\n*STEP\n*STATIC\n*BOUNDARY\n{fixed}, 1, 3, 0.\n"
+        f"{load}*NODE PRINT, NSET={fixed}, TOTALS=ONLY\nRF\n*END STEP\n"
+    )
+    env = dict(os.environ, OMP_NUM_THREADS="1", CCX_NPROC_EQUATION_SOLVER="1")
+    r = subprocess.run([ccx, "-i", "job"], cwd=folder, capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0 and "*ERROR" not in r.stdout, r.stdout[-3000:] + r.stderr
+    dat = (folder / "job.dat").read_text()
+    found = re.search(rf"total force \(fx,fy,fz\) for set {fixed.upper()} and time.*\n\s*\n(.*)\n", dat)
+    assert found, dat[:2000]
+    return np.array(found[1].split(), dtype=float)
+
+
+def loads_on(side: str, m: cadquad.QuadMesh) -> dict[str, tuple[str, float]]:
+    """Each load type on CAD edge ``side``: the deck lines and the total force's size
+    along the side's outward normal (pressure x side length x thickness; CLOAD per node)."""
+    e = m.edge_sets[side]
+    length = float(np.linalg.norm(m.points[e[:, 1]] - m.points[e[:, 0]], axis=1).sum())
+    return {
+        "dsload": (f"*DSLOAD\nS_{side}, P, {-PULL!r}\n", PULL * length * T),
+        "dload": (f"*DLOAD\nS_{side}, P, {-PULL!r}\n", PULL * length * T),
+        "cload": (f"*CLOAD\nN_{side}, 1, {FORCE!r}\n", FORCE * len(m.point_sets[side])),
+    }
+
+
+def assert_balances(reaction: np.ndarray, want: np.ndarray) -> None:
+    assert np.abs(reaction - want).max() <= RTOL * np.linalg.norm(want), (reaction, want)
+
+
+@pytest.mark.parametrize(
+    ("placement", "order", "options", "element"),
+    [
+        ("xy", "quad", {}, "CPS4"),
+        ("xy", "quad8", {}, "CPS8"),
+        ("-z", "quad", {}, "CPS4"),  # clockwise in x-y: written mirrored
+        ("-z", "quad8", {}, "CPS8"),
+        ("xy", "quad", dict(element="S4"), "S4"),  # a flat mesh as shells, on request
+        ("xy", "quad8", dict(element="S8"), "S8"),
+        ("tilted", "quad", {}, "S4"),
+        ("tilted", "quad8", {}, "S8"),
+    ],
+)
+def test_calculix_loads_through_every_set(ccx, tmp_path, placement, order, options, element):
+    shape, axis = holed_plate(placement)
+    m = cadquad.mesh(shape, size=0.5)
+    m = m if order == "quad" else m.second_order(order)
+    hole, side = hole_and_side(m, axis, HOLED["radius"])
+    m.write(tmp_path / "mesh.inp", **options)  # the public API, default dialect
+    assert f"*ELEMENT, TYPE={element}, ELSET=EALL" in read_deck(tmp_path / "mesh.inp")
+    for load, (lines, size) in loads_on(side, m).items():
+        got = total_reactions(
+            ccx, tmp_path, "mesh.inp", shell=element[0] == "S", fixed=f"N_{hole}", load=lines
+        )
+        direction = np.array([1.0, 0.0, 0.0]) if load == "cload" else axis
+        assert_balances(got, -size * direction)
+
+
+def test_calculix_same_name_surface_takes_no_load(ccx, tmp_path):
+    # Why the prefixes: the deck as cadquad wrote it before, ELSET edge_3 and SURFACE edge_3.
+    shape, axis = holed_plate("xy")
+    m = cadquad.mesh(shape, size=1.0)
+    hole, side = hole_and_side(m, axis, HOLED["radius"])
+    m.write(tmp_path / "mesh.inp")
+    lines, size = loads_on(side, m)["dsload"]
+    assert_balances(
+        total_reactions(ccx, tmp_path, "mesh.inp", shell=False, fixed=f"N_{hole}", load=lines), -size * axis
+    )
+    old = (tmp_path / "mesh.inp").read_text().replace("ELSET=E_", "ELSET=").replace("NAME=S_", "NAME=")
+    (tmp_path / "old.inp").write_text(old)
+    got = total_reactions(
+        ccx, tmp_path, "old.inp", shell=False, fixed=f"N_{hole}", load=lines.replace(f"S_{side}", side)
+    )
+    assert np.abs(got).max() < 1e-9 * size  # silently nothing
+
+
+def test_calculix_takes_names_of_80_characters(ccx, tmp_path):
+    shape, axis = holed_plate("xy")
+    m = cadquad.mesh(shape, size=1.0)
+    hole, side = hole_and_side(m, axis, HOLED["radius"])
+    long = "s" * 78  # N_ / S_ + 78 = 80 characters, Abaqus' and CalculiX's limit
+    m2 = cadquad.QuadMesh(
+        m.points,
+        m.quads,
+        point_sets={"hole": m.point_sets[hole], long: m.point_sets[side]},
+        edge_sets={long: m.edge_sets[side]},
+    )
+    m2.write(tmp_path / "mesh.inp")
+    for load, (lines, size) in loads_on(side, m).items():
+        lines = lines.replace(side, long)
+        got = total_reactions(ccx, tmp_path, "mesh.inp", shell=False, fixed="N_hole", load=lines)
+        assert_balances(got, -size * (np.array([1.0, 0.0, 0.0]) if load == "cload" else axis))
+    with pytest.raises(errors.FormatError, match="at most 78 characters"):
+        cadquad.QuadMesh(m.points, m.quads, edge_sets={long + "s": m.edge_sets[side]}).write(
+            tmp_path / "x.inp"
+        )
+
+
+def outward(m: cadquad.QuadMesh, side: str) -> np.ndarray:
+    """The outward unit normal, in the face's plane, of a straight side on the convex hull."""
+    p = m.points if m.points.shape[1] == 3 else np.column_stack([m.points, np.zeros(len(m.points))])
+    q = p[m.quads]
+    normal = np.cross(q[:, 2] - q[:, 0], q[:, 3] - q[:, 1]).sum(axis=0)
+    ends = p[m.edge_sets[side]]
+    t = (ends[:, 1] - ends[:, 0]).sum(axis=0)
+    n = np.cross(t, normal)
+    n /= np.linalg.norm(n)
+    return n if (ends.mean(axis=(0, 1)) - p.mean(axis=0)) @ n > 0 else -n
+
+
+@pytest.mark.parametrize(
+    ("model", "extra", "element", "radius"),
+    [
+        ("fillet_sketch", [], "CPS4", 8.0),  # one face in the x-y plane: plane stress
+        ("fillet_sketch", ["--second-order", "quad8"], "CPS8", 8.0),
+        ("fillet_sketch", ["--element", "S4"], "S4", 8.0),
+        ("tilted_face", [], "S4", 5.0),  # out of the x-y plane: shells
+        ("tilted_face", ["--second-order", "quad8"], "S8", 5.0),
+    ],
+)
+def test_calculix_loads_on_a_cli_deck(ccx, tmp_path, model, extra, element, radius):
+    from cadquad.cli import main
+
+    out = tmp_path / "part.inp"
+    step = MODELS_CAD / f"{model}.step"
+    assert main(["mesh", str(step), "--size", "4", "-o", str(out), "--no-picture", "-q", *extra]) == 0
+    assert f"*ELEMENT, TYPE={element}, ELSET=EALL" in read_deck(out)
+    back = cadquad.read(out)  # the deck's sets under the mesh's own names
+    m = cadquad.mesh(step, size=4.0)
+    assert sorted(back.point_sets) == sorted(m.point_sets) and sorted(back.edge_sets) == sorted(m.edge_sets)
+    xyz = (
+        back.points
+        if back.points.shape[1] == 3
+        else np.column_stack([back.points, np.zeros(len(back.points))])
+    )
+    along = {k: xyz[np.unique(back.point_sets[k])] for k in back.edge_sets if k.startswith("edge_")}
+
+    def full_circle(p: np.ndarray) -> bool:  # equally spaced all round: their mean is the centre
+        return len(p) > 3 and np.allclose(np.linalg.norm(p - p.mean(axis=0), axis=1), radius, rtol=1e-9)
+
+    def straight(p: np.ndarray) -> bool:
+        return np.linalg.matrix_rank(p - p[0], tol=1e-9 * radius) == 1
+
+    holes = [k for k, p in along.items() if full_circle(p)]
+    assert len(holes) == 1, holes
+    # Pulled: the longest straight CAD edge (one on the outline's convex hull).
+    side = max((k for k, p in along.items() if straight(p)), key=lambda k: np.ptp(along[k], axis=0).max())
+    for load, (lines, size) in loads_on(side, back).items():
+        got = total_reactions(
+            ccx, tmp_path, out.name, shell=element[0] == "S", fixed=f"N_{holes[0]}", load=lines
+        )
+        assert_balances(got, -size * (np.array([1.0, 0.0, 0.0]) if load == "cload" else outward(back, side)))

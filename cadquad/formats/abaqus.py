@@ -450,7 +450,8 @@ def read_inp(path: str | os.PathLike[str]) -> QuadMesh:
     :func:`write_inp`), the point, cell and edge sets under their own names (the
     ``N_`` / ``E_`` / ``S_`` prefixes taken off; ``NALL`` and ``EALL`` left out), each
     edge set as its surface's element faces (corner node pairs, in the file's order
-    and the element's direction). Sets written into the deck by hand without a
+    and the element's direction; for six-node triangles each face's two halves, the
+    edges of the quads). Sets written into the deck by hand without a
     prefix keep their names. Other decks go through meshio's Abaqus reader.
 
     Raises
@@ -601,7 +602,8 @@ def _read_own_deck(path: Path) -> QuadMesh:
 def _surface_edges(
     data: str, key: str, cells: NDArray[np.int64], cell_type: str, shell: bool
 ) -> NDArray[np.int64]:
-    """The corner node pairs of a surface's ``element, face`` lines."""
+    """The edges of a surface's ``element, face`` lines: each face's corner pair (its two
+    halves for six-node triangles)."""
     letter = "E" if "E" in data else "S"
     rows = _numbers(data.replace(letter, " "), np.int64).reshape(-1, 2)
     first = 3 if shell and letter == "S" else 1  # see _face_labels
@@ -611,7 +613,13 @@ def _surface_edges(
     if bad.size:
         i = int(bad[0])
         raise FormatError(f"surface {key!r}: no face {letter}{rows[i, 1]} on element {rows[i, 0]}")
-    return np.column_stack([cells[elem, face], cells[elem, (face + 1) % k]])
+    a, b = cells[elem, face], cells[elem, (face + 1) % k]
+    if cell_type != "triangle6":
+        return np.column_stack([a, b])
+    # A six-node triangle mesh's edges are its quads' (three per triangle): each face's
+    # two halves, through its mid-edge node.
+    mid = cells[elem, k + face]
+    return np.stack([np.column_stack([a, mid]), np.column_stack([mid, b])], axis=1).reshape(-1, 2)
 
 
 def _paper_triangles(cells: NDArray[np.int64], quads: NDArray[np.int64]) -> NDArray[np.int64] | None:
