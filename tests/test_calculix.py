@@ -544,14 +544,15 @@ def hole_and_side(m: cadquad.QuadMesh, axis: np.ndarray, radius: float, centre=(
 
 
 def total_reactions(
-    ccx: str, folder: Path, mesh_file: str, *, shell: bool, fixed: str, load: str
+    ccx: str, folder: Path, mesh_file: str, *, shell: bool, fixed: str, load: str, elements: str = "EALL"
 ) -> np.ndarray:
-    """Run ccx on an analysis deck around ``mesh_file`` (in ``folder``): ``fixed`` held in
-    x, y and z, ``load`` applied; return the total reaction force over ``fixed``."""
+    """Run ccx on an analysis deck around ``mesh_file`` (in ``folder``): the section on
+    element set ``elements``, ``fixed`` held in x, y and z, ``load`` applied; return the
+    total reaction force over ``fixed``."""
     section = "*SHELL SECTION" if shell else "*SOLID SECTION"
     (folder / "job.inp").write_text(
         f"*INCLUDE, INPUT={mesh_file}\n*MATERIAL, NAME=STEEL\n*ELASTIC\n{E!r}, {NU!r}\n"
-        f"{section}, ELSET=EALL, MATERIAL=STEEL\n{T!r}\n*STEP\n*STATIC\n*BOUNDARY\n{fixed}, 1, 3, 0.\n"
+        f"{section}, ELSET={elements}, MATERIAL=STEEL\n{T!r}\n*STEP\n*STATIC\n*BOUNDARY\n{fixed}, 1, 3, 0.\n"
         f"{load}*NODE PRINT, NSET={fixed}, TOTALS=ONLY\nRF\n*END STEP\n"
     )
     env = dict(os.environ, OMP_NUM_THREADS="1", CCX_NPROC_EQUATION_SOLVER="1")
@@ -600,8 +601,9 @@ def test_calculix_loads_through_every_set(ccx, tmp_path, placement, order, optio
     m.write(tmp_path / "mesh.inp", **options)  # the public API, default dialect
     assert f"*ELEMENT, TYPE={element}, ELSET=EALL" in read_deck(tmp_path / "mesh.inp")
     for load, (lines, size) in loads_on(side, m).items():
+        shell = element[0] == "S"  # the section on the face's element set: E_face_0
         got = total_reactions(
-            ccx, tmp_path, "mesh.inp", shell=element[0] == "S", fixed=f"N_{hole}", load=lines
+            ccx, tmp_path, "mesh.inp", shell=shell, fixed=f"N_{hole}", load=lines, elements="E_face_0"
         )
         direction = np.array([1.0, 0.0, 0.0]) if load == "cload" else axis
         assert_balances(got, -size * direction)

@@ -129,7 +129,9 @@ def write_inp(
       element that does not (the quads of a CAD face in the x-y plane whose outward
       normal is -z) is written mirrored: corners reversed from the first, mid-edge
       nodes following their edges (``quad8``: 0, 3, 2, 1, 7, 6, 5, 4); the header
-      comment says how many. Shells keep the mesh's order (it gives their normal);
+      comment says how many. Shells keep the mesh's order (it gives their normal).
+      A six-node triangle mesh's quads follow as ``**Q`` comment lines (solvers skip
+      them), so that :func:`read_inp` gives the whole mesh back;
     - ``*NSET, NSET=NALL, GENERATE``: every node;
     - ``*NSET, NSET=N_<name>`` per point set and ``*ELSET, ELSET=E_<name>`` per cell
       set, members in the set's order, at most 16 ids a line (Abaqus' limit);
@@ -232,7 +234,7 @@ def write_inp(
     head += "*NODE\n"
     parts = [f"*ELEMENT, TYPE={name}, ELSET={ALL_ELEMENTS_SET}\n"]
     elements = np.column_stack([np.arange(1, len(cells) + 1), cells + 1])
-    tail = [f"*NSET, NSET={ALL_NODES_SET}, GENERATE\n1, {max(len(points), 1)}, 1\n"] if len(points) else []
+    tail = [f"*NSET, NSET={ALL_NODES_SET}, GENERATE\n1, {len(points)}, 1\n"] if len(points) else []
     for key, nodes in mesh.point_sets.items():
         tail += [f"*NSET, NSET=N_{key}\n", _id_lines(np.asarray(nodes, dtype=np.int64) + 1)]
     for key, elems in mesh.cell_sets.items():
