@@ -235,17 +235,18 @@ def write_inp(
     parts = [f"*ELEMENT, TYPE={name}, ELSET={ALL_ELEMENTS_SET}\n"]
     elements = np.column_stack([np.arange(1, len(cells) + 1), cells + 1])
     tail = [f"*NSET, NSET={ALL_NODES_SET}, GENERATE\n1, {len(points)}, 1\n"] if len(points) else []
+    pre = SET_PREFIXES
     for key, nodes in mesh.point_sets.items():
-        tail += [f"*NSET, NSET=N_{key}\n", _id_lines(np.asarray(nodes, dtype=np.int64) + 1)]
+        tail += [f"*NSET, NSET={pre['point']}{key}\n", _id_lines(np.asarray(nodes, dtype=np.int64) + 1)]
     for key, elems in mesh.cell_sets.items():
-        tail += [f"*ELSET, ELSET=E_{key}\n", _id_lines(np.asarray(elems, dtype=np.int64) + 1)]
+        tail += [f"*ELSET, ELSET={pre['cell']}{key}\n", _id_lines(np.asarray(elems, dtype=np.int64) + 1)]
     label, first = _face_labels(shell, dialect)
     index = _FaceIndex(cell_type, cells, len(points)) if mesh.edge_sets else None
     for key, edges in mesh.edge_sets.items():
         elem, face = index.faces(np.asarray(edges, dtype=np.int64).reshape(-1, 2), key)
         lines = np.column_stack([elem + 1, face + first]).ravel().tolist()
         tail += [
-            f"*SURFACE, TYPE=ELEMENT, NAME=S_{key}\n",
+            f"*SURFACE, TYPE=ELEMENT, NAME={pre['edge']}{key}\n",
             (f"%d, {label}%d\n" * len(elem)) % tuple(lines),
         ]
     ids = np.arange(1, len(points) + 1)
@@ -277,6 +278,7 @@ def _counter_clockwise(
     :data:`_MIRRORED`), and how many were."""
     k = 3 if cell_type == "triangle6" else 4
     xy = points[:, :2][cells[:, :k]]  # (M, k, 2)
+    xy = xy - xy[:, :1]  # about the first corner: no cancellation on far-off parts
     nxt = np.roll(xy, -1, axis=1)
     twice_area = (xy[..., 0] * nxt[..., 1] - nxt[..., 0] * xy[..., 1]).sum(axis=1)
     cw = twice_area < 0
