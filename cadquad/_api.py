@@ -210,7 +210,7 @@ def mesh(
     # With the default scheme and a size, a mapped layout dividing whole patches finely
     # (a very short side) is not even built: the pieces grade locally instead.
     blowup = given is None and size is not None and scheme == "mapped"
-    cap = _MAPPED_BLOWUP * dom.area / float(size) ** 2 if blowup else None
+    cap = _MAPPED_BLOWUP * (dom.area / float(size)) / float(size) if blowup else None  # inf, not 0-division
 
     def generate(shrink: float) -> QuadMesh:
         h = None if size is None else float(size) * shrink
