@@ -15,7 +15,7 @@ from cadquad._domain import as_domain, resolve_interior_point
 from cadquad._mesh import QuadMesh
 from cadquad._refine import plan_counts, refine, refine_paper_quad
 from cadquad._region import GENERAL_SCHEMES
-from cadquad.errors import MeshTooLargeError, NonConvexError, ParameterError
+from cadquad.errors import InvalidMeshError, MeshTooLargeError, NonConvexError, ParameterError
 
 __all__ = [
     "mesh",
@@ -338,6 +338,12 @@ def _mesh_general(
     longest = _longest_edge(out)
     if longest > float(size) * (1 + 1e-9):
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
+    problems = out._problems()
+    if problems:  # never hand out a mesh that validate() rejects
+        raise InvalidMeshError(
+            f"cadquad could not mesh this region validly at size={float(size):g} (please report it); "
+            + "; ".join(problems)
+        )
     return out
 
 

@@ -47,7 +47,14 @@ from numpy.typing import NDArray
 from cadquad import _tolerance as tol
 from cadquad._domain import _signed_area
 from cadquad._mesh import QuadMesh
-from cadquad.errors import DegenerateDomainError, DomainError, FormatError, MeshTooLargeError, ParameterError
+from cadquad.errors import (
+    DegenerateDomainError,
+    DomainError,
+    FormatError,
+    InvalidMeshError,
+    MeshTooLargeError,
+    ParameterError,
+)
 
 __all__ = [
     "mesh_shape",
@@ -405,6 +412,12 @@ def mesh_topology(
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
     if longest > size * (1 + 1e-9):
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
+    problems = out._problems()
+    if problems:  # never hand out a mesh that validate() rejects: say which faces failed
+        raise InvalidMeshError(
+            f"cadquad could not mesh every face validly at size={size:g} (please report the part); "
+            + "; ".join(problems)
+        )
     return out
 
 
