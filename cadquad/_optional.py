@@ -10,6 +10,7 @@ from cadquad.errors import MissingDependencyError
 _EXTRA = {
     "matplotlib": "plot",
     "build123d": "cad",
+    "OCP": "cad",  # OpenCascade's binding, installed with build123d
     "trimesh": "export",
     "meshio": "export",
     "scipy": "all",  # a core dependency: only missing from a broken install

@@ -33,10 +33,11 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import partial
+from functools import cache, partial
 from typing import Any
 
 import numpy as np
@@ -110,51 +111,339 @@ class CadInfo:
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
 
 
-def _build123d() -> Any:
+def _ocp() -> None:
+    """Load OpenCascade's Python binding (OCP, which build123d runs on) or say which extra to install."""
     from cadquad._optional import require
 
-    return require("build123d", "CAD input (build123d shapes, STEP and BREP files)")
+    require("OCP", "CAD input (build123d or OCP shapes, STEP and BREP files)")
 
 
 def load_shape(obj: Any) -> Any:
-    """The build123d shape of ``obj``: itself, or the shape in a STEP / BREP file.
+    """The OpenCascade shape (``OCP.TopoDS.TopoDS_Shape``) of ``obj``.
+
+    ``obj`` is a ``.step`` / ``.stp`` / ``.brep`` path (read as build123d's
+    ``import_step`` / ``import_brep`` read it, so faces and edges come in the same
+    order), a build123d shape (its ``wrapped`` shape; build123d itself is not
+    imported), or a ``TopoDS_Shape``. A closed planar wire, and a shape made of
+    wires only (a build123d ``Curve``'s edges are joined into wires first), become
+    faces.
 
     Raises
     ------
     FormatError
         The file is missing or cannot be read.
     DomainError
-        The object is not a shape, or an open wire.
+        The object is not a shape, or a wire is open, crosses itself or is not planar.
+    MissingDependencyError
+        OCP is not installed (extra ``cad``).
     """
-    bd = _build123d()
+    _ocp()
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_WIRE
+
     if isinstance(obj, (str, os.PathLike)):
-        path = os.fspath(obj)
-        if not os.path.isfile(path):
-            raise FormatError(f"no such CAD file: {path!r}")
-        suffix = os.path.splitext(path)[1].lower()
-        try:
-            shape = bd.import_brep(path) if suffix == ".brep" else bd.import_step(path)
-        except Exception as exc:  # OCP raises plain exceptions, or ValueError
-            raise FormatError(f"could not read {path!r} as {suffix[1:].upper()}: {exc}") from None
-        if shape is None or getattr(shape, "_wrapped", None) is None or shape.wrapped.IsNull():
-            raise FormatError(f"could not read {path!r} as {suffix[1:].upper()}: the file holds no shape")
+        return _read_file(os.fspath(obj))
+    shape = _as_topods(obj)
+    if shape.ShapeType() == TopAbs_WIRE:
+        wires = [shape]
+    elif _entities(shape, TopAbs_FACE):
         return shape
-    if not isinstance(obj, bd.Shape):
-        raise DomainError(f"expected a build123d shape or a CAD file path, got {type(obj).__name__}")
-    if isinstance(obj, bd.Wire) or (not obj.faces() and obj.wires()):
-        wires = [obj] if isinstance(obj, bd.Wire) else list(obj.wires())
-        faces = []
-        for w in wires:
-            if not w.is_closed:
-                a, b = w @ 0, w @ 1
-                raise DomainError(
-                    f"the wire is open: its ends are {(a - b).length:.6g} apart, at "
-                    f"({a.X:.6g}, {a.Y:.6g}, {a.Z:.6g}) and ({b.X:.6g}, {b.Y:.6g}, {b.Z:.6g})"
-                )
-            _check_wire_simple(w)
-            faces.append(bd.Face(w))
-        return bd.Compound(faces) if len(faces) > 1 else faces[0]
-    return obj
+    else:
+        wires = _curve_wires(shape) if _is_build123d_curve(obj) else _entities(shape, TopAbs_WIRE)
+        if not wires:
+            return shape
+    faces = []
+    for w in wires:  # a loop over CAD wires
+        _check_wire_closed(w)
+        _check_wire_simple(w)
+        faces.append(_face_of_wire(w))
+    return _compound(faces) if len(faces) > 1 else faces[0]
+
+
+def _as_topods(obj: Any) -> Any:
+    """The ``TopoDS_Shape`` of a build123d shape or of an OCP shape itself."""
+    from OCP.TopoDS import TopoDS_Shape
+
+    if isinstance(obj, TopoDS_Shape):
+        if obj.IsNull():
+            raise DomainError("the shape has no faces to mesh")
+        return obj
+    bd = sys.modules.get("build123d")  # loaded if the caller made a build123d shape
+    if bd is not None and isinstance(obj, bd.Shape):
+        wrapped = getattr(obj, "_wrapped", None)  # None for an empty shape: no `wrapped`
+        if wrapped is None or wrapped.IsNull():
+            raise DomainError("the shape has no faces to mesh")
+        return wrapped
+    raise DomainError(f"expected a build123d or OCP shape or a CAD file path, got {type(obj).__name__}")
+
+
+def _is_build123d_curve(obj: Any) -> bool:
+    bd = sys.modules.get("build123d")
+    return bd is not None and isinstance(obj, getattr(bd, "Curve", ()))
+
+
+def _read_file(path: str) -> Any:
+    """The shape in a STEP or BREP file, with OpenCascade's own console messages silenced."""
+    if not os.path.isfile(path):
+        raise FormatError(f"no such CAD file: {path!r}")
+    suffix = os.path.splitext(path)[1].lower()
+    what = f"could not read {path!r} as {suffix[1:].upper()}"
+    try:
+        with _quiet_opencascade():
+            shape = _read_brep(path, what) if suffix == ".brep" else _read_step(path, what)
+    except FormatError:
+        raise
+    except Exception as exc:  # OCP raises its own exception types (Standard_Failure, ...)
+        raise FormatError(f"{what}: {type(exc).__name__}: {exc}") from None
+    if shape is None or shape.IsNull():
+        raise FormatError(f"{what}: the file holds no shape")
+    return shape
+
+
+class _quiet_opencascade:
+    """Detach OpenCascade's message printers while a file is read.
+
+    Its STEP parser prints ``**** ERR StepFile ...`` lines straight to the console;
+    cadquad raises one :class:`FormatError` instead. The messages are not read back
+    (doing so crashed pybind11 in an earlier attempt): the printers are only removed
+    and put back.
+    """
+
+    def __enter__(self) -> None:
+        from OCP.Message import Message
+
+        self.messenger = Message.DefaultMessenger_s()
+        printers = self.messenger.Printers()
+        self.printers = [printers.Value(i) for i in range(1, printers.Length() + 1)]
+        for p in self.printers:
+            self.messenger.RemovePrinter(p)
+
+    def __exit__(self, *exc: object) -> None:
+        for p in self.printers:
+            self.messenger.AddPrinter(p)
+
+
+def _read_brep(path: str, what: str) -> Any:
+    """As build123d's ``import_brep``: ``BRepTools.Read``."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepTools import BRepTools
+    from OCP.TopoDS import TopoDS_Shape
+
+    # BRepTools prints "File was not written with this version of the topology" to
+    # the console for a file that is not BREP: check the header it looks for first.
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    if b"CASCADE Topology V" not in head:
+        raise FormatError(f"{what}: no 'CASCADE Topology' header: not an OpenCascade BREP file")
+    shape = TopoDS_Shape()
+    BRepTools.Read_s(shape, path, BRep_Builder())
+    return shape
+
+
+def _read_step(path: str, what: str) -> Any:
+    """As build123d's ``import_step``: OpenCascade's XCAF reader (``STEPCAFControl_Reader``,
+    names, colours and layers on, as there), each free shape moved to its location, an
+    assembly as a compound of its components, several free shapes as a compound of them
+    and a single one as itself."""
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.STEPCAFControl import STEPCAFControl_Reader
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+
+    doc = TDocStd_Document(TCollection_ExtendedString("XCAF"))
+    shape_tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    XCAFDoc_DocumentTool.ColorTool_s(doc.Main())  # as build123d does before reading
+    reader = STEPCAFControl_Reader()
+    reader.SetNameMode(True)
+    reader.SetColorMode(True)
+    reader.SetLayerMode(True)
+    status = reader.ReadFile(path)
+    if status != IFSelect_RetDone:
+        raise FormatError(f"{what}: OpenCascade could not parse it ({status.name})")
+    reader.Transfer(doc)
+    roots = _step_shapes(shape_tool, None)
+    if not roots:
+        return None
+    return roots[0] if len(roots) == 1 else _compound(roots)
+
+
+def _step_shapes(shape_tool: Any, parent: Any) -> list[Any]:
+    """The free shapes of an XCAF document (or an assembly's components), each moved to
+    its location (a loop over the file's parts)."""
+    from OCP.collections import Sequence_TDF_Label
+    from OCP.TDF import TDF_Label
+
+    labels = Sequence_TDF_Label()
+    if parent is None:
+        shape_tool.GetFreeShapes(labels)
+    else:
+        shape_tool.GetComponents_s(parent, labels)
+    out = []
+    for i in range(1, labels.Length() + 1):
+        label = labels.Value(i)
+        ref = label
+        if shape_tool.IsReference_s(label):
+            ref = TDF_Label()
+            shape_tool.GetReferredShape_s(label, ref)
+        if shape_tool.IsAssembly_s(ref):
+            parts = _step_shapes(shape_tool, ref)
+            if not parts:
+                continue  # an empty assembly holds nothing to mesh
+            shape = _compound(parts)
+        else:
+            shape = shape_tool.GetShape_s(ref)
+        shape.Move(shape_tool.GetLocation_s(label))
+        out.append(shape)
+    return out
+
+
+def _compound(shapes: Sequence[Any]) -> Any:
+    """A ``TopoDS_Compound`` of the shapes, in order (as build123d's ``Compound``)."""
+    from OCP.TopoDS import TopoDS_Builder, TopoDS_Compound
+
+    comp = TopoDS_Compound()
+    builder = TopoDS_Builder()
+    builder.MakeCompound(comp)
+    for s in shapes:  # a loop over CAD shapes
+        builder.Add(comp, s)
+    return comp
+
+
+def _entities(shape: Any, kind: Any) -> list[Any]:
+    """The distinct sub-shapes of one kind, as build123d's ``faces()`` / ``edges()`` /
+    ``vertices()`` list them: in the order ``TopExp_Explorer`` first meets them, each
+    with the orientation it is met with last (build123d keys a dict by ``hash``)."""
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    cast = {"FACE": TopoDS.Face, "EDGE": TopoDS.Edge, "VERTEX": TopoDS.Vertex, "WIRE": TopoDS.Wire}
+    down = cast.get(kind.name.removeprefix("TopAbs_"), lambda s: s)
+    out: dict[int, Any] = {}
+    explorer = TopExp_Explorer(shape, kind)
+    while explorer.More():  # a loop over CAD sub-shapes
+        item = explorer.Current()
+        out[hash(item)] = item
+        explorer.Next()
+    return [down(s) for s in out.values()]
+
+
+def _edges(shape: Any) -> list[Any]:
+    """build123d's ``shape.edges()``: degenerated edges (a cone's apex) left out."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE
+
+    return [e for e in _entities(shape, TopAbs_EDGE) if not BRep_Tool.Degenerated_s(e)]
+
+
+def _curve_wires(shape: Any) -> list[Any]:
+    """A build123d ``Curve``'s wires: its edges joined end to end (``Wire.combine``)."""
+    from OCP.collections import HSequence_TopoDS_Shape
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopoDS import TopoDS
+
+    edges_in, wires_out = HSequence_TopoDS_Shape(), HSequence_TopoDS_Shape()
+    for e in _edges(shape):  # a loop over CAD edges
+        edges_in.Append(e)
+    ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges_in, 1e-9, False, wires_out)
+    return [TopoDS.Wire(wires_out.Value(i)) for i in range(1, wires_out.Length() + 1)]
+
+
+def _wire_edges(wire: Any) -> list[Any]:
+    """A wire's edges in connection order (``BRepTools_WireExplorer``, as build123d's ``Wire.edges()``)."""
+    from OCP.BRepTools import BRepTools_WireExplorer
+
+    out = []
+    explorer = BRepTools_WireExplorer(wire)
+    while explorer.More():  # a loop over CAD edges
+        out.append(explorer.Current())
+        explorer.Next()
+    return out
+
+
+def _length(shape: Any) -> float:
+    """The length of an edge or wire (``GProp`` linear properties, as build123d's ``length``)."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.LinearProperties_s(shape, props)
+    return float(props.Mass())
+
+
+def _forward(shape: Any) -> bool:
+    """build123d's ``is_forward`` (what its ``@`` and ``positions`` go by)."""
+    from OCP.TopAbs import TopAbs_FORWARD
+
+    return shape.Orientation() == TopAbs_FORWARD
+
+
+def _reversed(shape: Any) -> bool:
+    """Reversed (an internal or external edge is neither this nor forward)."""
+    from OCP.TopAbs import TopAbs_REVERSED
+
+    return shape.Orientation() == TopAbs_REVERSED
+
+
+def _curve_param(curve: Any, fraction: float) -> float:
+    """The curve parameter at a fraction of its arc length (build123d's ``Edge.param_at``)."""
+    from OCP.GCPnts import GCPnts_AbscissaPoint
+
+    length = GCPnts_AbscissaPoint.Length_s(curve)
+    return GCPnts_AbscissaPoint(curve, length * fraction, curve.FirstParameter()).Parameter()
+
+
+def _xyz(p: Any) -> tuple[float, float, float]:
+    return (p.X(), p.Y(), p.Z())
+
+
+def _wire_points(wire: Any, positions: Sequence[float]) -> NDArray[np.float64]:
+    """Points of a wire at fractions of its length, in its own direction (build123d's
+    ``Wire.positions``: the edge holding each point found by cumulative edge lengths)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    pos = np.asarray(positions, dtype=np.float64)
+    if not _forward(wire):
+        pos = 1.0 - pos
+    distance = pos * _length(wire)
+    edges = _wire_edges(wire)
+    lengths = np.array([_length(e) for e in edges])
+    cumulative = np.cumsum(lengths)  # a running sum, as build123d adds them up
+    idx = np.minimum(np.searchsorted(cumulative, distance, side="right"), len(edges) - 1)
+    local = distance - np.where(idx > 0, cumulative[idx - 1], 0.0)
+    low, high = distance <= 0.0, distance >= cumulative[-1]
+    idx[low], local[low] = 0, 0.0
+    idx[high] = len(edges) - 1
+    local[high] = lengths[-1]
+    own = lengths[idx]
+    frac = np.divide(local, own, out=np.zeros_like(local), where=own != 0)
+    forward = np.array([_forward(e) for e in edges])
+    frac = np.where(forward[idx], frac, 1.0 - frac)
+    curves = [BRepAdaptor_Curve(e) for e in edges]
+    # OpenCascade finds one parameter per call: a loop over sample points of a wire.
+    return np.array(
+        [_xyz(curves[i].Value(_curve_param(curves[i], float(f)))) for i, f in zip(idx, frac, strict=True)]
+    )
+
+
+def _check_wire_closed(wire: Any) -> None:
+    from OCP.BRep import BRep_Tool
+
+    if not BRep_Tool.IsClosed_s(wire):
+        a, b = _wire_points(wire, [0.0, 1.0])
+        gap = float(np.sqrt(((a - b) ** 2).sum()))
+        raise DomainError(
+            f"the wire is open: its ends are {gap:.6g} apart, at "
+            f"({a[0]:.6g}, {a[1]:.6g}, {a[2]:.6g}) and ({b[0]:.6g}, {b[1]:.6g}, {b[2]:.6g})"
+        )
+
+
+def _wire_frame(wire: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Points sampled along the wire, their mean and the axes of the plane that fits them
+    best (rows of ``vt``; the third is its normal)."""
+    pts = _wire_points(wire, np.linspace(0.0, 1.0, 257)[:-1].tolist())
+    centre = pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
+    return pts, centre, vt
 
 
 def _check_wire_simple(wire: Any) -> None:
@@ -162,10 +451,8 @@ def _check_wire_simple(wire: Any) -> None:
     in the plane that fits it best)."""
     from cadquad.errors import SelfIntersectionError
 
-    pts = np.array([tuple(v) for v in wire.positions(np.linspace(0.0, 1.0, 257)[:-1].tolist())])
-    centred = pts - pts.mean(axis=0)
-    _, _, vt = np.linalg.svd(centred, full_matrices=False)
-    uv = centred @ vt[:2].T
+    pts, centre, vt = _wire_frame(wire)
+    uv = (pts - centre) @ vt[:2].T
     ring = shapely.Polygon(uv)
     if not ring.is_valid:
         import re
@@ -174,9 +461,34 @@ def _check_wire_simple(wire: Any) -> None:
         found = re.findall(r"[-+0-9.eE]+", reason.split("[", 1)[-1]) if "[" in reason else []
         where = ""
         if len(found) >= 2:  # the point shapely names, back in 3-D
-            x, y, z = pts.mean(axis=0) + float(found[0]) * vt[0] + float(found[1]) * vt[1]
+            x, y, z = centre + float(found[0]) * vt[0] + float(found[1]) * vt[1]
             where = f" near ({x:.6g}, {y:.6g}, {z:.6g})"
         raise SelfIntersectionError(f"the wire crosses itself{where}: {reason.split('[')[0]}")
+
+
+def _face_of_wire(wire: Any) -> Any:
+    """The planar face a closed wire bounds, made as build123d's ``Face(wire)`` makes it
+    (the wire fixed by ``ShapeFix_Shape``, ``BRepBuilderAPI_MakeFace``, the face's
+    orientation fixed by ``ShapeFix_Face``)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    from OCP.BRepLib import BRepLib_FindSurface
+    from OCP.ShapeFix import ShapeFix_Face, ShapeFix_Shape
+    from OCP.TopoDS import TopoDS
+
+    if not BRepLib_FindSurface(_compound([wire]), OnlyPlane=True).Found():
+        pts, centre, vt = _wire_frame(wire)
+        off = float(np.abs((pts - centre) @ vt[2]).max())
+        raise DomainError(f"the wire is not planar: it is up to {off:.6g} off the plane that fits it best")
+    fix = ShapeFix_Shape(wire)
+    fix.Perform()
+    maker = BRepBuilderAPI_MakeFace(TopoDS.Wire(fix.Shape()), True)
+    maker.Build()
+    if not maker.IsDone():
+        raise DomainError(f"could not make a planar face of the wire: {maker.Error().name}")
+    fix_face = ShapeFix_Face(maker.Face())
+    fix_face.FixOrientation()
+    fix_face.Perform()
+    return TopoDS.Face(fix_face.Result())
 
 
 @dataclass(frozen=True)
@@ -497,116 +809,213 @@ class _Discretization:
             self.points[ids[1:-1]] = self.xyz[j][1:-1]
 
 
-# --- build123d ---------------------------------------------------------------------
+# --- OpenCascade (OCP) -------------------------------------------------------------
+
+
+@cache
+def _kinds() -> tuple[dict[Any, str], dict[Any, str]]:
+    """build123d's ``geom_type`` names of OpenCascade's curve and surface types."""
+    from OCP import GeomAbs as ga
+
+    curves = {
+        ga.GeomAbs_Line: "LINE",
+        ga.GeomAbs_Circle: "CIRCLE",
+        ga.GeomAbs_Ellipse: "ELLIPSE",
+        ga.GeomAbs_Hyperbola: "HYPERBOLA",
+        ga.GeomAbs_Parabola: "PARABOLA",
+        ga.GeomAbs_BezierCurve: "BEZIER",
+        ga.GeomAbs_BSplineCurve: "BSPLINE",
+        ga.GeomAbs_OffsetCurve: "OFFSET",
+        ga.GeomAbs_OtherCurve: "OTHER",
+    }
+    surfaces = {
+        ga.GeomAbs_Plane: "PLANE",
+        ga.GeomAbs_Cylinder: "CYLINDER",
+        ga.GeomAbs_Cone: "CONE",
+        ga.GeomAbs_Sphere: "SPHERE",
+        ga.GeomAbs_Torus: "TORUS",
+        ga.GeomAbs_BezierSurface: "BEZIER",
+        ga.GeomAbs_BSplineSurface: "BSPLINE",
+        ga.GeomAbs_SurfaceOfRevolution: "REVOLUTION",
+        ga.GeomAbs_SurfaceOfExtrusion: "EXTRUSION",
+        ga.GeomAbs_OffsetSurface: "OFFSET",
+        ga.GeomAbs_OtherSurface: "OTHER",
+    }
+    return curves, surfaces
 
 
 def topology(shape: Any) -> Topology:
-    """The :class:`Topology` of a build123d shape, in build123d's order of faces and edges."""
-    bd = _build123d()
+    """The :class:`Topology` of a shape, in build123d's order of faces, edges and vertices.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape or build123d shape
+        As :func:`load_shape` gives it (a build123d shape is read through its ``wrapped``
+        shape). Read with OpenCascade (OCP) alone: the faces, edges, planes, areas and
+        lengths are those build123d reports for the same shape, bit for bit.
+    """
+    _ocp()
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+    from OCP.BRepTools import BRepTools
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_VERTEX, TopAbs_WIRE
     from OCP.TopExp import TopExp
 
-    faces = list(shape.faces())
-    all_edges = list(shape.edges())
-    vertices = list(shape.vertices())
-    vertex_index = {v: k for k, v in enumerate(vertices)}
-    vxyz = np.array([tuple(v) for v in vertices], dtype=np.float64).reshape(-1, 3)
-    edge_index = {e: j for j, e in enumerate(all_edges)}
+    shape = _as_topods(shape)
+    curve_kinds, surface_kinds = _kinds()
+    faces = _entities(shape, TopAbs_FACE)
+    all_edges = _edges(shape)
+    vertices = _entities(shape, TopAbs_VERTEX)
+    # Keyed by hash, as build123d keys them: the same TShape and location, any orientation.
+    vertex_index = {hash(v): k for k, v in enumerate(vertices)}
+    vxyz = np.array([_xyz(BRep_Tool.Pnt_s(v)) for v in vertices], dtype=np.float64).reshape(-1, 3)
+    edge_index = {hash(e): j for j, e in enumerate(all_edges)}
     edges = []
-    for e in all_edges:
+    for e in all_edges:  # a loop over CAD edges
         # The edge's own direction (its orientation taken into account), from its first vertex.
-        a = vertex_index[bd.Vertex(TopExp.FirstVertex_s(e.wrapped, True))]
-        b = vertex_index[bd.Vertex(TopExp.LastVertex_s(e.wrapped, True))]
-        kind = e.geom_type.name
-        edges.append(
-            CadEdge(
-                kind=kind,
-                length=float(e.length),
-                start=a,
-                end=b,
-                sample=partial(_edge_points, e),
-                radius=float(e.radius) if kind == "CIRCLE" else 0.0,
-            )
-        )
+        a = vertex_index[hash(TopExp.FirstVertex_s(e, True))]
+        b = vertex_index[hash(TopExp.LastVertex_s(e, True))]
+        curve = BRepAdaptor_Curve(e)
+        kind = curve_kinds[curve.GetType()]
+        length = _length(e)
+        radius = float(curve.Circle().Radius()) if kind == "CIRCLE" else 0.0
+        sample = partial(_edge_points, e, kind, length, radius)
+        edges.append(CadEdge(kind=kind, length=length, start=a, end=b, sample=sample, radius=radius))
     out_faces = []
-    for f in faces:
-        kind = f.geom_type.name
-        if f.geom_type == bd.GeomType.PLANE:
-            loops = tuple(tuple(edge_index[e] for e in w.edges()) for w in [f.outer_wire(), *f.inner_wires()])
-            plane = bd.Plane(f)
-            o, z, x = (np.array(tuple(v), dtype=np.float64) for v in (plane.origin, plane.z_dir, plane.x_dir))
-            out_faces.append(CadFace(kind, float(f.area), loops, o, z, x))
+    for f in faces:  # a loop over CAD faces
+        kind = surface_kinds[BRepAdaptor_Surface(f).GetType()]
+        area = _area(f)
+        if kind == "PLANE":
+            outer = BRepTools.OuterWire_s(f)
+            wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
+            loops = tuple(tuple(edge_index[hash(e)] for e in _wire_edges(w)) for w in wires)
+            out_faces.append(CadFace(kind, area, loops, *_face_frame(f)))
         else:  # not meshed: no loops needed (a sphere's poles are edges the shape does not list)
-            out_faces.append(CadFace(kind, float(f.area), ()))
-    bb = shape.bounding_box()
-    return Topology(
-        faces=tuple(out_faces),
-        edges=tuple(edges),
-        vertices=vxyz,
-        bbox=np.array([bb.size.X, bb.size.Y, bb.size.Z], dtype=np.float64),
-    )
+            out_faces.append(CadFace(kind, area, ()))
+    return Topology(faces=tuple(out_faces), edges=tuple(edges), vertices=vxyz, bbox=_bbox_size(shape))
 
 
-def _length_mode() -> Any:
-    return _build123d().PositionMode.LENGTH
+def _area(face: Any) -> float:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(face, props)
+    return float(props.Mass())
 
 
-def _edge_points(edge: Any, k: int) -> NDArray[np.float64]:
+def _face_frame(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Origin, outward normal and x axis of a planar face, as build123d's ``Plane(face)``
+    gives them: the origin at the face's centre of area, ``x`` the surface's own x
+    direction, ``z`` the face's normal (reversed faces flipped), both rounded to 14
+    decimals, then made an orthonormal right-handed frame by ``gp_Ax3``."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepGProp import BRepGProp, BRepGProp_Face
+    from OCP.Geom import Geom_BoundedSurface
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.gp import gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
+    from OCP.GProp import GProp_GProps
+
+    surface = BRep_Tool.Surface_s(face)
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(face, props)
+    origin = props.CentreOfMass()
+    if isinstance(surface, Geom_BoundedSurface):  # a trimmed plane: its x at mid-parameters
+        x_vec, tangent_v = gp_Vec(), gp_Vec()
+        surface.D1(0.5, 0.5, gp_Pnt(), x_vec, tangent_v)
+    else:
+        x_vec = gp_Vec(surface.Position().XDirection())
+    # The normal where the origin of space projects onto the surface.
+    u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
+    z_vec = gp_Vec()
+    BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
+    x_dir, z_dir = (gp_Vec(*(round(c, 14) for c in _xyz(w))) for w in (x_vec, z_vec))
+    if z_dir.Magnitude() == 0.0 or x_dir.Magnitude() == 0.0:
+        raise DegenerateDomainError("a planar face has no normal: its surface is degenerate")
+    ax3 = gp_Ax3(gp_Pnt(origin.XYZ()), gp_Dir(z_dir.Normalized().XYZ()), gp_Dir(x_dir.Normalized().XYZ()))
+    plane = gp_Pln(ax3)  # right-handed: gp_Ax3 from a normal and an x direction always is
+    o, z, x = plane.Location(), plane.Axis().Direction(), plane.XAxis().Direction()
+    return tuple(np.array(_xyz(p), dtype=np.float64) for p in (o, z, x))  # type: ignore[return-value]
+
+
+def _bbox_size(shape: Any) -> NDArray[np.float64]:
+    """The sides of the shape's bounding box, as build123d's ``bounding_box()`` (optimal,
+    on the exact geometry: any triangulation is cleaned off first, as there)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.BRepTools import BRepTools
+
+    box = Bnd_Box()
+    BRepTools.Clean_s(shape)
+    BRepBndLib.AddOptimal_s(shape, box)
+    if box.IsVoid():
+        return np.zeros(3)
+    lo, hi = (box.GetXMin(), box.GetYMin(), box.GetZMin()), (box.GetXMax(), box.GetYMax(), box.GetZMax())
+    return np.array([b - a for a, b in zip(lo, hi, strict=True)], dtype=np.float64)
+
+
+def _edge_points(edge: Any, kind: str, length: float, radius: float, k: int) -> NDArray[np.float64]:
     """``k + 1`` points at equal arc length along the edge, in its own direction."""
-    kind = edge.geom_type.name
-    a, b = np.array(tuple(edge @ 0)), np.array(tuple(edge @ 1))
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    curve = BRepAdaptor_Curve(edge)
+    # The ends, as build123d's ``edge @ 0`` and ``edge @ 1`` find them.
+    ends = [0.0, 1.0] if _forward(edge) else [1.0, 0.0]
+    a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t)))) for t in ends)
     t = np.linspace(0.0, 1.0, k + 1)
     if kind == "LINE":
         return a + t[:, None] * (b - a)
     if kind == "CIRCLE":
         pts = _circle_points(edge, t)
-        if pts is not None and np.linalg.norm(pts[0] - a) <= 1e-9 * max(1.0, float(edge.radius)):
+        if pts is not None and np.linalg.norm(pts[0] - a) <= 1e-9 * max(1.0, radius):
             return pts
-    return _abscissa_points(edge, k)
+    return _abscissa_points(edge, length, k)
 
 
-def _abscissa_points(edge: Any, k: int) -> NDArray[np.float64]:
+def _abscissa_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
     """``k + 1`` points at equal arc length along any curve (OpenCascade's
     ``GCPnts_UniformAbscissa``), in the edge's own direction. build123d's length
     mode was seen to space an ellipse's points by parameter, not by length."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.GCPnts import GCPnts_UniformAbscissa
-    from OCP.TopAbs import TopAbs_REVERSED
 
-    ad = BRepAdaptor_Curve(edge.wrapped)
+    ad = BRepAdaptor_Curve(edge)
     u0, u1 = ad.FirstParameter(), ad.LastParameter()
-    ua = GCPnts_UniformAbscissa(ad, k + 1, u0, u1, 1e-12 * max(1.0, float(edge.length)))
+    ua = GCPnts_UniformAbscissa(ad, k + 1, u0, u1, 1e-12 * max(1.0, length))
     if not ua.IsDone() or ua.NbPoints() != k + 1:
-        length = float(edge.length)
-        t = np.linspace(0.0, 1.0, k + 1)
-        return np.array([tuple(v) for v in edge.positions((t * length).tolist(), _length_mode())])
-    pts = []
-    for i in range(1, k + 2):  # OpenCascade evaluates one point per call
-        p = ad.Value(ua.Parameter(i))
-        pts.append((p.X(), p.Y(), p.Z()))
-    out = np.array(pts, dtype=np.float64)
-    return out[::-1].copy() if edge.wrapped.Orientation() == TopAbs_REVERSED else out
+        return _length_points(edge, length, k)
+    # OpenCascade evaluates one point per call.
+    out = np.array([_xyz(ad.Value(ua.Parameter(i))) for i in range(1, k + 2)], dtype=np.float64)
+    return out[::-1].copy() if _reversed(edge) else out
+
+
+def _length_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
+    """The fallback: ``k + 1`` points at equal distances along the edge, as build123d's
+    ``positions(..., PositionMode.LENGTH)`` places them."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    curve = BRepAdaptor_Curve(edge)
+    d = np.linspace(0.0, 1.0, k + 1) * length
+    if not _forward(edge):
+        d = length - d
+    return np.array([_xyz(curve.Value(_curve_param(curve, float(s / length)))) for s in d])
 
 
 def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """Points of a circular edge at fractions ``t`` of its length, in closed form."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.TopAbs import TopAbs_REVERSED
 
-    ad = BRepAdaptor_Curve(edge.wrapped)
+    ad = BRepAdaptor_Curve(edge)
     circ = ad.Circle()
     c = circ.Location()
     xa, ya = circ.XAxis().Direction(), circ.YAxis().Direction()
     r = circ.Radius()
     u0, u1 = ad.FirstParameter(), ad.LastParameter()
-    if edge.wrapped.Orientation() == TopAbs_REVERSED:
+    if _reversed(edge):
         u0, u1 = u1, u0
     u = u0 + t * (u1 - u0)
     cu, su = np.cos(u)[:, None], np.sin(u)[:, None]
-    return (
-        np.array([c.X(), c.Y(), c.Z()])
-        + r * cu * np.array([xa.X(), xa.Y(), xa.Z()])
-        + r * su * np.array([ya.X(), ya.Y(), ya.Z()])
-    )
+    return np.array(_xyz(c)) + r * cu * np.array(_xyz(xa)) + r * su * np.array(_xyz(ya))
 
 
 @dataclass(frozen=True)

@@ -232,19 +232,20 @@ def test_curves_meet_the_size_with_nodes_on_the_curve(which):
             assert gaps.max() <= 1.01 * gaps.min() + 1e-12  # equal arc lengths: near-equal chords
 
 
-def test_without_build123d_the_error_names_the_extra(monkeypatch, tmp_path):
+def test_without_ocp_the_error_names_the_extra(monkeypatch, tmp_path):
     # Seen for real in a venv with only cadquad[plot]; here the import is made to fail.
+    # CAD files are read with OCP (build123d's OpenCascade binding), not build123d.
     import importlib
 
     real = importlib.import_module
 
-    def no_build123d(name, *args):
-        if name.split(".")[0] == "build123d":
-            raise ImportError("No module named 'build123d'")
+    def no_ocp(name, *args):
+        if name.split(".")[0] == "OCP":
+            raise ImportError("No module named 'OCP'")
         return real(name, *args)
 
-    monkeypatch.setattr(importlib, "import_module", no_build123d)
-    with pytest.raises(errors.MissingDependencyError, match=r"pip install 'cadquad\[cad\]'"):
+    monkeypatch.setattr(importlib, "import_module", no_ocp)
+    with pytest.raises(errors.MissingDependencyError, match=r"needs OCP.*pip install 'cadquad\[cad\]'"):
         cadquad.mesh(MODELS / "l_bracket.step", size=4.0)
 
 
