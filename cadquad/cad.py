@@ -187,6 +187,8 @@ def _read_file(path: str) -> Any:
         raise FormatError(f"no such CAD file: {path!r}")
     suffix = os.path.splitext(path)[1].lower()
     what = f"could not read {path!r} as {suffix[1:].upper()}"
+    if os.path.getsize(path) == 0:
+        raise FormatError(f"{what}: the file is empty")
     try:
         with _quiet_opencascade():
             shape = _read_brep(path, what) if suffix == ".brep" else _read_step(path, what)
