@@ -1,25 +1,31 @@
-"""CAD input: the planar faces of build123d shapes and STEP / BREP files, meshed conformingly.
+"""CAD input: the planar faces of build123d / OCP shapes and STEP / BREP files, meshed conformingly.
+
+Everything is read with OpenCascade's Python binding OCP (which build123d runs on),
+imported on first use; build123d itself is never imported here (its import costs
+seconds). Where it matters the reading replicates build123d's, so faces and edges
+come in build123d's order and meshes are bit-identical to reading through it
+(``tests/test_occ_reader.py``).
 
 The pipeline (:func:`mesh_shape`):
 
-1. **Load.** A build123d ``Face`` / ``Sketch`` / ``Part`` / ``Solid`` / ``Compound`` /
-   ``Shell``, a closed planar ``Wire``, or a ``.step`` / ``.stp`` / ``.brep`` path
-   (build123d's ``import_step`` / ``import_brep``). build123d is imported here only,
-   on first use.
-2. **Faces.** ``shape.faces()`` in build123d's order. A face whose surface is not a
-   plane is skipped with a :class:`NonPlanarFaceWarning` naming it, or refused with
-   ``strict=True``.
+1. **Load** (:func:`load_shape`). A build123d ``Face`` / ``Sketch`` / ``Part`` /
+   ``Solid`` / ``Compound`` / ``Shell`` (its ``wrapped`` shape), an OCP
+   ``TopoDS_Shape``, a closed planar wire (made a face), or a ``.step`` / ``.stp`` /
+   ``.brep`` path (read as build123d's ``import_step`` / ``import_brep`` read it).
+2. **Faces** (:func:`topology`), in build123d's ``shape.faces()`` order. A face whose
+   surface is not a plane is skipped with a :class:`NonPlanarFaceWarning` naming
+   it, or refused with ``strict=True``.
 3. **Edges, once.** Every edge of a meshed face is divided once, on the true curve,
    into ``2 m`` pieces: ``m`` coarse segments no longer than ``2 size`` (and, on a
    curve, turning at most 30 degrees and keeping the chord error of the final
    pieces within ``tolerance``), each with its midpoint. Lines and circles are
-   evaluated in closed form with NumPy, other curves with build123d's
-   ``positions`` (length mode). Both faces of a shared edge use these nodes, so
-   the mesh is conforming across faces; a closed solid of planar faces gives a
-   watertight quad surface.
-4. **Each face** in its own frame, ``Plane(face)`` (origin at the face's centre,
-   ``z`` its outward normal, which build123d orients for reversed faces): the outer
-   loop counter-clockwise and the holes clockwise in 2-D, meshed by
+   evaluated in closed form with NumPy, other curves at equal arc length by
+   OpenCascade's ``GCPnts_UniformAbscissa``. Both faces of a shared edge use these
+   nodes, so the mesh is conforming across faces; a closed solid of planar faces
+   gives a watertight quad surface.
+4. **Each face** in its own frame, build123d's ``Plane(face)`` (origin at the face's
+   centre, ``z`` its outward normal, flipped for reversed faces): the outer loop
+   counter-clockwise and the holes clockwise in 2-D, meshed by
    :func:`cadquad._general.mesh_loops`, lifted back: quads are counter-clockwise
    about the face's outward normal.
 
@@ -550,8 +556,8 @@ class CadFace:
 @dataclass(frozen=True)
 class Topology:
     """A CAD shape's faces, edges and vertices, with stable indices (``face_i``,
-    ``edge_j``): what :func:`mesh_topology` meshes. :func:`topology` builds it from a
-    build123d shape; ``plugins/freecad`` builds it from a FreeCAD ``Part.Shape``."""
+    ``edge_j``): what :func:`mesh_topology` meshes. :func:`topology` builds it from an
+    OCP or build123d shape; ``plugins/freecad`` builds it from a FreeCAD ``Part.Shape``."""
 
     faces: tuple[CadFace, ...]
     edges: tuple[CadEdge, ...]
@@ -576,7 +582,7 @@ def mesh_shape(
 
     Parameters
     ----------
-    obj : build123d shape or path
+    obj : build123d or OCP shape, or path
         See :func:`load_shape`.
     size, scheme, smooth, strict, tolerance
         See :func:`mesh_topology`.
