@@ -40,8 +40,10 @@ from __future__ import annotations
 import math
 import os
 import sys
+import threading
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from functools import cache, partial
 from typing import Any
@@ -207,7 +209,13 @@ def _read_file(path: str) -> Any:
     return shape
 
 
-class _quiet_opencascade:
+#: One read at a time detaches OpenCascade's (global) printers: two threads would
+#: otherwise each put the same printer back, and every later message print twice.
+_QUIET = threading.Lock()
+
+
+@contextmanager
+def _quiet_opencascade() -> Iterator[None]:
     """Detach OpenCascade's message printers while a file is read.
 
     Its STEP parser prints ``**** ERR StepFile ...`` lines straight to the console;
@@ -215,19 +223,19 @@ class _quiet_opencascade:
     (doing so crashed pybind11 in an earlier attempt): the printers are only removed
     and put back.
     """
+    from OCP.Message import Message
 
-    def __enter__(self) -> None:
-        from OCP.Message import Message
-
-        self.messenger = Message.DefaultMessenger_s()
-        printers = self.messenger.Printers()
-        self.printers = [printers.Value(i) for i in range(1, printers.Length() + 1)]
-        for p in self.printers:
-            self.messenger.RemovePrinter(p)
-
-    def __exit__(self, *exc: object) -> None:
-        for p in self.printers:
-            self.messenger.AddPrinter(p)
+    with _QUIET:
+        messenger = Message.DefaultMessenger_s()
+        listed = messenger.Printers()
+        printers = [listed.Value(i) for i in range(1, listed.Length() + 1)]
+        for p in printers:
+            messenger.RemovePrinter(p)
+        try:
+            yield
+        finally:
+            for p in printers:
+                messenger.AddPrinter(p)
 
 
 def _read_brep(path: str, what: str) -> Any:
