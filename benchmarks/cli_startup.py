@@ -38,15 +38,18 @@ BEFORE = "c411ad5^"
 RECORDED_BEFORE_S = 10.55
 
 
-def best(cmd: list[str], repeats: int, env: dict[str, str], cwd: Path) -> float:
-    times = []
+def best(runs: dict[str, tuple[list[str], dict[str, str]]], repeats: int, cwd: Path) -> dict[str, float]:
+    """Best wall time of each command (name: (argv, environment)). The commands take
+    turns, one run each per round, so a machine whose load drifts slows all alike."""
+    times: dict[str, list[float]] = {name: [] for name in runs}
     for _ in range(repeats):
-        t = time.perf_counter()
-        r = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, text=True)
-        times.append(time.perf_counter() - t)
-        if r.returncode != 0:
-            raise SystemExit(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()[-500:]}")
-    return min(times)
+        for name, (cmd, env) in runs.items():
+            t = time.perf_counter()
+            r = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, text=True)
+            times[name].append(time.perf_counter() - t)
+            if r.returncode != 0:
+                raise SystemExit(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()[-500:]}")
+    return {name: min(t) for name, t in times.items()}
 
 
 def old_tree(ref: str, into: Path) -> Path | None:
@@ -93,26 +96,27 @@ def main(argv: list[str] | None = None) -> None:
         mesh = ["-m", "cadquad", "mesh", args.part, "--size", str(args.size), "-o", str(d / "x.inp")]
         mesh += ["--no-picture", "-q"]
         ocp = "import OCP.STEPCAFControl, OCP.BRepAdaptor, OCP.TopExp"
-        t_bd = best([py, "-c", "import build123d"], n, env, d)
-        t_ocp = best([py, "-c", ocp], n, env, d)
-        t_cq = best([py, "-c", "import cadquad"], n, env, d)
-        t_py = best([py, "-c", "pass"], n, env, d)
-        after = best([py, *mesh], n, env, d)
+        runs = {
+            "python -c 'import build123d'": ([py, "-c", "import build123d"], env),
+            f"python -c '{ocp}'": ([py, "-c", ocp], env),
+            "python -c 'import cadquad'": ([py, "-c", "import cadquad"], env),
+            "python -c 'pass' (the interpreter alone)": ([py, "-c", "pass"], env),
+            f"cadquad mesh {args.part} (OCP reader, this tree)": ([py, *mesh], env),
+        }
+        bd_key, ocp_key, after_key = "python -c 'import build123d'", f"python -c '{ocp}'", list(runs)[-1]
         old = old_tree(args.before, d / "before")
         if old is not None:
-            before = best([py, *mesh], n, {**os.environ, "PYTHONPATH": str(old)}, d)
-            how = f"cadquad of {args.before}, measured now"
-        else:
-            before, how = RECORDED_BEFORE_S, f"recorded figure: {args.before} not available"
-        print(f"best of {n} fresh processes ({py})\n")
-        print(f"  {t_bd:7.2f} s  python -c 'import build123d'")
-        print(f"  {t_ocp:7.2f} s  python -c '{ocp}'")
-        print(f"  {t_cq:7.2f} s  python -c 'import cadquad'")
-        print(f"  {t_py:7.2f} s  python -c 'pass' (the interpreter alone)")
-        print(f"  {before:7.2f} s  cadquad mesh {args.part} (build123d reader; {how})")
-        print(f"  {after:7.2f} s  cadquad mesh {args.part} (OCP reader, this tree)")
-        print(f"\n  cadquad mesh, before / after: {before / after:.2f} x")
-        print(f"  import build123d / import OCP: {t_bd / t_ocp:.2f} x")
+            before_key = f"cadquad mesh {args.part} (build123d reader: cadquad of {args.before})"
+            runs[before_key] = ([py, *mesh], {**os.environ, "PYTHONPATH": str(old)})
+        t = best(runs, n, d)
+        if old is None:
+            before_key = f"cadquad mesh {args.part} (build123d reader: recorded, {args.before} not available)"
+            t[before_key] = RECORDED_BEFORE_S
+        print(f"best of {n} fresh processes each, taking turns ({py})\n")
+        for what, secs in t.items():
+            print(f"  {secs:7.2f} s  {what}")
+        print(f"\n  cadquad mesh, before / after: {t[before_key] / t[after_key]:.2f} x")
+        print(f"  import build123d / import OCP: {t[bd_key] / t[ocp_key]:.2f} x")
         spent = sorted(import_profile(mesh, env, d).items(), key=lambda kv: -kv[1])
         total = sum(t for _, t in spent)
         print(
