@@ -354,6 +354,15 @@ def test_meshing_a_step_file_imports_neither_build123d_nor_matplotlib(tmp_path):
     assert out.stat().st_size > 0
 
 
+def test_ocp_is_loaded_only_when_cad_input_arrives():
+    loaded = _run(
+        "import sys, cadquad, cadquad.cad\n"
+        "cadquad.mesh([(0, 0), (2, 0), (2, 1), (0, 1)], size=0.5)\n"
+        "print('OCP' in sys.modules)"
+    )
+    assert loaded == ["False"]
+
+
 # --- errors ----------------------------------------------------------------------------
 
 
