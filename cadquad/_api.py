@@ -58,7 +58,7 @@ class MappedTooFine(Exception):
     of a square grid of the same area (a very short side): the pieces take over."""
 
 
-#: Extensions of CAD files, read with build123d.
+#: Extensions of CAD files, read with OpenCascade (OCP).
 CAD_SUFFIXES = (".step", ".stp", ".brep")
 
 #: How the interior point is picked when none is given: the area centroid, as in
