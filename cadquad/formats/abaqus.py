@@ -182,8 +182,8 @@ def write_inp(
     ids = np.arange(1, len(points) + 1)
     with open(path, "wb") as f:
         f.write(head.encode("ascii"))
-        # Vectorized number formatting (18 significant digits for the largest coordinate).
-        write_table(f, b"", [ids, xyz[:, 0], xyz[:, 1], xyz[:, 2]], sep=b", ")
+        # ccx reads a coordinate from the first 20 characters of its field only (nodes.f, f20.0).
+        write_table(f, b"", [ids, xyz[:, 0], xyz[:, 1], xyz[:, 2]], sep=b", ", max_width=20)
         f.write(parts[0].encode("ascii"))
         write_table(f, b"", list(elements.T), sep=b", ")
         f.write("".join(tail).encode("ascii"))

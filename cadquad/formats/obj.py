@@ -1,14 +1,27 @@
 """Wavefront OBJ, keeping quads: ``v x y z`` lines (2-D points get ``z = 0``),
-then ``f a b c d`` lines with 1-based indices. Vectorized both ways: numbers are
-formatted by :mod:`cadquad.formats._ascii` (18 significant digits for the largest
-coordinate)."""
+then ``f a b c d`` lines with 1-based indices.
+
+Writing is vectorized (:mod:`cadquad.formats._ascii`): every coordinate is the
+shortest decimal that reads back as exactly the same float64, so a round trip
+through any correctly rounding reader (meshio, trimesh, :func:`cadquad.read`)
+is bit for bit.
+
+Reading takes ``v`` and ``f`` lines (``a/b/c`` index triples and negative,
+relative indices allowed), skips the statements that carry no geometry
+(``vt``, ``vn``, ``g``, ``o``, ``s``, ``usemtl``, ...), and refuses, naming the
+line, what it cannot hold: faces that are not quads, polylines and points,
+free-form curves and surfaces, unknown statements, numbers that are not
+numbers, indices that point at no vertex, and files that are not text.
+"""
 
 from __future__ import annotations
 
 import os
+import re
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from cadquad.errors import FormatError
 from cadquad.formats import Format, register
@@ -31,7 +44,32 @@ def write_obj(mesh: QuadMesh, path: str | os.PathLike[str]) -> None:
         write_table(f, b"f ", [q[:, 0], q[:, 1], q[:, 2], q[:, 3]])
 
 
-def _tokens_per_line(text: bytes) -> np.ndarray:
+#: Statements that carry nothing a quad mesh holds: skipped.
+_SKIPPED = "vt vn vp g o s mg usemtl mtllib bevel c_interp d_interp lod shadow_obj trace_obj ctech stech maplib usemap"
+#: Statements with geometry cadquad cannot hold: refused.
+_REFUSED = {
+    "l": "polylines",
+    "p": "points",
+    **{
+        k: "free-form geometry"
+        for k in "cstype deg bmat step curv curv2 surf parm trim hole scrv sp end con".split()
+    },
+    "call": "an included file",
+    "csh": "a shell command",
+}
+_OTHER = re.compile(
+    rb"^[ \t]*(?!(?:v|f|" + "|".join(_SKIPPED.split()).encode() + rb")(?:[ \t]|\r?$))([^\s#][^ \t\r\n]*)",
+    flags=re.M,
+)
+_VERTEX = re.compile(rb"^[ \t]*v(?=[ \t\r\n]|$)([^\r\n]*)", flags=re.M)
+_FACE = re.compile(rb"^[ \t]*f(?=[ \t\r\n]|$)([^\r\n]*)", flags=re.M)
+_TEXT = np.zeros(256, dtype=bool)
+_TEXT[[9, 10, 13]] = True
+_TEXT[32:127] = True
+_TEXT[128:] = True  # comments and names may be in any 8-bit encoding
+
+
+def _tokens_per_line(text: bytes) -> NDArray[np.int64]:
     """How many whitespace-separated tokens each newline-separated line holds, with numpy."""
     b = np.frombuffer(text + b"\n", dtype=np.uint8)
     blank = (b == 32) | (b == 9) | (b == 10) | (b == 13)
@@ -41,41 +79,132 @@ def _tokens_per_line(text: bytes) -> np.ndarray:
     return np.diff(np.concatenate([[0], counts]))
 
 
-def read_obj(path: str | os.PathLike[str]) -> QuadMesh:
-    """Read ``v`` and ``f`` lines (quads only; ``a/b/c`` index triples and negative
-    indices allowed), parsing with regular expressions and numpy, not a loop per line."""
-    import re
+class _Lines:
+    """Line numbers of the matches of a pattern, found only when an error needs one."""
 
+    def __init__(self, data: bytes, path: str | os.PathLike[str]) -> None:
+        self.data, self.path = data, path
+
+    def at(self, pos: int) -> int:
+        return self.data.count(b"\n", 0, pos) + 1
+
+    def of(self, pattern: re.Pattern[bytes], i: int) -> int:
+        """The line number of the ``i``-th match of ``pattern``."""
+        for j, mo in enumerate(pattern.finditer(self.data)):  # error path only
+            if j == i:
+                return self.at(mo.start())
+        raise AssertionError(i)
+
+    def error(self, line: int, message: str) -> FormatError:
+        return FormatError(f"{self.path}, line {line}: {message}")
+
+
+def _first_bad_token(rows: list[bytes], parse) -> tuple[int, bytes]:
+    """The first row holding a token ``parse`` refuses, and the token (error path only)."""
+    for i, row in enumerate(rows):
+        for tok in row.split():
+            try:
+                parse(tok)
+            except (ValueError, OverflowError):
+                return i, tok
+    raise AssertionError("no bad token")
+
+
+def read_obj(path: str | os.PathLike[str]) -> QuadMesh:
+    """Read a quad mesh from an OBJ file (see the module docstring).
+
+    Raises
+    ------
+    FormatError
+        Naming the file and line, for anything the file holds that a quad mesh
+        cannot, or that is not OBJ.
+    """
     from cadquad._mesh import QuadMesh
 
     data = open(path, "rb").read()
-    verts = re.findall(rb"^v[ \t]+([^\r\n]*)", data, flags=re.M)
-    faces = re.findall(rb"^f[ \t]+([^\r\n]*)", data, flags=re.M)
+    data = data.removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte order mark
+    lines = _Lines(data, path)
+    raw = np.frombuffer(data, dtype=np.uint8)
+    binary = np.flatnonzero(~_TEXT[raw])
+    if binary.size:
+        i = int(binary[0])
+        line = lines.at(i)
+        column = i - (data.rfind(b"\n", 0, i) + 1) + 1
+        raise lines.error(line, f"byte 0x{raw[i]:02x} at column {column} is not text: not an OBJ file")
+    other = _OTHER.search(data)
+    if other:
+        word = other[1].decode("latin-1")
+        line = lines.at(other.start())
+        if word in _REFUSED:
+            raise lines.error(
+                line, f"'{word}' statements ({_REFUSED[word]}) cannot be read; cadquad reads quad faces"
+            )
+        raise lines.error(line, f"unknown OBJ statement {word[:40]!r}")
+
+    verts = _VERTEX.findall(data)
+    if not verts:
+        raise FormatError(f"{path}: no vertices ('v x y z' lines): not an OBJ mesh")
+    per_vertex = _tokens_per_line(b"\n".join(verts))
+    few = np.flatnonzero(per_vertex < 3)
+    if few.size:
+        i = int(few[0])
+        raise lines.error(
+            lines.of(_VERTEX, i), f"vertex {i + 1} has {int(per_vertex[i])} coordinate(s); it needs 3 (x y z)"
+        )
     try:
-        # np.fromstring with a separator parses text in C (no per-number Python call).
-        v = np.fromstring(b" ".join(verts).decode("ascii"), dtype=np.float64, sep=" ")
-        tokens = re.sub(rb"/[^ \t\n]*", b"", b"\n".join(faces))
-        per_face = _tokens_per_line(tokens) if faces else np.zeros(0, dtype=np.int64)
-        q = np.fromstring(tokens.decode("ascii"), dtype=np.int64, sep=" ")
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise FormatError(f"{path}: malformed OBJ: {exc}") from None
-    if v.size != len(b" ".join(verts).split()):
-        raise FormatError(f"{path}: malformed OBJ: a vertex coordinate is not a number")
-    if len(verts) and v.size % len(verts):
-        raise FormatError(f"{path}: vertices have different numbers of coordinates")
-    v = v.reshape(len(verts), -1) if len(verts) else np.zeros((0, 3))
-    if v.shape[1] < 3:
-        raise FormatError(f"{path}: vertices need 3 coordinates, found {v.shape[1]}")
+        values = np.array(b" ".join(verts).split(), dtype=np.float64)
+    except ValueError:
+        i, tok = _first_bad_token(verts, lambda t: np.array([t], dtype=np.float64))
+        raise lines.error(
+            lines.of(_VERTEX, i),
+            f"malformed OBJ: vertex coordinate {tok.decode('latin-1')[:40]!r} is not a number",
+        ) from None
+    first = np.cumsum(per_vertex) - per_vertex
+    v = values[first[:, None] + np.arange(3)]  # x y z of each vertex (a w or colours may follow)
+    nonfinite = np.flatnonzero(~np.isfinite(v).all(axis=1))
+    if nonfinite.size:
+        i = int(nonfinite[0])
+        raise lines.error(lines.of(_VERTEX, i), f"vertex {i + 1} is not finite: {v[i].tolist()}")
+
+    faces = _FACE.findall(data)
+    if not faces:
+        raise FormatError(f"{path}: {len(v)} vertices but no faces ('f' lines)")
+    tokens = re.sub(rb"/[^ \t\n]*", b"", b"\n".join(faces))  # keep the vertex index of a/b/c
+    per_face = _tokens_per_line(tokens)
     bad = np.flatnonzero(per_face != 4)
     if bad.size:
-        raise FormatError(
-            f"{path}: face {int(bad[0])} has {int(per_face[bad[0]])} vertices; cadquad reads quads only"
+        i = int(bad[0])
+        raise lines.error(
+            lines.of(_FACE, i), f"face {i} has {int(per_face[i])} vertices; cadquad reads quads only"
         )
-    q = q.reshape(-1, 4)
-    v = v[:, :3]
-    q = np.where(q < 0, q + len(v), q - 1)  # OBJ allows negative (relative) indices
+    try:
+        q = np.array(tokens.split(), dtype=np.int64).reshape(-1, 4)
+    except (ValueError, OverflowError):
+        i, tok = _first_bad_token(tokens.split(b"\n"), lambda t: np.array([t], dtype=np.int64))
+        raise lines.error(
+            lines.of(_FACE, i), f"malformed OBJ: face index {tok.decode('latin-1')[:40]!r} is not an integer"
+        ) from None
+    # Negative indices count back from the vertices defined so far (the OBJ spec).
+    if (q < 0).any():
+        order = np.array(re.findall(rb"^[ \t]*([vf])(?=[ \t\r\n]|$)", data, flags=re.M))
+        before = np.cumsum(order == b"v")[order == b"f"]
+        base = before[:, None]
+    else:
+        base = len(v)
+    index = np.where(q < 0, q + base, q - 1)
+    wrong = (q == 0) | (index < 0) | (index >= len(v))
+    if wrong.any():
+        i, j = (int(k[0]) for k in np.nonzero(wrong))
+        k = int(q[i, j])
+        if k == 0:
+            why = "OBJ indices start at 1"
+        elif k > 0:
+            why = f"there are {len(v)} vertices"
+        else:
+            why = f"only {int(np.broadcast_to(base, q.shape)[i, j])} vertices come before it"
+        raise lines.error(lines.of(_FACE, i), f"face {i} points at vertex {k}, but {why}")
     pts = v[:, :2] if np.all(v[:, 2] == 0) else v
-    return QuadMesh(points=pts, quads=q)
+    return QuadMesh(points=pts, quads=index)
 
 
 register(Format("obj", (".obj",), write_obj, read_obj, "Wavefront OBJ with quad faces"))

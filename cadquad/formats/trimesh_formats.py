@@ -70,7 +70,8 @@ def write_ply(mesh: QuadMesh, path: str | os.PathLike[str], *, encoding: str = "
         The file to write.
     encoding : {"binary", "ascii"}
         ``binary_little_endian`` or ``ascii`` PLY. ASCII coordinates are the
-        shortest repr of each float, so they round-trip exactly too.
+        shortest decimals that read back as the same floats, so they round-trip
+        exactly too.
 
     Raises
     ------
@@ -99,10 +100,10 @@ def write_ply(mesh: QuadMesh, path: str | os.PathLike[str], *, encoding: str = "
             f.write(p.astype("<f8").tobytes())
             f.write(faces.tobytes())
         else:
-            # %r of a Python float is its shortest repr, which round-trips exactly.
-            f.write((("%r %r %r\n" * len(p)) % tuple(p.ravel().tolist())).encode("ascii"))
-            rows = np.column_stack([triangles, quad_of_face]).ravel().tolist()
-            f.write((("3 %d %d %d %d\n" * len(triangles)) % tuple(rows)).encode("ascii"))
+            from cadquad.formats._ascii import write_table  # shortest decimals that read back exactly
+
+            write_table(f, b"", [p[:, 0], p[:, 1], p[:, 2]])
+            write_table(f, b"3 ", [triangles[:, 0], triangles[:, 1], triangles[:, 2], quad_of_face])
 
 
 def _view(mesh: QuadMesh) -> trimesh.Trimesh:
