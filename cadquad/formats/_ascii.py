@@ -64,8 +64,13 @@ _CHUNK = 1 << 16
 _TABLE32 = np.frombuffer("".join(f"{i:04d}" for i in range(10000)).encode(), dtype=np.uint32)
 _EXP3 = np.frombuffer("".join(f"{i:03d}" for i in range(1000)).encode(), dtype=np.uint8).reshape(1000, 3)
 _POW10_INT = 10 ** np.arange(18, dtype=np.int64)  # 1 .. 10**17
-_TRAILING_ZEROS = np.array([4] + [len(str(i)) - len(str(i).rstrip("0")) for i in range(1, 10000)])
+_TRAILING_ZEROS = np.array(
+    [4] + [len(str(i)) - len(str(i).rstrip("0")) for i in range(1, 10000)], dtype=np.int8
+)
 _ZEROS4 = np.frombuffer(b"0000", dtype=np.uint32)[0]
+# Row i keeps the first i of 40 columns, or all from column i on: masks gathered by row.
+_KEEP_FIRST = np.arange(40) < np.arange(41)[:, None]
+_KEEP_FROM = ~_KEEP_FIRST
 _SPLIT = 134217729.0  # 2**27 + 1, Dekker's splitter
 _TWO52 = 2.0**52
 # Bands inside which the float bounds are not trusted (errors are below 1e-13 and
@@ -133,23 +138,27 @@ def _rounded_15_16_17(n17, frac, exact):
     r10 = n17 - 10 * q10
     q100 = q10 // 10
     r100 = 10 * (q10 - 10 * q100) + r10
+    inexact = ~exact
+    check = inexact.any()
     out = []
-    for q, r, half in ((q100, r100, 50), (q10, r10, 5)):
-        above = (r > half) | ((r == half) & (frac > 0))
-        tie = (r == half) & (frac == 0)
-        up = above | (tie & exact & (q % 2 == 1))
-        out.append((q + up, up, (np.abs((r - half) + frac) <= _TIE_BAND) & ~exact))
-    up = (frac > 0.5) | ((frac == 0.5) & exact & (n17 % 2 == 1))
-    out.append((n17 + up, up, (np.abs(frac - 0.5) <= _TIE_BAND) & ~exact))
+    for q, r, half in ((q100, r100, 50), (q10, r10, 5), (n17, 0, 0.5)):
+        up = (r > half) | ((r == half) & (frac > 0)) if half != 0.5 else frac > 0.5
+        tie = ((r == half) & (frac == 0)) if half != 0.5 else frac == 0.5
+        if tie.any():  # exact ties round half to even
+            up |= tie & exact & (q % 2 == 1)
+        near = (np.abs((r - half) + frac) <= _TIE_BAND) & inexact if check else np.zeros_like(exact)
+        out.append((q + up, up, near))
     return out
 
 
-def _reads_back(c17, n17, frac, y, m2, pow2):
+def _reads_back(c17, n17, frac, y, m2, below, band):
     """Whether the decimal ``c17`` (units of ``y``) reads back as the float, and
-    whether that is too close to call."""
+    whether that is too close to call. ``m2`` is twice the integer mantissa,
+    ``below`` the same for the side below (doubled under a power of two, where
+    the gap halves), ``band`` the width of the undecided band."""
     d = (c17 - n17).astype(np.float64) - frac  # c17 - y
-    lhs = np.where(pow2 & (d < 0), 2.0 * m2, m2) * np.abs(d)  # below a power of two the gap halves
-    return lhs < y, np.abs(lhs - y) <= _REL_BAND * y
+    lhs = (m2 if below is None else np.where(d < 0, below, m2)) * np.abs(d)
+    return lhs < y, np.abs(lhs - y) <= band
 
 
 def _python_digits(a: NDArray[np.float64], digits: NDArray[np.int64] | None):
@@ -197,22 +206,30 @@ def _shortest(a: NDArray[np.float64]):
     m2 = 2.0 * np.ldexp(f, e2 - q2)  # twice the integer mantissa
     pow2 = (m2 == 2 * _TWO52) & (q2 > -1074)
 
+    below = np.where(pow2, 2.0 * m2, m2) if pow2.any() else None
+    band = _REL_BAND * y
     (d15, _, near15), (d16, up16, near16), (d17, _, near17) = _rounded_15_16_17(n17, frac, exact)
-    ok15, close15 = _reads_back(d15 * 100, n17, frac, y, m2, pow2)
-    ok16, close16 = _reads_back(d16 * 10, n17, frac, y, m2, pow2)
+    ok15, close15 = _reads_back(d15 * 100, n17, frac, y, m2, below, band)
+    ok16, close16 = _reads_back(d16 * 10, n17, frac, y, m2, below, band)
+    d = np.where(ok15, d15 * 100, np.where(ok16, d16 * 10, d17))
     # Below a power of two the nearest 16 digits may fall in the narrow half of
     # the interval while the next ones up still read back.
-    up_too = pow2 & ~up16 & ~ok15 & ~ok16
-    ok16up, close16up = _reads_back(d16 * 10 + 10, n17, frac, y, m2, pow2)
-    ok16up &= up_too
-    # A tie the bounds cannot place matters only where its candidate could read back.
-    hard = (
-        (close15 | (near15 & (m2 * 50.0 <= y * (1 + _REL_BAND))))
-        | (~ok15 & (close16 | (near16 & (m2 * 5.0 <= y * (1 + _REL_BAND)))))
-        | (up_too & close16up)
-        | (~ok15 & ~ok16 & ~ok16up & near17)
-    )
-    d = np.where(ok15, d15 * 100, np.where(ok16, d16 * 10, np.where(ok16up, d16 * 10 + 10, d17)))
+    up_too = np.flatnonzero(pow2 & ~up16 & ~ok15 & ~ok16)
+    ok16up = np.zeros(len(a), dtype=bool)
+    close16up = np.zeros(len(a), dtype=bool)
+    if up_too.size:
+        u = up_too
+        ok16up[u], close16up[u] = _reads_back(d16[u] * 10 + 10, n17[u], frac[u], y[u], m2[u], None, band[u])
+        d[u] = np.where(ok16up[u], d16[u] * 10 + 10, d[u])
+    hard = close15 | close16 | close16up | near15 | near16 | near17
+    if hard.any():
+        # A tie the bounds cannot place matters only where its candidate could read back.
+        hard = (
+            (close15 | (near15 & (m2 * 50.0 <= y + band)))
+            | (~ok15 & (close16 | (near16 & (m2 * 5.0 <= y + band))))
+            | close16up
+            | (~ok15 & ~ok16 & ~ok16up & near17)
+        )
     d, e10 = _carry(d, e10)
     rows = np.flatnonzero(hard)
     if rows.size:
@@ -222,17 +239,18 @@ def _shortest(a: NDArray[np.float64]):
 
 def _groups(d17: NDArray[np.int64], words: int) -> tuple[NDArray[np.uint32], NDArray[np.int64]]:
     """The last ``words`` groups of four ASCII digits of non-negative ``d17`` as
-    uint32 words, and how many significant digits a 17-digit ``d17`` has once
-    its trailing zeros go (1 for 0)."""
-    out = np.empty((len(d17), words), dtype=np.uint32)
+    uint32 words, shape ``(words, n)``, and how many significant digits a
+    17-digit ``d17`` has once its trailing zeros go (1 for 0)."""
+    out = np.empty((words, len(d17)), dtype=np.uint32)
     zeros = np.zeros(len(d17), dtype=np.int64)
     seen = np.zeros(len(d17), dtype=bool)
     rest = d17
     for g in range(words - 1, -1, -1):  # a loop over digit groups, not numbers
         q = rest // 10000  # division by a scalar: numpy's fast path
         r = rest - q * 10000
-        np.take(_TABLE32, r, out=out[:, g])
-        zeros += np.where(seen, 0, _TRAILING_ZEROS[r])
+        np.take(_TABLE32, r, out=out[g], mode="wrap")  # "wrap": no bounds pass (0 <= r < 10000)
+        tz = np.take(_TRAILING_ZEROS, r, mode="wrap")
+        zeros += np.where(seen, 0, tz)
         seen |= r != 0
         rest = q
     return out, np.where(d17 == 0, 1, 4 * words - 3 - zeros)
@@ -291,7 +309,7 @@ def _float_plan(x: NDArray[np.float64], max_width: int | None):
                 if hard.size:
                     dc[hard], ec[hard] = _python_digits(a[cut[hard]], p[hard])
                 d[cut], e10[cut] = dc, ec
-                groups[cut], k[cut] = _groups(dc, 5)
+                groups[:, cut], k[cut] = _groups(dc, 5)
     sh = _Shape(e10, k, neg, compact)
     wi = max(int(sh.ni.max()), 1)
     wf = int(sh.nf.max())
@@ -305,21 +323,25 @@ def _float_plan(x: NDArray[np.float64], max_width: int | None):
         lead = 4 * -(-(wi + 3) // 4)  # a whole number of words, >= wi + 3
         words = (lead + 20 + wf + 3) // 4
         padded = np.full((n, words), _ZEROS4, dtype=np.uint32)
-        padded[:, lead // 4 : lead // 4 + 5] = groups
+        padded[:, lead // 4 : lead // 4 + 5] = groups.T
         z = lead + 3  # column of the first significant digit
         o = np.where(sh.fixed, wi - 1 - e10, np.where(sh.intm, wi - k, wi - 1))
         flat = padded.view(np.uint8).reshape(-1)
         block = sliding_window_view(flat, wi + wf)[np.arange(n) * (4 * words) + (z - o)]
-        out[:, 0] = np.where(neg, ord("-"), 0)
-        np.multiply(block[:, :wi], np.arange(wi) >= (wi - sh.ni)[:, None], out=out[:, 1 : 1 + wi])
-        out[:, 1 + wi] = np.where(sh.dot, ord("."), 0)
-        np.multiply(block[:, wi:], np.arange(wf) < sh.nf[:, None], out=out[:, 2 + wi : 2 + wi + wf])
+        np.multiply(neg, ord("-"), out=out[:, 0], casting="unsafe")
+        np.multiply(block[:, :wi], _KEEP_FROM[wi - sh.ni, :wi], out=out[:, 1 : 1 + wi])
+        np.multiply(sh.dot, ord("."), out=out[:, 1 + wi], casting="unsafe")
+        np.multiply(block[:, wi:], _KEEP_FIRST[sh.nf, :wf], out=out[:, 2 + wi : 2 + wi + wf])
         if any_exp:
             at = 2 + wi + wf
-            out[:, at] = np.where(sh.expo, ord("e"), 0)
-            out[:, at + 1] = np.where(sh.esign, np.where(sh.ev < 0, ord("-"), ord("+")), 0)
-            keep = sh.expo[:, None] & (np.arange(3) >= (3 - sh.ed)[:, None])
-            np.multiply(_EXP3[np.minimum(np.abs(sh.ev), 999)], keep, out=out[:, at + 2 :])
+            out[:, at:] = 0
+            r = np.flatnonzero(sh.expo)  # usually few rows
+            ev = sh.ev[r]
+            part = np.empty((len(r), 5), dtype=np.uint8)
+            part[:, 0] = ord("e")
+            part[:, 1] = np.where(sh.esign[r], np.where(ev < 0, ord("-"), ord("+")), 0)
+            part[:, 2:] = _EXP3[np.abs(ev)] * (np.arange(3) >= (3 - sh.ed[r])[:, None])
+            out[r, at:] = part
 
     return width, fill
 
@@ -332,7 +354,7 @@ def _int_plan(v: NDArray[np.int64], width: int):
 
     def fill(out: NDArray[np.uint8]) -> None:
         groups, _ = _groups(a, words)
-        chars = groups.view(np.uint8).reshape(len(a), -1)[:, 4 * words - width :]
+        chars = np.ascontiguousarray(groups.T).view(np.uint8).reshape(len(a), -1)[:, 4 * words - width :]
         nd = np.searchsorted(_POW10_INT[1:], a, side="right") + 1
         out[:, 0] = np.where(neg, ord("-"), 0)
         np.multiply(chars, np.arange(width) >= (width - nd)[:, None], out=out[:, 1:])
@@ -345,7 +367,7 @@ def _check_finite(c: NDArray[np.float64], i: int) -> None:
     if bad.size:
         raise FormatError(
             f"cannot write {bad.size} non-finite value(s) in column {i}; "
-            f"first: {c[bad[0]]!r} at row {int(bad[0])}"
+            f"first: {float(c[bad[0]])!r} at row {int(bad[0])}"
         )
 
 
