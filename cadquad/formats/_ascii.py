@@ -67,6 +67,9 @@ _POW10_INT = 10 ** np.arange(18, dtype=np.int64)  # 1 .. 10**17
 _TRAILING_ZEROS = np.array(
     [4] + [len(str(i)) - len(str(i).rstrip("0")) for i in range(1, 10000)], dtype=np.int8
 )
+_TABLE32_NUL = np.frombuffer(  # the same with trailing zeros as NUL: "1200" -> "12\0\0"
+    b"".join(f"{i:04d}".rstrip("0").encode().ljust(4, b"\0") for i in range(10000)), dtype=np.uint32
+)
 _ZEROS4 = np.frombuffer(b"0000", dtype=np.uint32)[0]
 # Row i keeps the first i of 40 columns, or all from column i on: masks gathered by row.
 _KEEP_FIRST = np.arange(40) < np.arange(41)[:, None]
@@ -237,20 +240,24 @@ def _shortest(a: NDArray[np.float64]):
     return d, e10, (n17, frac, exact)
 
 
-def _groups(d17: NDArray[np.int64], words: int) -> tuple[NDArray[np.uint32], NDArray[np.int64]]:
+def _groups(
+    d17: NDArray[np.int64], words: int, *, trailing_nul: bool = False
+) -> tuple[NDArray[np.uint32], NDArray[np.int64]]:
     """The last ``words`` groups of four ASCII digits of non-negative ``d17`` as
-    uint32 words, shape ``(words, n)``, and how many significant digits a
-    17-digit ``d17`` has once its trailing zeros go (1 for 0)."""
+    uint32 words, shape ``(words, n)`` (with ``trailing_nul``, trailing zeros are
+    NUL), and how many significant digits a 17-digit ``d17`` has once its
+    trailing zeros go (1 for 0)."""
     out = np.empty((words, len(d17)), dtype=np.uint32)
     zeros = np.zeros(len(d17), dtype=np.int64)
-    seen = np.zeros(len(d17), dtype=bool)
+    seen = np.zeros(len(d17), dtype=bool)  # a non-zero digit below this group
     rest = d17
     for g in range(words - 1, -1, -1):  # a loop over digit groups, not numbers
         q = rest // 10000  # division by a scalar: numpy's fast path
         r = rest - q * 10000
         np.take(_TABLE32, r, out=out[g], mode="wrap")  # "wrap": no bounds pass (0 <= r < 10000)
-        tz = np.take(_TRAILING_ZEROS, r, mode="wrap")
-        zeros += np.where(seen, 0, tz)
+        if trailing_nul:
+            np.copyto(out[g], np.take(_TABLE32_NUL, r, mode="wrap"), where=~seen)
+        zeros += np.where(seen, 0, np.take(_TRAILING_ZEROS, r, mode="wrap"))
         seen |= r != 0
         rest = q
     return out, np.where(d17 == 0, 1, 4 * words - 3 - zeros)
@@ -293,7 +300,7 @@ def _float_plan(x: NDArray[np.float64], max_width: int | None):
     d, e10, (n17, frac, exact) = _shortest(np.where(zero, 1.0, a))
     d = np.where(zero, 0, d)
     e10 = np.where(zero, 0, e10)
-    groups, k = _groups(d, 5)
+    groups, k = _groups(d, 5, trailing_nul=True)
     compact = np.zeros(n, dtype=bool)
     if max_width is not None:
         rows = np.flatnonzero(_Shape(e10, k, neg, compact).lengths(neg) > max_width)
@@ -309,7 +316,7 @@ def _float_plan(x: NDArray[np.float64], max_width: int | None):
                 if hard.size:
                     dc[hard], ec[hard] = _python_digits(a[cut[hard]], p[hard])
                 d[cut], e10[cut] = dc, ec
-                groups[:, cut], k[cut] = _groups(dc, 5)
+                groups[:, cut], k[cut] = _groups(dc, 5, trailing_nul=True)
     sh = _Shape(e10, k, neg, compact)
     wi = max(int(sh.ni.max()), 1)
     wf = int(sh.nf.max())
@@ -317,13 +324,16 @@ def _float_plan(x: NDArray[np.float64], max_width: int | None):
     width = 1 + wi + 1 + wf + (5 if any_exp else 0)
 
     def fill(out: NDArray[np.uint8]) -> None:
-        # The 20 digit characters (three leading zeros, then the 17) sit in a row of
-        # "0"s; each value's window starts where its first significant digit lands
-        # in column o of the integer-and-fraction block.
+        # The 20 digit characters (three leading zeros, the 17 digits, their trailing
+        # zeros NUL) sit between "0"s on the left and NULs on the right; each value's
+        # window starts where its first significant digit lands in column o of the
+        # integer-and-fraction block, so only the integer part needs a mask.
         lead = 4 * -(-(wi + 3) // 4)  # a whole number of words, >= wi + 3
         words = (lead + 20 + wf + 3) // 4
-        padded = np.full((n, words), _ZEROS4, dtype=np.uint32)
+        padded = np.empty((n, words), dtype=np.uint32)
+        padded[:, : lead // 4] = _ZEROS4
         padded[:, lead // 4 : lead // 4 + 5] = groups.T
+        padded[:, lead // 4 + 5 :] = 0
         z = lead + 3  # column of the first significant digit
         o = np.where(sh.fixed, wi - 1 - e10, np.where(sh.intm, wi - k, wi - 1))
         flat = padded.view(np.uint8).reshape(-1)
@@ -331,7 +341,14 @@ def _float_plan(x: NDArray[np.float64], max_width: int | None):
         np.multiply(neg, ord("-"), out=out[:, 0], casting="unsafe")
         np.multiply(block[:, :wi], _KEEP_FROM[wi - sh.ni, :wi], out=out[:, 1 : 1 + wi])
         np.multiply(sh.dot, ord("."), out=out[:, 1 + wi], casting="unsafe")
-        np.multiply(block[:, wi:], _KEEP_FIRST[sh.nf, :wf], out=out[:, 2 + wi : 2 + wi + wf])
+        out[:, 2 + wi : 2 + wi + wf] = block[:, wi:]
+        # Whole numbers ("1000.0", "0.0") need their trailing zeros back, and one after the point.
+        r = np.flatnonzero(sh.fixed & (k <= e10 + 1))
+        if r.size:
+            part = out[r, 1 : 2 + wi + 1]
+            part[:, :wi][(part[:, :wi] == 0) & _KEEP_FROM[wi - sh.ni[r], :wi]] = ord("0")
+            part[:, wi + 1] = ord("0")
+            out[r, 1 : 2 + wi + 1] = part
         if any_exp:
             at = 2 + wi + wf
             out[:, at:] = 0

@@ -121,7 +121,8 @@ def read_obj(path: str | os.PathLike[str]) -> QuadMesh:
     """
     from cadquad._mesh import QuadMesh
 
-    data = open(path, "rb").read()
+    with open(path, "rb") as f:
+        data = f.read()
     data = data.removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte order mark
     lines = _Lines(data, path)
     raw = np.frombuffer(data, dtype=np.uint8)
