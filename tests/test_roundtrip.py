@@ -277,3 +277,19 @@ def test_calculix_reads_a_huge_part(ccx, tmp_path):
     m.write(tmp_path / "probe.inp")
     assert re.search(r", -?\d\.\d+e1\d\d,", (tmp_path / "probe.inp").read_text())
     assert_ccx_volumes(ccx, tmp_path, m)
+
+
+@pytest.mark.parametrize(
+    ("ext", "match"),
+    [
+        ("obj", r"1 non-finite value\(s\) in column 1; first: inf at row 2"),
+        ("ply", r"1 non-finite value\(s\) in column 1; first: inf at row 2"),
+        ("inp", r"1 node\(s\) with non-finite coordinates, first node 3"),  # the deck writer's own check
+    ],
+)
+def test_non_finite_coordinates_are_refused_and_nothing_is_written(tmp_path, ext, match):
+    p = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, np.inf], [0.0, 1.0]])
+    options = {"encoding": "ascii"} if ext == "ply" else {}
+    with pytest.raises(cadquad.errors.FormatError, match=match):
+        cadquad.QuadMesh(p, [[0, 1, 2, 3]]).write(tmp_path / f"m.{ext}", **options)
+    assert os.listdir(tmp_path) == []
