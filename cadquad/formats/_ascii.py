@@ -37,10 +37,10 @@ rounding tie or of the interval's end, e.g. ``1e23``, which lies exactly on the
 midpoint between two floats) are handed to Python's own correctly rounded
 ``repr`` / ``%e``, one by one.
 
-The digits (four at a time, from a lookup table) are laid into one character
-canvas per chunk of rows with a mask of the characters that are really there;
-each value's digits are shifted into place with one row gather from a strided
-window; the masked characters are pulled out in one go.
+The digits (four at a time, from lookup tables; trailing zeros come out as NUL)
+are laid into one character canvas per chunk of rows, NUL wherever a row has no
+character; each value's digits are shifted into place with one row gather from
+a strided window, and the non-NUL characters are pulled out in one go.
 """
 
 from __future__ import annotations
@@ -76,8 +76,10 @@ _KEEP_FIRST = np.arange(40) < np.arange(41)[:, None]
 _KEEP_FROM = ~_KEEP_FIRST
 _SPLIT = 134217729.0  # 2**27 + 1, Dekker's splitter
 _TWO52 = 2.0**52
-# Bands inside which the float bounds are not trusted (errors are below 1e-13 and
-# 1e-12 of these quantities): relative for the read-back test, absolute (units of y) for ties.
+# Bands inside which the float arithmetic is not trusted to decide (its errors are
+# below 1e-12 of them): relative for the read-back test, absolute (units of y) for
+# ties. Not geometric tolerances: they never change a result, they only send a
+# value to Python's exact conversion.
 _REL_BAND = 1e-10
 _TIE_BAND = 1e-10
 
