@@ -67,7 +67,17 @@ def test_negative_indices_count_back_from_the_vertices_so_far(tmp_path):
             "v 0 0 0\nf -1 -2 -3 -4\n" + SQUARE,
             r"line 2: face 0 points at vertex -2, but only 1 vertices come before it",
         ),
-        (SQUARE + "f 1 2 3 4.5\n", r"line 5: malformed OBJ: face index '4.5' is not an integer"),
+        (SQUARE + "f 1 2 3 4.5\n", r"line 5: malformed OBJ: face index '4.5' is not an integer index"),
+        (SQUARE + "f 1 2 3 4\nf 1 2 3 4-1\n", r"line 6: malformed OBJ: face index '4-1' is not an integer"),
+        (SQUARE + "f 1 2 3 -\n", r"line 5: malformed OBJ: face index '-' is not an integer"),
+        (
+            SQUARE + "f 1 2 3 99999999999999999999\n",
+            r"line 5: malformed OBJ: face index '9+' is not an integer",
+        ),
+        (
+            SQUARE + "f 1 2 3 999999999999999999\n",
+            r"line 5: face 0 points at vertex 999999999999999999, but there",
+        ),
         (
             SQUARE + "f 1 2 3 4\nl 1 2\n",
             r"line 6: 'l' statements \(polylines\) cannot be read; cadquad reads quad faces",

@@ -57,22 +57,21 @@ _REFUSED = {
     "call": "an included file",
     "csh": "a shell command",
 }
-_OTHER = re.compile(
-    rb"^[ \t]*(?!(?:v|f|" + "|".join(_SKIPPED.split()).encode() + rb")(?:[ \t]|\r?$))([^\s#][^ \t\r\n]*)",
-    flags=re.M,
-)
+_KNOWN = {"v", "f", *_SKIPPED.split()}
+_WORD = re.compile(rb"[ \t]*([^ \t\r\n]*)")
 _VERTEX = re.compile(rb"^[ \t]*v(?=[ \t\r\n]|$)([^\r\n]*)", flags=re.M)
 _FACE = re.compile(rb"^[ \t]*f(?=[ \t\r\n]|$)([^\r\n]*)", flags=re.M)
-_TEXT = np.zeros(256, dtype=bool)
-_TEXT[[9, 10, 13]] = True
-_TEXT[32:127] = True
-_TEXT[128:] = True  # comments and names may be in any 8-bit encoding
+# Bytes a text file holds: tab, newline, carriage return, printable ASCII, and any
+# byte from 128 up (comments and names may be in any 8-bit encoding).
+_TEXT = bytes([9, 10, 13, *range(32, 127), *range(128, 256)])
+# A sign that is not the first character of an index token followed by a digit.
+_MISPLACED_SIGN = re.compile(rb"[-+](?![0-9])|[0-9][-+]")
 
 
 def _tokens_per_line(text: bytes) -> NDArray[np.int64]:
     """How many whitespace-separated tokens each newline-separated line holds, with numpy."""
     b = np.frombuffer(text + b"\n", dtype=np.uint8)
-    blank = (b == 32) | (b == 9) | (b == 10) | (b == 13)
+    blank = b <= 32  # space, tab, CR, LF: the only bytes below 32 a text file has
     start = ~blank & np.concatenate([[True], blank[:-1]])  # a token starts after a blank
     ends = np.flatnonzero(b == 10)
     counts = np.searchsorted(np.flatnonzero(start), ends)  # tokens before each line end
@@ -97,6 +96,39 @@ class _Lines:
 
     def error(self, line: int, message: str) -> FormatError:
         return FormatError(f"{self.path}, line {line}: {message}")
+
+
+def _check_statements(data: bytes, lines: _Lines) -> None:
+    """Refuse the first line whose statement is unknown or holds what cadquad cannot.
+
+    The lines of ``v``, ``f``, ``vt``, ``vn``, comments and blank lines, nearly all of
+    a file, are recognised from their first bytes with numpy; only the others
+    (``g``, ``usemtl``, ...; usually a handful) are looked at one by one.
+    """
+    raw = np.frombuffer(data + b"\n\n\n", dtype=np.uint8)
+    starts = np.concatenate([[0], np.flatnonzero(raw[: len(data)] == 10) + 1])
+    starts = starts[starts < len(data)]
+    c0, c1, c2 = raw[starts], raw[starts + 1], raw[starts + 2]
+    ends = (c1 == 32) | (c1 == 9) | (c1 == 10) | (c1 == 13)
+    ends2 = (c2 == 32) | (c2 == 9) | (c2 == 10) | (c2 == 13)
+    plain = (
+        (c0 == 10)
+        | (c0 == 13)
+        | (c0 == ord("#"))
+        | (((c0 == ord("v")) | (c0 == ord("f"))) & ends)
+        | ((c0 == ord("v")) & ((c1 == ord("t")) | (c1 == ord("n"))) & ends2)
+    )
+    for i in np.flatnonzero(~plain).tolist():  # the few other lines
+        start = int(starts[i])
+        stop = data.find(b"\n", start)
+        word = _WORD.match(data, start, len(data) if stop < 0 else stop)[1].decode("latin-1")
+        if word in _KNOWN or word == "" or word.startswith("#"):
+            continue
+        if word in _REFUSED:
+            raise lines.error(
+                i + 1, f"'{word}' statements ({_REFUSED[word]}) cannot be read; cadquad reads quad faces"
+            )
+        raise lines.error(i + 1, f"unknown OBJ statement {word[:40]!r}")
 
 
 def _first_bad_token(rows: list[bytes], parse) -> tuple[int, bytes]:
@@ -125,22 +157,13 @@ def read_obj(path: str | os.PathLike[str]) -> QuadMesh:
         data = f.read()
     data = data.removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte order mark
     lines = _Lines(data, path)
-    raw = np.frombuffer(data, dtype=np.uint8)
-    binary = np.flatnonzero(~_TEXT[raw])
-    if binary.size:
-        i = int(binary[0])
+    if data.translate(None, _TEXT):  # bytes that are not text are left over (C speed)
+        raw = np.frombuffer(data, dtype=np.uint8)
+        i = int(np.flatnonzero(~np.isin(raw, np.frombuffer(_TEXT, dtype=np.uint8)))[0])
         line = lines.at(i)
         column = i - (data.rfind(b"\n", 0, i) + 1) + 1
         raise lines.error(line, f"byte 0x{raw[i]:02x} at column {column} is not text: not an OBJ file")
-    other = _OTHER.search(data)
-    if other:
-        word = other[1].decode("latin-1")
-        line = lines.at(other.start())
-        if word in _REFUSED:
-            raise lines.error(
-                line, f"'{word}' statements ({_REFUSED[word]}) cannot be read; cadquad reads quad faces"
-            )
-        raise lines.error(line, f"unknown OBJ statement {word[:40]!r}")
+    _check_statements(data, lines)
 
     verts = _VERTEX.findall(data)
     if not verts:
@@ -178,13 +201,22 @@ def read_obj(path: str | os.PathLike[str]) -> QuadMesh:
         raise lines.error(
             lines.of(_FACE, i), f"face {i} has {int(per_face[i])} vertices; cadquad reads quads only"
         )
-    try:
-        q = np.array(tokens.split(), dtype=np.int64).reshape(-1, 4)
-    except (ValueError, OverflowError):
-        i, tok = _first_bad_token(tokens.split(b"\n"), lambda t: np.array([t], dtype=np.int64))
-        raise lines.error(
-            lines.of(_FACE, i), f"malformed OBJ: face index {tok.decode('latin-1')[:40]!r} is not an integer"
-        ) from None
+    q = None
+    signs = b"-" in tokens or b"+" in tokens
+    if not tokens.translate(None, b"0123456789+- \t\n\r") and not (signs and _MISPLACED_SIGN.search(tokens)):
+        # Only well-formed integers: numpy's C parser takes them without a Python call each
+        # (it saturates past int64, which the strict parse below reports).
+        q = np.fromstring(tokens, dtype=np.int64, sep=" ")
+    if q is None or q.size != 4 * len(faces) or (q.size and np.abs(q).max() >= 10**18):
+        try:  # the strict parse, one token at a time
+            q = np.array(tokens.split(), dtype=np.int64)
+        except (ValueError, OverflowError):
+            i, tok = _first_bad_token(tokens.split(b"\n"), lambda t: np.array([t], dtype=np.int64))
+            raise lines.error(
+                lines.of(_FACE, i),
+                f"malformed OBJ: face index {tok.decode('latin-1')[:40]!r} is not an integer index",
+            ) from None
+    q = q.reshape(-1, 4)
     # Negative indices count back from the vertices defined so far (the OBJ spec).
     if (q < 0).any():
         order = np.array(re.findall(rb"^[ \t]*([vf])(?=[ \t\r\n]|$)", data, flags=re.M))
