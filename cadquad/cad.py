@@ -101,10 +101,11 @@ class CadInfo:
     normals, origins : (F, 3) float64
         Each meshed face's outward unit normal and frame origin.
     areas : (F,) float64
-        Each meshed face's area, by build123d.
+        Each meshed face's area, by the CAD kernel.
     area_slack : (F,) float64
         How far the mesh's area may be from it: the chord tolerance times the length
-        of the face's curved edges (chords cut inside convex curves, outside holes).
+        of the face's curved edges (chords cut inside convex curves, outside holes),
+        plus the face's own tolerance times its perimeter (see :class:`CadFace`).
     skipped : tuple of str
         Faces not meshed (not planar), as ``"face_i (CYLINDER)"``.
     tolerance : float
@@ -559,6 +560,10 @@ class CadFace:
     origin, normal, x_dir : (3,) float64
         For a plane: a point of it, its outward unit normal (the face's orientation
         taken into account) and a unit vector in it. Unused otherwise.
+    tolerance : float
+        The largest tolerance of the face's vertices and edges, by the CAD kernel: how far
+        the file lets its vertices sit from its curves (a STEP file's 1e-7, say). The
+        area check of :meth:`QuadMesh.validate` allows this much times the perimeter.
     """
 
     kind: str
@@ -567,6 +572,7 @@ class CadFace:
     origin: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     normal: NDArray[np.float64] = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     x_dir: NDArray[np.float64] = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    tolerance: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -738,7 +744,10 @@ def mesh_topology(
     out = _assemble(topo, planar, face_meshes, disc, skipped, chord, scheme)
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
-    if longest > size * (1 + 1e-9):
+    # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
+    # be that much longer than the curve's equal pieces.
+    slack = 2.0 * max(topo.faces[i].tolerance for i in planar)
+    if longest > size * (1 + 1e-9) + slack:
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects: say which faces failed
@@ -941,10 +950,18 @@ def topology(shape: Any) -> Topology:
             outer = BRepTools.OuterWire_s(f)
             wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
             loops = tuple(tuple(edge_index[hash(e)] for e in _wire_edges(w)) for w in wires)
-            out_faces.append(CadFace(kind, area, loops, *_face_frame(f)))
+            out_faces.append(CadFace(kind, area, loops, *_face_frame(f), tolerance=_max_tolerance(f)))
         else:  # not meshed: no loops needed (a sphere's poles are edges the shape does not list)
             out_faces.append(CadFace(kind, area, ()))
     return Topology(faces=tuple(out_faces), edges=tuple(edges), vertices=vxyz, bbox=_bbox_size(shape))
+
+
+def _max_tolerance(face: Any) -> float:
+    """The largest tolerance of a face's vertices and edges."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+
+    return max(BRep_Tool.MaxTolerance_s(face, TopAbs_VERTEX), BRep_Tool.MaxTolerance_s(face, TopAbs_EDGE))
 
 
 def _area(face: Any) -> float:
@@ -1158,6 +1175,16 @@ def _edge_cells(
     return out
 
 
+def _area_slack(topo: Topology, i: int, chord: float) -> float:
+    """How far face ``i``'s mesh area may be from the kernel's: the chord tolerance times
+    its curved edges' length (chords cut inside convex curves), plus the face's own
+    tolerance times its perimeter (vertices may sit that far from the curves the kernel
+    integrates over)."""
+    edges = {j for loop in topo.faces[i].loops for j in loop}
+    perimeter = sum(topo.edges[j].length for j in edges)
+    return chord * _curve_length(topo, i) + topo.faces[i].tolerance * perimeter
+
+
 def _curve_length(topo: Topology, i: int) -> float:
     """The length of face ``i``'s curved edges."""
     edges = {j for loop in topo.faces[i].loops for j in loop}
@@ -1199,7 +1226,7 @@ def _assemble(
         normals=np.array([results[i].normal for i in planar]),
         origins=np.array([results[i].origin for i in planar]),
         areas=np.array([topo.faces[i].area for i in planar]),
-        area_slack=np.array([chord * _curve_length(topo, i) for i in planar]),
+        area_slack=np.array([_area_slack(topo, i, chord) for i in planar]),
         skipped=tuple(skipped),
         tolerance=chord,
         curve_edges=np.concatenate(

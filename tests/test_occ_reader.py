@@ -61,7 +61,10 @@ def old_topology(shape):
             loops = tuple(tuple(edge_index[e] for e in w.edges()) for w in [f.outer_wire(), *f.inner_wires()])
             plane = bd.Plane(f)
             o, z, x = (np.array(tuple(v), dtype=np.float64) for v in (plane.origin, plane.z_dir, plane.x_dir))
-            out_faces.append(cad.CadFace(f.geom_type.name, float(f.area), loops, o, z, x))
+            # The face's tolerance came with the OCP reader (it widens validate's area check);
+            # build123d has no call for it, so the oracle asks OpenCascade the same way.
+            tolerance = cad._max_tolerance(f.wrapped)
+            out_faces.append(cad.CadFace(f.geom_type.name, float(f.area), loops, o, z, x, tolerance=tolerance))
         else:
             out_faces.append(cad.CadFace(f.geom_type.name, float(f.area), ()))
     bb = shape.bounding_box()

@@ -119,7 +119,15 @@ def topology(shape) -> Topology:
         helper = np.eye(3)[int(np.argmin(np.abs(z)))]
         x = helper - (helper @ z) * z
         faces.append(
-            CadFace(kind, float(f.Area), loops, np.array(tuple(f.CenterOfMass)), z, x / np.linalg.norm(x))
+            CadFace(
+                kind,
+                float(f.Area),
+                loops,
+                np.array(tuple(f.CenterOfMass)),
+                z,
+                x / np.linalg.norm(x),
+                tolerance=float(f.getTolerance(1)),  # the largest of its vertices', edges' and its own
+            )
         )
     bb = shape.BoundBox
     return Topology(tuple(faces), tuple(edges), vxyz, np.array([bb.XLength, bb.YLength, bb.ZLength]))
