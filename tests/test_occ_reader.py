@@ -64,7 +64,9 @@ def old_topology(shape):
             # The face's tolerance came with the OCP reader (it widens validate's area check);
             # build123d has no call for it, so the oracle asks OpenCascade the same way.
             tolerance = cad._max_tolerance(f.wrapped)
-            out_faces.append(cad.CadFace(f.geom_type.name, float(f.area), loops, o, z, x, tolerance=tolerance))
+            out_faces.append(
+                cad.CadFace(f.geom_type.name, float(f.area), loops, o, z, x, tolerance=tolerance)
+            )
         else:
             out_faces.append(cad.CadFace(f.geom_type.name, float(f.area), ()))
     bb = shape.bounding_box()
