@@ -402,7 +402,7 @@ def _mapped(
 ) -> QuadMesh:
     """The mapped mesh; raises :class:`MappedTooFine` when its layout needs more than
     ``max_quads`` quads (checked on the layout's counts, before anything is built)."""
-    from cadquad._mapped import mapped_mesh
+    from cadquad._mapped import LayoutTooFine, mapped_mesh
 
     v = dom.vertices
     origin = 0.5 * (v.min(axis=0) + v.max(axis=0))
@@ -426,7 +426,12 @@ def _mapped(
     points = [ip - origin]
     if interior_point is None:  # also try the centre of the largest inscribed circle
         points.append(resolve_interior_point(dom, "inscribed") - origin)
-    made = mapped_mesh(local, points, h, None if size is not None else int(n), choice, budget=budget)
+    try:
+        made = mapped_mesh(
+            local, points, h, None if size is not None else int(n), choice, budget=budget, max_quads=max_quads
+        )
+    except LayoutTooFine:
+        raise MappedTooFine(max_quads) from None
     if made is None:  # no structured layout is valid: the paper's quads instead
         return _paper(dom, divisions, size, "quads", interior_point, "default")
     pts, quads, _layout, patches = made

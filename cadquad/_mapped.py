@@ -327,6 +327,10 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
     return np.vstack(pts)
 
 
+class LayoutTooFine(Exception):
+    """Every mapped layout needs more quads than the caller allows."""
+
+
 def layout_counts(lay: Layout) -> tuple[int, int]:
     """The nodes and quads :func:`refine_layout` makes of ``lay`` (without making them)."""
     unique = [(a, b) for (a, b) in lay.sides if a < b]
@@ -424,6 +428,7 @@ def mapped_mesh(
     n: int | None = None,
     choice: dict[str, int] | None = None,
     budget: Callable[[int, int], None] | None = None,
+    max_quads: float | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], str, tuple[NDArray[np.float64], ...]] | None:
     """The best valid layout's points and quads (worst scaled Jacobian first, then the
     mean, then the fewest quads), or None when no layout gives strictly convex quads.
@@ -432,7 +437,8 @@ def mapped_mesh(
     ``choice`` remembers the chosen layout between calls for the same polygon (the size
     loop of :func:`cadquad.mesh` calls again with a smaller ``h``). ``budget(nodes, quads)``
     is called with the chosen layout's counts before its grids are built (it raises to
-    refuse them: too many for memory, or for the caller)."""
+    refuse them: too many for memory, or for the caller). Layouts needing more than
+    ``max_quads`` quads are not built; :class:`LayoutTooFine` says when none is left."""
     from cadquad._quality import scaled_jacobian
 
     # Choose the layout on a coarse version (about 600 quads, or n <= 8), then refine only
@@ -449,8 +455,12 @@ def mapped_mesh(
     best = None
     if choice is not None and "layout" in choice:
         best = ((0.0, 0.0, 0), choice["layout"], "")
+    too_fine = 0
     for i, lay in enumerate([] if best is not None else build(coarse, None if n is None else min(n, 8))):
         if lay is None:
+            continue
+        if max_quads is not None and layout_counts(lay)[1] > max_quads:
+            too_fine += 1  # even coarse it has too many quads: finer it has more
             continue
         pts, quads = refine_layout(lay)
         xy = pts[quads]
@@ -462,6 +472,8 @@ def mapped_mesh(
         if best is None or score > best[0]:
             best = (score, i, lay.name)
     if best is None:
+        if too_fine:
+            raise LayoutTooFine(f"every mapped layout needs more than {max_quads:.0f} quads")
         return None
     if choice is not None:
         choice["layout"] = best[1]
