@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from cadquad import _progress
 from cadquad._quality import corner_cross, scaled_jacobian
 from cadquad.errors import ParameterError
 
@@ -222,6 +223,7 @@ def smooth(
     slide_room = 0.3 * np.minimum(gap_prev, gap_next)
     done = 0
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
+        _progress.report("smoothing", done, sweeps)
         target = _propose(p, topo, method)
         cand = np.where(topo.free[:, None], target, p)
         if topo.slide.any():

@@ -53,6 +53,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from cadquad import _progress
 from cadquad import _tolerance as tol
 from cadquad._domain import _signed_area
 from cadquad._mesh import QuadMesh
@@ -724,7 +725,8 @@ def mesh_topology(
     for _attempt in range(8):
         disc = _Discretization(topo, counts)
         face_meshes, failed = {}, set()
-        for i in planar:
+        for done, i in enumerate(planar):
+            _progress.report("meshing faces", done, len(planar))
             try:
                 face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth)
             except MissingSegments as exc:
@@ -738,6 +740,7 @@ def mesh_topology(
     else:
         raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
+    _progress.report("raising the worst quads", 0, 1)
     raised = improve_faces([face_meshes[i].mesh for i in planar], size)
     for i, pts in zip(planar, raised, strict=True):
         face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
