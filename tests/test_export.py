@@ -16,7 +16,7 @@ FORMATS = {  # extension: element types the format holds
     "vtk": ("quad", "quad8", "quad9", "triangle6"),
     "xdmf": ("quad", "quad8", "quad9", "triangle6"),
     "med": ("quad", "quad8", "triangle6"),
-    "bdf": ("quad", "quad8"),
+    "bdf": ("quad", "quad8", "triangle6"),
 }
 
 

@@ -81,6 +81,7 @@ def _load_builtin() -> None:
     from cadquad.formats import (  # noqa: F401  (they register themselves)
         abaqus,
         meshio_formats,
+        nastran,
         obj,
         picture,
         step,

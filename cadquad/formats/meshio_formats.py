@@ -67,14 +67,6 @@ _SPECS = {
         merge_lines=True,
         xyz=False,
     ),
-    "nastran": _Spec(
-        "nastran",
-        (".bdf", ".nas"),
-        "Nastran bulk data",
-        boundary=False,
-        tags=None,
-        cell_types=("quad", "quad8"),
-    ),
 }
 
 
@@ -146,6 +138,10 @@ def _writer(name: str, spec: _Spec):
 
 def _reader(name: str, spec: _Spec):
     def read(path: str | os.PathLike[str]) -> QuadMesh:
+        if name == "gmsh":  # meshio's reader renumbers the nodes: read the tags natively
+            from cadquad.formats.gmsh import read_msh
+
+            return read_msh(path)
         meshio = require("meshio", f"reading {name}")
         from cadquad._meshio import from_meshio
 
