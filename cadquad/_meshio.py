@@ -68,6 +68,9 @@ def boundary_lines(mesh: QuadMesh) -> list[tuple[str, str, NDArray[np.int64]]]:
 def to_meshio(mesh: QuadMesh, *, tags: str | None = "all") -> Any:
     """Convert to a ``meshio.Mesh`` (see the module docstring).
 
+    A set that lists a member twice (an edge either way round) is refused with a
+    :class:`~cadquad.errors.FormatError`: it would become a repeated boundary line.
+
     ``tags`` picks the integer cell tags to add: ``"all"``, ``"gmsh"``
     (``gmsh:physical`` / ``gmsh:geometrical``), ``"set_id"`` or ``None``.
 
@@ -78,7 +81,12 @@ def to_meshio(mesh: QuadMesh, *, tags: str | None = "all") -> Any:
     >>> [c.type for c in mm.cells][:3], sorted(mm.field_data)[:2]
     (['quad', 'line', 'line'], ['domain', 'side_0'])
     """
+    from cadquad._mesh import repeated_set_members
+
     meshio = require("meshio", "converting to meshio")
+    repeated = repeated_set_members(mesh)
+    if repeated:  # a repeated edge would become a second boundary line, a node a second entry
+        raise FormatError(f"{repeated[0]}; a solver would count it twice in loads and reactions")
     kind, conn = mesh.cells
     lines = boundary_lines(mesh)
     cells = [(kind, conn)] + [(t, c) for _, t, c in lines]

@@ -241,6 +241,12 @@ def write_nastran(mesh: QuadMesh, path: str | os.PathLike[str]) -> None:
         used = np.zeros(len(points), dtype=bool)
         used[conn.ravel()] = True
         points, conn = points[used], (np.cumsum(used) - 1)[conn]
+    bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
+    if bad.size:
+        raise FormatError(
+            f"cannot write {bad.size} node(s) with non-finite coordinates; first: node {int(bad[0]) + 1} "
+            f"at {tuple(float(v) for v in points[bad[0]])}"
+        )
     _check_ids(len(points), "nodes")
     _check_ids(len(conn), "elements")
     grids = _grid_block(points)  # everything is formatted before the file is opened
