@@ -1,19 +1,25 @@
-"""FEA and visualisation formats written and read through meshio.
+"""FEA and visualisation formats written through meshio.
 
 ====================  ===========  ====================================================
 format                extensions   what travels
 ====================  ===========  ====================================================
-Gmsh 4.1 (ASCII)      .msh         elements, boundary lines, physical groups by name
+Gmsh 4.1 (ASCII)      .msh         elements, boundary lines, physical groups by name;
+                                   read natively (:mod:`cadquad.formats.gmsh`): the
+                                   same numbering and edge sets back, no point or
+                                   cell sets
 VTK XML               .vtu         elements, boundary lines, ``set_id`` cell tags
 legacy VTK (ASCII)    .vtk         elements, boundary lines, ``set_id`` cell tags
 XDMF (inline XML)     .xdmf .xmf   elements, ``set_id`` tags (facets go in a separate
                                    file in FEniCS; meshio's XDMF has no mixed line3)
 MED                   .med         elements, boundary lines (Q9 not in meshio's MED)
-Nastran bulk data     .bdf .nas    elements (CQUAD4 / CQUAD8)
 ====================  ===========  ====================================================
 
-See :mod:`cadquad._meshio` for how sets are carried. Abaqus / CalculiX ``.inp``
-has a native writer (:mod:`cadquad.formats.abaqus`).
+Every float is written exactly (Gmsh and XDMF XML: ``%.16e``; VTK ASCII: numpy's
+shortest ``repr``; VTU and MED: binary), so :func:`cadquad.read` gives the points back bit
+for bit in the order written. The integer ``set_id`` tags carry no names, so VTK,
+XDMF and MED files read back without sets. See :mod:`cadquad._meshio` for how sets
+are carried. Abaqus / CalculiX ``.inp`` and Nastran ``.bdf`` have native writers
+(:mod:`cadquad.formats.abaqus`, :mod:`cadquad.formats.nastran`).
 """
 
 from __future__ import annotations
@@ -47,13 +53,21 @@ class _Spec:
 
 
 _SPECS = {
-    "gmsh": _Spec("gmsh", (".msh",), "Gmsh 4.1 with physical groups", {"binary": False}, tags="gmsh"),
-    "vtu": _Spec("vtu", (".vtu",), "VTK XML unstructured grid"),
-    "vtk": _Spec("vtk", (".vtk",), "legacy VTK", {"binary": False}),
+    "gmsh": _Spec(
+        "gmsh",
+        (".msh",),
+        "Gmsh 4.1 ASCII with physical groups; read back with its numbering and edge sets (no point or cell sets)",
+        {"binary": False},
+        tags="gmsh",
+    ),
+    "vtu": _Spec("vtu", (".vtu",), "VTK XML unstructured grid, set_id tags (read back without sets)"),
+    "vtk": _Spec(
+        "vtk", (".vtk",), "legacy VTK ASCII, set_id tags (read back without sets)", {"binary": False}
+    ),
     "xdmf": _Spec(
         "xdmf",
         (".xdmf", ".xmf"),
-        "XDMF (FEniCS), data inline",
+        "XDMF (FEniCS), data inline, set_id tags, no boundary lines (read back without sets)",
         {"data_format": "XML"},
         boundary=False,
         xyz=False,
@@ -61,7 +75,7 @@ _SPECS = {
     "med": _Spec(
         "med",
         (".med",),
-        "MED (Salome, Code_Aster)",
+        "MED (Salome, Code_Aster), boundary lines, no quad9 (read back without sets)",
         tags=None,
         cell_types=("quad", "quad8", "triangle6"),
         merge_lines=True,

@@ -17,17 +17,18 @@ What a coordinate becomes
 -------------------------
 A 16-character field cannot hold the 17 significant digits some float64 values
 need, so each coordinate is written as the shortest decimal that reads back as
-the same float64 (Python's ``repr`` digits) wherever that fits the field, and
-otherwise correctly rounded (from the float's exact binary value) to as many
-significant digits as fit. Two layouts compete, and the one holding more
-digits wins: plain ``-1234.5678901234`` (15 digits for ``1 <= x < 1e15``, 14 when
-negative, one fewer per leading zero below 1: 12 at ``-0.00123``) or
-Nastran's exponent form without ``E`` (``-1.23456789012-5``: 13 digits with a
-one-digit exponent, 12 with two, 11 with three; one fewer when negative). So a
-coordinate keeps at least 11 significant digits for ``1e-99 <= |x| < 1e100``
-and at least 10 beyond; 15-digit values (most coordinates a CAD model or a
-scaled polygon gives, ``0.1``, ``2.5``, ``1000.0``) read back exactly. meshio's
-reader (and so :func:`cadquad.read`) takes both layouts.
+the same float64 (Python's ``repr`` digits; for subnormals an exact decimal of up
+to 15 digits) wherever that fits the field, and otherwise correctly rounded (from
+the float's exact binary value) to as many significant digits as fit. Two layouts
+compete, and the one holding more digits wins: plain ``-1234.5678901234`` (15
+digits for ``1 <= x < 1e15``, 14 when negative, one fewer per leading zero below
+1: 12 at ``-0.00123``) or Nastran's exponent form without ``E``
+(``-1.23456789012-5``: 13 digits with a one-digit exponent, 12 with two, 11 with
+three; one fewer when negative). So a coordinate keeps at least 11 significant
+digits for ``1e-99 <= |x| < 1e100`` and at least 10 beyond, and every value of
+at most 10 significant digits (``0.1``, ``-2.5``, ``1000.0``, most typed or
+rounded coordinates) reads back exactly. meshio's reader (and so
+:func:`cadquad.read`) takes both layouts; so does pyNastran.
 
 What does not travel: edge, point and cell sets (bulk data names none), and
 nine-node quads (Nastran's CQUAD is MSC's alone, and meshio reads no CQUAD).
