@@ -67,13 +67,12 @@ def _digit_count(v: NDArray[np.int64]) -> NDArray[np.int64]:
     return np.maximum(np.searchsorted(_POW10, v, side="right"), 1)
 
 
-def _significant(d17: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """``d17`` (17 digits, trailing zeros included) as ``(D, k)``: its ``k``
-    significant digits as the integer ``D``."""
+def _significant(d17: NDArray[np.int64]) -> NDArray[np.int64]:
+    """How many significant digits ``d17`` (17 digits, trailing zeros included) has."""
     k = np.full(len(d17), 17, dtype=np.int64)
-    for j in range(1, 17):  # a loop over digit positions: strip trailing zeros
+    for j in range(1, 17):  # a loop over digit positions (scalar divisors): trailing zeros
         k = np.where((k == 18 - j) & (d17 % _POW10[j] == 0), 17 - j, k)
-    return d17 // _POW10[17 - k], k
+    return k
 
 
 def _capacities(e10: NDArray[np.int64], neg: NDArray[np.bool_]) -> tuple[NDArray[np.int64], ...]:
@@ -112,7 +111,7 @@ def nastran_reals(values: NDArray[np.float64]) -> NDArray[np.uint8]:
     d17, e10, (n17, frac, exact) = _shortest(np.where(zero, 1.0, a))
     d17 = np.where(zero, 0, d17)
     e10 = np.where(zero, 0, e10)
-    digits, k = _significant(d17)
+    k = _significant(d17)
     plain_cap, expo_cap = _capacities(e10, neg)
     cut = np.flatnonzero(k > np.maximum(plain_cap, expo_cap))
     if cut.size:  # correctly rounded to the digits that fit (never 17: at most 15 fit)
@@ -123,34 +122,39 @@ def nastran_reals(values: NDArray[np.float64]) -> NDArray[np.uint8]:
         if hard.size:  # too close to a tie for the float bounds: Python's exact rounding
             dc[hard], ec[hard] = _python_digits(a[cut[hard]], p[hard])
         d17[cut], e10[cut] = dc, ec
-        digits[cut], k[cut] = _significant(dc)
+        k[cut] = _significant(dc)
         plain_cap[cut], expo_cap[cut] = _capacities(ec, neg[cut])
     plain = k <= plain_cap  # readable where it holds the digits, else the exponent form
-    return _layout(digits, k, e10, neg, plain, n)
+    return _layout(d17, k, e10, neg, plain, n)
 
 
-def _layout(digits, k, e10, neg, plain, n) -> NDArray[np.uint8]:
+def _layout(d17, k, e10, neg, plain, n) -> NDArray[np.uint8]:
     """Lay the digits out as text, right-justified in 16 columns."""
-    j = np.arange(_WIDTH + 1)[None, :] - neg[:, None]  # column after the sign
-    top = np.where(plain, np.maximum(e10, 0), 0)[:, None]
-    e = e10[:, None]
-    kk = k[:, None]
+    # The 17 digits of d17, most significant first (divisions by scalars: numpy's fast path).
+    digits17 = np.empty((n, 17), dtype=np.uint8)
+    for i in range(17):  # a loop over digit positions
+        digits17[:, i] = (d17 // _POW10[16 - i]) % 10
+    small = np.int16  # every index below lies in -400 .. 400: small arrays, fast passes
+    j = np.arange(_WIDTH + 1, dtype=small)[None, :] - neg.astype(small)[:, None]  # column after the sign
+    top = np.where(plain, np.maximum(e10, 0), 0).astype(small)[:, None]
+    kk = k.astype(small)[:, None]
     # Plain: places top .. bottom with the point after place 0; at least one digit after
     # the point where it fits ("1000.0"), else none ("100000000000000.").
     bottom = np.minimum(e10 - k + 1, -1)
     bottom = np.where(plain & (neg + np.maximum(e10, 0) + 2 - bottom > _WIDTH), 0, bottom)
+    pl = plain[:, None]
     place = np.where(j <= top, top - j, top - j + 1)
-    point_at = np.where(plain[:, None], top + 1, 1)
-    t = np.where(plain[:, None], e - place, np.where(j == 0, 0, j - 1))  # index of the digit shown
-    is_digit = (j >= 0) & (j != point_at) & np.where(plain[:, None], place >= bottom[:, None], j <= kk)
+    point_at = np.where(pl, top + 1, 1)
+    # The index of the digit shown; exponent form: digit 0, the point, digits 1, 2, ...
+    t = np.where(pl, e10.astype(small)[:, None] - place, np.maximum(j - 1, 0))
+    is_digit = (j >= 0) & (j != point_at) & np.where(pl, place >= bottom.astype(small)[:, None], j <= kk)
     shown = (t >= 0) & (t < kk)
-    power = np.clip(kk - 1 - t, 0, 18)
-    digit = np.where(shown, (digits[:, None] // _POW10[power]) % 10, 0)
-    out = np.zeros((n, 2 * _WIDTH), dtype=np.uint8)
-    body = out[:, : _WIDTH + 1]
-    body[is_digit] = (ord("0") + digit)[is_digit]
-    body[j == point_at] = ord(".")
+    digit = np.take_along_axis(digits17, np.clip(t, 0, 16).astype(np.intp), axis=1)
+    body = np.where(is_digit, np.where(shown, digit + ord("0"), ord("0")), 0).astype(np.uint8)
+    body = np.where(j == point_at, np.uint8(ord(".")), body)
     body[:, 0] = np.where(neg == 1, ord("-"), body[:, 0])
+    out = np.zeros((n, 2 * _WIDTH), dtype=np.uint8)
+    out[:, : _WIDTH + 1] = body
     length = np.where(plain, neg + np.maximum(e10, 0) + 2 - np.minimum(bottom, 0), neg + k + 1)
     ex = np.flatnonzero(~plain)
     if ex.size:  # the exponent: its sign, then its digits, no "E"
@@ -173,11 +177,11 @@ def _layout(digits, k, e10, neg, plain, n) -> NDArray[np.uint8]:
 
 def _int_fields(v: NDArray[np.int64], width: int) -> NDArray[np.uint8]:
     """Non-negative integers right-justified in ``width`` columns, shape ``(n, width)``."""
-    nd = _digit_count(v)
-    col = np.arange(width)[None, :]
-    power = np.clip(width - 1 - col, 0, 18)
-    digit = (v[:, None] // _POW10[power]) % 10
-    return np.where(col >= width - nd[:, None], ord("0") + digit, ord(" ")).astype(np.uint8)
+    out = np.full((len(v), width), ord(" "), dtype=np.uint8)
+    for c in range(width):  # a loop over digit positions (scalar divisors)
+        power = _POW10[width - 1 - c]
+        out[:, c] = np.where((v >= power) | (c == width - 1), ord("0") + (v // power) % 10, ord(" "))
+    return out
 
 
 def _text(s: str, n: int) -> NDArray[np.uint8]:
