@@ -295,3 +295,18 @@ def test_cli_bad_element_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'S8' does not fit quad cells" in err[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_cad_deck_reads_back_each_edge_once(tmp_path):
+    """An edge between two faces is on its surface twice (once per face's element); the
+    read edge set listed it twice."""
+    from cadquad._mesh import repeated_set_members
+
+    m = cadquad.mesh(Path(__file__).resolve().parent.parent / "models" / "cad" / "l_bracket.step", size=8)
+    m.write(tmp_path / "x.inp")
+    back = cadquad.read(tmp_path / "x.inp")
+    assert repeated_set_members(back) == []
+    for name, edges in m.edge_sets.items():
+        a = np.sort(np.sort(np.asarray(edges), axis=1), axis=0)
+        b = np.sort(np.sort(np.asarray(back.edge_sets[name]), axis=1), axis=0)
+        assert np.array_equal(a, b), name

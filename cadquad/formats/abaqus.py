@@ -619,11 +619,18 @@ def _surface_edges(
         raise FormatError(f"surface {key!r}: no face {letter}{rows[i, 1]} on element {rows[i, 0]}")
     a, b = cells[elem, face], cells[elem, (face + 1) % k]
     if cell_type != "triangle6":
-        return np.column_stack([a, b])
-    # A six-node triangle mesh's edges are its quads' (three per triangle): each face's
-    # two halves, through its mid-edge node.
-    mid = cells[elem, k + face]
-    return np.stack([np.column_stack([a, mid]), np.column_stack([mid, b])], axis=1).reshape(-1, 2)
+        edges = np.column_stack([a, b])
+    else:
+        # A six-node triangle mesh's edges are its quads' (three per triangle): each face's
+        # two halves, through its mid-edge node.
+        mid = cells[elem, k + face]
+        edges = np.stack([np.column_stack([a, mid]), np.column_stack([mid, b])], axis=1).reshape(-1, 2)
+    # An edge between two faces of a part is on the surface twice (once from each face's
+    # element): the set holds it once, where it first appears.
+    n = np.int64(max(int(cells.max(initial=0)) + 1, 1))
+    key = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
+    _, first = np.unique(key, return_index=True)
+    return edges[np.sort(first)]
 
 
 def _paper_triangles(cells: NDArray[np.int64], quads: NDArray[np.int64]) -> NDArray[np.int64] | None:
