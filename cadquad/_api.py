@@ -5,17 +5,22 @@ from __future__ import annotations
 import math
 import numbers
 import os
+from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
+import shapely
 
 from cadquad import _tolerance as tol
 from cadquad._decompose import SCHEMES, decompose
-from cadquad._domain import as_domain, resolve_interior_point
+from cadquad._domain import Domain, as_domain, resolve_interior_point
 from cadquad._mesh import QuadMesh
 from cadquad._refine import plan_counts, refine, refine_paper_quad
 from cadquad._region import GENERAL_SCHEMES
-from cadquad.errors import MeshTooLargeError, NonConvexError, ParameterError
+from cadquad._scale import ORDINARY, TINY, scaled, scaled_geometry, unit_exponent
+from cadquad._smooth import SMOOTHING_METHODS
+from cadquad.errors import CadquadError, DomainError, MeshTooLargeError, NonConvexError, ParameterError
 
 __all__ = [
     "mesh",
@@ -171,11 +176,17 @@ def mesh(
     if numbering not in NUMBERINGS:
         raise ParameterError(f"unknown numbering {numbering!r}; choose one of: {', '.join(NUMBERINGS)}")
     _check_divisions_and_size(divisions, size)
+    _check_smooth(smooth)
     if _is_cad(domain):
         from cadquad.cad import mesh_shape
 
         if divisions is not None:
             raise ParameterError("CAD shapes are meshed by size: give size=, not divisions=")
+        if interior_point is not None:
+            raise ParameterError(
+                f"interior_point={interior_point!r} is not used for a CAD shape: its faces are meshed "
+                "by pieces, which have no interior point; leave interior_point unset"
+            )
         return mesh_shape(
             domain,
             size=size,
@@ -184,9 +195,39 @@ def mesh(
             strict=strict,
             tolerance=tolerance,
         )
+    if tolerance is not None:
+        raise ParameterError(
+            f"tolerance={tolerance!r} is the chord tolerance on a CAD shape's curved edges; this domain "
+            "is a polygon (straight sides only): leave tolerance unset"
+        )
+    if strict is not False:
+        raise ParameterError(
+            f"strict={strict!r} refuses a CAD shape's non-planar faces; this domain is a planar polygon: "
+            "leave strict unset"
+        )
     region = _general_region(domain, scheme)
     if region is not None:
-        return _mesh_general(region, divisions, size, scheme or DEFAULT_GENERAL_SCHEME, numbering, smooth)
+        if interior_point is not None:
+            raise ParameterError(
+                f"interior_point={interior_point!r} is not used {_general_what(region, given)}: the "
+                "pieces have no interior point; leave interior_point unset (the convex schemes use it)"
+            )
+        e = unit_exponent(shapely.get_coordinates(region))
+        if not e:
+            return _mesh_general(region, divisions, size, scheme or DEFAULT_GENERAL_SCHEME, numbering, smooth)
+        # A very small or large region: meshed scaled by an exact power of two, then scaled back.
+        work = scaled_geometry(region, e)
+        return _unscaled(
+            e,
+            lambda: _mesh_general(
+                work,
+                divisions,
+                _scaled_size(size, e, work),
+                scheme or DEFAULT_GENERAL_SCHEME,
+                numbering,
+                smooth,
+            ),
+        )
     if scheme is None:  # the paper's numbering is the paper's scheme
         scheme = "quads" if numbering == "paper" else DEFAULT_SCHEME
     if scheme == "mapped" and numbering != "default":
@@ -200,6 +241,33 @@ def mesh(
             f"{exc}; scheme {given!r} needs a convex polygon: leave scheme unset (or use "
             f"{' or '.join(repr(g) for g in GENERAL_SCHEMES)}) for concave domains"
         ) from None
+    e = unit_exponent(dom.vertices)
+    if not e:
+        return _mesh_convex(dom, divisions, size, scheme, given, interior_point, numbering, smooth)
+    # A very small or large polygon: its areas, centroid and cross products would under- or
+    # overflow. Meshed scaled by an exact power of two (2**e) into a unit box, the same mesh
+    # scaled: scaled back, it is the polygon's mesh.
+    ip = interior_point
+    if ip is not None and not isinstance(ip, str):
+        ip = scaled(resolve_interior_point(dom, ip), e)  # checked (and named) as given
+    work_dom = replace(dom, vertices=scaled(dom.vertices, e))
+    work_size = _scaled_size(size, e, work_dom.polygon)
+    return _unscaled(
+        e, lambda: _mesh_convex(work_dom, divisions, work_size, scheme, given, ip, numbering, smooth)
+    )
+
+
+def _mesh_convex(
+    dom: Domain,
+    divisions: int | None,
+    size: float | None,
+    scheme: str,
+    given: str | None,
+    interior_point: Any,
+    numbering: str,
+    smooth: Any,
+) -> QuadMesh:
+    """The convex schemes on a validated polygon (``given``: the scheme the user asked for)."""
     choice: dict[str, int] = {}  # the mapped layout, chosen once
 
     def make(shrink: float) -> QuadMesh:
@@ -231,6 +299,7 @@ def mesh(
             out = _paper(dom, None, size, "quads", interior_point, "default")
     if (
         given is None
+        and interior_point is None  # the pieces have no interior point: keep the one asked for
         and size is not None
         and scheme == "mapped"
         and len(out.quads) > _MAPPED_BLOWUP * dom.area / size**2
@@ -254,6 +323,81 @@ def mesh(
     return out
 
 
+def _check_smooth(smooth: Any) -> None:
+    if smooth is None or isinstance(smooth, (bool, np.bool_)):
+        return
+    if isinstance(smooth, str) and smooth in SMOOTHING_METHODS:
+        return
+    raise ParameterError(
+        f"smooth must be True, False, None or a method ({', '.join(SMOOTHING_METHODS)}), got {smooth!r}"
+        + ("" if isinstance(smooth, str) else f" ({type(smooth).__name__})")
+    )
+
+
+def _general_what(region: Any, given: str | None) -> str:
+    """How the message refusing an interior point names what the pieces mesh."""
+    if given in GENERAL_SCHEMES:
+        return f"by scheme {given!r}"
+    if isinstance(region, shapely.MultiPolygon):
+        return f"for a region of {len(region.geoms)} parts, which is meshed by pieces"
+    if len(region.interiors):
+        return f"for a polygon with {len(region.interiors)} hole(s), which is meshed by pieces"
+    return "for a concave polygon, which is meshed by pieces"
+
+
+def _scaled_size(size: Any, e: int, work: Any) -> float | None:
+    """``size`` for the domain scaled by ``2**e`` (``work``, about one across)."""
+    if size is None:
+        return None
+    with np.errstate(over="ignore", under="ignore"):
+        h = float(np.ldexp(float(size), e))
+    if h >= 2.0**ORDINARY:  # overflowing, and far larger than the domain either way: its coarsest mesh
+        return 2.0**ORDINARY
+    if h < 2.0**-50:  # over 1e15 elements across, which every scheme refuses: say so in the user's numbers
+        x0, y0, x1, y1 = work.bounds
+        across = float(np.ldexp(max(x1 - x0, y1 - y0), -e))
+        raise MeshTooLargeError(
+            f"size={size!r} asks for about 1e{math.log10(across) - math.log10(float(size)):.0f} elements "
+            f"across a domain {across:.3g} wide; far too many"
+        )
+    return h
+
+
+def _unscaled(e: int, make: Callable[[], QuadMesh]) -> QuadMesh:
+    """The mesh ``make`` gives of a domain scaled by ``2**e``, scaled back (exactly: only
+    the exponents change), refused where its coordinates would leave float64's normal range."""
+    try:
+        out = make()
+    except CadquadError as exc:
+        note = f" (lengths here are those of the domain scaled by 2**{e} to about one unit across)"
+        try:
+            again = type(exc)(f"{exc}{note}")
+        except TypeError:  # an error type with other arguments: as it is
+            raise exc from None
+        raise again from None
+    points = scaled(out.points, -e)
+    if not np.isfinite(points).all():
+        raise DomainError(
+            f"the mesh's coordinates would overflow float64 (beyond {np.finfo(np.float64).max:.3g}): "
+            "mesh the domain in smaller units"
+        )
+    ends = out.points[out.edges]
+    shortest = float(np.ldexp(np.hypot(*(ends[:, 1] - ends[:, 0]).T).min(), -e)) if len(ends) else 1.0
+    if shortest < TINY:
+        raise DomainError(
+            f"the mesh's shortest edge would be {shortest:.3g} long, below {TINY:.3g}, the smallest normal "
+            "float64: its coordinates would lose their precision; mesh the domain in larger units"
+        )
+    return replace(
+        out,
+        points=points,
+        polygon=None if out.polygon is None else scaled(out.polygon, -e),
+        region=None if out.region is None else scaled_geometry(out.region, -e),
+        interior_point=None if out.interior_point is None else scaled(out.interior_point, -e),
+        subregions=tuple(scaled(c, -e) for c in out.subregions),
+    )
+
+
 def _is_cad(domain: Any) -> bool:
     """A build123d / OCP shape, or a path to a CAD file."""
     if isinstance(domain, (str, os.PathLike)):
@@ -266,20 +410,20 @@ def _general_region(domain: Any, scheme: str | None) -> Any:
     """The shapely region to mesh with a general scheme, or None for the convex path:
     a general scheme asked for, or (no scheme given) holes, several parts or a
     concave outline."""
-    import shapely
-
     from cadquad._region import as_region
 
     if isinstance(domain, shapely.geometry.base.BaseGeometry):
         raw: Any = domain
-    elif isinstance(domain, (str, os.PathLike)) or (
+    elif isinstance(domain, (str, os.PathLike, Domain)) or (
         hasattr(domain, "vertices") and hasattr(domain, "source")
     ):
-        raw = None  # a polygon file or bundled model: vertices, read by as_domain
+        # A polygon file, bundled model or checked polygon: its vertices as given (a
+        # GeoJSON file with holes or several polygons gives a shapely geometry).
+        raw = _vertices_of(domain)
     else:
         raw = domain
     if scheme in GENERAL_SCHEMES:
-        return as_region(raw if raw is not None else _vertices_of(domain))
+        return as_region(raw)
     if scheme is not None:
         return None
     if isinstance(raw, shapely.MultiPolygon) or (isinstance(raw, shapely.Polygon) and len(raw.interiors)):
@@ -287,16 +431,21 @@ def _general_region(domain: Any, scheme: str | None) -> Any:
     try:
         as_domain(domain)
     except NonConvexError:
-        return as_region(raw if raw is not None else _vertices_of(domain))
+        return as_region(raw)
     return None
 
 
 def _vertices_of(domain: Any) -> Any:
-    """The raw vertices of a polygon file or bundled model (not yet validated)."""
+    """The raw vertices of a polygon file, bundled model or :class:`Domain` (in the order
+    the user gave them; not yet validated)."""
     if isinstance(domain, (str, os.PathLike)):
         from cadquad._polyfile import load_polygon_source
 
         return load_polygon_source(domain)[0]
+    if isinstance(domain, Domain):
+        v = np.empty_like(domain.vertices)
+        v[domain.user_index] = domain.vertices
+        return v
     return domain.vertices
 
 

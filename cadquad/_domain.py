@@ -8,7 +8,7 @@ the name of a bundled model (see :mod:`cadquad.models`).
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -16,6 +16,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad import _tolerance as tol
+from cadquad._scale import scaled, scaled_reason, unit_exponent
 from cadquad.errors import (
     DegenerateDomainError,
     DomainError,
@@ -101,6 +102,8 @@ def as_domain(domain: Any) -> Domain:
         from cadquad._polyfile import load_polygon_source
 
         raw, name, metadata = load_polygon_source(domain)
+        if isinstance(raw, shapely.geometry.base.BaseGeometry):  # GeoJSON with holes or parts
+            raw = _from_shapely(raw)
     elif isinstance(domain, shapely.geometry.base.BaseGeometry):
         raw = _from_shapely(domain)
     elif hasattr(domain, "vertices") and hasattr(domain, "source"):  # a bundled Model
@@ -113,6 +116,10 @@ def as_domain(domain: Any) -> Domain:
 def _from_shapely(geom: Any) -> Any:
     if isinstance(geom, shapely.MultiPolygon) and len(geom.geoms) == 1:
         geom = geom.geoms[0]
+    if isinstance(geom, shapely.MultiPolygon):
+        raise DomainError(
+            f"the region has {len(geom.geoms)} parts; the convex core meshes one polygon without holes"
+        )
     if not isinstance(geom, shapely.Polygon):
         raise DomainError(f"expected a shapely Polygon, got a {geom.geom_type}")
     if geom.is_empty:
@@ -124,11 +131,34 @@ def _from_shapely(geom: Any) -> Any:
     return np.asarray(geom.exterior.coords)[:, :2]
 
 
-def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain:
+def coordinates(raw: Any) -> NDArray[np.float64]:
+    """``raw`` as a float64 array, refusing what numpy would convert silently: strings
+    (``"0"``), booleans and complex numbers are not coordinates."""
     try:
-        v = np.array(raw, dtype=np.float64)
+        a = np.asarray(raw)
     except (TypeError, ValueError) as exc:
         raise DomainError(f"expected a sequence of (x, y) vertices: {exc}") from None
+    kind = a.dtype.kind
+    if kind == "O":  # mixed objects: look at each (input checking, not a mesh kernel)
+        flat = a.ravel()
+        odd = [i for i, x in enumerate(flat) if isinstance(x, (str, bytes, bool, np.bool_, complex))]
+        if odd:
+            kind = {str: "U", bytes: "S", complex: "c"}.get(type(flat[odd[0]]), "b")
+            a = np.asarray(flat[odd[0]])
+    if kind in "USbc":
+        what = {"U": "strings", "S": "bytes", "b": "booleans", "c": "complex numbers"}[kind]
+        first = a.ravel()[0] if a.size else a
+        raise DomainError(
+            f"coordinates must be real numbers, got {what} (such as {first.item()!r}); convert them first"
+        )
+    try:
+        return np.array(a, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise DomainError(f"expected a sequence of (x, y) vertices: {exc}") from None
+
+
+def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain:
+    v = coordinates(raw)
     if v.ndim != 2 or v.shape[1] != 2:
         raise DomainError(f"expected a sequence of (x, y) vertices, got an array of shape {v.shape}")
     bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
@@ -144,38 +174,43 @@ def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain
     if n_distinct < 3:
         raise DegenerateDomainError(f"a polygon needs at least 3 distinct vertices, got {n_distinct}")
     k = len(v)
-    scale = tol.model_scale(v)
-    step = np.roll(v, -1, axis=0) - v
+    # The checks run on a copy scaled by an exact power of two into a unit box when the
+    # polygon is very small or very large (products of coordinates would under- or
+    # overflow); the messages give the numbers as the user gave them.
+    e = unit_exponent(v)
+    w = scaled(v, e) if e else v
+    scale = tol.model_scale(w)
+    step = np.roll(w, -1, axis=0) - w
     length = np.hypot(step[:, 0], step[:, 1])
     short = np.flatnonzero(length <= tol.REL_LENGTH * scale)
     if short.size:
         i = int(short[0])
         raise DegenerateDomainError(
             f"vertices {i} and {(i + 1) % k} coincide at (x={v[i, 0]:.6g}, y={v[i, 1]:.6g}): "
-            f"side {i} has length {length[i]:.3g}"
+            f"side {i} has length {np.ldexp(length[i], -e):.3g}"
         )
     # All vertices on one line: the smallest singular value of the centred vertices vanishes.
-    spread = np.linalg.svd(v - v.mean(axis=0), compute_uv=False)
+    spread = np.linalg.svd(w - w.mean(axis=0), compute_uv=False)
     if spread[-1] <= tol.REL_LENGTH * scale * np.sqrt(k):
         raise DegenerateDomainError(
             f"the polygon has zero area: its {k} vertices are collinear "
-            f"(largest distance from their common line {spread[-1] / np.sqrt(k):.3g}, "
-            f"bounding-box diagonal {scale:.6g})"
+            f"(largest distance from their common line {np.ldexp(spread[-1] / np.sqrt(k), -e):.3g}, "
+            f"bounding-box diagonal {np.ldexp(scale, -e):.6g})"
         )
-    area = _signed_area(v)
-    ring = shapely.Polygon(v)
+    area = _signed_area(w)
+    ring = shapely.Polygon(w)
     if not ring.is_valid:
         raise SelfIntersectionError(
-            f"the polygon's boundary intersects itself: {shapely.is_valid_reason(ring)}"
+            f"the polygon's boundary intersects itself: {scaled_reason(shapely.is_valid_reason(ring), e)}"
         )
     user_index = np.arange(k, dtype=np.int64)
     if area < 0:  # clockwise input: keep the first vertex, reverse the rest
         order = np.r_[0, np.arange(k - 1, 0, -1)]
-        v, user_index = v[order], user_index[order]
+        v, w, user_index = v[order], w[order], user_index[order]
         names = tuple(f"side_{(int(u) - 1) % k}" for u in user_index)
     else:
         names = tuple(f"side_{int(u)}" for u in user_index)
-    _check_convex(v, user_index)
+    _check_convex(w, user_index, shown=v)
     v = np.ascontiguousarray(v)
     v.flags.writeable = False
     user_index.flags.writeable = False
@@ -194,15 +229,20 @@ def interior_angles(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArra
     return 180.0 - turn, cross / norm
 
 
-def _check_convex(v: NDArray[np.float64], user_index: NDArray[np.int64]) -> None:
+def _check_convex(
+    v: NDArray[np.float64], user_index: NDArray[np.int64], shown: NDArray[np.float64] | None = None
+) -> None:
+    """Refuse a reflex vertex of ``v``, naming it at its coordinates in ``shown`` (the
+    vertices as the user gave them, when ``v`` is a scaled copy)."""
     angle, sin_turn = interior_angles(v)
+    shown = v if shown is None else shown
     reflex = np.flatnonzero(sin_turn < -tol.SIN_COLLINEAR)
     if reflex.size:
         i = int(reflex[np.argmax(angle[reflex])])
         more = f" ({reflex.size - 1} more reflex vertices)" if reflex.size > 1 else ""
         raise NonConvexError(
             f"polygon is not convex: interior angle {angle[i]:.1f} deg at vertex "
-            f"{int(user_index[i])} (x={v[i, 0]:.6g}, y={v[i, 1]:.6g}){more}"
+            f"{int(user_index[i])} (x={shown[i, 0]:.6g}, y={shown[i, 1]:.6g}){more}"
         )
 
 
@@ -218,45 +258,52 @@ def resolve_interior_point(domain: Domain, interior_point: Any) -> NDArray[np.fl
     ``maximum_inscribed_circle``) or ``"polylabel"`` (shapely's pole of
     inaccessibility).
     """
-    poly = domain.polygon
+    # Very small or large polygons: computed on a copy scaled by a power of two (exact).
+    e = unit_exponent(domain.vertices)
+    work = replace(domain, vertices=scaled(domain.vertices, e)) if e else domain
     if isinstance(interior_point, str):
-        method = interior_point
-        if method == "centroid":
-            c = poly.centroid
-            p = np.array([c.x, c.y])
-        elif method == "inscribed":
-            line = shapely.maximum_inscribed_circle(poly, tolerance=domain.scale * 1e-6)
-            p = np.asarray(line.coords[0], dtype=np.float64)
-        elif method == "polylabel":
-            from shapely.ops import polylabel
-
-            c = polylabel(poly, tolerance=domain.scale * 1e-6)
-            p = np.array([c.x, c.y])
-        else:
-            raise ParameterError(
-                f"unknown interior point method {method!r}; choose one of: "
-                + ", ".join(INTERIOR_POINT_METHODS)
-                + ", or give an (x, y) pair"
-            )
-        return p
+        p = _method_point(work, interior_point)
+        return scaled(p, -e) if e else p
     try:
-        p = np.array(interior_point, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
+        p = coordinates(interior_point).reshape(-1)
+    except DomainError:  # not numbers (strings, booleans, ...)
         p = np.empty(0)
     if p.shape != (2,) or not np.isfinite(p).all():
         raise InteriorPointError(f"interior_point must be a finite (x, y) pair, got {interior_point!r}")
+    q = scaled(p, e) if e else p
     # Distance to the nearest side's line: positive inside a convex polygon.
-    d = _distance_inside(domain.vertices, p)
-    if not d > tol.REL_LENGTH * domain.scale:
-        outside = float(shapely.Point(p).distance(domain.polygon))
-        if outside > tol.REL_LENGTH * domain.scale:
-            where = f"outside the polygon, at distance {outside:.3g} from it"
+    d = _distance_inside(work.vertices, q)
+    if not d > tol.REL_LENGTH * work.scale:
+        outside = float(shapely.Point(q).distance(work.polygon))
+        if outside > tol.REL_LENGTH * work.scale:
+            where = f"outside the polygon, at distance {np.ldexp(outside, -e):.3g} from it"
         else:
-            where = f"on the boundary (distance {max(d, 0.0):.3g} to the nearest side)"
+            where = f"on the boundary (distance {np.ldexp(max(d, 0.0), -e):.3g} to the nearest side)"
         raise InteriorPointError(
             f"interior point (x={p[0]:.6g}, y={p[1]:.6g}) lies {where}; it must lie strictly inside"
         )
     return p
+
+
+def _method_point(domain: Domain, method: str) -> NDArray[np.float64]:
+    """The interior point a method names (see :func:`resolve_interior_point`)."""
+    poly = domain.polygon
+    if method == "centroid":
+        c = poly.centroid
+        return np.array([c.x, c.y])
+    if method == "inscribed":
+        line = shapely.maximum_inscribed_circle(poly, tolerance=domain.scale * 1e-6)
+        return np.asarray(line.coords[0], dtype=np.float64)
+    if method == "polylabel":
+        from shapely.ops import polylabel
+
+        c = polylabel(poly, tolerance=domain.scale * 1e-6)
+        return np.array([c.x, c.y])
+    raise ParameterError(
+        f"unknown interior point method {method!r}; choose one of: "
+        + ", ".join(INTERIOR_POINT_METHODS)
+        + ", or give an (x, y) pair"
+    )
 
 
 def _distance_inside(v: NDArray[np.float64], p: NDArray[np.float64]) -> float:

@@ -258,6 +258,7 @@ def _interior(
     spacing: float,
     direct: bool = True,
     segments: NDArray[np.int64] | None = None,
+    loop: NDArray[np.int64] | None = None,
 ) -> _Interior:
     """Interior nodes: a rectangular lattice over the polygon's minimum rotated
     rectangle (spacings ``<= spacing`` dividing its sides exactly, so a rectangle's
@@ -293,7 +294,8 @@ def _interior(
     # its own size, or its quads would be flat.
     floor = np.full(len(seg), MIN_REFINED * spacing)
     if segments is not None:
-        loop = _loop_of_segment(segments)
+        if loop is None:
+            loop = _loop_of_segment(segments)
         n_loops = int(loop.max()) + 1
         lo = np.full((n_loops, 2), np.inf)
         hi = np.full((n_loops, 2), -np.inf)
@@ -465,7 +467,9 @@ def _layer_nodes(
     cos_turn = (n_out * n_in).sum(axis=1)
     bis = n_out + n_in
     norm = np.hypot(*bis.T)
-    ok = cos_turn > -0.5  # no node at a corner sharper than 60 degrees (or turning back)
+    # A node where touching loops meet starts two segments: it has no one bisector.
+    single = np.bincount(segments[:, 0], minlength=n) == 1
+    ok = (cos_turn > -0.5) & single  # no node at a corner sharper than 60 degrees (or turning back)
     bis = bis / np.maximum(norm, 1e-300)[:, None]
     d = 0.5 * (length[out_seg] + length[prev]) * LAYER_DEPTH
     reach = d / np.maximum(np.sqrt(0.5 * (1 + cos_turn)), 0.5)
@@ -478,7 +482,7 @@ def _layer_nodes(
         even = np.minimum(length[prev], length[out_seg]) >= 0.25 * np.maximum(length[prev], length[out_seg])
         # A real corner (not a curve's gentle turn) between segments of like length (not a
         # very short edge, whose extra nodes would only crowd it).
-        reflex = np.flatnonzero(right & (cos_turn < REFLEX_COS) & even)
+        reflex = np.flatnonzero(right & (cos_turn < REFLEX_COS) & even & single)
         corner = a[out_seg][reflex]
         extra = np.concatenate(
             [corner + d[reflex, None] * n_in[reflex], corner + d[reflex, None] * n_out[reflex]]
@@ -516,13 +520,16 @@ def triangulate(
     state: _Interior | None = None,
     add: NDArray[np.float64] | None = None,
     direct: bool = True,
+    loop: NDArray[np.int64] | None = None,
 ) -> tuple[PlanarPieces, _Interior]:
     """Delaunay triangles of the boundary nodes ``coarse`` and a lattice of interior
     nodes, the boundary ``segments`` (pairs of indices into ``coarse``, the domain
     on their left) all recovered as edges. Lattice cells well inside (clear of the
     boundary by :data:`DIRECT_CLEARANCE` spacings and of any refined cell) are
     quadrilateral pieces as they are; only the rest is triangulated. ``state`` and
-    ``add``: the interior of an earlier call, and nodes to add to it.
+    ``add``: the interior of an earlier call, and nodes to add to it. ``loop``: which
+    boundary loop each segment is on, when touching loops share nodes (so the loops
+    cannot be told from the segments' order).
 
     Raises
     ------
@@ -534,7 +541,7 @@ def triangulate(
     mid = 0.5 * (a + b)
     half = 0.5 * np.hypot(*(b - a).T)
     if state is None:
-        state = _interior(polygon, a, b, spacing, direct, segments)
+        state = _interior(polygon, a, b, spacing, direct, segments, loop)
     elif add is not None and len(add):
         state = replace(
             state, inner=np.vstack([state.inner, add]), deep=np.r_[state.deep, np.zeros(len(add), dtype=bool)]
@@ -869,6 +876,9 @@ class FaceMesh:
     #: The quads that smoothing moved (the triangulated band; the lattice cells taken
     #: as they are stay): where :func:`improve_faces` works.
     band: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    #: With ``shared=True``: the node of each of the caller's coarse nodes (loops that
+    #: touch give the touching point once); ``None`` when each is its own node, in order.
+    coarse_node: NDArray[np.int64] | None = None
 
 
 def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64]]:
@@ -909,6 +919,7 @@ def mesh_loops(
     smooth: bool | str = True,
     merge: bool = True,
     improve: bool = True,
+    shared: bool = False,
 ) -> FaceMesh:
     """Mesh the face bounded by ``loops`` with quads no longer than ``size``.
 
@@ -930,6 +941,9 @@ def mesh_loops(
     improve : bool
         After smoothing, raise the worst quads (:func:`improve_faces`). ``False`` leaves
         that to the caller, who may do many faces at once.
+    shared : bool
+        Loops may touch: a coarse node given in two loops at exactly the same
+        coordinates is one node (:attr:`FaceMesh.coarse_node` says which).
     """
     mids_given = np.concatenate([m for _, m in loops])
     # Work in unit coordinates: Qhull's and the clearance tests' tolerances are then
@@ -938,19 +952,37 @@ def mesh_loops(
     shift = 0.5 * (allc.min(axis=0) + allc.max(axis=0))
     unit = float(np.max(allc.max(axis=0) - allc.min(axis=0))) or 1.0
     loops = [((c - shift) / unit, (m - shift) / unit) for c, m in loops]
-    out = _mesh_unit_loops(loops, size / unit, smooth, merge)
+    node = _shared_nodes(allc) if shared else None
+    out = _mesh_unit_loops(loops, size / unit, smooth, merge, node)
     points = out.points * unit + shift
     # Boundary nodes exactly as the caller gave them.
-    points[: len(allc)] = allc
-    points[len(allc) : out.n_boundary] = mids_given
-    fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band)
+    distinct = allc if node is None else allc[np.unique(node, return_index=True)[1]]
+    points[: len(distinct)] = distinct
+    points[len(distinct) : out.n_boundary] = mids_given
+    fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band, node)
     if improve and len(fm.band):
         fm = replace(fm, points=improve_faces([fm], size)[0])
     return fm
 
 
+def _shared_nodes(coarse: NDArray[np.float64]) -> NDArray[np.int64] | None:
+    """The node of each coarse node when loops touch: the first of equal points (exactly
+    equal: the caller gives a touching point the same coordinates in both loops) stands
+    for all, numbered in order of first appearance; ``None`` when all are distinct."""
+    _, first, inv = np.unique(coarse + 0.0, axis=0, return_index=True, return_inverse=True)
+    if len(first) == len(coarse):
+        return None
+    keep = np.zeros(len(coarse), dtype=bool)
+    keep[first] = True
+    return (np.cumsum(keep) - 1)[first[inv.ravel()]]
+
+
 def _mesh_unit_loops(
-    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]], size: float, smooth: bool | str, merge: bool
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    size: float,
+    smooth: bool | str,
+    merge: bool,
+    node: NDArray[np.int64] | None = None,
 ) -> FaceMesh:
     from cadquad._mesh import QuadMesh
     from cadquad._smooth import DEFAULT_SMOOTHING
@@ -968,6 +1000,10 @@ def _mesh_unit_loops(
     polygon = shapely.Polygon(loops[0][0], [c for c, _ in loops[1:]])
     if not polygon.is_valid:
         raise DomainError(f"the face's boundary is not a valid polygon: {shapely.is_valid_reason(polygon)}")
+    loop = _loop_of_segment(segments)
+    if node is not None:  # touching loops: one node where they touch
+        coarse = coarse[np.unique(node, return_index=True)[1]]
+        segments = node[segments]
     nb = len(coarse)
     split: tuple[PlanarPieces, tuple[Any, Any, Any]] | None = None
     for attempt in range(6):
@@ -975,7 +1011,7 @@ def _mesh_unit_loops(
         state, add = None, None
         before = math.inf
         for _ in range(6):
-            pieces, state = triangulate(coarse, segments, polygon, spacing, state=state, add=add)
+            pieces, state = triangulate(coarse, segments, polygon, spacing, state=state, add=add, loop=loop)
             if merge:
                 pieces = merge_pairs(pieces)
                 for _ in range(int(ABSORB_TRIANGLES)):  # rounds

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from types import MappingProxyType
 from typing import Any
@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from cadquad import _tolerance as tol
 from cadquad._quality import corner_cross, quad_areas, quad_areas_3d
+from cadquad._scale import scaled, scaled_geometry, unit_exponent
 from cadquad.errors import InvalidMeshError
 
 __all__ = ["QuadMesh", "ELEMENT_NODES"]
@@ -287,13 +288,32 @@ class QuadMesh:
         return self
 
     def _problems(self) -> list[str]:
-        out: list[str] = []
         p, q = self.points, self.quads
         n = len(p)
         if q.size and (q.min() < 0 or q.max() >= n):
             return [f"quad node indices span {q.min()}..{q.max()} but there are {n} points"]
+        bad = np.flatnonzero(~np.isfinite(p).all(axis=1))
+        if bad.size:  # every other check would compare NaN or inf: none is meaningful
+            i = int(bad[0])
+            where = ", ".join(f"{a}={c}" for a, c in zip("xyz", p[i], strict=False))
+            return [f"{bad.size} node(s) with non-finite coordinates, first node {i} at ({where})"]
         if p.shape[1] != 2:
             return self._problems_3d()
+        e = unit_exponent(p)
+        if e:
+            # A very small or large mesh: its areas and cross products would under- or
+            # overflow. Checked on a copy scaled by an exact power of two (the same checks
+            # of the same mesh: scaling by 2**e changes only the exponents).
+            return [
+                f"{problem} (on the mesh scaled by 2**{e})"
+                for problem in replace(
+                    self,
+                    points=scaled(p, e),
+                    polygon=None if self.polygon is None else scaled(self.polygon, e),
+                    region=None if self.region is None else scaled_geometry(self.region, e),
+                )._problems()
+            ]
+        out: list[str] = []
         out += self._node_problems()
         scale = tol.model_scale(p) if n else 1.0
         cross = corner_cross(p[q] - p[q[:, :1]])
@@ -313,9 +333,7 @@ class QuadMesh:
         euler = len(np.unique(q)) - len(self.edges) + len(q)  # corner nodes only
         want_euler, what = 1, "1"
         if self.region is not None:
-            parts = getattr(self.region, "geoms", [self.region])
-            holes = sum(len(g.interiors) for g in parts)
-            want_euler, what = len(parts) - holes, f"{len(parts)} part(s) - {holes} hole(s)"
+            want_euler, what = _region_euler(self.region)
         if euler != want_euler:
             out.append(
                 f"Euler characteristic V - E + F = {n} - {len(self.edges)} + {len(q)} = {euler}, expected {what}"
@@ -327,7 +345,8 @@ class QuadMesh:
             if abs(got - want) > tol.REL_AREA_CHECK * abs(want):
                 out.append(f"quad areas sum to {got:.17g}, the region's area is {want:.17g}")
             bnodes = np.unique(self.boundary_edges)
-            d = shapely.distance(self.region.boundary, shapely.points(p[bnodes]))
+            rings = shapely.get_rings(shapely.get_parts(self.region))
+            d = _distance_to_boundary(p[bnodes], [shapely.get_coordinates(r) for r in rings])
             far = d > tol.REL_LENGTH * scale * 10
             if far.any():
                 i = int(bnodes[np.argmax(d)])
@@ -342,7 +361,7 @@ class QuadMesh:
             if abs(got - want) > tol.REL_AREA_CHECK * abs(want):
                 out.append(f"quad areas sum to {got:.17g}, the polygon's area is {want:.17g}")
             bnodes = np.unique(self.boundary_edges)
-            d = _distance_to_boundary(p[bnodes], np.asarray(self.polygon))
+            d = _distance_to_boundary(p[bnodes], [np.asarray(self.polygon)])
             far = d > tol.REL_LENGTH * scale * 10
             if far.any():
                 i = int(bnodes[np.argmax(d)])
@@ -438,12 +457,49 @@ def _coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | No
     return None
 
 
-def _distance_to_boundary(x: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Distance from each point to the nearest side of a polygon (vectorized over points)."""
-    a = poly
-    b = np.roll(poly, -1, axis=0)
-    ab = b - a
-    ap = x[:, None, :] - a[None, :, :]
-    t = np.clip((ap * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
-    d = ap - t[..., None] * ab
-    return np.sqrt((d * d).sum(-1)).min(axis=1)
+def _distance_to_boundary(x: NDArray[np.float64], rings: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Distance from each point to the nearest side of the closed ``rings`` ((k, 2) arrays,
+    a repeated closing vertex allowed): a nearest-neighbour search over the sides
+    (shapely's STRtree), so memory grows with points plus sides, not their product."""
+    import shapely
+
+    a = np.concatenate([np.asarray(r, dtype=np.float64)[:, :2] for r in rings])
+    b = np.concatenate([np.roll(np.asarray(r, dtype=np.float64)[:, :2], -1, axis=0) for r in rings])
+    side = (a != b).any(axis=1)  # a closing vertex repeated gives a side of length 0
+    lines = shapely.linestrings(np.stack([a[side], b[side]], axis=1))
+    d = np.full(len(x), np.inf)
+    if len(x) and len(lines):
+        (i, _), dist = shapely.STRtree(lines).query_nearest(
+            shapely.points(x), return_distance=True, all_matches=False
+        )
+        d[i] = dist
+    return d
+
+
+def _region_euler(region: Any) -> tuple[int, str]:
+    """The Euler characteristic of a region and how it is made up: one per part, less one
+    per hole (a hole's open interior taken out of a closed disc lowers it by one, touching
+    the boundary or not), less ``k - 1`` for each point where ``k`` parts touch."""
+    import shapely
+
+    parts = list(getattr(region, "geoms", [region]))
+    holes = sum(len(g.interiors) for g in parts)
+    shared = 0
+    if len(parts) > 1:
+        tree = shapely.STRtree(parts)
+        i, j = tree.query(parts, predicate="touches")
+        pairs = i < j
+        i, j = i[pairs], j[pairs]
+        if len(i):
+            meet = shapely.intersection(
+                shapely.boundary(np.array(parts)[i]), shapely.boundary(np.array(parts)[j])
+            )
+            xy, which = shapely.get_coordinates(meet, return_index=True)
+            at = np.column_stack([np.r_[xy, xy] + 0.0, np.r_[i[which], j[which]]])
+            at = np.unique(at, axis=0)  # each (point, part) once
+            _, k = np.unique(at[:, :2], axis=0, return_counts=True)
+            shared = int((k - 1).sum())
+    what = f"{len(parts)} part(s) - {holes} hole(s)"
+    if shared:
+        what += f" - {shared} for the points where parts touch"
+    return len(parts) - holes - shared, what

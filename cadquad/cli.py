@@ -169,9 +169,11 @@ def resolve_source(source: str) -> tuple[Any, str, dict[str, Any]]:
     """What ``cadquad.mesh`` gets for a command-line INPUT, its name, and its metadata: a
     CAD file as its path, a convex polygon as a validated domain, a concave one as its
     vertices (``mesh`` then takes it, or says which schemes cannot)."""
+    import shapely
+
     from cadquad._api import _is_cad, _vertices_of
     from cadquad._domain import as_domain
-    from cadquad.errors import NonConvexError
+    from cadquad.errors import DomainError, NonConvexError
 
     if _is_cad(source):  # a STEP / BREP file: every planar face
         return source, Path(str(source)).stem, {}
@@ -179,14 +181,27 @@ def resolve_source(source: str) -> tuple[Any, str, dict[str, Any]]:
         dom = as_domain(source)
     except NonConvexError:
         return _vertices_of(source), Path(str(source)).stem, {}
+    except DomainError:  # a GeoJSON polygon with holes or parts: the general schemes take it
+        raw = _vertices_of(source)
+        if isinstance(raw, shapely.geometry.base.BaseGeometry):
+            return raw, Path(str(source)).stem, {}
+        raise
     return dom, dom.name or Path(str(source)).stem, dom.metadata
 
 
 def _mesh(args: argparse.Namespace) -> int:
     from cadquad import models
     from cadquad._api import _is_cad, mesh
+    from cadquad.errors import ParameterError
 
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
+    if args.picture and Path(args.picture).suffix.lower() not in PICTURE_SUFFIXES:
+        suffix = Path(args.picture).suffix
+        raise ParameterError(  # checked before meshing: nothing is written
+            f"--picture {args.picture}: a picture is a {', '.join(PICTURE_SUFFIXES[:-1])} or "
+            f"{PICTURE_SUFFIXES[-1]} file, not {repr(suffix) if suffix else 'one without an extension'}; "
+            "write the mesh itself with -o"
+        )
     source = args.input if args.input is not None else models.DEFAULT
     domain, name, metadata = resolve_source(source)
     out = Path(args.output) if args.output else Path(f"{name}.obj")
