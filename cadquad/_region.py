@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from cadquad import _tolerance as tol
 from cadquad._mesh import QuadMesh
 from cadquad._scale import scaled_geometry, scaled_reason, unit_exponent
-from cadquad.errors import DegenerateDomainError, DomainError, MeshTooLargeError, SelfIntersectionError
+from cadquad.errors import DegenerateDomainError, DomainError, SelfIntersectionError
 
 __all__ = ["as_region", "mesh_region", "GENERAL_SCHEMES"]
 
@@ -240,6 +240,66 @@ def _ring_loop(
     return coarse, mid, side
 
 
+def _matched_loop(
+    ring: NDArray[np.float64], size: float, sharp: NDArray[np.bool_], factor: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """As :func:`_ring_loop`, but at each ``sharp`` vertex the longer side takes the nodes
+    of the shorter at the same distances from the vertex (the rest of it divided evenly).
+
+    Two sides meeting at a small angle then have their nodes in pairs across the corner,
+    each outside the diametral circles of the other side's segments (to second order in
+    the angle), which the triangulation needs to keep both sides as edges; divided
+    evenly and independently, a node of one falls inside a segment's circle of the other
+    as soon as their segments' lengths differ by more than the angle's cosine.
+    """
+    v = ring[:-1] if np.array_equal(ring[0], ring[-1]) else ring
+    n = len(v)
+    w = np.roll(v, -1, axis=0)
+    length = np.hypot(*(w - v).T)
+    m = np.maximum(1, np.ceil(length / (2.0 * size) - 1e-9)).astype(np.int64) * factor
+    even = [np.arange(1, k) / k for k in m]  # each side's nodes, as fractions of it
+    fixed: list[list[NDArray[np.float64]]] = [[] for _ in range(n)]  # matched nodes, fractions
+    cover = np.zeros((n, 2))  # how far from its start and from its end each side is matched
+    for j in np.flatnonzero(sharp).tolist():  # a loop over the sharp corners
+        before, after = (j - 1) % n, j  # the side ending at vertex j, the side starting there
+        if length[before] <= length[after]:  # the shorter side's nodes, by distance from v[j]
+            d = length[before] * (1.0 - np.r_[even[before], 0.0])
+            fixed[after].append(d / length[after])
+            cover[after, 0] = max(cover[after, 0], d.max() / length[after])
+        else:
+            d = length[after] * np.r_[even[after], 1.0]
+            fixed[before].append(1.0 - d / length[before])
+            cover[before, 1] = max(cover[before, 1], d.max() / length[before])
+    coarse_parts, mid_parts, side_parts = [], [], []
+    for i in range(n):  # a loop over sides
+        t = even[i]
+        if fixed[i]:
+            lo, hi = cover[i, 0], 1.0 - cover[i, 1]
+            k = max(1, math.ceil((hi - lo) * length[i] / (2.0 * size) - 1e-9)) * factor if hi > lo else 1
+            t = np.unique(np.concatenate([*fixed[i], lo + (hi - lo) * np.arange(1, k) / k]))
+            t = t[(t > 0.0) & (t < 1.0)]
+            # Matches from both ends can give two nodes a hair apart (a thin triangle's apex
+            # seen from both corners of its long side): one is enough.
+            t = t[np.r_[True, np.diff(t) > 1e-3]] if len(t) else t
+        t = np.r_[0.0, t]
+        coarse_parts.append(v[i] + t[:, None] * (w[i] - v[i]))
+        mid_parts.append(v[i] + (0.5 * (t + np.r_[t[1:], 1.0]))[:, None] * (w[i] - v[i]))
+        side_parts.append(np.full(len(t), i))
+    coarse = np.concatenate(coarse_parts)
+    coarse[np.cumsum([0] + [len(c) for c in coarse_parts[:-1]])] = v  # the vertices exactly as given
+    return coarse, np.concatenate(mid_parts), np.concatenate(side_parts)
+
+
+def _sharp_corners(ring: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """The angle (degrees) between the two sides at each vertex of a closed ring, whichever
+    side the region is on, and whether it makes a sharp corner (:data:`SHARP_CORNER`)."""
+    v = ring[:-1]
+    e_in, e_out = v - np.roll(v, 1, axis=0), np.roll(v, -1, axis=0) - v
+    cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    angle = np.degrees(np.arctan2(np.abs(cross), -(e_in * e_out).sum(axis=1)))
+    return angle, angle < SHARP_CORNER
+
+
 def mesh_region(
     region: shapely.Polygon | shapely.MultiPolygon, size: float, scheme: str = "pieces", smooth: Any = True
 ) -> QuadMesh:
@@ -249,7 +309,6 @@ def mesh_region(
     from its first vertex), ``"hole{j}_side_i"`` for the holes' sides (clockwise, the
     region on the left), prefixed ``"part{p}_"`` for each polygon of a MultiPolygon.
     """
-    from cadquad._general import MissingSegments, mesh_loops
 
     all_points, all_quads, all_boundary = [], [], []
     point_sets: dict[str, NDArray[np.int64]] = {}
@@ -264,37 +323,9 @@ def mesh_region(
     n_parts = len(given)
     for p, part in enumerate(touched):
         rings = [r - origin for r in part]
-        factors = [np.ones(len(r) - 1, dtype=np.int64) for r in rings]
-        for _attempt in range(8):
-            loops, sides = [], []
-            for ring, factor in zip(rings, factors, strict=True):
-                coarse, mid, side = _ring_loop(ring, size, factor)
-                loops.append((coarse, mid))
-                sides.append(side)
-            try:
-                fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=p in inside)
-                break
-            except MissingSegments as exc:
-                # Other boundary nodes hide these segments from the triangulation (a
-                # narrow gap): divide their sides finer and mesh again.
-                starts = np.cumsum([0] + [len(c) for c, _ in loops])
-                hit = {
-                    (r, int(sides[r][s_idx - starts[r]]))
-                    for s_idx in exc.segments
-                    for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
-                }
-                for r, side_index in hit:  # each side once, however many of its segments
-                    factors[r][side_index] *= 2
-                if max(int(f.max()) for f in factors) > 64:
-                    raise MeshTooLargeError(
-                        f"polygon {p}: the triangulation cannot recover its boundary unless sides are "
-                        f"divided more than 64 times finer than size={size!r} asks (a gap or sliver "
-                        "far narrower than the size); use a smaller size"
-                    ) from None
-        else:
-            raise DomainError(
-                f"could not recover the boundary of polygon {p}: a gap narrower than the tolerance?"
-            )
+        fm, loops, sides, missing, tried = _mesh_part(rings, size, scheme, smooth, p in inside)
+        if fm is None:
+            raise _unrecovered(p, n_parts, rings, loops, missing, size, origin, side_of[p], tried)
         nb = sum(len(c) for c, _ in loops)
         node = fm.coarse_node if fm.coarse_node is not None else np.arange(nb)
         first_mid = fm.n_boundary - nb  # the midpoints follow the (distinct) coarse nodes
@@ -339,6 +370,149 @@ def mesh_region(
         region=region,
         scheme=scheme,
     )
+
+
+#: Sides meeting at less than this (degrees) make a sharp corner: the nodes of one side
+#: near it lie in the diametral circles of the other's segments unless both are divided
+#: alike, which the triangulation's recovery cannot always reach.
+SHARP_CORNER = 30.0
+
+#: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
+#: Delaunay test loses its triangles there.
+TINY_LOOP = 0.01
+
+
+def _unrecovered(
+    p: int,
+    n_parts: int,
+    rings: list[NDArray[np.float64]],
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    missing: NDArray[np.int64],
+    size: float,
+    origin: NDArray[np.float64],
+    side_of: list[NDArray[np.int64]],
+    tried: str,
+) -> DomainError:
+    """The error for boundary segments the triangulation could not recover after
+    ``tried``, naming the feature that hides them: a tiny hole, a sharp corner or a
+    narrow gap, with where it is (the user's vertex index and coordinates)."""
+    where = f"part {p}: " if n_parts > 1 else ""
+    coarse = [c for c, _ in loops]
+    starts = np.cumsum([0] + [len(c) for c in coarse])
+    ring_of = np.searchsorted(starts, missing, side="right") - 1
+    ends = [
+        (coarse[r][s - starts[r]], coarse[r][(s - starts[r] + 1) % len(coarse[r])])
+        for s, r in zip(missing.tolist(), ring_of.tolist(), strict=True)
+    ]
+    mids = np.array([0.5 * (a + b) for a, b in ends]).reshape(-1, 2)
+
+    def at(xy: NDArray[np.float64]) -> str:
+        x, y = xy + origin
+        return f"(x={x:.6g}, y={y:.6g})"
+
+    # A tiny loop holding a missed segment.
+    for r in np.unique(ring_of).tolist():
+        c = coarse[r]
+        across = float((c.max(axis=0) - c.min(axis=0)).max())
+        if across < TINY_LOOP * size:
+            name = _ring_name(p, r, n_parts) if r else (f"part {p}" if n_parts > 1 else "the polygon")
+            return DomainError(
+                f"{name} is {across:.3g} across at {at(0.5 * (c.min(axis=0) + c.max(axis=0)))}, "
+                f"{size / across:.3g} times smaller than size={size:.6g}: the triangulation cannot recover "
+                f"its boundary ({tried}); use a smaller size, or leave it out"
+            )
+    # The sharpest corner near the missed segments, among the user's vertices (a touching
+    # point put into a side is not one).
+    best = None
+    for r, ring in enumerate(rings):
+        v = ring[:-1]
+        angle, _ = _sharp_corners(ring)
+        user = np.r_[True, side_of[r][1:] != side_of[r][:-1]]
+        d = np.hypot(*(v[:, None, :] - mids[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        near = np.flatnonzero(user & (angle < SHARP_CORNER) & (d <= 4.0 * size))
+        if near.size:
+            i = int(near[np.argmin(angle[near])])
+            if best is None or angle[i] < best[0]:
+                best = (float(angle[i]), r, int(side_of[r][i]), v[i])
+    if best is not None:
+        angle, r, i, xy = best
+        return DomainError(
+            f"the triangulation cannot recover the boundary at the sharp corner at vertex {i} of "
+            f"{_ring_name(p, r, n_parts)} {at(xy)}, where its sides meet at {angle:.3g} deg ({tried}); "
+            f"use a smaller size than {size:.6g} there, or blunt the corner"
+        )
+    # A narrow gap: the nearest boundary node, off the missed segment's own side.
+    allc = np.concatenate(coarse)
+    gap, at_xy = np.inf, mids[0] if len(mids) else allc[0]
+    for (a, b), m in zip(ends, mids, strict=True):
+        d = np.hypot(*(allc - m).T)
+        d[(np.hypot(*(allc - a).T) == 0) | (np.hypot(*(allc - b).T) == 0)] = np.inf
+        if float(d.min()) < gap:
+            gap, at_xy = float(d.min()), m
+    return DomainError(
+        f"{where}the triangulation cannot recover the boundary near {at(at_xy)} ({tried}): another part "
+        f"of the boundary comes within {gap:.3g} there, {size / gap:.3g} times narrower than "
+        f"size={size:.6g}; use a smaller size"
+    )
+
+
+def _mesh_part(
+    rings: list[NDArray[np.float64]], size: float, scheme: str, smooth: Any, shared: bool
+) -> tuple[Any, list[Any], list[NDArray[np.int64]], NDArray[np.int64], str]:
+    """Mesh one part bounded by ``rings``: its face mesh, loops and the ring side of each
+    loop segment; or ``None``, the loops of the last try, the segments it missed and what
+    was tried."""
+    from cadquad._general import MissingSegments, mesh_loops
+
+    factors = [np.ones(len(r) - 1, dtype=np.int64) for r in rings]
+    missing = np.zeros(0, dtype=np.int64)
+    tried = "8 tries"
+    for _attempt in range(8):
+        loops, sides = [], []
+        for ring, factor in zip(rings, factors, strict=True):
+            coarse, mid, side = _ring_loop(ring, size, factor)
+            loops.append((coarse, mid))
+            sides.append(side)
+        try:
+            return (
+                mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared),
+                loops,
+                sides,
+                missing,
+                "",
+            )
+        except MissingSegments as exc:
+            # Other boundary nodes hide these segments from the triangulation (a
+            # narrow gap): divide their sides finer and mesh again.
+            missing = exc.segments
+            starts = np.cumsum([0] + [len(c) for c, _ in loops])
+            hit = {
+                (r, int(sides[r][s_idx - starts[r]]))
+                for s_idx in exc.segments
+                for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
+            }
+            for r, side_index in hit:  # each side once, however many of its segments
+                factors[r][side_index] *= 2
+            if max(int(f.max()) for f in factors) > 64:
+                tried = "sides divided 64 times finer"
+                break
+    # Sides divided evenly and independently were not recovered. At sharp corners, divide
+    # the two sides alike (nodes paired across the corner), evenly finer each try.
+    sharp = [_sharp_corners(ring)[1] for ring in rings]
+    if any(c.any() for c in sharp):
+        tried += ", then sides divided alike at sharp corners"
+        for factor in (1, 2, 4, 8):
+            loops, sides = [], []
+            for ring, corners in zip(rings, sharp, strict=True):
+                coarse, mid, side = _matched_loop(ring, size, corners, factor)
+                loops.append((coarse, mid))
+                sides.append(side)
+            try:
+                fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
+                return fm, loops, sides, missing, ""
+            except MissingSegments as exc:
+                missing = exc.segments
+    return None, loops, sides, missing, tried
 
 
 def _merge_equal(

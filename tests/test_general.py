@@ -191,3 +191,44 @@ def test_improve_worst_never_collapses_a_side():
     q = improve_worst(p, m.quads, free, below=1.0, rounds=400)
     after = np.linalg.norm(q[m.edges[:, 0]] - q[m.edges[:, 1]], axis=1).min()
     assert after >= 0.25 * before * (1 - 1e-12)
+
+
+# -- sharp corners, tiny holes: meshed, or the feature named (issue 17) ---------------------
+
+SHARP_HOLE = shapely.Polygon(
+    [(0.2973, 0.051821), (0.168265, 0.089956), (-0.039227, 0.102478), (-0.242402, 0.073157), (-0.329116, 0.029861),
+     (-0.331258, -0.027648), (-0.193507, -0.085265), (0.06464, -0.101312), (0.235155, -0.075256), (0.343839, 0.0)],
+    [[(0.051955, 0.019874), (0.147983, -0.007732), (0.173358, 0.003578)]],
+)  # fmt: skip
+
+
+def test_a_hole_with_a_sharp_corner_is_meshed():
+    # Found by the property run: the hole's sides meet at 8.4 deg, and divided evenly (0.05
+    # and 0.061 long) a node of one lay in a segment's diametral circle of the other, by
+    # turns, however often they were halved ("a gap narrower than the tolerance?"). Divided
+    # alike at the corner, their nodes pair up across it.
+    m = cadquad.mesh(SHARP_HOLE).validate()
+    assert m.area == pytest.approx(SHARP_HOLE.area, rel=1e-10)
+    assert len(m.points) - len(m.edges) + len(m.quads) == 0
+    corner = np.asarray(shapely.orient_polygons(SHARP_HOLE).interiors[0].coords[0])
+    np.testing.assert_allclose(m.points[m.point_sets["hole0_side_0"][0]], corner, rtol=0, atol=1e-15)
+
+
+def test_a_sliver_triangle_is_meshed_by_the_pieces():
+    # Sides meeting at 0.007 and 0.012 deg; refused before as a side "divided more than 64
+    # times finer than size asks".
+    tri = shapely.Polygon([(0.108076, 4e-5), (0.192643, 5.915e-5), (-0.036095, 5.499e-5)])
+    for size in (0.136, 0.01):
+        m = cadquad.mesh(tri, size=size, scheme="pieces").validate()
+        assert longest_edge(m) <= size * (1 + 1e-9)
+
+
+def test_a_tiny_hole_is_named_with_its_size_and_place():
+    # Qhull's Delaunay test cannot resolve a hole a millionth of the size; the error said
+    # "a gap or sliver far narrower than the size".
+    region = shapely.box(0, 0, 2, 2).difference(shapely.Point(1, 1).buffer(1e-7, quad_segs=2))
+    with pytest.raises(
+        errors.DomainError,
+        match=r"hole 0 is 2e-07 across at \(x=1, y=1\), 1e\+06 times smaller than size=0.2",
+    ):
+        cadquad.mesh(region, size=0.2)
