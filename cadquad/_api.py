@@ -200,7 +200,7 @@ def mesh(
             f"tolerance={tolerance!r} is the chord tolerance on a CAD shape's curved edges; this domain "
             "is a polygon (straight sides only): leave tolerance unset"
         )
-    if strict is not False:
+    if strict:
         raise ParameterError(
             f"strict={strict!r} refuses a CAD shape's non-planar faces; this domain is a planar polygon: "
             "leave strict unset"

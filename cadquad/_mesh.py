@@ -270,12 +270,15 @@ class QuadMesh:
     def validate(self) -> QuadMesh:
         """Check every invariant of a valid conforming quad mesh; return ``self``.
 
-        Checked: index ranges; no unused and no coincident nodes; every quad
-        strictly convex and counter-clockwise (all four corner cross products
-        positive); every edge in one or two quads, and no edge twice in the same
-        direction; the quads' areas sum to the polygon's; Euler characteristic
-        ``V - E + F = 1``; every boundary node on the polygon's boundary, and
-        every point set on its side.
+        Checked: index ranges; finite coordinates; no unused and no coincident
+        nodes; every quad strictly convex and counter-clockwise (all four corner
+        cross products positive); every edge in one or two quads, and no edge twice
+        in the same direction; the quads' areas sum to the polygon's; Euler
+        characteristic ``V - E + F = 1`` (for a region: its parts, less its holes,
+        less ``k - 1`` for each point where ``k`` parts touch); every boundary node on
+        the polygon's boundary, and every point set on its side. A mesh under about
+        1e-30 or over 1e30 across is checked scaled by an exact power of two, where
+        its areas and cross products neither under- nor overflow.
 
         Raises
         ------

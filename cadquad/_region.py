@@ -240,6 +240,19 @@ def _ring_loop(
     return coarse, mid, side
 
 
+#: Sides meeting at less than this (degrees) make a sharp corner: the nodes of one side
+#: near it lie in the diametral circles of the other's segments unless both are divided
+#: alike, which the triangulation's recovery cannot always reach.
+SHARP_CORNER = 30.0
+
+#: Nodes of a side divided alike at sharp corners closer than this fraction of it are one.
+MERGE_NODES = 1e-6
+
+#: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
+#: Delaunay test loses its triangles there.
+TINY_LOOP = 0.01
+
+
 def _matched_loop(
     ring: NDArray[np.float64], size: float, sharp: NDArray[np.bool_], factor: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
@@ -277,10 +290,10 @@ def _matched_loop(
             lo, hi = cover[i, 0], 1.0 - cover[i, 1]
             k = max(1, math.ceil((hi - lo) * length[i] / (2.0 * size) - 1e-9)) * factor if hi > lo else 1
             t = np.unique(np.concatenate([*fixed[i], lo + (hi - lo) * np.arange(1, k) / k]))
-            t = t[(t > 0.0) & (t < 1.0)]
             # Matches from both ends can give two nodes a hair apart (a thin triangle's apex
-            # seen from both corners of its long side): one is enough.
-            t = t[np.r_[True, np.diff(t) > 1e-3]] if len(t) else t
+            # seen from both corners of its long side), or one a hair from a vertex (sides
+            # of one length): one node is enough there.
+            t = t[(np.diff(np.r_[0.0, t]) > MERGE_NODES) & (t < 1.0 - MERGE_NODES)]
         t = np.r_[0.0, t]
         coarse_parts.append(v[i] + t[:, None] * (w[i] - v[i]))
         mid_parts.append(v[i] + (0.5 * (t + np.r_[t[1:], 1.0]))[:, None] * (w[i] - v[i]))
@@ -370,16 +383,6 @@ def mesh_region(
         region=region,
         scheme=scheme,
     )
-
-
-#: Sides meeting at less than this (degrees) make a sharp corner: the nodes of one side
-#: near it lie in the diametral circles of the other's segments unless both are divided
-#: alike, which the triangulation's recovery cannot always reach.
-SHARP_CORNER = 30.0
-
-#: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
-#: Delaunay test loses its triangles there.
-TINY_LOOP = 0.01
 
 
 def _unrecovered(

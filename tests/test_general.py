@@ -232,3 +232,24 @@ def test_a_tiny_hole_is_named_with_its_size_and_place():
         match=r"hole 0 is 2e-07 across at \(x=1, y=1\), 1e\+06 times smaller than size=0.2",
     ):
         cadquad.mesh(region, size=0.2)
+
+
+def test_sides_divided_alike_have_no_zero_length_segment():
+    # Found by the property run: at a sharp corner between sides of (nearly) one length, the
+    # shorter side's far vertex, copied onto the longer, landed a hair from its end (a
+    # segment 1e-15 long, whose normal was NaN).
+    from cadquad._region import _matched_loop
+
+    a = np.radians(3.0)
+    apex = (1 + 1e-15) * np.array([np.cos(a), np.sin(a)])
+    ring = np.array([(0.0, 0.0), (1.0, 0.0), apex, (0.0, 0.0)])  # sharp at vertex 0
+    for factor in (1, 2, 8):
+        coarse, mid, side = _matched_loop(ring, 0.1, np.array([True, False, False]), factor)
+        seg = np.hypot(*(np.roll(coarse, -1, axis=0) - coarse).T)
+        assert seg.min() > 1e-6 * seg.max()
+        assert np.array_equal(coarse[np.r_[True, side[1:] != side[:-1]]], ring[:-1])  # vertices as given
+        # The nodes pair up across the corner: the same distances from it on both sides.
+        d0 = np.hypot(*coarse[side == 0][1:].T)
+        d2 = np.sort(np.hypot(*coarse[side == 2][1:].T))
+        np.testing.assert_allclose(d0, d2, rtol=1e-12)
+        np.testing.assert_allclose(mid, 0.5 * (coarse + np.roll(coarse, -1, axis=0)), rtol=0, atol=1e-15)
