@@ -245,6 +245,11 @@ def _ring_loop(
 #: alike, which the triangulation's recovery cannot always reach.
 SHARP_CORNER = 30.0
 
+#: Rounds of pairing boundary nodes across narrow gaps before each meshing try (a round
+#: adds the feet of the nodes that keep a segment out; near a sharp corner the feet of
+#: feet stop after a round or two).
+PAIRING_ROUNDS = 30
+
 #: Nodes of a side divided alike at sharp corners closer than this fraction of it are one.
 MERGE_NODES = 1e-6
 
@@ -301,6 +306,85 @@ def _matched_loop(
     coarse = np.concatenate(coarse_parts)
     coarse[np.cumsum([0] + [len(c) for c in coarse_parts[:-1]])] = v  # the vertices exactly as given
     return coarse, np.concatenate(mid_parts), np.concatenate(side_parts)
+
+
+def _paired_loops(
+    rings: list[NDArray[np.float64]],
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    sides: list[NDArray[np.int64]],
+) -> tuple[list[tuple[NDArray[np.float64], NDArray[np.float64]]], list[NDArray[np.int64]], int]:
+    """``loops`` with a node added on every segment at the foot of each boundary node
+    inside its diametral circle (and the rings' sides as before), and how many were added.
+
+    A node inside a segment's diametral circle keeps the segment out of the Delaunay
+    triangulation. With its foot on the segment a node too, each half has the node on
+    its circle's edge at worst, outside once the two sides are apart: nodes pair up across
+    a narrow gap, a sliver or a sharp corner, whatever the gap's width, where halving the
+    segments would need as many halvings as the gap is narrow.
+    """
+    starts = np.cumsum([0] + [len(c) for c, _ in loops])
+    p = np.concatenate([c for c, _ in loops])
+    nxt = np.concatenate(
+        [np.roll(np.arange(lo, hi), -1) for lo, hi in zip(starts[:-1], starts[1:], strict=True)]
+    )
+    a, b = p, p[nxt]  # segment i runs from node i to the next node of its ring
+    half = 0.5 * np.hypot(*(b - a).T)
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    pi, si = shapely.STRtree(lines).query(shapely.points(p), predicate="dwithin", distance=float(half.max()))
+    # Not the node's own segments (those ending at a node at its very place: a touching point too).
+    own = (p[pi] == a[si]).all(axis=1) | (p[pi] == b[si]).all(axis=1)
+    pi, si = pi[~own], si[~own]
+    inside = np.hypot(*(p[pi] - 0.5 * (a[si] + b[si])).T) < half[si]
+    pi, si = pi[inside], si[inside]
+    ab = b[si] - a[si]
+    u = np.clip(((p[pi] - a[si]) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)
+    # A foot at an end of the segment (the node beside it): its midpoint instead.
+    u = np.where((u < 0.05) | (u > 0.95), 0.5, u)
+    # No foot a hair from another node (of any ring: two rings nearly tangent at a touching
+    # point), nor two feet at one place: they would be nodes that all but coincide.
+    from scipy.spatial import cKDTree
+
+    foot = a[si] + u[:, None] * ab
+    near = 100 * tol.REL_LENGTH * tol.model_scale(p)
+    d, j = cKDTree(p).query(foot, k=2)
+    ok = np.where(j[:, 0] == pi, d[:, 1], d[:, 0]) > near  # the node whose foot it is aside
+    if len(foot) > 1:
+        pairs = cKDTree(foot).query_pairs(near, output_type="ndarray")
+        ok[np.maximum(pairs[:, 0], pairs[:, 1])] = False
+    pi, si, u = pi[ok], si[ok], u[ok]
+    ring_of = np.searchsorted(starts, si, side="right") - 1
+    out_loops, out_sides = [], []
+    added = 0
+    for r, ring in enumerate(rings):  # a loop over rings; their nodes are vectorized
+        v = ring[:-1]
+        w = np.roll(v, -1, axis=0)
+        c = loops[r][0]
+        side = sides[r]
+        length = np.hypot(*(w - v).T)
+        t = np.hypot(*(c - v[side]).T) / length[side]  # each node's place along its side
+        mine = ring_of == r
+        seg = si[mine] - starts[r]
+        t_seg = np.where(np.r_[side[1:], side[:1]][seg] == side[seg], np.r_[t[1:], t[:1]][seg], 1.0)
+        t_new = t[seg] + u[mine] * (t_seg - t[seg])
+        side_all = np.r_[side, side[seg]]
+        t_all = np.r_[t, t_new]
+        order = np.lexsort((t_all, side_all))
+        side_all, t_all = side_all[order], t_all[order]
+        keep = np.r_[
+            True,
+            (side_all[1:] != side_all[:-1])
+            | (np.diff(t_all) * length[side_all[1:]] > MERGE_NODES * length[side_all[1:]]),
+        ]
+        side_all, t_all = side_all[keep], t_all[keep]
+        added += len(side_all) - len(side)
+        coarse = v[side_all] + t_all[:, None] * (w - v)[side_all]
+        first = np.r_[True, side_all[1:] != side_all[:-1]]
+        coarse[first] = v  # the vertices exactly as given
+        t_next = np.where(np.r_[side_all[1:], side_all[:1]] == side_all, np.r_[t_all[1:], t_all[:1]], 1.0)
+        mid = v[side_all] + (0.5 * (t_all + t_next))[:, None] * (w - v)[side_all]
+        out_loops.append((coarse, mid))
+        out_sides.append(side_all)
+    return out_loops, out_sides, added
 
 
 def _sharp_corners(ring: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
@@ -512,10 +596,41 @@ def _mesh_part(
                 sides.append(side)
             try:
                 fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
-                return fm, loops, sides, missing, ""
+                if _face_valid(fm, rings):
+                    return fm, loops, sides, missing, ""
             except MissingSegments as exc:
                 missing = exc.segments
+    # Then, from the even division: a node at the foot of every boundary node that keeps
+    # a segment out (a narrow gap, a sliver, a sharp corner), round after round.
+    tried += ", then nodes paired across narrow gaps"
+    loops, sides = [], []
+    for ring in rings:
+        coarse, mid, side = _ring_loop(ring, size)
+        loops.append((coarse, mid))
+        sides.append(side)
+    for _try in range(4):
+        for _round in range(PAIRING_ROUNDS):  # until no node keeps a segment out (cheap: no meshing)
+            loops, sides, added = _paired_loops(rings, loops, sides)
+            if not added:
+                break
+        try:
+            fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
+            if _face_valid(fm, rings):
+                return fm, loops, sides, missing, ""
+            break  # nodes paired this closely gave a broken mesh: no use pairing more
+        except MissingSegments as exc:
+            missing = exc.segments
+            if not added:  # the interior nodes or Qhull, not the boundary's: no use pairing more
+                break
     return None, loops, sides, missing, tried
+
+
+def _face_valid(fm: Any, rings: list[NDArray[np.float64]]) -> bool:
+    """Whether a part's mesh from a fallback division (nodes paired or divided alike, on
+    faces whose first tries failed) keeps every invariant: such nodes can sit very close
+    across a gap, and a mesh that breaks there is refused rather than returned."""
+    part = shapely.Polygon(rings[0], rings[1:])
+    return not QuadMesh(fm.points, fm.quads, region=part)._problems()
 
 
 def _merge_equal(

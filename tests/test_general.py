@@ -253,3 +253,18 @@ def test_sides_divided_alike_have_no_zero_length_segment():
         d2 = np.sort(np.hypot(*coarse[side == 2][1:].T))
         np.testing.assert_allclose(d0, d2, rtol=1e-12)
         np.testing.assert_allclose(mid, 0.5 * (coarse + np.roll(coarse, -1, axis=0)), rtol=0, atol=1e-15)
+
+
+def test_nodes_are_paired_across_a_sliver():
+    # Found by the property run: a star squashed 1e4 times, with a diamond hole, whose sides
+    # run a few 1e-5 apart over their whole length (corners of 0.01 deg). Halved sides, or
+    # sides divided alike at the corners, kept nodes inside the other side's diametral
+    # circles; each node's foot on the other side, a node too, pairs them up.
+    region = shapely.from_wkt(
+        "POLYGON ((1.6198415 -7e-5, 1.2037618 -0.0001167, 0.3338191 -8.7687659e-5, 0.8481008 -5.6917779e-6, "
+        "1.4227446 -3.6756032e-6, 1.6198415 -7e-5), (0.9128528 -2.7178525e-5, 0.7806279 -4.0401018e-5, "
+        "0.9128528 -5.362351e-5, 1.0450778 -4.0401018e-5, 0.9128528 -2.7178525e-5))"
+    )
+    m = cadquad.mesh(region).validate()
+    assert len(m.points) - len(m.edges) + len(m.quads) == 0
+    assert m.area == pytest.approx(region.area, rel=1e-10)
