@@ -93,8 +93,8 @@ def mesh(
     ----------
     domain : sequence of (x, y), shapely geometry, build123d shape, path or model name
         The polygon's vertices (either orientation; a repeated closing vertex is
-        dropped), a shapely ``Polygon`` (holes allowed) or ``MultiPolygon``, a
-        build123d ``Face`` / ``Sketch`` / ``Part`` / ``Solid`` / ``Compound``, a path to
+        dropped), a shapely ``Polygon`` (holes allowed) or ``MultiPolygon`` (parts and
+        holes may touch at points: they share the node there), a build123d ``Face`` / ``Sketch`` / ``Part`` / ``Solid`` / ``Compound``, a path to
         a ``.step`` / ``.stp`` / ``.brep`` file, a ``.json`` / ``.geojson`` polygon
         file, or a bundled model name (``cadquad.models.names()``).
     divisions : int, optional
@@ -146,14 +146,20 @@ def mesh(
     Raises
     ------
     DomainError
-        A self-intersecting, degenerate or non-finite polygon; a non-convex one under a
-        convex-only scheme; a CAD shape with no planar face, an open wire, a face below
-        the tolerance, or (``strict=True``) a non-planar face.
+        A self-intersecting, degenerate or non-finite polygon (or one with coordinates
+        that are not numbers); a non-convex one under a convex-only scheme; rings closer
+        than the tolerance without touching; a feature the pieces cannot mesh at this
+        size (a sharp corner, a tiny hole, a narrow gap: named, with where it is); a
+        domain whose mesh float64 cannot hold (elements below 2.2e-308); a CAD shape
+        with no planar face, an open wire, a face below the tolerance, or
+        (``strict=True``) a non-planar face.
     FormatError
         A file that does not exist or does not load.
     ParameterError
         Bad ``divisions``, ``size`` (for CAD input also: larger than the shape),
-        ``scheme``, ``numbering``, ``tolerance`` or interior point.
+        ``scheme``, ``numbering``, ``smooth``, ``tolerance`` or interior point; an
+        option that does not apply (``interior_point`` where the pieces mesh, for CAD
+        input too; ``tolerance`` or ``strict=True`` for a polygon).
     MeshTooLargeError
         The mesh would not fit in memory (checked before allocating), or ``size``
         cannot be met.
