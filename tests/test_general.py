@@ -191,3 +191,80 @@ def test_improve_worst_never_collapses_a_side():
     q = improve_worst(p, m.quads, free, below=1.0, rounds=400)
     after = np.linalg.norm(q[m.edges[:, 0]] - q[m.edges[:, 1]], axis=1).min()
     assert after >= 0.25 * before * (1 - 1e-12)
+
+
+# -- sharp corners, tiny holes: meshed, or the feature named (issue 17) ---------------------
+
+SHARP_HOLE = shapely.Polygon(
+    [(0.2973, 0.051821), (0.168265, 0.089956), (-0.039227, 0.102478), (-0.242402, 0.073157), (-0.329116, 0.029861),
+     (-0.331258, -0.027648), (-0.193507, -0.085265), (0.06464, -0.101312), (0.235155, -0.075256), (0.343839, 0.0)],
+    [[(0.051955, 0.019874), (0.147983, -0.007732), (0.173358, 0.003578)]],
+)  # fmt: skip
+
+
+def test_a_hole_with_a_sharp_corner_is_meshed():
+    # Found by the property run: the hole's sides meet at 8.4 deg, and divided evenly (0.05
+    # and 0.061 long) a node of one lay in a segment's diametral circle of the other, by
+    # turns, however often they were halved ("a gap narrower than the tolerance?"). Divided
+    # alike at the corner, their nodes pair up across it.
+    m = cadquad.mesh(SHARP_HOLE).validate()
+    assert m.area == pytest.approx(SHARP_HOLE.area, rel=1e-10)
+    assert len(m.points) - len(m.edges) + len(m.quads) == 0
+    corner = np.asarray(shapely.orient_polygons(SHARP_HOLE).interiors[0].coords[0])
+    np.testing.assert_allclose(m.points[m.point_sets["hole0_side_0"][0]], corner, rtol=0, atol=1e-15)
+
+
+def test_a_sliver_triangle_is_meshed_by_the_pieces():
+    # Sides meeting at 0.007 and 0.012 deg; refused before as a side "divided more than 64
+    # times finer than size asks".
+    tri = shapely.Polygon([(0.108076, 4e-5), (0.192643, 5.915e-5), (-0.036095, 5.499e-5)])
+    for size in (0.136, 0.01):
+        m = cadquad.mesh(tri, size=size, scheme="pieces").validate()
+        assert longest_edge(m) <= size * (1 + 1e-9)
+
+
+def test_a_tiny_hole_is_named_with_its_size_and_place():
+    # Qhull's Delaunay test cannot resolve a hole a millionth of the size; the error said
+    # "a gap or sliver far narrower than the size".
+    region = shapely.box(0, 0, 2, 2).difference(shapely.Point(1, 1).buffer(1e-7, quad_segs=2))
+    with pytest.raises(
+        errors.DomainError,
+        match=r"hole 0 is 2e-07 across at \(x=1, y=1\), 1e\+06 times smaller than size=0.2",
+    ):
+        cadquad.mesh(region, size=0.2)
+
+
+def test_sides_divided_alike_have_no_zero_length_segment():
+    # Found by the property run: at a sharp corner between sides of (nearly) one length, the
+    # shorter side's far vertex, copied onto the longer, landed a hair from its end (a
+    # segment 1e-15 long, whose normal was NaN).
+    from cadquad._region import _matched_loop
+
+    a = np.radians(3.0)
+    apex = (1 + 1e-15) * np.array([np.cos(a), np.sin(a)])
+    ring = np.array([(0.0, 0.0), (1.0, 0.0), apex, (0.0, 0.0)])  # sharp at vertex 0
+    for factor in (1, 2, 8):
+        coarse, mid, side = _matched_loop(ring, 0.1, np.array([True, False, False]), factor)
+        seg = np.hypot(*(np.roll(coarse, -1, axis=0) - coarse).T)
+        assert seg.min() > 1e-6 * seg.max()
+        assert np.array_equal(coarse[np.r_[True, side[1:] != side[:-1]]], ring[:-1])  # vertices as given
+        # The nodes pair up across the corner: the same distances from it on both sides.
+        d0 = np.hypot(*coarse[side == 0][1:].T)
+        d2 = np.sort(np.hypot(*coarse[side == 2][1:].T))
+        np.testing.assert_allclose(d0, d2, rtol=1e-12)
+        np.testing.assert_allclose(mid, 0.5 * (coarse + np.roll(coarse, -1, axis=0)), rtol=0, atol=1e-15)
+
+
+def test_nodes_are_paired_across_a_sliver():
+    # Found by the property run: a star squashed 1e4 times, with a diamond hole, whose sides
+    # run a few 1e-5 apart over their whole length (corners of 0.01 deg). Halved sides, or
+    # sides divided alike at the corners, kept nodes inside the other side's diametral
+    # circles; each node's foot on the other side, a node too, pairs them up.
+    region = shapely.from_wkt(
+        "POLYGON ((1.6198415 -7e-5, 1.2037618 -0.0001167, 0.3338191 -8.7687659e-5, 0.8481008 -5.6917779e-6, "
+        "1.4227446 -3.6756032e-6, 1.6198415 -7e-5), (0.9128528 -2.7178525e-5, 0.7806279 -4.0401018e-5, "
+        "0.9128528 -5.362351e-5, 1.0450778 -4.0401018e-5, 0.9128528 -2.7178525e-5))"
+    )
+    m = cadquad.mesh(region).validate()
+    assert len(m.points) - len(m.edges) + len(m.quads) == 0
+    assert m.area == pytest.approx(region.area, rel=1e-10)
