@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from cadquad import _memory
+from cadquad import _memory, _progress
 from cadquad._decompose import SCHEMES, decompose
 from cadquad._domain import Domain, as_domain, resolve_interior_point
 from cadquad._mesh import QuadMesh
@@ -94,6 +94,7 @@ def mesh(
     smooth: bool | str | None = None,
     strict: bool = False,
     tolerance: float | None = None,
+    progress: Any = None,
 ) -> QuadMesh:
     """Mesh a planar domain or the planar faces of a CAD shape with all-quadrilateral elements.
 
@@ -149,6 +150,10 @@ def mesh(
     tolerance : float, optional
         CAD input: the chord tolerance, the largest distance allowed between a
         curved edge and the mesh's straight boundary edges (default ``size / 50``).
+    progress : bool or callable, optional
+        Report the stages of long work (each CAD face, each smoothing sweep): ``True``
+        shows a status line on stderr once the call has run for a second; a callable
+        ``f(stage, done, total)`` is called instead. Default: nothing is shown.
 
     Returns
     -------
@@ -189,6 +194,22 @@ def mesh(
     >>> bool(m.validate().quads.shape[0] == 3 * 6 * m.divisions**2 // 4)
     True
     """
+    with _progress.reporting(progress):
+        return _dispatch(domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance)
+
+
+def _dispatch(
+    domain: Any,
+    divisions: Any,
+    size: Any,
+    scheme: Any,
+    interior_point: Any,
+    numbering: Any,
+    smooth: Any,
+    strict: Any,
+    tolerance: Any,
+) -> QuadMesh:
+    """:func:`mesh` without the progress reporting."""
     given = scheme
     if scheme is not None and scheme not in SCHEMES:
         raise ParameterError(f"unknown scheme {scheme!r}; choose one of: {', '.join(SCHEMES)}")

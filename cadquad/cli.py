@@ -85,6 +85,12 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("--no-picture", action="store_true", help="write the mesh only")
     m.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
     m.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="show the stages of long work on stderr (default: when stderr is a terminal)",
+    )
+    m.add_argument(
         "--strict", action="store_true", help="CAD input: refuse non-planar faces (default: skip them)"
     )
     m.add_argument(
@@ -149,6 +155,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+
+
+def _progress_wanted(args: argparse.Namespace) -> bool:
+    if args.progress is not None:
+        return bool(args.progress)
+    return not args.quiet and sys.stderr.isatty()
 
 
 def _models() -> int:
@@ -257,6 +269,7 @@ def _mesh(args: argparse.Namespace) -> int:
             smooth=False if args.no_smooth else None,
             interior_point=_interior(args.interior_point, metadata),
             numbering=args.numbering,
+            progress=_progress_wanted(args),
             **extra,
         )
     for w in caught:  # e.g. the non-planar faces of a CAD part, skipped
