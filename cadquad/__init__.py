@@ -15,8 +15,9 @@ midpoints.
 
 from __future__ import annotations
 
-from cadquad import _fork, errors, models
+from cadquad import errors, models
 from cadquad._api import DEFAULT_DIVISIONS, DEFAULT_INTERIOR_POINT, DEFAULT_SCHEME, DEFAULT_SMOOTH, mesh
+from cadquad._base import fork as _fork
 from cadquad._decompose import SCHEMES
 from cadquad._mesh import QuadMesh
 from cadquad.errors import CadquadError
@@ -25,7 +26,7 @@ from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, qu
 
 __version__ = "0.1.0"
 
-_fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._fork)
+_fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._base.fork)
 
 __all__ = [
     "mesh",

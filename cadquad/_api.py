@@ -12,7 +12,9 @@ from typing import Any
 import numpy as np
 import shapely
 
-from cadquad import _memory, _progress
+from cadquad._base import memory as _memory
+from cadquad._base import progress as _progress
+from cadquad._base.tolerance import TOL
 from cadquad._decompose import SCHEMES, decompose
 from cadquad._domain import Domain, as_domain, resolve_interior_point
 from cadquad._mesh import QuadMesh
@@ -195,7 +197,9 @@ def mesh(
     True
     """
     with _progress.reporting(progress):
-        return _dispatch(domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance)
+        return _dispatch(
+            domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance
+        )
 
 
 def _dispatch(
@@ -331,7 +335,7 @@ def _mesh_convex(
             shrink = 1.0
             for _ in range(12):
                 longest = _longest_edge(out)
-                if longest <= size * (1 + 1e-9):
+                if longest <= size * (1 + TOL.size):
                     break
                 shrink *= min(0.97, 0.99 * size / longest)  # at least 3% tighter each time
                 out = generate(shrink)
@@ -519,7 +523,7 @@ def _mesh_general(
     )
     out = mesh_region(region, float(size), scheme, smooth)
     longest = _longest_edge(out)
-    if longest > float(size) * (1 + 1e-9):
+    if longest > float(size) * (1 + TOL.size):
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
@@ -760,7 +764,7 @@ def _divisions_for_size(corners: np.ndarray, triangles: np.ndarray, size: float)
             f"({longest:.6g}); far too many"
         )
     n = max(2, 2 * math.ceil(ratio / 2))
-    if n > 2 and longest / (n - 2) <= size * (1 + 1e-12):
+    if n > 2 and longest / (n - 2) <= size * (1 + TOL.exact):
         n -= 2  # ceil overshot by rounding
     return n
 

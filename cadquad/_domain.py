@@ -15,7 +15,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from cadquad import _tolerance as tol
+from cadquad._base.tolerance import TOL, model_scale
 from cadquad._scale import scaled, scaled_reason, unit_exponent
 from cadquad.errors import (
     DegenerateDomainError,
@@ -58,7 +58,7 @@ class Domain:
     @property
     def scale(self) -> float:
         """Diagonal of the bounding box; all tolerances are relative to it."""
-        return tol.model_scale(self.vertices)
+        return model_scale(self.vertices)
 
     @property
     def area(self) -> float:
@@ -179,10 +179,10 @@ def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain
     # overflow); the messages give the numbers as the user gave them.
     e = unit_exponent(v)
     w = scaled(v, e) if e else v
-    scale = tol.model_scale(w)
+    scale = model_scale(w)
     step = np.roll(w, -1, axis=0) - w
     length = np.hypot(step[:, 0], step[:, 1])
-    short = np.flatnonzero(length <= tol.REL_LENGTH * scale)
+    short = np.flatnonzero(length <= TOL.length * scale)
     if short.size:
         i = int(short[0])
         raise DegenerateDomainError(
@@ -191,7 +191,7 @@ def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain
         )
     # All vertices on one line: the smallest singular value of the centred vertices vanishes.
     spread = np.linalg.svd(w - w.mean(axis=0), compute_uv=False)
-    if spread[-1] <= tol.REL_LENGTH * scale * np.sqrt(k):
+    if spread[-1] <= TOL.length * scale * np.sqrt(k):
         raise DegenerateDomainError(
             f"the polygon has zero area: its {k} vertices are collinear "
             f"(largest distance from their common line {np.ldexp(spread[-1] / np.sqrt(k), -e):.3g}, "
@@ -236,7 +236,7 @@ def _check_convex(
     vertices as the user gave them, when ``v`` is a scaled copy)."""
     angle, sin_turn = interior_angles(v)
     shown = v if shown is None else shown
-    reflex = np.flatnonzero(sin_turn < -tol.SIN_COLLINEAR)
+    reflex = np.flatnonzero(sin_turn < -TOL.sin_collinear)
     if reflex.size:
         i = int(reflex[np.argmax(angle[reflex])])
         more = f" ({reflex.size - 1} more reflex vertices)" if reflex.size > 1 else ""
@@ -273,9 +273,9 @@ def resolve_interior_point(domain: Domain, interior_point: Any) -> NDArray[np.fl
     q = scaled(p, e) if e else p
     # Distance to the nearest side's line: positive inside a convex polygon.
     d = _distance_inside(work.vertices, q)
-    if not d > tol.REL_LENGTH * work.scale:
+    if not d > TOL.length * work.scale:
         outside = float(shapely.Point(q).distance(work.polygon))
-        if outside > tol.REL_LENGTH * work.scale:
+        if outside > TOL.length * work.scale:
             where = f"outside the polygon, at distance {np.ldexp(outside, -e):.3g} from it"
         else:
             where = f"on the boundary (distance {np.ldexp(max(d, 0.0), -e):.3g} to the nearest side)"
@@ -292,12 +292,12 @@ def _method_point(domain: Domain, method: str) -> NDArray[np.float64]:
         c = poly.centroid
         return np.array([c.x, c.y])
     if method == "inscribed":
-        line = shapely.maximum_inscribed_circle(poly, tolerance=domain.scale * 1e-6)
+        line = shapely.maximum_inscribed_circle(poly, tolerance=domain.scale * TOL.interior_search)
         return np.asarray(line.coords[0], dtype=np.float64)
     if method == "polylabel":
         from shapely.ops import polylabel
 
-        c = polylabel(poly, tolerance=domain.scale * 1e-6)
+        c = polylabel(poly, tolerance=domain.scale * TOL.interior_search)
         return np.array([c.x, c.y])
     raise ParameterError(
         f"unknown interior point method {method!r}; choose one of: "

@@ -47,6 +47,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad._quality import scaled_jacobian
 from cadquad.errors import DomainError
 
@@ -277,8 +278,8 @@ def _interior(
     lx, ly = float(np.hypot(*ex)), float(np.hypot(*ey))
     if lx == 0 or ly == 0:
         return none
-    mx = max(1, math.ceil(lx / spacing - 1e-9))
-    my = max(1, math.ceil(ly / spacing - 1e-9))
+    mx = max(1, math.ceil(lx / spacing - TOL.count))
+    my = max(1, math.ceil(ly / spacing - TOL.count))
     step = max(lx / mx, ly / my)
     grid = _Lattice(corner, ex, ey, mx, my)
     seg = np.hypot(*(b - a).T)
@@ -326,7 +327,7 @@ def _interior(
     nodes, level_of = [], []  # refined nodes, in level-0 cells, and their levels
     cells = cells[flagged0.ravel()]
     for level in range(1, 40):
-        if not len(cells) or step / 2**level < 1e-9 * max(lx, ly):
+        if not len(cells) or step / 2**level < TOL.finest * max(lx, ly):
             break
         kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
         kids = np.unique(kids, axis=0)
@@ -470,7 +471,7 @@ def _layer_nodes(
     # A node where touching loops meet starts two segments: it has no one bisector.
     single = np.bincount(segments[:, 0], minlength=n) == 1
     ok = (cos_turn > -0.5) & single  # no node at a corner sharper than 60 degrees (or turning back)
-    bis = bis / np.maximum(norm, 1e-300)[:, None]
+    bis = bis / np.maximum(norm, TOL.divisor)[:, None]
     d = 0.5 * (length[out_seg] + length[prev]) * LAYER_DEPTH
     reach = d / np.maximum(np.sqrt(0.5 * (1 + cos_turn)), 0.5)
     p = a[out_seg] + reach[:, None] * bis
@@ -478,7 +479,10 @@ def _layer_nodes(
         # At a reflex corner (a right turn, the face on the left) also a node along each
         # segment's own normal: the corner's 270 degrees then split into three quads.
         d_in, d_out = seg[prev], seg[out_seg]
-        right = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] < -1e-9 * length[prev] * length[out_seg]
+        right = (
+            d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
+            < -TOL.sin_collinear * length[prev] * length[out_seg]
+        )
         even = np.minimum(length[prev], length[out_seg]) >= 0.25 * np.maximum(length[prev], length[out_seg])
         # A real corner (not a curve's gentle turn) between segments of like length (not a
         # very short edge, whose extra nodes would only crowd it).
@@ -780,7 +784,7 @@ def absorb_triangles(pieces: PlanarPieces, size: float) -> PlanarPieces:
     convex = ((prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]) > 0).all(axis=1)
     new, longest = _split_quality(pts, pent)
     old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])
-    gain = np.where(convex & (longest <= size * (1 + 1e-9)), new - old, -np.inf)
+    gain = np.where(convex & (longest <= size * (1 + TOL.size)), new - old, -np.inf)
     ok = gain > 1e-3
     if not ok.any():
         return pieces
@@ -1076,7 +1080,7 @@ def _overlong_piece_centres(
     """Centres of the pieces whose split quads have an edge longer than ``size``."""
     xy = points[quads]
     longest = np.sqrt(((np.roll(xy, -1, axis=1) - xy) ** 2).sum(axis=-1)).max(axis=1)
-    bad = np.unique(piece[longest > size * (1 + 1e-9)])
+    bad = np.unique(piece[longest > size * (1 + TOL.size)])
     if not len(bad):
         return np.zeros((0, 2))
     t, q = len(pieces.triangles), len(pieces.quads)
@@ -1106,7 +1110,7 @@ def _long_edge_midpoints(pieces: PlanarPieces, limit: float, n_boundary: int = 0
         ]
     )
     p = pieces.points
-    long = np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T) > limit * (1 + 1e-9)
+    long = np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T) > limit * (1 + TOL.size)
     e = np.unique(np.sort(e[long], axis=1), axis=0)  # the smaller index first: a boundary node if any
     t = np.where((e[:, 0] < n_boundary) & (e[:, 1] >= n_boundary), 0.6, 0.5)[:, None]
     return p[e[:, 0]] + t * (p[e[:, 1]] - p[e[:, 0]])

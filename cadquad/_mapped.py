@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from cadquad._base.tolerance import TOL
+
 __all__ = ["Layout", "layouts", "refine_layout"]
 
 FLAT_ANGLE = 150.0  # degrees: vertices at least this flat sit inside a chain
@@ -84,7 +86,7 @@ def _needed(poly: NDArray[np.float64], h: float) -> int:
     """Divisions a polyline needs so no piece is longer than ``h``: each of its segments
     at least ``ceil(length / h)`` (and one)."""
     seg = np.hypot(*np.diff(poly, axis=0).T)
-    return int(np.maximum(1, np.ceil(seg / h - 1e-9)).sum())
+    return int(np.maximum(1, np.ceil(seg / h - TOL.count)).sum())
 
 
 def _boundary_walk(v: NDArray[np.float64], s0: float, s1: float) -> NDArray[np.float64]:
@@ -102,9 +104,9 @@ def _boundary_walk(v: NDArray[np.float64], s0: float, s1: float) -> NDArray[np.f
     base = (s0 // per) * per
     while True:
         pos = base + cum[i % k] + (per if i >= k else 0.0) * (i // k)
-        if pos >= s1 - 1e-12 * per:
+        if pos >= s1 - TOL.exact * per:
             break
-        if pos > s0 + 1e-12 * per:
+        if pos > s0 + TOL.exact * per:
             pts.append(v[i % k])
         i += 1
     pts.append(_at(v, cum, s1 % per))
@@ -114,7 +116,7 @@ def _boundary_walk(v: NDArray[np.float64], s0: float, s1: float) -> NDArray[np.f
 
 def _at(v: NDArray[np.float64], cum: NDArray[np.float64], s: float) -> NDArray[np.float64]:
     i = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(v) - 1))
-    t = (s - cum[i]) / max(cum[i + 1] - cum[i], 1e-300)
+    t = (s - cum[i]) / max(cum[i + 1] - cum[i], TOL.divisor)
     return v[i] + t * (v[(i + 1) % len(v)] - v[i])
 
 
@@ -127,7 +129,7 @@ def _closest_on(poly: NDArray[np.float64], p: NDArray[np.float64]) -> float:
     """Arc length along ``poly`` of its point closest to ``p``."""
     a, b = poly[:-1], poly[1:]
     ab = b - a
-    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
+    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), TOL.divisor), 0.0, 1.0)
     d = np.hypot(*(a + t[:, None] * ab - p).T)
     i = int(np.argmin(d))
     seg = np.hypot(*ab.T)
@@ -311,7 +313,7 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
     share = seg / seg.sum() * count
     base = np.ones(nseg, dtype=int)
     if h is not None:
-        need = np.maximum(1, np.ceil(seg / h - 1e-9)).astype(int)
+        need = np.maximum(1, np.ceil(seg / h - TOL.count)).astype(int)
         if need.sum() <= count:
             base = need
     per = np.maximum(base, np.floor(share).astype(int))
@@ -402,11 +404,11 @@ def _valid(xy: NDArray[np.float64], area: float) -> bool:
         return False
     e = np.roll(xy, -1, axis=1) - xy
     ln = np.sqrt((e * e).sum(axis=-1))
-    if ln.min() <= 1e-6 * ln.mean():  # a near-zero edge: nodes all but coincide
+    if ln.min() <= TOL.layout_edge * ln.mean():  # a near-zero edge: nodes all but coincide
         return False
     d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
     total = 0.5 * float(np.sum(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
-    return abs(total - area) <= 1e-9 * area
+    return abs(total - area) <= TOL.layout_area * area
 
 
 def with_divisions(lay: Layout, n: int) -> Layout | None:

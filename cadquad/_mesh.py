@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cadquad import _tolerance as tol
+from cadquad._base.tolerance import TOL, model_scale
 from cadquad._quality import corner_cross, quad_areas, quad_areas_3d
 from cadquad._scale import scaled, scaled_geometry, unit_exponent
 from cadquad.errors import InvalidMeshError
@@ -327,7 +327,7 @@ class QuadMesh:
             ]
         out: list[str] = []
         out += self._node_problems()
-        scale = tol.model_scale(p) if n else 1.0
+        scale = model_scale(p) if n else 1.0
         cross = corner_cross(p[q] - p[q[:, :1]])
         bad = np.flatnonzero((cross <= 0).any(axis=1))
         if bad.size:
@@ -354,12 +354,12 @@ class QuadMesh:
             import shapely
 
             want, got = float(self.region.area), self.area
-            if abs(got - want) > tol.REL_AREA_CHECK * abs(want):
+            if abs(got - want) > TOL.area_check * abs(want):
                 out.append(f"quad areas sum to {got:.17g}, the region's area is {want:.17g}")
             bnodes = np.unique(self.boundary_edges)
             rings = shapely.get_rings(shapely.get_parts(self.region))
             d = _distance_to_boundary(p[bnodes], [shapely.get_coordinates(r) for r in rings])
-            far = d > tol.REL_LENGTH * scale * 10
+            far = d > TOL.length * scale * 10
             if far.any():
                 i = int(bnodes[np.argmax(d)])
                 out.append(
@@ -370,11 +370,11 @@ class QuadMesh:
 
             want = _signed_area(np.asarray(self.polygon))
             got = self.area
-            if abs(got - want) > tol.REL_AREA_CHECK * abs(want):
+            if abs(got - want) > TOL.area_check * abs(want):
                 out.append(f"quad areas sum to {got:.17g}, the polygon's area is {want:.17g}")
             bnodes = np.unique(self.boundary_edges)
             d = _distance_to_boundary(p[bnodes], [np.asarray(self.polygon)])
-            far = d > tol.REL_LENGTH * scale * 10
+            far = d > TOL.length * scale * 10
             if far.any():
                 i = int(bnodes[np.argmax(d)])
                 out.append(
@@ -390,7 +390,7 @@ class QuadMesh:
         unused = np.flatnonzero(np.bincount(self.cells[1].ravel(), minlength=n) == 0)
         if unused.size:
             out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
-        dup = _coincident_pair(p, tol.REL_LENGTH * (tol.model_scale(p) if n else 1.0))
+        dup = _coincident_pair(p, TOL.length * (model_scale(p) if n else 1.0))
         if dup is not None:
             i, j = dup
             where = ", ".join(f"{a}={c:.6g}" for a, c in zip("xyz", p[i], strict=False))
@@ -424,7 +424,7 @@ class QuadMesh:
                         f"the face's normal, first quad {int(cells[bad[0]])}"
                     )
                 got = float(quad_areas_3d(p, q[cells]).sum())
-                if abs(got - area) > slack + tol.REL_AREA_CHECK * area:
+                if abs(got - area) > slack + TOL.area_check * area:
                     out.append(f"{name}: quad areas sum to {got:.9g}, the face's area is {area:.9g}")
         return out
 

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad._optional import require
+from cadquad._base.optional import require
 from cadquad.errors import FormatError
 
 if TYPE_CHECKING:

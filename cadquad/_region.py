@@ -15,7 +15,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from cadquad import _tolerance as tol
+from cadquad._base.tolerance import TOL, model_scale
 from cadquad._mesh import QuadMesh
 from cadquad._scale import scaled_geometry, scaled_reason, unit_exponent
 from cadquad.errors import DegenerateDomainError, DomainError, SelfIntersectionError
@@ -72,11 +72,11 @@ def as_region(domain: Any) -> shapely.Polygon | shapely.MultiPolygon:
         raise SelfIntersectionError(
             f"the polygon is not valid: {scaled_reason(shapely.is_valid_reason(work), e)}"
         )
-    scale = tol.model_scale(shapely.get_coordinates(work))
-    if work.area <= (tol.REL_LENGTH * scale) ** 2:
+    scale = model_scale(shapely.get_coordinates(work))
+    if work.area <= (TOL.length * scale) ** 2:
         raise DegenerateDomainError(f"the polygon has zero area ({np.ldexp(work.area, -2 * e):.3g})")
     rings = _rings(work)
-    delta = tol.REL_LENGTH * scale
+    delta = TOL.length * scale
     n_parts = len(rings)
     for p, part in enumerate(rings):  # a loop over rings: their sides are vectorized
         for r, ring in enumerate(part):
@@ -227,7 +227,7 @@ def _ring_loop(
     v = ring[:-1] if np.array_equal(ring[0], ring[-1]) else ring
     w = np.roll(v, -1, axis=0)
     length = np.hypot(*(w - v).T)
-    m = np.maximum(1, np.ceil(length / (2.0 * size) - 1e-9)).astype(np.int64)
+    m = np.maximum(1, np.ceil(length / (2.0 * size) - TOL.count)).astype(np.int64)
     if factor is not None:
         m = m * factor
     side = np.repeat(np.arange(len(v)), m)
@@ -250,9 +250,6 @@ SHARP_CORNER = 30.0
 #: feet stop after a round or two).
 PAIRING_ROUNDS = 30
 
-#: Nodes of a side divided alike at sharp corners closer than this fraction of it are one.
-MERGE_NODES = 1e-6
-
 #: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
 #: Delaunay test loses its triangles there.
 TINY_LOOP = 0.01
@@ -274,7 +271,7 @@ def _matched_loop(
     n = len(v)
     w = np.roll(v, -1, axis=0)
     length = np.hypot(*(w - v).T)
-    m = np.maximum(1, np.ceil(length / (2.0 * size) - 1e-9)).astype(np.int64) * factor
+    m = np.maximum(1, np.ceil(length / (2.0 * size) - TOL.count)).astype(np.int64) * factor
     even = [np.arange(1, k) / k for k in m]  # each side's nodes, as fractions of it
     fixed: list[list[NDArray[np.float64]]] = [[] for _ in range(n)]  # matched nodes, fractions
     cover = np.zeros((n, 2))  # how far from its start and from its end each side is matched
@@ -293,12 +290,12 @@ def _matched_loop(
         t = even[i]
         if fixed[i]:
             lo, hi = cover[i, 0], 1.0 - cover[i, 1]
-            k = max(1, math.ceil((hi - lo) * length[i] / (2.0 * size) - 1e-9)) * factor if hi > lo else 1
+            k = max(1, math.ceil((hi - lo) * length[i] / (2.0 * size) - TOL.count)) * factor if hi > lo else 1
             t = np.unique(np.concatenate([*fixed[i], lo + (hi - lo) * np.arange(1, k) / k]))
             # Matches from both ends can give two nodes a hair apart (a thin triangle's apex
             # seen from both corners of its long side), or one a hair from a vertex (sides
             # of one length): one node is enough there.
-            t = t[(np.diff(np.r_[0.0, t]) > MERGE_NODES) & (t < 1.0 - MERGE_NODES)]
+            t = t[(np.diff(np.r_[0.0, t]) > TOL.merge_nodes) & (t < 1.0 - TOL.merge_nodes)]
         t = np.r_[0.0, t]
         coarse_parts.append(v[i] + t[:, None] * (w[i] - v[i]))
         mid_parts.append(v[i] + (0.5 * (t + np.r_[t[1:], 1.0]))[:, None] * (w[i] - v[i]))
@@ -345,7 +342,7 @@ def _paired_loops(
     from scipy.spatial import cKDTree
 
     foot = a[si] + u[:, None] * ab
-    near = 100 * tol.REL_LENGTH * tol.model_scale(p)
+    near = 100 * TOL.length * model_scale(p)
     d, j = cKDTree(p).query(foot, k=2)
     ok = np.where(j[:, 0] == pi, d[:, 1], d[:, 0]) > near  # the node whose foot it is aside
     if len(foot) > 1:
@@ -373,7 +370,7 @@ def _paired_loops(
         keep = np.r_[
             True,
             (side_all[1:] != side_all[:-1])
-            | (np.diff(t_all) * length[side_all[1:]] > MERGE_NODES * length[side_all[1:]]),
+            | (np.diff(t_all) * length[side_all[1:]] > TOL.merge_nodes * length[side_all[1:]]),
         ]
         side_all, t_all = side_all[keep], t_all[keep]
         added += len(side_all) - len(side)
@@ -416,7 +413,7 @@ def mesh_region(
     given = _rings(region)
     # Where rings touch, the point is a vertex of each (so a node of each), shared: by
     # one node within a part, and merged across parts below.
-    touched, side_of, inside, between = _with_touch_points(given, tol.REL_LENGTH * tol.model_scale(coords))
+    touched, side_of, inside, between = _with_touch_points(given, TOL.length * model_scale(coords))
     n_parts = len(given)
     for p, part in enumerate(touched):
         rings = [r - origin for r in part]

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad._optional import require
+from cadquad._base.optional import require
 
 if TYPE_CHECKING:
     from cadquad._mesh import QuadMesh

@@ -32,7 +32,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad import _progress
+from cadquad._base import progress as _progress
+from cadquad._base.tolerance import TOL
 from cadquad._quality import corner_cross, scaled_jacobian
 from cadquad.errors import ParameterError
 
@@ -137,12 +138,12 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
             sx += np.bincount(q[:, k], weights=wx, minlength=n)
             sy += np.bincount(q[:, k], weights=wy, minlength=n)
             sw += np.bincount(q[:, k], weights=area, minlength=n)
-        return np.column_stack([sx, sy]) / np.maximum(sw, 1e-300)[:, None]
+        return np.column_stack([sx, sy]) / np.maximum(sw, TOL.divisor)[:, None]
     # "condition": gradient of sum over corners of kappa^2, kappa = (|e1|^2 + |e2|^2) / (2 J).
     e1 = np.roll(xy, -1, axis=1) - xy  # corner -> next
     e2 = np.roll(xy, 1, axis=1) - xy  # corner -> previous
     j = e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]
-    j = np.maximum(j, 1e-300)
+    j = np.maximum(j, TOL.divisor)
     kap = (e1 * e1 + e2 * e2).sum(-1) / (2 * j)
     dj_de1 = np.stack([e2[..., 1], -e2[..., 0]], axis=-1)
     dj_de2 = np.stack([-e1[..., 1], e1[..., 0]], axis=-1)
@@ -163,7 +164,9 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
     step = (
         0.05
         * h2
-        / np.maximum(np.bincount(q.ravel(), weights=np.repeat(kap.max(axis=1) ** 2, 4), minlength=n), 1e-300)
+        / np.maximum(
+            np.bincount(q.ravel(), weights=np.repeat(kap.max(axis=1) ** 2, 4), minlength=n), TOL.divisor
+        )
     )
     return p - step[:, None] * grad
 
@@ -445,11 +448,11 @@ def _improve_region(
         val = np.minimum(np.minimum(at_a, at_b), np.minimum(at_d, at_c))  # (8, S)
         ok_len = np.minimum(l_da, l_ab) >= floor[nodes][owner]
         if max_edge is not None:
-            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= max_edge * (1 + 1e-12)
+            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= max_edge * (1 + TOL.exact)
         low = np.minimum.reduceat(np.where(ok_len, val, -np.inf), grp, axis=1)  # (8, nodes)
         k_best = low.argmax(axis=0)
         w_best = low[k_best, np.arange(len(nodes))]
-        better = w_best > best + 1e-9
+        better = w_best > best + TOL.jacobian
         best_k[better] = k_best[better]
         moved = best_k >= 0
         p[nodes[moved]] += step[moved, None] * dirs[best_k[moved]]

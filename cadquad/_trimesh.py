@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cadquad._optional import require
+from cadquad._base.optional import require
 
 if TYPE_CHECKING:
     import trimesh

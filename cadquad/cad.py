@@ -53,8 +53,8 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from cadquad import _progress
-from cadquad import _tolerance as tol
+from cadquad._base import progress as _progress
+from cadquad._base.tolerance import TOL
 from cadquad._domain import _signed_area
 from cadquad._mesh import QuadMesh
 from cadquad.errors import (
@@ -131,7 +131,7 @@ class CadInfo:
 
 def _ocp() -> None:
     """Load OpenCascade's Python binding (OCP, which build123d runs on) or say which extra to install."""
-    from cadquad._optional import require
+    from cadquad._base.optional import require
 
     require("OCP", "CAD input (build123d or OCP shapes, STEP and BREP files)")
 
@@ -370,7 +370,7 @@ def _curve_wires(shape: Any) -> list[Any]:
     edges_in, wires_out = HSequence_TopoDS_Shape(), HSequence_TopoDS_Shape()
     for e in _edges(shape):  # a loop over CAD edges
         edges_in.Append(e)
-    ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges_in, 1e-9, False, wires_out)
+    ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges_in, TOL.wire_join, False, wires_out)
     return [TopoDS.Wire(wires_out.Value(i)) for i in range(1, wires_out.Length() + 1)]
 
 
@@ -709,7 +709,7 @@ def mesh_topology(
         if strict:
             raise DomainError(msg + " (strict=True)")
         warnings.warn(msg, NonPlanarFaceWarning, stacklevel=3)
-    tiny = tol.REL_LENGTH * max(scale, extent) * 1e3
+    tiny = TOL.length * max(scale, extent) * 1e3
     for i in planar:
         a = topo.faces[i].area
         if a <= tiny * tiny:
@@ -750,7 +750,7 @@ def mesh_topology(
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
     # be that much longer than the curve's equal pieces.
     slack = 2.0 * max(topo.faces[i].tolerance for i in planar)
-    if longest > size * (1 + 1e-9) + slack:
+    if longest > size * (1 + TOL.size) + slack:
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects: say which faces failed
@@ -767,7 +767,7 @@ def _check_memory(
     """Refuse a size that would not fit in memory before any edge is divided: the quads
     of the faces (about 1.5 per ``size^2`` of area, 2 per ``size`` of boundary, as the
     general mesher makes them) at the measured peak bytes per quad."""
-    from cadquad import _memory
+    from cadquad._base import memory as _memory
 
     area = sum(topo.faces[i].area for i in planar)
     boundary = 2.0 * sum(2 * counts[j] for j in used)  # mesh edges on CAD edges, each seen by two faces
@@ -813,7 +813,7 @@ def _initial_count(edge: CadEdge, size: float, chord: float) -> int:
     """Coarse segments of an edge: at most ``2 size`` long; on a curve, turning at
     most :data:`MAX_TURN_DEG` each and with final pieces within the chord tolerance."""
     length = edge.length
-    m = max(1, math.ceil(length / (2.0 * size) - 1e-9))
+    m = max(1, math.ceil(length / (2.0 * size) - TOL.count))
     if edge.kind == "LINE":
         return m
     if edge.kind == "CIRCLE":
@@ -821,14 +821,14 @@ def _initial_count(edge: CadEdge, size: float, chord: float) -> int:
         turn = length / r
     else:  # measure the turn on a fine sampling
         d = np.diff(edge.sample(128), axis=0)
-        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), TOL.divisor)
         turn = float(np.arccos(np.clip((d[1:] * d[:-1]).sum(axis=1), -1, 1)).sum())
-        r = length / max(turn, 1e-300)
-    m = max(m, math.ceil(turn / math.radians(MAX_TURN_DEG) - 1e-9))
+        r = length / max(turn, TOL.divisor)
+    m = max(m, math.ceil(turn / math.radians(MAX_TURN_DEG) - TOL.count))
     if chord < r:
         # A final piece turning phi has sagitta r (1 - cos(phi / 2)) <= chord.
         phi = 2.0 * math.acos(1.0 - chord / r)
-        m = max(m, math.ceil(turn / (2.0 * phi) - 1e-9))
+        m = max(m, math.ceil(turn / (2.0 * phi) - TOL.count))
     if edge.start == edge.end:
         m = max(m, 3)  # a closed edge is at least a triangle of coarse segments
     return m
@@ -1039,7 +1039,7 @@ def _edge_points(edge: Any, kind: str, length: float, radius: float, k: int) -> 
         return a + t[:, None] * (b - a)
     if kind == "CIRCLE":
         pts = _circle_points(edge, t)
-        if pts is not None and np.linalg.norm(pts[0] - a) <= 1e-9 * max(1.0, radius):
+        if pts is not None and np.linalg.norm(pts[0] - a) <= TOL.circle_start * max(1.0, radius):
             return pts
     return _abscissa_points(edge, length, k)
 
@@ -1053,7 +1053,7 @@ def _abscissa_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
 
     ad = BRepAdaptor_Curve(edge)
     u0, u1 = ad.FirstParameter(), ad.LastParameter()
-    ua = GCPnts_UniformAbscissa(ad, k + 1, u0, u1, 1e-12 * max(1.0, length))
+    ua = GCPnts_UniformAbscissa(ad, k + 1, u0, u1, TOL.exact * max(1.0, length))
     if not ua.IsDone() or ua.NbPoints() != k + 1:
         return _length_points(edge, length, k)
     # OpenCascade evaluates one point per call.

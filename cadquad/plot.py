@@ -11,7 +11,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cadquad._optional import require
+from cadquad._base.optional import require
+from cadquad._base.tolerance import TOL
 
 if TYPE_CHECKING:
     from cadquad._mesh import QuadMesh
@@ -125,7 +126,7 @@ def view_coordinates(points: np.ndarray) -> np.ndarray:
         return points
     c = points - points.mean(axis=0)
     _, sv, vt = np.linalg.svd(c, full_matrices=False)
-    if sv[-1] <= 1e-9 * max(sv[0], 1e-300):  # planar: the plane's own axes
+    if sv[-1] <= TOL.planar * max(sv[0], TOL.divisor):  # planar: the plane's own axes
         return c @ vt[:2].T
     a, b = np.radians(45.0), np.arctan(1 / np.sqrt(2))  # isometric: turn 45 deg about z, tilt 35.26 deg
     rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cadquad._optional import require
+from cadquad._base.optional import require
 from cadquad.errors import ParameterError
 from cadquad.plot import view_coordinates
 from cadquad.quality import ACCEPTABLE, QuadQuality, check_metric, quality

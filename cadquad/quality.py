@@ -66,6 +66,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.errors import InvalidMeshError, ParameterError
 
 __all__ = [
@@ -124,10 +125,6 @@ IDEAL: dict[str, float] = {
 
 #: Percentiles reported by :func:`summary`.
 PERCENTILES: tuple[float, ...] = (1.0, 5.0, 50.0)
-
-#: Rounding slack of the range checks, relative to the bound: a square's angles
-#: computed as 90.00000000000001 deg are not "outside 45..90".
-_RANGE_SLACK = 1e-9
 
 #: Verdict's threshold for a vanishing length (``VERDICT_DBL_MIN``).
 _TINY = np.finfo(np.float64).tiny
@@ -218,8 +215,8 @@ class QuadQuality:
         if name not in ACCEPTABLE:
             return np.zeros(len(values), dtype=bool)
         lo, hi = ACCEPTABLE[name]
-        inside = (values >= lo - _RANGE_SLACK * max(1.0, abs(lo))) & (
-            values <= hi + _RANGE_SLACK * max(1.0, abs(hi))
+        inside = (values >= lo - TOL.quality_range * max(1.0, abs(lo))) & (
+            values <= hi + TOL.quality_range * max(1.0, abs(hi))
         )
         return ~inside
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import cadquad
-from cadquad import _memory
+from cadquad._base import memory as _memory
 from cadquad.errors import MeshTooLargeError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,7 +43,7 @@ def _in_a_limited_process(code: str, room_mib: int) -> subprocess.CompletedProce
         f"""
         import resource
         import cadquad, build123d  # everything loaded before the limit is measured
-        from cadquad import _memory
+        from cadquad._base import memory as _memory
         used = _memory._proc_status("VmSize")
         resource.setrlimit(resource.RLIMIT_AS, (used + {room_mib} * 2**20, resource.RLIM_INFINITY))
         try:

@@ -49,7 +49,7 @@ def test_meshes_pickle(make):
 
 def test_fork_pool_after_opencascade_booleans(tmp_path):
     """OpenCascade's thread pool, started by a boolean in the parent, used to hang
-    every forked child's next boolean for ever (cadquad._fork)."""
+    every forked child's next boolean for ever (cadquad._base.fork)."""
     script = tmp_path / "pool.py"
     script.write_text(
         textwrap.dedent(

@@ -4,7 +4,7 @@ import io
 from pathlib import Path
 
 import cadquad
-from cadquad._progress import StderrReporter, report, reporting
+from cadquad._base.progress import StderrReporter, report, reporting
 
 ROOT = Path(__file__).resolve().parent.parent
 

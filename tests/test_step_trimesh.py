@@ -12,7 +12,7 @@ import trimesh
 from OCP.BRepCheck import BRepCheck_Analyzer
 
 import cadquad
-import cadquad._optional
+import cadquad._base.optional
 import cadquad.formats.step as step
 import cadquad.formats.trimesh_formats as tf
 from cadquad import errors
@@ -358,14 +358,14 @@ def test_step_rejects_empty_and_degenerate_meshes(tmp_path):
     [("build123d", "cad", "step"), ("build123d", "cad", "brep"), ("trimesh", "export", "glb")],
 )
 def test_missing_dependency_names_the_extra(monkeypatch, tmp_path, module, extra, ext):
-    real = cadquad._optional.importlib.import_module
+    real = cadquad._base.optional.importlib.import_module
 
     def fake(name, *args, **kwargs):
         if name.split(".")[0] == module:
             raise ImportError(f"No module named {module!r}")
         return real(name, *args, **kwargs)
 
-    monkeypatch.setattr(cadquad._optional.importlib, "import_module", fake)
+    monkeypatch.setattr(cadquad._base.optional.importlib, "import_module", fake)
     with pytest.raises(errors.MissingDependencyError, match=rf"pip install 'cadquad\[{extra}\]'"):
         cadquad.mesh("triangle", divisions=2, scheme="quads").write(tmp_path / f"m.{ext}")
     assert list(tmp_path.iterdir()) == []

@@ -481,8 +481,8 @@ def read_inp(path: str | os.PathLike[str]) -> QuadMesh:
 
 
 def _read_through_meshio(path: Path) -> QuadMesh:
+    from cadquad._base.optional import require
     from cadquad._meshio import from_meshio
-    from cadquad._optional import require
     from cadquad.errors import CadquadError
 
     meshio = require("meshio", "reading Abaqus input")

@@ -201,8 +201,8 @@ def read_msh(path: str | os.PathLike[str]) -> QuadMesh:
 
 def _read(path: str | os.PathLike[str]) -> QuadMesh:
     if not _is_ascii_41(path):
+        from cadquad._base.optional import require
         from cadquad._meshio import from_meshio
-        from cadquad._optional import require
 
         meshio = require("meshio", "reading gmsh")
         return from_meshio(meshio.read(path, file_format="gmsh"))

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cadquad._optional import require
+from cadquad._base.optional import require
 from cadquad.errors import FormatError
 from cadquad.formats import Format, register
 

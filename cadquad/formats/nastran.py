@@ -267,8 +267,8 @@ def write_nastran(mesh: QuadMesh, path: str | os.PathLike[str]) -> None:
 
 def read_nastran(path: str | os.PathLike[str]) -> QuadMesh:
     """Read bulk data through meshio's reader (nodes in file order, ids dropped)."""
+    from cadquad._base.optional import require
     from cadquad._meshio import from_meshio
-    from cadquad._optional import require
 
     meshio = require("meshio", "reading nastran")
     return from_meshio(meshio.read(path, file_format="nastran"))

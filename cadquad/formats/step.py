@@ -9,7 +9,7 @@ surface body that can be measured, cut or thickened:
   afterwards, and the shell has exactly the mesh's edges;
 - every planar quad becomes one planar face whose normal follows the quad's
   winding (``+z`` for a 2-D counter-clockwise mesh). A quad is planar when
-  its four nodes lie within ``REL_LENGTH`` times the model's size of their
+  its four nodes lie within ``TOL.length`` times the model's size of their
   mean plane; every quad of a 2-D mesh is;
 - a non-planar quad (a 3-D mesh on a curved surface) becomes two flat
   triangular faces, cut along its shorter diagonal like
@@ -38,8 +38,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad import _tolerance as tol
-from cadquad._optional import require
+from cadquad._base.optional import require
+from cadquad._base.tolerance import TOL
 from cadquad._trimesh import lift, split_quads
 from cadquad.errors import FormatError
 from cadquad.formats import Format, register
@@ -98,7 +98,7 @@ def cad_faces(
     scale = float(np.linalg.norm(np.ptp(p, axis=0))) if len(p) else 1.0
     normal, origin = _planes(p, q)
     deviation = np.abs(np.einsum("mkj,mj->mk", p[q] - origin[:, None, :], normal)).max(axis=1, initial=0.0)
-    folded = deviation > tol.REL_LENGTH * (scale or 1.0)
+    folded = deviation > TOL.length * (scale or 1.0)
 
     counts = 1 + folded.astype(np.int64)
     quad_of_face = np.repeat(np.arange(len(q), dtype=np.int64), counts)
@@ -122,7 +122,7 @@ def _planes(
     n = np.cross(c[:, 2] - c[:, 0], c[:, 3] - c[:, 1])
     length = np.linalg.norm(n, axis=1)
     if len(p):
-        flat = length <= (tol.REL_LENGTH * float(np.linalg.norm(np.ptp(p, axis=0)))) ** 2
+        flat = length <= (TOL.length * float(np.linalg.norm(np.ptp(p, axis=0)))) ** 2
     else:
         flat = np.zeros(len(loops), dtype=bool)
     if flat.any():
@@ -197,7 +197,7 @@ def to_shell(mesh: QuadMesh) -> build123d.Shell:
 
     # Model-sized tolerance where that exceeds OpenCascade's default (huge models).
     scale = float(np.linalg.norm(np.ptp(p, axis=0)))
-    tolerance = max(Precision.Confusion_s(), tol.REL_LENGTH * scale)
+    tolerance = max(Precision.Confusion_s(), TOL.length * scale)
 
     builder = BRep_Builder()
     vertices: list[TopoDS_Vertex | None] = [None] * len(p)

@@ -5,17 +5,26 @@ the process's control group still allows (cgroup v2 ``memory.max``, or v1
 ``memory.limit_in_bytes``, minus what it uses) and what its resource limits leave
 (``RLIMIT_AS`` minus the address space in use, ``RLIMIT_DATA`` minus the data in use).
 :func:`check` refuses a request that would take more than
-:data:`cadquad._tolerance.MEMORY_FRACTION` of it, naming the mesh's size.
+:data:`MEMORY_FRACTION` of it, naming the mesh's size.
 """
 
 from __future__ import annotations
 
 import os
 
-from cadquad import _tolerance as tol
 from cadquad.errors import MeshTooLargeError
 
-__all__ = ["available", "check", "human", "MAPPED_BYTES_PER_QUAD", "GENERAL_BYTES_PER_QUAD"]
+__all__ = [
+    "available",
+    "check",
+    "human",
+    "MEMORY_FRACTION",
+    "MAPPED_BYTES_PER_QUAD",
+    "GENERAL_BYTES_PER_QUAD",
+]
+
+#: Fraction of the available memory a single mesh request may use.
+MEMORY_FRACTION = 0.8
 
 #: Peak bytes per quad of the mapped scheme and of the general (pieces) mesher and CAD
 #: faces, smoothing included: the largest ratio of traced peak memory to quads measured
@@ -120,7 +129,7 @@ def check(need: int, what: str, hint: str = "Use fewer divisions or a larger siz
     """Raise :class:`MeshTooLargeError` if ``need`` bytes exceed the fraction allowed of
     :func:`available`; ``what`` describes the mesh (its counts and the parameter)."""
     have = available()
-    if have is not None and need > tol.MEMORY_FRACTION * have:
+    if have is not None and need > MEMORY_FRACTION * have:
         raise MeshTooLargeError(
             f"{what} need about {human(need)}; this process has {human(have)} available. {hint}"
         )
