@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 import cadquad
-from cadquad._quality import scaled_jacobian
+from cadquad.kernels.geometry import scaled_jacobian
 
 METHODS = ("centroid", "inscribed", "polylabel")
 

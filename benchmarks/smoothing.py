@@ -2,7 +2,7 @@
 
 For every bundled model and the quality table's harder domains, meshed raw
 (``smooth=False``) with the default scheme and with the paper's split, each
-smoothing method (``cadquad._smooth.SMOOTHING_METHODS``) is run and the worst and
+smoothing method (``cadquad.kernels.smoothing.SMOOTHING_METHODS``) is run and the worst and
 mean scaled Jacobian after it, and its time, are printed; then the default
 smoothing is timed on about a million quads of the six-sided polygon.
 
@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 import cadquad
-from cadquad._quality import scaled_jacobian
-from cadquad._smooth import SMOOTHING_METHODS
+from cadquad.kernels.geometry import scaled_jacobian
+from cadquad.kernels.smoothing import SMOOTHING_METHODS
 
 
 def domains() -> dict[str, object]:

@@ -19,9 +19,9 @@ from cadquad import errors, models
 from cadquad._api import DEFAULT_DIVISIONS, DEFAULT_INTERIOR_POINT, DEFAULT_SCHEME, DEFAULT_SMOOTH, mesh
 from cadquad._base import fork as _fork
 from cadquad._decompose import SCHEMES
-from cadquad._mesh import QuadMesh
 from cadquad.errors import CadquadError
 from cadquad.formats import read
+from cadquad.quadmesh import QuadMesh
 from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, quality, summary
 
 __version__ = "0.1.0"

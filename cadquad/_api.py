@@ -17,11 +17,8 @@ from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
 from cadquad._decompose import SCHEMES, decompose
 from cadquad._domain import Domain, as_domain, resolve_interior_point
-from cadquad._mesh import QuadMesh
 from cadquad._refine import plan_counts, refine, refine_paper_quad
 from cadquad._region import GENERAL_SCHEMES
-from cadquad._scale import ORDINARY, TINY, scaled, scaled_geometry, unit_exponent
-from cadquad._smooth import SMOOTHING_METHODS
 from cadquad.errors import (
     CadquadError,
     DomainError,
@@ -30,6 +27,10 @@ from cadquad.errors import (
     NonConvexError,
     ParameterError,
 )
+from cadquad.kernels import topology
+from cadquad.kernels.scale import ORDINARY, TINY, scaled, scaled_geometry, unit_exponent
+from cadquad.kernels.smoothing import SMOOTHING_METHODS
+from cadquad.quadmesh import MeshInfo, QuadMesh
 
 __all__ = [
     "mesh",
@@ -439,8 +440,11 @@ def _unscaled(e: int, make: Callable[[], QuadMesh]) -> QuadMesh:
         points=points,
         polygon=None if out.polygon is None else scaled(out.polygon, -e),
         region=None if out.region is None else scaled_geometry(out.region, -e),
-        interior_point=None if out.interior_point is None else scaled(out.interior_point, -e),
-        subregions=tuple(scaled(c, -e) for c in out.subregions),
+        info=replace(
+            out.info,
+            interior_point=None if out.interior_point is None else scaled(out.interior_point, -e),
+            subregions=tuple(scaled(c, -e) for c in out.subregions),
+        ),
     )
 
 
@@ -547,31 +551,10 @@ def _general_estimate(region: Any, size: float) -> tuple[int, int, int, int]:
 
 
 def _strictly_convex(m: QuadMesh) -> bool:
-    from cadquad._quality import corner_cross
+    from cadquad.kernels.geometry import corner_cross
 
     xy = m.points[m.quads]
     return bool(np.all(corner_cross(xy - xy[:, :1]) > 0))
-
-
-def _boundary_ring(quads: np.ndarray, n: int) -> np.ndarray:
-    """The boundary nodes of a disc-like quad mesh in counter-clockwise order, found by
-    list ranking on the successor map (pointer doubling: no loop over nodes)."""
-    e = quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
-    key = np.minimum(e[:, 0], e[:, 1]) * np.int64(n) + np.maximum(e[:, 0], e[:, 1])
-    _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
-    directed = e[cnt[inv.ravel()] == 1]
-    nodes = np.unique(directed[:, 0])
-    succ = np.searchsorted(nodes, directed[np.argsort(directed[:, 0]), 1])  # index of the next node
-    m = len(nodes)
-    last = int(np.flatnonzero(succ == 0)[0])  # the node before node 0: cut the cycle there
-    dist = np.ones(m, dtype=np.int64)
-    dist[last] = 0
-    nxt = succ.copy()
-    nxt[last] = last
-    for _ in range(int(np.ceil(np.log2(max(m, 2)))) + 1):  # a loop over doublings, not nodes
-        dist = dist + dist[nxt]
-        nxt = nxt[nxt]
-    return nodes[np.argsort(-dist, kind="stable")]
 
 
 def _longest_edge(m: QuadMesh) -> float:
@@ -627,7 +610,7 @@ def _mapped(
     # counter-clockwise quad holds it, gives the next node), cut at the polygon's vertices
     # (every vertex is a node of a mapped mesh: the nearest boundary node to it).
     k = len(v)
-    ring = _boundary_ring(quads, len(pts))
+    ring = topology.boundary_ring(quads, len(pts))
     xb = pts[ring]
     vert_pos = np.argmin(np.hypot(*(xb[:, None, :] - v[None]).transpose(2, 0, 1)), axis=0)
     ring = np.roll(ring, -int(vert_pos[0]))  # start at vertex 0
@@ -648,10 +631,12 @@ def _mapped(
         point_sets=point_sets,
         edge_sets=edge_sets,
         polygon=dom.vertices,
-        divisions=None if size is not None else int(n),
-        scheme="mapped",
-        interior_point=ip,
-        subregions=tuple(c + origin for c in patches),
+        info=MeshInfo(
+            scheme="mapped",
+            divisions=None if size is not None else int(n),
+            interior_point=ip,
+            subregions=tuple(c + origin for c in patches),
+        ),
     )
 
 
@@ -716,11 +701,13 @@ def _paper(
         point_sets=point_sets,
         edge_sets=edge_sets,
         polygon=dom.vertices,
-        divisions=n,
-        scheme=scheme,
-        numbering=numbering,
-        interior_point=ip,
-        subregions=tuple(plan.corners[list(s)] + origin for s in plan.subregions),
+        info=MeshInfo(
+            scheme=scheme,
+            divisions=n,
+            numbering=numbering,
+            interior_point=ip,
+            subregions=tuple(plan.corners[list(s)] + origin for s in plan.subregions),
+        ),
     )
 
 

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad._quality import scaled_jacobian
+from cadquad.kernels.geometry import scaled_jacobian
 
 __all__ = ["Plan", "decompose", "SCHEMES", "triangle_split_quality"]
 

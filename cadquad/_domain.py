@@ -16,7 +16,6 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
-from cadquad._scale import scaled, scaled_reason, unit_exponent
 from cadquad.errors import (
     DegenerateDomainError,
     DomainError,
@@ -25,6 +24,8 @@ from cadquad.errors import (
     ParameterError,
     SelfIntersectionError,
 )
+from cadquad.kernels.geometry import distance_inside, interior_angles, signed_area
+from cadquad.kernels.scale import scaled, scaled_reason, unit_exponent
 
 __all__ = ["Domain", "as_domain", "resolve_interior_point", "INTERIOR_POINT_METHODS"]
 
@@ -63,19 +64,12 @@ class Domain:
     @property
     def area(self) -> float:
         """Area of the polygon (positive)."""
-        return _signed_area(self.vertices)
+        return signed_area(self.vertices)
 
     @property
     def polygon(self) -> shapely.Polygon:
         """The domain as a shapely polygon."""
         return shapely.Polygon(self.vertices)
-
-
-def _signed_area(v: NDArray[np.float64]) -> float:
-    # Shoelace about the first vertex: keeps precision far from the origin.
-    d = v - v[0]
-    x, y = d[:, 0], d[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def as_domain(domain: Any) -> Domain:
@@ -197,7 +191,7 @@ def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain
             f"(largest distance from their common line {np.ldexp(spread[-1] / np.sqrt(k), -e):.3g}, "
             f"bounding-box diagonal {np.ldexp(scale, -e):.6g})"
         )
-    area = _signed_area(w)
+    area = signed_area(w)
     ring = shapely.Polygon(w)
     if not ring.is_valid:
         raise SelfIntersectionError(
@@ -215,18 +209,6 @@ def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain
     v.flags.writeable = False
     user_index.flags.writeable = False
     return Domain(v, user_index, names, name, metadata)
-
-
-def interior_angles(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Interior angle (degrees) at each vertex of a counter-clockwise polygon, and the
-    sine of the turn there (negative at a reflex vertex)."""
-    e_in = v - np.roll(v, 1, axis=0)
-    e_out = np.roll(v, -1, axis=0) - v
-    cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
-    dot = (e_in * e_out).sum(axis=1)
-    turn = np.degrees(np.arctan2(cross, dot))
-    norm = np.hypot(*e_in.T) * np.hypot(*e_out.T)
-    return 180.0 - turn, cross / norm
 
 
 def _check_convex(
@@ -272,7 +254,7 @@ def resolve_interior_point(domain: Domain, interior_point: Any) -> NDArray[np.fl
         raise InteriorPointError(f"interior_point must be a finite (x, y) pair, got {interior_point!r}")
     q = scaled(p, e) if e else p
     # Distance to the nearest side's line: positive inside a convex polygon.
-    d = _distance_inside(work.vertices, q)
+    d = distance_inside(work.vertices, q)
     if not d > TOL.length * work.scale:
         outside = float(shapely.Point(q).distance(work.polygon))
         if outside > TOL.length * work.scale:
@@ -304,13 +286,3 @@ def _method_point(domain: Domain, method: str) -> NDArray[np.float64]:
         + ", ".join(INTERIOR_POINT_METHODS)
         + ", or give an (x, y) pair"
     )
-
-
-def _distance_inside(v: NDArray[np.float64], p: NDArray[np.float64]) -> float:
-    """Signed distance from ``p`` to the boundary of the convex CCW polygon ``v``:
-    the minimum over the sides of the distance to the side's supporting line
-    (positive on the inner side)."""
-    a = v
-    e = np.roll(v, -1, axis=0) - v
-    cross = e[:, 0] * (p[1] - a[:, 1]) - e[:, 1] * (p[0] - a[:, 0])
-    return float(np.min(cross / np.hypot(e[:, 0], e[:, 1])))

@@ -29,8 +29,8 @@ unit coordinates, so that tolerances do not depend on the part's units):
    4, a pentagon into 5. Conforming by construction: a piece edge's midpoint is
    numbered once, by the edge. Pieces that would give an edge longer than the
    size get more nodes and the pieces are made again.
-5. **Smoothing** of the band's nodes (:mod:`cadquad._smooth`), then
-   :func:`cadquad._smooth.improve_worst`; boundary nodes stay on the boundary
+5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`), then
+   :func:`cadquad.kernels.smoothing.improve_worst`; boundary nodes stay on the boundary
    exactly, where the caller put them.
 
 All steps are vectorized; the loops run over rounds (merging, node insertion,
@@ -48,8 +48,8 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad._quality import scaled_jacobian
 from cadquad.errors import DomainError
+from cadquad.kernels.geometry import scaled_jacobian
 
 __all__ = ["PlanarPieces", "MissingSegments", "triangulate", "merge_pairs", "split_pieces", "MERGE_MIN_SJ"]
 
@@ -106,7 +106,7 @@ LAYER_SNAP = 0.3
 ABSORB_TRIANGLES = 1
 
 #: Whether smoothing is followed by a search that raises the worst quads
-#: (:func:`cadquad._smooth.improve_worst`).
+#: (:func:`cadquad.kernels.smoothing.improve_worst`).
 IMPROVE_WORST = True
 
 #: How deep the layer sits, as a fraction of its segments' length.
@@ -886,12 +886,12 @@ class FaceMesh:
 
 
 def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64]]:
-    """Each face's points after :func:`cadquad._smooth.improve_worst` on its band, all
+    """Each face's points after :func:`cadquad.kernels.smoothing.improve_worst` on its band, all
     faces in one call (so its rounds are paid once, not once per face). The band's
     own boundary (the face's boundary, and where the band meets the lattice cells)
     stays put."""
-    from cadquad._mesh import QuadMesh
-    from cadquad._smooth import improve_worst
+    from cadquad.kernels import topology
+    from cadquad.kernels.smoothing import improve_worst
 
     out = [f.points.copy() for f in faces]
     work = [k for k, f in enumerate(faces) if len(f.band)]
@@ -907,10 +907,10 @@ def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64
         group.append(np.full(len(f.band), k))
         nodes_of.append(nodes)
         offset += len(nodes)
-    band = QuadMesh(np.concatenate(pts), np.concatenate(quads))
+    band_points, band_quads = np.concatenate(pts), np.concatenate(quads).astype(np.int64)
     free = np.ones(offset, dtype=bool)
-    free[band.boundary_edges.ravel()] = False
-    moved = improve_worst(band.points, band.quads, free, max_edge=size, group=np.concatenate(group))
+    free[topology.boundary_edges(band_quads, offset).ravel()] = False
+    moved = improve_worst(band_points, band_quads, free, max_edge=size, group=np.concatenate(group))
     for k, nodes, lo in zip(work, nodes_of, np.cumsum([0] + [len(n) for n in nodes_of])[:-1], strict=True):
         out[k][nodes] = moved[lo : lo + len(nodes)]
     return out
@@ -938,7 +938,7 @@ def mesh_loops(
     size : float
         No quad edge longer than this.
     smooth : bool or str
-        Smooth the interior nodes (:func:`cadquad._smooth.smooth`'s methods).
+        Smooth the interior nodes (:func:`cadquad.kernels.smoothing.smooth`'s methods).
     merge : bool
         Merge triangle pairs into quadrilateral pieces (else every piece is a triangle,
         split into three quads as in the paper).
@@ -988,9 +988,7 @@ def _mesh_unit_loops(
     merge: bool,
     node: NDArray[np.int64] | None = None,
 ) -> FaceMesh:
-    from cadquad._mesh import QuadMesh
-    from cadquad._smooth import DEFAULT_SMOOTHING
-    from cadquad._smooth import smooth as smooth_mesh
+    from cadquad.kernels import smoothing
 
     coarse = np.concatenate([c for c, _ in loops])
     mids = np.concatenate([m for _, m in loops])
@@ -1063,10 +1061,11 @@ def _mesh_unit_loops(
         if len(band):
             sub = quads[band]
             nodes, local = np.unique(sub, return_inverse=True)
-            method = smooth if isinstance(smooth, str) else DEFAULT_SMOOTHING
-            band_mesh = QuadMesh(points[nodes], local.reshape(-1, 4))
-            m, _report = smooth_mesh(band_mesh, method=method, max_edge=size)
-            points[nodes] = m.points
+            method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
+            moved, _report = smoothing.smooth(
+                points[nodes], local.reshape(-1, 4), method=method, max_edge=size
+            )
+            points[nodes] = moved
     return FaceMesh(points, quads, nb + len(mids), pieces, band)
 
 

@@ -278,7 +278,7 @@ def layouts(v: NDArray[np.float64], points: list[NDArray[np.float64]], h: float)
     """Every applicable layout of the convex CCW polygon ``v`` for element size ``h``:
     kites around each candidate interior point with three flatness thresholds and two
     ways of placing ``X``, one block, and (five sides or more) an O-grid."""
-    from cadquad._domain import interior_angles
+    from cadquad.kernels.geometry import interior_angles
 
     angles, _ = interior_angles(v)
     out = []
@@ -398,7 +398,7 @@ def _valid(xy: NDArray[np.float64], area: float) -> bool:
     """Every quad strictly convex and counter-clockwise with no near-zero edge, and
     together they cover the polygon once: their areas sum to its area (a fold-over
     would count twice)."""
-    from cadquad._quality import corner_cross
+    from cadquad.kernels.geometry import corner_cross
 
     if np.any(corner_cross(xy - xy[:, :1]) <= 0):
         return False
@@ -441,7 +441,7 @@ def mapped_mesh(
     is called with the chosen layout's counts before its grids are built (it raises to
     refuse them: too many for memory, or for the caller). Layouts needing more than
     ``max_quads`` quads are not built; :class:`LayoutTooFine` says when none is left."""
-    from cadquad._quality import scaled_jacobian
+    from cadquad.kernels.geometry import scaled_jacobian
 
     # Choose the layout on a coarse version (about 600 quads, or n <= 8), then refine only
     # that one: its quality barely depends on the resolution, its cost does.

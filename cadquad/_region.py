@@ -16,9 +16,10 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
-from cadquad._mesh import QuadMesh
-from cadquad._scale import scaled_geometry, scaled_reason, unit_exponent
 from cadquad.errors import DegenerateDomainError, DomainError, SelfIntersectionError
+from cadquad.kernels import validity
+from cadquad.kernels.scale import scaled_geometry, scaled_reason, unit_exponent
+from cadquad.quadmesh import MeshInfo, QuadMesh
 
 __all__ = ["as_region", "mesh_region", "GENERAL_SCHEMES"]
 
@@ -462,7 +463,7 @@ def mesh_region(
         edge_sets=edge_sets,
         cell_sets=cell_sets,
         region=region,
-        scheme=scheme,
+        info=MeshInfo(scheme=scheme),
     )
 
 
@@ -627,7 +628,7 @@ def _face_valid(fm: Any, rings: list[NDArray[np.float64]]) -> bool:
     faces whose first tries failed) keeps every invariant: such nodes can sit very close
     across a gap, and a mesh that breaks there is refused rather than returned."""
     part = shapely.Polygon(rings[0], rings[1:])
-    return not QuadMesh(fm.points, fm.quads, region=part)._problems()
+    return not validity.problems(fm.points, fm.quads, region=part)
 
 
 def _merge_equal(

@@ -55,8 +55,6 @@ from numpy.typing import NDArray
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
-from cadquad._domain import _signed_area
-from cadquad._mesh import QuadMesh
 from cadquad.errors import (
     DegenerateDomainError,
     DomainError,
@@ -65,6 +63,8 @@ from cadquad.errors import (
     MeshTooLargeError,
     ParameterError,
 )
+from cadquad.kernels.geometry import signed_area
+from cadquad.quadmesh import MeshInfo, QuadMesh
 
 __all__ = [
     "mesh_shape",
@@ -1128,7 +1128,7 @@ def _mesh_face(
         gid = np.concatenate(ids)
         own = np.concatenate(owner)
         uv = (all_xyz[gid] - o) @ frame
-        area = _signed_area(uv)
+        area = signed_area(uv)
         if (area < 0) == (r == 0):  # outer loop counter-clockwise, holes clockwise
             # Reversed, still starting at the same vertex; segment p now runs the other
             # way along what was segment K - 1 - p.
@@ -1244,6 +1244,6 @@ def _assemble(
         point_sets=point_sets,
         edge_sets=edge_sets,
         cell_sets=cell_sets,
-        scheme=scheme,
         cad=info,
+        info=MeshInfo(scheme=scheme),
     )

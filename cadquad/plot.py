@@ -15,7 +15,7 @@ from cadquad._base.optional import require
 from cadquad._base.tolerance import TOL
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 __all__ = ["plot", "figure", "view_coordinates", "LABEL_LIMIT"]
 

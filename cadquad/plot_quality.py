@@ -18,7 +18,7 @@ from cadquad.plot import view_coordinates
 from cadquad.quality import ACCEPTABLE, QuadQuality, check_metric, quality
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 __all__ = ["quality_figure", "LOWER_IS_BETTER", "EDGE_LIMIT"]
 

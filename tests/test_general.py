@@ -171,7 +171,7 @@ def test_improve_worst_never_collapses_a_side():
     # Found by the property test: on this 1e-6 sliver, longer trial steps let a side
     # shrink by a quarter per round against the then-current shortest side, to 1e-9
     # of the part. The floor is now the node's shortest side when the search starts.
-    from cadquad._smooth import improve_worst
+    from cadquad.kernels.smoothing import improve_worst
 
     poly = np.array(
         [[8.95617672e-07, 1.09641941e-08], [9.98463808e-07, 1.66532029e-08], [9.84461628e-07, 1.86871874e-08],

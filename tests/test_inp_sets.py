@@ -300,7 +300,7 @@ def test_cli_bad_element_is_one_line(tmp_path, capsys):
 def test_cad_deck_reads_back_each_edge_once(tmp_path):
     """An edge between two faces is on its surface twice (once per face's element); the
     read edge set listed it twice."""
-    from cadquad._mesh import repeated_set_members
+    from cadquad.quadmesh import repeated_set_members
 
     m = cadquad.mesh(Path(__file__).resolve().parent.parent / "models" / "cad" / "l_bracket.step", size=8)
     m.write(tmp_path / "x.inp")

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 import cadquad
 from cadquad import errors, models
-from cadquad._quality import scaled_jacobian
+from cadquad.kernels.geometry import scaled_jacobian
 
 from helpers import check_mesh
 

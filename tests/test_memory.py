@@ -86,7 +86,7 @@ def test_cad_size_far_too_small_is_refused_before_dividing_edges():
 def test_smoothing_runs_once_per_call(monkeypatch, domain, size):
     """The size search re-made (and re-smoothed) whole meshes up to a dozen times: an
     aspect-700 sliver took minutes. Only the grid is searched now; smoothing runs once."""
-    import cadquad._smooth as smooth_module
+    import cadquad.kernels.smoothing as smooth_module
 
     calls = []
     real = smooth_module.smooth

@@ -371,7 +371,7 @@ def test_shape_and_eta_match_gmsh():
 
 
 def test_agrees_with_the_core_scaled_jacobian():
-    from cadquad._quality import scaled_jacobian
+    from cadquad.kernels.geometry import scaled_jacobian
 
     m = cadquad.mesh("moin", divisions=8, scheme="quads")
     np.testing.assert_allclose(quality(m).scaled_jacobian, scaled_jacobian(m.points[m.quads]), atol=1e-14)

@@ -16,8 +16,8 @@ import cadquad._base.optional
 import cadquad.formats.step as step
 import cadquad.formats.trimesh_formats as tf
 from cadquad import errors
-from cadquad._mesh import QuadMesh
-from cadquad._trimesh import split_quads, to_trimesh
+from cadquad.formats.trimesh_formats import split_quads, to_trimesh
+from cadquad.quadmesh import QuadMesh
 
 FLOAT32_RTOL = 1e-6
 

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 from cadquad.errors import CadquadError, FormatError
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 __all__ = ["register", "write", "read", "known_formats", "Format", "atomic_write"]
 

@@ -27,13 +27,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad._mesh import ELEMENT_NODES, repeated_set_members
 from cadquad.errors import FormatError
 from cadquad.formats import Format, register
 from cadquad.formats._ascii import write_table
+from cadquad.quadmesh import ELEMENT_NODES, repeated_set_members
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 __all__ = [
     "write_inp",
@@ -482,8 +482,8 @@ def read_inp(path: str | os.PathLike[str]) -> QuadMesh:
 
 def _read_through_meshio(path: Path) -> QuadMesh:
     from cadquad._base.optional import require
-    from cadquad._meshio import from_meshio
     from cadquad.errors import CadquadError
+    from cadquad.formats.meshio_formats import from_meshio
 
     meshio = require("meshio", "reading Abaqus input")
     said = io.StringIO()
@@ -529,7 +529,7 @@ def _unprefixed(name: str, prefix: str) -> str:
 
 def _read_own_deck(path: Path) -> QuadMesh:
     """The native reader for the decks :func:`write_inp` writes (a loop over keywords)."""
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
     text = path.read_text(encoding="ascii")
     quad_rows = re.findall(r"^\*\*Q (.*)$", text, flags=re.M)

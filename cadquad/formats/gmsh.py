@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from cadquad.errors import FormatError
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 __all__ = ["read_msh", "GMSH_TYPES"]
 
@@ -202,7 +202,7 @@ def read_msh(path: str | os.PathLike[str]) -> QuadMesh:
 def _read(path: str | os.PathLike[str]) -> QuadMesh:
     if not _is_ascii_41(path):
         from cadquad._base.optional import require
-        from cadquad._meshio import from_meshio
+        from cadquad.formats.meshio_formats import from_meshio
 
         meshio = require("meshio", "reading gmsh")
         return from_meshio(meshio.read(path, file_format="gmsh"))
@@ -229,7 +229,7 @@ def _read(path: str | os.PathLike[str]) -> QuadMesh:
 
 
 def _assemble(tags, xyz, elements, names, physical) -> QuadMesh:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
     order = np.argsort(tags, kind="stable")
     sorted_tags = tags[order]

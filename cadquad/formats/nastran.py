@@ -48,7 +48,7 @@ from cadquad.formats import Format, register
 from cadquad.formats._ascii import _carry, _python_digits, _round, _shortest
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 __all__ = ["write_nastran", "nastran_reals", "MAX_ID", "CARDS"]
 
@@ -268,7 +268,7 @@ def write_nastran(mesh: QuadMesh, path: str | os.PathLike[str]) -> None:
 def read_nastran(path: str | os.PathLike[str]) -> QuadMesh:
     """Read bulk data through meshio's reader (nodes in file order, ids dropped)."""
     from cadquad._base.optional import require
-    from cadquad._meshio import from_meshio
+    from cadquad.formats.meshio_formats import from_meshio
 
     meshio = require("meshio", "reading nastran")
     return from_meshio(meshio.read(path, file_format="nastran"))

@@ -27,7 +27,7 @@ from cadquad.errors import FormatError
 from cadquad.formats import Format, register
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 
 def write_obj(mesh: QuadMesh, path: str | os.PathLike[str]) -> None:
@@ -151,7 +151,7 @@ def read_obj(path: str | os.PathLike[str]) -> QuadMesh:
         Naming the file and line, for anything the file holds that a quad mesh
         cannot, or that is not OBJ.
     """
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
     with open(path, "rb") as f:
         data = f.read()

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 from cadquad.formats import Format, register
 
 if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 
 def _writer(kind: str):

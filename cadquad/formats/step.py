@@ -13,7 +13,7 @@ surface body that can be measured, cut or thickened:
   mean plane; every quad of a 2-D mesh is;
 - a non-planar quad (a 3-D mesh on a curved surface) becomes two flat
   triangular faces, cut along its shorter diagonal like
-  :func:`cadquad._trimesh.split_quads`. That keeps every face planar and
+  :func:`cadquad.formats.trimesh_formats.split_quads`. That keeps every face planar and
   every face through the mesh's nodes exactly; a bilinear patch per quad
   would keep one face per quad but needs pcurves per face and edge and a
   B-spline surface that CAD tools handle less well than planes.
@@ -40,14 +40,14 @@ from numpy.typing import NDArray
 
 from cadquad._base.optional import require
 from cadquad._base.tolerance import TOL
-from cadquad._trimesh import lift, split_quads
 from cadquad.errors import FormatError
 from cadquad.formats import Format, register
+from cadquad.formats.trimesh_formats import lift, split_quads
 
 if TYPE_CHECKING:
     import build123d
 
-    from cadquad._mesh import QuadMesh
+    from cadquad.quadmesh import QuadMesh
 
 __all__ = ["to_shell", "write_step", "write_brep", "cad_faces"]
 

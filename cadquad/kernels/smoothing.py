@@ -1,5 +1,9 @@
 """Smoothing that never inverts: move nodes to improve the quads, reject what hurts.
 
+Arrays in, arrays out: :func:`smooth` and :func:`improve_worst` take points and quads
+(and which nodes may move), never a mesh value; :meth:`cadquad.QuadMesh.smoothed` and
+the pieces mesher call them.
+
 Each sweep proposes new positions for every free node at once (Jacobi). A quad
 may get worse, but not below the mesh's worst scaled Jacobian before the sweep;
 the nodes of any quad that would are put back, and the check repeats until none
@@ -8,8 +12,8 @@ mesh's worst scaled Jacobian never decreases. Sweeps stop when the mean scaled
 Jacobian gains less than ``tol / 10`` or no node moves more than ``tol`` mean
 edge lengths.
 
-Free nodes: interior nodes, and boundary nodes on the inside of a straight side,
-which slide along it (at most 30% of the smaller original gap to a neighbour on
+Free nodes: interior nodes, and boundary nodes on the inside of a straight side
+(``sides``: the node chains of the polygon's sides, in order), which slide along it (at most 30% of the smaller original gap to a neighbour on
 the side, so boundary elements keep their size); corners stay.
 
 Proposals (``method``):
@@ -26,24 +30,32 @@ Proposals (``method``):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
-from cadquad._quality import corner_cross, scaled_jacobian
 from cadquad.errors import ParameterError
+from cadquad.kernels import topology
+from cadquad.kernels.geometry import (
+    corner_cross,
+    cross2,
+    edge_lengths,
+    norm2,
+    scaled_jacobian,
+    scaled_jacobian_of,
+)
 
-if TYPE_CHECKING:
-    from cadquad._mesh import QuadMesh
-
-__all__ = ["smooth", "SmoothReport", "SMOOTHING_METHODS", "DEFAULT_SMOOTHING"]
+__all__ = ["smooth", "improve_worst", "SmoothReport", "SMOOTHING_METHODS", "DEFAULT_SMOOTHING"]
 
 SMOOTHING_METHODS = ("centroid", "laplace", "condition")
 DEFAULT_SMOOTHING = "centroid"
+
+#: No quad is let down to a scaled Jacobian below this unless it already was that bad.
+NEAR_DEGENERATE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -69,19 +81,18 @@ class SmoothReport:
 class _Topology:
     """Node-quad incidence in CSR order, edges, and which nodes may move how."""
 
-    def __init__(self, mesh: QuadMesh) -> None:
-        q = mesh.quads
-        n = len(mesh.points)
+    def __init__(
+        self, points: NDArray[np.float64], quads: NDArray[np.int64], sides: Sequence[ArrayLike] | None
+    ) -> None:
+        q = quads
+        n = len(points)
         self.quads = q
-        flat = q.ravel()
-        self.order = np.argsort(flat, kind="stable")
-        counts = np.bincount(flat, minlength=n)
-        self.starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        self.order, counts, self.starts = topology.incidence(q, n)
         self.has_quads = counts > 0
         self.quad_of_slot = self.order // 4
-        self.edges = mesh.edges
+        self.edges, edge_counts = topology.edge_table(q, n)
         boundary = np.zeros(n, dtype=bool)
-        boundary[mesh.boundary_edges.ravel()] = True
+        boundary[self.edges[edge_counts == 1].ravel()] = True
         self.free = ~boundary & self.has_quads
         # Sliding boundary nodes: inside one straight side, known from the point sets.
         self.slide = np.zeros(n, dtype=bool)
@@ -90,15 +101,15 @@ class _Topology:
         self.end_b = np.zeros((n, 2))
         self.prev = np.arange(n)
         self.next = np.arange(n)
-        if mesh.polygon is not None and mesh.point_sets:
+        if sides:
             seen = np.zeros(n, dtype=np.int64)
-            for nodes in mesh.point_sets.values():
+            for nodes in sides:
                 seen[np.asarray(nodes)[1:-1]] += 1
-            for nodes in mesh.point_sets.values():
+            for nodes in sides:
                 nodes = np.asarray(nodes)
                 if len(nodes) < 3:
                     continue
-                a, b = mesh.points[nodes[0]], mesh.points[nodes[-1]]
+                a, b = points[nodes[0]], points[nodes[-1]]
                 inner = nodes[1:-1]
                 ok = boundary[inner] & (seen[inner] == 1)
                 inner_ok = inner[ok]
@@ -171,55 +182,61 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
     return p - step[:, None] * grad
 
 
-def _edge_lengths(xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    e = np.roll(xy, -1, axis=1) - xy
-    return np.sqrt((e * e).sum(axis=-1))
-
-
 def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    return _edge_lengths(xy).min(axis=1)
+    return edge_lengths(xy).min(axis=1)
 
 
 def smooth(
-    mesh: QuadMesh,
+    points: ArrayLike,
+    quads: ArrayLike,
     *,
+    sides: Sequence[ArrayLike] | None = None,
     method: str = DEFAULT_SMOOTHING,
     sweeps: int = 30,
     tol: float = 1e-4,
     max_edge: float | None = None,
-) -> tuple[QuadMesh, SmoothReport]:
-    """Smooth ``mesh`` (see the module docstring); stop after ``sweeps`` sweeps or when
-    the largest accepted move is below ``tol`` times the mean edge length. With
-    ``max_edge``, no move makes an edge longer than that (or longer than it was).
+) -> tuple[NDArray[np.float64], SmoothReport]:
+    """Smooth the quads' nodes (see the module docstring); return the new (read-only)
+    points and a report. Stop after ``sweeps`` sweeps or when the largest accepted move is
+    below ``tol`` times the mean edge length. With ``max_edge``, no move makes an edge
+    longer than that (or longer than it was).
+
+    Parameters
+    ----------
+    points : (N, 2) float64
+    quads : (M, 4) int64
+        Counter-clockwise.
+    sides : sequence of (k,) int64, optional
+        The nodes of each straight side of the domain, in order: their inner nodes slide
+        along the side. Without, every boundary node stays.
 
     Examples
     --------
-    >>> import cadquad
-    >>> m = cadquad.mesh("six_sided", divisions=8)
-    >>> s, report = smooth(m)
-    >>> report.min_sj_after >= report.min_sj_before, report.mean_sj_after > report.mean_sj_before
-    (True, True)
+    >>> p = np.array([[0.0, 0], [1, 0], [2, 0], [0, 1], [1.6, 1.4], [2, 1], [0, 2], [1, 2], [2, 2]])
+    >>> q = np.array([[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]])
+    >>> s, report = smooth(p, q)
+    >>> s[4].round(6).tolist(), report.min_sj_after > report.min_sj_before
+    ([1.0, 1.0], True)
     """
     if method not in SMOOTHING_METHODS:
         raise ParameterError(
             f"unknown smoothing method {method!r}; choose one of: {', '.join(SMOOTHING_METHODS)}"
         )
-    if mesh.points.shape[1] != 2:
+    p = np.array(points, dtype=np.float64)
+    quads = np.asarray(quads, dtype=np.int64)
+    if p.ndim != 2 or p.shape[1] != 2:
         raise ParameterError("smoothing works on 2-D meshes (points of shape (N, 2))")
-    if mesh.order != 1:
-        raise ParameterError("smooth the linear mesh, then make it second order")
-    topo = _Topology(mesh)
-    p = np.array(mesh.points, dtype=np.float64)
+    topo = _Topology(p, quads, sides)
     p0 = p.copy()
-    sj = scaled_jacobian(p[mesh.quads])
+    sj = scaled_jacobian(p[quads])
     before_min, before_mean = float(sj.min()), float(sj.mean())
-    e = mesh.edges
+    e = topo.edges
     h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
     movable = topo.free | topo.slide
-    len0 = _shortest_edge(p0[mesh.quads])
+    len0 = _shortest_edge(p0[quads])
     cap = None
     if max_edge is not None:
-        cap = np.maximum(_edge_lengths(p0[mesh.quads]).max(axis=1), max_edge)
+        cap = np.maximum(edge_lengths(p0[quads]).max(axis=1), max_edge)
     s_idx = topo.slide
     gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
     gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
@@ -246,11 +263,11 @@ def smooth(
         # shrinking, so it ends; with every node back the mesh is the old one).
         floor = float(sj.min())
         moving = movable & np.any(cand != p, axis=1)
-        new_sj = scaled_jacobian(cand[mesh.quads])
+        new_sj = scaled_jacobian(cand[quads])
         # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
         # to a near-degenerate 1e-6 unless it already was that bad.
-        limit = np.minimum(sj, max(floor, 1e-6))
-        lengths = _edge_lengths(cand[mesh.quads])
+        limit = np.minimum(sj, max(floor, NEAR_DEGENERATE))
+        lengths = edge_lengths(cand[quads])
         new_len = lengths.min(axis=1)
         new_max = lengths.max(axis=1)
         while True:
@@ -263,7 +280,7 @@ def smooth(
             if not bad.any():
                 break
             back = np.zeros(len(p), dtype=bool)
-            back[mesh.quads[bad].ravel()] = True
+            back[quads[bad].ravel()] = True
             back &= moving
             if not back.any():  # cannot happen: a worse quad has a moved node
                 cand, new_sj = p.copy(), sj
@@ -271,9 +288,9 @@ def smooth(
             cand[back] = p[back]
             moving &= ~back
             # Only the quads of the nodes just put back changed: evaluate those again.
-            touched = np.flatnonzero(back[mesh.quads].any(axis=1))
-            new_sj[touched] = scaled_jacobian(cand[mesh.quads[touched]])
-            lengths = _edge_lengths(cand[mesh.quads[touched]])
+            touched = np.flatnonzero(back[quads].any(axis=1))
+            new_sj[touched] = scaled_jacobian(cand[quads[touched]])
+            lengths = edge_lengths(cand[quads[touched]])
             new_len[touched] = lengths.min(axis=1)
             new_max[touched] = lengths.max(axis=1)
         step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
@@ -283,15 +300,15 @@ def smooth(
             break
     # Last guard: corner cross products about each quad's own node (the accurate ones)
     # must stay positive wherever they were; otherwise keep the mesh as it was.
-    xy, xy0 = p[mesh.quads], p0[mesh.quads]
+    xy, xy0 = p[quads], p0[quads]
     now = corner_cross(xy - xy[:, :1]).min(axis=1) > 0
     before = corner_cross(xy0 - xy0[:, :1]).min(axis=1) > 0
     if np.any(before & ~now):
-        p, sj = p0, scaled_jacobian(p0[mesh.quads])
+        p, sj = p0, scaled_jacobian(p0[quads])
     moved = int(np.count_nonzero(np.any(p != p0, axis=1)))
     p.flags.writeable = False
     report = SmoothReport(method, done, before_min, float(sj.min()), before_mean, float(sj.mean()), moved)
-    return replace(mesh, points=p, smoothing=report), report
+    return p, report
 
 
 #: :func:`improve_worst` works each round on the quads within this much of the worst.
@@ -303,6 +320,10 @@ WORST_RINGS = 3
 #: A node whose move helped tries a step this much longer next round (up to 0.4 of
 #: its shortest edge); one whose moves did not, half as long.
 WORST_GROW = 1.5
+
+#: :func:`improve_worst` stops when every node's step is below this fraction of its
+#: shortest edge.
+WORST_MIN_STEP = 1e-3
 
 
 def improve_worst(
@@ -374,13 +395,10 @@ def _improve_region(
 ) -> NDArray[np.float64]:
     """:func:`improve_worst`'s rounds on one region (``sj``: its quads' values)."""
     n = len(p)
-    flat = quads.ravel()
-    order = np.argsort(flat, kind="stable")
-    node_of_slot = flat[order]
+    order, counts, starts = topology.incidence(quads, n)
+    node_of_slot = quads.ravel()[order]
     quad_of_slot = order // 4
     corner_of_slot = order % 4
-    counts = np.bincount(flat, minlength=n)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.column_stack([np.cos(angles), np.sin(angles)])
     scale = np.full(n, 0.2)
@@ -430,7 +448,7 @@ def _improve_region(
         ring = quads[sq][np.arange(len(sq))[:, None], (sc[:, None] + np.arange(4)) % 4]
         a, b, c, d = (p[ring[:, k]] for k in range(4))
         bc, cd = c - b, d - c
-        l_bc, l_cd, l_ab0, l_da0 = (_norm(v) for v in (bc, cd, b - a, a - d))
+        l_bc, l_cd, l_ab0, l_da0 = (norm2(v) for v in (bc, cd, b - a, a - d))
         shortest = np.minimum.reduceat(np.minimum(np.minimum(l_ab0, l_da0), np.minimum(l_bc, l_cd)), grp)
         best = np.minimum.reduceat(sj[sq], grp)
         best_k = np.full(len(nodes), -1)
@@ -439,13 +457,11 @@ def _improve_region(
         # to a and its two sides change (the scaled Jacobian, corner by corner).
         at = a[None] + step[owner][None, :, None] * dirs[:, None, :]
         da, ab = at - d, b - at
-        l_da, l_ab = _norm(da), _norm(ab)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            at_c = np.where(l_bc * l_cd > 0, _cross(bc, cd) / (l_bc * l_cd), -1.0)
-            at_a = np.where(l_da * l_ab > 0, _cross(da, ab) / (l_da * l_ab), -1.0)
-            at_b = np.where(l_ab * l_bc > 0, _cross(ab, bc) / (l_ab * l_bc), -1.0)
-            at_d = np.where(l_cd * l_da > 0, _cross(cd, da) / (l_cd * l_da), -1.0)
-        val = np.minimum(np.minimum(at_a, at_b), np.minimum(at_d, at_c))  # (8, S)
+        l_da, l_ab = norm2(da), norm2(ab)
+        # The trial quads' scaled Jacobians, corners a, b, c, d between edges da, ab, bc, cd.
+        val = scaled_jacobian_of(
+            [cross2(da, ab), cross2(ab, bc), cross2(bc, cd), cross2(cd, da)], [l_ab, l_bc, l_cd, l_da]
+        )  # (8, S)
         ok_len = np.minimum(l_da, l_ab) >= floor[nodes][owner]
         if max_edge is not None:
             ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= max_edge * (1 + TOL.exact)
@@ -462,19 +478,9 @@ def _improve_region(
         sj[touched] = scaled_jacobian(p[quads[touched]])
         cand = np.union1d(cand, touched[sj[touched] < below])
         idle = 0 if moved.any() else idle + 1
-        if idle >= 3 or float(scale[nodes].max(initial=0.0)) < 1e-3:
+        if idle >= 3 or float(scale[nodes].max(initial=0.0)) < WORST_MIN_STEP:
             break
     return p
-
-
-def _norm(u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The length of 2-D vectors over the last axis (``np.hypot`` is slower)."""
-    return np.sqrt(u[..., 0] * u[..., 0] + u[..., 1] * u[..., 1])
-
-
-def _cross(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The 2-D cross product ``u_x v_y - u_y v_x`` over the last axis."""
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def _slots(

@@ -1,0 +1,320 @@
+"""The invariants of a valid conforming quad mesh, checked on arrays.
+
+:func:`problems` is what :meth:`cadquad.QuadMesh.validate` runs: one message per failed
+check, with its numbers. It takes the arrays (and the domain they should cover), never a
+mesh value, so a mesher checks a face's quads before any mesh is made of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad._base.tolerance import TOL, model_scale
+from cadquad.kernels import topology
+from cadquad.kernels.geometry import corner_cross, quad_areas, quad_areas_3d, signed_area
+from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
+
+__all__ = ["problems", "repeated_members", "coincident_pair", "distance_to_boundary", "region_euler"]
+
+
+def problems(
+    points: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    *,
+    elements: NDArray[np.int64] | None = None,
+    polygon: NDArray[np.float64] | None = None,
+    region: Any = None,
+    faces: Sequence[tuple[str, NDArray[np.float64], float, float, NDArray[np.int64]]] = (),
+    table: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
+) -> list[str]:
+    """One message per failed invariant of the quads (see :meth:`cadquad.QuadMesh.validate`).
+
+    Parameters
+    ----------
+    points : (N, 2 | 3) float64
+    quads : (M, 4) int64
+    elements : (M, k) int64, optional
+        Second-order connectivity: its nodes count as used.
+    polygon : (k, 2) float64, optional
+        The convex domain the quads should cover.
+    region : shapely.Polygon or shapely.MultiPolygon, optional
+        The general domain the quads should cover.
+    faces : sequence of (name, normal, area, slack, cells)
+        3-D meshes of CAD faces: each face's outward normal, area (and how far the mesh's
+        may be from it) and its quads.
+    table : (edges, counts), optional
+        The quads' :func:`cadquad.kernels.topology.edge_table`, when already known.
+
+    Examples
+    --------
+    >>> p = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]])
+    >>> problems(p, np.array([[0, 1, 2, 3]]))
+    []
+    >>> problems(p, np.array([[0, 3, 2, 1]]))[0][:40]
+    '1 quad(s) not strictly convex and counte'
+    """
+    p, q = points, quads
+    n = len(p)
+    if q.size and (q.min() < 0 or q.max() >= n):
+        return [f"quad node indices span {q.min()}..{q.max()} but there are {n} points"]
+    bad = np.flatnonzero(~np.isfinite(p).all(axis=1))
+    if bad.size:  # every other check would compare NaN or inf: none is meaningful
+        i = int(bad[0])
+        where = ", ".join(f"{a}={c}" for a, c in zip("xyz", p[i], strict=False))
+        return [f"{bad.size} node(s) with non-finite coordinates, first node {i} at ({where})"]
+    edges, counts = topology.edge_table(q, n) if table is None else table
+    used = q if elements is None else elements
+    if p.shape[1] != 2:
+        return _problems_3d(p, q, used, counts, faces)
+    e = unit_exponent(p)
+    if e:
+        # A very small or large mesh: its areas and cross products would under- or
+        # overflow. Checked on a copy scaled by an exact power of two (the same checks
+        # of the same mesh: scaling by 2**e changes only the exponents).
+        return [
+            f"{problem} (on the mesh scaled by 2**{e})"
+            for problem in problems(
+                scaled(p, e),
+                q,
+                elements=elements,
+                polygon=None if polygon is None else scaled(polygon, e),
+                region=None if region is None else scaled_geometry(region, e),
+                table=(edges, counts),
+            )
+        ]
+    out: list[str] = []
+    out += _node_problems(p, used)
+    scale = model_scale(p) if n else 1.0
+    cross = corner_cross(p[q] - p[q[:, :1]])
+    bad = np.flatnonzero((cross <= 0).any(axis=1))
+    if bad.size:
+        w = int(bad[np.argmin(cross[bad].min(axis=1))])
+        out.append(
+            f"{bad.size} quad(s) not strictly convex and counter-clockwise, worst quad {w} "
+            f"(corner cross products {np.array2string(cross[w], precision=3)})"
+        )
+    if (counts > 2).any():
+        out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
+    if not topology.directed_once(q, n):
+        out.append("an edge is used twice in the same direction (inconsistent orientation)")
+    euler = len(np.unique(q)) - len(edges) + len(q)  # corner nodes only
+    want_euler, what = 1, "1"
+    if region is not None:
+        want_euler, what = region_euler(region)
+    if euler != want_euler:
+        out.append(
+            f"Euler characteristic V - E + F = {n} - {len(edges)} + {len(q)} = {euler}, expected {what}"
+        )
+    boundary = edges[counts == 1]
+    if region is not None:
+        import shapely
+
+        rings = shapely.get_rings(shapely.get_parts(region))
+        out += _cover_problems(
+            p, q, boundary, float(region.area), [shapely.get_coordinates(r) for r in rings], "region", scale
+        )
+    if polygon is not None:
+        poly = np.asarray(polygon)
+        out += _cover_problems(p, q, boundary, signed_area(poly), [poly], "polygon", scale)
+    return out
+
+
+def _cover_problems(
+    p: NDArray[np.float64],
+    q: NDArray[np.int64],
+    boundary: NDArray[np.int64],
+    want: float,
+    rings: list[NDArray[np.float64]],
+    what: str,
+    scale: float,
+) -> list[str]:
+    """The quads' areas add up to the domain's, and every boundary node is on its boundary."""
+    out = []
+    got = float(quad_areas(p, q).sum())
+    if abs(got - want) > TOL.area_check * abs(want):
+        out.append(f"quad areas sum to {got:.17g}, the {what}'s area is {want:.17g}")
+    bnodes = np.unique(boundary)
+    d = distance_to_boundary(p[bnodes], rings)
+    far = d > TOL.length * scale * 10
+    if far.any():
+        i = int(bnodes[np.argmax(d)])
+        out.append(
+            f"{int(far.sum())} boundary node(s) off the boundary, worst node {i} at distance {d.max():.3g}"
+        )
+    return out
+
+
+def _node_problems(p: NDArray[np.float64], used: NDArray[np.int64]) -> list[str]:
+    """Unused nodes (second-order nodes count as used) and coincident nodes."""
+    out: list[str] = []
+    n = len(p)
+    unused = np.flatnonzero(np.bincount(used.ravel(), minlength=n) == 0)
+    if unused.size:
+        out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
+    dup = coincident_pair(p, TOL.length * (model_scale(p) if n else 1.0))
+    if dup is not None:
+        i, j = dup
+        where = ", ".join(f"{a}={c:.6g}" for a, c in zip("xyz", p[i], strict=False))
+        out.append(f"nodes {i} and {j} coincide at ({where})")
+    return out
+
+
+def _problems_3d(
+    p: NDArray[np.float64],
+    q: NDArray[np.int64],
+    used: NDArray[np.int64],
+    counts: NDArray[np.int64],
+    faces: Sequence[tuple[str, NDArray[np.float64], float, float, NDArray[np.int64]]],
+) -> list[str]:
+    """The checks of a 3-D mesh of planar CAD faces: nodes used and distinct, edges in
+    at most two quads with consistent orientation, every quad strictly convex and
+    counter-clockwise about its face's outward normal, and every face's quads adding
+    up to its area (within the chord tolerance's share for curved edges)."""
+    out: list[str] = []
+    out += _node_problems(p, used)
+    if (counts > 2).any():
+        out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
+    if not topology.directed_once(q, len(p)):
+        out.append("an edge is used twice in the same direction (inconsistent orientation)")
+    for name, normal, area, slack, cells in faces:  # a loop over CAD faces
+        xyz = p[q[cells]]
+        e = np.roll(xyz, -1, axis=1) - xyz
+        cross = np.cross(np.roll(e, 1, axis=1), e) @ normal
+        bad = np.flatnonzero((cross <= 0).any(axis=1))
+        if bad.size:
+            out.append(
+                f"{name}: {bad.size} quad(s) not strictly convex and counter-clockwise about "
+                f"the face's normal, first quad {int(cells[bad[0]])}"
+            )
+        got = float(quad_areas_3d(p, q[cells]).sum())
+        if abs(got - area) > slack + TOL.area_check * area:
+            out.append(f"{name}: quad areas sum to {got:.9g}, the face's area is {area:.9g}")
+    return out
+
+
+def repeated_members(
+    n_points: int,
+    point_sets: Mapping[str, Any],
+    cell_sets: Mapping[str, Any],
+    edge_sets: Mapping[str, Any],
+) -> list[str]:
+    """One message per point, cell or edge set that lists a member more than once.
+
+    A solver sums over a set's list: a node listed twice doubles its load and its
+    share of a total reaction. An edge is the same edge either way round.
+
+    Examples
+    --------
+    >>> repeated_members(4, {"a": [0, 1, 0]}, {}, {"e": [[0, 1], [1, 0]]})
+    ["point set 'a' lists 1 node(s) more than once (3 members, 2 distinct), first node 0", "edge set 'e' lists 1 edge(s) more than once (2 members, 1 distinct), first edge (nodes 0, 1)"]
+    """
+    out = []
+    n = np.int64(max(n_points, 1))
+    kinds = (("point", "node", point_sets), ("cell", "cell", cell_sets), ("edge", "edge", edge_sets))
+    for kind, what, sets in kinds:
+        for name, members in sets.items():  # a loop over set names
+            m = np.asarray(members, dtype=np.int64)
+            key = (m.min(axis=1) * n + m.max(axis=1)) if kind == "edge" and m.ndim == 2 else m.ravel()
+            s = np.sort(key)
+            twice = np.unique(s[1:][s[1:] == s[:-1]])
+            if twice.size:
+                first = int(twice[0])
+                label = f"edge (nodes {first // n}, {first % n})" if kind == "edge" else f"{what} {first}"
+                out.append(
+                    f"{kind} set {name!r} lists {twice.size} {what}(s) more than once ({len(key)} members, "
+                    f"{np.unique(s).size} distinct), first {label}"
+                )
+    return out
+
+
+def coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | None:
+    """Two nodes closer than ``eps`` in every coordinate, found by hashing on the
+    ``2**d`` shifted grids of cell ``2 eps`` (any such pair shares a cell in one).
+
+    Examples
+    --------
+    >>> coincident_pair(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1e-12]]), 1e-9)
+    (1, 2)
+    """
+    if len(p) < 2:
+        return None
+    h = 2.0 * eps
+    ref = p.min(axis=0)
+    d = p.shape[1]
+    shifts = np.array(np.meshgrid(*[[0.0, 0.5]] * d, indexing="ij")).reshape(d, -1).T
+    for shift in shifts:  # 2^d shifted grids
+        cell = np.floor((p - ref) / h + shift).astype(np.int64)
+        order = np.lexsort(cell.T[::-1])
+        c = cell[order]
+        same = np.flatnonzero((c[1:] == c[:-1]).all(axis=1))
+        for s in same[:16]:
+            a, b = int(order[s]), int(order[s + 1])
+            if np.all(np.abs(p[a] - p[b]) < eps):
+                return min(a, b), max(a, b)
+    return None
+
+
+def distance_to_boundary(x: NDArray[np.float64], rings: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Distance from each point to the nearest side of the closed ``rings`` ((k, 2) arrays,
+    a repeated closing vertex allowed): a nearest-neighbour search over the sides
+    (shapely's STRtree), so memory grows with points plus sides, not their product.
+
+    Examples
+    --------
+    >>> square = np.array([[0.0, 0], [2, 0], [2, 2], [0, 2]])
+    >>> distance_to_boundary(np.array([[1.0, 0.5], [3.0, 1.0]]), [square]).tolist()
+    [0.5, 1.0]
+    """
+    import shapely
+
+    a = np.concatenate([np.asarray(r, dtype=np.float64)[:, :2] for r in rings])
+    b = np.concatenate([np.roll(np.asarray(r, dtype=np.float64)[:, :2], -1, axis=0) for r in rings])
+    side = (a != b).any(axis=1)  # a closing vertex repeated gives a side of length 0
+    lines = shapely.linestrings(np.stack([a[side], b[side]], axis=1))
+    d = np.full(len(x), np.inf)
+    if len(x) and len(lines):
+        (i, _), dist = shapely.STRtree(lines).query_nearest(
+            shapely.points(x), return_distance=True, all_matches=False
+        )
+        d[i] = dist
+    return d
+
+
+def region_euler(region: Any) -> tuple[int, str]:
+    """The Euler characteristic of a region and how it is made up: one per part, less one
+    per hole (a hole's open interior taken out of a closed disc lowers it by one, touching
+    the boundary or not), less ``k - 1`` for each point where ``k`` parts touch.
+
+    Examples
+    --------
+    >>> import shapely
+    >>> region_euler(shapely.box(0, 0, 4, 4).difference(shapely.box(1, 1, 2, 2)))
+    (0, '1 part(s) - 1 hole(s)')
+    """
+    import shapely
+
+    parts = list(getattr(region, "geoms", [region]))
+    holes = sum(len(g.interiors) for g in parts)
+    shared = 0
+    if len(parts) > 1:
+        tree = shapely.STRtree(parts)
+        i, j = tree.query(parts, predicate="touches")
+        pairs = i < j
+        i, j = i[pairs], j[pairs]
+        if len(i):
+            meet = shapely.intersection(
+                shapely.boundary(np.array(parts)[i]), shapely.boundary(np.array(parts)[j])
+            )
+            xy, which = shapely.get_coordinates(meet, return_index=True)
+            at = np.column_stack([np.r_[xy, xy] + 0.0, np.r_[i[which], j[which]]])
+            at = np.unique(at, axis=0)  # each (point, part) once
+            _, k = np.unique(at[:, :2], axis=0, return_counts=True)
+            shared = int((k - 1).sum())
+    what = f"{len(parts)} part(s) - {holes} hole(s)"
+    if shared:
+        what += f" - {shared} for the points where parts touch"
+    return len(parts) - holes - shared, what
