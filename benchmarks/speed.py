@@ -165,7 +165,7 @@ def peak_memory(fn: Callable[[], cadquad.QuadMesh], cold: bool) -> tuple[int, in
 def _clear_template_cache() -> None:
     # A private detail of cadquad (an lru_cache of index arrays per n): clearing it
     # makes the next call pay for, and hold, the template as a first call does.
-    from cadquad import _refine
+    from cadquad.schemes.paper import refine as _refine
 
     clear = getattr(getattr(_refine, "_template", None), "cache_clear", None)
     if clear is not None:

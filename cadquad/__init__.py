@@ -16,15 +16,22 @@ midpoints.
 from __future__ import annotations
 
 from cadquad import errors, models
-from cadquad._api import DEFAULT_DIVISIONS, DEFAULT_INTERIOR_POINT, DEFAULT_SCHEME, DEFAULT_SMOOTH, mesh
 from cadquad._base import fork as _fork
-from cadquad._decompose import SCHEMES
-from cadquad.errors import CadquadError
+from cadquad._base.version import __version__
+from cadquad.api import (
+    DEFAULT_DIVISIONS,
+    DEFAULT_INTERIOR_POINT,
+    DEFAULT_SCHEME,
+    DEFAULT_SMOOTH,
+    FALLBACKS,
+    mesh,
+)
+from cadquad.errors import CadquadError, FallbackWarning
 from cadquad.formats import read
-from cadquad.quadmesh import QuadMesh
+from cadquad.quadmesh import MeshInfo, QuadMesh
 from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, quality, summary
+from cadquad.schemes import SCHEMES
 
-__version__ = "0.1.0"
 
 _fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._base.fork)
 
@@ -38,12 +45,15 @@ __all__ = [
     "METRICS",
     "ACCEPTABLE",
     "QuadMesh",
+    "MeshInfo",
     "SCHEMES",
+    "FALLBACKS",
     "DEFAULT_DIVISIONS",
     "DEFAULT_SCHEME",
     "DEFAULT_SMOOTH",
     "DEFAULT_INTERIOR_POINT",
     "CadquadError",
+    "FallbackWarning",
     "errors",
     "models",
     "__version__",

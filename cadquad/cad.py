@@ -26,7 +26,7 @@ The pipeline (:func:`mesh_shape`):
 4. **Each face** in its own frame, build123d's ``Plane(face)`` (origin at the face's
    centre, ``z`` its outward normal, flipped for reversed faces): the outer loop
    counter-clockwise and the holes clockwise in 2-D, meshed by
-   :func:`cadquad._general.mesh_loops`, lifted back: quads are counter-clockwise
+   :func:`cadquad.schemes.pieces.loops.mesh_loops`, lifted back: quads are counter-clockwise
    about the face's outward normal.
 
 Sets, with stable names in build123d's order: ``cell_sets["face_i"]`` (the quads of
@@ -630,7 +630,7 @@ def mesh_shape(
 
 
 def _check_scheme(scheme: str) -> None:
-    from cadquad._region import GENERAL_SCHEMES
+    from cadquad.schemes import GENERAL_SCHEMES
 
     if scheme not in GENERAL_SCHEMES:
         raise ParameterError(
@@ -670,7 +670,8 @@ def mesh_topology(
         Mesh only these faces (indices into ``topo.faces``; default all). Their
         shared edges are still divided once.
     """
-    from cadquad._general import MissingSegments, improve_faces
+    from cadquad.schemes.pieces.improve import improve_faces
+    from cadquad.schemes.pieces.values import MissingSegments
 
     _check_scheme(scheme)
     if not topo.faces:
@@ -1092,7 +1093,7 @@ def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | N
 
 @dataclass(frozen=True)
 class _FaceResult:
-    mesh: Any  # the face's cadquad._general.FaceMesh, in its 2-D frame
+    mesh: Any  # the face's cadquad.schemes.pieces.values.FaceMesh, in its 2-D frame
     frame: NDArray[np.float64]  # (3, 2): the frame's x and y axes
     ids: NDArray[np.int64]  # global id of each local boundary node
     normal: NDArray[np.float64]
@@ -1113,7 +1114,8 @@ def _mesh_face(
     scheme: str,
     smooth: Any,
 ) -> _FaceResult:
-    from cadquad._general import MissingSegments, mesh_loops
+    from cadquad.schemes.pieces.loops import mesh_loops
+    from cadquad.schemes.pieces.values import MissingSegments
 
     o, z, x = face.origin, face.normal, face.x_dir
     frame = np.stack([x, np.cross(z, x)], axis=1)

@@ -1,4 +1,4 @@
-"""The one exception tree of cadquad.
+"""The one exception tree of cadquad (and its one warning of a fallback).
 
 Every error the library raises on purpose derives from :class:`CadquadError`.
 Errors about bad input also derive from :class:`ValueError`, so code that
@@ -20,6 +20,7 @@ __all__ = [
     "InvalidMeshError",
     "FormatError",
     "MissingDependencyError",
+    "FallbackWarning",
 ]
 
 
@@ -65,3 +66,8 @@ class FormatError(CadquadError, ValueError):
 
 class MissingDependencyError(CadquadError, ImportError):
     """An optional dependency is not installed; the message names the extra."""
+
+
+class FallbackWarning(UserWarning):
+    """A scheme asked for explicitly could not mesh the domain and another did: the mesh's
+    ``info.fallbacks`` says which and why (see :data:`cadquad.api.FALLBACKS`)."""

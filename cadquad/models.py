@@ -2,7 +2,7 @@
 
 The files live in the repository's ``models/`` folder (installed into the wheel
 as ``cadquad/_models``). Each is a cadquad polygon file (see
-:mod:`cadquad._polyfile`) with the paper's vertices, the paper's interior
+:mod:`cadquad.domains.files`) with the paper's vertices, the paper's interior
 point where it has one, and notes on how a garbled listing was read.
 
 Examples

@@ -166,7 +166,7 @@ class QuadMesh:
     >>> m = cadquad.mesh([(0, 0), (1, 0), (1, 1), (0, 1)], divisions=2, scheme="quads")
     >>> m
     QuadMesh(6 quads, 11 points, scheme='quads', divisions=2)
-    >>> m.quads.shape, m.points.dtype, m.info.scheme
+    >>> m.quads.shape, m.points.dtype, m.info.asked
     ((6, 4), dtype('float64'), 'quads')
     """
 

@@ -153,7 +153,7 @@ def test_a_concave_polygon_file_uses_the_general_scheme(tmp_path, capsys):
 def test_quality_of_a_step_part(tmp_path, capsys):
     from pathlib import Path
 
-    from cadquad import _cli_quality
+    from cadquad.cli import quality as _cli_quality
 
     step = Path(__file__).resolve().parent.parent / "models" / "cad" / "l_bracket.step"
     picture = tmp_path / "q.png"

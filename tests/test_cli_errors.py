@@ -64,12 +64,12 @@ def test_bad_command_lines_print_one_line(folder, args):
 
 
 def test_an_internal_error_is_one_line_with_a_hint(monkeypatch, capsys):
-    import cadquad._api
+    import cadquad.api
 
     def broken(*a, **k):
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(cadquad._api, "mesh", broken)
+    monkeypatch.setattr(cadquad.api, "mesh", broken)
     assert cli.main(["mesh", "six_sided", "-o", "/nonexistent/x.obj"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [

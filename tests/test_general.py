@@ -238,7 +238,7 @@ def test_sides_divided_alike_have_no_zero_length_segment():
     # Found by the property run: at a sharp corner between sides of (nearly) one length, the
     # shorter side's far vertex, copied onto the longer, landed a hair from its end (a
     # segment 1e-15 long, whose normal was NaN).
-    from cadquad._region import _matched_loop
+    from cadquad.schemes.pieces.boundary import matched_loop as _matched_loop
 
     a = np.radians(3.0)
     apex = (1 + 1e-15) * np.array([np.cos(a), np.sin(a)])

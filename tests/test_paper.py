@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import cadquad
-from cadquad._refine import paper_rr
+from cadquad.schemes.paper.refine import paper_rr
 
 from helpers import check_mesh
 

@@ -10,7 +10,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import cadquad
-from cadquad import _cli_quality
+from cadquad.cli import quality as _cli_quality
 from cadquad.errors import CadquadError, FormatError, InvalidMeshError, ParameterError
 from cadquad.quality import (
     ACCEPTABLE,
@@ -598,7 +598,7 @@ def test_quality_figure_colours_each_quad():
     pytest.importorskip("matplotlib")
     from matplotlib.collections import PolyCollection
 
-    from cadquad.plot_quality import quality_figure
+    from cadquad.plot.quality import quality_figure
 
     m = cadquad.mesh("eight_sided", divisions=4, scheme="quads")
     q = quality(m)
@@ -617,7 +617,7 @@ def test_quality_figure_colours_each_quad():
 
 def test_quality_figure_three_d_and_infinite_values(tmp_path):
     pytest.importorskip("matplotlib")
-    from cadquad.plot_quality import quality_figure
+    from cadquad.plot.quality import quality_figure
 
     # One collapsed quad (all nodes at one point: infinite taper) beside a good one, in 3-D.
     pts = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0.5), (0, 1, 0.5), (2, 2, 2)], dtype=float)

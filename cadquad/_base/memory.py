@@ -29,7 +29,7 @@ MEMORY_FRACTION = 0.8
 #: Peak bytes per quad of the mapped scheme and of the general (pieces) mesher and CAD
 #: faces, smoothing included: the largest ratio of traced peak memory to quads measured
 #: by ``benchmarks/memory_peak.py``, with half again as margin. (The paper's refinement
-#: is counted exactly by ``cadquad._api.estimate_bytes``.)
+#: is counted exactly by :func:`cadquad.schemes.paper.assemble.estimate_bytes`.)
 MAPPED_BYTES_PER_QUAD = 6500
 GENERAL_BYTES_PER_QUAD = 3500
 
@@ -133,6 +133,12 @@ def check(need: int, what: str, hint: str = "Use fewer divisions or a larger siz
         raise MeshTooLargeError(
             f"{what} need about {human(need)}; this process has {human(have)} available. {hint}"
         )
+
+
+def check_mesh(n_nodes: int, n_quads: int, need: int, what: str) -> None:
+    """:func:`check` for a mesh of ``n_quads`` quads and ``n_nodes`` nodes needing ``need``
+    bytes; ``what`` names the parameter that asks for it (``"n = 8"``, ``"size = 0.1"``)."""
+    check(need, f"the mesh would have {n_quads:,} quads and {n_nodes:,} nodes ({what}) and")
 
 
 def human(b: float) -> str:

@@ -636,7 +636,7 @@ def _surface_edges(
 def _paper_triangles(cells: NDArray[np.int64], quads: NDArray[np.int64]) -> NDArray[np.int64] | None:
     """The paper's seven-column triangles, when the quads are each triangle's three
     (its centroid first in each, eq. (7)); else ``None``."""
-    from cadquad._refine import QUAD_OF_T6
+    from cadquad.schemes.paper.refine import QUAD_OF_T6
 
     if len(quads) != 3 * len(cells):
         return None

@@ -1,13 +1,13 @@
-"""Stage 1: turn what the user gave into a validated, counter-clockwise convex polygon.
+"""Convex polygons: what the user gave, validated into a counter-clockwise :class:`Domain`.
 
 Accepted input: a sequence of ``(x, y)`` vertices (list, tuple, NumPy array), a
-shapely ``Polygon``, a path to a polygon file (see :mod:`cadquad._polyfile`), or
-the name of a bundled model (see :mod:`cadquad.models`).
+shapely ``Polygon``, a path to a polygon file (see :mod:`cadquad.domains.files`), or
+the name of a bundled model (see :mod:`cadquad.models`). The interior point the
+paper's decompositions meet at is resolved and checked here too.
 """
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -16,6 +16,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
+from cadquad.domains.files import source_of
 from cadquad.errors import (
     DegenerateDomainError,
     DomainError,
@@ -27,7 +28,14 @@ from cadquad.errors import (
 from cadquad.kernels.geometry import distance_inside, interior_angles, signed_area
 from cadquad.kernels.scale import scaled, scaled_reason, unit_exponent
 
-__all__ = ["Domain", "as_domain", "resolve_interior_point", "INTERIOR_POINT_METHODS"]
+__all__ = [
+    "Domain",
+    "as_domain",
+    "domain_of",
+    "coordinates",
+    "resolve_interior_point",
+    "INTERIOR_POINT_METHODS",
+]
 
 
 @dataclass(frozen=True)
@@ -90,21 +98,15 @@ def as_domain(domain: Any) -> Domain:
     """
     if isinstance(domain, Domain):
         return domain
-    name = None
-    metadata: dict[str, Any] = {}
-    if isinstance(domain, (str, os.PathLike)):
-        from cadquad._polyfile import load_polygon_source
+    return domain_of(*source_of(domain))
 
-        raw, name, metadata = load_polygon_source(domain)
-        if isinstance(raw, shapely.geometry.base.BaseGeometry):  # GeoJSON with holes or parts
-            raw = _from_shapely(raw)
-    elif isinstance(domain, shapely.geometry.base.BaseGeometry):
-        raw = _from_shapely(domain)
-    elif hasattr(domain, "vertices") and hasattr(domain, "source"):  # a bundled Model
-        raw, name, metadata = domain.vertices, domain.name, dict(domain.metadata)
-    else:
-        raw = domain
-    return _validate(raw, name=name, metadata=metadata)
+
+def domain_of(raw: Any, name: str | None = None, metadata: dict[str, Any] | None = None) -> Domain:
+    """The :class:`Domain` of vertices (or a shapely polygon) as :func:`~cadquad.domains.files.source_of`
+    reads them, with their name and metadata."""
+    if isinstance(raw, shapely.geometry.base.BaseGeometry):  # GeoJSON or shapely: one polygon, no holes
+        raw = _from_shapely(raw)
+    return _validate(raw, name=name, metadata={} if metadata is None else metadata)
 
 
 def _from_shapely(geom: Any) -> Any:
@@ -229,6 +231,13 @@ def _check_convex(
 
 
 INTERIOR_POINT_METHODS = ("centroid", "inscribed", "polylabel")
+
+#: How the interior point is picked when none is given: the area centroid, as in
+#: the paper. Chosen by measurement (``benchmarks/interior_point.py``): over the
+#: paper's models and 300 random convex polygons the centroid gave the better
+#: worst element more often than the inscribed-circle centre (179 vs 129 domains
+#: under "quads"); polylabel finds the same point as the inscribed circle.
+DEFAULT_INTERIOR_POINT = "centroid"
 
 
 def resolve_interior_point(domain: Domain, interior_point: Any) -> NDArray[np.float64]:

@@ -1,9 +1,9 @@
-"""The ``cadquad`` command line.
+"""``cadquad mesh``: mesh a polygon or a CAD part's planar faces; write the mesh and a picture.
 
 ``cadquad mesh [INPUT] [-o OUT] [--divisions N | --size H] [--scheme S]`` meshes a
-polygon file or a bundled model (the paper's eight-sided polygon when INPUT is
-left out) and writes the mesh and a picture. ``cadquad models`` lists the bundled
-models. Errors print one line on stderr and exit with status 2.
+polygon file, a CAD file or a bundled model (the paper's eight-sided polygon when INPUT
+is left out) and writes the mesh and a picture. Errors are raised as
+:class:`~cadquad.errors.CadquadError` for :func:`cadquad.cli.main` to print as one line.
 """
 
 from __future__ import annotations
@@ -11,27 +11,17 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-__all__ = ["main"]
+__all__ = ["add_parser", "run", "PICTURE_SUFFIXES"]
 
 PICTURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # one line, not usage + traceback
-        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
-
-
-def _build_parser() -> argparse.ArgumentParser:
-    from cadquad import __version__
-    from cadquad._decompose import SCHEMES
-
-    parser = _Parser(prog="cadquad", description="Conforming all-quadrilateral meshes of planar polygons.")
-    parser.add_argument("--version", action="version", version=f"cadquad {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add the ``mesh`` subcommand to ``sub`` (from ``add_subparsers``); return its parser."""
+    from cadquad.schemes import SCHEMES
 
     m = sub.add_parser(
         "mesh", help="mesh a polygon or a CAD part's planar faces; write the mesh and a picture"
@@ -100,90 +90,13 @@ def _build_parser() -> argparse.ArgumentParser:
         help="CAD input: chord tolerance on curved edges (default size/50)",
     )
 
-    sub.add_parser("models", help="list the bundled models")
-    sub.add_parser("formats", help="list the file formats cadquad writes and reads")
-    from cadquad import _cli_quality
-
-    _cli_quality.add_parser(sub)
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status."""
-    from cadquad.errors import CadquadError
-
-    parser = _build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 0
-    try:
-        if args.command == "models":
-            return _models()
-        if args.command == "formats":
-            return _formats()
-        if args.command == "quality":
-            from cadquad import _cli_quality
-
-            return _cli_quality.run(args)
-        return _mesh(args)
-    except CadquadError as exc:
-        print(f"cadquad: error: {exc}".replace("\n", " "), file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # output piped into head and the like
-        import os
-
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
-    except OSError as exc:
-        print(f"cadquad: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("cadquad: interrupted", file=sys.stderr)
-        return 130
-    except MemoryError as exc:  # an allocation no estimate foresaw: still one line
-        print(f"cadquad: error: out of memory: {exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # a bug: one line, and the traceback on request
-        import os
-
-        if os.environ.get("CADQUAD_TRACEBACK"):
-            raise
-        print(
-            f"cadquad: internal error (please report it): {type(exc).__name__}: {exc} "
-            "(set CADQUAD_TRACEBACK=1 to see where)".replace("\n", " "),
-            file=sys.stderr,
-        )
-        return 1
+    return m
 
 
 def _progress_wanted(args: argparse.Namespace) -> bool:
     if args.progress is not None:
         return bool(args.progress)
     return not args.quiet and sys.stderr.isatty()
-
-
-def _models() -> int:
-    from cadquad import models
-
-    for name in models.names():
-        if name in models.ALIASES:
-            print(f"{name:34s} alias of {models.ALIASES[name]}")
-        else:
-            print(f"{name:34s} {models.load(name).description}")
-    for name in models.cad_names():
-        print(f"{name:34s} CAD part (STEP): {models.cad_description(name)}")
-    return 0
-
-
-def _formats() -> int:
-    from cadquad.formats import known_formats
-
-    for f in known_formats().values():
-        modes = ("write" if f.writer else "") + (" read" if f.reader else "")
-        order = "linear + second order" if f.max_order >= 2 else "linear"
-        print(f"{f.name:8s} {' '.join(f.extensions):14s} {modes.strip():11s} {order:22s} {f.description}")
-    return 0
 
 
 def _interior(text: str | None, meta: dict[str, Any]) -> Any:
@@ -204,33 +117,11 @@ def _interior(text: str | None, meta: dict[str, Any]) -> Any:
     return text
 
 
-def resolve_source(source: str) -> tuple[Any, str, dict[str, Any]]:
-    """What ``cadquad.mesh`` gets for a command-line INPUT, its name, and its metadata: a
-    CAD file as its path, a convex polygon as a validated domain, a concave one as its
-    vertices (``mesh`` then takes it, or says which schemes cannot)."""
-    import shapely
-
-    from cadquad._api import _is_cad, _vertices_of
-    from cadquad._domain import as_domain
-    from cadquad.errors import DomainError, NonConvexError
-
-    if _is_cad(source):  # a STEP / BREP file: every planar face
-        return source, Path(str(source)).stem, {}
-    try:
-        dom = as_domain(source)
-    except NonConvexError:
-        return _vertices_of(source), Path(str(source)).stem, {}
-    except DomainError:  # a GeoJSON polygon with holes or parts: the general schemes take it
-        raw = _vertices_of(source)
-        if isinstance(raw, shapely.geometry.base.BaseGeometry):
-            return raw, Path(str(source)).stem, {}
-        raise
-    return dom, dom.name or Path(str(source)).stem, dom.metadata
-
-
-def _mesh(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``cadquad mesh`` with parsed ``args``; return the exit status (0)."""
     from cadquad import models
-    from cadquad._api import _is_cad, mesh
+    from cadquad.api import mesh
+    from cadquad.domains.classify import is_cad, resolve_source
     from cadquad.errors import ParameterError
 
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
@@ -255,7 +146,7 @@ def _mesh(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     extra = {}
-    if _is_cad(source):
+    if is_cad(source):
         extra = {"strict": args.strict, "tolerance": args.tolerance}
     import warnings
 

@@ -1,4 +1,4 @@
-"""Stage 3: refine subregion triangles into six-node triangles and split them into quads.
+"""The paper's schemes, step 2: subregion triangles refined into six-node triangles, split into quads.
 
 Each subregion triangle ``(A, B, C)`` is divided with ``n = 2m`` parts per side.
 Its grid nodes are held in the node matrix ``rr`` (the paper's eq. (5) for a

@@ -35,8 +35,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     >>> args.input, args.divisions, args.metric
     ('six_sided', 4, 'skew')
     """
-    from cadquad._decompose import SCHEMES
     from cadquad.quality import METRICS
+    from cadquad.schemes import SCHEMES
 
     p = subparsers.add_parser(
         "quality",
@@ -122,8 +122,8 @@ def _load(args: argparse.Namespace) -> tuple[Any, str]:
 
     import warnings
 
-    from cadquad._api import mesh
-    from cadquad.cli import resolve_source
+    from cadquad.api import mesh
+    from cadquad.domains.classify import resolve_source
 
     domain, name, _meta = resolve_source(source)
     with warnings.catch_warnings(record=True) as caught:
@@ -149,7 +149,7 @@ def _check_picture_path(path: Path) -> None:
 def _write_picture(mesh: Any, q: Any, metric: str, path: Path) -> None:
     """Draw and save atomically: a failed draw leaves no half-written file."""
     from cadquad.formats import atomic_write
-    from cadquad.plot_quality import quality_figure
+    from cadquad.plot.quality import quality_figure
 
     big = len(mesh.quads) > 200_000
     if big:

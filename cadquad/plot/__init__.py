@@ -2,7 +2,8 @@
 
 Element numbers at the quads' centres and node numbers at the nodes on small
 meshes (the paper labels its meshes up to n = 4), the counts in the title, and
-the subregions of the decomposition drawn bold (the paper's Fig. 8).
+the subregions of the decomposition drawn bold (the paper's Fig. 8). Pictures of
+element quality are in :mod:`cadquad.plot.quality`.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Polygon files: cadquad's JSON and GeoJSON.
+"""What the user gave, read: polygon files (cadquad's JSON and GeoJSON), bundled models.
 
 cadquad polygon file (``.json``)::
 
@@ -24,7 +24,28 @@ from typing import Any
 
 from cadquad.errors import FormatError
 
-__all__ = ["load_polygon_source"]
+__all__ = ["load_polygon_source", "parse_polygon_json", "source_of"]
+
+
+def source_of(domain: Any) -> tuple[Any, str | None, dict[str, Any]]:
+    """What the user gave, read once: ``(raw, name, metadata)``.
+
+    ``raw`` is the vertices as given (not yet validated) or a shapely geometry: from a
+    polygon file or a bundled model's name (:func:`load_polygon_source`), a bundled
+    :class:`~cadquad.models.Model`, or the object itself (a vertex sequence, a shapely
+    geometry). ``name`` and ``metadata`` come from the file or model.
+
+    Examples
+    --------
+    >>> raw, name, meta = source_of("eight_sided")
+    >>> len(raw), name, meta["interior_point"]
+    (8, 'p5_case09_eight_sided', [0.5, 0.5])
+    """
+    if isinstance(domain, (str, os.PathLike)):
+        return load_polygon_source(domain)
+    if hasattr(domain, "vertices") and hasattr(domain, "source"):  # a bundled Model
+        return domain.vertices, domain.name, dict(domain.metadata)
+    return domain, None, {}
 
 
 def load_polygon_source(source: str | os.PathLike[str]) -> tuple[Any, str | None, dict[str, Any]]:

@@ -1,4 +1,4 @@
-"""Stage 2: cut the polygon into subregions the paper's refinement handles.
+"""The paper's schemes, step 1: cut the polygon into subregions the refinement handles.
 
 Every subregion is a triangle or a quadrilateral; a quadrilateral is cut into
 two triangles along a diagonal (the paper's Program 1 maps the two halves of
@@ -46,11 +46,7 @@ from numpy.typing import NDArray
 
 from cadquad.kernels.geometry import scaled_jacobian
 
-__all__ = ["Plan", "decompose", "SCHEMES", "triangle_split_quality"]
-
-#: Every scheme: the convex ones (the paper's ``"quads"`` and ``"fan"``, and
-#: ``"mapped"``), then the general ones (:data:`cadquad._region.GENERAL_SCHEMES`).
-SCHEMES = ("quads", "fan", "mapped", "pieces", "triangles")
+__all__ = ["Plan", "decompose", "triangle_split_quality"]
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,579 @@
+"""``cadquad.mesh``: the input classified once, a scheme from the registry, one fallback policy.
+
+:func:`mesh` checks the options, classifies the domain once (:mod:`cadquad.domains.classify`:
+a CAD shape, a general region or a convex polygon), meshes it with the scheme asked for
+or the default for its kind (:data:`cadquad.schemes.REGISTRY`), and records in the
+mesh's ``info`` how it was made (:class:`~cadquad.quadmesh.MeshInfo`).
+
+The fallback policy
+-------------------
+:data:`FALLBACKS` lists every case in which :func:`mesh` meshes with another scheme
+than the one asked for (or the default). Each one taken is recorded in
+``mesh.info.fallbacks`` as ``(from_scheme, to_scheme, why)``; when the scheme was asked
+for explicitly, a :class:`~cadquad.errors.FallbackWarning` names it too.
+
+=============  ======  ======  ===============================================================
+rule           from    to      when
+=============  ======  ======  ===============================================================
+too-fine       mapped  pieces  no scheme asked, a size given, no interior point: the mapped
+                               layout would need more than 2 x area / size^2 quads (a very
+                               short side); the pieces grade locally instead
+pieces-failed  pieces  mapped  after too-fine: the pieces cannot mesh the polygon either (a
+                               sliver): the mapped mesh after all
+no-layout      mapped  quads   no mapped layout gives strictly convex quads covering the
+                               polygon once (extreme slivers)
+size-unmet     mapped  quads   a size given: the mapped grid's longest edge stays above it
+                               after 12 ever tighter grids; the paper's scheme meets any size
+flipped        mapped  quads   after smoothing, rounding flipped a corner of the mapped mesh
+                               (angles of a tenth of a degree): the paper's quads, unsmoothed
+=============  ======  ======  ===============================================================
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import numbers
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import shapely
+
+from cadquad._base import progress as _progress
+from cadquad._base.tolerance import TOL
+from cadquad.domains.classify import cad_model, classify, is_cad
+from cadquad.domains.polygon import DEFAULT_INTERIOR_POINT, Domain, resolve_interior_point
+from cadquad.errors import (
+    CadquadError,
+    DomainError,
+    FallbackWarning,
+    MeshTooLargeError,
+    NonConvexError,
+    ParameterError,
+)
+from cadquad.kernels.geometry import corner_cross
+from cadquad.kernels.scale import ORDINARY, TINY, scaled, scaled_geometry, unit_exponent
+from cadquad.kernels.smoothing import SMOOTHING_METHODS
+from cadquad.quadmesh import Fallback, QuadMesh
+from cadquad.schemes import DEFAULT_SMOOTH, GENERAL_SCHEMES, REGISTRY, SCHEMES
+from cadquad.schemes import scheme as get_scheme
+from cadquad.schemes.mapped.assemble import DEFAULT_DIVISIONS_MAPPED, MappedTooFine, NoMappedLayout
+from cadquad.schemes.paper.assemble import DEFAULT_DIVISIONS
+from cadquad.schemes.pieces.region import longest_edge
+
+__all__ = [
+    "mesh",
+    "FALLBACKS",
+    "FallbackRule",
+    "DEFAULT_DIVISIONS",
+    "DEFAULT_DIVISIONS_MAPPED",
+    "DEFAULT_SCHEME",
+    "DEFAULT_GENERAL_SCHEME",
+    "DEFAULT_SMOOTH",
+    "DEFAULT_INTERIOR_POINT",
+    "MAPPED_BLOWUP",
+    "NUMBERINGS",
+    "SCHEMES",
+]
+
+#: The default scheme, chosen by measurement (``benchmarks/quality_table.py``, in
+#: the README): structured patches, smoothed, beat the paper's split on every
+#: domain measured and Gmsh's Blossom full-quad on all but one.
+DEFAULT_SCHEME = "mapped"
+
+#: The scheme for domains the convex schemes cannot take (concave corners, holes,
+#: curved edges, CAD faces), chosen by measurement: on the plate with four holes
+#: (README), merged pieces beat the plain three-quad split ("triangles") on the
+#: worst quad, the mean and the count.
+DEFAULT_GENERAL_SCHEME = "pieces"
+
+#: When the default mapped scheme gives more than this many times ``area / size^2``
+#: quads (a very short side), the general scheme takes over (rule ``too-fine``).
+MAPPED_BLOWUP = 2.0
+
+NUMBERINGS = ("default", "paper")
+
+
+@dataclass(frozen=True)
+class FallbackRule:
+    """One rule of the fallback policy (see the module docstring)."""
+
+    name: str
+    from_scheme: str
+    to_scheme: str
+    when: str
+
+
+#: The fallback policy of :func:`mesh`, by rule name (see the module docstring).
+FALLBACKS: dict[str, FallbackRule] = {
+    r.name: r
+    for r in (
+        FallbackRule(
+            "too-fine", "mapped", "pieces", "the mapped layout would need over 2 x area / size^2 quads"
+        ),
+        FallbackRule("pieces-failed", "pieces", "mapped", "the pieces cannot mesh the polygon either"),
+        FallbackRule("no-layout", "mapped", "quads", "no mapped layout gives strictly convex quads"),
+        FallbackRule("size-unmet", "mapped", "quads", "the mapped grid cannot meet the size"),
+        FallbackRule("flipped", "mapped", "quads", "smoothing flipped a corner of the mapped mesh"),
+    )
+}
+
+
+class _Record:
+    """What one :func:`mesh` call did: the fallbacks taken (a warning for each that leaves
+    a scheme asked for explicitly) and the seconds per stage."""
+
+    def __init__(self, asked: str | None) -> None:
+        self.asked = asked
+        self.fallbacks: list[Fallback] = []
+        self.timings: list[tuple[str, float]] = []
+
+    def fallback(self, rule: str, detail: str) -> None:
+        r = FALLBACKS[rule]
+        why = f"{r.when} ({rule}: {detail})"
+        self.fallbacks.append(Fallback(r.from_scheme, r.to_scheme, why))
+        if self.asked == r.from_scheme:
+            warnings.warn(
+                f"scheme={self.asked!r} could not mesh this domain: {why}; meshed by {r.to_scheme!r} instead",
+                FallbackWarning,
+                stacklevel=5,
+            )
+
+    @contextlib.contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.timings.append((name, time.perf_counter() - t0))
+
+
+def mesh(
+    domain: Any,
+    *,
+    divisions: int | None = None,
+    size: float | None = None,
+    scheme: str | None = None,
+    interior_point: Any = None,
+    numbering: str = "default",
+    smooth: bool | str | None = None,
+    strict: bool = False,
+    tolerance: float | None = None,
+    progress: Any = None,
+) -> QuadMesh:
+    """Mesh a planar domain or the planar faces of a CAD shape with all-quadrilateral elements.
+
+    A convex polygon is meshed by the schemes of Rathod et al.; a concave one, one with
+    holes, and CAD faces (with curved edges) by conforming pieces that the paper's split
+    meshes (``scheme="pieces"``, :mod:`cadquad.schemes.pieces`); CAD input goes through
+    :func:`cadquad.cad.mesh_shape` (build123d), see there for ``strict`` and ``tolerance``.
+
+    Parameters
+    ----------
+    domain : sequence of (x, y), shapely geometry, build123d shape, path or model name
+        The polygon's vertices (either orientation; a repeated closing vertex is
+        dropped), a shapely ``Polygon`` (holes allowed) or ``MultiPolygon`` (parts and
+        holes may touch at points: they share the node there), a build123d ``Face`` / ``Sketch`` / ``Part`` / ``Solid`` / ``Compound``, a path to
+        a ``.step`` / ``.stp`` / ``.brep`` file, a ``.json`` / ``.geojson`` polygon
+        file, or a bundled model name (``cadquad.models.names()``).
+    divisions : int, optional
+        The paper's ``n``: even, at least 2. Every side of every subregion is
+        divided into ``n`` equal parts (for ``"mapped"``: every side of every
+        patch into ``n`` parts, as even as the polygon vertices on it allow).
+    size : float, optional
+        Target element size: no quad edge is longer than ``size``, with the
+        smallest even ``n`` that achieves it. Give ``divisions`` or ``size``, not
+        both; with neither, ``n = 4`` (:data:`DEFAULT_DIVISIONS`) for the paper's
+        schemes and ``n = 8`` for ``"mapped"`` (:data:`DEFAULT_DIVISIONS_MAPPED`).
+    scheme : {"mapped", "quads", "fan", "pieces", "triangles"}, optional
+        ``"pieces"`` (the default for concave polygons, holes and CAD faces): Delaunay
+        triangles merged greedily into convex quadrilaterals, each piece split as in
+        the paper; ``"triangles"``: the same without merging (every piece a six-node
+        triangle, split into three quads). Convex polygons only:
+        ``"mapped"`` (the default for them, :data:`DEFAULT_SCHEME`): structured grids on
+        a few logical quadrilaterals, smoothed; the best quads, see
+        :mod:`cadquad.schemes.mapped`. ``"quads"``: the paper's quadrilateral subregions
+        around the interior point (Figs 7-8); a quadrilateral is its own
+        subregion and a triangle is refined directly. ``"fan"``: the earlier
+        paper's triangles joining the interior point to every side (Programs
+        4-5). With ``numbering="paper"`` the default is ``"quads"``.
+    interior_point : (x, y) or {"centroid", "inscribed", "polylabel"}, optional
+        The point the subregions meet at; it must lie strictly inside. ``None``
+        uses :data:`DEFAULT_INTERIOR_POINT` where the scheme needs a point (not
+        for triangles, nor for quadrilaterals under ``"quads"``). A point given
+        for those is used: they are then decomposed around it.
+    numbering : {"default", "paper"}
+        ``"paper"`` numbers a single quadrilateral exactly as the paper does
+        (Fig. 3c, eq. (5), Programs 1-3), with its diagonal 2-4 as given.
+    smooth : bool or {"centroid", "laplace", "condition"}, optional
+        Smooth the mesh afterwards (:meth:`QuadMesh.smoothed`); never inverts.
+        Default (None): on for ``"mapped"``, off for the paper's schemes, which
+        stay exactly the paper's (:data:`DEFAULT_SMOOTH`).
+    strict : bool
+        CAD input: refuse a shape with a non-planar face (default: skip it, with a
+        warning naming it).
+    tolerance : float, optional
+        CAD input: the chord tolerance, the largest distance allowed between a
+        curved edge and the mesh's straight boundary edges (default ``size / 50``).
+    progress : bool or callable, optional
+        Report the stages of long work (each CAD face, each smoothing sweep): ``True``
+        shows a status line on stderr once the call has run for a second; a callable
+        ``f(stage, done, total)`` is called instead. Default: nothing is shown.
+
+    Returns
+    -------
+    QuadMesh
+        With ``3 k n^2 / 4`` quads for a ``k``-gon around an interior point,
+        ``3 n^2 / 2`` for a single quadrilateral and ``3 n^2 / 4`` for a triangle.
+
+    Raises
+    ------
+    DomainError
+        A self-intersecting, degenerate or non-finite polygon (or one with coordinates
+        that are not numbers); a non-convex one under a convex-only scheme; rings closer
+        than the tolerance without touching; a feature the pieces cannot mesh at this
+        size (a sharp corner, a tiny hole, a narrow gap: named, with where it is); a
+        domain whose mesh float64 cannot hold (elements below 2.2e-308); a CAD shape
+        with no planar face, an open wire, a face below the tolerance, or
+        (``strict=True``) a non-planar face.
+    FormatError
+        A file that does not exist or does not load.
+    ParameterError
+        Bad ``divisions``, ``size`` (for CAD input also: larger than the shape),
+        ``scheme``, ``numbering``, ``smooth``, ``tolerance`` or interior point; an
+        option that does not apply (``interior_point`` where the pieces mesh, for CAD
+        input too; ``tolerance`` or ``strict=True`` for a polygon).
+    MeshTooLargeError
+        The mesh would not fit in memory (checked before allocating), or ``size``
+        cannot be met.
+    MissingDependencyError
+        CAD input without build123d (``pip install 'cadquad[cad]'``).
+
+    Examples
+    --------
+    >>> import cadquad
+    >>> m = cadquad.mesh([(0, 0), (1, 0), (1, 1), (0, 1)], divisions=4, scheme="quads")
+    >>> len(m.quads), len(m.points)  # 3 n^2 / 2 and (n + 1)^2 + n^2 / 2
+    (24, 33)
+    >>> m = cadquad.mesh("six_sided", size=0.05, scheme="fan")
+    >>> bool(m.validate().quads.shape[0] == 3 * 6 * m.divisions**2 // 4)
+    True
+    """
+    with _progress.reporting(progress):
+        rec = _Record(scheme)
+        out = _dispatch(
+            domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance, rec
+        )
+    return replace(
+        out,
+        info=replace(
+            out.info,
+            asked=scheme,
+            size=None if size is None else float(size),
+            fallbacks=tuple(rec.fallbacks),
+            timings=tuple(rec.timings),
+        ),
+    )
+
+
+def _dispatch(
+    domain: Any,
+    divisions: Any,
+    size: Any,
+    scheme: Any,
+    interior_point: Any,
+    numbering: Any,
+    smooth: Any,
+    strict: Any,
+    tolerance: Any,
+    rec: _Record,
+) -> QuadMesh:
+    """:func:`mesh` without the progress reporting and the provenance."""
+    given = scheme
+    if scheme is not None:
+        get_scheme(scheme)  # a known scheme, or a ParameterError listing them
+    if numbering not in NUMBERINGS:
+        raise ParameterError(f"unknown numbering {numbering!r}; choose one of: {', '.join(NUMBERINGS)}")
+    _check_divisions_and_size(divisions, size)
+    _check_smooth(smooth)
+    if is_cad(domain):
+        from cadquad.cad import mesh_shape
+
+        if divisions is not None:
+            raise ParameterError("CAD shapes are meshed by size: give size=, not divisions=")
+        if interior_point is not None:
+            raise ParameterError(
+                f"interior_point={interior_point!r} is not used for a CAD shape: its faces are meshed "
+                "by pieces, which have no interior point; leave interior_point unset"
+            )
+        with rec.stage("mesh"):
+            return mesh_shape(
+                cad_model(domain) or domain,
+                size=size,
+                scheme=scheme or DEFAULT_GENERAL_SCHEME,
+                smooth=True if smooth is None else smooth,
+                strict=strict,
+                tolerance=tolerance,
+            )
+    if tolerance is not None:
+        raise ParameterError(
+            f"tolerance={tolerance!r} is the chord tolerance on a CAD shape's curved edges; this domain "
+            "is a polygon (straight sides only): leave tolerance unset"
+        )
+    if strict:
+        raise ParameterError(
+            f"strict={strict!r} refuses a CAD shape's non-planar faces; this domain is a planar polygon: "
+            "leave strict unset"
+        )
+    with rec.stage("classify"):
+        found = classify(domain, None if scheme is None else get_scheme(scheme).kind)
+    region = found.region
+    if region is not None:
+        if interior_point is not None:
+            raise ParameterError(
+                f"interior_point={interior_point!r} is not used {_general_what(region, given)}: the "
+                "pieces have no interior point; leave interior_point unset (the convex schemes use it)"
+            )
+        general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)
+        smooth = general.smooth if smooth is None else smooth
+        e = unit_exponent(shapely.get_coordinates(region))
+        with rec.stage("mesh"):
+            if not e:
+                return general.mesh(
+                    region, divisions=divisions, size=size, numbering=numbering, smooth=smooth
+                )
+            # A very small or large region: meshed scaled by an exact power of two, then scaled back.
+            work = scaled_geometry(region, e)
+            return _unscaled(
+                e,
+                lambda: general.mesh(
+                    work,
+                    divisions=divisions,
+                    size=_scaled_size(size, e, work),
+                    numbering=numbering,
+                    smooth=smooth,
+                ),
+            )
+    if scheme is None:  # the paper's numbering is the paper's scheme
+        scheme = "quads" if numbering == "paper" else DEFAULT_SCHEME
+    if scheme == "mapped" and numbering != "default":
+        raise ParameterError("numbering='paper' is the paper's scheme; scheme='mapped' has its own numbering")
+    if smooth is None:
+        smooth = get_scheme(scheme).smooth
+    try:
+        dom = found.domain()
+    except NonConvexError as exc:
+        raise NonConvexError(
+            f"{exc}; scheme {given!r} needs a convex polygon: leave scheme unset (or use "
+            f"{' or '.join(repr(g) for g in GENERAL_SCHEMES)}) for concave domains"
+        ) from None
+    e = unit_exponent(dom.vertices)
+    if not e:
+        return _mesh_convex(dom, divisions, size, scheme, given, interior_point, numbering, smooth, rec)
+    # A very small or large polygon: its areas, centroid and cross products would under- or
+    # overflow. Meshed scaled by an exact power of two (2**e) into a unit box, the same mesh
+    # scaled: scaled back, it is the polygon's mesh.
+    ip = interior_point
+    if ip is not None and not isinstance(ip, str):
+        ip = scaled(resolve_interior_point(dom, ip), e)  # checked (and named) as given
+    work_dom = replace(dom, vertices=scaled(dom.vertices, e))
+    work_size = _scaled_size(size, e, work_dom.polygon)
+    return _unscaled(
+        e, lambda: _mesh_convex(work_dom, divisions, work_size, scheme, given, ip, numbering, smooth, rec)
+    )
+
+
+def _mesh_convex(
+    dom: Domain,
+    divisions: int | None,
+    size: float | None,
+    scheme: str,
+    given: str | None,
+    interior_point: Any,
+    numbering: str,
+    smooth: Any,
+    rec: _Record,
+) -> QuadMesh:
+    """The convex schemes on a validated polygon (``given``: the scheme the user asked for),
+    with the rules of :data:`FALLBACKS`, each recorded in ``rec``."""
+    choice: dict[str, int] = {}  # the mapped layout, chosen once
+    # With the default scheme and a size, a mapped layout dividing whole patches finely
+    # (a very short side) is not even built: the pieces grade locally instead.
+    # (Not when an interior point was asked for: the pieces have none; the mapped mesh keeps it.)
+    blowup = given is None and interior_point is None and size is not None and scheme == "mapped"
+    cap = MAPPED_BLOWUP * (dom.area / float(size)) / float(size) if blowup else None  # inf, not 0-division
+    paper = REGISTRY["quads"].mesh
+
+    def generate(shrink: float) -> QuadMesh:
+        h = None if size is None else float(size) * shrink
+        if scheme != "mapped":
+            return REGISTRY[scheme].mesh(
+                dom, divisions=divisions, size=h, interior_point=interior_point, numbering=numbering
+            )
+        try:
+            return REGISTRY["mapped"].mesh(
+                dom, divisions=divisions, size=h, interior_point=interior_point, choice=choice, max_quads=cap
+            )
+        except NoMappedLayout as exc:
+            rec.fallback("no-layout", str(exc))
+            return paper(dom, divisions=divisions, size=h, interior_point=interior_point)
+
+    t0 = time.perf_counter()
+    try:
+        out = generate(1.0)
+        if size is not None:
+            # The paper's schemes meet the size exactly by construction; a mapped grid may
+            # stretch an edge a little: tighten its target until it does. Only the grid is
+            # made again (milliseconds), never the smoothing, which keeps every edge within
+            # the size itself (max_edge).
+            shrink = 1.0
+            for _ in range(12):
+                longest = longest_edge(out)
+                if longest <= size * (1 + TOL.size):
+                    break
+                shrink *= min(0.97, 0.99 * size / longest)  # at least 3% tighter each time
+                out = generate(shrink)
+            else:
+                if scheme != "mapped":
+                    raise MeshTooLargeError(
+                        f"could not meet size={size!r}: the longest edge stays {longest:.6g}"
+                    )
+                # A layout whose chains hold many short sides can keep one edge long: the
+                # paper's scheme meets any size exactly, so it takes over.
+                rec.fallback("size-unmet", f"the longest edge stays {longest:.6g} after 12 tighter grids")
+                out = paper(dom, size=size, interior_point=interior_point)
+    except MappedTooFine as exc:
+        pieces = REGISTRY[DEFAULT_GENERAL_SCHEME]
+        rec.fallback("too-fine", f"it needs {float(exc.args[0]):.0f} quads, over {cap:.0f}")
+        try:  # the pieces' count stays within 3x of a square's
+            out = pieces.mesh(
+                shapely.Polygon(dom.vertices), size=size, numbering=numbering, smooth=pieces.smooth
+            )
+            rec.timings.append(("mesh", time.perf_counter() - t0))
+            return out
+        except CadquadError as failed:  # a sliver the pieces cannot take either: the mapped mesh after all
+            rec.fallback("pieces-failed", str(failed).splitlines()[0])
+            cap = None
+            out = generate(1.0)
+    rec.timings.append(("mesh", time.perf_counter() - t0))
+    if smooth:
+        method = smooth if isinstance(smooth, str) else None
+        with rec.stage("smooth"):
+            out = out.smoothed(method=method, max_edge=None if size is None else float(size))
+    if scheme == "mapped" and not _strictly_convex(out):
+        # Last safety net for extreme slivers (angles of a tenth of a degree), where
+        # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.
+        rec.fallback("flipped", f"a corner of the smoothed {out.scheme} mesh turned")
+        out = paper(
+            dom, divisions=divisions if size is None else None, size=size, interior_point=interior_point
+        )
+    return out
+
+
+def _check_smooth(smooth: Any) -> None:
+    if smooth is None or isinstance(smooth, (bool, np.bool_)):
+        return
+    if isinstance(smooth, str) and smooth in SMOOTHING_METHODS:
+        return
+    raise ParameterError(
+        f"smooth must be True, False, None or a method ({', '.join(SMOOTHING_METHODS)}), got {smooth!r}"
+        + ("" if isinstance(smooth, str) else f" ({type(smooth).__name__})")
+    )
+
+
+def _check_divisions_and_size(divisions: Any, size: Any) -> None:
+    if divisions is not None and size is not None:
+        raise ParameterError(f"give divisions or size, not both (divisions={divisions!r}, size={size!r})")
+    if divisions is not None:
+        if isinstance(divisions, bool) or not isinstance(divisions, numbers.Integral):
+            if isinstance(divisions, numbers.Real) and float(divisions).is_integer():
+                raise ParameterError(
+                    f"divisions must be an integer, got {divisions!r} ({type(divisions).__name__})"
+                )
+            raise ParameterError(f"divisions must be an even integer >= 2, got {divisions!r}")
+        if divisions < 2 or divisions % 2:
+            why = "odd" if divisions % 2 else "less than 2"
+            raise ParameterError(
+                f"divisions must be an even integer >= 2 (the paper's n = 2m), got {divisions} ({why})"
+            )
+    if size is not None:
+        if isinstance(size, bool) or not isinstance(size, numbers.Real):
+            raise ParameterError(f"size must be a positive number, got {size!r}")
+        if not math.isfinite(size) or size <= 0:
+            raise ParameterError(f"size must be a positive finite number, got {size!r}")
+
+
+def _general_what(region: Any, given: str | None) -> str:
+    """How the message refusing an interior point names what the pieces mesh."""
+    if given in GENERAL_SCHEMES:
+        return f"by scheme {given!r}"
+    if isinstance(region, shapely.MultiPolygon):
+        return f"for a region of {len(region.geoms)} parts, which is meshed by pieces"
+    if len(region.interiors):
+        return f"for a polygon with {len(region.interiors)} hole(s), which is meshed by pieces"
+    return "for a concave polygon, which is meshed by pieces"
+
+
+def _scaled_size(size: Any, e: int, work: Any) -> float | None:
+    """``size`` for the domain scaled by ``2**e`` (``work``, about one across)."""
+    if size is None:
+        return None
+    with np.errstate(over="ignore", under="ignore"):
+        h = float(np.ldexp(float(size), e))
+    if h >= 2.0**ORDINARY:  # overflowing, and far larger than the domain either way: its coarsest mesh
+        return 2.0**ORDINARY
+    if h < 2.0**-50:  # over 1e15 elements across, which every scheme refuses: say so in the user's numbers
+        x0, y0, x1, y1 = work.bounds
+        across = float(np.ldexp(max(x1 - x0, y1 - y0), -e))
+        raise MeshTooLargeError(
+            f"size={size!r} asks for about 1e{math.log10(across) - math.log10(float(size)):.0f} elements "
+            f"across a domain {across:.3g} wide; far too many"
+        )
+    return h
+
+
+def _unscaled(e: int, make: Callable[[], QuadMesh]) -> QuadMesh:
+    """The mesh ``make`` gives of a domain scaled by ``2**e``, scaled back (exactly: only
+    the exponents change), refused where its coordinates would leave float64's normal range."""
+    try:
+        out = make()
+    except CadquadError as exc:
+        note = f" (lengths here are those of the domain scaled by 2**{e} to about one unit across)"
+        try:
+            again = type(exc)(f"{exc}{note}")
+        except TypeError:  # an error type with other arguments: as it is
+            raise exc from None
+        raise again from None
+    points = scaled(out.points, -e)
+    if not np.isfinite(points).all():
+        raise DomainError(
+            f"the mesh's coordinates would overflow float64 (beyond {np.finfo(np.float64).max:.3g}): "
+            "mesh the domain in smaller units"
+        )
+    ends = out.points[out.edges]
+    shortest = float(np.ldexp(np.hypot(*(ends[:, 1] - ends[:, 0]).T).min(), -e)) if len(ends) else 1.0
+    if shortest < TINY:
+        raise DomainError(
+            f"the mesh's shortest edge would be {shortest:.3g} long, below {TINY:.3g}, the smallest normal "
+            "float64: its coordinates would lose their precision; mesh the domain in larger units"
+        )
+    return replace(
+        out,
+        points=points,
+        polygon=None if out.polygon is None else scaled(out.polygon, -e),
+        region=None if out.region is None else scaled_geometry(out.region, -e),
+        info=replace(
+            out.info,
+            interior_point=None if out.interior_point is None else scaled(out.interior_point, -e),
+            subregions=tuple(scaled(c, -e) for c in out.subregions),
+        ),
+    )
+
+
+def _strictly_convex(m: QuadMesh) -> bool:
+    xy = m.points[m.quads]
+    return bool(np.all(corner_cross(xy - xy[:, :1]) > 0))

@@ -1,0 +1,191 @@
+"""``scheme="mapped"``, the grids: a layout's patches meshed by transfinite interpolation.
+
+Nodes on shared patch sides are numbered once, by the side, so the mesh conforms
+by construction. Every interior node is regular except the patch corners.
+:func:`mapped_mesh` builds every layout of :mod:`~cadquad.schemes.mapped.layouts`
+coarse, keeps the one whose quads are best and refines only that one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad._base.tolerance import TOL
+from cadquad.kernels.geometry import corner_cross, scaled_jacobian
+from cadquad.schemes.mapped.layouts import Layout, layouts, with_divisions
+
+__all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
+
+
+def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -> NDArray[np.float64]:
+    """``count + 1`` nodes along a polyline, its vertices among them, spacing as even as
+    the vertices allow: each segment first gets what size ``h`` needs (when ``count``
+    allows it), the rest by largest remainder."""
+    seg = np.hypot(*np.diff(poly, axis=0).T)
+    nseg = len(seg)
+    share = seg / seg.sum() * count
+    base = np.ones(nseg, dtype=int)
+    if h is not None:
+        need = np.maximum(1, np.ceil(seg / h - TOL.count)).astype(int)
+        if need.sum() <= count:
+            base = need
+    per = np.maximum(base, np.floor(share).astype(int))
+    while per.sum() > count:
+        i = int(np.argmax(np.where(per > base, per - share, -np.inf)))
+        per[i] -= 1
+    while per.sum() < count:
+        per[int(np.argmax(share - per))] += 1
+    pts = [poly[:1]]
+    for i in range(nseg):
+        t = np.arange(1, per[i] + 1)[:, None] / per[i]
+        pts.append(poly[i] + t * (poly[i + 1] - poly[i]))
+    return np.vstack(pts)
+
+
+class LayoutTooFine(Exception):
+    """Every mapped layout needs more quads than the caller allows."""
+
+
+def layout_counts(lay: Layout) -> tuple[int, int]:
+    """The nodes and quads :func:`refine_layout` makes of ``lay`` (without making them)."""
+    unique = [(a, b) for (a, b) in lay.sides if a < b]
+    n_side = sum(lay.count[key] - 1 for key in unique)
+    n_inner = sum((lay.divisions(a, b) - 1) * (lay.divisions(b, c) - 1) for a, b, c, _ in lay.patches)
+    n_quads = sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
+    return len(lay.corners) + n_side + n_inner, n_quads
+
+
+def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Structured grids on every patch by transfinite interpolation: points and quads."""
+    corners = np.array(lay.corners)
+    nc = len(corners)
+    unique = [(a, b) for (a, b) in lay.sides if a < b]
+    n_nodes, n_quads = layout_counts(lay)
+    coords = np.empty((n_nodes, 2), dtype=np.float64)
+    quads = np.empty((n_quads, 4), dtype=np.int64)
+    coords[:nc] = corners
+    ids: dict[tuple[int, int], NDArray[np.int64]] = {}
+    nxt = nc
+    for a, b in unique:
+        inner = _distribute(lay.sides[(a, b)], lay.count[(a, b)], lay.h)[1:-1]
+        coords[nxt : nxt + len(inner)] = inner
+        idx = np.concatenate([[a], np.arange(nxt, nxt + len(inner)), [b]])
+        nxt += len(inner)
+        ids[(a, b)] = idx
+        ids[(b, a)] = idx[::-1]
+    for key, chain in lay.composite.items():
+        ids[key] = np.concatenate(
+            [ids[(chain[0], chain[1])]]
+            + [ids[(chain[i], chain[i + 1])][1:] for i in range(1, len(chain) - 1)]
+        )
+    q_at = 0
+    for a, b, c, d in lay.patches:
+        mu, mv = lay.divisions(a, b), lay.divisions(b, c)
+        bottom, right = ids[(a, b)], ids[(b, c)]
+        top, left = ids[(d, c)], ids[(a, d)]
+        xb, xt, xl, xr = coords[bottom], coords[top], coords[left], coords[right]
+        r = (np.arange(1, mu) / mu)[None, :, None]  # u along bottom / top (by index)
+        s = (np.arange(1, mv) / mv)[:, None, None]  # v along left / right
+        count = (mu - 1) * (mv - 1)
+        coords[nxt : nxt + count] = (
+            (1 - s) * xb[None, 1:-1]
+            + s * xt[None, 1:-1]
+            + (1 - r) * xl[1:-1, None]
+            + r * xr[1:-1, None]
+            - ((1 - r) * (1 - s) * xb[0] + r * (1 - s) * xb[-1] + r * s * xt[-1] + (1 - r) * s * xt[0])
+        ).reshape(-1, 2)
+        grid = np.empty((mv + 1, mu + 1), dtype=np.int64)
+        grid[0, :], grid[mv, :], grid[:, 0], grid[:, mu] = bottom, top, left, right
+        grid[1:mv, 1:mu] = np.arange(nxt, nxt + count).reshape(mv - 1, mu - 1)
+        nxt += count
+        block = quads[q_at : q_at + mu * mv]
+        block[:, 0] = grid[:-1, :-1].ravel()
+        block[:, 1] = grid[:-1, 1:].ravel()
+        block[:, 2] = grid[1:, 1:].ravel()
+        block[:, 3] = grid[1:, :-1].ravel()
+        q_at += mu * mv
+    return coords, quads
+
+
+def _valid(xy: NDArray[np.float64], area: float) -> bool:
+    """Every quad strictly convex and counter-clockwise with no near-zero edge, and
+    together they cover the polygon once: their areas sum to its area (a fold-over
+    would count twice)."""
+    if np.any(corner_cross(xy - xy[:, :1]) <= 0):
+        return False
+    e = np.roll(xy, -1, axis=1) - xy
+    ln = np.sqrt((e * e).sum(axis=-1))
+    if ln.min() <= TOL.layout_edge * ln.mean():  # a near-zero edge: nodes all but coincide
+        return False
+    d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
+    total = 0.5 * float(np.sum(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
+    return abs(total - area) <= TOL.layout_area * area
+
+
+def mapped_mesh(
+    v: NDArray[np.float64],
+    points: list[NDArray[np.float64]],
+    h: float,
+    n: int | None = None,
+    choice: dict[str, int] | None = None,
+    budget: Callable[[int, int], None] | None = None,
+    max_quads: float | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.int64], str, tuple[NDArray[np.float64], ...]] | None:
+    """The best valid layout's points and quads (worst scaled Jacobian first, then the
+    mean, then the fewest quads), or None when no layout gives strictly convex quads.
+
+    Sides get ``ceil(length / h)`` divisions (tied where patches demand), or all ``n``.
+    ``choice`` remembers the chosen layout between calls for the same polygon (the size
+    loop of :func:`cadquad.mesh` calls again with a smaller ``h``). ``budget(nodes, quads)``
+    is called with the chosen layout's counts before its grids are built (it raises to
+    refuse them: too many for memory, or for the caller). Layouts needing more than
+    ``max_quads`` quads are not built; :class:`LayoutTooFine` says when none is left."""
+    # Choose the layout on a coarse version (about 600 quads, or n <= 8), then refine only
+    # that one: its quality barely depends on the resolution, its cost does.
+    area = 0.5 * abs(float(np.dot(v[:, 0], np.roll(v[:, 1], -1)) - np.dot(np.roll(v[:, 0], -1), v[:, 1])))
+    coarse = max(h, float(np.sqrt(area / 600.0)))
+
+    def build(size: float, divisions: int | None) -> list[Layout | None]:
+        lays: list[Layout | None] = list(layouts(v, points, size))
+        if divisions is not None:
+            lays = [None if lay is None else with_divisions(lay, divisions) for lay in lays]
+        return lays
+
+    best = None
+    if choice is not None and "layout" in choice:
+        best = ((0.0, 0.0, 0), choice["layout"], "")
+    too_fine = 0
+    for i, lay in enumerate([] if best is not None else build(coarse, None if n is None else min(n, 8))):
+        if lay is None:
+            continue
+        if max_quads is not None and layout_counts(lay)[1] > max_quads:
+            too_fine += 1  # even coarse it has too many quads: finer it has more
+            continue
+        pts, quads = refine_layout(lay)
+        xy = pts[quads]
+        if not _valid(xy, area):
+            continue
+        sj = scaled_jacobian(xy)
+        # Best worst element, then best mean, then fewest quads (ties within 1e-9).
+        score = (round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads))
+        if best is None or score > best[0]:
+            best = (score, i, lay.name)
+    if best is None:
+        if too_fine:
+            raise LayoutTooFine(f"every mapped layout needs more than {max_quads:.0f} quads")
+        return None
+    if choice is not None:
+        choice["layout"] = best[1]
+    chosen = build(h, n)[best[1]]
+    if chosen is None:
+        return None
+    if budget is not None:
+        budget(*layout_counts(chosen))
+    pts, quads = refine_layout(chosen)
+    if not _valid(pts[quads], area):
+        return None
+    patches = tuple(np.array([chosen.corners[i] for i in patch]) for patch in chosen.patches)
+    return pts, quads, chosen.name, patches

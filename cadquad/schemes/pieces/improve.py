@@ -1,0 +1,45 @@
+"""Step 5 of the pieces mesher, after smoothing: the worst quads raised, many faces at once.
+
+:func:`improve_faces` runs :func:`cadquad.kernels.smoothing.improve_worst` on the
+triangulated band of every face in one call, so its rounds are paid once, not once per
+face; the lattice cells taken as they are, and the faces' boundaries, stay.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad.kernels import topology
+from cadquad.kernels.smoothing import improve_worst
+from cadquad.schemes.pieces.values import FaceMesh
+
+__all__ = ["improve_faces"]
+
+
+def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64]]:
+    """Each face's points after :func:`~cadquad.kernels.smoothing.improve_worst` on its band, all
+    faces in one call (so its rounds are paid once, not once per face). The band's
+    own boundary (the face's boundary, and where the band meets the lattice cells)
+    stays put."""
+    out = [f.points.copy() for f in faces]
+    work = [k for k, f in enumerate(faces) if len(f.band)]
+    if not work:
+        return out
+    pts, quads, group, nodes_of = [], [], [], []
+    offset = 0
+    for k in work:
+        f = faces[k]
+        nodes, local = np.unique(f.quads[f.band], return_inverse=True)
+        pts.append(f.points[nodes])
+        quads.append(local.reshape(-1, 4) + offset)
+        group.append(np.full(len(f.band), k))
+        nodes_of.append(nodes)
+        offset += len(nodes)
+    band_points, band_quads = np.concatenate(pts), np.concatenate(quads).astype(np.int64)
+    free = np.ones(offset, dtype=bool)
+    free[topology.boundary_edges(band_quads, offset).ravel()] = False
+    moved = improve_worst(band_points, band_quads, free, max_edge=size, group=np.concatenate(group))
+    for k, nodes, lo in zip(work, nodes_of, np.cumsum([0] + [len(n) for n in nodes_of])[:-1], strict=True):
+        out[k][nodes] = moved[lo : lo + len(nodes)]
+    return out

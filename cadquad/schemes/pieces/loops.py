@@ -1,0 +1,202 @@
+"""The pieces mesher for one face: its boundary loops in, its quads out.
+
+:func:`mesh_loops` runs the pipeline on one planar face given by its discretized
+boundary loops (in unit coordinates, so that tolerances do not depend on the part's
+units):
+
+1. **Interior nodes** (:mod:`~cadquad.schemes.pieces.lattice`): a lattice refined
+   towards short boundary segments, a layer of nodes one segment inside the boundary;
+   lattice cells far inside are pieces as they are.
+2. **Triangles** (:mod:`~cadquad.schemes.pieces.band`): a Delaunay triangulation of
+   the band near the boundary, every boundary segment recovered as an edge.
+3. **Greedy merge** (:mod:`~cadquad.schemes.pieces.merge`): triangle pairs into convex
+   quadrilaterals, best first; left-over triangles into pentagons where that splits better.
+4. **The paper's split, n = 2** (:mod:`~cadquad.schemes.pieces.split`): every piece
+   into quads at its centre and edge midpoints; pieces too long for the size get more
+   nodes and are made again.
+5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`), then the
+   worst quads raised (:mod:`~cadquad.schemes.pieces.improve`); boundary nodes stay on
+   the boundary exactly, where the caller put them.
+
+All steps are vectorized; the loops run over rounds (merging, node insertion,
+smoothing sweeps), never over nodes or elements. The parameters of every step are one
+frozen :class:`~cadquad.schemes.pieces.params.PiecesParams`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from cadquad.errors import DomainError
+from cadquad.kernels import smoothing
+from cadquad.schemes.pieces.band import triangulate
+from cadquad.schemes.pieces.improve import improve_faces
+from cadquad.schemes.pieces.merge import absorb_triangles, merge_pairs
+from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
+from cadquad.schemes.pieces.split import long_edge_midpoints, overlong_piece_centres, split_pieces
+from cadquad.schemes.pieces.values import FaceMesh, PlanarPieces, loop_of_segment
+
+__all__ = ["mesh_loops"]
+
+
+def mesh_loops(
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    size: float,
+    *,
+    smooth: bool | str = True,
+    merge: bool = True,
+    improve: bool = True,
+    shared: bool = False,
+    params: PiecesParams = DEFAULT,
+) -> FaceMesh:
+    """Mesh the face bounded by ``loops`` with quads no longer than ``size``.
+
+    Parameters
+    ----------
+    loops : list of (coarse, mid)
+        Each closed loop as its coarse nodes ``(m, 2)`` (segment ``i`` joins node ``i``
+        to node ``i + 1``, the last back to the first) and the ``(m, 2)`` midpoint of
+        each segment (on the true curve). The outer loop first and counter-clockwise,
+        then the holes, clockwise: the face lies on the left of every segment. No
+        coarse segment may be longer than ``2 size``.
+    size : float
+        No quad edge longer than this.
+    smooth : bool or str
+        Smooth the interior nodes (:func:`cadquad.kernels.smoothing.smooth`'s methods).
+    merge : bool
+        Merge triangle pairs into quadrilateral pieces (else every piece is a triangle,
+        split into three quads as in the paper).
+    improve : bool
+        After smoothing, raise the worst quads (:func:`~cadquad.schemes.pieces.improve.improve_faces`). ``False`` leaves
+        that to the caller, who may do many faces at once.
+    shared : bool
+        Loops may touch: a coarse node given in two loops at exactly the same
+        coordinates is one node (:attr:`FaceMesh.coarse_node` says which).
+    params : PiecesParams
+        The parameters of every step (:mod:`~cadquad.schemes.pieces.params`).
+    """
+    mids_given = np.concatenate([m for _, m in loops])
+    # Work in unit coordinates: Qhull's and the clearance tests' tolerances are then
+    # the same for a part in metres or micrometres.
+    allc = np.concatenate([c for c, _ in loops])
+    shift = 0.5 * (allc.min(axis=0) + allc.max(axis=0))
+    unit = float(np.max(allc.max(axis=0) - allc.min(axis=0))) or 1.0
+    loops = [((c - shift) / unit, (m - shift) / unit) for c, m in loops]
+    node = _shared_nodes(allc) if shared else None
+    out = _mesh_unit_loops(loops, size / unit, smooth, merge, node, params)
+    points = out.points * unit + shift
+    # Boundary nodes exactly as the caller gave them.
+    distinct = allc if node is None else allc[np.unique(node, return_index=True)[1]]
+    points[: len(distinct)] = distinct
+    points[len(distinct) : out.n_boundary] = mids_given
+    fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band, node)
+    if improve and len(fm.band):
+        fm = replace(fm, points=improve_faces([fm], size)[0])
+    return fm
+
+
+def _shared_nodes(coarse: NDArray[np.float64]) -> NDArray[np.int64] | None:
+    """The node of each coarse node when loops touch: the first of equal points (exactly
+    equal: the caller gives a touching point the same coordinates in both loops) stands
+    for all, numbered in order of first appearance; ``None`` when all are distinct."""
+    _, first, inv = np.unique(coarse + 0.0, axis=0, return_index=True, return_inverse=True)
+    if len(first) == len(coarse):
+        return None
+    keep = np.zeros(len(coarse), dtype=bool)
+    keep[first] = True
+    return (np.cumsum(keep) - 1)[first[inv.ravel()]]
+
+
+def _mesh_unit_loops(
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    size: float,
+    smooth: bool | str,
+    merge: bool,
+    node: NDArray[np.int64] | None = None,
+    params: PiecesParams = DEFAULT,
+) -> FaceMesh:
+    coarse = np.concatenate([c for c, _ in loops])
+    mids = np.concatenate([m for _, m in loops])
+    starts = np.cumsum([0] + [len(c) for c, _ in loops])
+    segments = np.concatenate(
+        [
+            np.stack([np.arange(lo, hi), np.r_[np.arange(lo + 1, hi), lo]], axis=1)
+            for lo, hi in zip(starts[:-1], starts[1:], strict=True)
+        ]
+    ).astype(np.int64)
+    polygon = shapely.Polygon(loops[0][0], [c for c, _ in loops[1:]])
+    if not polygon.is_valid:
+        raise DomainError(f"the face's boundary is not a valid polygon: {shapely.is_valid_reason(polygon)}")
+    loop = loop_of_segment(segments)
+    if node is not None:  # touching loops: one node where they touch
+        coarse = coarse[np.unique(node, return_index=True)[1]]
+        segments = node[segments]
+    nb = len(coarse)
+    split: tuple[PlanarPieces, tuple[Any, Any, Any]] | None = None
+    for attempt in range(6):
+        spacing = 2.0 * size * 0.85**attempt
+        state, add = None, None
+        before = math.inf
+        for _ in range(6):
+            pieces, state = triangulate(
+                coarse, segments, polygon, spacing, state=state, add=add, loop=loop, params=params
+            )
+            if merge:
+                pieces = merge_pairs(pieces, params)
+                for _ in range(params.absorb_rounds):  # rounds
+                    pieces = absorb_triangles(pieces, size, params)
+            add = long_edge_midpoints(pieces, 2.0 * size, nb)
+            if not len(add):
+                # A boundary midpoint on a convex curve sits beyond its chord, which can
+                # stretch the quads of its piece past size: those pieces get a node at
+                # their centre.
+                points, quads, piece = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
+                points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
+                split = (pieces, (points, quads, piece))  # reused below if these pieces stay
+                add = overlong_piece_centres(pieces, points, quads, piece, size)
+            if not len(add) or len(add) >= before:
+                break
+            # Piece edges longer than 2 size would give quad edges longer than size:
+            # their midpoints join the interior nodes, and the pieces are made again.
+            before = len(add)
+        if not len(add):
+            break
+        # A midpoint that would hide a boundary segment was refused: start again,
+        # finer.
+    if split is None or split[0] is not pieces:
+        points, quads, piece = split_pieces(pieces, np.arange(len(mids)), segments, len(mids))
+        points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
+    else:
+        points, quads, piece = split[1]
+    # Renumber so that the boundary (coarse nodes, then midpoints) comes first.
+    n_in = len(pieces.points) - nb
+    order = np.r_[
+        np.arange(nb),
+        len(pieces.points) + np.arange(len(mids)),
+        nb + np.arange(n_in),
+        np.arange(len(pieces.points) + len(mids), len(points)),
+    ]
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    points, quads = points[order], rank[quads]
+    band = np.zeros(0, dtype=np.int64)
+    if smooth:
+        # Only the quads of triangulated pieces move: the lattice cells taken as they
+        # are stay (their nodes on the band's edge are the band's fixed boundary).
+        t = len(pieces.triangles)
+        band = np.flatnonzero((piece < t) | (piece >= t + pieces.n_direct))
+        if len(band):
+            sub = quads[band]
+            nodes, local = np.unique(sub, return_inverse=True)
+            method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
+            moved, _report = smoothing.smooth(
+                points[nodes], local.reshape(-1, 4), method=method, max_edge=size
+            )
+            points[nodes] = moved
+    return FaceMesh(points, quads, nb + len(mids), pieces, band)

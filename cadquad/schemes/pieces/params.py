@@ -1,0 +1,96 @@
+"""The pieces mesher's parameters: one frozen :class:`PiecesParams`, :data:`DEFAULT`.
+
+These are algorithm choices (how fine, how graded, when triangles merge), each chosen
+or checked by measurement where it says so; geometric tolerances are in
+:data:`cadquad._base.tolerance.TOL`. Every step takes a ``params`` argument
+(default :data:`DEFAULT`), so an experiment changes one value without touching the
+module. The switches that were always on (a layer of nodes along the boundary, the
+extra layer nodes at reflex corners, the worst-quad search after smoothing) are no
+longer switches: their code always runs.
+
+Examples
+--------
+>>> DEFAULT.merge_min_sj, DEFAULT.grading
+(0.5, 0.5)
+>>> from dataclasses import replace
+>>> replace(DEFAULT, grading=0.3).grading
+0.3
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["PiecesParams", "DEFAULT"]
+
+
+@dataclass(frozen=True)
+class PiecesParams:
+    """The parameters of the pieces mesher (see the module docstring)."""
+
+    # -- the lattice of interior nodes (:mod:`~cadquad.schemes.pieces.lattice`) -------------
+
+    #: Interior lattice nodes keep at least this many spacings from the boundary.
+    boundary_clearance: float = 0.45
+    #: How fast the node spacing may grow away from a finer boundary: the size field
+    #: is ``min_j (len_j + grading * distance to segment j)``.
+    grading: float = 0.5
+    #: Boundary segments shorter than this fraction of the spacing refine the lattice as
+    #: if they were this long: a very short edge must not blow up the count (measured
+    #: in ``tests/test_pieces_mesher.py``: it stays within 3x of a square's; 1/8 gave 3.25x).
+    min_refined: float = 0.25
+    #: A boundary loop whose bounding box is smaller across than this many spacings (a
+    #: small hole, not a long thin slot) is graded down to its own segments, whatever
+    #: ``min_refined`` says.
+    small_loop: float = 1.0
+    #: A lattice cell is split in four while the size field at its centre is below
+    #: this fraction of its side (so spacings halve towards fine boundary segments).
+    split_below: float = 0.8
+    #: Cells whose centre is this many spacings from the boundary need no refinement and
+    #: no clearance tests for their corners (nor a test against the boundary layer).
+    far: float = 3.2
+    #: Lattice cells whose centre is at least this many spacings from the boundary, and
+    #: with no refined cell around, are pieces as they are (not triangulated).
+    direct_clearance: float = 1.6
+
+    # -- the layer of nodes one segment inside the boundary ---------------------------------
+
+    #: How deep the layer sits, as a fraction of its segments' length.
+    layer_depth: float = 0.9
+    #: Lattice nodes keep this many of their spacings from every layer node.
+    layer_clearance: float = 0.75
+    #: Reflex corners get two more layer nodes, along their segments' normals, at
+    #: corners turning more than 45 degrees (the cosine of the turn below this).
+    reflex_cos: float = 0.7
+    #: A layer node within this many spacings of a lattice node moves onto it.
+    layer_snap: float = 0.3
+
+    # -- merging triangles into quadrilaterals (:mod:`~cadquad.schemes.pieces.merge`) -------
+
+    #: Pairs of triangles merge into a quadrilateral piece only if its scaled
+    #: Jacobian is at least this (0.2 to 0.65 measured on seven CAD cases gave the same
+    #: worst and mean quads within noise; 0.5 is the middle).
+    merge_min_sj: float = 0.5
+    #: Rounds in which triangles left over by the pair merge join a neighbouring
+    #: quadrilateral as a pentagon (split into five quads) where that splits better ...
+    absorb_rounds: int = 1
+    #: ... by more than this in the worst scaled Jacobian of the split.
+    absorb_gain: float = 1e-3
+
+    # -- the boundary of a region (:mod:`~cadquad.schemes.pieces.boundary`) -----------------
+
+    #: Sides meeting at less than this (degrees) make a sharp corner: the nodes of one side
+    #: near it lie in the diametral circles of the other's segments unless both are divided
+    #: alike, which the triangulation's recovery cannot always reach.
+    sharp_corner: float = 30.0
+    #: Rounds of pairing boundary nodes across narrow gaps before each meshing try (a round
+    #: adds the feet of the nodes that keep a segment out; near a sharp corner the feet of
+    #: feet stop after a round or two).
+    pairing_rounds: int = 30
+    #: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
+    #: Delaunay test loses its triangles there.
+    tiny_loop: float = 0.01
+
+
+#: The parameters cadquad meshes with.
+DEFAULT = PiecesParams()

@@ -1,0 +1,384 @@
+"""``scheme="pieces"`` and ``"triangles"`` on a region: every part meshed, sets named.
+
+:func:`mesh_pieces` is the scheme (what :func:`cadquad.mesh` calls for a region):
+the size, the memory check, :func:`mesh_region` and the checks of the result.
+:func:`mesh_region` meshes each part of a region (holes and touching rings shared) by
+:func:`~cadquad.schemes.pieces.loops.mesh_loops`, dividing its boundary
+(:mod:`~cadquad.schemes.pieces.boundary`) finer, or alike at sharp corners, or paired
+across narrow gaps until the triangulation recovers it; an error names the feature
+that defeats every try.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from cadquad._base import memory
+from cadquad._base.tolerance import TOL, model_scale
+from cadquad.domains.region import ring_arrays, ring_name
+from cadquad.errors import DomainError, InvalidMeshError, MeshTooLargeError, ParameterError
+from cadquad.kernels import validity
+from cadquad.quadmesh import MeshInfo, QuadMesh
+from cadquad.schemes.pieces.boundary import (
+    matched_loop,
+    paired_loops,
+    ring_loop,
+    sharp_corners,
+    with_touch_points,
+)
+from cadquad.schemes.pieces.loops import mesh_loops
+from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
+from cadquad.schemes.pieces.values import MissingSegments
+
+__all__ = ["mesh_pieces", "mesh_region", "size_for_divisions", "default_size", "longest_edge"]
+
+
+def mesh_pieces(
+    region: shapely.Polygon | shapely.MultiPolygon,
+    *,
+    divisions: int | None = None,
+    size: float | None = None,
+    numbering: str = "default",
+    smooth: bool | str = True,
+    scheme: str = "pieces",
+    params: PiecesParams = DEFAULT,
+) -> QuadMesh:
+    """The mesh of a validated region (:func:`~cadquad.domains.region.as_region`) by
+    ``scheme="pieces"`` or ``"triangles"`` (every piece a triangle): no quad edge longer
+    than ``size`` (default: the longest side divided into ``divisions``, or a twentieth of
+    the bounding box's diagonal); smoothed unless ``smooth`` is False (or a method name). Checked against
+    memory before, and against every invariant of :meth:`QuadMesh.validate` after.
+
+    Examples
+    --------
+    >>> import shapely
+    >>> from cadquad.domains.region import as_region
+    >>> m = mesh_pieces(as_region(shapely.box(0, 0, 4, 2).difference(shapely.box(1, 0.5, 2, 1.5))), size=0.5)
+    >>> m.scheme, m.region.area, bool(m.validate())
+    ('pieces', 7.0, True)
+    """
+    if numbering != "default":
+        raise ParameterError(
+            f"numbering='paper' is the paper's numbering of a quadrilateral; not for {scheme!r}"
+        )
+    if size is None:
+        size = size_for_divisions(region, divisions) if divisions is not None else default_size(region)
+    n_nodes, n_quads = _estimate(region, float(size))
+    memory.check_mesh(
+        n_nodes, n_quads, memory.GENERAL_BYTES_PER_QUAD * n_quads + 64 * n_nodes, f"size = {float(size):.3g}"
+    )
+    out = mesh_region(region, float(size), scheme, smooth, params)
+    longest = longest_edge(out)
+    if longest > float(size) * (1 + TOL.size):
+        raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
+    problems = out._problems()
+    if problems:  # never hand out a mesh that validate() rejects
+        raise InvalidMeshError(
+            f"cadquad could not mesh this region validly at size={float(size):g} (please report it); "
+            + "; ".join(problems)
+        )
+    return out
+
+
+def _estimate(region: Any, size: float) -> tuple[int, int]:
+    """Nodes and quads of a general mesh, about (area / size^2 and the boundary's share)."""
+    per_area = region.area / size**2
+    per_length = region.length / size
+    if not math.isfinite(per_area) or per_area > 1e12:
+        raise MeshTooLargeError(
+            f"size={size!r} asks for about {per_area:.3g} quads on a region of area {region.area:.6g}; far too many"
+        )
+    quads = int(1.5 * per_area + 2 * per_length) + 16
+    return quads + int(per_length), quads
+
+
+def longest_edge(m: QuadMesh) -> float:
+    """The length of the mesh's longest edge."""
+    e = m.points[m.edges[:, 0]] - m.points[m.edges[:, 1]]
+    return float(np.sqrt((e * e).sum(axis=1).max())) if len(e) else 0.0
+
+
+def mesh_region(
+    region: shapely.Polygon | shapely.MultiPolygon,
+    size: float,
+    scheme: str = "pieces",
+    smooth: Any = True,
+    params: PiecesParams = DEFAULT,
+) -> QuadMesh:
+    """Mesh a region with holes and concave corners; no quad edge longer than ``size``.
+
+    Point and edge sets: ``"side_i"`` for side ``i`` of the exterior (counter-clockwise
+    from its first vertex), ``"hole{j}_side_i"`` for the holes' sides (clockwise, the
+    region on the left), prefixed ``"part{p}_"`` for each polygon of a MultiPolygon.
+    """
+
+    all_points, all_quads, all_boundary = [], [], []
+    point_sets: dict[str, NDArray[np.int64]] = {}
+    cell_sets: dict[str, NDArray[np.int64]] = {}
+    offset = n_quads = 0
+    coords = shapely.get_coordinates(region)
+    origin = coords.min(axis=0)
+    given = ring_arrays(region)
+    # Where rings touch, the point is a vertex of each (so a node of each), shared: by
+    # one node within a part, and merged across parts below.
+    touched, side_of, inside, between = with_touch_points(given, TOL.length * model_scale(coords))
+    n_parts = len(given)
+    for p, part in enumerate(touched):
+        rings = [r - origin for r in part]
+        fm, loops, sides, missing, tried = _mesh_part(rings, size, scheme, smooth, p in inside, params)
+        if fm is None:
+            raise _unrecovered(p, n_parts, rings, loops, missing, size, origin, side_of[p], tried, params)
+        nb = sum(len(c) for c, _ in loops)
+        node = fm.coarse_node if fm.coarse_node is not None else np.arange(nb)
+        first_mid = fm.n_boundary - nb  # the midpoints follow the (distinct) coarse nodes
+        prefix = f"part{p}_" if n_parts > 1 else ""
+        base = 0
+        for r, ((coarse, _mid), side) in enumerate(zip(loops, sides, strict=True)):
+            m = len(coarse)
+            # Boundary nodes along the ring: coarse node i, midpoint i, coarse node i + 1 ...
+            ids = np.empty(2 * m, dtype=np.int64)
+            ids[0::2] = node[base + np.arange(m)]
+            ids[1::2] = first_mid + base + np.arange(m)
+            user_side = side_of[p][r][side]  # a touching point splits a side in two: one set
+            for s in range(len(given[p][r]) - 1):
+                seg = np.flatnonzero(user_side == s)
+                lo, hi = 2 * seg[0], 2 * seg[-1] + 2
+                nodes = np.concatenate([ids, ids[:1]])[lo : hi + 1]
+                name = f"side_{s}" if r == 0 else f"hole{r - 1}_side_{s}"
+                point_sets[prefix + name] = nodes + offset
+            base += m
+        if n_parts > 1:
+            cell_sets[f"part{p}"] = n_quads + np.arange(len(fm.quads))
+        all_points.append(fm.points + origin)
+        all_quads.append(fm.quads + offset)
+        all_boundary.append(offset + np.arange(fm.n_boundary))
+        offset += len(fm.points)
+        n_quads += len(fm.quads)
+    points = np.concatenate(all_points)
+    quads = np.concatenate(all_quads)
+    if between:
+        # Parts touching at a point each have a node there, at exactly the same
+        # coordinates (the same vertex, shifted the same way): one node.
+        points, remap = _merge_equal(points, np.concatenate(all_boundary))
+        quads = remap[quads]
+        point_sets = {k: remap[v] for k, v in point_sets.items()}
+    edge_sets = {k: np.stack([v[:-1], v[1:]], axis=1) for k, v in point_sets.items()}
+    return QuadMesh(
+        points=points,
+        quads=quads,
+        point_sets=point_sets,
+        edge_sets=edge_sets,
+        cell_sets=cell_sets,
+        region=region,
+        info=MeshInfo(scheme=scheme),
+    )
+
+
+def _unrecovered(
+    p: int,
+    n_parts: int,
+    rings: list[NDArray[np.float64]],
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    missing: NDArray[np.int64],
+    size: float,
+    origin: NDArray[np.float64],
+    side_of: list[NDArray[np.int64]],
+    tried: str,
+    params: PiecesParams = DEFAULT,
+) -> DomainError:
+    """The error for boundary segments the triangulation could not recover after
+    ``tried``, naming the feature that hides them: a tiny hole, a sharp corner or a
+    narrow gap, with where it is (the user's vertex index and coordinates)."""
+    where = f"part {p}: " if n_parts > 1 else ""
+    coarse = [c for c, _ in loops]
+    starts = np.cumsum([0] + [len(c) for c in coarse])
+    ring_of = np.searchsorted(starts, missing, side="right") - 1
+    ends = [
+        (coarse[r][s - starts[r]], coarse[r][(s - starts[r] + 1) % len(coarse[r])])
+        for s, r in zip(missing.tolist(), ring_of.tolist(), strict=True)
+    ]
+    mids = np.array([0.5 * (a + b) for a, b in ends]).reshape(-1, 2)
+
+    def at(xy: NDArray[np.float64]) -> str:
+        x, y = xy + origin
+        return f"(x={x:.6g}, y={y:.6g})"
+
+    # A tiny loop holding a missed segment.
+    for r in np.unique(ring_of).tolist():
+        c = coarse[r]
+        across = float((c.max(axis=0) - c.min(axis=0)).max())
+        if across < params.tiny_loop * size:
+            name = ring_name(p, r, n_parts) if r else (f"part {p}" if n_parts > 1 else "the polygon")
+            return DomainError(
+                f"{name} is {across:.3g} across at {at(0.5 * (c.min(axis=0) + c.max(axis=0)))}, "
+                f"{size / across:.3g} times smaller than size={size:.6g}: the triangulation cannot recover "
+                f"its boundary ({tried}); use a smaller size, or leave it out"
+            )
+    # The sharpest corner near the missed segments, among the user's vertices (a touching
+    # point put into a side is not one).
+    best = None
+    for r, ring in enumerate(rings):
+        v = ring[:-1]
+        angle, _ = sharp_corners(ring, params.sharp_corner)
+        user = np.r_[True, side_of[r][1:] != side_of[r][:-1]]
+        d = np.hypot(*(v[:, None, :] - mids[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        near = np.flatnonzero(user & (angle < params.sharp_corner) & (d <= 4.0 * size))
+        if near.size:
+            i = int(near[np.argmin(angle[near])])
+            if best is None or angle[i] < best[0]:
+                best = (float(angle[i]), r, int(side_of[r][i]), v[i])
+    if best is not None:
+        angle, r, i, xy = best
+        return DomainError(
+            f"the triangulation cannot recover the boundary at the sharp corner at vertex {i} of "
+            f"{ring_name(p, r, n_parts)} {at(xy)}, where its sides meet at {angle:.3g} deg ({tried}); "
+            f"use a smaller size than {size:.6g} there, or blunt the corner"
+        )
+    # A narrow gap: the nearest boundary node, off the missed segment's own side.
+    allc = np.concatenate(coarse)
+    gap, at_xy = np.inf, mids[0] if len(mids) else allc[0]
+    for (a, b), m in zip(ends, mids, strict=True):
+        d = np.hypot(*(allc - m).T)
+        d[(np.hypot(*(allc - a).T) == 0) | (np.hypot(*(allc - b).T) == 0)] = np.inf
+        if float(d.min()) < gap:
+            gap, at_xy = float(d.min()), m
+    return DomainError(
+        f"{where}the triangulation cannot recover the boundary near {at(at_xy)} ({tried}): another part "
+        f"of the boundary comes within {gap:.3g} there, {size / gap:.3g} times narrower than "
+        f"size={size:.6g}; use a smaller size"
+    )
+
+
+def _mesh_part(
+    rings: list[NDArray[np.float64]],
+    size: float,
+    scheme: str,
+    smooth: Any,
+    shared: bool,
+    params: PiecesParams = DEFAULT,
+) -> tuple[Any, list[Any], list[NDArray[np.int64]], NDArray[np.int64], str]:
+    """Mesh one part bounded by ``rings``: its face mesh, loops and the ring side of each
+    loop segment; or ``None``, the loops of the last try, the segments it missed and what
+    was tried."""
+    factors = [np.ones(len(r) - 1, dtype=np.int64) for r in rings]
+    missing = np.zeros(0, dtype=np.int64)
+    tried = "8 tries"
+    for _attempt in range(8):
+        loops, sides = [], []
+        for ring, factor in zip(rings, factors, strict=True):
+            coarse, mid, side = ring_loop(ring, size, factor)
+            loops.append((coarse, mid))
+            sides.append(side)
+        try:
+            return (
+                mesh_loops(
+                    loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared, params=params
+                ),
+                loops,
+                sides,
+                missing,
+                "",
+            )
+        except MissingSegments as exc:
+            # Other boundary nodes hide these segments from the triangulation (a
+            # narrow gap): divide their sides finer and mesh again.
+            missing = exc.segments
+            starts = np.cumsum([0] + [len(c) for c, _ in loops])
+            hit = {
+                (r, int(sides[r][s_idx - starts[r]]))
+                for s_idx in exc.segments
+                for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
+            }
+            for r, side_index in hit:  # each side once, however many of its segments
+                factors[r][side_index] *= 2
+            if max(int(f.max()) for f in factors) > 64:
+                tried = "sides divided 64 times finer"
+                break
+    # Sides divided evenly and independently were not recovered. At sharp corners, divide
+    # the two sides alike (nodes paired across the corner), evenly finer each try.
+    sharp = [sharp_corners(ring, params.sharp_corner)[1] for ring in rings]
+    if any(c.any() for c in sharp):
+        tried += ", then sides divided alike at sharp corners"
+        for factor in (1, 2, 4, 8):
+            loops, sides = [], []
+            for ring, corners in zip(rings, sharp, strict=True):
+                coarse, mid, side = matched_loop(ring, size, corners, factor)
+                loops.append((coarse, mid))
+                sides.append(side)
+            try:
+                fm = mesh_loops(
+                    loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared, params=params
+                )
+                if _face_valid(fm, rings):
+                    return fm, loops, sides, missing, ""
+            except MissingSegments as exc:
+                missing = exc.segments
+    # Then, from the even division: a node at the foot of every boundary node that keeps
+    # a segment out (a narrow gap, a sliver, a sharp corner), round after round.
+    tried += ", then nodes paired across narrow gaps"
+    loops, sides = [], []
+    for ring in rings:
+        coarse, mid, side = ring_loop(ring, size)
+        loops.append((coarse, mid))
+        sides.append(side)
+    for _try in range(4):
+        for _round in range(params.pairing_rounds):  # until no node keeps a segment out (cheap: no meshing)
+            loops, sides, added = paired_loops(rings, loops, sides)
+            if not added:
+                break
+        try:
+            fm = mesh_loops(
+                loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared, params=params
+            )
+            if _face_valid(fm, rings):
+                return fm, loops, sides, missing, ""
+            break  # nodes paired this closely gave a broken mesh: no use pairing more
+        except MissingSegments as exc:
+            missing = exc.segments
+            if not added:  # the interior nodes or Qhull, not the boundary's: no use pairing more
+                break
+    return None, loops, sides, missing, tried
+
+
+def _face_valid(fm: Any, rings: list[NDArray[np.float64]]) -> bool:
+    """Whether a part's mesh from a fallback division (nodes paired or divided alike, on
+    faces whose first tries failed) keeps every invariant: such nodes can sit very close
+    across a gap, and a mesh that breaks there is refused rather than returned."""
+    part = shapely.Polygon(rings[0], rings[1:])
+    return not validity.problems(fm.points, fm.quads, region=part)
+
+
+def _merge_equal(
+    points: NDArray[np.float64], candidates: NDArray[np.int64]
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """``points`` with the ``candidates`` at exactly equal coordinates made one node, and
+    the new index of every old node."""
+    xy = points[candidates] + 0.0  # -0.0 and 0.0 are the same place
+    _, first, inv = np.unique(xy, axis=0, return_index=True, return_inverse=True)
+    target = np.arange(len(points))
+    target[candidates] = candidates[first[inv.ravel()]]
+    keep = target == np.arange(len(points))
+    new = np.cumsum(keep) - 1
+    return points[keep], new[target]
+
+
+def size_for_divisions(region: shapely.Polygon | shapely.MultiPolygon, divisions: int) -> float:
+    """The size that divides the region's longest side into ``divisions`` edges."""
+    longest = 0.0
+    polys = list(region.geoms) if isinstance(region, shapely.MultiPolygon) else [region]
+    for poly in polys:
+        for ring in [poly.exterior, *poly.interiors]:
+            c = np.asarray(ring.coords)
+            longest = max(longest, float(np.hypot(*np.diff(c, axis=0).T).max()))
+    return longest / divisions
+
+
+def default_size(region: shapely.Polygon | shapely.MultiPolygon) -> float:
+    """Size used when none is given: a twentieth of the bounding box's diagonal."""
+    x0, y0, x1, y1 = region.bounds
+    return math.hypot(x1 - x0, y1 - y0) / 20.0

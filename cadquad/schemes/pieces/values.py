@@ -1,0 +1,63 @@
+"""The values passed between the steps of the pieces mesher.
+
+:class:`PlanarPieces` (triangles, quadrilaterals and pentagons sharing whole edges) is
+what the triangulation makes (:mod:`~cadquad.schemes.pieces.band`) and the merges change
+(:mod:`~cadquad.schemes.pieces.merge`); :class:`FaceMesh` is one face's quads
+(:mod:`~cadquad.schemes.pieces.loops`); :class:`MissingSegments` says which boundary
+segments the triangulation lost, so the caller can divide them finer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad.errors import DomainError
+
+__all__ = ["PlanarPieces", "FaceMesh", "MissingSegments", "loop_of_segment"]
+
+
+class MissingSegments(DomainError):
+    """Boundary segments the Delaunay triangulation did not recover (other
+    boundary nodes lie inside their diametral circles): split them and retry."""
+
+    def __init__(self, segments: NDArray[np.int64]) -> None:
+        self.segments = segments
+        super().__init__(f"{len(segments)} boundary segment(s) not recovered by the triangulation")
+
+
+@dataclass(frozen=True)
+class PlanarPieces:
+    """Triangles and quadrilaterals covering a face, sharing whole edges."""
+
+    points: NDArray[np.float64]  # (N, 2): the boundary nodes first, then interior nodes
+    triangles: NDArray[np.int64]  # (T, 3) counter-clockwise
+    quads: NDArray[np.int64]  # (Q, 4) counter-clockwise, convex
+    n_direct: int = 0  # the first quads are lattice cells taken as they are
+    pentagons: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 5), dtype=np.int64))
+
+
+@dataclass(frozen=True)
+class FaceMesh:
+    """The quads of one face: nodes ``0 .. n_boundary - 1`` are the caller's boundary
+    nodes (the coarse nodes of every loop, then their midpoints, in loop order)."""
+
+    points: NDArray[np.float64]
+    quads: NDArray[np.int64]
+    n_boundary: int
+    pieces: PlanarPieces
+    #: The quads that smoothing moved (the triangulated band; the lattice cells taken
+    #: as they are stay): where :func:`~cadquad.schemes.pieces.improve.improve_faces` works.
+    band: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    #: With ``shared=True``: the node of each of the caller's coarse nodes (loops that
+    #: touch give the touching point once); ``None`` when each is its own node, in order.
+    coarse_node: NDArray[np.int64] | None = None
+
+
+def loop_of_segment(segments: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Which closed loop each segment belongs to (segments run loop by loop, each loop's
+    last segment returning to its first node)."""
+    closes = segments[:, 1] < segments[:, 0]  # the segment back to the loop's start
+    return np.concatenate([[0], np.cumsum(closes)[:-1]]).astype(np.int64)
