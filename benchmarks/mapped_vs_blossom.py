@@ -1,0 +1,360 @@
+"""Sized mapped meshes against Gmsh's Blossom full-quad: the benchmark of issue 13.
+
+Per domain, ``cadquad.mesh(polygon, size=h)`` (the default scheme, smoothing on) and,
+with ``--gmsh``, Gmsh 4.15 through its Python API (``geo`` kernel, one thread,
+Frontal-Delaunay for quads ``Mesh.Algorithm = 8``, ``Mesh.RecombineAll = 1``, Blossom
+full-quad ``Mesh.RecombinationAlgorithm = 3``, uniform size calibrated so its quad
+count is within 10 % of cadquad's). The domains: every bundled convex model and
+``--random`` seeded random convex polygons of six families (round, thin down to 10:1,
+many-sided, near-triangles, collinear vertices, hulls of random points); ``h`` gives
+between 30 and 3000 times ``area / h^2`` (log-uniform, seeded).
+
+Per domain: the scheme that made the mesh and the fallback rules taken
+(``m.info.fallbacks``), the quad count over ``area / h^2``, the longest edge over ``h``,
+the worst and mean scaled Jacobian (:func:`cadquad.quality.quality`), and the times
+(cadquad: ``mesh`` + ``smooth`` stages of ``m.info.timings``; Gmsh: ``generate(2)``).
+A domain is *corner-capped* when its sharpest corner ``a`` caps the worst quad of any
+mesher at ``sin(a)``: ``sin(a) < 0.9`` (``a`` below about 64 degrees).
+
+The summary: % mapped without fallback, the fallbacks by rule, the count ratio's
+distribution, the worst/mean scaled Jacobian deltas against Blossom (capped and not),
+and (``--speed``) the time ratios at about 3k and 300k quads on a few domains.
+
+Run from the repository root (the machine may be shared: times are noisy, read ratios)::
+
+    python benchmarks/mapped_vs_blossom.py                    # cadquad only, 300 random
+    python benchmarks/mapped_vs_blossom.py --gmsh --speed     # the issue's table
+    python benchmarks/mapped_vs_blossom.py --random 40 --gmsh --list
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import warnings
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import cadquad  # noqa: E402
+from _gmsh_common import calibrate_size, start_gmsh  # noqa: E402
+from cadquad.quality import quality  # noqa: E402
+
+CAPPED_SIN = 0.9
+
+
+def polygon_area(v: np.ndarray) -> float:
+    d = v - v[0]
+    return 0.5 * abs(float(np.dot(d[:, 0], np.roll(d[:, 1], -1)) - np.dot(np.roll(d[:, 0], -1), d[:, 1])))
+
+
+def min_angle(v: np.ndarray) -> float:
+    a, b = np.roll(v, 1, axis=0) - v, np.roll(v, -1, axis=0) - v
+    c = (a * b).sum(axis=1) / (np.hypot(*a.T) * np.hypot(*b.T))
+    return float(np.degrees(np.arccos(np.clip(c, -1, 1))).min())
+
+
+def _ellipse(rng: np.random.Generator, k: int, aspect: float) -> np.ndarray:
+    t = np.sort(rng.uniform(0, 2 * np.pi, k))
+    t = np.unique(np.round(t, 6))
+    v = np.c_[np.cos(t), aspect * np.sin(t)]
+    r = rng.uniform(0, np.pi)
+    rot = np.array([[np.cos(r), -np.sin(r)], [np.sin(r), np.cos(r)]])
+    return v @ rot.T
+
+
+def _hull(xy: np.ndarray) -> np.ndarray:
+    import shapely
+
+    h = shapely.MultiPoint(xy).convex_hull
+    return np.asarray(h.exterior.coords)[:-1][::-1]  # shapely's hull is CW: make it CCW
+
+
+def _ccw(v: np.ndarray) -> np.ndarray:
+    d = v - v[0]
+    s = float(np.dot(d[:, 0], np.roll(d[:, 1], -1)) - np.dot(np.roll(d[:, 0], -1), d[:, 1]))
+    return v if s > 0 else v[::-1]
+
+
+def random_polygon(rng: np.random.Generator, family: str) -> np.ndarray:
+    if family == "round":
+        return _ellipse(rng, int(rng.integers(5, 17)), 1.0)
+    if family == "thin":
+        return _ellipse(rng, int(rng.integers(4, 13)), float(np.exp(rng.uniform(np.log(0.1), np.log(0.5)))))
+    if family == "many":
+        return _ellipse(rng, int(rng.integers(20, 65)), float(rng.uniform(0.33, 1.0)))
+    if family == "near-triangle":
+        ang = np.sort(rng.uniform(0, 2 * np.pi, 3))
+        tri = np.c_[np.cos(ang), np.sin(ang)]
+        while min_angle(tri) < 12.0:
+            ang = np.sort(rng.uniform(0, 2 * np.pi, 3))
+            tri = np.c_[np.cos(ang), np.sin(ang)]
+        out = []
+        for i in range(3):  # a point or two just outside each side, or a corner cut off
+            a, b = tri[i], tri[(i + 1) % 3]
+            out.append(a)
+            for t in np.sort(rng.uniform(0.1, 0.9, int(rng.integers(0, 3)))):
+                n = np.array([b[1] - a[1], a[0] - b[0]])
+                out.append(a + t * (b - a) + rng.uniform(0.002, 0.03) * n * 4 * t * (1 - t))
+        v = _hull(np.array(out))
+        return v
+    if family == "collinear":
+        base = _ellipse(rng, int(rng.integers(3, 9)), float(rng.uniform(0.3, 1.0)))
+        out = []
+        for i in range(len(base)):
+            a, b = base[i], base[(i + 1) % len(base)]
+            out.append(a)
+            for t in np.sort(
+                rng.choice([0.25, 1 / 3, 0.5, 0.6, 0.75], int(rng.integers(0, 3)), replace=False)
+            ):
+                out.append(a + t * (b - a))
+        return np.array(out)
+    if family == "hull":
+        xy = rng.uniform(0, 1, (int(rng.integers(6, 41)), 2)) * [1.0, float(rng.uniform(0.25, 1.0))]
+        return _hull(xy)
+    raise ValueError(family)
+
+
+FAMILIES = ("round", "thin", "many", "near-triangle", "collinear", "hull")
+
+
+@dataclass
+class Domain:
+    name: str
+    vertices: np.ndarray
+    h: float
+
+
+def domains(n_random: int, seed: int) -> list[Domain]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for name in cadquad.models.names():
+        if name in cadquad.models.ALIASES:
+            continue
+        v = _ccw(np.asarray(cadquad.models.load(name).vertices, dtype=float))
+        for per in (60.0, 600.0, 3000.0):  # area / h^2
+            out.append(Domain(f"{name}@{per:g}", v, math.sqrt(polygon_area(v) / per)))
+    for i in range(n_random):
+        fam = FAMILIES[i % len(FAMILIES)]
+        v = _ccw(random_polygon(rng, fam))
+        per = float(np.exp(rng.uniform(np.log(30), np.log(3000))))
+        out.append(Domain(f"{fam}-{i}", v, math.sqrt(polygon_area(v) / per)))
+    return out
+
+
+@dataclass
+class Result:
+    domain: Domain
+    scheme: str = ""
+    rules: tuple[str, ...] = ()
+    error: str = ""
+    quads: int = 0
+    count_ratio: float = math.nan  # quads / (area / h^2)
+    edge_ratio: float = math.nan  # longest edge / h
+    sj_min: float = math.nan
+    sj_mean: float = math.nan
+    seconds: float = math.nan
+    capped: bool = False
+    blossom: dict = field(default_factory=dict)
+
+
+def longest(points: np.ndarray, quads: np.ndarray) -> float:
+    e = points[np.roll(quads, -1, axis=1)] - points[quads]
+    return float(np.hypot(e[..., 0], e[..., 1]).max())
+
+
+def run_cadquad(d: Domain) -> Result:
+    r = Result(d, capped=math.sin(math.radians(min(min_angle(d.vertices), 90.0))) < CAPPED_SIN)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            m = cadquad.mesh(d.vertices, size=d.h)
+    except cadquad.errors.CadquadError as exc:
+        r.error = f"{type(exc).__name__}: {exc}"[:120]
+        return r
+    r.scheme = m.scheme
+    r.rules = tuple(f.why.split("(")[-1].split(":")[0] for f in m.info.fallbacks)
+    r.quads = len(m.quads)
+    r.count_ratio = r.quads / (polygon_area(d.vertices) / d.h**2)
+    r.edge_ratio = longest(m.points, m.quads) / d.h
+    sj = quality(m)["scaled_jacobian"]
+    r.sj_min, r.sj_mean = float(sj.min()), float(sj.mean())
+    r.seconds = sum(t for s, t in m.info.timings if s in ("mesh", "smooth"))
+    return r
+
+
+class Blossom:
+    def __init__(self) -> None:
+        self.gmsh, self.version = start_gmsh()
+
+    def run(self, v: np.ndarray, h: float) -> dict:
+        gmsh = self.gmsh
+        gmsh.clear()
+        gmsh.model.add("p")
+        g = gmsh.model.geo
+        pts = [g.addPoint(float(x), float(y), 0.0) for x, y in v]
+        lines = [g.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+        g.addPlaneSurface([g.addCurveLoop(lines)])
+        g.synchronize()
+        o = gmsh.option
+        o.setNumber("Mesh.MeshSizeMin", h)
+        o.setNumber("Mesh.MeshSizeMax", h)
+        o.setNumber("Mesh.Algorithm", 8)
+        o.setNumber("Mesh.RecombineAll", 1)
+        o.setNumber("Mesh.RecombinationAlgorithm", 3)
+        t0 = time.perf_counter()
+        gmsh.model.mesh.generate(2)
+        dt = time.perf_counter() - t0
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        tags = np.asarray(tags, dtype=np.int64)
+        xy = np.asarray(xyz).reshape(-1, 3)[:, :2]
+        lookup = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+        lookup[tags] = np.arange(len(tags))
+        types = gmsh.model.mesh.getElementTypes(2)
+        q = lookup[np.asarray(gmsh.model.mesh.getElementsByType(3)[1], dtype=np.int64)].reshape(-1, 4)
+        ntri = len(gmsh.model.mesh.getElementsByType(2)[0]) if 2 in types else 0
+        p = xy[q] - xy[q[:, :1]]
+        a2 = (p[:, 2, 0] * p[:, 3, 1] - p[:, 2, 1] * p[:, 3, 0]) + (
+            p[:, 1, 0] * p[:, 2, 1] - p[:, 1, 1] * p[:, 2, 0]
+        )
+        if a2.sum() < 0:
+            q = q[:, ::-1]
+        sj = quality(cadquad.QuadMesh(points=xy.copy(), quads=np.ascontiguousarray(q)))["scaled_jacobian"]
+        return {
+            "h": h,
+            "quads": len(q),
+            "tri": ntri,
+            "sj_min": float(sj.min()),
+            "sj_mean": float(sj.mean()),
+            "seconds": dt,
+            "edge": longest(xy, q),
+        }
+
+    def matched(self, v: np.ndarray, target: int) -> dict:
+        h0 = math.sqrt(polygon_area(v) / target)
+        best, _ = calibrate_size(lambda h: self.run(v, h), lambda r: r["quads"], lambda r: r["h"], h0, target)
+        return best
+
+
+def pct(x: float) -> str:
+    return f"{100 * x:.1f}%"
+
+
+def quantiles(a: list[float]) -> str:
+    if not a:
+        return "-"
+    q = np.quantile(a, [0.0, 0.5, 0.9, 0.99, 1.0])
+    return " / ".join(f"{x:.2f}" for x in q) + " (min / median / p90 / p99 / max)"
+
+
+def summary(results: list[Result], label: str) -> list[str]:
+    n = len(results)
+    mapped = [r for r in results if r.scheme == "mapped" and not r.rules]
+    lines = [f"== {label}: {n} domains"]
+    lines.append(f"mapped without fallback: {len(mapped)} ({pct(len(mapped) / n)})")
+    rules = Counter(rule for r in results for rule in r.rules)
+    schemes = Counter(r.scheme or "error" for r in results)
+    lines.append("final schemes: " + ", ".join(f"{k} {v}" for k, v in schemes.most_common()))
+    lines.append("fallback rules: " + (", ".join(f"{k} {v}" for k, v in rules.most_common()) or "none"))
+    errors = [r for r in results if r.error]
+    for r in errors[:5]:
+        lines.append(f"  error {r.domain.name}: {r.error}")
+    cr = [r.count_ratio for r in mapped]
+    lines.append(f"mapped count / (area/h^2): {quantiles(cr)}")
+    lines.append(f"mapped longest edge / h:   {quantiles([r.edge_ratio for r in mapped])}")
+    allcr = [r.count_ratio for r in results if r.quads]
+    lines.append(f"all count / (area/h^2):    {quantiles(allcr)}")
+    with_b = [r for r in results if r.blossom]
+    if with_b:
+        for capped in (False, True):
+            sub = [r for r in with_b if r.capped == capped]
+            if not sub:
+                continue
+            dmin = np.array([r.sj_min - r.blossom["sj_min"] for r in sub])
+            dmean = np.array([r.sj_mean - r.blossom["sj_mean"] for r in sub])
+            ok = np.sum((dmin >= -1e-9) & (dmean >= -0.01))
+            what = "corner-capped" if capped else "not capped"
+            lines.append(
+                f"vs Blossom, {what} ({len(sub)}): worst SJ delta {quantiles(list(dmin))}; "
+                f"mean SJ delta {quantiles(list(dmean))}; goal (worst >= , mean >= -0.01) met on {ok}"
+            )
+            cnt = np.array([r.quads / max(r.blossom["quads"], 1) for r in sub])
+            lines.append(f"  count cadquad / Blossom: {quantiles(list(cnt))}")
+            sp = np.array([r.blossom["seconds"] / r.seconds for r in sub])
+            lines.append(f"  speed Blossom time / cadquad time: {quantiles(list(sp))}")
+    return lines
+
+
+def speed(names: list[str], targets: tuple[int, ...], b: Blossom) -> list[str]:
+    lines = ["== speed: generation + smoothing (cadquad) vs generate(2) (Blossom), best of 2"]
+    for name in names:
+        v = _ccw(np.asarray(cadquad.models.load(name).vertices, dtype=float))
+        for target in targets:
+            h = math.sqrt(polygon_area(v) / (target / 1.3))
+            times, m = [], None
+            for _ in range(2):
+                m = cadquad.mesh(v, size=h)
+                times.append(sum(t for s, t in m.info.timings if s in ("mesh", "smooth")))
+            g = b.run(v, h * math.sqrt(len(m.quads) and 1.0))
+            g = b.matched(v, len(m.quads)) if abs(g["quads"] / len(m.quads) - 1) > 0.1 else g
+            lines.append(
+                f"{name} ~{target}: cadquad {len(m.quads)} quads {min(times):.3f}s ({m.scheme}); "
+                f"Blossom {g['quads']} quads {g['seconds']:.3f}s; ratio {g['seconds'] / min(times):.1f}x"
+            )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--random", type=int, default=300, help="random convex polygons (default 300)")
+    ap.add_argument("--seed", type=int, default=13)
+    ap.add_argument("--gmsh", action="store_true", help="also mesh every domain by Blossom at matched count")
+    ap.add_argument("--speed", action="store_true", help="time ratios at ~3k and ~300k quads")
+    ap.add_argument("--list", action="store_true", help="one line per domain")
+    args = ap.parse_args(argv)
+    ds = domains(args.random, args.seed)
+    b = Blossom() if args.gmsh or args.speed else None
+    results = []
+    for d in ds:
+        r = run_cadquad(d)
+        if b is not None and args.gmsh and r.quads:
+            r.blossom = b.matched(d.vertices, r.quads)
+        results.append(r)
+        if args.list:
+            bl = r.blossom
+            print(
+                f"{d.name:34s} k={len(d.vertices):3d} amin={min_angle(d.vertices):6.1f} {r.scheme or r.error:8s} "
+                f"{','.join(r.rules):18s} q={r.quads:6d} cnt={r.count_ratio:5.2f} edge={r.edge_ratio:5.3f} "
+                f"sj={r.sj_min:.3f}/{r.sj_mean:.3f}"
+                + (f" | B q={bl['quads']} sj={bl['sj_min']:.3f}/{bl['sj_mean']:.3f}" if bl else ""),
+                flush=True,
+            )
+    if b is not None:
+        print(f"Gmsh {b.version}, Blossom full-quad (Mesh.Algorithm 8, RecombinationAlgorithm 3), 1 thread")
+    print(f"cadquad {cadquad.__version__}, seed {args.seed}")
+    models = [r for r in results if "-" not in r.domain.name or "@" in r.domain.name]
+    models = [r for r in results if "@" in r.domain.name]
+    rand = [r for r in results if "@" not in r.domain.name]
+    for lines in (summary(models, "bundled models x 3 sizes"), summary(rand, f"{len(rand)} random convex")):
+        print("\n".join(lines))
+    for fam in FAMILIES:
+        sub = [r for r in rand if r.domain.name.startswith(fam + "-")]
+        if sub:
+            ok = sum(r.scheme == "mapped" and not r.rules for r in sub)
+            print(f"  {fam:14s} mapped {ok}/{len(sub)}")
+    if args.speed:
+        print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], (3000, 300000), b)))
+    if b is not None:
+        b.gmsh.finalize()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
