@@ -43,8 +43,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import cadquad  # noqa: E402
 from _gmsh_common import calibrate_size, start_gmsh  # noqa: E402
+
+import cadquad  # noqa: E402
 from cadquad.quality import quality  # noqa: E402
 
 CAPPED_SIN = 0.9
