@@ -149,20 +149,26 @@ def mapped_mesh(
     coarse = max(h, float(np.sqrt(area / 600.0)))
 
     def build(size: float, divisions: int | None) -> list[Layout | None]:
-        lays: list[Layout | None] = list(layouts(v, points, size))
+        lays: list[Layout | None] = list(layouts(v, points, size, sized=divisions is None))
         if divisions is not None:
             lays = [None if lay is None else with_divisions(lay, divisions) for lay in lays]
         return lays
 
-    best = None
-    if choice is not None and "layout" in choice:
-        best = ((0.0, 0.0, 0), choice["layout"], "")
+    # Sized, the counts at h are known before any grid is built (interval assignment is
+    # cheap): a layout over the caller's cap is not a candidate at all.
+    fine = build(h, None) if n is None else None
+    over = [False] * (len(fine) if fine is not None else 64)
+    if fine is not None and max_quads is not None:
+        over = [lay is None or layout_counts(lay)[1] > max_quads for lay in fine]
+    scored: list[tuple[tuple[float, float, int], int]] = []
+    if choice is not None and "layout" in choice and not over[choice["layout"]]:
+        scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     too_fine = 0
-    for i, lay in enumerate([] if best is not None else build(coarse, None if n is None else min(n, 8))):
+    for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
         if lay is None:
             continue
-        if max_quads is not None and layout_counts(lay)[1] > max_quads:
-            too_fine += 1  # even coarse it has too many quads: finer it has more
+        if over[i] or (max_quads is not None and layout_counts(lay)[1] > max_quads):
+            too_fine += 1  # too many quads at h (or even coarse)
             continue
         pts, quads = refine_layout(lay)
         xy = pts[quads]
@@ -170,22 +176,26 @@ def mapped_mesh(
             continue
         sj = scaled_jacobian(xy)
         # Best worst element, then best mean, then fewest quads (ties within 1e-9).
-        score = (round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads))
-        if best is None or score > best[0]:
-            best = (score, i, lay.name)
-    if best is None:
+        scored.append(((round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads)), i))
+    if not scored:
         if too_fine:
             raise LayoutTooFine(f"every mapped layout needs more than {max_quads:.0f} quads")
         return None
+    lays = fine if fine is not None else build(h, n)
+    # The best first; one that turns invalid refined (rare: a fold the coarse grid missed)
+    # gives way to the next.
+    for _score, i in sorted(scored, key=lambda c: c[0], reverse=True):
+        chosen = lays[i]
+        if chosen is None:
+            continue
+        if budget is not None:
+            budget(*layout_counts(chosen))
+        pts, quads = refine_layout(chosen)
+        if _valid(pts[quads], area):
+            break
+    else:
+        return None
     if choice is not None:
-        choice["layout"] = best[1]
-    chosen = build(h, n)[best[1]]
-    if chosen is None:
-        return None
-    if budget is not None:
-        budget(*layout_counts(chosen))
-    pts, quads = refine_layout(chosen)
-    if not _valid(pts[quads], area):
-        return None
+        choice["layout"] = i
     patches = tuple(np.array([chosen.corners[i] for i in patch]) for patch in chosen.patches)
     return pts, quads, chosen.name, patches

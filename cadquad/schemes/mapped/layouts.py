@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import interior_angles
+from cadquad.schemes.mapped.intervals import assign
 
 __all__ = ["Layout", "layouts", "with_divisions", "FLAT_ANGLE"]
 
@@ -68,6 +69,53 @@ class Layout:
             return sum(self.count[(c[i], c[i + 1])] for i in range(len(c) - 1))
         return self.count[(a, b)]
 
+    def constraints(self) -> list[tuple[list[tuple[int, int]], list[tuple[int, int]]]]:
+        """The mappability constraints of the patches: opposite sides' counts equal, a
+        composite side counting its parts (for :func:`~cadquad.schemes.mapped.intervals.assign`)."""
+
+        def parts(a: int, b: int) -> list[tuple[int, int]]:
+            c = self.composite.get((a, b))
+            return [(a, b)] if c is None else [(c[i], c[i + 1]) for i in range(len(c) - 1)]
+
+        out = []
+        for a, b, c, d in self.patches:
+            out.append((parts(a, b), parts(d, c)))
+            out.append((parts(b, c), parts(a, d)))
+        return out
+
+    def assign(self, h: float) -> None:
+        """Every side's count from the size ``h`` by interval assignment: its sides' own
+        needs, and each patch's widths across (a grid line from one side to its opposite
+        is at least as long as the chord between them: a hexagon's block is wider in the
+        middle than at its ends)."""
+        minimum: dict[tuple[int, int], int] = {}
+        for a, b, c, d in self.patches:
+            for (p, q), (r, t), across in (
+                ((a, b), (d, c), (self.polyline(a, d), self.polyline(b, c))),
+                ((b, c), (a, d), (self.polyline(a, b), self.polyline(d, c))),
+            ):
+                key = (
+                    (p, q)
+                    if (p, q) not in self.composite
+                    else (r, t)
+                    if (r, t) not in self.composite
+                    else None
+                )
+                if key is None:  # both composite (the caps' straight chords): their sides suffice
+                    continue
+                m = int(np.ceil(_widest(*across) / h - TOL.count))
+                minimum[key] = max(minimum.get(key, 1), m)
+        self.count = assign(self.sides, self.constraints(), h, minimum)
+
+    def polyline(self, a: int, b: int) -> NDArray[np.float64]:
+        """The patch side ``a -> b`` as one polyline (a composite one's parts joined)."""
+        c = self.composite.get((a, b))
+        if c is None:
+            return self.sides[(a, b)]
+        return np.vstack(
+            [self.sides[(c[0], c[1])]] + [self.sides[(c[i], c[i + 1])][1:] for i in range(1, len(c) - 1)]
+        )
+
     def corner(self, xy: NDArray[np.float64]) -> int:
         self.corners.append(np.asarray(xy, dtype=np.float64))
         return len(self.corners) - 1
@@ -80,13 +128,6 @@ class Layout:
     def length(self, a: int, b: int) -> float:
         d = np.diff(self.sides[(a, b)], axis=0)
         return float(np.hypot(d[:, 0], d[:, 1]).sum())
-
-
-def _needed(poly: NDArray[np.float64], h: float) -> int:
-    """Divisions a polyline needs so no piece is longer than ``h``: each of its segments
-    at least ``ceil(length / h)`` (and one)."""
-    seg = np.hypot(*np.diff(poly, axis=0).T)
-    return int(np.maximum(1, np.ceil(seg / h - TOL.count)).sum())
 
 
 def _boundary_walk(v: NDArray[np.float64], s0: float, s1: float) -> NDArray[np.float64]:
@@ -112,6 +153,21 @@ def _boundary_walk(v: NDArray[np.float64], s0: float, s1: float) -> NDArray[np.f
     pts.append(_at(v, cum, s1 % per))
     del s
     return np.array(pts)
+
+
+def _along(poly: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Points at fractions ``t`` of a polyline's length."""
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poly, axis=0).T))])
+    s = t * cum[-1]
+    return np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], axis=1)
+
+
+def _widest(left: NDArray[np.float64], right: NDArray[np.float64]) -> float:
+    """The longest chord between points at equal fractions of two polylines (a patch's
+    opposite sides, both from the same end): the width its grid lines must span."""
+    t = np.linspace(0.0, 1.0, 9)
+    d = _along(left, t) - _along(right, t)
+    return float(np.hypot(d[:, 0], d[:, 1]).max())
 
 
 def _at(v: NDArray[np.float64], cum: NDArray[np.float64], s: float) -> NDArray[np.float64]:
@@ -143,28 +199,50 @@ def _kites(
     h: float,
     flat: float,
     foot: bool,
+    sized: bool = False,
 ) -> Layout | None:
     """Kites around ``p`` at the vertices sharper than ``flat`` degrees; ``X`` on each
     chain at its middle, or (``foot``) at the chain's point nearest ``p``, which makes
-    the kite's corners there right angles (kept at least a fifth of the chain from its ends)."""
+    the kite's corners there right angles (kept at least a fifth of the chain from its ends).
+
+    ``sized``: the counts come from ``h`` (interval assignment), and each ``X`` then moves
+    along its chain so the chain's two counts share it evenly (:func:`_balanced_kites`)."""
     sharp = np.flatnonzero(angles < flat)
     if len(sharp) < 3:
         return None
     cum = _arc(v)
     per = cum[-1]
-    lay = Layout(f"kites<{flat:g}{' foot' if foot else ''}")
-    ip = lay.corner(p)
-    vc = [lay.corner(v[i]) for i in sharp]
+    ends = []
     xs = []
     for j, i in enumerate(sharp):
         s0, s1 = cum[i], cum[sharp[(j + 1) % len(sharp)]]
         if s1 <= s0:
             s1 += per
+        ends.append((s0, s1))
         x = 0.5 * (s0 + s1)
         if foot:
             f = s0 + _closest_on(_boundary_walk(v, s0 % per, s1 % per), p)
             x = float(np.clip(f, s0 + 0.2 * (s1 - s0), s1 - 0.2 * (s1 - s0)))
         xs.append(x)
+    name = f"kites<{flat:g}{' foot' if foot else ''}"
+    lay = _kite_layout(v, p, sharp, xs, h, name)
+    return _balanced_kites(v, p, sharp, ends, lay, h) if sized else lay
+
+
+def _kite_layout(
+    v: NDArray[np.float64],
+    p: NDArray[np.float64],
+    sharp: NDArray[np.int64],
+    xs: list[float],
+    h: float,
+    name: str,
+) -> Layout:
+    """The kites with the chain points ``X`` at arc-length positions ``xs``, counts for ``h``."""
+    cum = _arc(v)
+    per = cum[-1]
+    lay = Layout(name)
+    ip = lay.corner(p)
+    vc = [lay.corner(v[i]) for i in sharp]
     xc = [lay.corner(_at(v, cum, s % per)) for s in xs]
     for j, i in enumerate(sharp):
         nxt = (j + 1) % len(sharp)
@@ -173,11 +251,49 @@ def _kites(
         lay.side(ip, xc[j])
     for j in range(len(sharp)):
         lay.patches.append((ip, xc[j - 1], vc[j], xc[j]))
-    # Every side the same count (the kite ring ties them all together).
-    m = max(2, *(_needed(lay.sides[key], h) for key in lay.sides))
-    for key in lay.sides:
-        lay.count[key] = m
+    lay.assign(h)
     return lay
+
+
+#: How far from a chain's ends its split point ``X`` may move (a fraction of the chain).
+SPLIT_WINDOW = 0.2
+
+
+def _balanced_kites(
+    v: NDArray[np.float64],
+    p: NDArray[np.float64],
+    sharp: NDArray[np.int64],
+    ends: list[tuple[float, float]],
+    lay: Layout,
+    h: float,
+) -> Layout:
+    """Move each chain's split point to match its two counts, a few rounds, the fewest quads kept.
+
+    Kite ``j`` is a grid of ``s[j-1] x s[j]`` (``s``: the spokes' counts, the free
+    variables); chain ``j`` carries ``s[j-1]`` pieces before ``X_j`` and ``s[j+1]`` after.
+    With ``X_j`` where the chain's pieces are all alike long, a chain whose halves needed
+    unequal counts no longer forces its shorter half's spoke up; the spokes' lengths
+    change with ``X``, so the counts are assigned again (a fixed-point iteration, kept
+    within :data:`SPLIT_WINDOW` of the chain's ends so no kite gets a sliver corner)."""
+    k = len(sharp)
+    ip, xc = 0, list(range(1 + k, 1 + 2 * k))
+    best, best_q = lay, _quads(lay)
+    for _ in range(6):
+        s = [lay.count[(ip, xc[j])] for j in range(k)]
+        xs = []
+        for j, (s0, s1) in enumerate(ends):
+            f = s[j - 1] / (s[j - 1] + s[(j + 1) % k])
+            xs.append(s0 + (s1 - s0) * float(np.clip(f, SPLIT_WINDOW, 1 - SPLIT_WINDOW)))
+        lay = _kite_layout(v, p, sharp, xs, h, best.name)
+        q = _quads(lay)
+        if q >= best_q:
+            break
+        best, best_q = lay, q
+    return best
+
+
+def _quads(lay: Layout) -> int:
+    return sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
 
 
 def _caps(v: NDArray[np.float64], angles: NDArray[np.float64], h: float) -> Layout | None:
@@ -219,16 +335,8 @@ def _caps(v: NDArray[np.float64], angles: NDArray[np.float64], h: float) -> Layo
     lay.join([c1e, x_b, c2])  # the chord of cap B, as the block sees it
     lay.join([c2e, x_a, c1])
     lay.patches.append((c1, c1e, c2, c2e))
-    # Counts: the caps' kites share one m; the block's chord sides then have 2m, and its
-    # boundary chains a.
-    chains = {(c1, c1e), (c1e, c1), (c2, c2e), (c2e, c2)}
-    cap_sides = [key for key in lay.sides if key not in chains]
-    m = max(2, *(_needed(lay.sides[key], h) for key in cap_sides))
-    a = max(2, _needed(lay.sides[(c1, c1e)], h), _needed(lay.sides[(c2, c2e)], h))
-    for key in cap_sides:
-        lay.count[key] = m
-    for key in chains:
-        lay.count[key] = a
+    # Counts: the caps' chords, seen from the block, are sums of two cap sides each.
+    lay.assign(h)
     del r_a, l_a, r_b, l_b
     return lay
 
@@ -245,7 +353,12 @@ def _four_corners(v: NDArray[np.float64], angles: NDArray[np.float64]) -> NDArra
 
 
 def _block_or_ogrid(
-    v: NDArray[np.float64], p: NDArray[np.float64], angles: NDArray[np.float64], h: float, ogrid: bool
+    v: NDArray[np.float64],
+    p: NDArray[np.float64],
+    angles: NDArray[np.float64],
+    h: float,
+    ogrid: bool,
+    inner: float = 0.45,
 ) -> Layout:
     cum = _arc(v)
     s = np.sort(_four_corners(v, angles))
@@ -253,31 +366,32 @@ def _block_or_ogrid(
     c = [lay.corner(_at(v, cum, si)) for si in s]
     for j in range(4):
         lay.side(c[j], c[(j + 1) % 4], _boundary_walk(v, s[j], s[(j + 1) % 4]))
-    a = max(2, _needed(lay.sides[(c[0], c[1])], h), _needed(lay.sides[(c[2], c[3])], h))
-    b = max(2, _needed(lay.sides[(c[1], c[2])], h), _needed(lay.sides[(c[3], c[0])], h))
-    for j in range(4):
-        lay.count[(c[j], c[(j + 1) % 4])] = lay.count[(c[(j + 1) % 4], c[j])] = a if j % 2 == 0 else b
     if not ogrid:
         lay.patches.append((c[0], c[1], c[2], c[3]))
+        lay.assign(h)
         return lay
-    q = [lay.corner(p + 0.45 * (lay.corners[ci] - p)) for ci in c]
-    depth = max(float(np.hypot(*(lay.corners[ci] - lay.corners[qi]))) for ci, qi in zip(c, q, strict=True))
-    r = max(1, int(np.ceil(depth / h)))
+    if inner != 0.45:
+        lay.name = f"ogrid{inner:g}"
+    q = [lay.corner(p + inner * (lay.corners[ci] - p)) for ci in c]
     for j in range(4):
         lay.side(q[j], q[(j + 1) % 4])
-        lay.count[(q[j], q[(j + 1) % 4])] = lay.count[(q[(j + 1) % 4], q[j])] = a if j % 2 == 0 else b
         lay.side(q[j], c[j])
-        lay.count[(q[j], c[j])] = lay.count[(c[j], q[j])] = r
     lay.patches.append((q[0], q[1], q[2], q[3]))
     for j in range(4):
         lay.patches.append((q[j], c[j], c[(j + 1) % 4], q[(j + 1) % 4]))
+    lay.assign(h)
     return lay
 
 
-def layouts(v: NDArray[np.float64], points: list[NDArray[np.float64]], h: float) -> list[Layout]:
+def layouts(
+    v: NDArray[np.float64], points: list[NDArray[np.float64]], h: float, sized: bool = False
+) -> list[Layout]:
     """Every applicable layout of the convex CCW polygon ``v`` for element size ``h``:
     kites around each candidate interior point with three flatness thresholds and two
-    ways of placing ``X``, one block, and (five sides or more) an O-grid."""
+    ways of placing ``X``, one block, and (five sides or more) an O-grid.
+
+    ``sized``: the counts will be used as assigned (not replaced by
+    :func:`with_divisions`), so the kites' split points may move to suit them."""
     angles, _ = interior_angles(v)
     out = []
     for p in points:
@@ -288,7 +402,7 @@ def layouts(v: NDArray[np.float64], points: list[NDArray[np.float64]], h: float)
                 continue
             seen.add(key)
             for foot in (False, True):
-                kites = _kites(v, p, angles, h, flat, foot)
+                kites = _kites(v, p, angles, h, flat, foot, sized)
                 if kites is not None:
                     out.append(kites)
     caps = _caps(v, angles, h)
@@ -297,6 +411,8 @@ def layouts(v: NDArray[np.float64], points: list[NDArray[np.float64]], h: float)
     out.append(_block_or_ogrid(v, points[0], angles, h, ogrid=False))
     if len(v) >= 5:
         out.append(_block_or_ogrid(v, points[0], angles, h, ogrid=True))
+        if sized:  # the inner block's sides take the ring's counts: larger, it is less over-refined
+            out.append(_block_or_ogrid(v, points[0], angles, h, ogrid=True, inner=0.7))
     for lay in out:
         lay.h = h
     return out
