@@ -210,9 +210,19 @@ class Blossom:
         o.setNumber("Mesh.Algorithm", 8)
         o.setNumber("Mesh.RecombineAll", 1)
         o.setNumber("Mesh.RecombinationAlgorithm", 3)
-        t0 = time.perf_counter()
-        gmsh.model.mesh.generate(2)
-        dt = time.perf_counter() - t0
+        for attempt in range(8):  # full-quad needs an even boundary count: nudge h until Gmsh has one
+            try:
+                t0 = time.perf_counter()
+                gmsh.model.mesh.generate(2)
+                dt = time.perf_counter() - t0
+                break
+            except Exception:
+                if attempt == 7:
+                    raise
+                gmsh.model.mesh.clear()
+                h *= 0.993
+                o.setNumber("Mesh.MeshSizeMin", h)
+                o.setNumber("Mesh.MeshSizeMax", h)
         tags, xyz, _ = gmsh.model.mesh.getNodes()
         tags = np.asarray(tags, dtype=np.int64)
         xy = np.asarray(xyz).reshape(-1, 3)[:, :2]
