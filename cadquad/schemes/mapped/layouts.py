@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.geometry import interior_angles
+from cadquad.kernels.geometry import interior_angles, scaled_jacobian
 from cadquad.schemes.mapped.intervals import assign
 
 __all__ = ["Layout", "layouts", "with_divisions", "FLAT_ANGLE"]
@@ -278,6 +278,7 @@ def _balanced_kites(
     k = len(sharp)
     ip, xc = 0, list(range(1 + k, 1 + 2 * k))
     best, best_q = lay, _quads(lay)
+    shape = _patch_shape(lay)
     for _ in range(6):
         s = [lay.count[(ip, xc[j])] for j in range(k)]
         xs = []
@@ -286,10 +287,16 @@ def _balanced_kites(
             xs.append(s0 + (s1 - s0) * float(np.clip(f, SPLIT_WINDOW, 1 - SPLIT_WINDOW)))
         lay = _kite_layout(v, p, sharp, xs, h, best.name)
         q = _quads(lay)
-        if q >= best_q:
-            break
+        if q >= best_q or _patch_shape(lay) < min(0.9 * shape, 0.5):
+            break  # no fewer quads, or kites misshapen (a kite's corner nearly flat)
         best, best_q = lay, q
     return best
+
+
+def _patch_shape(lay: Layout) -> float:
+    """The worst scaled Jacobian of the patches' corner quadrilaterals (the kites' shapes)."""
+    corners = np.array(lay.corners)
+    return float(scaled_jacobian(corners[np.array(lay.patches)]).min())
 
 
 def _quads(lay: Layout) -> int:
