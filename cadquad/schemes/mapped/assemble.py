@@ -101,8 +101,8 @@ def mesh_mapped(
         made = mapped_mesh(
             local, points, h, None if size is not None else int(n), choice, budget=budget, max_quads=max_quads
         )
-    except LayoutTooFine:
-        raise MappedTooFine(max_quads) from None
+    except LayoutTooFine as exc:
+        raise MappedTooFine(exc.args[0] or max_quads) from None
     if made is None:  # no structured layout is valid: the caller's fallback decides
         raise NoMappedLayout(f"no mapped layout of the {len(v)}-gon gives strictly convex quads")
     pts, quads, _layout, patches = made

@@ -46,7 +46,8 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
 
 
 class LayoutTooFine(Exception):
-    """Every mapped layout needs more quads than the caller allows."""
+    """Every mapped layout needs more quads than the caller allows (or the ones under the
+    cap fold at this size); ``args[0]``: the fewest quads of a layout over the cap."""
 
 
 def layout_counts(lay: Layout) -> tuple[int, int]:
@@ -164,11 +165,17 @@ def mapped_mesh(
     if choice is not None and "layout" in choice and not over[choice["layout"]]:
         scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     too_fine = 0
+    # The fewest quads of a layout over the cap (what the caller's fallback message names).
+    least = min(
+        (layout_counts(lay)[1] for lay, o in zip(fine or [], over, strict=False) if o and lay is not None),
+        default=0,
+    )
     for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
         if lay is None:
             continue
         if over[i] or (max_quads is not None and layout_counts(lay)[1] > max_quads):
             too_fine += 1  # too many quads at h (or even coarse)
+            least = least or layout_counts(lay)[1]
             continue
         pts, quads = refine_layout(lay)
         xy = pts[quads]
@@ -179,7 +186,7 @@ def mapped_mesh(
         scored.append(((round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads)), i))
     if not scored:
         if too_fine:
-            raise LayoutTooFine(f"every mapped layout needs more than {max_quads:.0f} quads")
+            raise LayoutTooFine(least)  # every layout needs more than max_quads
         return None
     lays = fine if fine is not None else build(h, n)
     # The best first; one that turns invalid refined (rare: a fold the coarse grid missed)
@@ -193,7 +200,11 @@ def mapped_mesh(
         pts, quads = refine_layout(chosen)
         if _valid(pts[quads], area):
             break
-    else:
+    else:  # every candidate under the cap folds refined: the cap's fallback, if it refused any
+        if choice is not None and choice.pop("layout", None) is not None:  # remembered: choose afresh
+            return mapped_mesh(v, points, h, n, choice, budget, max_quads)
+        if too_fine:
+            raise LayoutTooFine(least)
         return None
     if choice is not None:
         choice["layout"] = i
