@@ -186,7 +186,9 @@ def mesh(
         patch into ``n`` parts, as even as the polygon vertices on it allow).
     size : float, optional
         Target element size: no quad edge is longer than ``size``, with the
-        smallest even ``n`` that achieves it. Give ``divisions`` or ``size``, not
+        smallest even ``n`` that achieves it (``"mapped"``: every patch side its
+        own count from its length, by interval assignment,
+        :mod:`cadquad.schemes.mapped.intervals`). Give ``divisions`` or ``size``, not
         both; with neither, ``n = 4`` (:data:`DEFAULT_DIVISIONS`) for the paper's
         schemes and ``n = 8`` for ``"mapped"`` (:data:`DEFAULT_DIVISIONS_MAPPED`).
     scheme : {"mapped", "quads", "fan", "pieces", "triangles"}, optional

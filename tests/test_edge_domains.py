@@ -283,12 +283,13 @@ def test_options_that_do_not_apply_are_refused(domain, kw, pattern):
 
 
 def test_an_interior_point_given_keeps_the_convex_scheme():
-    # A very short side once sent a convex polygon to the pieces (which have no interior
-    # point) however the point was given; with a point given, the mapped mesh stays.
-    poly = [(0, 0), (5, 0), (5, 5 - 1e-3), (5 - 1e-3, 5), (0, 5)]
-    assert cadquad.mesh(poly, size=0.5).scheme == "pieces"
-    m = cadquad.mesh(poly, size=0.5, interior_point=(2.0, 2.0))
-    assert m.scheme != "pieces" and m.interior_point.tolist() == [2.0, 2.0]
+    # A mapped mesh over the count cap (a right triangle's kites: 2.5 x area / h^2; a very
+    # short side did it before interval assignment) sends a convex polygon to the pieces,
+    # which have no interior point; with a point given, the mapped mesh stays.
+    poly = [(0, 0), (5, 0), (0, 5)]
+    assert cadquad.mesh(poly, size=0.2).scheme == "pieces"
+    m = cadquad.mesh(poly, size=0.2, interior_point=(1.5, 1.5))
+    assert m.scheme != "pieces" and m.interior_point.tolist() == [1.5, 1.5]
 
 
 # -- GeoJSON and the command line -----------------------------------------------------------
