@@ -218,9 +218,9 @@ class Blossom:
                 break
             except Exception:
                 if attempt == 7:
-                    raise
+                    return {"h": h, "quads": 0, "failed": True}
                 gmsh.model.mesh.clear()
-                h *= 0.993
+                h *= 0.97
                 o.setNumber("Mesh.MeshSizeMin", h)
                 o.setNumber("Mesh.MeshSizeMax", h)
         tags, xyz, _ = gmsh.model.mesh.getNodes()
@@ -251,7 +251,7 @@ class Blossom:
     def matched(self, v: np.ndarray, target: int) -> dict:
         h0 = math.sqrt(polygon_area(v) / target)
         best, _ = calibrate_size(lambda h: self.run(v, h), lambda r: r["quads"], lambda r: r["h"], h0, target)
-        return best
+        return {} if best.get("failed") else best  # Blossom refused every size tried: no comparison
 
 
 def pct(x: float) -> str:
