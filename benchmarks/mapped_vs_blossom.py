@@ -267,6 +267,8 @@ def quantiles(a: list[float]) -> str:
 
 def summary(results: list[Result], label: str) -> list[str]:
     n = len(results)
+    if not n:
+        return []
     mapped = [r for r in results if r.scheme == "mapped" and not r.rules]
     lines = [f"== {label}: {n} domains"]
     lines.append(f"mapped without fallback: {len(mapped)} ({pct(len(mapped) / n)})")
@@ -313,11 +315,15 @@ def speed(names: list[str], targets: tuple[int, ...], b: Blossom) -> list[str]:
             for _ in range(2):
                 m = cadquad.mesh(v, size=h)
                 times.append(sum(t for s, t in m.info.timings if s in ("mesh", "smooth")))
-            g = b.run(v, h * math.sqrt(len(m.quads) and 1.0))
-            g = b.matched(v, len(m.quads)) if abs(g["quads"] / len(m.quads) - 1) > 0.1 else g
+            # Two Blossom runs at most (a 300k calibration would take many minutes): the
+            # second corrected by the square root of the count ratio; times compared per quad.
+            g = b.run(v, h)
+            if g["quads"] and abs(g["quads"] / len(m.quads) - 1) > 0.1:
+                g = b.run(v, h * math.sqrt(g["quads"] / len(m.quads)))
+            ratio = (g["seconds"] / max(g["quads"], 1)) / (min(times) / len(m.quads))
             lines.append(
                 f"{name} ~{target}: cadquad {len(m.quads)} quads {min(times):.3f}s ({m.scheme}); "
-                f"Blossom {g['quads']} quads {g['seconds']:.3f}s; ratio {g['seconds'] / min(times):.1f}x"
+                f"Blossom {g['quads']} quads {g['seconds']:.3f}s; per-quad time ratio {ratio:.1f}x"
             )
     return lines
 
