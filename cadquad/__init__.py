@@ -32,7 +32,6 @@ from cadquad.quadmesh import MeshInfo, QuadMesh
 from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, quality, summary
 from cadquad.schemes import SCHEMES
 
-
 _fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._base.fork)
 
 __all__ = [

@@ -81,7 +81,9 @@ def imports(tree: ast.Module, *, top_level_only: bool) -> list[tuple[str, int]]:
                 continue
             if isinstance(child, ast.Import):
                 out.extend((a.name, child.lineno) for a in child.names if a.name.split(".")[0] == "cadquad")
-            elif isinstance(child, ast.ImportFrom) and child.module and child.module.split(".")[0] == "cadquad":
+            elif (
+                isinstance(child, ast.ImportFrom) and child.module and child.module.split(".")[0] == "cadquad"
+            ):
                 for a in child.names:  # `from cadquad.x import y`: y itself when it is a module
                     sub = f"{child.module}.{a.name}"
                     out.append((sub if sub in MODULES else child.module, child.lineno))

@@ -20,6 +20,7 @@ import pytest
 
 import cadquad
 from cadquad import cad, errors
+from cadquad.cad import occ, occ_topology
 
 bd = pytest.importorskip("build123d")
 
@@ -63,7 +64,7 @@ def old_topology(shape):
             o, z, x = (np.array(tuple(v), dtype=np.float64) for v in (plane.origin, plane.z_dir, plane.x_dir))
             # The face's tolerance came with the OCP reader (it widens validate's area check);
             # build123d has no call for it, so the oracle asks OpenCascade the same way.
-            tolerance = cad._max_tolerance(f.wrapped)
+            tolerance = occ_topology._max_tolerance(f.wrapped)
             out_faces.append(
                 cad.CadFace(f.geom_type.name, float(f.area), loops, o, z, x, tolerance=tolerance)
             )
@@ -320,7 +321,7 @@ def test_step_files_with_several_roots_read_as_build123d_reads_them(tmp_path, wr
     for kind, listing in (("FACE", old.faces()), ("EDGE", old.edges()), ("VERTEX", old.vertices())):
         from OCP import TopAbs
 
-        mine = cad._edges(new) if kind == "EDGE" else cad._entities(new, getattr(TopAbs, f"TopAbs_{kind}"))
+        mine = occ._edges(new) if kind == "EDGE" else occ._entities(new, getattr(TopAbs, f"TopAbs_{kind}"))
         assert [s.Orientation() for s in mine] == [s.wrapped.Orientation() for s in listing]
         assert len(mine) > 3
     topo = check(path, (1.5, 0.9))

@@ -215,7 +215,3 @@ def run(args: argparse.Namespace) -> int:
         for note in notes:
             print(f"  {note}")
     return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -1,0 +1,440 @@
+"""The CAD face mesher: every edge divided once, every planar face meshed in its frame, assembled.
+
+:func:`mesh_topology` meshes a :class:`~cadquad.cad.topology.Topology` from any CAD
+kernel (see :mod:`cadquad.cad` for the pipeline and the sets it writes).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad._base import progress as _progress
+from cadquad._base.tolerance import TOL
+from cadquad.cad.topology import CadEdge, CadFace, CadInfo, NonPlanarFaceWarning, Topology
+from cadquad.errors import (
+    DegenerateDomainError,
+    DomainError,
+    InvalidMeshError,
+    MeshTooLargeError,
+    ParameterError,
+)
+from cadquad.kernels.geometry import signed_area
+from cadquad.quadmesh import MeshInfo, QuadMesh
+
+#: Largest turn of a curved edge over one coarse segment (two mesh edges), degrees.
+MAX_TURN_DEG = 30.0
+
+#: Default chord tolerance, as a fraction of ``size``.
+DEFAULT_CHORD = 1.0 / 50.0
+
+
+def _check_scheme(scheme: str) -> None:
+    from cadquad.schemes import GENERAL_SCHEMES
+
+    if scheme not in GENERAL_SCHEMES:
+        raise ParameterError(
+            f"scheme {scheme!r} is for convex polygons; CAD faces take one of: {', '.join(GENERAL_SCHEMES)}"
+        )
+
+
+def mesh_topology(
+    topo: Topology,
+    *,
+    size: float | None = None,
+    scheme: str = "pieces",
+    smooth: bool | str = True,
+    strict: bool = False,
+    tolerance: float | None = None,
+    faces: Sequence[int] | None = None,
+) -> QuadMesh:
+    """Mesh the planar faces of a :class:`Topology`; conforming across shared edges.
+
+    Parameters
+    ----------
+    topo : Topology
+        The shape, from :func:`topology` or another CAD kernel's adapter.
+    size : float, optional
+        No quad edge longer than this (default: a twentieth of the bounding box's
+        diagonal). Must be positive and no larger than the shape.
+    scheme : {"pieces", "triangles"}
+        See :func:`cadquad.mesh`.
+    smooth : bool or str
+        Smooth each face's interior nodes.
+    strict : bool
+        Refuse non-planar faces instead of skipping them with a warning.
+    tolerance : float, optional
+        Chord tolerance: the largest distance from a curved edge to the mesh's
+        boundary edges along it (default ``size / 50``).
+    faces : sequence of int, optional
+        Mesh only these faces (indices into ``topo.faces``; default all). Their
+        shared edges are still divided once.
+    """
+    from cadquad.schemes.pieces.improve import improve_faces
+    from cadquad.schemes.pieces.values import MissingSegments
+
+    _check_scheme(scheme)
+    if not topo.faces:
+        raise DomainError("the shape has no faces to mesh")
+    chosen = list(range(len(topo.faces))) if faces is None else sorted({int(i) for i in faces})
+    bad = [i for i in chosen if not 0 <= i < len(topo.faces)]
+    if bad:
+        raise ParameterError(
+            f"no face {bad[0]}: the shape has {len(topo.faces)} faces (0 to {len(topo.faces) - 1})"
+        )
+    if not chosen:
+        raise ParameterError("no faces chosen to mesh")
+    scale = topo.diagonal or 1.0
+    extent = float(np.max(topo.bbox))
+    if size is None:
+        size = scale / 20.0
+    size = float(size)
+    if not math.isfinite(size) or size <= 0:
+        raise ParameterError(f"size must be a positive finite number, got {size!r}")
+    if size > scale:
+        bx, by, bz = (float(v) for v in topo.bbox)
+        raise ParameterError(
+            f"size={size:.6g} is larger than the shape itself (bounding box {bx:.6g} x "
+            f"{by:.6g} x {bz:.6g}, diagonal {scale:.6g})"
+        )
+    chord = size * DEFAULT_CHORD if tolerance is None else float(tolerance)
+    if not math.isfinite(chord) or chord <= 0:
+        raise ParameterError(f"tolerance must be a positive finite number, got {tolerance!r}")
+
+    planar = [i for i in chosen if topo.faces[i].kind == "PLANE"]
+    skipped = [f"face_{i} ({topo.faces[i].kind})" for i in chosen if topo.faces[i].kind != "PLANE"]
+    if not planar:
+        raise DomainError(f"the shape has no planar face: {', '.join(skipped)}")
+    if skipped:
+        msg = f"{len(skipped)} non-planar face(s) not meshed: {', '.join(skipped)}"
+        if strict:
+            raise DomainError(msg + " (strict=True)")
+        warnings.warn(msg, NonPlanarFaceWarning, stacklevel=3)
+    tiny = TOL.length * max(scale, extent) * 1e3
+    for i in planar:
+        a = topo.faces[i].area
+        if a <= tiny * tiny:
+            raise DegenerateDomainError(
+                f"face_{i} is smaller than the tolerance: area {a:.3g} (tolerance {tiny:.3g} squared)"
+            )
+
+    # The loops of every planar face: (edge index, forward?) in traversal order.
+    face_loops = {i: [_chain(loop, topo.edges, i) for loop in topo.faces[i].loops] for i in planar}
+    used = sorted({j for i in planar for loop in face_loops[i] for j, _ in loop})
+    counts = {j: _initial_count(topo.edges[j], size, chord) for j in used}
+    _check_memory(topo, planar, used, counts, size)
+    for _attempt in range(8):
+        disc = _Discretization(topo, counts)
+        face_meshes, failed = {}, set()
+        for done, i in enumerate(planar):
+            _progress.report("meshing faces", done, len(planar))
+            try:
+                face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth)
+            except MissingSegments as exc:
+                failed.update(exc.edges)  # type: ignore[attr-defined]
+        if not failed:
+            break
+        # Other boundary nodes hide these edges' segments from the triangulation:
+        # divide them finer, for every face that holds them, and mesh again.
+        for j in failed:
+            counts[j] *= 2
+    else:
+        raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
+    # The worst quads of every face raised in one pass, then each face lifted to 3-D.
+    _progress.report("raising the worst quads", 0, 1)
+    raised = improve_faces([face_meshes[i].mesh for i in planar], size)
+    for i, pts in zip(planar, raised, strict=True):
+        face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
+    out = _assemble(topo, planar, face_meshes, disc, skipped, chord, scheme)
+    xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
+    longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
+    # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
+    # be that much longer than the curve's equal pieces.
+    slack = 2.0 * max(topo.faces[i].tolerance for i in planar)
+    if longest > size * (1 + TOL.size) + slack:
+        raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
+    problems = out._problems()
+    if problems:  # never hand out a mesh that validate() rejects: say which faces failed
+        raise InvalidMeshError(
+            f"cadquad could not mesh every face validly at size={size:g} (please report the part); "
+            + "; ".join(problems)
+        )
+    return out
+
+
+def _check_memory(
+    topo: Topology, planar: list[int], used: list[int], counts: dict[int, int], size: float
+) -> None:
+    """Refuse a size that would not fit in memory before any edge is divided: the quads
+    of the faces (about 1.5 per ``size^2`` of area, 2 per ``size`` of boundary, as the
+    general mesher makes them) at the measured peak bytes per quad."""
+    from cadquad._base import memory as _memory
+
+    area = sum(topo.faces[i].area for i in planar)
+    boundary = 2.0 * sum(2 * counts[j] for j in used)  # mesh edges on CAD edges, each seen by two faces
+    quads = 1.5 * area / size**2 + 2.0 * boundary + 16 * len(planar)
+    if not math.isfinite(quads):
+        quads = float("inf")
+    _memory.check(
+        int(min(quads, 1e30) * _memory.GENERAL_BYTES_PER_QUAD),
+        f"size={size:.6g} on {len(planar)} planar face(s) of total area {area:.6g} would give about "
+        f"{quads:,.0f} quads, which",
+        hint="Use a larger size.",
+    )
+
+
+def _chain(loop: Sequence[int], edges: Sequence[CadEdge], face: int) -> list[tuple[int, bool]]:
+    """A wire's edges in traversal order, each with whether the walk runs along its
+    own direction: walked by shared vertices, so any CAD kernel's edge order will do.
+    (A loop over a wire's CAD edges, not over mesh nodes.)"""
+    left = list(loop)
+    j = left.pop(0)
+    # Walk on into the next edge listed, if it touches only one end of the first: a
+    # kernel that lists a wire's edges in order is then followed in its direction.
+    nxt = {edges[left[0]].start, edges[left[0]].end} if left else set()
+    fwd = not (edges[j].start in nxt and edges[j].end not in nxt)
+    out = [(j, fwd)]
+    at, home = (edges[j].end, edges[j].start) if fwd else (edges[j].start, edges[j].end)
+    while left:
+        for k, e in enumerate(left):
+            if edges[e].start == at or edges[e].end == at:
+                fwd = edges[e].start == at
+                out.append((e, fwd))
+                at = edges[e].end if fwd else edges[e].start
+                left.pop(k)
+                break
+        else:
+            raise DomainError(f"face_{face}: a wire is not closed: no edge continues from vertex {at}")
+    if at != home:
+        raise DomainError(f"face_{face}: a wire is not closed: it ends at vertex {at}, not {home}")
+    return out
+
+
+def _initial_count(edge: CadEdge, size: float, chord: float) -> int:
+    """Coarse segments of an edge: at most ``2 size`` long; on a curve, turning at
+    most :data:`MAX_TURN_DEG` each and with final pieces within the chord tolerance."""
+    length = edge.length
+    m = max(1, math.ceil(length / (2.0 * size) - TOL.count))
+    if edge.kind == "LINE":
+        return m
+    if edge.kind == "CIRCLE":
+        r = edge.radius
+        turn = length / r
+    else:  # measure the turn on a fine sampling
+        d = np.diff(edge.sample(128), axis=0)
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), TOL.divisor)
+        turn = float(np.arccos(np.clip((d[1:] * d[:-1]).sum(axis=1), -1, 1)).sum())
+        r = length / max(turn, TOL.divisor)
+    m = max(m, math.ceil(turn / math.radians(MAX_TURN_DEG) - TOL.count))
+    if chord < r:
+        # A final piece turning phi has sagitta r (1 - cos(phi / 2)) <= chord.
+        phi = 2.0 * math.acos(1.0 - chord / r)
+        m = max(m, math.ceil(turn / (2.0 * phi) - TOL.count))
+    if edge.start == edge.end:
+        m = max(m, 3)  # a closed edge is at least a triangle of coarse segments
+    return m
+
+
+class _Discretization:
+    """Global node numbering of the edges: the vertices first, then each edge's inner nodes."""
+
+    def __init__(self, topo: Topology, counts: dict[int, int]) -> None:
+        self.counts = counts
+        # Only the vertices of edges in use, renumbered in order of first use.
+        ends = np.array([(topo.edges[j].start, topo.edges[j].end) for j in counts], dtype=np.int64).reshape(
+            -1, 2
+        )
+        used, first = np.unique(ends.ravel(), return_index=True)
+        used = used[np.argsort(first)]
+        new = np.full(len(topo.vertices), -1, dtype=np.int64)
+        new[used] = np.arange(len(used))
+        n = len(used)
+        self.vertices = topo.vertices[used].reshape(-1, 3)
+        self.nodes: dict[int, NDArray[np.int64]] = {}
+        self.xyz: dict[int, NDArray[np.float64]] = {}
+        self.curve_mid: dict[int, NDArray[np.float64]] = {}
+        for (j, k), (a, b) in zip(counts.items(), new[ends], strict=True):  # a loop over CAD edges
+            k = 2 * k
+            fine = topo.edges[j].sample(2 * k)  # the nodes, and halfway between them
+            pts = fine[0::2].copy()
+            if topo.edges[j].kind != "LINE":
+                self.curve_mid[j] = fine[1::2]  # mid-edge nodes of second-order elements
+            pts[0], pts[-1] = self.vertices[a], self.vertices[b]
+            ids = np.empty(k + 1, dtype=np.int64)
+            ids[0], ids[-1] = a, b
+            ids[1:-1] = n + np.arange(k - 1)
+            n += k - 1
+            self.nodes[j] = ids
+            self.xyz[j] = pts
+        self.n_nodes = n
+        # Every node's coordinates, once (each face reads its loops from them).
+        self.points = np.empty((n, 3))
+        self.points[: len(self.vertices)] = self.vertices
+        for j, ids in self.nodes.items():  # a loop over CAD edges
+            self.points[ids[1:-1]] = self.xyz[j][1:-1]
+
+
+@dataclass(frozen=True)
+class _FaceResult:
+    mesh: Any  # the face's cadquad.schemes.pieces.values.FaceMesh, in its 2-D frame
+    frame: NDArray[np.float64]  # (3, 2): the frame's x and y axes
+    ids: NDArray[np.int64]  # global id of each local boundary node
+    normal: NDArray[np.float64]
+    origin: NDArray[np.float64]
+
+    @property
+    def points(self) -> NDArray[np.float64]:
+        """(n_inner, 3): the face's own new nodes, lifted to 3-D."""
+        return self.origin + self.mesh.points[self.mesh.n_boundary :] @ self.frame.T
+
+
+def _mesh_face(
+    face: CadFace,
+    index: int,
+    loops: list[list[tuple[int, bool]]],
+    disc: _Discretization,
+    size: float,
+    scheme: str,
+    smooth: Any,
+) -> _FaceResult:
+    from cadquad.schemes.pieces.loops import mesh_loops
+    from cadquad.schemes.pieces.values import MissingSegments
+
+    o, z, x = face.origin, face.normal, face.x_dir
+    frame = np.stack([x, np.cross(z, x)], axis=1)
+    loops2d, ids_coarse, ids_mid, seg_edge = [], [], [], []
+    all_xyz = disc.points
+    for r, loop in enumerate(loops):
+        ids, owner = [], []
+        for j, fwd in loop:
+            nodes = disc.nodes[j] if fwd else disc.nodes[j][::-1]
+            ids.append(nodes[:-1])
+            owner.append(np.full(len(nodes) - 1, j))
+        gid = np.concatenate(ids)
+        own = np.concatenate(owner)
+        uv = (all_xyz[gid] - o) @ frame
+        area = signed_area(uv)
+        if (area < 0) == (r == 0):  # outer loop counter-clockwise, holes clockwise
+            # Reversed, still starting at the same vertex; segment p now runs the other
+            # way along what was segment K - 1 - p.
+            gid, own = np.roll(gid[::-1], 1), own[::-1]
+            uv = (all_xyz[gid] - o) @ frame
+        # Every edge has an even number of pieces and the loop starts at an edge's first
+        # node, so the coarse nodes are the even positions.
+        loops2d.append((uv[0::2], uv[1::2]))
+        ids_coarse.append(gid[0::2])
+        ids_mid.append(gid[1::2])
+        seg_edge.append(own[0::2])
+    try:
+        fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False)
+    except MissingSegments as exc:
+        seg_owner = np.concatenate(seg_edge)
+        exc.edges = {int(j) for j in seg_owner[exc.segments]}  # type: ignore[attr-defined]
+        raise
+    except DomainError as exc:  # mesh_loops checks the loops: say which face
+        raise DomainError(f"face_{index}: {exc}") from None
+    ids = np.concatenate([*ids_coarse, *ids_mid])
+    return _FaceResult(fm, frame, ids, z, o)
+
+
+def _edge_cells(
+    quads: NDArray[np.int64], edge_sets: dict[str, NDArray[np.int64]], n: int
+) -> dict[str, NDArray[np.int64]]:
+    """For each CAD edge, the quads with a side on it (one per side on an open edge,
+    two on an edge shared by two faces), sorted."""
+    if not edge_sets:
+        return {}
+    side = quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
+    key = np.minimum(side[:, 0], side[:, 1]) * np.int64(n) + np.maximum(side[:, 0], side[:, 1])
+    order = np.argsort(key, kind="stable")
+    skey, owner = key[order], order // 4
+    names = list(edge_sets)
+    pairs = np.concatenate([edge_sets[k] for k in names])
+    want = np.minimum(pairs[:, 0], pairs[:, 1]) * np.int64(n) + np.maximum(pairs[:, 0], pairs[:, 1])
+    lo, hi = np.searchsorted(skey, want, side="left"), np.searchsorted(skey, want, side="right")
+    # At most two quads hold a side: the first and, where there is one, the second.
+    first = owner[np.minimum(lo, len(skey) - 1)]
+    second = np.where(hi - lo > 1, owner[np.minimum(lo + 1, len(skey) - 1)], -1)
+    counts = np.cumsum([len(edge_sets[k]) for k in names])[:-1]
+    out = {}
+    for name, a, b in zip(names, np.split(first, counts), np.split(second, counts), strict=True):
+        cells = np.concatenate([a, b[b >= 0]])
+        out[name] = np.unique(cells)
+    return out
+
+
+def _area_slack(topo: Topology, i: int, chord: float) -> float:
+    """How far face ``i``'s mesh area may be from the kernel's: the chord tolerance times
+    its curved edges' length (chords cut inside convex curves), plus the face's own
+    tolerance times its perimeter (vertices may sit that far from the curves the kernel
+    integrates over)."""
+    edges = {j for loop in topo.faces[i].loops for j in loop}
+    perimeter = sum(topo.edges[j].length for j in edges)
+    return chord * _curve_length(topo, i) + topo.faces[i].tolerance * perimeter
+
+
+def _curve_length(topo: Topology, i: int) -> float:
+    """The length of face ``i``'s curved edges."""
+    edges = {j for loop in topo.faces[i].loops for j in loop}
+    return sum(topo.edges[j].length for j in edges if topo.edges[j].kind != "LINE")
+
+
+def _assemble(
+    topo: Topology,
+    planar: list[int],
+    results: dict[int, _FaceResult],
+    disc: _Discretization,
+    skipped: list[str],
+    chord: float,
+    scheme: str,
+) -> QuadMesh:
+    n = disc.n_nodes
+    pts = [disc.points]
+    quads, cell_sets, point_sets = [], {}, {}
+    nq = 0
+    for i in planar:
+        r = results[i]
+        inner = r.points
+        glob = np.concatenate([r.ids, n + np.arange(len(inner))])
+        q = glob[r.mesh.quads]
+        quads.append(q)
+        pts.append(inner)
+        cell_sets[f"face_{i}"] = nq + np.arange(len(q))
+        point_sets[f"face_{i}"] = np.unique(q)
+        nq += len(q)
+        n += len(inner)
+    edge_sets = {}
+    for j, ids in disc.nodes.items():
+        # A closed edge (a hole's circle) starts and ends at its seam vertex: list it once.
+        point_sets[f"edge_{j}"] = ids[:-1] if ids[0] == ids[-1] else ids
+        edge_sets[f"edge_{j}"] = np.stack([ids[:-1], ids[1:]], axis=1)
+    cell_sets.update(_edge_cells(np.concatenate(quads), edge_sets, n))
+    info = CadInfo(
+        faces=tuple(f"face_{i}" for i in planar),
+        normals=np.array([results[i].normal for i in planar]),
+        origins=np.array([results[i].origin for i in planar]),
+        areas=np.array([topo.faces[i].area for i in planar]),
+        area_slack=np.array([_area_slack(topo, i, chord) for i in planar]),
+        skipped=tuple(skipped),
+        tolerance=chord,
+        curve_edges=np.concatenate(
+            [np.zeros((0, 2), dtype=np.int64)]
+            + [np.stack([disc.nodes[j][:-1], disc.nodes[j][1:]], axis=1) for j in disc.curve_mid]
+        ),
+        curve_points=np.concatenate([np.zeros((0, 3))] + [disc.curve_mid[j] for j in disc.curve_mid]),
+    )
+    return QuadMesh(
+        points=np.concatenate(pts),
+        quads=np.concatenate(quads),
+        point_sets=point_sets,
+        edge_sets=edge_sets,
+        cell_sets=cell_sets,
+        cad=info,
+        info=MeshInfo(scheme=scheme),
+    )

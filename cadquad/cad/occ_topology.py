@@ -1,0 +1,285 @@
+"""The build123d / OCP adapter: an OpenCascade shape's :class:`Topology`, and :func:`mesh_shape`.
+
+Faces, edges, planes, areas and lengths are read with OCP alone, as build123d reports
+them for the same shape, bit for bit; edges are sampled on the true curve.
+"""
+
+from __future__ import annotations
+
+from functools import cache, partial
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad._base.tolerance import TOL
+from cadquad.cad.faces import _check_scheme, mesh_topology
+from cadquad.cad.occ import (
+    _as_topods,
+    _curve_param,
+    _edges,
+    _entities,
+    _forward,
+    _length,
+    _ocp,
+    _reversed,
+    _wire_edges,
+    _xyz,
+    load_shape,
+)
+from cadquad.cad.topology import CadEdge, CadFace, Topology
+from cadquad.errors import (
+    DegenerateDomainError,
+)
+from cadquad.quadmesh import QuadMesh
+
+
+def mesh_shape(
+    obj: Any,
+    *,
+    size: float | None = None,
+    scheme: str = "pieces",
+    smooth: bool | str = True,
+    strict: bool = False,
+    tolerance: float | None = None,
+) -> QuadMesh:
+    """Mesh every planar face of a CAD shape; conforming across shared edges.
+
+    Parameters
+    ----------
+    obj : build123d or OCP shape, or path
+        See :func:`load_shape`.
+    size, scheme, smooth, strict, tolerance
+        See :func:`mesh_topology`.
+
+    Returns
+    -------
+    QuadMesh
+        ``points`` (N, 3), quads counter-clockwise about each face's outward normal,
+        the sets described in the module docstring, and :attr:`QuadMesh.cad`.
+
+    Examples
+    --------
+    >>> import build123d as bd
+    >>> m = mesh_shape(bd.Box(4, 2, 1), size=0.5)
+    >>> m.points.shape[1], len(m.cad.faces), len(m.edge_sets), bool(m.is_watertight)
+    (3, 6, 12, True)
+    """
+    _check_scheme(scheme)
+    return mesh_topology(
+        topology(load_shape(obj)), size=size, scheme=scheme, smooth=smooth, strict=strict, tolerance=tolerance
+    )
+
+
+@cache
+def _kinds() -> tuple[dict[Any, str], dict[Any, str]]:
+    """build123d's ``geom_type`` names of OpenCascade's curve and surface types."""
+    from OCP import GeomAbs as ga
+
+    curves = {
+        ga.GeomAbs_Line: "LINE",
+        ga.GeomAbs_Circle: "CIRCLE",
+        ga.GeomAbs_Ellipse: "ELLIPSE",
+        ga.GeomAbs_Hyperbola: "HYPERBOLA",
+        ga.GeomAbs_Parabola: "PARABOLA",
+        ga.GeomAbs_BezierCurve: "BEZIER",
+        ga.GeomAbs_BSplineCurve: "BSPLINE",
+        ga.GeomAbs_OffsetCurve: "OFFSET",
+        ga.GeomAbs_OtherCurve: "OTHER",
+    }
+    surfaces = {
+        ga.GeomAbs_Plane: "PLANE",
+        ga.GeomAbs_Cylinder: "CYLINDER",
+        ga.GeomAbs_Cone: "CONE",
+        ga.GeomAbs_Sphere: "SPHERE",
+        ga.GeomAbs_Torus: "TORUS",
+        ga.GeomAbs_BezierSurface: "BEZIER",
+        ga.GeomAbs_BSplineSurface: "BSPLINE",
+        ga.GeomAbs_SurfaceOfRevolution: "REVOLUTION",
+        ga.GeomAbs_SurfaceOfExtrusion: "EXTRUSION",
+        ga.GeomAbs_OffsetSurface: "OFFSET",
+        ga.GeomAbs_OtherSurface: "OTHER",
+    }
+    return curves, surfaces
+
+
+def topology(shape: Any) -> Topology:
+    """The :class:`Topology` of a shape, in build123d's order of faces, edges and vertices.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape or build123d shape
+        As :func:`load_shape` gives it (a build123d shape is read through its ``wrapped``
+        shape). Read with OpenCascade (OCP) alone: the faces, edges, planes, areas and
+        lengths are those build123d reports for the same shape, bit for bit.
+    """
+    _ocp()
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+    from OCP.BRepTools import BRepTools
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_VERTEX, TopAbs_WIRE
+    from OCP.TopExp import TopExp
+
+    shape = _as_topods(shape)
+    curve_kinds, surface_kinds = _kinds()
+    faces = _entities(shape, TopAbs_FACE)
+    all_edges = _edges(shape)
+    vertices = _entities(shape, TopAbs_VERTEX)
+    # Keyed by hash, as build123d keys them: the same TShape and location, any orientation.
+    vertex_index = {hash(v): k for k, v in enumerate(vertices)}
+    vxyz = np.array([_xyz(BRep_Tool.Pnt_s(v)) for v in vertices], dtype=np.float64).reshape(-1, 3)
+    edge_index = {hash(e): j for j, e in enumerate(all_edges)}
+    edges = []
+    for e in all_edges:  # a loop over CAD edges
+        # The edge's own direction (its orientation taken into account), from its first vertex.
+        a = vertex_index[hash(TopExp.FirstVertex_s(e, True))]
+        b = vertex_index[hash(TopExp.LastVertex_s(e, True))]
+        curve = BRepAdaptor_Curve(e)
+        kind = curve_kinds[curve.GetType()]
+        length = _length(e)
+        radius = float(curve.Circle().Radius()) if kind == "CIRCLE" else 0.0
+        sample = partial(_edge_points, e, kind, length, radius)
+        edges.append(CadEdge(kind=kind, length=length, start=a, end=b, sample=sample, radius=radius))
+    out_faces = []
+    for f in faces:  # a loop over CAD faces
+        kind = surface_kinds[BRepAdaptor_Surface(f).GetType()]
+        area = _area(f)
+        if kind == "PLANE":
+            outer = BRepTools.OuterWire_s(f)
+            wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
+            loops = tuple(tuple(edge_index[hash(e)] for e in _wire_edges(w)) for w in wires)
+            out_faces.append(CadFace(kind, area, loops, *_face_frame(f), tolerance=_max_tolerance(f)))
+        else:  # not meshed: no loops needed (a sphere's poles are edges the shape does not list)
+            out_faces.append(CadFace(kind, area, ()))
+    return Topology(faces=tuple(out_faces), edges=tuple(edges), vertices=vxyz, bbox=_bbox_size(shape))
+
+
+def _max_tolerance(face: Any) -> float:
+    """The largest tolerance of a face's vertices and edges."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+
+    return max(BRep_Tool.MaxTolerance_s(face, TopAbs_VERTEX), BRep_Tool.MaxTolerance_s(face, TopAbs_EDGE))
+
+
+def _area(face: Any) -> float:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(face, props)
+    return float(props.Mass())
+
+
+def _face_frame(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Origin, outward normal and x axis of a planar face, as build123d's ``Plane(face)``
+    gives them: the origin at the face's centre of area, ``x`` the surface's own x
+    direction, ``z`` the face's normal (reversed faces flipped), both rounded to 14
+    decimals, then made an orthonormal right-handed frame by ``gp_Ax3``."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepGProp import BRepGProp, BRepGProp_Face
+    from OCP.Geom import Geom_BoundedSurface
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.gp import gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
+    from OCP.GProp import GProp_GProps
+
+    surface = BRep_Tool.Surface_s(face)
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(face, props)
+    origin = props.CentreOfMass()
+    if isinstance(surface, Geom_BoundedSurface):  # a trimmed plane: its x at mid-parameters
+        x_vec, tangent_v = gp_Vec(), gp_Vec()
+        surface.D1(0.5, 0.5, gp_Pnt(), x_vec, tangent_v)
+    else:
+        x_vec = gp_Vec(surface.Position().XDirection())
+    # The normal where the origin of space projects onto the surface.
+    u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
+    z_vec = gp_Vec()
+    BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
+    x_dir, z_dir = (gp_Vec(*(round(c, 14) for c in _xyz(w))) for w in (x_vec, z_vec))
+    if z_dir.Magnitude() == 0.0 or x_dir.Magnitude() == 0.0:
+        raise DegenerateDomainError("a planar face has no normal: its surface is degenerate")
+    ax3 = gp_Ax3(gp_Pnt(origin.XYZ()), gp_Dir(z_dir.Normalized().XYZ()), gp_Dir(x_dir.Normalized().XYZ()))
+    plane = gp_Pln(ax3)  # right-handed: gp_Ax3 from a normal and an x direction always is
+    o, z, x = plane.Location(), plane.Axis().Direction(), plane.XAxis().Direction()
+    return tuple(np.array(_xyz(p), dtype=np.float64) for p in (o, z, x))  # type: ignore[return-value]
+
+
+def _bbox_size(shape: Any) -> NDArray[np.float64]:
+    """The sides of the shape's bounding box, as build123d's ``bounding_box()`` (optimal,
+    on the exact geometry: any triangulation is cleaned off first, as there)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.BRepTools import BRepTools
+
+    box = Bnd_Box()
+    BRepTools.Clean_s(shape)
+    BRepBndLib.AddOptimal_s(shape, box)
+    if box.IsVoid():
+        return np.zeros(3)
+    lo, hi = (box.GetXMin(), box.GetYMin(), box.GetZMin()), (box.GetXMax(), box.GetYMax(), box.GetZMax())
+    return np.array([b - a for a, b in zip(lo, hi, strict=True)], dtype=np.float64)
+
+
+def _edge_points(edge: Any, kind: str, length: float, radius: float, k: int) -> NDArray[np.float64]:
+    """``k + 1`` points at equal arc length along the edge, in its own direction."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    curve = BRepAdaptor_Curve(edge)
+    # The ends, as build123d's ``edge @ 0`` and ``edge @ 1`` find them.
+    ends = [0.0, 1.0] if _forward(edge) else [1.0, 0.0]
+    a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t)))) for t in ends)
+    t = np.linspace(0.0, 1.0, k + 1)
+    if kind == "LINE":
+        return a + t[:, None] * (b - a)
+    if kind == "CIRCLE":
+        pts = _circle_points(edge, t)
+        if pts is not None and np.linalg.norm(pts[0] - a) <= TOL.circle_start * max(1.0, radius):
+            return pts
+    return _abscissa_points(edge, length, k)
+
+
+def _abscissa_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
+    """``k + 1`` points at equal arc length along any curve (OpenCascade's
+    ``GCPnts_UniformAbscissa``), in the edge's own direction. build123d's length
+    mode was seen to space an ellipse's points by parameter, not by length."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GCPnts import GCPnts_UniformAbscissa
+
+    ad = BRepAdaptor_Curve(edge)
+    u0, u1 = ad.FirstParameter(), ad.LastParameter()
+    ua = GCPnts_UniformAbscissa(ad, k + 1, u0, u1, TOL.exact * max(1.0, length))
+    if not ua.IsDone() or ua.NbPoints() != k + 1:
+        return _length_points(edge, length, k)
+    # OpenCascade evaluates one point per call.
+    out = np.array([_xyz(ad.Value(ua.Parameter(i))) for i in range(1, k + 2)], dtype=np.float64)
+    return out[::-1].copy() if _reversed(edge) else out
+
+
+def _length_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
+    """The fallback: ``k + 1`` points at equal distances along the edge, as build123d's
+    ``positions(..., PositionMode.LENGTH)`` places them."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    curve = BRepAdaptor_Curve(edge)
+    d = np.linspace(0.0, 1.0, k + 1) * length
+    if not _forward(edge):
+        d = length - d
+    return np.array([_xyz(curve.Value(_curve_param(curve, float(s / length)))) for s in d])
+
+
+def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """Points of a circular edge at fractions ``t`` of its length, in closed form."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    ad = BRepAdaptor_Curve(edge)
+    circ = ad.Circle()
+    c = circ.Location()
+    xa, ya = circ.XAxis().Direction(), circ.YAxis().Direction()
+    r = circ.Radius()
+    u0, u1 = ad.FirstParameter(), ad.LastParameter()
+    if _reversed(edge):
+        u0, u1 = u1, u0
+    u = u0 + t * (u1 - u0)
+    cu, su = np.cos(u)[:, None], np.sin(u)[:, None]
+    return np.array(_xyz(c)) + r * cu * np.array(_xyz(xa)) + r * su * np.array(_xyz(ya))
