@@ -195,7 +195,9 @@ def mesh(
     True
     """
     with _progress.reporting(progress):
-        return _dispatch(domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance)
+        return _dispatch(
+            domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance
+        )
 
 
 def _dispatch(
