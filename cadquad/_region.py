@@ -552,39 +552,48 @@ def _mesh_part(
     from cadquad._general import MissingSegments, mesh_loops
 
     factors = [np.ones(len(r) - 1, dtype=np.int64) for r in rings]
-    missing = np.zeros(0, dtype=np.int64)
+    # The last try's loops with the segments it missed (for the message if all fail).
+    report: tuple[list[Any], list[NDArray[np.int64]], NDArray[np.int64]] = (
+        [],
+        [],
+        np.zeros(0, dtype=np.int64),
+    )
     tried = "8 tries"
+
+    def attempt(loops: list[Any], sides: list[NDArray[np.int64]], check: bool) -> Any:
+        nonlocal report
+        try:
+            fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
+        except MissingSegments as exc:
+            report = (loops, sides, exc.segments)
+            return None
+        return fm if not check or _face_valid(fm, rings) else False
+
     for _attempt in range(8):
         loops, sides = [], []
         for ring, factor in zip(rings, factors, strict=True):
             coarse, mid, side = _ring_loop(ring, size, factor)
             loops.append((coarse, mid))
             sides.append(side)
-        try:
-            return (
-                mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared),
-                loops,
-                sides,
-                missing,
-                "",
-            )
-        except MissingSegments as exc:
-            # Other boundary nodes hide these segments from the triangulation (a
-            # narrow gap): divide their sides finer and mesh again.
-            missing = exc.segments
-            starts = np.cumsum([0] + [len(c) for c, _ in loops])
-            hit = {
-                (r, int(sides[r][s_idx - starts[r]]))
-                for s_idx in exc.segments
-                for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
-            }
-            for r, side_index in hit:  # each side once, however many of its segments
-                factors[r][side_index] *= 2
-            if max(int(f.max()) for f in factors) > 64:
-                tried = "sides divided 64 times finer"
-                break
+        fm = attempt(loops, sides, check=False)
+        if fm is not None:
+            return fm, loops, sides, report[2], ""
+        # Other boundary nodes hide these segments from the triangulation (a narrow gap):
+        # divide their sides finer and mesh again.
+        starts = np.cumsum([0] + [len(c) for c, _ in loops])
+        hit = {
+            (r, int(sides[r][s_idx - starts[r]]))
+            for s_idx in report[2]
+            for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
+        }
+        for r, side_index in hit:  # each side once, however many of its segments
+            factors[r][side_index] *= 2
+        if max(int(f.max()) for f in factors) > 64:
+            tried = "sides divided 64 times finer"
+            break
     # Sides divided evenly and independently were not recovered. At sharp corners, divide
-    # the two sides alike (nodes paired across the corner), evenly finer each try.
+    # the two sides alike (nodes paired across the corner), evenly finer each try. A mesh
+    # from these divisions is checked (their nodes can sit very close across a gap).
     sharp = [_sharp_corners(ring)[1] for ring in rings]
     if any(c.any() for c in sharp):
         tried += ", then sides divided alike at sharp corners"
@@ -594,12 +603,9 @@ def _mesh_part(
                 coarse, mid, side = _matched_loop(ring, size, corners, factor)
                 loops.append((coarse, mid))
                 sides.append(side)
-            try:
-                fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
-                if _face_valid(fm, rings):
-                    return fm, loops, sides, missing, ""
-            except MissingSegments as exc:
-                missing = exc.segments
+            fm = attempt(loops, sides, check=True)
+            if fm:
+                return fm, loops, sides, report[2], ""
     # Then, from the even division: a node at the foot of every boundary node that keeps
     # a segment out (a narrow gap, a sliver, a sharp corner), round after round.
     tried += ", then nodes paired across narrow gaps"
@@ -613,15 +619,14 @@ def _mesh_part(
             loops, sides, added = _paired_loops(rings, loops, sides)
             if not added:
                 break
-        try:
-            fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
-            if _face_valid(fm, rings):
-                return fm, loops, sides, missing, ""
-            break  # nodes paired this closely gave a broken mesh: no use pairing more
-        except MissingSegments as exc:
-            missing = exc.segments
-            if not added:  # the interior nodes or Qhull, not the boundary's: no use pairing more
-                break
+        fm = attempt(loops, sides, check=True)
+        if fm:
+            return fm, loops, sides, report[2], ""
+        if fm is False or not added:
+            # A broken mesh (nodes paired too closely), or nothing left to pair (the
+            # interior nodes or Qhull keep the segments out): no use pairing more.
+            break
+    loops, sides, missing = report
     return None, loops, sides, missing, tried
 
 

@@ -171,23 +171,25 @@ def test_every_domain_meshes_validly_or_raises_a_clear_error(case, rel_size):
     if rel_size is not None:
         options["size"] = rel_size * scale
     t0 = time.perf_counter()
-    outcome, detail = _outcome(domain, options)
-    if LOG:
-        with open(LOG, "a", encoding="utf-8") as f:
-            f.write(
-                json.dumps(
-                    {
-                        "kind": kind,
-                        "scale": scale,
-                        "options": {k: v for k, v in options.items() if v is not None},
-                        "outcome": outcome,
-                        "detail": detail[:300],
-                        "seconds": time.perf_counter() - t0,
-                        "domain": shapely.to_wkt(
-                            shapely.Polygon(domain) if isinstance(domain, np.ndarray) else domain,
-                            rounding_precision=-1,
-                        ),
-                    }
-                )
-                + "\n"
-            )
+    outcome, detail = "failed", ""
+    try:
+        outcome, detail = _outcome(domain, options)
+    except BaseException as exc:  # logged too (then raised): the input of a failure, in full
+        detail = f"{type(exc).__name__}: {exc}"
+        raise
+    finally:
+        if LOG:
+            record = {
+                "kind": kind,
+                "scale": scale,
+                "options": {k: v for k, v in options.items() if v is not None},
+                "outcome": outcome,
+                "detail": detail[:300],
+                "seconds": time.perf_counter() - t0,
+                "domain": shapely.to_wkt(
+                    shapely.Polygon(domain) if isinstance(domain, np.ndarray) else domain,
+                    rounding_precision=-1,
+                ),
+            }
+            with open(LOG, "a", encoding="utf-8") as f:
+                f.write(json.dumps(record) + "\n")
