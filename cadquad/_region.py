@@ -250,6 +250,14 @@ SHARP_CORNER = 30.0
 #: feet stop after a round or two).
 PAIRING_ROUNDS = 30
 
+#: Pairing puts no node closer to another than this fraction of its side's even division
+#: (as the even division's retries stop at 64 times finer) ...
+PAIRING_FINEST = 1.0 / 64
+
+#: ... and stops once the boundary has this many times the even division's nodes: a
+#: boundary that still keeps segments out then is refused, not meshed for minutes.
+PAIRING_NODES = 4
+
 #: Nodes of a side divided alike at sharp corners closer than this fraction of it are one.
 MERGE_NODES = 1e-6
 
@@ -312,9 +320,12 @@ def _paired_loops(
     rings: list[NDArray[np.float64]],
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
     sides: list[NDArray[np.int64]],
+    size: float,
 ) -> tuple[list[tuple[NDArray[np.float64], NDArray[np.float64]]], list[NDArray[np.int64]], int]:
     """``loops`` with a node added on every segment at the foot of each boundary node
     inside its diametral circle (and the rings' sides as before), and how many were added.
+    No piece of a segment gets shorter than :data:`PAIRING_FINEST` of its side's even
+    division for ``size`` (feet of feet toward a sharp corner stop there).
 
     A node inside a segment's diametral circle keeps the segment out of the Delaunay
     triangulation. With its foot on the segment a node too, each half has the node on
@@ -340,6 +351,17 @@ def _paired_loops(
     u = np.clip(((p[pi] - a[si]) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)
     # A foot at an end of the segment (the node beside it): its midpoint instead.
     u = np.where((u < 0.05) | (u > 0.95), 0.5, u)
+    # Not finer than the even division allows (it costs time without end near sharp corners).
+    ring_len = [np.hypot(*np.diff(r, axis=0).T) for r in rings]
+    even = np.concatenate(
+        [
+            (ln / np.maximum(1, np.ceil(ln / (2.0 * size) - 1e-9)))[sd]
+            for ln, sd in zip(ring_len, sides, strict=True)
+        ]
+    )
+    seg_len = 2.0 * half[si]
+    fine = np.minimum(u, 1.0 - u) * seg_len >= PAIRING_FINEST * even[si]
+    pi, si, u, ab = pi[fine], si[fine], u[fine], ab[fine]
     # No foot a hair from another node (of any ring: two rings nearly tangent at a touching
     # point), nor two feet at one place: they would be nodes that all but coincide.
     from scipy.spatial import cKDTree
@@ -614,10 +636,11 @@ def _mesh_part(
         coarse, mid, side = _ring_loop(ring, size)
         loops.append((coarse, mid))
         sides.append(side)
+    cap = PAIRING_NODES * sum(len(c) for c, _ in loops)
     for _try in range(4):
         for _round in range(PAIRING_ROUNDS):  # until no node keeps a segment out (cheap: no meshing)
-            loops, sides, added = _paired_loops(rings, loops, sides)
-            if not added:
+            loops, sides, added = _paired_loops(rings, loops, sides, size)
+            if not added or sum(len(c) for c, _ in loops) > cap:
                 break
         fm = attempt(loops, sides, check=True)
         if fm:
