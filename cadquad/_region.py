@@ -250,6 +250,14 @@ SHARP_CORNER = 30.0
 #: feet stop after a round or two).
 PAIRING_ROUNDS = 30
 
+#: Pairing puts no node closer to another than this fraction of its side's even division
+#: (as the even division's retries stop at 64 times finer) ...
+PAIRING_FINEST = 1.0 / 64
+
+#: ... and stops once the boundary has this many times the even division's nodes: a
+#: boundary that still keeps segments out then is refused, not meshed for minutes.
+PAIRING_NODES = 4
+
 #: Nodes of a side divided alike at sharp corners closer than this fraction of it are one.
 MERGE_NODES = 1e-6
 
@@ -312,9 +320,12 @@ def _paired_loops(
     rings: list[NDArray[np.float64]],
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
     sides: list[NDArray[np.int64]],
+    size: float,
 ) -> tuple[list[tuple[NDArray[np.float64], NDArray[np.float64]]], list[NDArray[np.int64]], int]:
     """``loops`` with a node added on every segment at the foot of each boundary node
     inside its diametral circle (and the rings' sides as before), and how many were added.
+    No piece of a segment gets shorter than :data:`PAIRING_FINEST` of its side's even
+    division for ``size`` (feet of feet toward a sharp corner stop there).
 
     A node inside a segment's diametral circle keeps the segment out of the Delaunay
     triangulation. With its foot on the segment a node too, each half has the node on
@@ -340,6 +351,17 @@ def _paired_loops(
     u = np.clip(((p[pi] - a[si]) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)
     # A foot at an end of the segment (the node beside it): its midpoint instead.
     u = np.where((u < 0.05) | (u > 0.95), 0.5, u)
+    # Not finer than the even division allows (it costs time without end near sharp corners).
+    ring_len = [np.hypot(*np.diff(r, axis=0).T) for r in rings]
+    even = np.concatenate(
+        [
+            (ln / np.maximum(1, np.ceil(ln / (2.0 * size) - 1e-9)))[sd]
+            for ln, sd in zip(ring_len, sides, strict=True)
+        ]
+    )
+    seg_len = 2.0 * half[si]
+    fine = np.minimum(u, 1.0 - u) * seg_len >= PAIRING_FINEST * even[si]
+    pi, si, u, ab = pi[fine], si[fine], u[fine], ab[fine]
     # No foot a hair from another node (of any ring: two rings nearly tangent at a touching
     # point), nor two feet at one place: they would be nodes that all but coincide.
     from scipy.spatial import cKDTree
@@ -552,39 +574,48 @@ def _mesh_part(
     from cadquad._general import MissingSegments, mesh_loops
 
     factors = [np.ones(len(r) - 1, dtype=np.int64) for r in rings]
-    missing = np.zeros(0, dtype=np.int64)
+    # The last try's loops with the segments it missed (for the message if all fail).
+    report: tuple[list[Any], list[NDArray[np.int64]], NDArray[np.int64]] = (
+        [],
+        [],
+        np.zeros(0, dtype=np.int64),
+    )
     tried = "8 tries"
+
+    def attempt(loops: list[Any], sides: list[NDArray[np.int64]], check: bool) -> Any:
+        nonlocal report
+        try:
+            fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
+        except MissingSegments as exc:
+            report = (loops, sides, exc.segments)
+            return None
+        return fm if not check or _face_valid(fm, rings) else False
+
     for _attempt in range(8):
         loops, sides = [], []
         for ring, factor in zip(rings, factors, strict=True):
             coarse, mid, side = _ring_loop(ring, size, factor)
             loops.append((coarse, mid))
             sides.append(side)
-        try:
-            return (
-                mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared),
-                loops,
-                sides,
-                missing,
-                "",
-            )
-        except MissingSegments as exc:
-            # Other boundary nodes hide these segments from the triangulation (a
-            # narrow gap): divide their sides finer and mesh again.
-            missing = exc.segments
-            starts = np.cumsum([0] + [len(c) for c, _ in loops])
-            hit = {
-                (r, int(sides[r][s_idx - starts[r]]))
-                for s_idx in exc.segments
-                for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
-            }
-            for r, side_index in hit:  # each side once, however many of its segments
-                factors[r][side_index] *= 2
-            if max(int(f.max()) for f in factors) > 64:
-                tried = "sides divided 64 times finer"
-                break
+        fm = attempt(loops, sides, check=False)
+        if fm is not None:
+            return fm, loops, sides, report[2], ""
+        # Other boundary nodes hide these segments from the triangulation (a narrow gap):
+        # divide their sides finer and mesh again.
+        starts = np.cumsum([0] + [len(c) for c, _ in loops])
+        hit = {
+            (r, int(sides[r][s_idx - starts[r]]))
+            for s_idx in report[2]
+            for r in [int(np.searchsorted(starts, s_idx, side="right") - 1)]
+        }
+        for r, side_index in hit:  # each side once, however many of its segments
+            factors[r][side_index] *= 2
+        if max(int(f.max()) for f in factors) > 64:
+            tried = "sides divided 64 times finer"
+            break
     # Sides divided evenly and independently were not recovered. At sharp corners, divide
-    # the two sides alike (nodes paired across the corner), evenly finer each try.
+    # the two sides alike (nodes paired across the corner), evenly finer each try. A mesh
+    # from these divisions is checked (their nodes can sit very close across a gap).
     sharp = [_sharp_corners(ring)[1] for ring in rings]
     if any(c.any() for c in sharp):
         tried += ", then sides divided alike at sharp corners"
@@ -594,12 +625,9 @@ def _mesh_part(
                 coarse, mid, side = _matched_loop(ring, size, corners, factor)
                 loops.append((coarse, mid))
                 sides.append(side)
-            try:
-                fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
-                if _face_valid(fm, rings):
-                    return fm, loops, sides, missing, ""
-            except MissingSegments as exc:
-                missing = exc.segments
+            fm = attempt(loops, sides, check=True)
+            if fm:
+                return fm, loops, sides, report[2], ""
     # Then, from the even division: a node at the foot of every boundary node that keeps
     # a segment out (a narrow gap, a sliver, a sharp corner), round after round.
     tried += ", then nodes paired across narrow gaps"
@@ -608,20 +636,20 @@ def _mesh_part(
         coarse, mid, side = _ring_loop(ring, size)
         loops.append((coarse, mid))
         sides.append(side)
+    cap = PAIRING_NODES * sum(len(c) for c, _ in loops)
     for _try in range(4):
         for _round in range(PAIRING_ROUNDS):  # until no node keeps a segment out (cheap: no meshing)
-            loops, sides, added = _paired_loops(rings, loops, sides)
-            if not added:
+            loops, sides, added = _paired_loops(rings, loops, sides, size)
+            if not added or sum(len(c) for c, _ in loops) > cap:
                 break
-        try:
-            fm = mesh_loops(loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared)
-            if _face_valid(fm, rings):
-                return fm, loops, sides, missing, ""
-            break  # nodes paired this closely gave a broken mesh: no use pairing more
-        except MissingSegments as exc:
-            missing = exc.segments
-            if not added:  # the interior nodes or Qhull, not the boundary's: no use pairing more
-                break
+        fm = attempt(loops, sides, check=True)
+        if fm:
+            return fm, loops, sides, report[2], ""
+        if fm is False or not added:
+            # A broken mesh (nodes paired too closely), or nothing left to pair (the
+            # interior nodes or Qhull keep the segments out): no use pairing more.
+            break
+    loops, sides, missing = report
     return None, loops, sides, missing, tried
 
 
