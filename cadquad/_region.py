@@ -254,9 +254,10 @@ PAIRING_ROUNDS = 30
 #: (as the even division's retries stop at 64 times finer) ...
 PAIRING_FINEST = 1.0 / 64
 
-#: ... and stops once the boundary has this many times the even division's nodes: a
+#: ... and stops once the boundary has this many times the even division's nodes (a sliver
+#: a few 1e-5 wide, tests/test_general.py, needs about 5x): a
 #: boundary that still keeps segments out then is refused, not meshed for minutes.
-PAIRING_NODES = 4
+PAIRING_NODES = 16
 
 #: Nodes of a side divided alike at sharp corners closer than this fraction of it are one.
 MERGE_NODES = 1e-6
