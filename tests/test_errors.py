@@ -133,5 +133,13 @@ def test_bad_polygon_files(tmp_path):
 
 
 def test_errors_share_one_tree():
-    for name in errors.__all__:
-        assert issubclass(getattr(errors, name), errors.CadquadError)
+    # Every error is a CadquadError; the module's warnings (a fallback taken) are warnings,
+    # never errors: catching CadquadError must not swallow them, nor they it.
+    kinds = {name: getattr(errors, name) for name in errors.__all__}
+    warns = {name for name, cls in kinds.items() if issubclass(cls, Warning)}
+    assert warns == {"FallbackWarning"}
+    for name, cls in kinds.items():
+        if name in warns:
+            assert issubclass(cls, UserWarning) and not issubclass(cls, errors.CadquadError)
+        else:
+            assert issubclass(cls, errors.CadquadError)

@@ -146,9 +146,14 @@ def paired_loops(
     rings: list[NDArray[np.float64]],
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
     sides: list[NDArray[np.int64]],
+    size: float,
+    finest: float,
 ) -> tuple[list[tuple[NDArray[np.float64], NDArray[np.float64]]], list[NDArray[np.int64]], int]:
     """``loops`` with a node added on every segment at the foot of each boundary node
     inside its diametral circle (and the rings' sides as before), and how many were added.
+    No piece of a segment gets shorter than ``finest`` (the parameters'
+    :attr:`~cadquad.schemes.pieces.params.PiecesParams.pairing_finest`) of its side's even
+    division for ``size`` (feet of feet toward a sharp corner stop there).
 
     A node inside a segment's diametral circle keeps the segment out of the Delaunay
     triangulation. With its foot on the segment a node too, each half has the node on
@@ -174,6 +179,17 @@ def paired_loops(
     u = np.clip(((p[pi] - a[si]) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)
     # A foot at an end of the segment (the node beside it): its midpoint instead.
     u = np.where((u < 0.05) | (u > 0.95), 0.5, u)
+    # Not finer than the even division allows (it costs time without end near sharp corners).
+    ring_len = [np.hypot(*np.diff(r, axis=0).T) for r in rings]
+    even = np.concatenate(
+        [
+            (ln / np.maximum(1, np.ceil(ln / (2.0 * size) - TOL.count)))[sd]
+            for ln, sd in zip(ring_len, sides, strict=True)
+        ]
+    )
+    seg_len = 2.0 * half[si]
+    fine = np.minimum(u, 1.0 - u) * seg_len >= finest * even[si]
+    pi, si, u, ab = pi[fine], si[fine], u[fine], ab[fine]
     # No foot a hair from another node (of any ring: two rings nearly tangent at a touching
     # point), nor two feet at one place: they would be nodes that all but coincide.
     from scipy.spatial import cKDTree
