@@ -1,104 +1,39 @@
-"""Abaqus / CalculiX input decks (``.inp``): nodes, elements, sets and side surfaces.
-
-Written natively and vectorized (one ``%``-format per block, no Python loop over
-nodes or elements), with element names chosen per cell type rather than guessed.
-The file holds the mesh only (no materials, steps or loads), so an analysis deck
-can ``*INCLUDE`` it or be appended to it. Abaqus and CalculiX read the same deck
-except for shells (element names and edge labels), hence ``dialect=`` (CalculiX
-by default). Checked against real CalculiX runs in ``tests/test_calculix.py``.
-
-Set names get a prefix per kind, because a cadquad mesh has point, cell and edge
-sets of one name (``edge_3``) and CalculiX applies a ``*DSLOAD`` on a surface that
-shares its name with an element set as nothing, without an error: node sets are
-``N_<name>``, element sets ``E_<name>``, surfaces ``S_<name>``, plus ``NALL`` (every
-node) and ``EALL`` (every element). :func:`read_inp` reads a deck cadquad wrote
-natively and gives the original names back; other decks go through meshio.
-"""
+"""Writing Abaqus / CalculiX input decks (see :mod:`cadquad.formats.abaqus`)."""
 
 from __future__ import annotations
 
-import contextlib
-import io
 import os
 import re
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cadquad.errors import FormatError
-from cadquad.formats import Format, register
 from cadquad.formats._ascii import write_table
+from cadquad.formats.abaqus.names import (
+    _QUADS_TAG,
+    _SIGNATURE,
+    ALL_ELEMENTS_SET,
+    ALL_NODES_SET,
+    DEFAULT_DIALECT,
+    DIALECTS,
+    PLANE_ELEMENTS,
+    SET_PREFIXES,
+    SHELL_ELEMENTS,
+)
 from cadquad.quadmesh import ELEMENT_NODES, repeated_set_members
 
 if TYPE_CHECKING:
     from cadquad.quadmesh import QuadMesh
 
-__all__ = [
-    "write_inp",
-    "read_inp",
-    "PLANE_ELEMENTS",
-    "SHELL_ELEMENTS",
-    "DIALECTS",
-    "DEFAULT_DIALECT",
-    "ALL_ELEMENTS_SET",
-    "ALL_NODES_SET",
-    "SET_PREFIXES",
-]
-
-#: In-plane elements (plane stress ``CPS``, plane strain ``CPE``, axisymmetric ``CAX``)
-#: per cell type; they need the points in the x-y plane (``x = r >= 0`` for ``CAX``).
-#: Abaqus and CalculiX have no nine-node plane element.
-PLANE_ELEMENTS: dict[str, tuple[str, ...]] = {
-    "quad": ("CPS4", "CPS4R", "CPE4", "CPE4R", "CAX4", "CAX4R"),
-    "quad8": ("CPS8", "CPS8R", "CPE8", "CPE8R", "CAX8", "CAX8R"),
-    "triangle6": ("CPS6", "CPE6", "CAX6"),
-    "quad9": (),
-}
-
-#: Shell elements per dialect and cell type. Abaqus and CalculiX differ here:
-#: Abaqus has ``S8R`` but no ``S8``, ``STRI65`` where CalculiX has ``S6``, and ``S9R5``,
-#: which CalculiX lacks.
-SHELL_ELEMENTS: dict[str, dict[str, tuple[str, ...]]] = {
-    "abaqus": {
-        "quad": ("S4", "S4R", "S4R5"),
-        "quad8": ("S8R", "S8R5"),
-        "triangle6": ("STRI65",),
-        "quad9": ("S9R5",),
-    },
-    "calculix": {
-        "quad": ("S4", "S4R"),
-        "quad8": ("S8", "S8R"),
-        "triangle6": ("S6",),
-        "quad9": (),
-    },
-}
-
-#: The dialects :func:`write_inp` knows.
-DIALECTS = tuple(SHELL_ELEMENTS)
-
-#: The dialect of a deck written without ``dialect=``: the solver the README uses.
-DEFAULT_DIALECT = "calculix"
-
-#: The element set holding every element, and the node set holding every node.
-ALL_ELEMENTS_SET = "EALL"
-ALL_NODES_SET = "NALL"
-
-#: The prefix of each kind of set in the deck (names must be unique across node
-#: sets, element sets and surfaces, ignoring case).
-SET_PREFIXES = {"point": "N_", "cell": "E_", "edge": "S_"}
+__all__ = ["write_inp"]
 
 #: Abaqus limits: 16 entries per data line of a set, 80 characters per name (CalculiX
 #: refuses longer names too).
 _PER_LINE = 16
 _MAX_NAME = 80
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
-
-#: The first characters of every deck cadquad writes: how :func:`read_inp` knows one.
-_SIGNATURE = "** cadquad:"
-#: Comment lines carrying a six-node triangle mesh's quads (solvers skip ``**`` lines).
-_QUADS_TAG = "**Q "
 
 #: Node order of an element mirrored in its plane: the corners reversed from the
 #: first, the mid-edge nodes following their edges (the centre stays).
@@ -443,214 +378,3 @@ class _FaceIndex:
         _, first = np.unique(pairs, axis=0, return_index=True)
         found = pairs[np.sort(first)]  # each face once, where the set first reaches it
         return found[:, 0], found[:, 1]
-
-
-def read_inp(path: str | os.PathLike[str]) -> QuadMesh:
-    """Read an ``.inp`` deck into a :class:`~cadquad.QuadMesh`.
-
-    A deck cadquad wrote (it starts with ``** cadquad:``) is read natively and
-    comes back as written: the points (2-D for plane elements, 3-D for shells), the
-    elements in the file's node order (mirrored elements stay mirrored, see
-    :func:`write_inp`), the point, cell and edge sets under their own names (the
-    ``N_`` / ``E_`` / ``S_`` prefixes taken off; ``NALL`` and ``EALL`` left out), each
-    edge set as its surface's element faces (corner node pairs, in the file's order
-    and the element's direction; for six-node triangles each face's two halves, the
-    edges of the quads). Sets written into the deck by hand without a
-    prefix keep their names. Other decks go through meshio's Abaqus reader.
-
-    Raises
-    ------
-    FormatError
-        Naming the file, for anything that cannot be read (meshio's reader exits
-        the process on element types it does not know; that is caught here).
-    """
-    path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            start = f.read(len(_SIGNATURE))
-    except OSError as exc:
-        raise FormatError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
-    if start != _SIGNATURE.encode("ascii"):
-        return _read_through_meshio(path)
-    try:
-        return _read_own_deck(path)
-    except FormatError as exc:
-        raise FormatError(f"cannot read {str(path)!r}: {exc}") from None
-    except (ValueError, IndexError, KeyError, UnicodeDecodeError) as exc:
-        raise FormatError(f"cannot read {str(path)!r} as the cadquad deck it says it is: {exc}") from None
-
-
-def _read_through_meshio(path: Path) -> QuadMesh:
-    from cadquad._base.optional import require
-    from cadquad.errors import CadquadError
-    from cadquad.formats.meshio_formats import from_meshio
-
-    meshio = require("meshio", "reading Abaqus input")
-    said = io.StringIO()
-    try:
-        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
-            mm = meshio.read(path, file_format="abaqus")
-        return from_meshio(mm)
-    except (Exception, SystemExit) as exc:  # meshio's reader calls sys.exit on element types it lacks
-        if isinstance(exc, CadquadError):
-            detail = str(exc)
-        else:
-            detail = " ".join(said.getvalue().split()) or str(exc) or type(exc).__name__
-        raise FormatError(f"cannot read {str(path)!r} as an Abaqus deck (through meshio): {detail}") from None
-
-
-#: Every element name cadquad writes, and its cell type.
-_CELL_TYPE = {
-    name: kind
-    for table in (PLANE_ELEMENTS, *SHELL_ELEMENTS.values())
-    for kind, names in table.items()
-    for name in names
-}
-
-
-def _keyword(line: str) -> tuple[str, dict[str, str]]:
-    """``*NSET, NSET=N_a, GENERATE`` as ``("NSET", {"NSET": "N_a", "GENERATE": ""})``."""
-    head, *rest = (s.strip() for s in line.split(","))
-    params = {}
-    for item in rest:
-        k, _, v = item.partition("=")
-        params[k.strip().upper()] = v.strip()
-    return head.lstrip("*").strip().upper(), params
-
-
-def _numbers(text: str, dtype: type) -> NDArray:
-    """Every comma- or blank-separated number in ``text`` (one array, in order)."""
-    return np.array(text.replace(",", " ").split(), dtype=dtype)
-
-
-def _unprefixed(name: str, prefix: str) -> str:
-    return name[len(prefix) :] if name.startswith(prefix) else name
-
-
-def _read_own_deck(path: Path) -> QuadMesh:
-    """The native reader for the decks :func:`write_inp` writes (a loop over keywords)."""
-    from cadquad.quadmesh import QuadMesh
-
-    text = path.read_text(encoding="ascii")
-    quad_rows = re.findall(r"^\*\*Q (.*)$", text, flags=re.M)
-    body = re.sub(r"^\*\*.*(?:\n|\Z)", "", text, flags=re.M)  # comment lines out
-    keys = list(re.finditer(r"^\*(.*)$", body, flags=re.M))
-    nodes = conn = None
-    name = ""
-    point_sets: dict[str, NDArray[np.int64]] = {}
-    cell_sets: dict[str, NDArray[np.int64]] = {}
-    surfaces: dict[str, str] = {}
-    for at, key in enumerate(keys):  # a loop over keyword lines (sets), not data lines
-        end = keys[at + 1].start() if at + 1 < len(keys) else len(body)
-        data = body[key.end() : end]
-        word, params = _keyword(key[1])
-        if word == "NODE":
-            nodes = _numbers(data, np.float64).reshape(-1, 4)
-        elif word == "ELEMENT":
-            name = params.get("TYPE", "").upper()
-            if name not in _CELL_TYPE:
-                raise FormatError(f"element type {name or '(none)'} is not one cadquad writes")
-            width = ELEMENT_NODES[_CELL_TYPE[name]] + 1
-            conn = _numbers(data, np.int64).reshape(-1, width)
-        elif word in ("NSET", "ELSET"):
-            set_name = params.get(word, "")
-            if set_name == ALL_NODES_SET:
-                continue
-            ids = _numbers(data, np.int64)
-            if "GENERATE" in params:
-                a, b, *step = ids.tolist()
-                ids = np.arange(a, b + 1, step[0] if step else 1, dtype=np.int64)
-            if word == "NSET":
-                point_sets[_unprefixed(set_name, SET_PREFIXES["point"])] = ids - 1
-            else:
-                cell_sets[_unprefixed(set_name, SET_PREFIXES["cell"])] = ids - 1
-        elif word == "SURFACE" and params.get("TYPE", "ELEMENT").upper() == "ELEMENT":
-            surfaces[_unprefixed(params.get("NAME", ""), SET_PREFIXES["edge"])] = data
-    if nodes is None or conn is None:
-        raise FormatError("the deck has no *NODE or no *ELEMENT block")
-    n, m = len(nodes), len(conn)
-    if not np.array_equal(nodes[:, 0], np.arange(1, n + 1)):
-        raise FormatError(f"the node ids are not 1..{n} in order")
-    if not np.array_equal(conn[:, 0], np.arange(1, m + 1)):
-        raise FormatError(f"the element ids are not 1..{m} in order")
-    cells = conn[:, 1:] - 1
-    for kind, sets, size in (("node", point_sets, n), ("element", cell_sets, m), ("node", {"": cells}, n)):
-        for key, ids in sets.items():
-            if ids.size and (ids.min() < 0 or ids.max() >= size):
-                where = f"set {key!r}" if key else "the elements"
-                raise FormatError(
-                    f"{where} name {kind}s {int(ids.min()) + 1}..{int(ids.max()) + 1} of {size}"
-                )
-    cell_type = _CELL_TYPE[name]
-    shell = name not in PLANE_ELEMENTS[cell_type]
-    edge_sets = {key: _surface_edges(data, key, cells, cell_type, shell) for key, data in surfaces.items()}
-    points = nodes[:, 1:]
-    if not shell and np.all(points[:, 2] == 0):
-        points = points[:, :2]
-    kw: dict = {}
-    if cell_type == "quad":
-        quads = cells
-    elif cell_type == "triangle6":
-        if not quad_rows:
-            raise FormatError("a six-node triangle deck without the '**Q' lines that hold its quads")
-        quads = _numbers("\n".join(quad_rows), np.int64).reshape(-1, 4) - 1
-        kw = {"element_type": cell_type, "elements": cells, "triangles6": _paper_triangles(cells, quads)}
-    else:
-        quads = cells[:, :4]
-        kw = {"element_type": cell_type, "elements": cells}
-    return QuadMesh(
-        points=points, quads=quads, point_sets=point_sets, edge_sets=edge_sets, cell_sets=cell_sets, **kw
-    )
-
-
-def _surface_edges(
-    data: str, key: str, cells: NDArray[np.int64], cell_type: str, shell: bool
-) -> NDArray[np.int64]:
-    """The edges of a surface's ``element, face`` lines: each face's corner pair (its two
-    halves for six-node triangles)."""
-    letter = "E" if "E" in data else "S"
-    rows = _numbers(data.replace(letter, " "), np.int64).reshape(-1, 2)
-    first = 3 if shell and letter == "S" else 1  # see _face_labels
-    k = 3 if cell_type == "triangle6" else 4
-    elem, face = rows[:, 0] - 1, rows[:, 1] - first
-    bad = np.flatnonzero((elem < 0) | (elem >= len(cells)) | (face < 0) | (face >= k))
-    if bad.size:
-        i = int(bad[0])
-        raise FormatError(f"surface {key!r}: no face {letter}{rows[i, 1]} on element {rows[i, 0]}")
-    a, b = cells[elem, face], cells[elem, (face + 1) % k]
-    if cell_type != "triangle6":
-        edges = np.column_stack([a, b])
-    else:
-        # A six-node triangle mesh's edges are its quads' (three per triangle): each face's
-        # two halves, through its mid-edge node.
-        mid = cells[elem, k + face]
-        edges = np.stack([np.column_stack([a, mid]), np.column_stack([mid, b])], axis=1).reshape(-1, 2)
-    # An edge between two faces of a part is on the surface twice (once from each face's
-    # element): the set holds it once, where it first appears.
-    n = np.int64(max(int(cells.max(initial=0)) + 1, 1))
-    key = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
-    _, first = np.unique(key, return_index=True)
-    return edges[np.sort(first)]
-
-
-def _paper_triangles(cells: NDArray[np.int64], quads: NDArray[np.int64]) -> NDArray[np.int64] | None:
-    """The paper's seven-column triangles, when the quads are each triangle's three
-    (its centroid first in each, eq. (7)); else ``None``."""
-    from cadquad.schemes.paper.refine import QUAD_OF_T6
-
-    if len(quads) != 3 * len(cells):
-        return None
-    t7 = np.column_stack([cells, quads[0::3, 0]])
-    return t7 if np.array_equal(t7[:, QUAD_OF_T6.ravel()].reshape(-1, 4), quads) else None
-
-
-register(
-    Format(
-        "abaqus",
-        (".inp",),
-        write_inp,
-        read_inp,
-        "CalculiX / Abaqus input deck: nodes, elements, node and element sets, side surfaces",
-        max_order=2,
-    )
-)
