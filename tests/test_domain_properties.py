@@ -20,6 +20,7 @@ import os
 import time
 
 import numpy as np
+import pytest
 import shapely
 import shapely.affinity
 from hypothesis import HealthCheck, given, settings
@@ -27,6 +28,9 @@ from hypothesis import strategies as st
 
 import cadquad
 from cadquad import errors
+
+#: Long property tests: ``-m slow`` selects them (see pyproject's markers).
+pytestmark = pytest.mark.slow
 
 PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "cadquad")
 EXAMPLES = 5000 if PROFILE == "thorough" else 60

@@ -130,6 +130,7 @@ def star_with_hole(draw):
     return shapely.affinity.scale(poly, scale, scale, origin=(0, 0)), scale
 
 
+@pytest.mark.slow
 @settings(deadline=None)
 @given(star_with_hole(), st.sampled_from([0.05, 0.1, 0.2]))
 def test_random_concave_regions(case, rel_size):

@@ -48,6 +48,7 @@ def test_mapped_round_polygon_uses_an_o_grid():
     assert scaled_jacobian(m.points[m.quads]).min() > 0.7  # a single block would have 165-degree corners
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(3, 20), aspect=st.sampled_from([1.0, 0.3, 0.1]))
 def test_mapped_on_random_convex_polygons(seed, k, aspect):
@@ -83,6 +84,7 @@ def test_smoothing_improves_the_papers_split():
     assert "scaled Jacobian min" in str(s.smoothing)
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), amount=st.floats(0.05, 0.45))
 def test_smoothing_never_inverts_a_jittered_mesh(seed, amount):

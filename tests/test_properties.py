@@ -2,12 +2,16 @@
 collinear vertices, clockwise input, thin shapes, tiny and huge coordinates."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import cadquad
 
 from helpers import check_mesh, quad_count, shoelace
+
+#: Long property tests: ``-m slow`` selects them (see pyproject's markers).
+pytestmark = pytest.mark.slow
 
 
 @st.composite
