@@ -5,7 +5,7 @@ nodes or elements), with element names chosen per cell type rather than guessed.
 The file holds the mesh only (no materials, steps or loads), so an analysis deck
 can ``*INCLUDE`` it or be appended to it. Abaqus and CalculiX read the same deck
 except for shells (element names and edge labels), hence ``dialect=`` (CalculiX
-by default). Checked against real CalculiX runs in ``tests/test_calculix.py``.
+by default). Checked against real CalculiX runs in ``tests/test_formats_calculix.py``.
 
 Set names get a prefix per kind, because a cadquad mesh has point, cell and edge
 sets of one name (``edge_3``) and CalculiX applies a ``*DSLOAD`` on a surface that

@@ -91,7 +91,7 @@ class PiecesParams:
     #: division (as the even division's retries stop at 64 times finer) ...
     pairing_finest: float = 1.0 / 64
     #: ... and stops once the boundary has this many times the even division's nodes (a
-    #: sliver a few 1e-5 wide, ``tests/test_general.py``, needs about 5x): a boundary that
+    #: sliver a few 1e-5 wide, ``tests/test_pieces_regions.py``, needs about 5x): a boundary that
     #: still keeps segments out then is refused, not meshed for minutes.
     pairing_nodes: int = 16
     #: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's

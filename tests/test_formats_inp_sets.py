@@ -1,5 +1,5 @@
 """Sets without repeated members, unique deck names, and ``cadquad.read`` of every deck
-cadquad writes (issue 11). The CalculiX runs on these decks are in ``test_calculix.py``."""
+cadquad writes (issue 11). The CalculiX runs on these decks are in ``test_formats_calculix.py``."""
 
 from __future__ import annotations
 
