@@ -49,9 +49,10 @@ faces. Per part and element size ``h`` (``--size``, repeatable), in order:
    edge over ``h``, the minimum and mean scaled Jacobian, the count with
    SJ <= 0, and the time; for Gmsh, Gmsh time / cadquad time.
 
-Scaled Jacobian of a 3-D planar quad ``P_0..P_3`` (this script's vectorized
-function, the reference for both meshers): the unit normal ``n`` is the cross
-product of the diagonals ``(P_2 - P_0) x (P_3 - P_1)``, normalized, and
+Scaled Jacobian of a 3-D planar quad ``P_0..P_3`` (cadquad's kernel
+``cadquad.kernels.quality.metrics``, the reference for both meshers; 0 for a quad with a
+zero-length edge): the unit normal ``n`` is the cross product of the diagonals
+``(P_2 - P_0) x (P_3 - P_1)``, normalized, and
 
     SJ_k = ((P_k - P_{k-1}) x (P_{k+1} - P_k)) . n / (|P_k - P_{k-1}| |P_{k+1} - P_k|),
     SJ = min_k SJ_k.
@@ -97,6 +98,8 @@ from _gmsh_common import calibrate_size, start_gmsh
 from numpy.typing import NDArray
 
 import cadquad
+from cadquad.kernels.geometry import edge_lengths, quad_areas_3d
+from cadquad.kernels.quality import metrics
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_STEPS = (
@@ -143,35 +146,17 @@ class Measures:
     max_edge: NDArray[np.float64]
 
 
-def _cross3(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Cross products along the last axis (size 3), faster than ``np.cross`` for large arrays."""
-    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
-    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), axis=-1)
-
-
 def quad_measures(points: NDArray[np.float64], quads: NDArray[np.int64]) -> Measures:
-    """Scaled Jacobian, area and longest edge of every planar quad in 3-D, vectorized.
-
-    ``n = unit((P_2 - P_0) x (P_3 - P_1))``; ``SJ = min_k (L_{k-1} x L_k) . n / (|L_{k-1}| |L_k|)``
-    with ``L_k = P_{k+1} - P_k``. A degenerate quad (zero diagonal cross product or
-    a zero-length edge) gets SJ = -1.
-    """
+    """Scaled Jacobian, area and longest edge of every planar quad in 3-D: cadquad's own
+    kernels (:func:`cadquad.kernels.quality.metrics`, Verdict's scaled Jacobian, 0 for a
+    degenerate quad, as :func:`cadquad.quality` gives it), the same for every mesher."""
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim == 2 and pts.shape[1] == 2:
         pts = np.column_stack((pts, np.zeros(len(pts))))
     p = pts[np.asarray(quads, dtype=np.int64)]  # (M, 4, 3)
     p = p - p[:, :1]  # relative to each quad's first node: keeps precision far from the origin
-    normal = _cross3(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-    twice_area = np.sqrt((normal * normal).sum(axis=-1))
-    e = np.roll(p, -1, axis=1) - p  # L_k = P_{k+1} - P_k
-    prev = np.roll(e, 1, axis=1)  # L_{k-1} = P_k - P_{k-1}
-    ln = np.sqrt((e * e).sum(axis=-1))  # (M, 4)
-    denom = np.roll(ln, 1, axis=1) * ln * twice_area[:, None]
-    num = (_cross3(prev, e) * normal[:, None, :]).sum(axis=-1)
-    ok = denom > 0
-    sj = np.where(ok, num / np.where(ok, denom, 1.0), -1.0).min(axis=1)
-    return Measures(sj, 0.5 * twice_area, ln.max(axis=1))
+    sj = metrics(p)["scaled_jacobian"]
+    return Measures(sj, quad_areas_3d(pts, np.asarray(quads, dtype=np.int64)), edge_lengths(p).max(axis=1))
 
 
 @dataclass(frozen=True)
@@ -203,36 +188,13 @@ class Summary:
 
 @dataclass
 class Notes:
-    """Notes printed once under the tables (e.g. a disagreement with cadquad.quality)."""
+    """Notes printed once under the tables."""
 
     items: list[str] = field(default_factory=list)
 
     def add(self, msg: str) -> None:
         if msg not in self.items:
             self.items.append(msg)
-
-
-def compare_library(
-    points: NDArray[np.float64], quads: NDArray[np.int64], own: Measures, who: str, notes: Notes
-):
-    """Compare ``cadquad.quality``'s scaled Jacobian with this script's (a note only)."""
-    fn = getattr(cadquad, "quality", None)
-    if not callable(fn) or len(quads) == 0:
-        return
-    try:
-        corners = np.asarray(points, dtype=np.float64)[quads]
-        lib = np.asarray(fn(corners).scaled_jacobian, dtype=np.float64).reshape(-1)
-        if lib.shape != own.scaled_jacobian.shape:
-            raise ValueError(f"{lib.shape[0]} values for {len(quads)} quads")
-    except Exception as exc:
-        notes.add(f"cadquad.quality on 3-D quads failed ({_failure(exc)}); this script's SJ is used")
-        return
-    dev = float(np.max(np.abs(lib - own.scaled_jacobian)))
-    if not dev <= 1e-9:
-        notes.add(
-            f"cadquad.quality's 3-D scaled Jacobian differs from this script's by up to {dev:.3g} "
-            f"(first seen on a {who} mesh); the tables use this script's"
-        )
 
 
 # --------------------------------------------------------------------------- timing
@@ -491,7 +453,6 @@ def cadquad_row(path: Path, h: float, repeats: int, notes: Notes, warm: CadquadR
     except Exception as exc:
         return Row("cadquad", h, note=f"n/a ({_failure(exc)})")
     q = quad_measures(run.points, run.quads)
-    compare_library(run.points, run.quads, q, "cadquad", notes)
     return Row("cadquad", h, Summary.of(q), t)
 
 
@@ -525,7 +486,6 @@ def gmsh_row(session: Gmsh, info: PartInfo, method: str, target: int, repeats: i
         if last.messages:
             issues.append(f"{len(last.messages)} Gmsh warning(s)/error(s), first: {last.messages[0][:160]}")
         q = quad_measures(last.points, last.quads)
-        compare_library(last.points, last.quads, q, label, notes)
         return Row(
             label,
             best.h,
@@ -846,7 +806,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"numpy {np.__version__}, Python {platform.python_version()}, {platform.machine()}, "
         f"{os.cpu_count()} CPUs; times: best of {repeats}, end to end (cadquad: `cadquad.mesh(path, size=h)`; "
         "Gmsh: clear + importShapes + synchronize + removal + generate(2) + getNodes / getElementsByType); "
-        "SJ: this script's 3-D scaled Jacobian (normal from the diagonals), the same for both meshers; "
+        "SJ: cadquad's 3-D scaled Jacobian (normal from the diagonals), the same for both meshers; "
         "'/ cadquad': quad count over cadquad's; 'max edge / h': the longest quad edge over cadquad's size h."
     )
     if hasattr(os, "getloadavg"):

@@ -31,9 +31,8 @@ counter-clockwise, ``L_k = P_{k+1} - P_k``, ``a_k = L_{k-1} x L_k``,
 angle, the mean ``eta = 1 - max_k |90 - theta_k| / 90``, the share of elements
 outside CUBIT's acceptable ranges (SJ < 0.5, an angle outside 45..135 degrees,
 or an aspect ratio above 4), the inverted elements (SJ <= 0) and the time.
-The measures come from ``cadquad.quality`` when it exists (for the Gmsh meshes
-too, as ``cadquad.QuadMesh`` objects); otherwise from this script's vectorized
-functions, whose aspect ratio is the simple longest edge / shortest edge.
+The measures come from ``cadquad.quality`` (for the Gmsh meshes too, as
+``cadquad.QuadMesh`` objects).
 Times are the best of ``--repeats`` calls: ``cadquad.mesh`` (plus
 ``smoothed()`` for the smoothed rows) and Gmsh's ``generate(2)`` alone.
 
@@ -54,7 +53,6 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
-import importlib
 import inspect
 import math
 import sys
@@ -70,6 +68,7 @@ from numpy.typing import NDArray
 
 import cadquad
 from cadquad.errors import ParameterError
+from cadquad.kernels.geometry import signed_area
 
 FULL_TARGET = 3000
 QUICK_TARGET = 600
@@ -144,87 +143,21 @@ class Measures:
     aspect_ratio: NDArray[np.float64]
 
 
-def own_measures(points: NDArray[np.float64], quads: NDArray[np.int64]) -> Measures:
-    """The measures of every quad, vectorized (Verdict's corner conventions).
-
-    The interior angle at ``P_k`` is ``180 - atan2(a_k, L_{k-1} . L_k)`` degrees,
-    above 180 at a reflex corner; the aspect ratio is longest / shortest edge.
-    """
-    xy = points[quads][..., :2]
-    xy = xy - xy[:, :1]  # relative to each quad's first node: keeps precision
-    e = np.roll(xy, -1, axis=1) - xy  # L_k = P_{k+1} - P_k
-    prev = np.roll(e, 1, axis=1)  # L_{k-1}
-    cross = prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]
-    dot = (prev * e).sum(axis=-1)
-    ln = np.hypot(e[..., 0], e[..., 1])
-    denom = np.roll(ln, 1, axis=1) * ln
-    ok = denom > 0
-    sj = np.where(ok, cross / np.where(ok, denom, 1.0), -1.0).min(axis=1)
-    theta = 180.0 - np.degrees(np.arctan2(cross, dot))
-    eta = 1.0 - np.abs(90.0 - theta).max(axis=1) / 90.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        aspect = np.where(ln.min(axis=1) > 0, ln.max(axis=1) / ln.min(axis=1), np.inf)
-    return Measures(sj, theta.min(axis=1), theta.max(axis=1), eta, aspect)
-
-
-def library_quality() -> Callable[[Any], Any] | None:
-    """``cadquad.quality`` when it exists (a function, or a module holding one)."""
-    q = getattr(cadquad, "quality", None)
-    if q is None:
-        try:
-            q = importlib.import_module("cadquad.quality")
-        except ImportError:
-            return None
-    if q is not None and not callable(q):
-        q = getattr(q, "quality", None)
-    return q if callable(q) else None
-
-
 @dataclass
 class MeasureSource:
-    """Where the measures come from; notes any disagreement or fallback once."""
+    """The measures of every mesh, cadquad's and Gmsh's alike: :func:`cadquad.quality`."""
 
-    use_library: bool
     notes: list[str] = field(default_factory=list)
-
-    @property
-    def name(self) -> str:
-        return "cadquad.quality" if self.use_library else "this script's functions"
+    name: str = "cadquad.quality"
 
     def measures(self, mesh: cadquad.QuadMesh) -> Measures:
-        own = own_measures(np.asarray(mesh.points), np.asarray(mesh.quads))
-        fn = library_quality() if self.use_library else None
-        if fn is None:
-            return own
-        m = len(mesh.quads)
-        try:
-            r = fn(mesh)
-            got = {
+        r = cadquad.quality(mesh)
+        return Measures(
+            **{
                 name: np.asarray(getattr(r, name), dtype=np.float64).reshape(-1)
                 for name in ("scaled_jacobian", "min_angle", "max_angle", "eta", "aspect_ratio")
             }
-            bad = [k for k, v in got.items() if v.shape != (m,)]
-            if bad:
-                raise ValueError(f"attributes {bad} are not per-element arrays of length {m}")
-        except Exception as exc:  # a library still being written: fall back, say so
-            self._note(f"cadquad.quality failed ({type(exc).__name__}: {exc}); used this script's functions")
-            return own
-        if m and got["max_angle"].max() <= math.pi + 1e-9:  # a quad's largest angle is >= 90 degrees
-            self._note("cadquad.quality's angles look like radians; converted to degrees")
-            for k in ("min_angle", "max_angle"):
-                got[k] = np.degrees(got[k])
-        for k in ("scaled_jacobian", "min_angle", "max_angle", "eta"):
-            if m:
-                dev = float(np.max(np.abs(got[k] - getattr(own, k))))
-                if not dev <= 1e-6 * (90.0 if "angle" in k else 1.0):
-                    self._note(
-                        f"cadquad.quality's {k} differs from this script's Verdict formula by up to {dev:.3g}"
-                    )
-        return Measures(**got)
-
-    def _note(self, msg: str) -> None:
-        if msg not in self.notes:
-            self.notes.append(msg)
+        )
 
 
 @dataclass(frozen=True)
@@ -443,11 +376,6 @@ class GmshOutcome:
     issues: list[str] = field(default_factory=list)
 
 
-def polygon_area(v: NDArray[np.float64]) -> float:
-    d = v - v[0]
-    return 0.5 * abs(float(np.dot(d[:, 0], np.roll(d[:, 1], -1)) - np.dot(np.roll(d[:, 0], -1), d[:, 1])))
-
-
 class Gmsh:
     """One Gmsh session; every run builds a fresh model."""
 
@@ -514,7 +442,7 @@ class Gmsh:
         ``log h`` of the bracket found. A step that leaves the count unchanged (a plateau)
         doubles the next step's exponent. Returns the closest run and all runs."""
         # Frontal triangles of size h have area sqrt(3) h^2 / 4; subdivision makes 3 quads of each.
-        h = math.sqrt(3.0 * polygon_area(vertices) / (math.sqrt(3.0) / 4.0) / target)
+        h = math.sqrt(3.0 * abs(signed_area(vertices)) / (math.sqrt(3.0) / 4.0) / target)
         return calibrate_size(
             lambda size: self.run(vertices, method, size, extend),
             lambda r: len(r.quads),
@@ -579,7 +507,7 @@ def gmsh_outcome(
             issues.append(f"{len(last.messages)} Gmsh warning(s)/error(s), first: {last.messages[0][:160]}")
         mesh, flipped = oriented_mesh(last)
         area = mesh.area
-        want = polygon_area(vertices)
+        want = abs(signed_area(vertices))
         if abs(area - want) > 1e-6 * want:
             issues.append(f"quads cover area {area:.9g}, the polygon's is {want:.9g}")
         q = src.measures(mesh)
@@ -814,7 +742,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             chosen[name] = domains[name]
         domains = chosen
 
-    src = MeasureSource(use_library=library_quality() is not None)
+    src = MeasureSource()
     session: Gmsh | None = None
     gmsh_version = "not run"
     if not args.no_gmsh:
@@ -847,12 +775,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"Gmsh {gmsh_version}; measures from {src.name}; times: best of {repeats}; "
         f"'% outside': SJ < {MIN_ACCEPTABLE_SJ}, an angle outside {ANGLE_RANGE[0]:g}..{ANGLE_RANGE[1]:g} "
         f"degrees or aspect ratio > {MAX_ASPECT:g} ("
-        + (
-            "aspect ratio: cadquad.quality's aspect_ratio, see its docstring"
-            if src.use_library
-            else "aspect ratio = longest / shortest edge"
-        )
-        + ")."
+        + "aspect ratio: cadquad.quality's aspect_ratio, see its docstring)."
     )
     out.append("")
     for note in src.notes:

@@ -66,6 +66,7 @@ except ImportError:  # run as ``python benchmarks/speed.py`` from a checkout
     import cadquad
 
 from cadquad import models
+from cadquad.kernels.geometry import signed_area
 
 DOMAIN = "six_sided"
 FULL_QUADS = 1_000_000
@@ -306,11 +307,6 @@ class GmshBench:
         )
 
 
-def polygon_area(v: np.ndarray) -> float:
-    x, y = v[:, 0], v[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
-
-
 # -------------------------------------------------------------------------- reports
 
 
@@ -543,7 +539,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.no_gmsh:
         vertices = np.asarray(models.load(DOMAIN).vertices, dtype=float)
         # Subdivision gives about 3 A / (sqrt(3) h^2 / 4) quads: a starting guess only.
-        h_guess = math.sqrt(3.0 * polygon_area(vertices) / (math.sqrt(3.0) / 4.0) / n_quads)
+        h_guess = math.sqrt(3.0 * abs(signed_area(vertices)) / (math.sqrt(3.0) / 4.0) / n_quads)
         bench = GmshBench(vertices, kernel=args.kernel, threads=1)
         gmsh_version = bench.version
         try:
