@@ -377,7 +377,7 @@ def improve_worst(
         sj[rq],
         below,
         rounds,
-        max_edge,
+        max_edge if np.ndim(max_edge) == 0 else np.asarray(max_edge)[rq],  # per quad: a graded size
         None if group is None else group[rq],
     )
     return p
@@ -464,7 +464,8 @@ def _improve_region(
         )  # (8, S)
         ok_len = np.minimum(l_da, l_ab) >= floor[nodes][owner]
         if max_edge is not None:
-            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= max_edge * (1 + TOL.exact)
+            cap = max_edge if np.ndim(max_edge) == 0 else max_edge[sq]
+            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= cap * (1 + TOL.exact)
         low = np.minimum.reduceat(np.where(ok_len, val, -np.inf), grp, axis=1)  # (8, nodes)
         k_best = low.argmax(axis=0)
         w_best = low[k_best, np.arange(len(nodes))]

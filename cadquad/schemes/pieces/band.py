@@ -11,6 +11,7 @@ diametral circle and tried again, and if it stays missing it is reported
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import shapely
@@ -35,6 +36,7 @@ def triangulate(
     direct: bool = True,
     loop: NDArray[np.int64] | None = None,
     params: PiecesParams = DEFAULT,
+    sizes: Any = None,
 ) -> tuple[PlanarPieces, Interior]:
     """Delaunay triangles of the boundary nodes ``coarse`` and a lattice of interior
     nodes, the boundary ``segments`` (pairs of indices into ``coarse``, the domain
@@ -43,7 +45,8 @@ def triangulate(
     quadrilateral pieces as they are; only the rest is triangulated. ``state`` and
     ``add``: the interior of an earlier call, and nodes to add to it. ``loop``: which
     boundary loop each segment is on, when touching loops share nodes (so the loops
-    cannot be told from the segments' order).
+    cannot be told from the segments' order). ``sizes``: a graded lattice spacing, a
+    callable on points (:func:`~cadquad.schemes.pieces.lattice.interior`).
 
     Raises
     ------
@@ -55,7 +58,7 @@ def triangulate(
     mid = 0.5 * (a + b)
     half = 0.5 * np.hypot(*(b - a).T)
     if state is None:
-        state = interior(polygon, a, b, spacing, direct, segments, loop, params)
+        state = interior(polygon, a, b, spacing, direct, segments, loop, params, sizes)
     elif add is not None and len(add):
         state = replace(
             state, inner=np.vstack([state.inner, add]), deep=np.r_[state.deep, np.zeros(len(add), dtype=bool)]

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.domains.region import Contacts, contacts
+from cadquad.domains.sizing import Field
 
 __all__ = ["with_touch_points", "ring_loop", "matched_loop", "paired_loops", "sharp_corners"]
 
@@ -72,10 +73,13 @@ def with_touch_points(
 
 
 def ring_loop(
-    ring: NDArray[np.float64], size: float, factor: NDArray[np.int64] | None = None
+    ring: NDArray[np.float64], size: float | Field, factor: NDArray[np.int64] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
     """Coarse nodes, coarse-segment midpoints and the side of each segment of one ring
-    (each side's count multiplied by ``factor``)."""
+    (each side's count multiplied by ``factor``). A graded ``size``
+    (:class:`~cadquad.domains.sizing.Field`): see :func:`graded_ring_loop`."""
+    if isinstance(size, Field):
+        return graded_ring_loop(ring, size, factor)
     v = ring[:-1] if np.array_equal(ring[0], ring[-1]) else ring
     w = np.roll(v, -1, axis=0)
     length = np.hypot(*(w - v).T)
@@ -90,6 +94,55 @@ def ring_loop(
     mid = v[side] + (t + dt)[:, None] * (w - v)[side]
     coarse[start] = v  # the vertices exactly as given
     return coarse, mid, side
+
+
+#: Samples per side for the integral of ``1 / size`` along it, at the least.
+_SIDE_SAMPLES = 64
+
+
+def graded_ring_loop(
+    ring: NDArray[np.float64], size: Field, factor: NDArray[np.int64] | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """:func:`ring_loop` for a graded size: each side divided so that every coarse segment
+    holds the same share of the integral of ``1 / (2 size)`` along it, the fewest segments
+    for which that share is at most one (a segment about twice the size at it: two edges
+    once split), then more on any side where a half segment stays longer than the size at
+    its own midpoint. The nodes then follow the size along the ring."""
+    v = ring[:-1] if np.array_equal(ring[0], ring[-1]) else ring
+    w = np.roll(v, -1, axis=0)
+    length = np.hypot(*(w - v).T)
+    coarse_parts, mid_parts, side_parts = [], [], []
+    for i in range(len(v)):  # a loop over sides; each side's nodes are vectorized
+        t = np.linspace(0.0, 1.0, _SIDE_SAMPLES + 1)
+        h = size(v[i] + t[:, None] * (w[i] - v[i]))
+        # Sampled finer than the smallest size on the side: the integral then sees it.
+        k = int(min(200_000, max(_SIDE_SAMPLES, math.ceil(4.0 * length[i] / float(h.min())))))
+        if k > _SIDE_SAMPLES:
+            t = np.linspace(0.0, 1.0, k + 1)
+            h = size(v[i] + t[:, None] * (w[i] - v[i]))
+        dens = length[i] / (2.0 * h)
+        cum = np.r_[0.0, np.cumsum(0.5 * (dens[1:] + dens[:-1]) * np.diff(t))]
+        m = max(1, math.ceil(cum[-1] - TOL.count))
+        if factor is not None:
+            m *= int(factor[i])
+        for _ in range(8):  # a few more segments where the midpoint rule is not met
+            tn = np.interp(np.arange(m + 1) / m * cum[-1], cum, t)
+            tn[0], tn[-1] = 0.0, 1.0
+            tm = 0.5 * (tn[:-1] + tn[1:])
+            seg = np.diff(tn) * length[i]
+            # Each half (an edge of the mesh) against the size at its own midpoint.
+            quarter = np.concatenate([0.5 * (tn[:-1] + tm), 0.5 * (tm + tn[1:])])
+            h_q = size(v[i] + quarter[:, None] * (w[i] - v[i])).reshape(2, -1).min(axis=0)
+            worst = float((0.5 * seg / h_q).max())
+            if worst <= 1.0 + TOL.size:
+                break
+            m = math.ceil(m * worst)
+        coarse_parts.append(v[i] + tn[:-1, None] * (w[i] - v[i]))
+        mid_parts.append(v[i] + tm[:, None] * (w[i] - v[i]))
+        side_parts.append(np.full(m, i))
+    coarse = np.concatenate(coarse_parts)
+    coarse[np.cumsum([0] + [len(c) for c in coarse_parts[:-1]])] = v  # the vertices exactly as given
+    return coarse, np.concatenate(mid_parts), np.concatenate(side_parts)
 
 
 def matched_loop(

@@ -17,11 +17,13 @@ from cadquad.schemes.pieces.values import FaceMesh
 __all__ = ["improve_faces"]
 
 
-def improve_faces(faces: list[FaceMesh], size: float) -> list[NDArray[np.float64]]:
+def improve_faces(faces: list[FaceMesh], size: float | NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """Each face's points after :func:`~cadquad.kernels.smoothing.improve_worst` on its band, all
     faces in one call (so its rounds are paid once, not once per face). The band's
     own boundary (the face's boundary, and where the band meets the lattice cells)
-    stays put."""
+    stays put. ``size``: the longest edge allowed, one number, or one per band quad of
+    the faces in turn (a graded size,
+    :func:`~cadquad.schemes.pieces.loops.band_edge_caps`)."""
     out = [f.points.copy() for f in faces]
     work = [k for k, f in enumerate(faces) if len(f.band)]
     if not work:

@@ -90,6 +90,7 @@ class SizeField:
     mid_tree: Any  # cKDTree of the segment midpoints
     spacing: float
     grading: float
+    user: Any = None  # a graded lattice spacing (a callable on points), or None
 
     @classmethod
     def of(
@@ -100,6 +101,7 @@ class SizeField:
         segments: NDArray[np.int64] | None,
         loop: NDArray[np.int64] | None,
         params: PiecesParams,
+        user: Any = None,
     ) -> SizeField:
         from scipy.spatial import cKDTree
 
@@ -121,16 +123,19 @@ class SizeField:
             diameter = np.hypot(*(hi - lo).T)
             floor[diameter[loop] < params.small_loop * spacing] = 0.0
         dense_floor = np.repeat(floor, len(t))
-        return cls(half, dense, dense_len, dense_floor, cKDTree(dense), cKDTree(mid), spacing, params.grading)
+        return cls(
+            half, dense, dense_len, dense_floor, cKDTree(dense), cKDTree(mid), spacing, params.grading, user
+        )
 
     def at(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         """The size field at points ``p`` (N, 2), from the nearest 16 samples."""
         kq = min(16, len(self.dense))
         d, j = self.tree.query(p, k=kq)
         d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
-        return np.minimum(
+        out = np.minimum(
             (np.maximum(self.dense_len[j], self.dense_floor[j]) + self.grading * d).min(axis=1), self.spacing
         )
+        return out if self.user is None else np.minimum(out, self.user(p))
 
 
 def interior(
@@ -142,12 +147,16 @@ def interior(
     segments: NDArray[np.int64] | None = None,
     loop: NDArray[np.int64] | None = None,
     params: PiecesParams = DEFAULT,
+    sizes: Any = None,
 ) -> Interior:
     """Interior nodes: a rectangular lattice over the polygon's minimum rotated
     rectangle (spacings ``<= spacing`` dividing its sides exactly, so a rectangle's
     lattice meets its boundary nodes), refined like a quadtree towards boundary
     segments shorter than the spacing, kept clear of the boundary; and the lattice
     cells deep inside, which are pieces as they are.
+
+    ``sizes``: a graded lattice spacing (a callable on points); the quadtree then
+    refines wherever it is below the spacing too, not only near the boundary.
 
     One nearest-boundary query per lattice cell decides, for most of the face, what
     the exact tests would: a cell far from the boundary is not refined, its corner
@@ -162,14 +171,15 @@ def interior(
     my = max(1, math.ceil(ly / spacing - TOL.count))
     step = max(lx / mx, ly / my)
     grid = Lattice(corner, ex, ey, mx, my)
-    field = SizeField.of(a, b, spacing, segments, loop, params)
+    field = SizeField.of(a, b, spacing, segments, loop, params, sizes)
     ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
     cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
     centre = grid.xy(cells + 0.5)
     d0, in0 = _cell_distances(centre, field.dense, field.tree, polygon, grid, (params.far + 1.0) * step)
     # The size field is at least min_refined spacings plus grading times the distance:
     # only cells near the boundary can need refining.
-    near = (d0 < params.far * step).ravel()
+    # (A graded size refines anywhere: every cell is looked at.)
+    near = (d0 < params.far * step).ravel() | (sizes is not None)
     flagged0 = np.zeros(mx * my, dtype=bool)
     flagged0[near] = field.at(centre[near]) < params.split_below * step
     flagged0 = flagged0.reshape(mx, my)

@@ -33,6 +33,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
 from cadquad.kernels import smoothing
 from cadquad.schemes.pieces.band import triangulate
@@ -42,12 +43,12 @@ from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.split import long_edge_midpoints, overlong_piece_centres, split_pieces
 from cadquad.schemes.pieces.values import FaceMesh, PlanarPieces, loop_of_segment
 
-__all__ = ["mesh_loops"]
+__all__ = ["mesh_loops", "band_edge_caps"]
 
 
 def mesh_loops(
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
-    size: float,
+    size: float | Field,
     *,
     smooth: bool | str = True,
     merge: bool = True,
@@ -65,8 +66,10 @@ def mesh_loops(
         each segment (on the true curve). The outer loop first and counter-clockwise,
         then the holes, clockwise: the face lies on the left of every segment. No
         coarse segment may be longer than ``2 size``.
-    size : float
-        No quad edge longer than this.
+    size : float or Field
+        No quad edge longer than this; a graded size
+        (:class:`~cadquad.domains.sizing.Field`, in the loops' coordinates): no edge much
+        longer than the size at its midpoint (:data:`~cadquad.domains.sizing.EDGE_SLACK`).
     smooth : bool or str
         Smooth the interior nodes (:func:`cadquad.kernels.smoothing.smooth`'s methods).
     merge : bool
@@ -89,7 +92,8 @@ def mesh_loops(
     unit = float(np.max(allc.max(axis=0) - allc.min(axis=0))) or 1.0
     loops = [((c - shift) / unit, (m - shift) / unit) for c, m in loops]
     node = _shared_nodes(allc) if shared else None
-    out = _mesh_unit_loops(loops, size / unit, smooth, merge, node, params)
+    unit_size = size.local(shift, unit) if isinstance(size, Field) else size / unit
+    out = _mesh_unit_loops(loops, unit_size, smooth, merge, node, params)
     points = out.points * unit + shift
     # Boundary nodes exactly as the caller gave them.
     distinct = allc if node is None else allc[np.unique(node, return_index=True)[1]]
@@ -97,8 +101,24 @@ def mesh_loops(
     points[len(distinct) : out.n_boundary] = mids_given
     fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band, node)
     if improve and len(fm.band):
-        fm = replace(fm, points=improve_faces([fm], size)[0])
+        fm = replace(
+            fm, points=improve_faces([fm], band_edge_caps(fm, size) if isinstance(size, Field) else size)[0]
+        )
     return fm
+
+
+def band_edge_caps(fm: FaceMesh, size: Field) -> NDArray[np.float64]:
+    """For a graded size: the longest edge each of the face's band quads may have while its
+    worst quads are raised (:func:`~cadquad.schemes.pieces.improve.improve_faces`), the
+    size at its edges' midpoints, the smallest."""
+    return _quad_caps(fm.points, fm.quads[fm.band], size)
+
+
+def _quad_caps(points: NDArray[np.float64], quads: NDArray[np.int64], size: Field) -> NDArray[np.float64]:
+    """The smallest size at the midpoints of each quad's edges (M,)."""
+    xy = points[quads]
+    mids = 0.5 * (xy + np.roll(xy, -1, axis=1))
+    return size(mids.reshape(-1, 2)).reshape(-1, 4).min(axis=1)
 
 
 def _shared_nodes(coarse: NDArray[np.float64]) -> NDArray[np.int64] | None:
@@ -113,9 +133,18 @@ def _shared_nodes(coarse: NDArray[np.float64]) -> NDArray[np.int64] | None:
     return (np.cumsum(keep) - 1)[first[inv.ravel()]]
 
 
+def _largest(size: Field, coarse: NDArray[np.float64]) -> float:
+    """A graded size's largest value over the face (the lattice's coarsest spacing is
+    twice that): at the boundary nodes and on a 33 x 33 grid over their box."""
+    lo, hi = coarse.min(axis=0), coarse.max(axis=0)
+    t = np.linspace(0.0, 1.0, 33)
+    gx, gy = np.meshgrid(lo[0] + t * (hi[0] - lo[0]), lo[1] + t * (hi[1] - lo[1]), indexing="ij")
+    return float(size(np.vstack([coarse, np.column_stack([gx.ravel(), gy.ravel()])])).max())
+
+
 def _mesh_unit_loops(
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
-    size: float,
+    size: float | Field,
     smooth: bool | str,
     merge: bool,
     node: NDArray[np.int64] | None = None,
@@ -139,19 +168,34 @@ def _mesh_unit_loops(
         segments = node[segments]
     nb = len(coarse)
     split: tuple[PlanarPieces, tuple[Any, Any, Any]] | None = None
+    graded = isinstance(size, Field)
+    top = _largest(size, coarse) if graded else size  # type: ignore[arg-type]
+    twice = _scaled(size, 2.0)
     for attempt in range(6):
-        spacing = 2.0 * size * 0.85**attempt
+        spacing = 2.0 * top * 0.85**attempt
+        # A graded lattice: cells split while above twice the size (the quadtree splits
+        # while the field is below split_below of a cell's side), finer each attempt as a
+        # constant one.
+        lattice_size = _scaled(size, params.split_below * 2.0 * 0.85**attempt) if graded else None
         state, add = None, None
         before = math.inf
         for _ in range(6):
             pieces, state = triangulate(
-                coarse, segments, polygon, spacing, state=state, add=add, loop=loop, params=params
+                coarse,
+                segments,
+                polygon,
+                spacing,
+                state=state,
+                add=add,
+                loop=loop,
+                params=params,
+                sizes=lattice_size,
             )
             if merge:
                 pieces = merge_pairs(pieces, params)
                 for _ in range(params.absorb_rounds):  # rounds
                     pieces = absorb_triangles(pieces, size, params)
-            add = long_edge_midpoints(pieces, 2.0 * size, nb)
+            add = long_edge_midpoints(pieces, twice, nb)
             if not len(add):
                 # A boundary midpoint on a convex curve sits beyond its chord, which can
                 # stretch the quads of its piece past size: those pieces get a node at
@@ -195,8 +239,16 @@ def _mesh_unit_loops(
             sub = quads[band]
             nodes, local = np.unique(sub, return_inverse=True)
             method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
+            cap = _quad_caps(points, sub, size) if graded else size
             moved, _report = smoothing.smooth(
-                points[nodes], local.reshape(-1, 4), method=method, max_edge=size
+                points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
             )
             points[nodes] = moved
     return FaceMesh(points, quads, nb + len(mids), pieces, band)
+
+
+def _scaled(size: float | Field, k: float) -> Any:
+    """``k`` times the size: a number, or a callable on points."""
+    if isinstance(size, Field):
+        return lambda p: k * size(p)
+    return k * size

@@ -11,6 +11,8 @@ over joins a neighbouring quad as a pentagon where that splits better
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -86,7 +88,7 @@ def _split_quality(
     return scaled_jacobian(q).reshape(-1, k).min(axis=1), longest.reshape(-1, k).max(axis=1)
 
 
-def absorb_triangles(pieces: PlanarPieces, size: float, params: PiecesParams = DEFAULT) -> PlanarPieces:
+def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEFAULT) -> PlanarPieces:
     """Merge each triangle left over by :func:`merge_pairs` into a neighbouring merged
     quadrilateral where the convex pentagon they make splits into better quads than the
     two did (a triangle's three quads are the worst of a mesh) and no quad edge passes
@@ -127,7 +129,9 @@ def absorb_triangles(pieces: PlanarPieces, size: float, params: PiecesParams = D
     convex = ((prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]) > 0).all(axis=1)
     new, longest = _split_quality(pts, pent)
     old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])
-    gain = np.where(convex & (longest <= size * (1 + TOL.size)), new - old, -np.inf)
+    # A graded size (a callable): the size at the pentagon's centre.
+    limit = size(xy.mean(axis=1)) if callable(size) else size
+    gain = np.where(convex & (longest <= limit * (1 + TOL.size)), new - old, -np.inf)
     ok = gain > params.absorb_gain
     if not ok.any():
         return pieces

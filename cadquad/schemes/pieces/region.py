@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from cadquad._base import memory
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.domains.region import ring_arrays, ring_name
+from cadquad.domains.sizing import EDGE_SLACK, Field, is_graded, size_field
 from cadquad.errors import DomainError, InvalidMeshError, MeshTooLargeError, ParameterError
 from cadquad.kernels import validity
 from cadquad.quadmesh import MeshInfo, QuadMesh
@@ -35,7 +36,15 @@ from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import MissingSegments
 
-__all__ = ["mesh_pieces", "mesh_region", "size_for_divisions", "default_size", "longest_edge"]
+__all__ = [
+    "mesh_pieces",
+    "mesh_region",
+    "size_for_divisions",
+    "default_size",
+    "longest_edge",
+    "edge_size_ratio",
+    "graded_count",
+]
 
 
 def mesh_pieces(
@@ -68,6 +77,8 @@ def mesh_pieces(
         )
     if size is None:
         size = size_for_divisions(region, divisions) if divisions is not None else default_size(region)
+    if is_graded(size):
+        return _mesh_graded(region, size_field(size, region.bounds), scheme, smooth, params)
     n_nodes, n_quads = _estimate(region, float(size))
     memory.check_mesh(
         n_nodes, n_quads, memory.GENERAL_BYTES_PER_QUAD * n_quads + 64 * n_nodes, f"size = {float(size):.3g}"
@@ -83,6 +94,66 @@ def mesh_pieces(
             + "; ".join(problems)
         )
     return out
+
+
+def _mesh_graded(
+    region: shapely.Polygon | shapely.MultiPolygon,
+    size: float | Field,
+    scheme: str,
+    smooth: Any,
+    params: PiecesParams,
+) -> QuadMesh:
+    """:func:`mesh_pieces` for a graded size: memory checked on the integral of
+    ``1 / size^2``, and every edge within :data:`~cadquad.domains.sizing.EDGE_SLACK` of the
+    size at its midpoint."""
+    if not isinstance(size, Field):  # a list of numbers only: their smallest, constant
+        return mesh_pieces(region, size=size, scheme=scheme, smooth=smooth, params=params)
+    per_area = graded_count(region, size)
+    if not math.isfinite(per_area) or per_area > 1e12:
+        raise MeshTooLargeError(f"the size field asks for about {per_area:.3g} quads; far too many")
+    n_quads = int(1.5 * per_area) + 16
+    memory.check_mesh(
+        n_quads, n_quads, memory.GENERAL_BYTES_PER_QUAD * n_quads + 64 * n_quads, "this size field"
+    )
+    out = mesh_region(region, size, scheme, smooth, params)
+    ratio = edge_size_ratio(out.points, out.edges, size)
+    if len(ratio) and float(ratio.max()) > EDGE_SLACK:
+        i = int(np.argmax(ratio))
+        at = 0.5 * (out.points[out.edges[i, 0]] + out.points[out.edges[i, 1]])
+        raise MeshTooLargeError(
+            f"could not meet the size field: an edge at ({at[0]:.6g}, {at[1]:.6g}) is {float(ratio[i]):.3g} times "
+            f"the size at its midpoint (at most {EDGE_SLACK:g} allowed)"
+        )
+    problems = out._problems()
+    if problems:  # never hand out a mesh that validate() rejects
+        raise InvalidMeshError(
+            "cadquad could not mesh this region validly with the size field (please report it); "
+            + "; ".join(problems)
+        )
+    return out
+
+
+def edge_size_ratio(
+    points: NDArray[np.float64], edges: NDArray[np.int64], size: Field
+) -> NDArray[np.float64]:
+    """Each edge's length over the size at its midpoint."""
+    a, b = points[edges[:, 0]], points[edges[:, 1]]
+    return np.hypot(*(b - a).T) / size(0.5 * (a + b))
+
+
+def graded_count(region: Any, size: Field, cells: int = 256) -> float:
+    """The integral of ``1 / size^2`` over ``region`` (midpoint rule on a grid of ``cells``
+    across its longer side, cells whose centre is inside): about the quads a size asks for."""
+    x0, y0, x1, y1 = region.bounds
+    step = max(x1 - x0, y1 - y0) / cells
+    xs = x0 + step * (np.arange(math.ceil((x1 - x0) / step)) + 0.5)
+    ys = y0 + step * (np.arange(math.ceil((y1 - y0) / step)) + 0.5)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    inside = shapely.contains_xy(region, gx.ravel(), gy.ravel())
+    p = np.column_stack([gx.ravel()[inside], gy.ravel()[inside]])
+    if not len(p):
+        return 0.0
+    return float((step * step / size(p) ** 2).sum())
 
 
 def _estimate(region: Any, size: float) -> tuple[int, int]:
@@ -105,7 +176,7 @@ def longest_edge(m: QuadMesh) -> float:
 
 def mesh_region(
     region: shapely.Polygon | shapely.MultiPolygon,
-    size: float,
+    size: float | Field,
     scheme: str = "pieces",
     smooth: Any = True,
     params: PiecesParams = DEFAULT,
@@ -128,11 +199,13 @@ def mesh_region(
     # one node within a part, and merged across parts below.
     touched, side_of, inside, between = with_touch_points(given, TOL.length * model_scale(coords))
     n_parts = len(given)
+    local = size.local(origin, 1.0) if isinstance(size, Field) else size
     for p, part in enumerate(touched):
         rings = [r - origin for r in part]
-        fm, loops, sides, missing, tried = _mesh_part(rings, size, scheme, smooth, p in inside, params)
+        fm, loops, sides, missing, tried = _mesh_part(rings, local, scheme, smooth, p in inside, params)
         if fm is None:
-            raise _unrecovered(p, n_parts, rings, loops, missing, size, origin, side_of[p], tried, params)
+            flat = _smallest(local, rings)
+            raise _unrecovered(p, n_parts, rings, loops, missing, flat, origin, side_of[p], tried, params)
         nb = sum(len(c) for c, _ in loops)
         node = fm.coarse_node if fm.coarse_node is not None else np.arange(nb)
         first_mid = fm.n_boundary - nb  # the midpoints follow the (distinct) coarse nodes
@@ -254,9 +327,18 @@ def _unrecovered(
     )
 
 
+def _smallest(size: float | Field, rings: list[NDArray[np.float64]]) -> float:
+    """A number for the steps that take one size (the fallback divisions, messages): a
+    graded size's smallest value along ``rings``."""
+    if not isinstance(size, Field):
+        return size
+    pts = np.concatenate([np.concatenate([r, 0.5 * (r[:-1] + r[1:])]) for r in rings])
+    return float(size(pts).min())
+
+
 def _mesh_part(
     rings: list[NDArray[np.float64]],
-    size: float,
+    size: float | Field,
     scheme: str,
     smooth: Any,
     shared: bool,
@@ -310,13 +392,14 @@ def _mesh_part(
     # Sides divided evenly and independently were not recovered. At sharp corners, divide
     # the two sides alike (nodes paired across the corner), evenly finer each try. A mesh
     # from these divisions is checked (their nodes can sit very close across a gap).
+    flat = _smallest(size, rings)  # the fallback divisions take one size
     sharp = [sharp_corners(ring, params.sharp_corner)[1] for ring in rings]
     if any(c.any() for c in sharp):
         tried += ", then sides divided alike at sharp corners"
         for factor in (1, 2, 4, 8):
             loops, sides = [], []
             for ring, corners in zip(rings, sharp, strict=True):
-                coarse, mid, side = matched_loop(ring, size, corners, factor)
+                coarse, mid, side = matched_loop(ring, flat, corners, factor)
                 loops.append((coarse, mid))
                 sides.append(side)
             fm = attempt(loops, sides, check=True)
@@ -333,7 +416,7 @@ def _mesh_part(
     cap = params.pairing_nodes * sum(len(c) for c, _ in loops)
     for _try in range(4):
         for _round in range(params.pairing_rounds):  # until no node keeps a segment out (cheap: no meshing)
-            loops, sides, added = paired_loops(rings, loops, sides, size, params.pairing_finest)
+            loops, sides, added = paired_loops(rings, loops, sides, flat, params.pairing_finest)
             if not added or sum(len(c) for c, _ in loops) > cap:
                 break
         fm = attempt(loops, sides, check=True)

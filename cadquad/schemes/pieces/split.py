@@ -10,6 +10,8 @@ by the edge. Pieces that would give an edge longer than the size get more nodes
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -17,7 +19,12 @@ from cadquad._base.tolerance import TOL
 from cadquad.kernels.topology import edge_keys, sides
 from cadquad.schemes.pieces.values import PlanarPieces
 
-__all__ = ["split_pieces", "long_edge_midpoints", "overlong_piece_centres"]
+__all__ = ["split_pieces", "long_edge_midpoints", "overlong_piece_centres", "GRADED_SLACK"]
+
+#: With a graded size, a split quad's edge may be this much longer than the size at its
+#: midpoint before its piece gets a centre node (the mesh's promise,
+#: :data:`cadquad.domains.sizing.EDGE_SLACK`, leaves room for smoothing above it).
+GRADED_SLACK = 1.1
 
 
 def split_pieces(
@@ -86,12 +93,19 @@ def overlong_piece_centres(
     points: NDArray[np.float64],
     quads: NDArray[np.int64],
     piece: NDArray[np.int64],
-    size: float,
+    size: Any,
 ) -> NDArray[np.float64]:
-    """Centres of the pieces whose split quads have an edge longer than ``size``."""
+    """Centres of the pieces whose split quads have an edge longer than ``size`` (a number,
+    or a callable on points: the size at each edge's midpoint)."""
     xy = points[quads]
-    longest = np.sqrt(((np.roll(xy, -1, axis=1) - xy) ** 2).sum(axis=-1)).max(axis=1)
-    bad = np.unique(piece[longest > size * (1 + TOL.size)])
+    nxt = np.roll(xy, -1, axis=1)
+    length = np.sqrt(((nxt - xy) ** 2).sum(axis=-1))
+    if callable(size):  # a graded size: each edge against the size at its midpoint
+        length = length / size(0.5 * (xy + nxt).reshape(-1, 2)).reshape(-1, 4)
+        # The size changes along a piece: its halves can miss their own midpoints' sizes by
+        # a little where no more nodes would help; GRADED_SLACK of it is let be.
+        size = GRADED_SLACK
+    bad = np.unique(piece[length.max(axis=1) > size * (1 + TOL.size)])
     if not len(bad):
         return np.zeros((0, 2))
     t, q = len(pieces.triangles), len(pieces.quads)
@@ -108,7 +122,7 @@ def overlong_piece_centres(
     )
 
 
-def long_edge_midpoints(pieces: PlanarPieces, limit: float, n_boundary: int = 0) -> NDArray[np.float64]:
+def long_edge_midpoints(pieces: PlanarPieces, limit: Any, n_boundary: int = 0) -> NDArray[np.float64]:
     """Points splitting the piece edges longer than ``limit``: the midpoint, or for an
     edge from the boundary inwards the point at 0.4 of it from the inner end (so the
     new node keeps clear of the boundary segments' circles). Direct lattice cells are
@@ -116,6 +130,8 @@ def long_edge_midpoints(pieces: PlanarPieces, limit: float, n_boundary: int = 0)
     band_quads = pieces.quads[pieces.n_direct :]
     e = np.concatenate([sides(pieces.triangles), sides(band_quads)])
     p = pieces.points
+    if callable(limit):  # a graded size: the limit at each edge's midpoint
+        limit = limit(0.5 * (p[e[:, 0]] + p[e[:, 1]]))
     long = np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T) > limit * (1 + TOL.size)
     e = np.unique(np.sort(e[long], axis=1), axis=0)  # the smaller index first: a boundary node if any
     t = np.where((e[:, 0] < n_boundary) & (e[:, 1] >= n_boundary), 0.6, 0.5)[:, None]

@@ -1,0 +1,395 @@
+"""Graded element sizes: ``size`` as a number, a callable, :class:`Refine` objects or a list.
+
+:func:`size_field` turns what :func:`cadquad.mesh` was given as ``size`` into either a
+plain float (a constant size: the meshers take their unchanged path) or a
+:class:`Field`, the size at any point, vectorized, made smooth:
+
+- a number is a cap: nowhere larger;
+- a :class:`Refine` ``(near, size, growth)`` is ``size + (growth - 1) * distance(near)``:
+  an element of size ``h`` has neighbours of size at most ``growth * h``;
+- a callable ``f(points) -> sizes`` (points ``(N, 2)``, sizes ``(N,)``) is taken where it
+  varies slowly enough and lowered where it does not: the field is the largest function
+  below ``f`` whose slope is at most ``growth - 1`` (computed on a background grid of
+  :data:`GRID_CELLS` cells across the domain, then interpolated; a dip of ``f`` narrower
+  than one grid cell is kept as ``f`` gives it, not graded);
+- a list (or a :class:`Sizing`) is the smallest of its parts.
+
+A minimum of functions of slope at most ``growth - 1`` has slope at most ``growth - 1``:
+the neighbour size ratio stays within ``growth`` wherever the parts are numbers and
+:class:`Refine` objects, and where a callable was graded.
+
+What the meshers promise for a graded size (checked by ``mesh()``): no edge longer than
+:data:`EDGE_SLACK` times the size at its midpoint.
+
+Examples
+--------
+>>> import numpy as np
+>>> r = Refine(near=[(0.0, 0.0)], size=0.1, growth=1.2)
+>>> r(np.array([[0.0, 0.0], [1.0, 0.0]])).round(6).tolist()
+[0.1, 0.3]
+>>> f = size_field([0.25, r], (0.0, 0.0, 2.0, 2.0))
+>>> f(np.array([[0.0, 0.0], [2.0, 2.0]])).round(6).tolist()
+[0.1, 0.25]
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from cadquad.errors import ParameterError
+
+__all__ = [
+    "Refine",
+    "Sizing",
+    "Field",
+    "size_field",
+    "is_graded",
+    "DEFAULT_GROWTH",
+    "EDGE_SLACK",
+    "GRID_CELLS",
+]
+
+#: The neighbour size ratio allowed where none is given.
+DEFAULT_GROWTH = 1.2
+
+#: A graded mesh has no edge longer than this times the size at the edge's midpoint
+#: (measured: ``tests/test_pieces_graded.py``; the size changes along an edge and smoothing
+#: moves its midpoint, so the exact bound of a constant size cannot hold).
+EDGE_SLACK = 1.25
+
+#: Cells of the background grid across the domain's longer side, on which a callable's
+#: slope is limited.
+GRID_CELLS = 200
+
+
+def _positive(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name} must be a positive number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0:
+        raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
+def _growth(value: Any) -> float:
+    g = _positive("growth", value)
+    if g < 1.0:
+        raise ParameterError(f"growth must be at least 1 (the neighbour size ratio), got {value!r}")
+    return g
+
+
+class Refine:
+    """A finer size near a feature: ``size`` there, growing by ``growth`` per element away.
+
+    Parameters
+    ----------
+    near : points, shapely geometry, build123d shapes, or a list of them
+        Points as an ``(N, 2)`` (or ``(N, 3)``) array or one ``(x, y)``; any shapely
+        geometry (2-D: a hole's ring, a line, a point); build123d edges, wires, faces or
+        vertices (sampled every ``size / 4`` along their edges).
+    size : float
+        The element size at ``near``.
+    growth : float
+        The neighbour size ratio away from ``near`` (at least 1): the size at distance
+        ``d`` is ``size + (growth - 1) * d``.
+
+    Examples
+    --------
+    >>> import shapely
+    >>> r = Refine(near=shapely.Point(0, 0).buffer(1.0).exterior, size=0.05, growth=1.5)
+    >>> float(r(np.array([[3.0, 0.0]]))[0].round(3))
+    1.05
+    """
+
+    def __init__(self, near: Any, size: float, growth: float = DEFAULT_GROWTH) -> None:
+        self.size = _positive("Refine size", size)
+        self.growth = _growth(growth)
+        self._points, self._geometry = _near(near, self.size)
+        self._tree = None
+        if self._points is not None:
+            from scipy.spatial import cKDTree
+
+            self._tree = cKDTree(self._points)
+
+    def __repr__(self) -> str:
+        what = f"{len(self._points)} points" if self._points is not None else self._geometry.geom_type
+        return f"Refine(near=<{what}>, size={self.size:g}, growth={self.growth:g})"
+
+    def distance(self, points: ArrayLike) -> NDArray[np.float64]:
+        """The distance from each of ``points`` ``(N, 2)`` or ``(N, 3)`` to ``near``."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, np.shape(points)[-1])
+        d = np.full(len(p), np.inf)
+        if self._tree is not None:
+            dim = self._points.shape[1]
+            q = (
+                p[:, :dim]
+                if p.shape[1] >= dim
+                else np.column_stack([p, np.zeros((len(p), dim - p.shape[1]))])
+            )
+            d = np.minimum(d, self._tree.query(q)[0])
+        if self._geometry is not None:
+            d = np.minimum(d, shapely.distance(shapely.points(p[:, :2]), self._geometry))
+        return d
+
+    def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
+        return self.size + (self.growth - 1.0) * self.distance(points)
+
+
+def _near(near: Any, size: float) -> tuple[NDArray[np.float64] | None, Any]:
+    """``near`` as sample points (k-d tree) and/or one shapely geometry."""
+    if isinstance(near, shapely.Geometry):
+        if near.is_empty:
+            raise ParameterError("Refine near= is an empty geometry")
+        return None, near
+    if hasattr(near, "__geo_interface__") and not hasattr(near, "wrapped"):
+        return _near(shapely.geometry.shape(near), size)
+    if hasattr(near, "wrapped"):  # a build123d shape: its edges sampled, or its vertices
+        return _b3d_points(near, size), None
+    if isinstance(near, (list, tuple)) and near and not all(isinstance(v, numbers.Real) for v in near):
+        try:
+            arr = np.asarray(near, dtype=np.float64)
+        except (TypeError, ValueError):
+            arr = None
+        if arr is None or arr.ndim != 2:  # a list of features
+            pts, geoms = [], []
+            for item in near:  # a loop over the features given
+                p, g = _near(item, size)
+                if p is not None:
+                    pts.append(p)
+                if g is not None:
+                    geoms.append(g)
+            dims = {p.shape[1] for p in pts}
+            if len(dims) > 1:
+                raise ParameterError("Refine near= mixes 2-D and 3-D points")
+            return (np.concatenate(pts) if pts else None), (shapely.union_all(geoms) if geoms else None)
+    try:
+        arr = np.asarray(near, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"Refine near= must be points, shapely geometry or build123d shapes, got {type(near).__name__}"
+        ) from None
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3) or not len(arr):
+        raise ParameterError(f"Refine near= points must have shape (N, 2) or (N, 3), got {np.shape(near)}")
+    if not np.isfinite(arr).all():
+        raise ParameterError("Refine near= points must be finite")
+    return arr, None
+
+
+def _b3d_points(shape: Any, size: float) -> NDArray[np.float64]:
+    edges = list(shape.edges()) if hasattr(shape, "edges") else []
+    pts = []
+    for e in edges:  # a loop over CAD edges
+        k = int(min(10_000, max(2, math.ceil(float(e.length) / (0.25 * size)) + 1)))
+        pts.extend(tuple(v) for v in e.positions(np.linspace(0.0, 1.0, k).tolist()))
+    if not pts and hasattr(shape, "vertices"):
+        pts = [(v.X, v.Y, v.Z) for v in shape.vertices()]
+    if not pts:
+        raise ParameterError(f"Refine near= {type(shape).__name__} has no edges or vertices")
+    return np.asarray(pts, dtype=np.float64)
+
+
+class Sizing:
+    """A size given as several parts (numbers, callables, :class:`Refine`), the smallest
+    wins; ``growth`` limits the slope of the callables (default :data:`DEFAULT_GROWTH`).
+
+    Examples
+    --------
+    >>> s = Sizing([1.0, lambda p: 0.1 + p[:, 0]], growth=1.5)
+    >>> s.growth
+    1.5
+    """
+
+    def __init__(self, parts: Any, *, growth: float = DEFAULT_GROWTH) -> None:
+        if isinstance(parts, Sizing):
+            parts = parts.parts
+        items = list(parts) if isinstance(parts, (list, tuple)) else [parts]
+        if not items:
+            raise ParameterError("size= is an empty list: give a number, a callable or Refine objects")
+        self.growth = _growth(growth)
+        self.caps = [
+            _positive("size", v) for v in items if isinstance(v, numbers.Real) and not isinstance(v, bool)
+        ]
+        self.refines = [v for v in items if isinstance(v, Refine)]
+        self.callables = [v for v in items if callable(v) and not isinstance(v, Refine)]
+        bad = [
+            v
+            for v in items
+            if not (isinstance(v, (Refine, numbers.Real)) or callable(v)) or isinstance(v, bool)
+        ]
+        if bad:
+            raise ParameterError(
+                f"size= parts must be numbers, callables f(points) -> sizes or cadquad.Refine, got {bad[0]!r}"
+            )
+        self.parts = tuple(items)
+
+    def __repr__(self) -> str:
+        return f"Sizing({list(self.parts)!r}, growth={self.growth:g})"
+
+    def raw(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The smallest part at ``points`` (N, d), checked; callables not yet graded."""
+        out = np.full(len(points), min(self.caps) if self.caps else np.inf)
+        for r in self.refines:  # a loop over the parts given
+            out = np.minimum(out, r(points))
+        for f in self.callables:
+            out = np.minimum(out, _call(f, points))
+        return out
+
+
+def _call(f: Callable[..., Any], points: NDArray[np.float64]) -> NDArray[np.float64]:
+    try:
+        v = np.asarray(f(points), dtype=np.float64)
+    except ParameterError:
+        raise
+    except Exception as exc:  # the user's function failed: say where
+        raise ParameterError(f"size callable {f!r} failed on points of shape {points.shape}: {exc}") from exc
+    if v.ndim == 0:
+        v = np.full(len(points), float(v))
+    if v.shape != (len(points),):
+        raise ParameterError(
+            f"size callable must return one size per point: shape ({len(points)},) for points of shape "
+            f"{points.shape}, got {v.shape}"
+        )
+    bad = ~(np.isfinite(v) & (v > 0))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ParameterError(
+            f"size callable gave {v[i]!r} at point {points[i].tolist()}: sizes must be positive and finite"
+        )
+    return v
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """A callable's graded values on the background grid (bilinear between nodes)."""
+
+    origin: NDArray[np.float64]
+    step: float
+    values: NDArray[np.float64]  # (nx + 1, ny + 1)
+
+    def at(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
+        nx, ny = self.values.shape[0] - 1, self.values.shape[1] - 1
+        u = np.clip((p[:, 0] - self.origin[0]) / self.step, 0.0, nx)
+        v = np.clip((p[:, 1] - self.origin[1]) / self.step, 0.0, ny)
+        i = np.minimum(np.floor(u).astype(np.int64), nx - 1)
+        j = np.minimum(np.floor(v).astype(np.int64), ny - 1)
+        fu, fv = u - i, v - j
+        g = self.values
+        return (
+            g[i, j] * (1 - fu) * (1 - fv)
+            + g[i + 1, j] * fu * (1 - fv)
+            + g[i, j + 1] * (1 - fu) * fv
+            + g[i + 1, j + 1] * fu * fv
+        )
+
+
+def _graded_grid(s: Sizing, bounds: Sequence[float]) -> _Grid | None:
+    """The largest function below the callables with slope at most ``growth - 1``, on a
+    grid over ``bounds`` (one cell of margin): exact 1-D passes along rows and columns and
+    one relaxation over the diagonals, repeated until nothing changes."""
+    if not s.callables:
+        return None
+    x0, y0, x1, y1 = (float(b) for b in bounds)
+    step = max(x1 - x0, y1 - y0) / GRID_CELLS or 1.0
+    origin = np.array([x0 - step, y0 - step])
+    nx, ny = math.ceil((x1 - x0) / step) + 2, math.ceil((y1 - y0) / step) + 2
+    gi, gj = np.meshgrid(np.arange(nx + 1), np.arange(ny + 1), indexing="ij")
+    xy = origin + step * np.column_stack([gi.ravel(), gj.ravel()])
+    v = np.full(len(xy), np.inf)
+    for f in s.callables:  # a loop over the parts given
+        v = np.minimum(v, _call(f, xy))
+    v = v.reshape(nx + 1, ny + 1)
+    c = (s.growth - 1.0) * step
+    for _ in range(4 * (nx + ny)):  # rounds; each propagates along whole rows and columns
+        before = v.copy()
+        for axis in (0, 1):
+            n = v.shape[axis]
+            ramp = c * np.arange(n, dtype=np.float64)
+            ramp = ramp[:, None] if axis == 0 else ramp[None, :]
+            v = np.minimum(v, np.minimum.accumulate(v - ramp, axis=axis) + ramp)
+            flip = np.flip(v, axis=axis)
+            v = np.minimum(v, np.flip(np.minimum.accumulate(flip - ramp, axis=axis) + ramp, axis=axis))
+        d = c * math.sqrt(2.0)
+        pad = np.pad(v, 1, constant_values=np.inf)
+        for di, dj in ((0, 0), (0, 2), (2, 0), (2, 2)):  # the four diagonal neighbours
+            v = np.minimum(v, pad[di : di + nx + 1, dj : dj + ny + 1] + d)
+        if np.array_equal(v, before):
+            break
+    return _Grid(origin, step, v)
+
+
+@dataclass(frozen=True)
+class Field:
+    """A graded size field: the size at points of the mesher's own coordinates.
+
+    The mesher works in shifted and scaled coordinates (and CAD faces in their own
+    plane): :meth:`local` gives the same field there, ``size(p * scale + shift) / scale``
+    (``lift`` maps the caller's 2-D points to the coordinates the sizes were given in,
+    a CAD face's plane into 3-D).
+    """
+
+    sizing: Sizing
+    grid: _Grid | None = None
+    scale: float = 1.0
+    shift: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
+    lift: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
+
+    def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2) * self.scale + self.shift
+        q = p if self.lift is None else np.asarray(self.lift(p), dtype=np.float64)
+        v = self.sizing.raw(q)
+        if self.grid is not None:
+            v = np.minimum(v, self.grid.at(q[:, :2]))
+        return v / self.scale
+
+    def local(self, shift: ArrayLike, scale: float) -> Field:
+        """The field at ``p`` for points ``p * scale + shift`` of this field's coordinates."""
+        s = float(scale)
+        return Field(
+            self.sizing,
+            self.grid,
+            self.scale * s,
+            np.asarray(shift, dtype=np.float64) * self.scale + self.shift,
+            self.lift,
+        )
+
+    def lifted(self, lift: Callable[[NDArray[np.float64]], NDArray[np.float64]]) -> Field:
+        """The field on a plane's 2-D coordinates, ``lift`` mapping them (rigidly: lengths kept)
+        to the coordinates the sizes were given in (a CAD face's plane into 3-D)."""
+        return Field(self.sizing, None, 1.0, np.zeros(2), lift)
+
+    @property
+    def growth(self) -> float:
+        return self.sizing.growth
+
+
+def is_graded(size: Any) -> bool:
+    """Whether ``size`` is a graded size (anything but None or a number)."""
+    return size is not None and not (isinstance(size, numbers.Real) and not isinstance(size, bool))
+
+
+def size_field(size: Any, bounds: Sequence[float]) -> float | Field:
+    """``size`` as given to :func:`cadquad.mesh` over a domain with ``bounds`` (x0, y0, x1, y1):
+    a float for a number (the meshers' constant path), else a :class:`Field`."""
+    if isinstance(size, Field):
+        return size
+    if not is_graded(size):
+        return _positive("size", size)
+    s = size if isinstance(size, Sizing) else Sizing(size)
+    if not s.refines and not s.callables:
+        return min(s.caps)
+    return Field(s, _graded_grid(s, bounds))
+
+
+def local_sizes(size: float | Field, points: NDArray[np.float64]) -> float | NDArray[np.float64]:
+    """The size at ``points``: the number itself, or the field's values."""
+    return size(points) if isinstance(size, Field) else size
