@@ -26,6 +26,7 @@ from cadquad.api import (
     FALLBACKS,
     mesh,
 )
+from cadquad.domains.sizing import Refine, Sizing
 from cadquad.errors import CadquadError, FallbackWarning
 from cadquad.formats import read
 from cadquad.quadmesh import MeshInfo, QuadMesh
@@ -36,6 +37,8 @@ _fork.install()  # fork after OpenCascade started its threads must not hang (see
 
 __all__ = [
     "mesh",
+    "Refine",
+    "Sizing",
     "read",
     "quality",
     "summary",

@@ -10,8 +10,9 @@ plain float (a constant size: the meshers take their unchanged path) or a
 - a callable ``f(points) -> sizes`` (points ``(N, 2)``, sizes ``(N,)``) is taken where it
   varies slowly enough and lowered where it does not: the field is the largest function
   below ``f`` whose slope is at most ``growth - 1`` (computed on a background grid of
-  :data:`GRID_CELLS` cells across the domain, then interpolated; a dip of ``f`` narrower
-  than one grid cell is kept as ``f`` gives it, not graded);
+  :data:`GRID_CELLS` cells across the domain, then interpolated, never above ``f``; where
+  ``f`` jumps inside a grid cell the ratio over one element can reach
+  ``growth + (growth - 1) * step / size``, ``step`` the grid's cell);
 - a list (or a :class:`Sizing`) is the smallest of its parts.
 
 A minimum of functions of slope at most ``growth - 1`` has slope at most ``growth - 1``:

@@ -33,6 +33,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
 from cadquad.kernels import smoothing
@@ -176,7 +177,10 @@ def _mesh_unit_loops(
         # A graded lattice: cells split while above twice the size (the quadtree splits
         # while the field is below split_below of a cell's side), finer each attempt as a
         # constant one.
-        lattice_size = _scaled(size, params.split_below * 2.0 * 0.85**attempt) if graded else None
+        # (A cell exactly twice the size stays whole, not split by rounding.)
+        lattice_size = (
+            _scaled(size, params.split_below * 2.0 * 0.85**attempt * (1 + TOL.size)) if graded else None
+        )
         state, add = None, None
         before = math.inf
         for _ in range(6):
