@@ -40,6 +40,15 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     g.add_argument("--divisions", "-n", type=int, metavar="N", help="the paper's n: even, >= 2 (default 4)")
     g.add_argument("--size", type=float, metavar="H", help="target element size: no quad edge longer than H")
     m.add_argument(
+        "--refine-near",
+        metavar="X,Y[,X,Y...]",
+        help="refine near these points (graded sizes, meshed by pieces); with --refine-size",
+    )
+    m.add_argument("--refine-size", type=float, metavar="S", help="the element size at --refine-near")
+    m.add_argument(
+        "--growth", type=float, metavar="G", help="neighbour size ratio away from --refine-near (default 1.2)"
+    )
+    m.add_argument(
         "--scheme",
         default=None,
         choices=SCHEMES,
@@ -117,6 +126,33 @@ def _interior(text: str | None, meta: dict[str, Any]) -> Any:
     return text
 
 
+def _graded_size(args: argparse.Namespace) -> Any:
+    """``--size``, or with ``--refine-near``: ``[size, Refine(...)]`` (a graded size)."""
+    from cadquad.domains.sizing import DEFAULT_GROWTH, Refine
+    from cadquad.errors import ParameterError
+
+    given = [args.refine_near is not None, args.refine_size is not None]
+    if not any(given):
+        if args.growth is not None:
+            raise ParameterError(
+                "--growth grades sizes away from --refine-near: give --refine-near and --refine-size"
+            )
+        return args.size
+    if not all(given):
+        raise ParameterError("--refine-near and --refine-size go together: give both")
+    try:
+        xy = [float(v) for v in args.refine_near.split(",")]
+    except ValueError:
+        raise ParameterError(f"--refine-near {args.refine_near!r}: give numbers X,Y[,X,Y...]") from None
+    if len(xy) < 2 or len(xy) % 2:
+        raise ParameterError(f"--refine-near {args.refine_near!r}: give pairs X,Y (got {len(xy)} numbers)")
+    if args.divisions is not None:
+        raise ParameterError("--refine-near grades sizes: give --size (the size elsewhere), not --divisions")
+    growth = DEFAULT_GROWTH if args.growth is None else args.growth
+    refine = Refine(near=[xy[i : i + 2] for i in range(0, len(xy), 2)], size=args.refine_size, growth=growth)
+    return [refine] if args.size is None else [args.size, refine]
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``cadquad mesh`` with parsed ``args``; return the exit status (0)."""
     from cadquad import models
@@ -144,6 +180,7 @@ def run(args: argparse.Namespace) -> int:
             f"{given} only apply to .inp output (CalculiX / Abaqus), not to {str(out)!r}; write -o NAME.inp"
         )
 
+    size = _graded_size(args)
     t0 = time.perf_counter()
     extra = {}
     if is_cad(source):
@@ -155,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
         m = mesh(
             domain,
             divisions=args.divisions,
-            size=args.size,
+            size=size,
             scheme=args.scheme,
             smooth=False if args.no_smooth else None,
             interior_point=_interior(args.interior_point, metadata),
