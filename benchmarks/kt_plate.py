@@ -1,0 +1,284 @@
+"""Kt of the quarter plate with a hole: cadquad's graded pieces against Gmsh's Blossom full-quad.
+
+The plate 10 x 10 minus a hole of radius 1 at the corner (a quarter of a 20 x 20 plate
+with a central hole), symmetry on the two cut sides (``ux = 0`` at ``x = 0``, ``uy = 0``
+at ``y = 0``), a uniform traction 1 pulling the side ``x = 10``; plane stress, solved by
+the real CalculiX (``ccx``) with CPS4 and CPS8 elements written by cadquad's ``.inp``
+writer (its ``N_`` and ``S_`` sets carry the supports and the load). Kt is the peak
+``sigma_xx`` at the hole's top, ``(0, 1)``: ccx's nodal (extrapolated) stress there.
+
+Both meshers get the same size field ``h * (0.25 + 0.75 * min(1, (r - 1) / 5))``:
+cadquad as a callable (``cadquad.mesh(region, size=f)``), Gmsh 4.15 as a ``MathEval``
+background field (Frontal-Delaunay for quads, ``RecombineAll``, Blossom full-quad,
+``RecombinationAlgorithm = 3``), for a sequence of ``h``. Both meshes go through the same
+steps afterwards: boundary nodes on the hole moved radially onto the circle (cadquad
+meshes the hole as a polygon; Gmsh's nodes are on it already), quad8 mid-edge nodes
+added by :meth:`cadquad.QuadMesh.second_order` and moved onto the circle too, the same
+deck. The converged reference is the mean of the finest CPS4 runs of the two meshers
+(``h = 0.07``; ccx's CPS8 nodal stress at the hole's top is not trusted, see
+``docs/graded.md``).
+
+Run: ``python benchmarks/kt_plate.py [--quick] [--picture docs/kt_plate.png]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+import cadquad
+from cadquad.quadmesh import QuadMesh
+
+W = 10.0
+R = 1.0
+E_MOD, NU = 1000.0, 0.3
+LEVELS = (1.6, 1.2, 0.9, 0.7, 0.5, 0.35, 0.25)
+REFERENCE = (0.1, 0.07)
+
+
+def size_field(h: float):
+    return lambda p: h * (0.25 + 0.75 * np.minimum(1.0, (np.hypot(p[:, 0], p[:, 1]) - R) / 5.0))
+
+
+def cadquad_mesh(h: float) -> QuadMesh:
+    # The hole as a polygon whose sides are about twice the size there (each becomes two
+    # edges): finer sides would force tiny elements, coarser ones a cruder circle.
+    n = max(4, int(np.ceil((0.5 * np.pi * R) / (2.0 * 0.25 * h))))
+    arc = [(R * np.cos(t), R * np.sin(t)) for t in np.linspace(0.0, 0.5 * np.pi, n + 1)]
+    region = shapely.Polygon([*arc, (0.0, W), (W, W), (W, 0.0)][::-1])
+    return cadquad.mesh(region, size=size_field(h))
+
+
+def gmsh_mesh(h: float) -> QuadMesh:
+    import gmsh
+
+    gmsh.initialize(interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        gmsh.model.add("plate")
+        occ = gmsh.model.occ
+        plate = occ.addRectangle(0, 0, 0, W, W)
+        hole = occ.addDisk(0, 0, 0, R, R)
+        occ.cut([(2, plate)], [(2, hole)])
+        occ.synchronize()
+        f = gmsh.model.mesh.field
+        fid = f.add("MathEval")
+        f.setString(fid, "F", f"{h!r}*(0.25+0.75*Min(1,(Sqrt(x*x+y*y)-{R!r})/5))")
+        f.setAsBackgroundMesh(fid)
+        opt = gmsh.option
+        opt.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        opt.setNumber("Mesh.MeshSizeFromPoints", 0)
+        opt.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        opt.setNumber("Mesh.Algorithm", 8)
+        opt.setNumber("Mesh.RecombineAll", 1)
+        opt.setNumber("Mesh.RecombinationAlgorithm", 3)
+        gmsh.model.mesh.generate(2)
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        types, _, nodes = gmsh.model.mesh.getElements(2)
+        index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+        index[tags.astype(np.int64)] = np.arange(len(tags))
+        quads = [
+            index[np.asarray(n, dtype=np.int64)].reshape(-1, 4)
+            for t, n in zip(types, nodes, strict=True)
+            if t == 3
+        ]
+        if len(quads) != len(types):
+            raise RuntimeError("Gmsh left non-quad elements")
+        points = xyz.reshape(-1, 3)[:, :2].copy()
+        q = np.concatenate(quads)
+    finally:
+        gmsh.finalize()
+    used = np.unique(q)
+    new = np.full(len(points), -1, dtype=np.int64)
+    new[used] = np.arange(len(used))
+    points, q = points[used], new[q]
+    xy = points[q]
+    area = 0.5 * (
+        (xy[:, :, 0] * np.roll(xy[:, :, 1], -1, axis=1)) - (np.roll(xy[:, :, 0], -1, axis=1) * xy[:, :, 1])
+    ).sum(1)
+    q[area < 0] = q[area < 0][:, ::-1]
+    return QuadMesh(points=points, quads=q)
+
+
+def on_circle(points: np.ndarray, boundary: np.ndarray) -> np.ndarray:
+    """The boundary nodes near the hole moved radially onto it."""
+    p = points.copy()
+    r = np.hypot(*p[boundary].T)
+    # Not the nodes on the symmetry sides near the hole (only the hole's two ends are on both).
+    off_axes = (p[boundary] > 1e-9 * W).all(axis=1)
+    near = boundary[(r < R * 1.02) & off_axes]
+    p[near] *= (R / np.hypot(*p[near].T))[:, None]
+    return p
+
+
+def fea_mesh(m: QuadMesh, order: int) -> QuadMesh:
+    """``m`` on the circle, with the sets the deck uses, linear or quad8."""
+    b = m.boundary_edges
+    nodes = np.unique(b)
+    pts = on_circle(m.points, nodes)
+    mid = 0.5 * (pts[b[:, 0]] + pts[b[:, 1]])
+    tol = 1e-9 * W
+    edge_sets = {
+        "left": b[np.abs(mid[:, 0]) < tol],
+        "bottom": b[np.abs(mid[:, 1]) < tol],
+        "right": b[np.abs(mid[:, 0] - W) < tol],
+    }
+    point_sets = {k: np.unique(v) for k, v in edge_sets.items()}
+    top = int(np.argmin(np.hypot(pts[:, 0], pts[:, 1] - R)))
+    point_sets["top"] = np.array([top])
+    out = QuadMesh(points=pts, quads=m.quads, point_sets=point_sets, edge_sets=edge_sets)
+    if order == 2:
+        out = out.second_order("quad8")
+        el = out.elements  # corners 0-3, then the midpoints of edges 0-1, 1-2, 2-3, 3-0
+        edges = np.sort(np.stack([el[:, [0, 1, 2, 3]], el[:, [1, 2, 3, 0]]], axis=-1).reshape(-1, 2), axis=1)
+        key = edges[:, 0] * len(out.points) + edges[:, 1]
+        once = np.bincount(np.unique(key, return_inverse=True)[1].ravel()) == 1
+        single = once[np.unique(key, return_inverse=True)[1].ravel()]
+        mids = el[:, 4:].reshape(-1)[single]
+        out = replace(out, points=on_circle(out.points, np.r_[nodes, mids]))
+    return out
+
+
+DECK = """*INCLUDE, INPUT=mesh.inp
+*MATERIAL, NAME=M
+*ELASTIC
+{e!r}, {nu!r}
+*SOLID SECTION, ELSET=EALL, MATERIAL=M
+1.
+*BOUNDARY
+N_left, 1, 1, 0.
+N_bottom, 2, 2, 0.
+*STEP
+*STATIC
+*DLOAD
+S_right, P, -1.
+*NODE FILE, NSET=N_top
+S
+*END STEP
+"""
+
+
+def kt(m: QuadMesh, order: int, folder: Path) -> tuple[float, int]:
+    """Kt and the degrees of freedom of ``m`` solved by ccx."""
+    fm = fea_mesh(m, order)
+    fm.write(folder / "mesh.inp", element="CPS4" if order == 1 else "CPS8")
+    (folder / "plate.inp").write_text(DECK.format(e=E_MOD, nu=NU))
+    env = dict(os.environ, OMP_NUM_THREADS="1", CCX_NPROC_EQUATION_SOLVER="1")
+    r = subprocess.run(
+        ["ccx", "-i", "plate"], cwd=folder, capture_output=True, text=True, env=env, timeout=3600
+    )
+    if r.returncode != 0 or "*ERROR" in r.stdout:
+        raise RuntimeError(r.stdout[-2000:] + r.stderr)
+    top = int(fm.point_sets["top"][0]) + 1
+    sxx = _frd_sxx(folder / "plate.frd", top)
+    used = np.unique(fm.cells[1])
+    return sxx, 2 * len(used)
+
+
+def _frd_sxx(path: Path, node: int) -> float:
+    """``sigma_xx`` at ``node`` (1-based) from the STRESS block of a ``.frd`` file (fixed
+    columns: `` -1``, the node in 10, then 12 per value)."""
+    block = path.read_text().split(" -4  STRESS", 1)
+    if len(block) < 2:
+        raise RuntimeError(f"no STRESS block in {path}")
+    for line in block[1].splitlines():
+        if line.startswith(" -3"):
+            break
+        if line.startswith(" -1") and int(line[3:13]) == node:
+            return float(line[13:25])
+    raise RuntimeError(f"node {node} has no stress in {path}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="three levels, no reference runs")
+    ap.add_argument("--picture", help="write the Kt-vs-DOF curves here (matplotlib)")
+    args = ap.parse_args(argv)
+    if shutil.which("ccx") is None:
+        print("ccx (CalculiX) is not on PATH", file=sys.stderr)
+        return 2
+    levels = LEVELS[:3] if args.quick else LEVELS
+    rows: dict[tuple[str, int], list[tuple[float, int, int, float]]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        for name, make in (("cadquad", cadquad_mesh), ("gmsh", gmsh_mesh)):
+            for h in (*levels, *(() if args.quick else REFERENCE)):
+                m = make(h)
+                for order in (1, 2):
+                    if h in REFERENCE and order == 2:
+                        continue
+                    k, dof = kt(m, order, folder)
+                    rows.setdefault((name, order), []).append((h, len(m.quads), dof, k))
+                    print(
+                        f"{name:8s} CPS{4 * order} h={h:<5g} quads={len(m.quads):6d} dof={dof:7d} Kt={k:.5f}",
+                        flush=True,
+                    )
+    refs = [r[-1][3] for (n, o), r in rows.items() if o == 1 and r[-1][0] in REFERENCE]
+    ref = float(np.mean(refs)) if refs else float("nan")
+    print(f"\nreference Kt (finest CPS4 of each mesher: {', '.join(f'{v:.5f}' for v in refs)}): {ref:.5f}\n")
+    print("| mesher | element | DOF within 1 % | DOF within 0.5 % | monotonic |")
+    print("|---|---|---|---|---|")
+    need: dict[tuple[str, int], tuple[float, float]] = {}
+    for (name, order), r in sorted(rows.items()):
+        data = [x for x in r if x[0] not in REFERENCE]
+        err = np.array([abs(x[3] / ref - 1.0) for x in data])
+        dof = np.array([x[2] for x in data])
+
+        def first_within(tol: float, err=err, dof=dof) -> float:
+            # The fewest DOF from which every finer level stays within tol.
+            ok = err <= tol
+            for i in range(len(ok)):
+                if ok[i:].all():
+                    return float(dof[i])
+            return float("nan")
+
+        ks = np.array([x[3] for x in data])
+        steps = np.diff(ks)
+        mono = bool((steps >= 0).all() or (steps <= 0).all())
+        need[(name, order)] = (first_within(0.01), first_within(0.005))
+        print(
+            f"| {name} | CPS{4 * order} | {need[(name, order)][0]:.0f} | {need[(name, order)][1]:.0f} | {mono} |"
+        )
+    for order in (1, 2):
+        c, g = need.get(("cadquad", order)), need.get(("gmsh", order))
+        if c and g:
+            print(
+                f"CPS{4 * order}: cadquad / Gmsh DOF ratio within 1 %: {c[0] / g[0]:.2f}, within 0.5 %: {c[1] / g[1]:.2f}"
+            )
+    if args.picture:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        style = {"cadquad": "-o", "gmsh": "--s"}
+        for (name, order), r in sorted(rows.items()):
+            data = [x for x in r if x[0] not in REFERENCE]
+            ax.semilogx(
+                [x[2] for x in data], [x[3] for x in data], style[name], label=f"{name} CPS{4 * order}"
+            )
+        ax.axhline(ref, color="k", lw=0.8)
+        ax.axhspan(ref * 0.99, ref * 1.01, color="0.9")
+        ax.axhspan(ref * 0.995, ref * 1.005, color="0.8")
+        ax.set_xlabel("degrees of freedom")
+        ax.set_ylabel("Kt")
+        ax.set_title(f"quarter plate with a hole: Kt vs DOF (reference {ref:.4f}; bands 1 %, 0.5 %)")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(args.picture, dpi=110)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
