@@ -47,7 +47,7 @@ from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
 from cadquad.domains.classify import cad_model, classify, is_cad
 from cadquad.domains.polygon import DEFAULT_INTERIOR_POINT, Domain, resolve_interior_point
-from cadquad.domains.sizing import Field, is_graded, size_field
+from cadquad.domains.sizing import Field, check_graded_options, graded_region, is_graded, size_field
 from cadquad.errors import (
     CadquadError,
     DomainError,
@@ -266,14 +266,9 @@ def mesh(
     """
     with _progress.reporting(progress):
         rec = _Record(scheme)
-        if is_graded(size):
-            out = _dispatch_graded(
-                domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance, rec
-            )
-        else:
-            out = _dispatch(
-                domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance, rec
-            )
+        out = _dispatch(
+            domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance, rec
+        )
     return replace(
         out,
         info=replace(
@@ -299,6 +294,10 @@ def _dispatch(
     rec: _Record,
 ) -> QuadMesh:
     """:func:`mesh` without the progress reporting and the provenance."""
+    if is_graded(size):
+        return _dispatch_graded(
+            domain, size, scheme, smooth, rec, divisions, numbering, tolerance, strict, interior_point
+        )
     given = scheme
     if scheme is not None:
         get_scheme(scheme)  # a known scheme, or a ParameterError listing them
@@ -393,60 +392,20 @@ def _dispatch(
     )
 
 
-def _dispatch_graded(
-    domain: Any,
-    divisions: Any,
-    size: Any,
-    scheme: Any,
-    interior_point: Any,
-    numbering: Any,
-    smooth: Any,
-    strict: Any,
-    tolerance: Any,
-    rec: _Record,
-) -> QuadMesh:
-    """:func:`mesh` with a graded size (:mod:`cadquad.domains.sizing`): every planar domain,
-    convex or not, is meshed by the pieces, which follow a size field; the convex schemes
-    divide whole sides evenly and refuse one."""
-    if divisions is not None:
-        raise ParameterError(f"give divisions or size, not both (divisions={divisions!r}, size={size!r})")
-    if scheme is not None:
-        get_scheme(scheme)
-        if scheme not in GENERAL_SCHEMES:
-            raise ParameterError(
-                f"scheme {scheme!r} divides whole sides evenly and cannot follow a graded size; leave scheme "
-                f"unset (or use {' or '.join(repr(g) for g in GENERAL_SCHEMES)}) for size={size!r}"
-            )
-    if numbering != "default":
-        raise ParameterError("numbering='paper' is the paper's scheme, which cannot follow a graded size")
+def _dispatch_graded(domain: Any, size: Any, scheme: Any, smooth: Any, rec: _Record, *opts: Any) -> QuadMesh:
+    """:func:`mesh` with a graded size (:mod:`cadquad.domains.sizing`): by the pieces, convex or not."""
+    general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)  # known, or a ParameterError listing them
     _check_smooth(smooth)
-    if is_cad(domain):
-        raise ParameterError(
-            "graded sizes (callables, Refine) are not yet taken for CAD shapes: give a number as size="
-        )
-    if tolerance is not None or strict:
-        raise ParameterError("tolerance= and strict= are for CAD shapes; this domain is a polygon")
-    if interior_point is not None:
-        raise ParameterError(
-            f"interior_point={interior_point!r} is not used with a graded size: the pieces mesh it, and "
-            "they have no interior point"
-        )
-    with rec.stage("classify"):
-        found = classify(domain, "general")
-    region = found.region if found.region is not None else shapely.Polygon(found.domain().vertices)
-    general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)
+    check_graded_options(size, scheme, GENERAL_SCHEMES, is_cad(domain), *opts)
+    region = graded_region(domain)
+    field, e = size_field(size, region.bounds), unit_exponent(shapely.get_coordinates(region))
     smooth = general.smooth if smooth is None else smooth
-    field = size_field(size, region.bounds)
-    e = unit_exponent(shapely.get_coordinates(region))
     with rec.stage("mesh"):
         if not e:
-            return general.mesh(region, size=field, numbering=numbering, smooth=smooth)
-        # A very small or large region: meshed scaled by an exact power of two, then scaled back.
-        work = scaled_geometry(region, e)
-        local = (
-            field.local(np.zeros(2), 2.0**-e) if isinstance(field, Field) else _scaled_size(field, e, work)
-        )
-        return _unscaled(e, lambda: general.mesh(work, size=local, numbering=numbering, smooth=smooth))
+            return general.mesh(region, size=field, smooth=smooth)
+        work = scaled_geometry(region, e)  # a very small or large region: scaled by 2**e, then back
+        local = field.local((0, 0), 2.0**-e) if isinstance(field, Field) else _scaled_size(field, e, work)
+        return _unscaled(e, lambda: general.mesh(work, size=local, smooth=smooth))
 
 
 def _mesh_convex(

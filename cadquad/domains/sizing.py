@@ -48,6 +48,8 @@ from numpy.typing import ArrayLike, NDArray
 from cadquad.errors import ParameterError
 
 __all__ = [
+    "check_graded_options",
+    "graded_region",
     "Refine",
     "Sizing",
     "Field",
@@ -371,6 +373,50 @@ class Field:
     @property
     def growth(self) -> float:
         return self.sizing.growth
+
+
+def check_graded_options(
+    size: Any,
+    scheme: str | None,
+    general: Sequence[str],
+    cad: bool,
+    divisions: Any,
+    numbering: str,
+    tolerance: Any,
+    strict: Any,
+    interior_point: Any,
+) -> None:
+    """The options :func:`cadquad.mesh` refuses with a graded ``size``, each a
+    :class:`~cadquad.errors.ParameterError` that says why: the convex schemes divide whole
+    sides evenly, CAD shapes do not take one yet, and the pieces have no interior point."""
+    if divisions is not None:
+        raise ParameterError(f"give divisions or size, not both (divisions={divisions!r}, size={size!r})")
+    if scheme is not None and scheme not in general:
+        raise ParameterError(
+            f"scheme {scheme!r} divides whole sides evenly and cannot follow a graded size; leave scheme "
+            f"unset (or use {' or '.join(repr(g) for g in general)}) for size={size!r}"
+        )
+    if numbering != "default":
+        raise ParameterError("numbering='paper' is the paper's scheme, which cannot follow a graded size")
+    if cad:
+        raise ParameterError(
+            "graded sizes (callables, Refine) are not yet taken for CAD shapes: give a number as size="
+        )
+    if tolerance is not None or strict:
+        raise ParameterError("tolerance= and strict= are for CAD shapes; this domain is a polygon")
+    if interior_point is not None:
+        raise ParameterError(
+            f"interior_point={interior_point!r} is not used with a graded size: the pieces mesh it, and "
+            "they have no interior point"
+        )
+
+
+def graded_region(domain: Any) -> shapely.Polygon | shapely.MultiPolygon:
+    """The region a graded size meshes: any polygon (convex ones too) or region, validated."""
+    from cadquad.domains.classify import classify
+
+    found = classify(domain, "general")
+    return found.region if found.region is not None else shapely.Polygon(found.domain().vertices)
 
 
 def is_graded(size: Any) -> bool:
