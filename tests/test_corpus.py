@@ -75,7 +75,8 @@ XFAIL = {
     # Found by the corpus.
     "fillet_bracket": (
         InvalidMeshError,
-        "the rib's side faces (a concave corner next to a fillet) get quads that are not convex",
+        "the base's top face (the rib's foot, the R5 fillet and two counterbores on it) gets quads "
+        "that are not convex",
     ),
 }
 
