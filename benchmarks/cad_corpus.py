@@ -32,8 +32,13 @@ rounded to 3 digits, default 25 and 80; the diagonal of the part's bounding box)
    ``recursive=True``, as ``benchmarks/cad_speed.py`` removes the non-planar ones; then
    Frontal-Delaunay for quads with Blossom full-quad recombination (``Mesh.Algorithm = 8``,
    ``Mesh.RecombineAll = 1``, ``Mesh.RecombinationAlgorithm = 3``) and
-   ``Mesh.MeshSizeMin = Mesh.MeshSizeMax = h_gmsh``. Timed from ``gmsh.clear()`` to the
-   quads in numpy arrays. ``h_gmsh`` is calibrated (``_gmsh_common.calibrate_size``) to
+   ``Mesh.MeshSizeMin = Mesh.MeshSizeMax = h_gmsh``. Blossom full-quad halves each curve's
+   mesh and stops with "1D mesh cannot be divided by 2" at any curve with an odd number of
+   segments, which every curve shorter than ``h`` has (16 of the 36 parts at the coarse
+   size): so every curve gets an even count, ``2 ceil(L / 2 h_gmsh)`` and at least 2, by
+   ``setTransfiniteCurve`` (the lengths measured once, untimed; the calls timed). Timed from
+   ``gmsh.clear()`` to the quads in numpy arrays. Each part's Gmsh runs are made in a child
+   process: Gmsh can crash on a bad face, and that costs one part's numbers, not the run. ``h_gmsh`` is calibrated (``_gmsh_common.calibrate_size``) to
    within 10 % of a target count: cadquad's quad count when cadquad meshed every flat face;
    cadquad's quads per unit area times the flat faces' area when it skipped some; and
    ``A / h^2`` (the flat area over ``h`` squared) when it gave no mesh. The calibration
@@ -334,14 +339,15 @@ class Gmsh:
     def __init__(self) -> None:
         self.gmsh, self.version = start_gmsh()
         self._removal: dict[Path, list[tuple[int, int]]] = {}
+        self._curves: dict[Path, dict[int, float]] = {}  # curve tag -> length, after the removal
         self.notes: dict[Path, list[str]] = {}
 
     def close(self) -> None:
         self.gmsh.finalize()
 
     def prepare(self, info: PartInfo) -> None:
-        """Decide once, untimed, which Gmsh surfaces are not flat: each is matched to the face
-        with the nearest centre of area and area."""
+        """Decide once, untimed, which Gmsh surfaces are not flat (each is matched to the face
+        with the nearest centre of area and area), and measure the curves that stay."""
         gmsh, occ = self.gmsh, self.gmsh.model.occ
         gmsh.clear()
         occ.importShapes(str(info.path))
@@ -366,25 +372,40 @@ class Gmsh:
         if unmatched:
             notes.append(f"{unmatched} Gmsh surface(s) matched no face (their Gmsh type decided)")
         self._removal[info.path] = remove
+        gmsh.clear()
+        self._load(info)  # the same import and removal as every timed run: the same curve tags
+        self._curves[info.path] = {c: occ.getMass(1, c) for _, c in gmsh.model.getEntities(1)}  # CAD edges
         self.notes[info.path] = notes
         gmsh.clear()
 
+    def _load(self, info: PartInfo) -> None:
+        """Import the file and keep only its flat faces (and their curves and points)."""
+        occ = self.gmsh.model.occ
+        occ.importShapes(str(info.path))
+        occ.synchronize()
+        volumes = self.gmsh.model.getEntities(3)
+        if volumes:
+            occ.remove(volumes)  # the volumes only: their faces stay
+        if self._removal[info.path]:
+            occ.remove(self._removal[info.path], recursive=True)
+        occ.synchronize()
+
     def run(self, info: PartInfo, h: float) -> GmshMesh:
         gmsh = self.gmsh
-        opt, occ, mesh = gmsh.option, gmsh.model.occ, gmsh.model.mesh
+        opt, mesh = gmsh.option, gmsh.model.mesh
         gmsh.clear()  # untimed: freeing the previous run's mesh is not this run's work
         gmsh.logger.start()
         try:
             t0 = time.perf_counter()
             gmsh.clear()
-            occ.importShapes(str(info.path))
-            occ.synchronize()
-            volumes = gmsh.model.getEntities(3)
-            if volumes:
-                occ.remove(volumes)  # the volumes only: their faces stay
-            if self._removal[info.path]:
-                occ.remove(self._removal[info.path], recursive=True)
-            occ.synchronize()
+            self._load(info)
+            # Blossom full-quad halves every curve's mesh and stops ("1D mesh cannot be divided
+            # by 2") at a curve with an odd count, which any curve shorter than h has: every
+            # curve gets an even count, 2 ceil(L / 2h), at least 2.
+            known = self._curves[info.path]
+            for _, c in gmsh.model.getEntities(1):  # a loop over CAD edges
+                length = known[c] if c in known else gmsh.model.occ.getMass(1, c)
+                mesh.setTransfiniteCurve(c, max(2, 2 * math.ceil(length / (2.0 * h))) + 1)
             opt.setNumber("Mesh.MeshSizeMin", h)
             opt.setNumber("Mesh.MeshSizeMax", h)
             opt.setNumber("Mesh.Algorithm", 8)  # Frontal-Delaunay for quads
@@ -399,7 +420,11 @@ class Gmsh:
             lookup[tags] = np.arange(tags.size, dtype=np.int64)
             quads = lookup[np.asarray(qnodes, dtype=np.int64)].reshape(-1, 4)
             t1 = time.perf_counter()
-            messages = tuple(m for m in gmsh.logger.get() if m.startswith(("Warning", "Error")))
+            messages = tuple(
+                m
+                for m in gmsh.logger.get()
+                if m.startswith(("Warning", "Error")) and "compatible with transfinite" not in m
+            )  # that warning, on every curve, is the even counts set above: they are meshed first
         finally:
             gmsh.logger.stop()
         triangles = len(mesh.getElementsByType(2)[0])
@@ -458,12 +483,28 @@ class SizeResult:
     gmsh: Run
 
 
-def run_part(
-    info: PartInfo, session: Gmsh | None, divisions: Sequence[float], repeats: int
-) -> list[SizeResult]:
-    out = []
-    if session is not None:
+def gmsh_part(info: PartInfo, targets: Sequence[int], repeats: int) -> tuple[str, list[str], list[Run]]:
+    """Gmsh on one part at each target count, in a child process (see :func:`run_part`):
+    Gmsh's version, its notes on the file, one run per target."""
+    session = Gmsh()
+    try:
         session.prepare(info)
+        runs = []
+        for target in targets:
+            log(f"{info.name}: Gmsh, target {target:,} quads ...")
+            runs.append(session.calibrated(info, target, repeats))
+        return session.version, session.notes[info.path], runs
+    finally:
+        session.close()
+
+
+def run_part(
+    info: PartInfo, divisions: Sequence[float], repeats: int, gmsh: bool
+) -> tuple[list[SizeResult], list[str]]:
+    """cadquad at every size, then Gmsh at the matching counts. Gmsh runs in a child process:
+    it can crash on a bad face (a segmentation fault on ``slit_face`` was seen), and that
+    must cost one part's Gmsh numbers, not the run."""
+    sizes = []
     for d in divisions:
         h = nice(info.diagonal / d)
         log(f"{info.name}: h = {h:g} (diagonal / {d:g}): cadquad ...")
@@ -476,13 +517,30 @@ def run_part(
             target, source = round(c.quads * info.flat_area / c.area), "cadquad's density x flat area"
         else:
             target, source = max(1, round(info.flat_area / h**2)), "A / h^2 (no cadquad mesh)"
-        if session is None:
-            g = Run(error="Gmsh unavailable")
-        else:
-            log(f"{info.name}: h = {h:g}: Gmsh, target {target:,} quads ...")
-            g = session.calibrated(info, target, repeats)
-        out.append(SizeResult(d, h, target, source, c, g))
-    return out
+        sizes.append((d, h, target, source, c))
+    notes: list[str] = []
+    gruns = [Run(error="Gmsh not run")] * len(sizes)
+    if gmsh:
+        import concurrent.futures
+        import multiprocessing
+
+        with concurrent.futures.ProcessPoolExecutor(
+            1, mp_context=multiprocessing.get_context("spawn")
+        ) as pool:
+            try:
+                version, notes, gruns = pool.submit(
+                    gmsh_part, info, [t for _, _, t, _, _ in sizes], repeats
+                ).result()
+                GMSH_VERSION[0] = version
+            except concurrent.futures.process.BrokenProcessPool:
+                gruns = [Run(error="Gmsh crashed (its process died)")] * len(sizes)
+            except Exception as exc:
+                gruns = [Run(error=f"Gmsh failed: {type(exc).__name__}: {first_line(exc)}")] * len(sizes)
+    results = [SizeResult(d, h, t, src, c, g) for (d, h, t, src, c), g in zip(sizes, gruns, strict=True)]
+    return results, notes
+
+
+GMSH_VERSION = ["n/a"]  # set by the first Gmsh child
 
 
 # --------------------------------------------------------------------------- report
@@ -620,26 +678,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--divisions must exceed 1 (h = diagonal / D)")
     files = corpus_files(args.part or (QUICK_PARTS if args.quick else None))
 
-    session: Gmsh | None = None
     try:
-        session = Gmsh()
-    except Exception as exc:
-        log(f"Gmsh unavailable: {type(exc).__name__}: {first_line(exc)}")
+        import gmsh  # noqa: F401  (only to say so early: the children run it)
+
+        have_gmsh = True
+    except ImportError as exc:
+        log(f"Gmsh unavailable: {first_line(exc)}")
+        have_gmsh = False
     t_start = time.perf_counter()
-    parts = []
-    try:
-        for path in files:
-            info = describe(path)
-            parts.append((info, run_part(info, session, divisions, repeats)))
-    finally:
-        if session is not None:
-            session.close()
+    parts, file_notes = [], []
+    for path in files:
+        info = describe(path)
+        results, notes = run_part(info, divisions, repeats, have_gmsh)
+        parts.append((info, results))
+        file_notes += [f"- `{info.name}`: {n}" for n in notes]
 
     out = [
         "## cadquad against Gmsh on the CAD corpus (every flat face, end to end from the file)",
         "",
-        f"cadquad {cadquad.__version__}, Gmsh {session.version if session else 'n/a'} (Blossom full-quad, "
-        f"General.NumThreads = 1), numpy {np.__version__}, Python {platform.python_version()}, "
+        f"cadquad {cadquad.__version__}, Gmsh {GMSH_VERSION[0]} (Blossom full-quad, every curve an even "
+        "number of segments, General.NumThreads = 1), numpy {np.__version__}, Python {platform.python_version()}, "
         f"{platform.machine()}, {os.cpu_count()} CPUs; times: best of {repeats} after a warm-up, end to end "
         "(cadquad: `cadquad.mesh(path, size=h)`, failing calls included; Gmsh: clear + importShapes + "
         "removal + generate(2) + getNodes / getElementsByType), Gmsh calibrated to cadquad's quad count "
@@ -649,10 +707,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if hasattr(os, "getloadavg"):
         out[-1] += f" Load average {os.getloadavg()[0]:.2f} at the end."
     out.append("")
-    if session is not None:
-        for info, _ in parts:
-            for note in session.notes.get(info.path, []):
-                out.append(f"- `{info.name}`: {note}")
+    if file_notes:
+        out += [*file_notes, ""]
     for k in range(len(divisions)):
         out += size_report(parts, k)
     out += totals_report(parts, divisions)
