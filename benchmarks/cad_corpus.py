@@ -641,8 +641,8 @@ def totals_report(
                 f"{gt / ct:.2f}" if ct else "-",
                 f"{bc:.2f} / {bg:.2f} ({len(both)} parts, ratio {bg / bc:.2f})" if bc else "-",
                 f"{flat:,}",
-                f"{c_lost:,} ({c_parts} of {len(results)})",
-                f"{g_lost:,} ({g_parts} of {len(results)})",
+                f"{c_lost:,} = {c_lost / max(flat, 1):.0%} ({c_parts} of {len(results)})",
+                f"{g_lost:,} = {g_lost / max(flat, 1):.0%} ({g_parts} of {len(results)})",
             ]
         )
     return ["## Totals", "", *table(header, rows), ""]
@@ -697,12 +697,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "## cadquad against Gmsh on the CAD corpus (every flat face, end to end from the file)",
         "",
         f"cadquad {cadquad.__version__}, Gmsh {GMSH_VERSION[0]} (Blossom full-quad, every curve an even "
-        "number of segments, General.NumThreads = 1), numpy {np.__version__}, Python {platform.python_version()}, "
-        f"{platform.machine()}, {os.cpu_count()} CPUs; times: best of {repeats} after a warm-up, end to end "
-        "(cadquad: `cadquad.mesh(path, size=h)`, failing calls included; Gmsh: clear + importShapes + "
-        "removal + generate(2) + getNodes / getElementsByType), Gmsh calibrated to cadquad's quad count "
-        "within 10 %. Flat faces: `GeomLib_IsPlanarSurface` within the face's tolerance, whatever the "
-        "surface type (B-spline: flat faces not typed PLANE). SJ: scaled Jacobian, computed here for both.",
+        f"number of segments, General.NumThreads = 1), numpy {np.__version__}, Python "
+        f"{platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs; times: best of {repeats} "
+        "after a warm-up, end to end (cadquad: `cadquad.mesh(path, size=h)`, failing calls included; Gmsh: "
+        "clear + importShapes + removal + even curve counts + generate(2) + getNodes / getElementsByType), "
+        "Gmsh calibrated to cadquad's quad count within 10 %. Flat faces: flat within the face's tolerance "
+        "whatever the surface type (`GeomLib_IsPlanarSurface`, or control points in one plane); '(B-spline)': "
+        "flat faces not typed PLANE. SJ: scaled Jacobian, computed here the same way for both.",
     ]
     if hasattr(os, "getloadavg"):
         out[-1] += f" Load average {os.getloadavg()[0]:.2f} at the end."
