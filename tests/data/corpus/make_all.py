@@ -9,7 +9,7 @@ fixed timestamp, so regenerating gives byte-identical files. Run from anywhere::
 
 from __future__ import annotations
 
-import runpy
+import subprocess
 import sys
 from pathlib import Path
 
@@ -32,9 +32,14 @@ def main(argv: list[str] | None = None) -> int:
     if missing:
         print(f"no such part script: {', '.join(missing)}", file=sys.stderr)
         return 2
-    sys.path.insert(0, str(HERE))  # the scripts import _corpus
     for path in todo:
-        runpy.run_path(str(path), run_name="__main__")
+        # One process per script: OpenCascade's STEP writer numbers assembly links with a
+        # counter that lives as long as the process, so a file would depend on which parts
+        # were written before it.
+        r = subprocess.run([sys.executable, str(path)], cwd=HERE)
+        if r.returncode:
+            print(f"{path.name} failed (exit status {r.returncode})", file=sys.stderr)
+            return 1
         print(path.stem)
     return 0
 
