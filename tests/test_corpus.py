@@ -35,22 +35,8 @@ bd = pytest.importorskip("build123d")
 CORPUS = Path(__file__).resolve().parent / "data" / "corpus"
 DIVISIONS = 25.0  # h = diagonal / 25: coarse (the benchmark's coarse size), about a minute for all
 
-BSPLINE = "flat faces stored as B-spline surfaces are skipped as non-planar"
 TOUCHING = "touching solids that share no topology give coincident nodes, so validate() rejects the mesh"
 XFAIL = {
-    # Flat B-spline faces (issue 15's first finding).
-    "nurbs_plate_holes": (DomainError, f"{BSPLINE}: no face is typed PLANE, so no mesh at all"),
-    "nurbs_bracket": (DomainError, f"{BSPLINE}: no face is typed PLANE, so no mesh at all"),
-    "nurbs_heatsink": (DomainError, f"{BSPLINE}: no face is typed PLANE, so no mesh at all"),
-    "surface_patch": (
-        AssertionError,
-        f"{BSPLINE}: the patch from Face.make_surface is not meshed, its flange is",
-    ),
-    "loft_block": (
-        ZeroDivisionError,
-        "a straight edge stored as a B-spline divides by zero in the chord-tolerance count "
-        "(cadquad/cad.py _initial_count), and the loft's 9 flat B-spline walls are skipped",
-    ),
     # Touching solids (issue 15's third finding).
     "qfn16": (InvalidMeshError, TOUCHING),
     "stacked_boxes": (InvalidMeshError, TOUCHING),

@@ -107,8 +107,8 @@ def mesh_topology(
     if not math.isfinite(chord) or chord <= 0:
         raise ParameterError(f"tolerance must be a positive finite number, got {tolerance!r}")
 
-    planar = [i for i in chosen if topo.faces[i].kind == "PLANE"]
-    skipped = [f"face_{i} ({topo.faces[i].kind})" for i in chosen if topo.faces[i].kind != "PLANE"]
+    planar = [i for i in chosen if topo.faces[i].planar]
+    skipped = [f"face_{i} ({topo.faces[i].kind})" for i in chosen if not topo.faces[i].planar]
     if not planar:
         raise DomainError(f"the shape has no planar face: {', '.join(skipped)}")
     if skipped:
@@ -233,9 +233,11 @@ def _initial_count(edge: CadEdge, size: float, chord: float) -> int:
         r = length / max(turn, TOL.divisor)
     m = max(m, math.ceil(turn / math.radians(MAX_TURN_DEG) - TOL.count))
     if chord < r:
-        # A final piece turning phi has sagitta r (1 - cos(phi / 2)) <= chord.
+        # A final piece turning phi has sagitta r (1 - cos(phi / 2)) <= chord. A straight
+        # curve stored as a B-spline has r so large that phi rounds to 0: no limit then.
         phi = 2.0 * math.acos(1.0 - chord / r)
-        m = max(m, math.ceil(turn / (2.0 * phi) - TOL.count))
+        if phi > 0.0:
+            m = max(m, math.ceil(turn / (2.0 * phi) - TOL.count))
     if edge.start == edge.end:
         m = max(m, 3)  # a closed edge is at least a triangle of coarse segments
     return m

@@ -144,14 +144,77 @@ def topology(shape: Any) -> Topology:
     for f in faces:  # a loop over CAD faces
         kind = surface_kinds[BRepAdaptor_Surface(f).GetType()]
         area = _area(f)
-        if kind == "PLANE":
+        plane = None if kind == "PLANE" else _flat_plane(f)
+        if kind == "PLANE" or plane is not None:
             outer = BRepTools.OuterWire_s(f)
             wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
             loops = tuple(tuple(edge_index[hash(e)] for e in _wire_edges(w)) for w in wires)
-            out_faces.append(CadFace(kind, area, loops, *_face_frame(f), tolerance=_max_tolerance(f)))
+            frame = _face_frame(f) if plane is None else plane
+            out_faces.append(
+                CadFace(kind, area, loops, *frame, tolerance=_max_tolerance(f), flat=plane is not None)
+            )
         else:  # not meshed: no loops needed (a sphere's poles are edges the shape does not list)
             out_faces.append(CadFace(kind, area, ()))
     return Topology(faces=tuple(out_faces), edges=tuple(edges), vertices=vxyz, bbox=_bbox_size(shape))
+
+
+def _flat_plane(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+    """Origin, outward normal and x axis of a face whose surface is not typed a plane but
+    is flat within the face's tolerance (a B-spline from a STEP export or a loft, say);
+    None if it is not flat.
+
+    Flat: OpenCascade's ``GeomLib_IsPlanarSurface`` at the face's tolerance (at least
+    ``Precision::Confusion``), or, for a B-spline or Bezier surface, control points in one
+    plane within it (``GeomLib_IsPlanarSurface`` fits inertia axes only about 1e-7 accurate
+    and misses oblique loft walls flat to 1e-15). The origin is the face's centre of area
+    (as for a plane), the normal points out of the face (its orientation taken into account).
+    """
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepGProp import BRepGProp, BRepGProp_Face
+    from OCP.BRepTools import BRepTools
+    from OCP.GeomAbs import GeomAbs_BezierSurface, GeomAbs_BSplineSurface
+    from OCP.GeomAdaptor import GeomAdaptor_Surface
+    from OCP.GeomLib import GeomLib_IsPlanarSurface
+    from OCP.gp import gp_Pnt, gp_Vec
+    from OCP.GProp import GProp_GProps
+    from OCP.Precision import Precision
+
+    tol = max(BRep_Tool.Tolerance_s(face), Precision.Confusion_s())
+    surface = BRep_Tool.Surface_s(face)
+    test = GeomLib_IsPlanarSurface(surface, tol)
+    if test.IsPlanar():
+        pln = test.Plan()
+        z = np.array(_xyz(pln.Axis().Direction()), dtype=np.float64)
+        x = np.array(_xyz(pln.XAxis().Direction()), dtype=np.float64)
+    else:
+        adaptor = GeomAdaptor_Surface(surface)
+        if adaptor.GetType() == GeomAbs_BSplineSurface:
+            grid = adaptor.BSpline().Poles()
+        elif adaptor.GetType() == GeomAbs_BezierSurface:
+            grid = adaptor.Bezier().Poles()
+        else:
+            return None
+        rows = range(grid.LowerRow(), grid.UpperRow() + 1)
+        cols = range(grid.LowerCol(), grid.UpperCol() + 1)
+        poles = np.array([_xyz(grid.Value(i, j)) for i in rows for j in cols], dtype=np.float64)
+        centred = poles - poles.mean(axis=0)
+        axes = np.linalg.svd(centred)[2]
+        if np.abs(centred @ axes[-1]).max() > tol:
+            return None
+        x, z = axes[0], axes[-1]
+    # Outward: the sign of the face's own normal (BRepGProp_Face flips reversed faces)
+    # at the middle of its parameter range.
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    normal = gp_Vec()
+    BRepGProp_Face(face).Normal(0.5 * (u0 + u1), 0.5 * (v0 + v1), gp_Pnt(), normal)
+    if np.dot(_xyz(normal), z) < 0:
+        z = -z
+    x = x - np.dot(x, z) * z
+    x /= np.linalg.norm(x)
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(face, props)
+    origin = np.array(_xyz(props.CentreOfMass()), dtype=np.float64)
+    return origin, z / np.linalg.norm(z), x
 
 
 def _max_tolerance(face: Any) -> float:

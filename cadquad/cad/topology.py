@@ -91,7 +91,8 @@ class CadFace:
     Attributes
     ----------
     kind : str
-        ``"PLANE"`` or the surface's name (``"CYLINDER"``, ...); only planes are meshed.
+        ``"PLANE"`` or the surface's name (``"CYLINDER"``, ...); planes and flat faces
+        (``flat``) are meshed.
     area : float
         The face's area, by the CAD kernel.
     loops : tuple of tuple of int
@@ -104,6 +105,9 @@ class CadFace:
         The largest tolerance of the face's vertices and edges, by the CAD kernel: how far
         the file lets its vertices sit from its curves (a STEP file's 1e-7, say). The
         area check of :meth:`QuadMesh.validate` allows this much times the perimeter.
+    flat : bool
+        A surface not typed a plane (a B-spline, say) that is flat within the face's
+        tolerance: meshed in its plane (``origin``, ``normal``, ``x_dir``) like a plane.
     """
 
     kind: str
@@ -113,6 +117,12 @@ class CadFace:
     normal: NDArray[np.float64] = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     x_dir: NDArray[np.float64] = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
     tolerance: float = 0.0
+    flat: bool = False
+
+    @property
+    def planar(self) -> bool:
+        """Meshed: typed a plane, or flat within its tolerance."""
+        return self.kind == "PLANE" or self.flat
 
 
 @dataclass(frozen=True)
