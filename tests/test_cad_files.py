@@ -85,3 +85,47 @@ def test_straight_bspline_edge_is_divided():
     assert straight
     for e in straight:  # a loop over CAD edges
         assert _initial_count(e, 1.0, 0.02) >= 1
+
+
+# -- one bad face never sinks a part ---------------------------------------------------
+
+
+def test_touching_loops_share_their_vertex():
+    """tangent_holes: two holes tangent to each other and one touching the outline meet at
+    CAD vertices; those are one node each, and every face is meshed (the boundary recovery
+    used to double edge counts until it gave up on the whole part)."""
+    path = corpus("tangent_holes")
+    m = quiet_mesh(path)
+    m.validate()
+    assert len(m.cad.faces) == 7 and not m.cad.failed
+
+
+def test_a_face_that_cannot_be_meshed_is_named_and_left_out():
+    """horn_plate's crescent faces end in a 0-degree cusp the mesher cannot fill with
+    convex quads: the others are meshed, the two are named in a warning and in
+    ``m.cad.failed``, the mesh is valid, and ``strict=True`` raises naming them."""
+    path = corpus("horn_plate")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        m = cadquad.mesh(path, size=coarse(path))
+    lost = [w for w in seen if issubclass(w.category, cadquad.cad.FaceNotMeshedWarning)]
+    assert len(lost) == 1 and "face_4:" in str(lost[0].message) and "face_5:" in str(lost[0].message)
+    assert [f.split(":")[0] for f in m.cad.failed] == ["face_4", "face_5"]
+    assert "face_4" not in m.cad.faces and "face_4" not in m.cell_sets
+    assert m.cad.faces == ("face_1",)  # the root face; 0, 2 and 3 are curved
+    m.validate()
+    topo = topology(load_shape(path))  # strict refuses the curved faces too: the planar ones only
+    with pytest.raises(
+        cadquad.errors.DomainError, match=r"2 of 3 .*\(strict=True\): face_4: .*convex.*face_5"
+    ):
+        cadquad.cad.mesh_topology(topo, size=coarse(path), faces=[1, 4, 5], strict=True)
+
+
+def test_no_face_meshable_is_an_error():
+    """slit_face's only face (a wire running twice along one edge) cannot be meshed: with
+    nothing to return, the error names the face and why."""
+    path = corpus("slit_face")
+    with pytest.raises(
+        cadquad.errors.DomainError, match=r"1 of 1 planar face\(s\) could not be meshed: face_0: "
+    ):
+        cadquad.mesh(path, size=coarse(path))

@@ -46,23 +46,20 @@ XFAIL = {
     "keyed_hub": (InvalidMeshError, TOUCHING),
     # Zero-degree corners (issue 15's second finding).
     "horn_plate": (
-        InvalidMeshError,
-        "the cusp where two tangent arcs meet gives quads that are not convex (the top and bottom faces)",
-    ),
-    "tangent_holes": (
-        DomainError,
-        "tangent holes (a figure-eight loop, a hole touching the outline): the boundary recovery "
-        "doubles edge counts until it gives up, and the whole part gets no mesh",
+        AssertionError,
+        "the cusp where two tangent arcs meet gives quads that are not convex: the top and bottom faces "
+        "are left out, named in m.cad.failed",
     ),
     "slit_face": (
         DomainError,
-        "a wire running twice along one edge is refused as a self-intersecting polygon",
+        "a wire running twice along one edge is refused as a self-intersecting polygon: the part's "
+        "only face, so no mesh",
     ),
     # Found by the corpus.
     "fillet_bracket": (
-        InvalidMeshError,
+        AssertionError,
         "the base's top face (the rib's foot, the R5 fillet and two counterbores on it) gets quads "
-        "that are not convex",
+        "that are not convex: left out, named in m.cad.failed",
     ),
 }
 
@@ -178,24 +175,29 @@ def check_mesh(part: Part, m: cadquad.QuadMesh) -> None:
                 f"{missing} of edge_{j}'s {len(along)} mesh edges are no side of face_{i}'s quads"
             )
 
-    # Watertight per solid, open only along the edges of its faces that are not meshed.
+    # Watertight per solid, open only along the edges of its faces that are not meshed:
+    # a quad side along a CAD edge lies on as many of the solid's quads as the solid has
+    # meshed faces holding that edge (one where a curved face is the other; two where the
+    # edge is also a curved face's seam, as where a hole touches the outline), every other
+    # side on two.
     empty = np.zeros(0, dtype=np.int64)
     for k, faces in enumerate(part.solids):
         cells = np.concatenate([m.cell_sets[f"face_{i}"] for i in faces if i in meshed] or [empty])
         keys_k, count = np.unique(side_keys(m.quads[cells], n), return_counts=True)
-        open_edges = {j for i in faces if i not in meshed for j in part.face_edges[i]}
-        along_open = [
-            edge_keys(m.edge_sets[f"edge_{j}"], n) for j in open_edges if f"edge_{j}" in m.edge_sets
-        ]
-        on_open = np.isin(keys_k, np.concatenate(along_open or [empty]))
+        expected = np.full(len(keys_k), 2)
+        for j in {j for i in faces for j in part.face_edges[i]}:  # a loop over CAD edges
+            if f"edge_{j}" not in m.edge_sets:
+                continue
+            held = sum(1 for i in faces if i in meshed and j in part.face_edges[i])
+            expected[np.isin(keys_k, edge_keys(m.edge_sets[f"edge_{j}"], n))] = held
         assert (count <= 2).all(), (
             f"solid {k}: {int((count > 2).sum())} quad sides on more than two of its quads"
         )
-        holes = int(((count == 1) & ~on_open).sum())
+        holes = int(((count == 1) & (expected == 2)).sum())
         assert not holes, (
             f"solid {k} is not closed: {holes} quad sides on one quad away from any unmeshed face"
         )
-        doubled = int(((count == 2) & on_open).sum())
+        doubled = int(((count == 2) & (expected == 1)).sum())
         assert not doubled, f"solid {k}: {doubled} quad sides along an unmeshed face lie on two quads"
 
 

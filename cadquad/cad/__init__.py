@@ -43,7 +43,14 @@ from __future__ import annotations
 from cadquad.cad.faces import DEFAULT_CHORD, MAX_TURN_DEG, mesh_topology
 from cadquad.cad.occ import load_shape
 from cadquad.cad.occ_topology import mesh_shape, topology
-from cadquad.cad.topology import CadEdge, CadFace, CadInfo, NonPlanarFaceWarning, Topology
+from cadquad.cad.topology import (
+    CadEdge,
+    CadFace,
+    CadInfo,
+    FaceNotMeshedWarning,
+    NonPlanarFaceWarning,
+    Topology,
+)
 
 __all__ = [
     "mesh_shape",
@@ -54,6 +61,7 @@ __all__ = [
     "CadFace",
     "CadEdge",
     "NonPlanarFaceWarning",
+    "FaceNotMeshedWarning",
     "CadInfo",
     "MAX_TURN_DEG",
     "DEFAULT_CHORD",

@@ -17,8 +17,16 @@ from numpy.typing import NDArray
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
-from cadquad.cad.topology import CadEdge, CadFace, CadInfo, NonPlanarFaceWarning, Topology
+from cadquad.cad.topology import (
+    CadEdge,
+    CadFace,
+    CadInfo,
+    FaceNotMeshedWarning,
+    NonPlanarFaceWarning,
+    Topology,
+)
 from cadquad.errors import (
+    CadquadError,
     DegenerateDomainError,
     DomainError,
     InvalidMeshError,
@@ -33,6 +41,33 @@ MAX_TURN_DEG = 30.0
 
 #: Default chord tolerance, as a fraction of ``size``.
 DEFAULT_CHORD = 1.0 / 50.0
+
+#: How many times the edges whose segments the triangulation misses are divided finer
+#: (each time twice as fine) before their face is given up.
+RECOVERY_ATTEMPTS = 7
+
+
+def _reason(i: int, exc: Exception) -> str:
+    """Why face ``i`` could not be meshed, named once."""
+    msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return msg if msg.startswith(f"face_{i}:") else f"face_{i}: {msg}"
+
+
+def _face_problem(topo: Topology, i: int, r: _FaceResult, chord: float) -> str:
+    """What :meth:`QuadMesh.validate` would reject in face ``i``'s mesh, in its own plane
+    (quads strictly convex and counter-clockwise, their areas adding up to the face's),
+    or ``""``: checked per face so that one bad face is left out, not the part."""
+    from cadquad.kernels.geometry import corner_cross, quad_areas
+
+    m = r.mesh
+    xy = m.points[m.quads]
+    bad = int((corner_cross(xy - xy[:, :1]) <= 0).any(axis=1).sum())
+    if bad:
+        return f"{bad} of its {len(m.quads)} quads are not strictly convex"
+    area, got = topo.faces[i].area, float(quad_areas(m.points, m.quads).sum())
+    if abs(got - area) > _area_slack(topo, i, chord) + TOL.area_check * area:
+        return f"its quads' areas sum to {got:.9g}, the face's area is {area:.9g}"
+    return ""
 
 
 def _check_scheme(scheme: str) -> None:
@@ -124,34 +159,83 @@ def mesh_topology(
                 f"face_{i} is smaller than the tolerance: area {a:.3g} (tolerance {tiny:.3g} squared)"
             )
 
-    # The loops of every planar face: (edge index, forward?) in traversal order.
-    face_loops = {i: [_chain(loop, topo.edges, i) for loop in topo.faces[i].loops] for i in planar}
-    used = sorted({j for i in planar for loop in face_loops[i] for j, _ in loop})
+    # The loops of every planar face: (edge index, forward?) in traversal order. A face
+    # whose wires do not close cannot be meshed; the others still are.
+    why: dict[int, str] = {}  # the faces that could not be meshed, and why
+    face_loops: dict[int, list[list[tuple[int, bool]]]] = {}
+    for i in planar:  # a loop over CAD faces
+        try:
+            face_loops[i] = [_chain(loop, topo.edges, i) for loop in topo.faces[i].loops]
+        except DomainError as exc:
+            why[i] = _reason(i, exc)
+    meshable = [i for i in planar if i not in why]
+    used = sorted({j for i in meshable for loop in face_loops[i] for j, _ in loop})
     counts = {j: _initial_count(topo.edges[j], size, chord) for j in used}
-    _check_memory(topo, planar, used, counts, size)
-    for _attempt in range(8):
-        disc = _Discretization(topo, counts)
-        face_meshes, failed = {}, set()
-        for done, i in enumerate(planar):
-            _progress.report("meshing faces", done, len(planar))
+    _check_memory(topo, meshable, used, counts, size)
+    holders: dict[int, list[int]] = {}  # the faces holding each edge
+    for i in meshable:
+        for j in {j for loop in face_loops[i] for j, _ in loop}:
+            holders.setdefault(j, []).append(i)
+    face_meshes: dict[int, _FaceResult] = {}
+    samples: dict[tuple[int, int], NDArray[np.float64]] = {}  # an edge's nodes, by edge and count
+    todo = meshable
+    for attempt in range(RECOVERY_ATTEMPTS + 1):
+        disc = _Discretization(topo, counts, samples)
+        missed: dict[int, set[int]] = {}
+        for done, i in enumerate(todo):
+            _progress.report("meshing faces", done, len(todo))
+            face_meshes.pop(i, None)
             try:
                 face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth)
             except MissingSegments as exc:
-                failed.update(exc.edges)  # type: ignore[attr-defined]
-        if not failed:
+                missed[i] = exc.edges  # type: ignore[attr-defined]
+            except CadquadError as exc:  # this face cannot be meshed: the others still are
+                why[i] = _reason(i, exc)
+        if not missed:
             break
-        # Other boundary nodes hide these edges' segments from the triangulation:
-        # divide them finer, for every face that holds them, and mesh again.
-        for j in failed:
+        if attempt == RECOVERY_ATTEMPTS:
+            for i, edges in missed.items():
+                why[i] = (
+                    f"face_{i}: the triangulation did not recover its boundary along edges "
+                    f"{sorted(edges)} after dividing them {2**RECOVERY_ATTEMPTS} times finer"
+                )
+            break
+        # Other boundary nodes hide these edges' segments from the triangulation: divide
+        # them finer and mesh again the faces holding them (only those: the others keep
+        # their meshes, their edges unchanged).
+        finer = set().union(*missed.values())
+        for j in finer:
             counts[j] *= 2
-    else:
-        raise DomainError(f"could not recover the boundary of faces holding edges {sorted(failed)}")
+        todo = sorted({i for j in finer for i in holders[j] if i not in why})
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
     _progress.report("raising the worst quads", 0, 1)
-    raised = improve_faces([face_meshes[i].mesh for i in planar], size)
-    for i, pts in zip(planar, raised, strict=True):
+    done_faces = [i for i in meshable if i in face_meshes]
+    raised = improve_faces([face_meshes[i].mesh for i in done_faces], size)
+    for i, pts in zip(done_faces, raised, strict=True):
         face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
-    out = _assemble(topo, planar, face_meshes, disc, skipped, chord, scheme)
+        bad = _face_problem(topo, i, face_meshes[i], chord)
+        if bad:  # never half a face: the whole face is left out
+            why[i] = f"face_{i}: {bad}"
+            del face_meshes[i]
+    failed = tuple(why[i] for i in sorted(why))
+    if failed:
+        if strict or len(why) == len(planar):
+            raise DomainError(
+                f"{len(failed)} of {len(planar)} planar face(s) could not be meshed"
+                + (" (strict=True)" if strict and len(why) < len(planar) else "")
+                + ": "
+                + "; ".join(failed)
+            )
+        warnings.warn(
+            f"{len(failed)} of {len(planar)} planar face(s) not meshed (the others are): " + "; ".join(failed),
+            FaceNotMeshedWarning,
+            stacklevel=3,
+        )
+    planar = [i for i in planar if i in face_meshes]
+    kept = {j for i in planar for loop in face_loops[i] for j, _ in loop}
+    if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
+        disc = _Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples)
+    out = _assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
@@ -246,8 +330,14 @@ def _initial_count(edge: CadEdge, size: float, chord: float) -> int:
 class _Discretization:
     """Global node numbering of the edges: the vertices first, then each edge's inner nodes."""
 
-    def __init__(self, topo: Topology, counts: dict[int, int]) -> None:
-        self.counts = counts
+    def __init__(
+        self,
+        topo: Topology,
+        counts: dict[int, int],
+        samples: dict[tuple[int, int], NDArray[np.float64]] | None = None,
+    ) -> None:
+        self.counts = dict(counts)
+        samples = {} if samples is None else samples
         # Only the vertices of edges in use, renumbered in order of first use.
         ends = np.array([(topo.edges[j].start, topo.edges[j].end) for j in counts], dtype=np.int64).reshape(
             -1, 2
@@ -263,7 +353,9 @@ class _Discretization:
         self.curve_mid: dict[int, NDArray[np.float64]] = {}
         for (j, k), (a, b) in zip(counts.items(), new[ends], strict=True):  # a loop over CAD edges
             k = 2 * k
-            fine = topo.edges[j].sample(2 * k)  # the nodes, and halfway between them
+            if (j, k) not in samples:  # kept across recovery attempts: only changed edges resampled
+                samples[j, k] = topo.edges[j].sample(2 * k)
+            fine = samples[j, k]  # the nodes, and halfway between them
             pts = fine[0::2].copy()
             if topo.edges[j].kind != "LINE":
                 self.curve_mid[j] = fine[1::2]  # mid-edge nodes of second-order elements
@@ -286,14 +378,41 @@ class _Discretization:
 class _FaceResult:
     mesh: Any  # the face's cadquad.schemes.pieces.values.FaceMesh, in its 2-D frame
     frame: NDArray[np.float64]  # (3, 2): the frame's x and y axes
-    ids: NDArray[np.int64]  # global id of each local boundary node
+    loops: list[list[tuple[int, bool]]]  # the face's loops, as _chain gives them
+    flips: tuple[bool, ...]  # each loop walked against its chain's direction?
     normal: NDArray[np.float64]
     origin: NDArray[np.float64]
+
+    def ids(self, disc: _Discretization) -> NDArray[np.int64]:
+        """The global id of each local boundary node, in ``disc``'s numbering (the face's
+        edges divided as when it was meshed; other edges may have changed since)."""
+        coarse, mid = [], []
+        for loop, flip in zip(self.loops, self.flips, strict=True):
+            gid, _ = _loop_nodes(loop, disc, flip)
+            coarse.append(gid[0::2])
+            mid.append(gid[1::2])
+        c = np.concatenate(coarse)
+        if self.mesh.coarse_node is not None:  # touching loops: each shared node once
+            c = c[np.unique(self.mesh.coarse_node, return_index=True)[1]]
+        return np.concatenate([c, *mid])
 
     @property
     def points(self) -> NDArray[np.float64]:
         """(n_inner, 3): the face's own new nodes, lifted to 3-D."""
         return self.origin + self.mesh.points[self.mesh.n_boundary :] @ self.frame.T
+
+
+def _loop_nodes(
+    loop: list[tuple[int, bool]], disc: _Discretization, flip: bool
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """A loop's nodes (each edge's but its last) and the edge of the segment starting at
+    each; ``flip``: reversed, still starting at the same vertex (segment p then runs the
+    other way along what was segment K - 1 - p)."""
+    gid = np.concatenate([disc.nodes[j][:-1] if fwd else disc.nodes[j][:0:-1] for j, fwd in loop])
+    own = np.concatenate([np.full(2 * disc.counts[j], j) for j, _ in loop])
+    if flip:
+        gid, own = np.roll(gid[::-1], 1), own[::-1]
+    return gid, own
 
 
 def _mesh_face(
@@ -310,39 +429,38 @@ def _mesh_face(
 
     o, z, x = face.origin, face.normal, face.x_dir
     frame = np.stack([x, np.cross(z, x)], axis=1)
-    loops2d, ids_coarse, ids_mid, seg_edge = [], [], [], []
-    all_xyz = disc.points
+    loops2d, seg_edge, flips, coarse = [], [], [], []
     for r, loop in enumerate(loops):
-        ids, owner = [], []
-        for j, fwd in loop:
-            nodes = disc.nodes[j] if fwd else disc.nodes[j][::-1]
-            ids.append(nodes[:-1])
-            owner.append(np.full(len(nodes) - 1, j))
-        gid = np.concatenate(ids)
-        own = np.concatenate(owner)
-        uv = (all_xyz[gid] - o) @ frame
-        area = signed_area(uv)
-        if (area < 0) == (r == 0):  # outer loop counter-clockwise, holes clockwise
-            # Reversed, still starting at the same vertex; segment p now runs the other
-            # way along what was segment K - 1 - p.
-            gid, own = np.roll(gid[::-1], 1), own[::-1]
-            uv = (all_xyz[gid] - o) @ frame
+        gid, own = _loop_nodes(loop, disc, False)
+        uv = (disc.points[gid] - o) @ frame
+        flip = (signed_area(uv) < 0) == (r == 0)  # outer loop counter-clockwise, holes clockwise
+        if flip:
+            gid, own = _loop_nodes(loop, disc, True)
+            uv = (disc.points[gid] - o) @ frame
         # Every edge has an even number of pieces and the loop starts at an edge's first
         # node, so the coarse nodes are the even positions.
         loops2d.append((uv[0::2], uv[1::2]))
-        ids_coarse.append(gid[0::2])
-        ids_mid.append(gid[1::2])
         seg_edge.append(own[0::2])
+        flips.append(flip)
+        coarse.append(gid[0::2])
+    # Loops touching at a vertex (tangent holes, a hole touching the outline) give that
+    # vertex in both: one node, meshed as such.
+    c = np.concatenate(coarse)
+    shared = len(np.unique(c)) < len(c)
+    if shared:  # the same vertex: the same coordinates, exactly (as mesh_loops asks)
+        _, first, inv = np.unique(c, return_index=True, return_inverse=True)
+        uv = np.concatenate([u for u, _ in loops2d])[first][inv]
+        cuts = np.cumsum([len(g) for g in coarse])[:-1]
+        loops2d = [(u, m) for u, (_, m) in zip(np.split(uv, cuts), loops2d, strict=True)]
     try:
-        fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False)
+        fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False, shared=shared)
     except MissingSegments as exc:
         seg_owner = np.concatenate(seg_edge)
         exc.edges = {int(j) for j in seg_owner[exc.segments]}  # type: ignore[attr-defined]
         raise
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
-    ids = np.concatenate([*ids_coarse, *ids_mid])
-    return _FaceResult(fm, frame, ids, z, o)
+    return _FaceResult(fm, frame, loops, tuple(flips), z, o)
 
 
 def _edge_cells(
@@ -393,6 +511,7 @@ def _assemble(
     results: dict[int, _FaceResult],
     disc: _Discretization,
     skipped: list[str],
+    failed: tuple[str, ...],
     chord: float,
     scheme: str,
 ) -> QuadMesh:
@@ -403,7 +522,7 @@ def _assemble(
     for i in planar:
         r = results[i]
         inner = r.points
-        glob = np.concatenate([r.ids, n + np.arange(len(inner))])
+        glob = np.concatenate([r.ids(disc), n + np.arange(len(inner))])
         q = glob[r.mesh.quads]
         quads.append(q)
         pts.append(inner)
@@ -424,6 +543,7 @@ def _assemble(
         areas=np.array([topo.faces[i].area for i in planar]),
         area_slack=np.array([_area_slack(topo, i, chord) for i in planar]),
         skipped=tuple(skipped),
+        failed=failed,
         tolerance=chord,
         curve_edges=np.concatenate(
             [np.zeros((0, 2), dtype=np.int64)]

@@ -18,6 +18,11 @@ class NonPlanarFaceWarning(UserWarning):
     """A face of the shape is not planar and was not meshed."""
 
 
+class FaceNotMeshedWarning(UserWarning):
+    """A planar face could not be meshed; the others were (``QuadMesh.cad.failed`` says
+    which and why; ``strict=True`` raises instead)."""
+
+
 @dataclass(frozen=True)
 class CadInfo:
     """What a CAD mesh was made from (``QuadMesh.cad``).
@@ -36,6 +41,9 @@ class CadInfo:
         plus the face's own tolerance times its perimeter (see :class:`CadFace`).
     skipped : tuple of str
         Faces not meshed (not planar), as ``"face_i (CYLINDER)"``.
+    failed : tuple of str
+        Planar faces that could not be meshed, each as ``"face_i: why"`` (a
+        :class:`FaceNotMeshedWarning` named them too). The other faces were meshed whole.
     tolerance : float
         The chord tolerance used.
     curve_edges : (B, 2) int64
@@ -52,6 +60,7 @@ class CadInfo:
     area_slack: NDArray[np.float64]
     skipped: tuple[str, ...]
     tolerance: float
+    failed: tuple[str, ...] = ()
     curve_edges: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
 
