@@ -436,6 +436,13 @@ class QuadMesh:
             raise InvalidMeshError("invalid mesh:\n  - " + "\n  - ".join(problems))
         return self
 
+    def _bodies(self) -> tuple[NDArray[np.int64], ...]:
+        """An assembly meshed solid by solid: each solid's nodes (``point_sets["solid_k"]``)."""
+        names = [f"solid_{k}" for k in range(getattr(self.cad, "bodies", 0))]
+        if not names or any(n not in self.point_sets for n in names):
+            return ()
+        return tuple(np.asarray(self.point_sets[n], dtype=np.int64) for n in names)
+
     def _problems(self) -> list[str]:
         """The failed invariants (:func:`cadquad.kernels.validity.problems`), sets aside."""
         p, q = self.points, self.quads
@@ -457,6 +464,8 @@ class QuadMesh:
             region=self.region,
             faces=faces,
             table=(self.edges, self.edge_counts),
+            # An assembly meshed solid by solid: its solids' nodes may coincide where they touch.
+            bodies=self._bodies(),
         )
 
     # -- output ----------------------------------------------------------------------

@@ -7,6 +7,7 @@ checks every part end to end, these check each fix's own property.
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -129,3 +130,37 @@ def test_no_face_meshable_is_an_error():
         cadquad.errors.DomainError, match=r"1 of 1 planar face\(s\) could not be meshed: face_0: "
     ):
         cadquad.mesh(path, size=coarse(path))
+
+
+# -- assemblies of touching solids -----------------------------------------------------
+
+
+def test_assembly_is_meshed_solid_by_solid():
+    """stacked_boxes: 5 boxes touching without shared topology. Each solid is meshed on its
+    own nodes, with sets per solid; their nodes coincide where they touch, which validate()
+    accepts between solids (it rejected the whole mesh before) but not within one."""
+    path = corpus("stacked_boxes")
+    m = quiet_mesh(path)
+    m.validate()
+    assert m.cad.bodies == 5
+    solids = [m.point_sets[f"solid_{k}"] for k in range(5)]
+    assert sum(len(s) for s in solids) == len(m.points)  # every node in exactly one solid
+    assert len(np.unique(np.concatenate(solids))) == len(m.points)
+    assert sum(len(m.cell_sets[f"solid_{k}"]) for k in range(5)) == len(m.quads)
+    for k in range(5):  # each solid is a closed box: watertight on its own
+        q = m.quads[m.cell_sets[f"solid_{k}"]]
+        sides = np.sort(q[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1)
+        assert (np.unique(sides, axis=0, return_counts=True)[1] == 2).all()
+    # The boxes touch: some nodes of different solids coincide (what validate() now allows).
+    key = np.round(m.points / (1e-9 * np.ptp(m.points)), 0)
+    assert len(np.unique(key, axis=0)) < len(m.points)
+    # Within one solid coincident nodes are still refused: one quad of solid 0 moved onto a
+    # copy of its first node.
+    q0 = m.cell_sets["solid_0"][0]
+    quads = m.quads.copy()
+    quads[q0, 0] = len(m.points)
+    copy = m.points[m.quads[q0, 0]][None]
+    sets = dict(m.point_sets, solid_0=np.append(m.point_sets["solid_0"], len(m.points)))
+    bad = replace(m, points=np.concatenate([m.points, copy]), quads=quads, point_sets=sets)
+    with pytest.raises(cadquad.errors.InvalidMeshError, match=r"coincide"):
+        bad.validate()

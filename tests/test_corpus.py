@@ -28,22 +28,14 @@ import numpy as np
 import pytest
 
 import cadquad
-from cadquad.errors import DomainError, InvalidMeshError
+from cadquad.errors import DomainError
 
 bd = pytest.importorskip("build123d")
 
 CORPUS = Path(__file__).resolve().parent / "data" / "corpus"
 DIVISIONS = 25.0  # h = diagonal / 25: coarse (the benchmark's coarse size), about a minute for all
 
-TOUCHING = "touching solids that share no topology give coincident nodes, so validate() rejects the mesh"
 XFAIL = {
-    # Touching solids (issue 15's third finding).
-    "qfn16": (InvalidMeshError, TOUCHING),
-    "stacked_boxes": (InvalidMeshError, TOUCHING),
-    "bolt_plate_stack": (InvalidMeshError, TOUCHING),
-    "pcb_components": (InvalidMeshError, TOUCHING),
-    "tile_grid": (InvalidMeshError, TOUCHING),
-    "keyed_hub": (InvalidMeshError, TOUCHING),
     # Zero-degree corners (issue 15's second finding).
     "horn_plate": (
         AssertionError,

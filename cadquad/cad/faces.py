@@ -227,7 +227,8 @@ def mesh_topology(
                 + "; ".join(failed)
             )
         warnings.warn(
-            f"{len(failed)} of {len(planar)} planar face(s) not meshed (the others are): " + "; ".join(failed),
+            f"{len(failed)} of {len(planar)} planar face(s) not meshed (the others are): "
+            + "; ".join(failed),
             FaceNotMeshedWarning,
             stacklevel=3,
         )
@@ -536,6 +537,12 @@ def _assemble(
         point_sets[f"edge_{j}"] = ids[:-1] if ids[0] == ids[-1] else ids
         edge_sets[f"edge_{j}"] = np.stack([ids[:-1], ids[1:]], axis=1)
     cell_sets.update(_edge_cells(np.concatenate(quads), edge_sets, n))
+    bodies = len(topo.solids) if len(topo.solids) > 1 else 0
+    for k, solid in enumerate(topo.solids if bodies else ()):  # a loop over solids
+        names = [f"face_{i}" for i in solid if f"face_{i}" in cell_sets]
+        cells = [cell_sets[f] for f in names] or [np.zeros(0, dtype=np.int64)]
+        cell_sets[f"solid_{k}"] = np.unique(np.concatenate(cells))
+        point_sets[f"solid_{k}"] = np.unique(np.concatenate([point_sets[f] for f in names] or cells))
     info = CadInfo(
         faces=tuple(f"face_{i}" for i in planar),
         normals=np.array([results[i].normal for i in planar]),
@@ -544,6 +551,7 @@ def _assemble(
         area_slack=np.array([_area_slack(topo, i, chord) for i in planar]),
         skipped=tuple(skipped),
         failed=failed,
+        bodies=bodies,
         tolerance=chord,
         curve_edges=np.concatenate(
             [np.zeros((0, 2), dtype=np.int64)]

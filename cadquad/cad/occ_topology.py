@@ -117,7 +117,7 @@ def topology(shape: Any) -> Topology:
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
     from OCP.BRepTools import BRepTools
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_VERTEX, TopAbs_WIRE
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX, TopAbs_WIRE
     from OCP.TopExp import TopExp
 
     shape = _as_topods(shape)
@@ -155,7 +155,13 @@ def topology(shape: Any) -> Topology:
             )
         else:  # not meshed: no loops needed (a sphere's poles are edges the shape does not list)
             out_faces.append(CadFace(kind, area, ()))
-    return Topology(faces=tuple(out_faces), edges=tuple(edges), vertices=vxyz, bbox=_bbox_size(shape))
+    face_index = {hash(f): i for i, f in enumerate(faces)}
+    solids = tuple(
+        tuple(face_index[hash(f)] for f in _entities(s, TopAbs_FACE)) for s in _entities(shape, TopAbs_SOLID)
+    )
+    return Topology(
+        faces=tuple(out_faces), edges=tuple(edges), vertices=vxyz, bbox=_bbox_size(shape), solids=solids
+    )
 
 
 def _flat_plane(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:

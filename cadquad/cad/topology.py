@@ -44,6 +44,11 @@ class CadInfo:
     failed : tuple of str
         Planar faces that could not be meshed, each as ``"face_i: why"`` (a
         :class:`FaceNotMeshedWarning` named them too). The other faces were meshed whole.
+    bodies : int
+        An assembly of several solids: how many (``cell_sets`` / ``point_sets``
+        ``"solid_k"`` hold each one's quads and nodes). Each solid is meshed on its own
+        nodes, so where solids touch without sharing faces or edges their nodes coincide;
+        :meth:`QuadMesh.validate` accepts that between different solids. 0 otherwise.
     tolerance : float
         The chord tolerance used.
     curve_edges : (B, 2) int64
@@ -61,6 +66,7 @@ class CadInfo:
     skipped: tuple[str, ...]
     tolerance: float
     failed: tuple[str, ...] = ()
+    bodies: int = 0
     curve_edges: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
 
@@ -144,6 +150,8 @@ class Topology:
     edges: tuple[CadEdge, ...]
     vertices: NDArray[np.float64]  # (V, 3)
     bbox: NDArray[np.float64]  # (3,): the bounding box's sides
+    #: The faces of each solid (indices into ``faces``), in the kernel's order of solids.
+    solids: tuple[tuple[int, ...], ...] = ()
 
     @property
     def diagonal(self) -> float:

@@ -30,6 +30,7 @@ def problems(
     region: Any = None,
     faces: Sequence[tuple[str, NDArray[np.float64], float, float, NDArray[np.int64]]] = (),
     table: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
+    bodies: Sequence[NDArray[np.int64]] = (),
 ) -> list[str]:
     """One message per failed invariant of the quads (see :meth:`cadquad.QuadMesh.validate`).
 
@@ -48,6 +49,10 @@ def problems(
         may be from it) and its quads.
     table : (edges, counts), optional
         The quads' :func:`cadquad.kernels.topology.edge_table`, when already known.
+    bodies : sequence of int64 arrays
+        3-D meshes of separate solids (an assembly meshed solid by solid): each solid's
+        nodes. Nodes of different solids may coincide (where the solids touch); nodes of
+        one solid, or of none, may not.
 
     Examples
     --------
@@ -69,7 +74,7 @@ def problems(
     edges, counts = topology.edge_table(q, n) if table is None else table
     used = q if elements is None else elements
     if p.shape[1] != 2:
-        return _problems_3d(p, q, used, counts, faces)
+        return _problems_3d(p, q, used, counts, faces, bodies)
     e = unit_exponent(p)
     if e:
         # A very small or large mesh: its areas and cross products would under- or
@@ -148,14 +153,29 @@ def _cover_problems(
     return out
 
 
-def _node_problems(p: NDArray[np.float64], used: NDArray[np.int64]) -> list[str]:
-    """Unused nodes (second-order nodes count as used) and coincident nodes."""
+def _node_problems(
+    p: NDArray[np.float64], used: NDArray[np.int64], bodies: Sequence[NDArray[np.int64]] = ()
+) -> list[str]:
+    """Unused nodes (second-order nodes count as used) and coincident nodes (within each
+    of ``bodies`` and among the nodes of none, when given)."""
     out: list[str] = []
     n = len(p)
     unused = np.flatnonzero(np.bincount(used.ravel(), minlength=n) == 0)
     if unused.size:
         out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
-    dup = coincident_pair(p, TOL.length * (model_scale(p) if n else 1.0))
+    eps = TOL.length * (model_scale(p) if n else 1.0)
+    groups = [np.arange(n)]
+    if bodies:
+        alone = np.ones(n, dtype=bool)
+        for b in bodies:  # a loop over solids
+            alone[b] = False
+        groups = [*bodies, np.flatnonzero(alone)]
+    dup = None
+    for g in groups:  # a loop over solids
+        pair = coincident_pair(p[g], eps)
+        if pair is not None:
+            dup = (int(g[pair[0]]), int(g[pair[1]]))
+            break
     if dup is not None:
         i, j = dup
         where = ", ".join(f"{a}={c:.6g}" for a, c in zip("xyz", p[i], strict=False))
@@ -169,13 +189,14 @@ def _problems_3d(
     used: NDArray[np.int64],
     counts: NDArray[np.int64],
     faces: Sequence[tuple[str, NDArray[np.float64], float, float, NDArray[np.int64]]],
+    bodies: Sequence[NDArray[np.int64]] = (),
 ) -> list[str]:
     """The checks of a 3-D mesh of planar CAD faces: nodes used and distinct, edges in
     at most two quads with consistent orientation, every quad strictly convex and
     counter-clockwise about its face's outward normal, and every face's quads adding
     up to its area (within the chord tolerance's share for curved edges)."""
     out: list[str] = []
-    out += _node_problems(p, used)
+    out += _node_problems(p, used, bodies)
     if (counts > 2).any():
         out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
     if not topology.directed_once(q, len(p)):
