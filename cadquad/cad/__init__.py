@@ -15,8 +15,11 @@ The pipeline (:func:`mesh_shape`), by module:
    ``TopoDS_Shape``, a closed planar wire (made a face), or a ``.step`` / ``.stp`` /
    ``.brep`` path (read as build123d's ``import_step`` / ``import_brep`` read it).
 2. **Faces** (:func:`topology`), in build123d's ``shape.faces()`` order. A face whose
-   surface is not a plane is skipped with a :class:`NonPlanarFaceWarning` naming
-   it, or refused with ``strict=True``.
+   surface is not a plane and not flat within the face's tolerance (an exported flat
+   B-spline is meshed in its plane) is skipped with a :class:`NonPlanarFaceWarning`
+   naming it, or refused with ``strict=True``. A planar face that cannot be meshed is
+   left out whole and named (:class:`FaceNotMeshedWarning`, ``QuadMesh.cad.failed``;
+   ``strict=True`` raises). Several solids are meshed solid by solid (sets ``solid_k``).
 3. **Edges, once.** Every edge of a meshed face is divided once, on the true curve,
    into ``2 m`` pieces: ``m`` coarse segments no longer than ``2 size`` (and, on a
    curve, turning at most 30 degrees and keeping the chord error of the final
