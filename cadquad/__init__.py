@@ -19,6 +19,7 @@ from cadquad import _fork, errors, models
 from cadquad._api import DEFAULT_DIVISIONS, DEFAULT_INTERIOR_POINT, DEFAULT_SCHEME, DEFAULT_SMOOTH, mesh
 from cadquad._decompose import SCHEMES
 from cadquad._mesh import QuadMesh
+from cadquad.batch import batch  # imports Dask only when called
 from cadquad.errors import CadquadError
 from cadquad.formats import read
 from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, quality, summary
@@ -29,6 +30,7 @@ _fork.install()  # fork after OpenCascade started its threads must not hang (see
 
 __all__ = [
     "mesh",
+    "batch",
     "read",
     "quality",
     "summary",

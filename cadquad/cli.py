@@ -102,9 +102,10 @@ def _build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("models", help="list the bundled models")
     sub.add_parser("formats", help="list the file formats cadquad writes and reads")
-    from cadquad import _cli_quality
+    from cadquad import _cli_batch, _cli_quality
 
     _cli_quality.add_parser(sub)
+    _cli_batch.add_parser(sub)
     return parser
 
 
@@ -126,6 +127,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from cadquad import _cli_quality
 
             return _cli_quality.run(args)
+        if args.command == "batch":
+            from cadquad import _cli_batch
+
+            return _cli_batch.run(args)
         return _mesh(args)
     except CadquadError as exc:
         print(f"cadquad: error: {exc}".replace("\n", " "), file=sys.stderr)

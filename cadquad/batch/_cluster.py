@@ -1,0 +1,159 @@
+"""Where a batch runs: a Dask ``LocalCluster`` here, or any scheduler; and its progress bar."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import sys
+import time
+from collections.abc import Iterator
+from typing import Any, TextIO
+
+from cadquad.batch._need import need
+from cadquad.errors import ParameterError
+
+__all__ = ["connect", "usable_cores", "Bar", "CONNECT_TIMEOUT"]
+
+#: Seconds to wait for a scheduler at an address before giving up.
+CONNECT_TIMEOUT = 10.0
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity, where the system tells it)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+@contextlib.contextmanager
+def connect(scheduler: Any, workers: int | None) -> Iterator[tuple[Any, bool]]:
+    """A ``distributed.Client`` for the batch, and whether its cluster is local and ours.
+
+    ``scheduler`` is None (a local cluster of ``workers`` workers), an address
+    (``"tcp://host:8786"``), a ``distributed.Client`` (used as it is, left open) or a
+    cluster object (``LocalCluster``, ``SLURMCluster``, ...).
+
+    The local cluster's workers are threads of this process (``processes=False``): every
+    input is meshed in a process forked for it (:mod:`cadquad.batch._worker`), which is
+    what runs in parallel and what a crash takes down, so worker processes would only
+    add their start-up (seconds) and a second copy of every import.
+    """
+    distributed = need("distributed", "batch", "cadquad.batch")
+    with _dask_quiet():
+        own_client, cluster, local = True, None, False
+        if scheduler is None:
+            cluster = distributed.LocalCluster(
+                n_workers=workers or usable_cores(), threads_per_worker=1, processes=False
+            )
+            client = distributed.Client(cluster)
+            local = True
+        elif isinstance(scheduler, distributed.Client):
+            client, own_client = scheduler, False
+        elif isinstance(scheduler, (str, os.PathLike)):
+            address = os.fspath(scheduler)
+            try:
+                client = distributed.Client(address, timeout=CONNECT_TIMEOUT)
+            except (OSError, TimeoutError, ValueError) as exc:
+                detail = " ".join(str(exc).split()) or type(exc).__name__
+                raise ParameterError(f"cannot reach the Dask scheduler at {address!r}: {detail}") from None
+        elif hasattr(scheduler, "scheduler_address"):
+            client = distributed.Client(scheduler)
+        else:
+            raise ParameterError(
+                f"scheduler={scheduler!r}: give a scheduler address ('tcp://host:8786'), a "
+                "distributed.Client or a Dask cluster object"
+            )
+        try:
+            yield client, local
+        finally:
+            if local:
+                from cadquad.batch._worker import kill_children
+
+                kill_children()  # an interrupted batch: its children are ours to end
+            if own_client:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+@contextlib.contextmanager
+def _dask_quiet() -> Iterator[None]:
+    """Dask's own log lines (a busy dashboard port, a slow event loop) are not the batch's
+    results, which are rows; they would break the progress bar: errors only, meanwhile."""
+    logger = logging.getLogger("distributed")
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
+
+
+def dashboard(client: Any) -> str | None:
+    """The dashboard's address, where the scheduler serves one (it needs bokeh)."""
+    try:
+        services = client.scheduler_info().get("services", {})
+    except Exception:
+        return None
+    return str(client.dashboard_link) if "dashboard" in services else None
+
+
+class Bar:
+    """The batch's progress on stderr: a bar with counts redrawn in place on a terminal
+    (at most ten times a second); elsewhere only the notes (failures) and the summary.
+    Nothing at all when ``quiet``."""
+
+    def __init__(self, total: int, cached: int, quiet: bool, stream: TextIO | None = None) -> None:
+        self.stream = stream or sys.stderr
+        self.quiet = quiet
+        self.tty = not quiet and bool(getattr(self.stream, "isatty", lambda: False)())
+        self.total = total
+        self.counts = {"ok": 0, "failed": 0, "cached": cached}
+        self.start = time.perf_counter()
+        self.last = 0.0
+        self.drawn = False
+
+    @property
+    def done(self) -> int:
+        return sum(self.counts.values())
+
+    def note(self, text: str) -> None:
+        if self.quiet:
+            return
+        self._clear()
+        self.stream.write(f"cadquad batch: {text}\n")
+        self.stream.flush()
+        self.draw(force=True)
+
+    def add(self, status: str) -> None:
+        self.counts[status] += 1
+        self.draw(force=self.done == self.total)
+
+    def draw(self, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not self.tty or (not force and now - self.last < 0.1) or self.done == 0 and not force:
+            return
+        self.last = now
+        width = 24
+        filled = width * self.done // max(self.total, 1)
+        c = self.counts
+        line = (
+            f"cadquad batch [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total}  "
+            f"ok {c['ok']}  failed {c['failed']}  cached {c['cached']}  {now - self.start:.1f} s"
+        )
+        self.stream.write("\r\033[K" + line)
+        self.stream.flush()
+        self.drawn = True
+
+    def _clear(self) -> None:
+        if self.drawn:
+            self.stream.write("\r\033[K")
+            self.drawn = False
+
+    def close(self, summary: str) -> None:
+        if self.quiet:
+            return
+        self._clear()
+        self.stream.write(f"cadquad batch: {summary}\n")
+        self.stream.flush()
