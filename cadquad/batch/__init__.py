@@ -108,7 +108,8 @@ def batch(
         False meshes everything again.
     quiet : bool
         Print nothing (default: a progress bar on a terminal, failures, the dashboard
-        link and a summary line, on stderr).
+        link and a summary line, on stderr). A quiet batch's local cluster serves no
+        dashboard (it takes a second to start).
     write_options : dict, optional
         Options of the format's writer (``QuadMesh.write``), e.g. ``{"element": "CPS4"}``.
     **mesh_options
@@ -199,6 +200,7 @@ def batch(
                 for item, _key_, filename in todo
             ]
             ran_on = _run(tasks, todo, rows, journal, bar, scheduler, workers)
+            _remove_stale_temporaries(out)  # of children whose worker was killed under them
         done = [row for row in rows if row is not None]
         journal.rewrite(done)
     result = BatchResult(done, journal.path, time.perf_counter() - t0)
@@ -223,7 +225,8 @@ def _run(
     from cadquad.batch._cluster import connect, dashboard
     from cadquad.batch._worker import run_one
 
-    with connect(scheduler, workers) as (client, _local):
+    # A local dashboard only for someone who sees its link (it takes a second to start).
+    with connect(scheduler, workers, dashboard=not bar.quiet) as (client, _local):
         from distributed import as_completed
 
         link = dashboard(client)
@@ -302,8 +305,9 @@ def _drop_stale_output(old: dict[str, Any] | None, key: str, out: Path) -> None:
 
 
 def _remove_stale_temporaries(out: Path) -> None:
-    """Temporary folders of children of an earlier batch that was killed (this batch holds
-    the folder's lock, so no other batch is using them)."""
+    """Temporary folders of children that were killed with their worker, in an earlier
+    batch or in this one once every input is done (this batch holds the folder's lock,
+    so no other batch is using them)."""
     from cadquad.batch._worker import TEMP_PREFIX
 
     for tmp in out.glob(TEMP_PREFIX + "*"):

@@ -27,24 +27,28 @@ def usable_cores() -> int:
 
 
 @contextlib.contextmanager
-def connect(scheduler: Any, workers: int | None) -> Iterator[tuple[Any, bool]]:
+def connect(scheduler: Any, workers: int | None, dashboard: bool = True) -> Iterator[tuple[Any, bool]]:
     """A ``distributed.Client`` for the batch, and whether its cluster is local and ours.
 
-    ``scheduler`` is None (a local cluster of ``workers`` workers), an address
+    ``scheduler`` is None (a local cluster of ``workers`` workers, with a dashboard if
+    ``dashboard``: it costs about a second to start, for bokeh), an address
     (``"tcp://host:8786"``), a ``distributed.Client`` (used as it is, left open) or a
     cluster object (``LocalCluster``, ``SLURMCluster``, ...).
 
     The local cluster's workers are threads of this process (``processes=False``): every
-    input is meshed in a process forked for it (:mod:`cadquad.batch._worker`), which is
-    what runs in parallel and what a crash takes down, so worker processes would only
-    add their start-up (seconds) and a second copy of every import.
+    input is meshed in a helper process the worker forks (:mod:`cadquad.batch._worker`),
+    which is what runs in parallel and what a crash takes down, so worker processes
+    would only add their start-up (seconds) and a second copy of every import.
     """
     distributed = need("distributed", "batch", "cadquad.batch")
     with _dask_quiet():
         own_client, cluster, local = True, None, False
         if scheduler is None:
             cluster = distributed.LocalCluster(
-                n_workers=workers or usable_cores(), threads_per_worker=1, processes=False
+                n_workers=workers or usable_cores(),
+                threads_per_worker=1,
+                processes=False,
+                dashboard_address=":8787" if dashboard else None,
             )
             client = distributed.Client(cluster)
             local = True
@@ -68,9 +72,9 @@ def connect(scheduler: Any, workers: int | None) -> Iterator[tuple[Any, bool]]:
             yield client, local
         finally:
             if local:
-                from cadquad.batch._worker import kill_children
+                from cadquad.batch._worker import stop_helpers
 
-                kill_children()  # an interrupted batch: its children are ours to end
+                stop_helpers()  # the workers were threads here: their helpers are ours to end
             if own_client:
                 client.close()
             if cluster is not None:

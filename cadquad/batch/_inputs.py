@@ -39,7 +39,7 @@ class Item:
 
     ``kind`` is ``"file"`` (payload: the absolute path), ``"model"`` (a bundled model's
     name), ``"callable"`` (the callable, called in the worker for the domain),
-    ``"shape"`` (a CAD shape as BREP text, bytes) or ``"domain"`` (a shapely geometry or
+    ``"shape"`` (a CAD shape as binary BREP, bytes) or ``"domain"`` (a shapely geometry or
     an (N, 2) float64 vertex array, as it is).
     """
 
@@ -198,18 +198,18 @@ def _vertices(value: Any) -> Any:
 
 
 def _brep_bytes(position: int, shape: Any) -> bytes:
-    """A CAD shape as BREP text: OpenCascade shapes do not pickle after booleans (their
-    history objects), but BREP is exact and every worker with OCP reads it."""
+    """A CAD shape as OpenCascade's binary BREP: shapes do not pickle after booleans (their
+    history objects), and the text BREP rounds coordinates enough to change a mesh; the
+    binary form keeps every double, so the worker meshes exactly this shape."""
     import tempfile
 
     from cadquad.batch._need import need
 
-    BRepTools = need("OCP.BRepTools", "cad", "a CAD shape input").BRepTools
-
+    BinTools = need("OCP.BinTools", "cad", "a CAD shape input").BinTools
     wrapped = getattr(shape, "wrapped", shape)
     with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "shape.brep")
-        if wrapped is None or not BRepTools.Write_s(wrapped, path):
+        path = os.path.join(tmp, "shape.bbrep")
+        if wrapped is None or not BinTools.Write_s(wrapped, path):
             raise ParameterError(
                 f"input {position} ({type(shape).__name__}): the shape cannot be written as BREP"
             )

@@ -4,8 +4,8 @@ A row is appended (and flushed) as each input finishes, so a batch that is inter
 killed keeps what it did: the next run reads the journal (the last row of each name
 counts; a torn last line is skipped) and meshes only what is missing. At the end of a
 run the file is rewritten atomically with exactly one row per input of that run, in
-input order. One batch at a time writes a folder: it holds an exclusive lock on the
-folder (``flock``) while it runs.
+input order. One batch at a time writes a folder: it holds an exclusive lock on
+``OUT_DIR/.cadquad-batch.lock`` while it runs.
 """
 
 from __future__ import annotations
@@ -14,13 +14,14 @@ import contextlib
 import json
 import math
 import os
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from cadquad.errors import FormatError
 
-__all__ = ["MANIFEST", "FIELDS", "Journal", "locked"]
+__all__ = ["MANIFEST", "LOCK", "FIELDS", "Journal", "locked"]
 
 MANIFEST = "manifest.jsonl"
 
@@ -43,36 +44,63 @@ FIELDS = (
 )
 
 
+#: The lock file a running batch holds in ``OUT_DIR`` (empty; kept, since removing a lock
+#: file races with a second batch opening it).
+LOCK = ".cadquad-batch.lock"
+
+#: Folders locked by batches of this process (POSIX locks do not exclude a second lock
+#: taken by the same process, e.g. a batch started in another thread).
+_LOCKED: set[str] = set()
+_LOCKED_GUARD = threading.Lock()
+
+
 @contextlib.contextmanager
 def locked(out_dir: Path) -> Iterator[Journal]:
     """The journal of ``out_dir``, with the folder locked against a second batch."""
-    fd = _lock(out_dir)
+    key = os.path.realpath(out_dir)
+    with _LOCKED_GUARD:
+        if key in _LOCKED:
+            raise FormatError(_busy(out_dir))
+        _LOCKED.add(key)
     try:
-        journal = Journal(out_dir)
+        fd = _lock(out_dir)
         try:
-            yield journal
+            journal = Journal(out_dir)
+            try:
+                yield journal
+            finally:
+                journal.close()
         finally:
-            journal.close()
+            os.close(fd)  # releases the lock
     finally:
-        os.close(fd)  # releases the lock
+        with _LOCKED_GUARD:
+            _LOCKED.discard(key)
+
+
+def _busy(out_dir: Path) -> str:
+    return f"another cadquad batch is writing to {str(out_dir)!r}: wait for it, or use another folder"
 
 
 def _lock(out_dir: Path) -> int:
+    """A POSIX record lock on ``OUT_DIR/.cadquad-batch.lock``: owned by this process alone,
+    so the helper processes the workers fork do not inherit it (a ``flock`` would stay
+    held by them after the batch)."""
+    path = out_dir / LOCK
     try:
-        fd = os.open(out_dir, os.O_RDONLY)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     except OSError as exc:
-        raise FormatError(f"cannot open the output folder {str(out_dir)!r}: {exc.strerror or exc}") from None
+        raise FormatError(
+            f"cannot write in the output folder {str(out_dir)!r}: {exc.strerror or exc}"
+        ) from None
     try:
         import fcntl
     except ImportError:  # not POSIX: no lock
         return fd
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
+        fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except (BlockingIOError, PermissionError):
         os.close(fd)
-        raise FormatError(
-            f"another cadquad batch is writing to {str(out_dir)!r}: wait for it, or use another folder"
-        ) from None
+        raise FormatError(_busy(out_dir)) from None
     except OSError:  # a file system without locks (some network mounts): go on unlocked
         pass
     return fd

@@ -1,16 +1,20 @@
-"""One input, meshed and written in a Dask worker: inside a forked child process.
+"""One input, meshed and written in a Dask worker: inside a helper process of its own.
 
-Each input runs in a child that the worker forks for it, so an input that hangs past its
-timeout is killed (SIGKILL) and one that crashes (OpenCascade can segfault on a bad file)
-takes only its child down: the worker survives, reports a ``failed`` row and goes on
-with the next input. A fork costs milliseconds (the child starts with everything the
-worker has imported; a warm-up in the worker imports what meshing and writing need once,
-so that no child pays for it), where a fresh interpreter per input would cost a second
-and a worker restart several.
+Each worker thread keeps a helper process, forked from the worker, that meshes its
+inputs one after another. An input that hangs past its timeout gets the helper killed
+(SIGKILL) and one that crashes it (OpenCascade can segfault on a bad file) takes only the
+helper down: the worker survives, reports a ``failed`` row and forks a new helper for
+the next input. A fork costs tens of milliseconds (the helper starts with everything the
+worker has imported, and a warm-up in the worker imports what meshing and writing need
+first), where a fresh interpreter per input would cost a second and a worker restart
+several; and a helper that lives for :data:`INPUTS_PER_HELPER` inputs pays it once for
+all of them, instead of once per input in the pages it copies from the worker
+(measured: a 17 ms mesh took 40-60 ms in a freshly forked child of a client running
+Dask).
 
-The child writes the mesh into a private temporary folder inside ``out_dir`` and moves
+The helper writes the mesh into a private temporary folder inside ``out_dir`` and moves
 it into place with one rename, so an output file is either whole or absent; the worker
-removes the folder (and whatever a killed child left in it) afterwards. Only the row, a
+removes the folder (and whatever a killed helper left in it) afterwards. Only the row, a
 small dict, comes back through a pipe: no mesh crosses the network.
 """
 
@@ -30,24 +34,34 @@ import warnings
 from pathlib import Path
 from typing import Any, NoReturn
 
-__all__ = ["run_one", "kill_children", "TEMP_PREFIX", "CAD_KINDS"]
+__all__ = ["run_one", "stop_helpers", "needs_cad", "TEMP_PREFIX", "INPUTS_PER_HELPER"]
 
-#: Temporary folders of the children in ``out_dir`` start with this.
+#: Temporary folders of the helpers in ``out_dir`` start with this.
 TEMP_PREFIX = ".cadquad-batch-"
 
-#: Kinds of input that need OpenCascade (a CAD file is a "file" with a CAD suffix).
-CAD_KINDS = ("shape",)
+#: A helper is replaced by a fresh one after this many inputs, so that whatever an input
+#: leaves behind (memory the allocator keeps, state of a user's callable) stays bounded;
+#: the fork then costs a few tenths of a millisecond per input.
+INPUTS_PER_HELPER = 100
+
 _CAD_SUFFIXES = (".step", ".stp", ".brep")
 
-#: One fork at a time per process: a pipe made by one thread must not leak into the
-#: child another thread forks (that child would hold it open and delay its end of file).
+#: One fork at a time per process: a result pipe made by one thread must not leak into
+#: the helper another thread forks (that helper would hold it open: no end of file when
+#: the first helper dies).
 _FORK_LOCK = threading.Lock()
 
-#: Children alive in this process (for :func:`kill_children`).
-_CHILDREN: set[int] = set()
+#: Helpers alive in this process, by pid (for :func:`stop_helpers`).
+_HELPERS: dict[int, _Helper] = {}
+
+#: This thread's helper.
+_LOCAL = threading.local()
 
 _WARM_LOCK = threading.Lock()
 _WARMED: set[tuple[Any, ...]] = set()
+
+#: Each message on a pipe: its length (8 bytes, little-endian), then the pickle.
+_HEADER = 8
 
 
 def run_one(task: dict[str, Any]) -> dict[str, Any]:
@@ -55,9 +69,9 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
     results: ``status`` ("ok" or "failed"), ``quads``, ``nodes``, ``min_sj``, ``mean_sj``,
     ``seconds``, ``bytes``, ``warnings``, ``error`` and ``worker``. Never raises for a bad
     input."""
-    _warm(task["format"], needs_cad(task), tuple(task.get("preload", ())))
+    warm = _warm(task["format"], needs_cad(task), tuple(task.get("preload", ())))
     if hasattr(os, "fork"):
-        result = _isolated(task)
+        result = _isolated(task, warm)
     else:  # no fork (Windows): no isolation, and no timeout either; the row says so
         result = _contained(task, None)
         result.setdefault("warnings", []).append(
@@ -69,7 +83,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
 
 def needs_cad(task: dict[str, Any]) -> bool:
     """Whether the input is read with OpenCascade (a CAD file, shape or bundled part)."""
-    if task["kind"] in CAD_KINDS:
+    if task["kind"] == "shape":
         return True
     if task["kind"] == "file":
         return str(task["payload"]).lower().endswith(_CAD_SUFFIXES)
@@ -80,12 +94,11 @@ def needs_cad(task: dict[str, Any]) -> bool:
     return False
 
 
-def kill_children() -> None:
-    """Kill the children this process forked that are still running (a batch interrupted
-    in the client, whose local workers are threads of the same process)."""
-    for pid in list(_CHILDREN):
-        with contextlib.suppress(OSError):
-            os.kill(pid, signal.SIGKILL)
+def stop_helpers() -> None:
+    """Kill and reap this process's helpers (the end of a local cluster, whose workers
+    are threads of this process, or an interrupted batch)."""
+    for helper in list(_HELPERS.values()):
+        helper.kill()
 
 
 def _worker_name() -> str:
@@ -99,14 +112,15 @@ def _worker_name() -> str:
         return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def _warm(fmt: str, cad: bool, preload: tuple[str, ...]) -> None:
+def _warm(fmt: str, cad: bool, preload: tuple[str, ...]) -> tuple[Any, ...]:
     """Import, once per worker process, what meshing and writing this kind of input
-    needs, by doing it on tiny domains: forked children inherit the imports instead of
-    each paying for them (OpenCascade alone takes a second or two)."""
+    needs, by doing it on tiny domains: helpers forked afterwards inherit the imports
+    instead of each paying for them (OpenCascade alone takes a second or two). Returns
+    the warm-up's key."""
     key = (fmt, cad, preload)
     with _WARM_LOCK:
         if key in _WARMED:
-            return
+            return key
         try:
             import importlib
 
@@ -129,126 +143,227 @@ def _warm(fmt: str, cad: bool, preload: tuple[str, ...]) -> None:
         except Exception:  # only for speed: the input itself reports any real problem
             pass
         _WARMED.add(key)
+        return key
 
 
-def _isolated(task: dict[str, Any]) -> dict[str, Any]:
-    """Run the input in a forked child with ``task["timeout"]``; turn a hang or a crash
-    into a failed row."""
+def _isolated(task: dict[str, Any], warm: tuple[Any, ...]) -> dict[str, Any]:
+    """Run the input in this thread's helper with ``task["timeout"]``; turn a hang or a
+    crash into a failed row."""
     try:
         tmpdir = tempfile.mkdtemp(prefix=TEMP_PREFIX, dir=task["out_dir"])
     except OSError as exc:
         return _failed(f"cannot write in {task['out_dir']!r}: {exc.strerror or exc}")
     started = time.perf_counter()
     try:
-        row = _supervised(task, tmpdir)
+        row = _supervised(dict(task, tmpdir=tmpdir), warm)
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
     row.setdefault("seconds", time.perf_counter() - started)  # a failure's time too (a timeout's)
     return row
 
 
-def _supervised(task: dict[str, Any], tmpdir: str) -> dict[str, Any]:
-    with _FORK_LOCK:
-        r, w = os.pipe()
-        parent = os.getpid()
-        try:
-            with warnings.catch_warnings():
-                # Python 3.12+ warns that a fork of a threaded process may deadlock in
-                # the child: the child only meshes and writes, touching no lock that
-                # another thread of the worker could hold.
-                warnings.simplefilter("ignore", DeprecationWarning)
-                pid = os.fork()
-        except OSError as exc:
-            os.close(r)
-            os.close(w)
-            return _failed(f"cannot start a process to mesh it: {exc.strerror or exc}")
-        if pid == 0:
-            os.close(r)
-            _child(task, w, tmpdir, parent)
-        os.close(w)
-        _CHILDREN.add(pid)
-    try:
-        data, timed_out = _collect(r, pid, task.get("timeout"))
-    finally:
-        os.close(r)
-        with contextlib.suppress(OSError):
-            os.kill(pid, signal.SIGKILL)  # a child still running here hung or outlived its result
-        code = os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
-        _CHILDREN.discard(pid)
-    row = _result(data)
-    if row is not None:  # finished, even if at the very deadline
-        return row
-    if timed_out:
+def _supervised(task: dict[str, Any], warm: tuple[Any, ...]) -> dict[str, Any]:
+    for attempt in range(2):
+        helper = getattr(_LOCAL, "helper", None)
+        if helper is not None and (
+            helper.pid not in _HELPERS or helper.served >= INPUTS_PER_HELPER or warm not in helper.warm
+        ):
+            helper.stop()  # killed meanwhile, worn, or forked before this kind of input was warmed up
+            helper = None
+        if helper is None:
+            try:
+                helper = _LOCAL.helper = _Helper()
+            except OSError as exc:
+                return _failed(f"cannot start a process to mesh it: {exc.strerror or exc}")
+        row, why = helper.run(task)
+        if row is not None:  # finished, even if at the very deadline
+            return row
+        _LOCAL.helper = None
+        code = helper.kill()
+        if why != "unsent" or attempt:
+            break
+        # The helper had died idle (the kernel's OOM killer, say): the input never ran.
+    if why == "timeout":
         return _failed(f"timed out after {task['timeout']:g} s: the process meshing it was killed")
-    tail = _last_line(os.path.join(tmpdir, "output.txt"))
-    tail = f"; its last output: {tail}" if tail else ""
-    if code < 0:
-        name = _signal_name(-code)
-        return _failed(f"the process meshing it crashed: {name} (signal {-code}){tail}")
+    tail = helper.crash_detail()
+    if code is not None and code < 0:
+        return _failed(f"the process meshing it crashed: {_signal_name(-code)} (signal {-code}){tail}")
     return _failed(f"the process meshing it exited with status {code} and no result{tail}")
 
 
-def _collect(r: int, pid: int, timeout: float | None) -> tuple[bytes, bool]:
-    """Read the child's result until its end of file or its exit; ``(data, timed_out)``."""
-    deadline = None if timeout is None else time.monotonic() + float(timeout)
-    chunks: list[bytes] = []
-    pidfd = None
-    if hasattr(os, "pidfd_open"):
+class _Helper:
+    """A forked process that meshes the inputs its worker thread sends it, one at a time."""
+
+    def __init__(self) -> None:
+        import cloudpickle  # with Dask; tasks hold callables made after the fork
+
+        self._dumps = cloudpickle.dumps
+        self.warm = frozenset(_WARMED)
+        self.served = 0
+        # What the helper prints (OpenCascade's messages, faulthandler's report of a
+        # crash): an unnamed file both ends hold, read back for a crash's row.
+        self.log = tempfile.TemporaryFile()
+        with _FORK_LOCK:
+            task_r, task_w = os.pipe()
+            result_r, result_w = os.pipe()
+            parent = os.getpid()
+            try:
+                with warnings.catch_warnings():
+                    # Python 3.12+ warns that a fork of a threaded process may deadlock in
+                    # the child: the helper only meshes and writes, touching no lock that
+                    # another thread of the worker could hold.
+                    warnings.simplefilter("ignore", DeprecationWarning)
+                    pid = os.fork()
+            except OSError:
+                for fd in (task_r, task_w, result_r, result_w):
+                    os.close(fd)
+                self.log.close()
+                raise
+            if pid == 0:
+                os.close(task_w)
+                os.close(result_r)
+                _serve(task_r, result_w, self.log.fileno(), parent)
+            os.close(task_r)
+            os.close(result_w)
+        self.pid, self.tasks, self.results = pid, task_w, result_r
+        self.pidfd = None
+        if hasattr(os, "pidfd_open"):
+            with contextlib.suppress(OSError):
+                self.pidfd = os.pidfd_open(pid)
+        _HELPERS[pid] = self
+
+    def run(self, task: dict[str, Any]) -> tuple[dict[str, Any] | None, str]:
+        """Send ``task``; return ``(row, "ok")``, or ``(None, "timeout" | "exit" | "unsent")``."""
+        timeout = task.get("timeout")
+        deadline = None if timeout is None else time.monotonic() + float(timeout)
+        self.served += 1
+        try:
+            _send(self.tasks, self._dumps(task))
+        except OSError:  # the helper is gone already
+            return None, "unsent"
+        data, why = self._receive(deadline)
+        if data is None:
+            return None, why
+        try:
+            row = pickle.loads(data)
+        except Exception:
+            return None, "exit"
+        return (row, "ok") if isinstance(row, dict) else (None, "exit")
+
+    def _receive(self, deadline: float | None) -> tuple[bytes | None, str]:
+        buf = bytearray()
+        sel = selectors.DefaultSelector()
+        try:
+            sel.register(self.results, selectors.EVENT_READ, "data")
+            if self.pidfd is not None:
+                # The helper's exit, even when something it started holds the pipe open.
+                sel.register(self.pidfd, selectors.EVENT_READ, "exit")
+            while True:
+                wait = None if deadline is None else deadline - time.monotonic()
+                if wait is not None and wait <= 0:
+                    return None, "timeout"
+                for key, _ in sel.select(wait):
+                    if key.data == "data":
+                        chunk = os.read(self.results, 1 << 16)
+                        if not chunk:
+                            return None, "exit"
+                        buf += chunk
+                    else:  # exited: take what it wrote, without waiting for an end of file
+                        os.set_blocking(self.results, False)
+                        with contextlib.suppress(BlockingIOError):
+                            while chunk := os.read(self.results, 1 << 16):
+                                buf += chunk
+                        whole = _frame(buf)
+                        return (whole, "ok") if whole is not None else (None, "exit")
+                whole = _frame(buf)
+                if whole is not None:
+                    return whole, "ok"
+        finally:
+            sel.close()
+
+    def crash_detail(self) -> str:
+        """Where the helper crashed (the innermost Python frame faulthandler wrote), or the
+        last line it printed meanwhile."""
+        try:
+            self.log.seek(0)
+            text = self.log.read()[-65536:].decode("utf-8", "replace")
+        except (OSError, ValueError):
+            return ""
+        return _crash_detail(text)
+
+    def stop(self) -> None:
+        """End a helper that is idle."""
+        self.kill()
+
+    def kill(self) -> int | None:
+        """Kill (if still running) and reap; return its exit code (negative: a signal)."""
+        if _HELPERS.get(self.pid) is not self:
+            return None  # reaped already: its pid may be another process's by now
         with contextlib.suppress(OSError):
-            pidfd = os.pidfd_open(pid)
-    sel = selectors.DefaultSelector()
-    try:
-        sel.register(r, selectors.EVENT_READ, "data")
-        if pidfd is not None:
-            # The child's exit, even when something it started still holds the pipe open.
-            sel.register(pidfd, selectors.EVENT_READ, "exit")
-        while True:
-            wait = None if deadline is None else deadline - time.monotonic()
-            if wait is not None and wait <= 0:
-                return b"".join(chunks), True
-            events = sel.select(wait)
-            for key, _ in events:
-                if key.data == "data":
-                    chunk = os.read(r, 1 << 16)
-                    if not chunk:
-                        return b"".join(chunks), False
-                    chunks.append(chunk)
-                else:  # exited: take what it wrote, without waiting for an end of file
-                    os.set_blocking(r, False)
-                    with contextlib.suppress(BlockingIOError):
-                        while chunk := os.read(r, 1 << 16):
-                            chunks.append(chunk)
-                    return b"".join(chunks), False
-    finally:
-        sel.close()
-        if pidfd is not None:
-            os.close(pidfd)
+            os.kill(self.pid, signal.SIGKILL)
+        code = None
+        with contextlib.suppress(ChildProcessError):
+            code = os.waitstatus_to_exitcode(os.waitpid(self.pid, 0)[1])
+        for fd in (self.tasks, self.results, self.pidfd):
+            if fd is not None:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        self.pidfd = None
+        _HELPERS.pop(self.pid, None)
+        return code
 
 
-def _result(data: bytes) -> dict[str, Any] | None:
-    if not data:
+def _frame(buf: bytearray) -> bytes | None:
+    """The message in ``buf`` once it is whole, else None."""
+    if len(buf) < _HEADER:
         return None
-    try:
-        row = pickle.loads(data)
-    except Exception:  # cut short: the child died while writing it
-        return None
-    return row if isinstance(row, dict) else None
+    n = int.from_bytes(buf[:_HEADER], "little")
+    return bytes(buf[_HEADER : _HEADER + n]) if len(buf) >= _HEADER + n else None
 
 
-def _child(task: dict[str, Any], w: int, tmpdir: str, parent: int) -> NoReturn:
-    """The forked child: mesh, write, send the row, and end without returning into the
-    worker's code (``os._exit``, so no cleanup of the parent's runs here)."""
+def _send(fd: int, data: bytes) -> None:
+    view = memoryview(len(data).to_bytes(_HEADER, "little") + data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
+def _read_exactly(fd: int, n: int) -> bytes | None:
+    buf = bytearray()
+    while len(buf) < n:
+        chunk = os.read(fd, n - len(buf))
+        if not chunk:
+            return None
+        buf += chunk
+    return bytes(buf)
+
+
+def _serve(tasks: int, results: int, log: int, parent: int) -> NoReturn:
+    """The helper: read a task, mesh and write it, send its row; until told to stop (an
+    empty message) or its worker is gone. Ends with ``os._exit``, never returning into
+    the worker's code (so none of the worker's cleanup runs here)."""
     code = 0
     try:
         _die_with(parent)
-        signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C in the client ends children at once
-        log = os.open(os.path.join(tmpdir, "output.txt"), os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-        os.dup2(log, 1)  # what OpenCascade prints goes to the crash message, not the terminal
+        signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C in the client ends helpers at once
+        os.dup2(log, 1)  # what OpenCascade prints goes to a crash's row, not the terminal
         os.dup2(log, 2)
-        row = _contained(task, tmpdir)
-        view = memoryview(pickle.dumps(row))
-        while view:
-            view = view[os.write(w, view) :]
+        import faulthandler
+
+        faulthandler.enable(file=log)  # a crash writes where it happened
+        while True:
+            header = _read_exactly(tasks, _HEADER)
+            if header is None:
+                break
+            n = int.from_bytes(header, "little")
+            if n == 0:
+                break
+            data = _read_exactly(tasks, n)
+            if data is None:
+                break
+            os.ftruncate(log, 0)  # this input's output only
+            os.lseek(log, 0, os.SEEK_SET)
+            task = pickle.loads(data)
+            _send(results, pickle.dumps(_contained(task, task["tmpdir"])))
     except BaseException:
         code = 70
     finally:
@@ -256,7 +371,7 @@ def _child(task: dict[str, Any], w: int, tmpdir: str, parent: int) -> NoReturn:
 
 
 def _die_with(parent: int) -> None:
-    """Linux: the kernel kills the child when the worker thread that forked it dies, so
+    """Linux: the kernel kills the helper when the worker thread that forked it ends, so
     that a killed worker leaves no orphans meshing on."""
     if not sys.platform.startswith("linux"):
         return
@@ -314,11 +429,16 @@ def _domain(task: dict[str, Any], tmpdir: str) -> Any:
     kind, payload = task["kind"], task["payload"]
     if kind == "callable":
         return payload()
-    if kind == "shape":  # BREP text from the client: a file cadquad reads
-        path = os.path.join(tmpdir, "shape.brep")
+    if kind == "shape":  # binary BREP from the client: the exact shape
+        from OCP.BinTools import BinTools
+        from OCP.TopoDS import TopoDS_Shape
+
+        path = os.path.join(tmpdir, "shape.bbrep")
         with open(path, "wb") as f:
             f.write(payload)
-        return path
+        shape = TopoDS_Shape()
+        BinTools.Read_s(shape, path)
+        return shape
     return payload  # a path, a bundled model's name, a geometry or vertices
 
 
@@ -338,13 +458,14 @@ def _signal_name(number: int) -> str:
         return f"signal {number}"
 
 
-def _last_line(path: str) -> str:
-    try:
-        with open(path, "rb") as f:
-            f.seek(0, os.SEEK_END)
-            f.seek(max(0, f.tell() - 4096))
-            lines = [line.strip() for line in f.read().decode("utf-8", "replace").splitlines()]
-    except OSError:
-        return ""
+def _crash_detail(text: str) -> str:
+    """Where a crashed helper was (the innermost Python frame faulthandler wrote), or else
+    the last line it printed; empty if it printed nothing."""
+    lines = [line.strip() for line in text.splitlines()]
     lines = [line for line in lines if line]
-    return lines[-1][:300] if lines else ""
+    for i, line in enumerate(lines):
+        if "most recent call first" in line:
+            frame = next((x for x in lines[i + 1 :] if x.startswith("File ")), None)
+            if frame:
+                return f" at {frame[:300]}"
+    return f"; its last output: {lines[-1][:300]}" if lines else ""
