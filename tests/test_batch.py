@@ -9,6 +9,7 @@ processes (which import this module by name to unpickle them).
 
 from __future__ import annotations
 
+import faulthandler
 import functools
 import json
 import os
@@ -34,6 +35,18 @@ STEP = ROOT / "models" / "cad" / "l_bracket.step"
 TIMEOUT = 15.0
 
 SIZE = 4.0
+
+#: Not a time limit (every test here takes well under a minute): a batch that hangs, a
+#: bug, ends the test run with every thread's traceback after this long instead of
+#: blocking CI for ever.
+SAFETY = 900.0
+
+
+@pytest.fixture(scope="module", autouse=True)
+def hang_guard():
+    faulthandler.dump_traceback_later(SAFETY, exit=True)
+    yield
+    faulthandler.cancel_dump_traceback_later()
 
 
 # -- inputs (module level: pickled by reference for worker processes) ----------------

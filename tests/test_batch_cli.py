@@ -14,7 +14,11 @@ import pytest
 
 pytest.importorskip("distributed", reason="cadquad batch needs the batch extra: pip install 'cadquad[batch]'")
 
-from test_batch import make_inputs  # noqa: E402
+from test_batch import (  # noqa: E402
+    SAFETY,
+    hang_guard,  # noqa: F401  (a fixture: used by being here)
+    make_inputs,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -23,7 +27,12 @@ def cadquad(*args, cwd, **kwargs):
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
     return subprocess.run(
-        [sys.executable, "-m", "cadquad", *map(str, args)], cwd=cwd, env=env, text=True, **kwargs
+        [sys.executable, "-m", "cadquad", *map(str, args)],
+        cwd=cwd,
+        env=env,
+        text=True,
+        timeout=SAFETY,  # a safety net against a hang, not a time limit
+        **kwargs,
     )
 
 

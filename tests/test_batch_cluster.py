@@ -21,9 +21,11 @@ import cadquad
 pytest.importorskip("distributed", reason="cadquad.batch needs the batch extra: pip install 'cadquad[batch]'")
 
 from test_batch import (  # noqa: E402  (after the skip: it imports nothing of Dask itself)
+    SAFETY,
     SIZE,
     TIMEOUT,
     check_output,
+    hang_guard,  # noqa: F401  (a fixture: used by being here)
     kill_dask_worker,
     make_inputs,
     manifest_rows,
@@ -50,13 +52,16 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _wait_for(what: str, ready, procs) -> None:
-    """Poll until ``ready()``; fail at once (with its output) if a process died meanwhile."""
+def _wait_for(what: str, ready, procs, logs) -> None:
+    """Poll until ``ready()``; fail at once (with its log) if a process died meanwhile, or
+    after SAFETY seconds (a safety net against a hang, not a time limit)."""
+    deadline = time.monotonic() + SAFETY
     while not ready():
-        for p in procs:
+        for p, log in zip(procs, logs, strict=True):
             if p.poll() is not None:
-                out = p.stdout.read() if p.stdout else ""
-                pytest.fail(f"{what}: {p.args[3]} exited with {p.returncode}:\n{out[-3000:]}")
+                pytest.fail(f"{what}: {p.args[3]} exited with {p.returncode}:\n{log.read_text()[-3000:]}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"{what}: not ready after {SAFETY:g} s:\n{logs[-1].read_text()[-3000:]}")
         time.sleep(0.1)
 
 
@@ -67,54 +72,43 @@ def cluster(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("cluster")
     scheduler_file = tmp / "scheduler.json"
-    py = [sys.executable, "-m", "dask"]
-    common = {"env": _env(), "cwd": tmp, "stdout": subprocess.PIPE, "stderr": subprocess.STDOUT, "text": True}
-    procs = [
-        subprocess.Popen(
-            [
-                *py,
-                "scheduler",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                "0",
-                "--no-dashboard",
-                "--scheduler-file",
-                str(scheduler_file),
-            ],
-            **common,
-        )
-    ]
-    try:
-        _wait_for("the scheduler", scheduler_file.exists, procs)
-        _wait_for("the scheduler file", lambda: "address" in scheduler_file.read_text(), procs)
-        address = json.loads(scheduler_file.read_text())["address"]
-        procs.append(
-            subprocess.Popen(
-                [
-                    *py,
-                    "worker",
-                    address,
-                    "--nworkers",
-                    "2",
-                    "--nthreads",
-                    "1",
-                    "--no-dashboard",
-                    "--local-directory",
-                    str(tmp),
-                ],
-                **common,
+    procs, logs = [], []
+
+    def start(role: str, *args: str) -> None:
+        # Logs go to files, not pipes: a pipe nobody reads fills up and blocks the process.
+        logs.append(tmp / f"{role}.log")
+        with open(logs[-1], "w") as log:
+            procs.append(
+                subprocess.Popen(
+                    [sys.executable, "-m", "dask", role, *args],
+                    env=_env(),
+                    cwd=tmp,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                )
             )
-        )
-        with Client(address) as client:
-            _wait_for("two workers", lambda: len(client.scheduler_info()["workers"]) >= 2, procs)
-        yield address, tmp
+
+    def address() -> str | None:
+        try:
+            return json.loads(scheduler_file.read_text())["address"]
+        except (OSError, ValueError, KeyError):  # not written yet, or half
+            return None
+
+    try:
+        start("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+              "--scheduler-file", str(scheduler_file))  # fmt: skip
+        _wait_for("the scheduler", address, procs, logs)
+        start("worker", address(), "--nworkers", "2", "--nthreads", "1", "--no-dashboard",
+              "--local-directory", str(tmp))  # fmt: skip
+        with Client(address(), timeout=SAFETY) as client:
+            _wait_for("two workers", lambda: len(client.scheduler_info()["workers"]) >= 2, procs, logs)
+        yield address(), tmp
     finally:
         for p in reversed(procs):
             p.send_signal(signal.SIGTERM)
         for p in reversed(procs):
             try:
-                p.wait(timeout=30)
+                p.wait(timeout=60)
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
@@ -188,8 +182,12 @@ def test_failures_from_worker_processes(run):
     assert "corrupt.step" in by_name["corrupt"]["error"]
     assert by_name["sleeper"]["error"] == f"timed out after {TIMEOUT:g} s: the process meshing it was killed"
     assert by_name["segfault"]["error"].startswith("the process meshing it crashed: SIGSEGV (signal 11)")
-    # The Dask worker itself died (twice, with one retry): the scheduler gave the task up.
-    assert by_name["kill_dask_worker"]["error"].startswith("KilledWorker: "), by_name["kill_dask_worker"]
+    # The Dask worker itself died (twice, with one retry; and twice more when it was tried
+    # on its own): the scheduler gave it up. Inputs that were beside it on a dying worker
+    # (the sleeper was, once) are tried again alone and come out as themselves.
+    killer = by_name["kill_dask_worker"]["error"]
+    assert killer.startswith("the Dask worker process meshing it died, also when it was tried on its own")
+    assert "KilledWorker: " in killer, killer
     assert by_name["raises"]["error"] == "RuntimeError: no part today: bad parameters"
     pid = int(pid_file.read_text())
     with pytest.raises(ProcessLookupError):

@@ -232,33 +232,67 @@ def _run(
         link = dashboard(client)
         if link:
             bar.note(f"dashboard {link}")
+        # One key prefix for the whole batch: its tasks are one task group, which the
+        # scheduler queues (a worker gets a new input as it finishes one) once the batch
+        # is larger than the cluster, instead of handing every worker a pile at once
+        # (a worker that dies takes its whole pile's attempts with it).
+        group = f"cadquad-batch-{secrets.token_hex(4)}"
         futures = {}
         for task, entry in zip(tasks, todo, strict=True):
-            fut = client.submit(
-                run_one, task, key=f"cadquad-batch-{task['name']}-{secrets.token_hex(4)}", pure=False
-            )
-            futures[fut] = entry
+            fut = client.submit(run_one, task, key=(group, entry[0].index), pure=False)
+            futures[fut] = (task, entry)
+        lost: list[tuple[dict[str, Any], Any]] = []
         try:
             for fut in as_completed(futures):
-                item, key, filename = futures[fut]
-                try:
-                    result = fut.result()
-                except Exception as exc:  # the worker itself died, or the task was lost
-                    text = " ".join(str(exc).split())
-                    result = {"status": "failed", "error": f"{type(exc).__name__}: {text}".rstrip(": ")}
-                row = _row(item, key, filename, result)
-                if row["status"] == "failed":
-                    _drop_stale_output(journal.previous.get(item.name), key, journal.path.parent)
-                    bar.note(f"failed: {item.name}: {row['error']}")
-                rows[item.index] = row
-                journal.append(row)
-                bar.add(row["status"])
+                task, entry = futures[fut]
+                result = _result(fut)
+                if result.get("lost"):
+                    lost.append((task, entry))
+                else:
+                    _record(entry, result, rows, journal, bar)
+                fut.release()
+            # Inputs lost with a worker that died: the one that killed it, and any that
+            # were only waiting or running beside it. Each is tried once more on its own,
+            # so that only an input that kills its worker again is failed.
+            for task, entry in lost:
+                fut = client.submit(run_one, task, key=(group + "-alone", entry[0].index), pure=False)
+                futures[fut] = (task, entry)
+                result = _result(fut)
+                if result.get("lost"):
+                    result["error"] = (
+                        "the Dask worker process meshing it died, also when it was tried on its own "
+                        f"(not a crash of OpenCascade: that is caught); {result['error']}"
+                    )
+                _record(entry, result, rows, journal, bar)
                 fut.release()
         except BaseException:
             client.cancel(list(futures))
             raise
         n = len(client.scheduler_info().get("workers", {}))
     return f" on {n} worker{'s' if n != 1 else ''}"
+
+
+def _result(fut: Any) -> dict[str, Any]:
+    """The worker's row, or a failed one if the task itself failed (a lost worker)."""
+    try:
+        return fut.result()
+    except Exception as exc:  # the worker itself died, or the task was lost
+        from distributed import KilledWorker
+
+        text = " ".join(str(exc).split())
+        error = f"{type(exc).__name__}: {text}".rstrip(": ")
+        return {"status": "failed", "error": error, "lost": isinstance(exc, KilledWorker)}
+
+
+def _record(entry: Any, result: dict[str, Any], rows: list[Any], journal: Any, bar: Any) -> None:
+    item, key, filename = entry
+    row = _row(item, key, filename, result)
+    if row["status"] == "failed":
+        _drop_stale_output(journal.previous.get(item.name), key, journal.path.parent)
+        bar.note(f"failed: {item.name}: {row['error']}")
+    rows[item.index] = row
+    journal.append(row)
+    bar.add(row["status"])
 
 
 def _row(item: Any, key: str, filename: str, result: dict[str, Any]) -> dict[str, Any]:
