@@ -344,6 +344,14 @@ def _serve(tasks: int, results: int, log: int, parent: int) -> NoReturn:
     code = 0
     try:
         _die_with(parent)
+        # Everything inherited from the worker (Dask, bokeh, the CAD kernel's wrappers:
+        # hundreds of thousands of objects) out of the garbage collector's sight: else
+        # every full collection the meshing triggers walks all of it, and writes to every
+        # page it touches, copying the worker's heap page by page (measured: a 5k-quad
+        # part took 2.6 x its time in the loop).
+        import gc
+
+        gc.freeze()
         signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C in the client ends helpers at once
         os.dup2(log, 1)  # what OpenCascade prints goes to a crash's row, not the terminal
         os.dup2(log, 2)
