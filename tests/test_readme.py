@@ -1,5 +1,5 @@
-"""The README's promises: CI runs its test command, its Python example runs, its
-figures for errors are the real messages."""
+"""The README's promises: CI runs its test command, and its Python and CAD examples run.
+(The docs' examples, error messages and links, and the README's links: tests/test_docs.py.)"""
 
 import re
 from pathlib import Path
@@ -31,21 +31,6 @@ def test_python_example_runs(tmp_path, monkeypatch):
     assert isinstance(m, cadquad.QuadMesh) and (tmp_path / "plate.obj").exists()
     e = m.points[m.quads] - m.points[m.quads[:, [1, 2, 3, 0]]]
     assert (e**2).sum(-1).max() ** 0.5 <= 0.05
-
-
-def test_error_examples_are_real_messages():
-    import pytest
-
-    cases = [
-        (([(0, 0), (1, 0), (1, 1), (0.5, 0.4), (0, 1)],), {"scheme": "quads"}),
-        (([(0, 0), (1, 0), (1, 0), (0, 1)],), {}),
-        (([(0, 0), (1, 0), (1, 1), (0, 1)],), {"divisions": 3}),
-        (([(0, 0), (1, 0), (1, 1), (0, 1)],), {"interior_point": (2, 2)}),
-    ]
-    for args, kw in cases:
-        with pytest.raises(cadquad.CadquadError) as ei:
-            cadquad.mesh(*args, **kw)
-        assert str(ei.value) in README
 
 
 def test_cad_example_runs(tmp_path, monkeypatch):
