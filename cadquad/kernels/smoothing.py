@@ -1,0 +1,494 @@
+"""Smoothing that never inverts: move nodes to improve the quads, reject what hurts.
+
+Arrays in, arrays out: :func:`smooth` and :func:`improve_worst` take points and quads
+(and which nodes may move), never a mesh value; :meth:`cadquad.QuadMesh.smoothed` and
+the pieces mesher call them.
+
+Each sweep proposes new positions for every free node at once (Jacobi). A quad
+may get worse, but not below the mesh's worst scaled Jacobian before the sweep;
+the nodes of any quad that would are put back, and the check repeats until none
+would. A quad whose nodes all stayed is unchanged, so no quad ever inverts and the
+mesh's worst scaled Jacobian never decreases. Sweeps stop when the mean scaled
+Jacobian gains less than ``tol / 10`` or no node moves more than ``tol`` mean
+edge lengths.
+
+Free nodes: interior nodes, and boundary nodes on the inside of a straight side
+(``sides``: the node chains of the polygon's sides, in order), which slide along it (at most 30% of the smaller original gap to a neighbour on
+the side, so boundary elements keep their size); corners stay.
+
+Proposals (``method``):
+
+``"centroid"``
+    the area-weighted mean of the centroids of the node's quads;
+``"laplace"``
+    the mean of the node's edge neighbours (the umbrella operator);
+``"condition"``
+    a step down the gradient of the sum of squared corner condition numbers
+    ``((|L_k-1|^2 + |L_k|^2) / (2 a_k))^2`` (Knupp), whose barrier keeps corners
+    away from zero area, scaled per node by its edge lengths.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cadquad._base import progress as _progress
+from cadquad._base.tolerance import TOL
+from cadquad.errors import ParameterError
+from cadquad.kernels import topology
+from cadquad.kernels.geometry import (
+    corner_cross,
+    cross2,
+    edge_lengths,
+    norm2,
+    scaled_jacobian,
+    scaled_jacobian_of,
+)
+
+__all__ = ["smooth", "improve_worst", "SmoothReport", "SMOOTHING_METHODS", "DEFAULT_SMOOTHING"]
+
+SMOOTHING_METHODS = ("centroid", "laplace", "condition")
+DEFAULT_SMOOTHING = "centroid"
+
+#: No quad is let down to a scaled Jacobian below this unless it already was that bad.
+NEAR_DEGENERATE = 1e-6
+
+
+@dataclass(frozen=True)
+class SmoothReport:
+    """What a smoothing run did."""
+
+    method: str
+    sweeps: int
+    min_sj_before: float
+    min_sj_after: float
+    mean_sj_before: float
+    mean_sj_after: float
+    moved: int
+
+    def __str__(self) -> str:
+        return (
+            f"{self.method} smoothing, {self.sweeps} sweeps, {self.moved} nodes moved: scaled Jacobian "
+            f"min {self.min_sj_before:.4f} -> {self.min_sj_after:.4f}, mean {self.mean_sj_before:.4f} -> "
+            f"{self.mean_sj_after:.4f}"
+        )
+
+
+class _Topology:
+    """Node-quad incidence in CSR order, edges, and which nodes may move how."""
+
+    def __init__(
+        self, points: NDArray[np.float64], quads: NDArray[np.int64], sides: Sequence[ArrayLike] | None
+    ) -> None:
+        q = quads
+        n = len(points)
+        self.quads = q
+        self.order, counts, self.starts = topology.incidence(q, n)
+        self.has_quads = counts > 0
+        self.quad_of_slot = self.order // 4
+        self.edges, edge_counts = topology.edge_table(q, n)
+        boundary = np.zeros(n, dtype=bool)
+        boundary[self.edges[edge_counts == 1].ravel()] = True
+        self.free = ~boundary & self.has_quads
+        # Sliding boundary nodes: inside one straight side, known from the point sets.
+        self.slide = np.zeros(n, dtype=bool)
+        self.dir = np.zeros((n, 2))
+        self.end_a = np.zeros((n, 2))  # the side a sliding node is on, end to end
+        self.end_b = np.zeros((n, 2))
+        self.prev = np.arange(n)
+        self.next = np.arange(n)
+        if sides:
+            seen = np.zeros(n, dtype=np.int64)
+            for nodes in sides:
+                seen[np.asarray(nodes)[1:-1]] += 1
+            for nodes in sides:
+                nodes = np.asarray(nodes)
+                if len(nodes) < 3:
+                    continue
+                a, b = points[nodes[0]], points[nodes[-1]]
+                inner = nodes[1:-1]
+                ok = boundary[inner] & (seen[inner] == 1)
+                inner_ok = inner[ok]
+                self.slide[inner_ok] = True
+                self.dir[inner_ok] = (b - a) / np.linalg.norm(b - a)
+                self.end_a[inner_ok], self.end_b[inner_ok] = a, b
+                self.prev[inner] = nodes[:-2]
+                self.next[inner] = nodes[2:]
+
+    def node_min(self, per_quad: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Minimum over each node's quads (inf for nodes without quads)."""
+        vals = per_quad[self.quad_of_slot]
+        out = np.full(len(self.starts), np.inf)
+        idx = np.flatnonzero(self.has_quads)
+        out[idx] = np.minimum.reduceat(vals, self.starts[idx])
+        return out
+
+
+def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np.float64]:
+    q = topo.quads
+    n = len(p)
+    if method == "laplace":
+        e = topo.edges
+        s = np.zeros((n, 2))
+        np.add.at(s, e[:, 0], p[e[:, 1]])
+        np.add.at(s, e[:, 1], p[e[:, 0]])
+        deg = np.bincount(e.ravel(), minlength=n)
+        return s / np.maximum(deg, 1)[:, None]
+    xy = p[q]
+    if method == "centroid":
+        c = xy.mean(axis=1)
+        d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
+        area = np.abs(0.5 * (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
+        wx, wy = area * c[:, 0], area * c[:, 1]
+        sx, sy, sw = np.zeros(n), np.zeros(n), np.zeros(n)
+        for k in range(4):  # a loop over the four corners, not over quads
+            sx += np.bincount(q[:, k], weights=wx, minlength=n)
+            sy += np.bincount(q[:, k], weights=wy, minlength=n)
+            sw += np.bincount(q[:, k], weights=area, minlength=n)
+        return np.column_stack([sx, sy]) / np.maximum(sw, TOL.divisor)[:, None]
+    # "condition": gradient of sum over corners of kappa^2, kappa = (|e1|^2 + |e2|^2) / (2 J).
+    e1 = np.roll(xy, -1, axis=1) - xy  # corner -> next
+    e2 = np.roll(xy, 1, axis=1) - xy  # corner -> previous
+    j = e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]
+    j = np.maximum(j, TOL.divisor)
+    kap = (e1 * e1 + e2 * e2).sum(-1) / (2 * j)
+    dj_de1 = np.stack([e2[..., 1], -e2[..., 0]], axis=-1)
+    dj_de2 = np.stack([-e1[..., 1], e1[..., 0]], axis=-1)
+    # d(kappa^2) = 2 kappa dkappa; dkappa/de = e / J - kappa dJ/de / J.
+    g1 = (2 * kap / j)[..., None] * (e1 - kap[..., None] * dj_de1)
+    g2 = (2 * kap / j)[..., None] * (e2 - kap[..., None] * dj_de2)
+    grad = np.zeros((n, 2))
+    nxt = np.roll(q, -1, axis=1)
+    prv = np.roll(q, 1, axis=1)
+    for arr, idx in ((g1, nxt), (g2, prv), (-(g1 + g2), q)):
+        grad[:, 0] += np.bincount(idx.ravel(), weights=arr[..., 0].ravel(), minlength=n)
+        grad[:, 1] += np.bincount(idx.ravel(), weights=arr[..., 1].ravel(), minlength=n)
+    # Per-node step: a fraction of the local edge length squared over the gradient scale.
+    ln = np.hypot(*(xy - np.roll(xy, -1, axis=1)).transpose(2, 0, 1))
+    h2 = np.bincount(q.ravel(), weights=(ln * ln).ravel(), minlength=n) / np.maximum(
+        np.bincount(q.ravel(), minlength=n), 1
+    )
+    step = (
+        0.05
+        * h2
+        / np.maximum(
+            np.bincount(q.ravel(), weights=np.repeat(kap.max(axis=1) ** 2, 4), minlength=n), TOL.divisor
+        )
+    )
+    return p - step[:, None] * grad
+
+
+def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    return edge_lengths(xy).min(axis=1)
+
+
+def smooth(
+    points: ArrayLike,
+    quads: ArrayLike,
+    *,
+    sides: Sequence[ArrayLike] | None = None,
+    method: str = DEFAULT_SMOOTHING,
+    sweeps: int = 30,
+    tol: float = 1e-4,
+    max_edge: float | None = None,
+) -> tuple[NDArray[np.float64], SmoothReport]:
+    """Smooth the quads' nodes (see the module docstring); return the new (read-only)
+    points and a report. Stop after ``sweeps`` sweeps or when the largest accepted move is
+    below ``tol`` times the mean edge length. With ``max_edge``, no move makes an edge
+    longer than that (or longer than it was).
+
+    Parameters
+    ----------
+    points : (N, 2) float64
+    quads : (M, 4) int64
+        Counter-clockwise.
+    sides : sequence of (k,) int64, optional
+        The nodes of each straight side of the domain, in order: their inner nodes slide
+        along the side. Without, every boundary node stays.
+
+    Examples
+    --------
+    >>> p = np.array([[0.0, 0], [1, 0], [2, 0], [0, 1], [1.6, 1.4], [2, 1], [0, 2], [1, 2], [2, 2]])
+    >>> q = np.array([[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]])
+    >>> s, report = smooth(p, q)
+    >>> s[4].round(6).tolist(), report.min_sj_after > report.min_sj_before
+    ([1.0, 1.0], True)
+    """
+    if method not in SMOOTHING_METHODS:
+        raise ParameterError(
+            f"unknown smoothing method {method!r}; choose one of: {', '.join(SMOOTHING_METHODS)}"
+        )
+    p = np.array(points, dtype=np.float64)
+    quads = np.asarray(quads, dtype=np.int64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ParameterError("smoothing works on 2-D meshes (points of shape (N, 2))")
+    topo = _Topology(p, quads, sides)
+    p0 = p.copy()
+    sj = scaled_jacobian(p[quads])
+    before_min, before_mean = float(sj.min()), float(sj.mean())
+    e = topo.edges
+    h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
+    movable = topo.free | topo.slide
+    len0 = _shortest_edge(p0[quads])
+    cap = None
+    if max_edge is not None:
+        cap = np.maximum(edge_lengths(p0[quads]).max(axis=1), max_edge)
+    s_idx = topo.slide
+    gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
+    gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
+    slide_room = 0.3 * np.minimum(gap_prev, gap_next)
+    done = 0
+    for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
+        _progress.report("smoothing", done, sweeps)
+        target = _propose(p, topo, method)
+        cand = np.where(topo.free[:, None], target, p)
+        if topo.slide.any():
+            s = topo.slide
+            # Slide along the side, at most 30% of the smaller original gap to a side
+            # neighbour away from where the node started (scaled Jacobians do not see
+            # size, so this is what keeps boundary elements from collapsing).
+            t = ((target[s] - p0[s]) * topo.dir[s]).sum(axis=1)
+            t = np.clip(t, -slide_room, slide_room)
+            # Place the node as A + u (B - A) from the side's own ends, so it stays on the
+            # side to rounding, not drifting off it sweep by sweep.
+            ab = topo.end_b[s] - topo.end_a[s]
+            u = ((p0[s] - topo.end_a[s]) * ab).sum(axis=1) / (ab * ab).sum(axis=1) + t / np.hypot(*ab.T)
+            cand[s] = topo.end_a[s] + u[:, None] * ab
+        # A quad may get worse, but never below the mesh's current worst: otherwise
+        # its moved nodes go back (and the check repeats, the set of kept nodes only
+        # shrinking, so it ends; with every node back the mesh is the old one).
+        floor = float(sj.min())
+        moving = movable & np.any(cand != p, axis=1)
+        new_sj = scaled_jacobian(cand[quads])
+        # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
+        # to a near-degenerate 1e-6 unless it already was that bad.
+        limit = np.minimum(sj, max(floor, NEAR_DEGENERATE))
+        lengths = edge_lengths(cand[quads])
+        new_len = lengths.min(axis=1)
+        new_max = lengths.max(axis=1)
+        while True:
+            # Worse than allowed, or an edge shrunk below a quarter of its original length
+            # (scaled Jacobians do not see size: this keeps quads from collapsing), or
+            # grown beyond the size asked for.
+            bad = (new_sj < limit) | (new_len < 0.25 * len0)
+            if cap is not None:
+                bad |= new_max > cap
+            if not bad.any():
+                break
+            back = np.zeros(len(p), dtype=bool)
+            back[quads[bad].ravel()] = True
+            back &= moving
+            if not back.any():  # cannot happen: a worse quad has a moved node
+                cand, new_sj = p.copy(), sj
+                break
+            cand[back] = p[back]
+            moving &= ~back
+            # Only the quads of the nodes just put back changed: evaluate those again.
+            touched = np.flatnonzero(back[quads].any(axis=1))
+            new_sj[touched] = scaled_jacobian(cand[quads[touched]])
+            lengths = edge_lengths(cand[quads[touched]])
+            new_len[touched] = lengths.min(axis=1)
+            new_max[touched] = lengths.max(axis=1)
+        step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
+        gain = float(new_sj.mean() - sj.mean())
+        p, sj = cand, new_sj
+        if step < tol * h or gain < tol * 0.1:
+            break
+    # Last guard: corner cross products about each quad's own node (the accurate ones)
+    # must stay positive wherever they were; otherwise keep the mesh as it was.
+    xy, xy0 = p[quads], p0[quads]
+    now = corner_cross(xy - xy[:, :1]).min(axis=1) > 0
+    before = corner_cross(xy0 - xy0[:, :1]).min(axis=1) > 0
+    if np.any(before & ~now):
+        p, sj = p0, scaled_jacobian(p0[quads])
+    moved = int(np.count_nonzero(np.any(p != p0, axis=1)))
+    p.flags.writeable = False
+    report = SmoothReport(method, done, before_min, float(sj.min()), before_mean, float(sj.mean()), moved)
+    return p, report
+
+
+#: :func:`improve_worst` works each round on the quads within this much of the worst.
+WORST_BAND = 0.15
+
+#: :func:`improve_worst` works on the quads within this many rings of the bad ones.
+WORST_RINGS = 3
+
+#: A node whose move helped tries a step this much longer next round (up to 0.4 of
+#: its shortest edge); one whose moves did not, half as long.
+WORST_GROW = 1.5
+
+#: :func:`improve_worst` stops when every node's step is below this fraction of its
+#: shortest edge.
+WORST_MIN_STEP = 1e-3
+
+
+def improve_worst(
+    points: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    *,
+    below: float = 0.75,
+    rounds: int = 150,
+    max_edge: float | None = None,
+    group: NDArray[np.int64] | None = None,
+) -> NDArray[np.float64]:
+    """Raise the worst scaled Jacobians by moving free nodes of quads below ``below``.
+
+    Each round takes the free nodes of the bad quads, keeps an independent set of them
+    (no two in one quad, so their moves do not interact), tries eight moves of each (a
+    step of a fifth of its shortest edge, longer after a move that helped, shorter
+    when nothing helps), and keeps the
+    move that most raises the smallest scaled Jacobian of the node's quads. A move is
+    kept only if it raises that minimum, so no quad drops below the worst it helped,
+    and never if it makes an edge longer than ``max_edge`` (or shorter than a quarter
+    of the node's shortest edge at the start).
+
+    Only the quads within :data:`WORST_RINGS` rings of those below ``below`` take part
+    (a node that is also in a quad outside them stays), so the rounds cost what the bad
+    region holds, not the whole mesh. ``group`` (one label per quad, non-decreasing:
+    say the faces of a part, meshed one after another) makes "the worst" each group's
+    own, so one call serves many faces at once.
+    Vectorized over the nodes of a round; the loop is over rounds.
+    """
+    p = np.array(points, dtype=np.float64)
+    sj = scaled_jacobian(p[quads])
+    region = sj < below
+    if not region.any():
+        return p
+    n = len(p)
+    for _ in range(WORST_RINGS):
+        near = np.zeros(n, dtype=bool)
+        near[quads[region].ravel()] = True
+        region = near[quads].any(axis=1)
+    rq = np.flatnonzero(region)
+    nodes, local = np.unique(quads[rq], return_inverse=True)
+    local = local.reshape(-1, 4)
+    inside = (
+        np.bincount(local.ravel(), minlength=len(nodes)) == np.bincount(quads.ravel(), minlength=n)[nodes]
+    )
+    p[nodes] = _improve_region(
+        p[nodes],
+        local,
+        free[nodes] & inside,
+        sj[rq],
+        below,
+        rounds,
+        max_edge,
+        None if group is None else group[rq],
+    )
+    return p
+
+
+def _improve_region(
+    p: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    free: NDArray[np.bool_],
+    sj: NDArray[np.float64],
+    below: float,
+    rounds: int,
+    max_edge: float | None,
+    group: NDArray[np.int64] | None,
+) -> NDArray[np.float64]:
+    """:func:`improve_worst`'s rounds on one region (``sj``: its quads' values)."""
+    n = len(p)
+    order, counts, starts = topology.incidence(quads, n)
+    node_of_slot = quads.ravel()[order]
+    quad_of_slot = order // 4
+    corner_of_slot = order % 4
+    angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+    scale = np.full(n, 0.2)
+    rng = np.random.default_rng(0)
+    # No side may end shorter than a quarter of the node's shortest side at the start
+    # (against the current one, sides could shrink a little every round, to nothing).
+    floor = np.full(n, np.inf)
+    np.minimum.at(floor, quads, _shortest_edge(p[quads])[:, None])
+    floor *= 0.25
+    # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
+    # each group's are contiguous), adding any that a move brings below.
+    cand = np.flatnonzero(sj < below)
+    pri = np.full(n, -1.0)
+    mark = np.zeros(n, dtype=bool)
+    idle = 0
+    for _ in range(rounds):
+        cand = cand[sj[cand] < below]
+        if not len(cand):
+            break
+        # The worst first: quads within a band above the current minimum (each group's).
+        low_c = sj[cand]
+        if group is None:
+            bad = cand[low_c < float(low_c.min()) + WORST_BAND]
+        else:
+            g = group[cand]
+            new_g = np.r_[True, g[1:] != g[:-1]]
+            worst = np.minimum.reduceat(low_c, np.flatnonzero(new_g))[np.cumsum(new_g) - 1]
+            bad = cand[low_c < worst + WORST_BAND]
+        mark[quads[bad]] = True
+        nodes = np.flatnonzero(mark)  # the bad quads' nodes, once each (sorted)
+        mark[nodes] = False
+        nodes = nodes[free[nodes]]
+        if not len(nodes):
+            break
+        # Independent set: a node goes if its random priority beats every other
+        # candidate's in each of its quads (slots are grouped by node: reduceat).
+        pri[nodes] = rng.random(len(nodes))
+        slot, owner, grp = _slots(nodes, counts, starts)
+        sq = quad_of_slot[slot]
+        beats = pri[node_of_slot[slot]] >= pri[quads[sq]].max(axis=1)
+        keep = np.logical_and.reduceat(beats, grp)
+        pri[nodes] = -1.0
+        nodes = nodes[keep]
+        slot, owner, grp = _slots(nodes, counts, starts)
+        sq, sc = quad_of_slot[slot], corner_of_slot[slot]
+        # Each slot's quad from the moving corner on: a (moves), b, c (opposite), d.
+        ring = quads[sq][np.arange(len(sq))[:, None], (sc[:, None] + np.arange(4)) % 4]
+        a, b, c, d = (p[ring[:, k]] for k in range(4))
+        bc, cd = c - b, d - c
+        l_bc, l_cd, l_ab0, l_da0 = (norm2(v) for v in (bc, cd, b - a, a - d))
+        shortest = np.minimum.reduceat(np.minimum(np.minimum(l_ab0, l_da0), np.minimum(l_bc, l_cd)), grp)
+        best = np.minimum.reduceat(sj[sq], grp)
+        best_k = np.full(len(nodes), -1)
+        step = scale[nodes] * shortest
+        # The eight trial positions of a at once, (8, S, 2); only the three corners next
+        # to a and its two sides change (the scaled Jacobian, corner by corner).
+        at = a[None] + step[owner][None, :, None] * dirs[:, None, :]
+        da, ab = at - d, b - at
+        l_da, l_ab = norm2(da), norm2(ab)
+        # The trial quads' scaled Jacobians, corners a, b, c, d between edges da, ab, bc, cd.
+        val = scaled_jacobian_of(
+            [cross2(da, ab), cross2(ab, bc), cross2(bc, cd), cross2(cd, da)], [l_ab, l_bc, l_cd, l_da]
+        )  # (8, S)
+        ok_len = np.minimum(l_da, l_ab) >= floor[nodes][owner]
+        if max_edge is not None:
+            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= max_edge * (1 + TOL.exact)
+        low = np.minimum.reduceat(np.where(ok_len, val, -np.inf), grp, axis=1)  # (8, nodes)
+        k_best = low.argmax(axis=0)
+        w_best = low[k_best, np.arange(len(nodes))]
+        better = w_best > best + TOL.jacobian
+        best_k[better] = k_best[better]
+        moved = best_k >= 0
+        p[nodes[moved]] += step[moved, None] * dirs[best_k[moved]]
+        scale[nodes[~moved]] *= 0.5  # nothing helped: try closer next time
+        scale[nodes[moved]] = np.minimum(scale[nodes[moved]] * WORST_GROW, 0.4)
+        touched = sq[moved[owner]]
+        sj[touched] = scaled_jacobian(p[quads[touched]])
+        cand = np.union1d(cand, touched[sj[touched] < below])
+        idle = 0 if moved.any() else idle + 1
+        if idle >= 3 or float(scale[nodes].max(initial=0.0)) < WORST_MIN_STEP:
+            break
+    return p
+
+
+def _slots(
+    nodes: NDArray[np.int64], counts: NDArray[np.int64], starts: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The CSR slots of ``nodes`` (each node's quads, contiguous), the node each slot
+    belongs to (as an index into ``nodes``), and where each node's slots start."""
+    cnt = counts[nodes]
+    group = np.cumsum(cnt) - cnt
+    slot = np.repeat(starts[nodes], cnt) + (np.arange(int(cnt.sum())) - np.repeat(group, cnt))
+    return slot, np.repeat(np.arange(len(nodes)), cnt), group
