@@ -79,7 +79,7 @@ def serial(parts: list, size: float, out: Path) -> tuple[float, float]:
 def timed_batch(inputs, out: Path, **kwargs) -> tuple[float, Any, float]:
     """Wall time, rows and CPU time (the helpers reaped at the end, so that it counts
     theirs: on a cluster the caller keeps they would live on)."""
-    from cadquad.batch._worker import stop_helpers
+    from cadquad._batch._worker import stop_helpers
 
     t, c = time.perf_counter(), cpu()
     rows = cadquad.batch(inputs, out, quiet=True, resume=False, **kwargs)
@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> None:
 
             # 3. Many tiny inputs: the client's and the scheduler's share.
             many = [functools.partial(square, i) for i in range(args.many)]
-            from cadquad.batch._inputs import expand
+            from cadquad._batch._inputs import expand
 
             t = time.perf_counter()
             expand(many)
@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> None:
             t_tasks = time.perf_counter() - t
         many_own = sum(r["seconds"] for r in many_rows)
 
-        from cadquad.batch._manifest import Journal
+        from cadquad._batch._manifest import Journal
 
         journal_dir = tmp / "journal"
         journal_dir.mkdir()

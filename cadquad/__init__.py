@@ -15,18 +15,25 @@ midpoints.
 
 from __future__ import annotations
 
-from cadquad import _fork, errors, models
-from cadquad._api import DEFAULT_DIVISIONS, DEFAULT_INTERIOR_POINT, DEFAULT_SCHEME, DEFAULT_SMOOTH, mesh
-from cadquad._decompose import SCHEMES
-from cadquad._mesh import QuadMesh
-from cadquad.batch import batch  # imports Dask only when called
-from cadquad.errors import CadquadError
+from cadquad import errors, models
+from cadquad._base import fork as _fork
+from cadquad._base.version import __version__
+from cadquad._batch import batch  # imports Dask only when called
+from cadquad.api import (
+    DEFAULT_DIVISIONS,
+    DEFAULT_INTERIOR_POINT,
+    DEFAULT_SCHEME,
+    DEFAULT_SMOOTH,
+    FALLBACKS,
+    mesh,
+)
+from cadquad.errors import CadquadError, FallbackWarning
 from cadquad.formats import read
+from cadquad.quadmesh import MeshInfo, QuadMesh
 from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, quality, summary
+from cadquad.schemes import SCHEMES
 
-__version__ = "0.1.0"
-
-_fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._fork)
+_fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._base.fork)
 
 __all__ = [
     "mesh",
@@ -39,12 +46,15 @@ __all__ = [
     "METRICS",
     "ACCEPTABLE",
     "QuadMesh",
+    "MeshInfo",
     "SCHEMES",
+    "FALLBACKS",
     "DEFAULT_DIVISIONS",
     "DEFAULT_SCHEME",
     "DEFAULT_SMOOTH",
     "DEFAULT_INTERIOR_POINT",
     "CadquadError",
+    "FallbackWarning",
     "errors",
     "models",
     "__version__",

@@ -432,7 +432,7 @@ def test_one_batch_at_a_time_per_folder(tmp_path):
 
 
 def test_a_second_batch_in_this_process_is_refused_while_one_runs(tmp_path):
-    from cadquad.batch._manifest import locked
+    from cadquad._batch._manifest import locked
 
     with locked(tmp_path), pytest.raises(FormatError, match="another cadquad batch is writing to"):
         cadquad.batch([functools.partial(plate, 5.0)], tmp_path, size=SIZE, workers=1, quiet=True)
