@@ -1,4 +1,4 @@
-# Run by tests/test_freecad.py (and docs/freecad_screenshot.sh) in FreeCAD's GUI under
+# Run by tests/test_freecad.py (and docs/freecad_screenshots.sh) in FreeCAD's GUI under
 # Xvfb: build a plate with holes, select two of its faces, run the workbench's command
 # "Quad-mesh selected faces", accept its task panel, save a screenshot, quit.
 #
