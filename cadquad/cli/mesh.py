@@ -37,7 +37,13 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         "-o", "--output", metavar="OUT", help="mesh file to write (default: <model name>.obj here)"
     )
     g = m.add_mutually_exclusive_group()
-    g.add_argument("--divisions", "-n", type=int, metavar="N", help="the paper's n: even, >= 2 (default 8 for the mapped scheme, 4 for the paper's)")
+    g.add_argument(
+        "--divisions",
+        "-n",
+        type=int,
+        metavar="N",
+        help="the paper's n: even, >= 2 (default 8 for the mapped scheme, 4 for the paper's)",
+    )
     g.add_argument("--size", type=float, metavar="H", help="target element size: no quad edge longer than H")
     m.add_argument(
         "--scheme",
