@@ -18,6 +18,7 @@ from __future__ import annotations
 from cadquad import errors, models
 from cadquad._base import fork as _fork
 from cadquad._base.version import __version__
+from cadquad._batch import batch  # imports Dask only when called
 from cadquad.api import (
     DEFAULT_DIVISIONS,
     DEFAULT_INTERIOR_POINT,
@@ -36,6 +37,7 @@ _fork.install()  # fork after OpenCascade started its threads must not hang (see
 
 __all__ = [
     "mesh",
+    "batch",
     "read",
     "quality",
     "summary",
