@@ -71,11 +71,15 @@ def old_topology(shape):
         else:
             out_faces.append(cad.CadFace(f.geom_type.name, float(f.area), ()))
     bb = shape.bounding_box()
+    # The faces of each solid, through build123d's own solids() and faces().
+    face_index = {f: i for i, f in enumerate(faces)}
+    solids = tuple(tuple(face_index[f] for f in s.faces()) for s in shape.solids())
     return cad.Topology(
         tuple(out_faces),
         tuple(edges),
         np.array([tuple(v) for v in vertices], dtype=np.float64).reshape(-1, 3),
         np.array([bb.size.X, bb.size.Y, bb.size.Z], dtype=np.float64),
+        solids=solids,
     )
 
 
@@ -125,6 +129,7 @@ def same(a, b):
 def assert_same_topology(new, old):
     assert same(new.vertices, old.vertices) and same(new.bbox, old.bbox)
     assert len(new.faces) == len(old.faces) and len(new.edges) == len(old.edges)
+    assert new.solids == old.solids
     for f, g in zip(new.faces, old.faces, strict=True):
         assert (f.kind, f.area, f.loops) == (g.kind, g.area, g.loops)
         assert same(f.origin, g.origin) and same(f.normal, g.normal) and same(f.x_dir, g.x_dir)
