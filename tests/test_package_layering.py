@@ -35,6 +35,7 @@ LAYER_OF = {
     "cadquad.formats": "out",
     "cadquad.plot": "out",
     "cadquad.cli": "out",
+    "cadquad._batch": "out",
     "cadquad.__main__": "out",
 }
 

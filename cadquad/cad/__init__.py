@@ -15,8 +15,11 @@ The pipeline (:func:`mesh_shape`), by module:
    ``TopoDS_Shape``, a closed planar wire (made a face), or a ``.step`` / ``.stp`` /
    ``.brep`` path (read as build123d's ``import_step`` / ``import_brep`` read it).
 2. **Faces** (:func:`topology`), in build123d's ``shape.faces()`` order. A face whose
-   surface is not a plane is skipped with a :class:`NonPlanarFaceWarning` naming
-   it, or refused with ``strict=True``.
+   surface is not a plane and not flat within the face's tolerance (an exported flat
+   B-spline is meshed in its plane) is skipped with a :class:`NonPlanarFaceWarning`
+   naming it, or refused with ``strict=True``. A planar face that cannot be meshed is
+   left out whole and named (:class:`FaceNotMeshedWarning`, ``QuadMesh.cad.failed``;
+   ``strict=True`` raises). Several solids are meshed solid by solid (sets ``solid_k``).
 3. **Edges, once.** Every edge of a meshed face is divided once, on the true curve,
    into ``2 m`` pieces: ``m`` coarse segments no longer than ``2 size`` (and, on a
    curve, turning at most 30 degrees and keeping the chord error of the final
@@ -43,7 +46,14 @@ from __future__ import annotations
 from cadquad.cad.faces import DEFAULT_CHORD, MAX_TURN_DEG, mesh_topology
 from cadquad.cad.occ import load_shape
 from cadquad.cad.occ_topology import mesh_shape, topology
-from cadquad.cad.topology import CadEdge, CadFace, CadInfo, NonPlanarFaceWarning, Topology
+from cadquad.cad.topology import (
+    CadEdge,
+    CadFace,
+    CadInfo,
+    FaceNotMeshedWarning,
+    NonPlanarFaceWarning,
+    Topology,
+)
 
 __all__ = [
     "mesh_shape",
@@ -54,6 +64,7 @@ __all__ = [
     "CadFace",
     "CadEdge",
     "NonPlanarFaceWarning",
+    "FaceNotMeshedWarning",
     "CadInfo",
     "MAX_TURN_DEG",
     "DEFAULT_CHORD",

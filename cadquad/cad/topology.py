@@ -18,6 +18,11 @@ class NonPlanarFaceWarning(UserWarning):
     """A face of the shape is not planar and was not meshed."""
 
 
+class FaceNotMeshedWarning(UserWarning):
+    """A planar face could not be meshed; the others were (``QuadMesh.cad.failed`` says
+    which and why; ``strict=True`` raises instead)."""
+
+
 @dataclass(frozen=True)
 class CadInfo:
     """What a CAD mesh was made from (``QuadMesh.cad``).
@@ -36,6 +41,14 @@ class CadInfo:
         plus the face's own tolerance times its perimeter (see :class:`CadFace`).
     skipped : tuple of str
         Faces not meshed (not planar), as ``"face_i (CYLINDER)"``.
+    failed : tuple of str
+        Planar faces that could not be meshed, each as ``"face_i: why"`` (a
+        :class:`FaceNotMeshedWarning` named them too). The other faces were meshed whole.
+    bodies : int
+        An assembly of several solids: how many (``cell_sets`` / ``point_sets``
+        ``"solid_k"`` hold each one's quads and nodes). Each solid is meshed on its own
+        nodes, so where solids touch without sharing faces or edges their nodes coincide;
+        :meth:`QuadMesh.validate` accepts that between different solids. 0 otherwise.
     tolerance : float
         The chord tolerance used.
     curve_edges : (B, 2) int64
@@ -52,6 +65,8 @@ class CadInfo:
     area_slack: NDArray[np.float64]
     skipped: tuple[str, ...]
     tolerance: float
+    failed: tuple[str, ...] = ()
+    bodies: int = 0
     curve_edges: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
 
@@ -91,7 +106,8 @@ class CadFace:
     Attributes
     ----------
     kind : str
-        ``"PLANE"`` or the surface's name (``"CYLINDER"``, ...); only planes are meshed.
+        ``"PLANE"`` or the surface's name (``"CYLINDER"``, ...); planes and flat faces
+        (``flat``) are meshed.
     area : float
         The face's area, by the CAD kernel.
     loops : tuple of tuple of int
@@ -104,6 +120,9 @@ class CadFace:
         The largest tolerance of the face's vertices and edges, by the CAD kernel: how far
         the file lets its vertices sit from its curves (a STEP file's 1e-7, say). The
         area check of :meth:`QuadMesh.validate` allows this much times the perimeter.
+    flat : bool
+        A surface not typed a plane (a B-spline, say) that is flat within the face's
+        tolerance: meshed in its plane (``origin``, ``normal``, ``x_dir``) like a plane.
     """
 
     kind: str
@@ -113,6 +132,12 @@ class CadFace:
     normal: NDArray[np.float64] = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     x_dir: NDArray[np.float64] = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
     tolerance: float = 0.0
+    flat: bool = False
+
+    @property
+    def planar(self) -> bool:
+        """Meshed: typed a plane, or flat within its tolerance."""
+        return self.kind == "PLANE" or self.flat
 
 
 @dataclass(frozen=True)
@@ -125,6 +150,8 @@ class Topology:
     edges: tuple[CadEdge, ...]
     vertices: NDArray[np.float64]  # (V, 3)
     bbox: NDArray[np.float64]  # (3,): the bounding box's sides
+    #: The faces of each solid (indices into ``faces``), in the kernel's order of solids.
+    solids: tuple[tuple[int, ...], ...] = ()
 
     @property
     def diagonal(self) -> float:
