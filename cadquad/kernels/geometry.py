@@ -43,7 +43,9 @@ def signed_area(v: ArrayLike) -> float:
     v = np.asarray(v, dtype=np.float64)
     d = v - v[0]
     x, y = d[:, 0], d[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    # np.r_ rotation rather than np.roll: the same values, a tenth of the call overhead
+    # (this runs once or twice per CAD face).
+    return 0.5 * float(np.dot(x, np.r_[y[1:], y[:1]]) - np.dot(np.r_[x[1:], x[:1]], y))
 
 
 def interior_angles(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -65,8 +67,20 @@ def interior_angles(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArra
     return 180.0 - turn, cross / norm
 
 
+def _shift(k: int, by: int) -> NDArray[np.int64]:
+    """Indices ``(j + by) mod k``: a gather by them is ``np.roll(a, -by, axis)`` at a
+    fraction of its overhead (these run on small arrays, several times per face)."""
+    key = (k, by)
+    if key not in _SHIFTS:
+        _SHIFTS[key] = (np.arange(k) + by) % k
+    return _SHIFTS[key]
+
+
+_SHIFTS: dict[tuple[int, int], NDArray[np.int64]] = {}
+
+
 def _edges(xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.roll(xy, -1, axis=-2) - xy  # L_k = P_{k+1} - P_k
+    return xy[..., _shift(xy.shape[-2], 1), :] - xy  # L_k = P_{k+1} - P_k
 
 
 def corner_cross(xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -89,7 +103,7 @@ def corner_cross(xy: NDArray[np.float64]) -> NDArray[np.float64]:
     [1.0, 1.0, 1.0, 1.0]
     """
     e = _edges(xy)
-    prev = np.roll(e, 1, axis=-2)
+    prev = e[..., _shift(e.shape[-2], -1), :]
     return prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]
 
 

@@ -34,8 +34,13 @@ def sides(cells: NDArray[np.int64]) -> NDArray[np.int64]:
     [[4, 5], [5, 6], [6, 4]]
     """
     k = cells.shape[1]
-    j = np.arange(k)
-    return cells[:, np.stack([j, np.roll(j, -1)], axis=1).ravel()].reshape(-1, 2)
+    if k not in _SIDE_INDEX:  # built once per cell size: this runs several times per face
+        j = np.arange(k)
+        _SIDE_INDEX[k] = np.stack([j, np.roll(j, -1)], axis=1).ravel()
+    return cells[:, _SIDE_INDEX[k]].reshape(-1, 2)
+
+
+_SIDE_INDEX: dict[int, NDArray[np.int64]] = {}
 
 
 def edge_keys(pairs: NDArray[np.int64], n: int, *, directed: bool = False) -> NDArray[np.int64]:

@@ -172,8 +172,10 @@ def interior(
     step = max(lx / mx, ly / my)
     grid = Lattice(corner, ex, ey, mx, my)
     field = SizeField.of(a, b, spacing, segments, loop, params, sizes)
-    ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
-    cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
+    # The cells in row-major (i, j) order, as meshgrid(indexing="ij") would list them;
+    # built from divmod, which is cheaper per face.
+    flat = np.arange(mx * my, dtype=np.int64)
+    cells = np.column_stack([flat // my, flat % my])
     centre = grid.xy(cells + 0.5)
     d0, in0 = _cell_distances(centre, field.dense, field.tree, polygon, grid, (params.far + 1.0) * step)
     # The size field is at least min_refined spacings plus grading times the distance:
@@ -185,14 +187,15 @@ def interior(
     flagged0 = flagged0.reshape(mx, my)
     nodes, level_of = _refined_nodes(grid, cells[flagged0.ravel()], field, step, max(lx, ly), params)
     # Level-0 nodes: safe (no test needed) when every cell around is inside and far.
-    pad_d = np.pad(d0, 1, constant_values=-np.inf)
-    pad_in = np.pad(in0, 1, constant_values=False)
+    pad_d = np.full((mx + 2, my + 2), -np.inf)  # np.pad's result, without its overhead
+    pad_d[1:-1, 1:-1] = d0
+    pad_in = np.zeros((mx + 2, my + 2), dtype=bool)
+    pad_in[1:-1, 1:-1] = in0
     around_d = np.minimum.reduce([pad_d[1:, 1:], pad_d[:-1, 1:], pad_d[1:, :-1], pad_d[:-1, :-1]])
     around_in = pad_in[1:, 1:] & pad_in[:-1, 1:] & pad_in[1:, :-1] & pad_in[:-1, :-1]
     safe = (around_d >= params.far * step) & around_in  # (mx + 1, my + 1)
-    ni, nj = np.meshgrid(np.arange(mx + 1), np.arange(my + 1), indexing="ij")
     lat = np.flatnonzero(~safe.ravel())
-    cand_ij = np.concatenate([np.column_stack([ni.ravel()[lat], nj.ravel()[lat]]).astype(np.float64), *nodes])
+    cand_ij = np.concatenate([np.column_stack([lat // (my + 1), lat % (my + 1)]).astype(np.float64), *nodes])
     cand_level = np.concatenate([np.zeros(len(lat)), *level_of])
     cand_lat = np.r_[lat, np.full(len(cand_ij) - len(lat), -1)]
     cand = grid.xy(cand_ij)
