@@ -18,6 +18,7 @@ __all__ = [
     "edge_table",
     "boundary_edges",
     "directed_once",
+    "unique_pairs",
     "boundary_ring",
     "incidence",
 ]
@@ -41,6 +42,23 @@ def sides(cells: NDArray[np.int64]) -> NDArray[np.int64]:
 
 
 _SIDE_INDEX: dict[int, NDArray[np.int64]] = {}
+
+
+def unique_pairs(pairs: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The distinct rows of non-negative integer pairs (N, 2), in lexicographic order:
+    ``np.unique(pairs, axis=0)``, by one int64 key per row (a fraction of its cost on
+    the small arrays of one face).
+
+    Examples
+    --------
+    >>> unique_pairs(np.array([[2, 1], [0, 5], [2, 1], [0, 3]])).tolist()
+    [[0, 3], [0, 5], [2, 1]]
+    """
+    if not len(pairs):
+        return pairs.reshape(0, 2)
+    n = np.int64(pairs[:, 1].max()) + 1
+    key = np.unique(pairs[:, 0] * n + pairs[:, 1])
+    return np.stack([key // n, key % n], axis=1)
 
 
 def edge_keys(pairs: NDArray[np.int64], n: int, *, directed: bool = False) -> NDArray[np.int64]:

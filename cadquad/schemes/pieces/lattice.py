@@ -23,6 +23,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.kernels.topology import unique_pairs
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import loop_of_segment
 
@@ -251,7 +252,7 @@ def _refined_nodes(
         if not len(cells) or step / 2**level < TOL.finest * longer:
             break
         kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
-        kids = np.unique(kids, axis=0)
+        kids = unique_pairs(kids)
         nodes.append(kids.astype(np.float64) / 2**level)
         level_of.append(np.full(len(kids), float(level)))
         cells = (2 * cells[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)

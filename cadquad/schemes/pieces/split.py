@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.topology import edge_keys, sides
+from cadquad.kernels.topology import edge_keys, sides, unique_pairs
 from cadquad.schemes.pieces.values import PlanarPieces
 
 __all__ = ["split_pieces", "long_edge_midpoints", "overlong_piece_centres", "GRADED_SLACK"]
@@ -77,10 +77,9 @@ def split_pieces(
         centre = n_mid + p_off + np.arange(count)
         out[centre] = pts[g].mean(axis=1)
         # Corner j's quad: corner, midpoint of the edge leaving it, centre, midpoint of the edge arriving.
+        prev = (np.arange(k) - 1) % k
         quads.append(
-            np.stack(
-                [np.stack([g[:, j], m[:, j], centre, m[:, (j - 1) % k]], axis=1) for j in range(k)], axis=1
-            ).reshape(-1, 4)
+            np.stack([g, m, np.broadcast_to(centre[:, None], g.shape), m[:, prev]], axis=2).reshape(-1, 4)
         )
         piece.append(p_off + np.repeat(np.arange(count), k))
         e_off += k * count
@@ -133,6 +132,6 @@ def long_edge_midpoints(pieces: PlanarPieces, limit: Any, n_boundary: int = 0) -
     if callable(limit):  # a graded size: the limit at each edge's midpoint
         limit = limit(0.5 * (p[e[:, 0]] + p[e[:, 1]]))
     long = np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T) > limit * (1 + TOL.size)
-    e = np.unique(np.sort(e[long], axis=1), axis=0)  # the smaller index first: a boundary node if any
+    e = unique_pairs(np.sort(e[long], axis=1))  # the smaller index first: a boundary node if any
     t = np.where((e[:, 0] < n_boundary) & (e[:, 1] >= n_boundary), 0.6, 0.5)[:, None]
     return p[e[:, 0]] + t * (p[e[:, 1]] - p[e[:, 0]])
