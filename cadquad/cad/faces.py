@@ -429,7 +429,10 @@ def _mesh_face(
     from cadquad.schemes.pieces.values import MissingSegments
 
     o, z, x = face.origin, face.normal, face.x_dir
-    frame = np.stack([x, np.cross(z, x)], axis=1)
+    # z x x written out: np.cross's set-up costs more than the arithmetic for one pair of
+    # 3-vectors (the same products and differences, so the same bits).
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+    frame = np.stack([x, y], axis=1)
     loops2d, seg_edge, flips, coarse = [], [], [], []
     for r, loop in enumerate(loops):
         gid, own = _loop_nodes(loop, disc, False)

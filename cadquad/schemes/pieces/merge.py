@@ -81,10 +81,11 @@ def _split_quality(
     k = polys.shape[1]
     p = points[polys]  # (M, k, 2)
     centre = p.mean(axis=1)
-    mid = 0.5 * (p + np.roll(p, -1, axis=1))  # mid[:, j]: the edge j -> j + 1
-    quads = np.stack([p, mid, np.broadcast_to(centre[:, None, :], p.shape), np.roll(mid, 1, axis=1)], axis=2)
+    nxt, prv = (np.arange(k) + 1) % k, (np.arange(k) - 1) % k  # gathers: np.roll's values, cheaper
+    mid = 0.5 * (p + p[:, nxt])  # mid[:, j]: the edge j -> j + 1
+    quads = np.stack([p, mid, np.broadcast_to(centre[:, None, :], p.shape), mid[:, prv]], axis=2)
     q = quads.reshape(-1, 4, 2)
-    longest = np.sqrt(((np.roll(q, -1, axis=1) - q) ** 2).sum(axis=-1)).max(axis=1)
+    longest = np.sqrt(((q[:, [1, 2, 3, 0]] - q) ** 2).sum(axis=-1)).max(axis=1)
     return scaled_jacobian(q).reshape(-1, k).min(axis=1), longest.reshape(-1, k).max(axis=1)
 
 
@@ -124,8 +125,8 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
         axis=1,
     )
     xy = pts[pent]
-    e = np.roll(xy, -1, axis=1) - xy
-    prev = np.roll(e, 1, axis=1)
+    e = xy[:, [1, 2, 3, 4, 0]] - xy  # np.roll's values by gathers, cheaper
+    prev = e[:, [4, 0, 1, 2, 3]]
     convex = ((prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]) > 0).all(axis=1)
     new, longest = _split_quality(pts, pent)
     old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])

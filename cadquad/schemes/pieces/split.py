@@ -97,7 +97,7 @@ def overlong_piece_centres(
     """Centres of the pieces whose split quads have an edge longer than ``size`` (a number,
     or a callable on points: the size at each edge's midpoint)."""
     xy = points[quads]
-    nxt = np.roll(xy, -1, axis=1)
+    nxt = xy[:, [1, 2, 3, 0]]  # np.roll(xy, -1, axis=1), cheaper
     length = np.sqrt(((nxt - xy) ** 2).sum(axis=-1))
     if callable(size):  # a graded size: each edge against the size at its midpoint
         length = length / size(0.5 * (xy + nxt).reshape(-1, 2)).reshape(-1, 4)
