@@ -43,9 +43,10 @@ def signed_area(v: ArrayLike) -> float:
     v = np.asarray(v, dtype=np.float64)
     d = v - v[0]
     x, y = d[:, 0], d[:, 1]
-    # np.r_ rotation rather than np.roll: the same values, a tenth of the call overhead
-    # (this runs once or twice per CAD face).
-    return 0.5 * float(np.dot(x, np.r_[y[1:], y[:1]]) - np.dot(np.r_[x[1:], x[:1]], y))
+    # Rotation by concatenate rather than np.roll (or np.r_): the same values, a fraction
+    # of the call overhead (this runs once or twice per CAD face).
+    y1, x1 = np.concatenate([y[1:], y[:1]]), np.concatenate([x[1:], x[:1]])
+    return 0.5 * float(np.dot(x, y1) - np.dot(x1, y))
 
 
 def interior_angles(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

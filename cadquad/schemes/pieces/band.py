@@ -68,7 +68,7 @@ def triangulate(
         for _ in range(3):
             band = np.flatnonzero(~state.deep)
             sub = np.vstack([coarse, state.inner[band]])
-            to_full = np.r_[np.arange(nb), nb + band]
+            to_full = np.concatenate([np.arange(nb), nb + band])  # not np.r_: its overhead
             tri, missing = _delaunay_inside(sub, segments, polygon, state)
             tri = to_full[tri]
             if not missing.size:
@@ -125,7 +125,7 @@ def _delaunay_inside(
             state.qhull = (qh, n0)
     raw = qh.simplices.astype(np.int64)
     # Qhull's points: the first n0, the four far corners, then the added ones.
-    index = np.r_[np.arange(n0), np.full(4, -1), n0 + np.arange(qh.npoints - n0 - 4)]
+    index = np.concatenate([np.arange(n0), np.full(4, -1), n0 + np.arange(qh.npoints - n0 - 4)])
     tri = index[raw]
     tri = tri[(tri >= 0).all(axis=1)]
     p = pts[tri]

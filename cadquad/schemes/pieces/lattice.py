@@ -198,7 +198,7 @@ def interior(
     lat = np.flatnonzero(~safe.ravel())
     cand_ij = np.concatenate([np.column_stack([lat // (my + 1), lat % (my + 1)]).astype(np.float64), *nodes])
     cand_level = np.concatenate([np.zeros(len(lat)), *level_of])
-    cand_lat = np.r_[lat, np.full(len(cand_ij) - len(lat), -1)]
+    cand_lat = np.concatenate([lat, np.full(len(cand_ij) - len(lat), -1)])  # not np.r_: its overhead
     cand = grid.xy(cand_ij)
     own = step / 2**cand_level
     keep = _clear_of_boundary(cand, own, polygon, field, params)
@@ -221,7 +221,7 @@ def interior(
             layer,
         ]
     )
-    lat_id = np.r_[safe_id, cand_lat[keep], np.full(len(layer), -1)]
+    lat_id = np.concatenate([safe_id, cand_lat[keep], np.full(len(layer), -1)])
     state = no_direct(
         Interior(
             inner,

@@ -224,12 +224,14 @@ def _mesh_unit_loops(
         points, quads, piece = split[1]
     # Renumber so that the boundary (coarse nodes, then midpoints) comes first.
     n_in = len(pieces.points) - nb
-    order = np.r_[
-        np.arange(nb),
-        len(pieces.points) + np.arange(len(mids)),
-        nb + np.arange(n_in),
-        np.arange(len(pieces.points) + len(mids), len(points)),
-    ]
+    order = np.concatenate(
+        [
+            np.arange(nb),
+            len(pieces.points) + np.arange(len(mids)),
+            nb + np.arange(n_in),
+            np.arange(len(pieces.points) + len(mids), len(points)),
+        ]
+    )
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     points, quads = points[order], rank[quads]
