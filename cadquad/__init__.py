@@ -18,6 +18,7 @@ from __future__ import annotations
 from cadquad import errors, models
 from cadquad._base import fork as _fork
 from cadquad._base.version import __version__
+from cadquad._batch import batch  # imports Dask only when called
 from cadquad.api import (
     DEFAULT_DIVISIONS,
     DEFAULT_INTERIOR_POINT,
@@ -26,17 +27,20 @@ from cadquad.api import (
     FALLBACKS,
     mesh,
 )
+from cadquad.domains.sizing import Refine, Sizing
 from cadquad.errors import CadquadError, FallbackWarning
 from cadquad.formats import read
 from cadquad.quadmesh import MeshInfo, QuadMesh
 from cadquad.quality import ACCEPTABLE, METRICS, QuadQuality, format_summary, quality, summary
 from cadquad.schemes import SCHEMES
 
-
 _fork.install()  # fork after OpenCascade started its threads must not hang (see cadquad._base.fork)
 
 __all__ = [
     "mesh",
+    "Refine",
+    "Sizing",
+    "batch",
     "read",
     "quality",
     "summary",

@@ -47,6 +47,7 @@ from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
 from cadquad.domains.classify import cad_model, classify, is_cad
 from cadquad.domains.polygon import DEFAULT_INTERIOR_POINT, Domain, resolve_interior_point
+from cadquad.domains.sizing import Field, check_graded_options, graded_region, is_graded, size_field
 from cadquad.errors import (
     CadquadError,
     DomainError,
@@ -275,7 +276,7 @@ def mesh(
         info=replace(
             out.info,
             asked=scheme,
-            size=None if size is None else float(size),
+            size=None if size is None or is_graded(size) else float(size),
             fallbacks=tuple(rec.fallbacks),
             timings=tuple(rec.timings),
         ),
@@ -295,6 +296,10 @@ def _dispatch(
     rec: _Record,
 ) -> QuadMesh:
     """:func:`mesh` without the progress reporting and the provenance."""
+    if is_graded(size):
+        return _dispatch_graded(
+            domain, size, scheme, smooth, rec, divisions, numbering, tolerance, strict, interior_point
+        )
     given = scheme
     if scheme is not None:
         get_scheme(scheme)  # a known scheme, or a ParameterError listing them
@@ -387,6 +392,22 @@ def _dispatch(
     return _unscaled(
         e, lambda: _mesh_convex(work_dom, divisions, work_size, scheme, given, ip, numbering, smooth, rec)
     )
+
+
+def _dispatch_graded(domain: Any, size: Any, scheme: Any, smooth: Any, rec: _Record, *opts: Any) -> QuadMesh:
+    """:func:`mesh` with a graded size (:mod:`cadquad.domains.sizing`): by the pieces, convex or not."""
+    general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)  # known, or a ParameterError listing them
+    _check_smooth(smooth)
+    check_graded_options(size, scheme, GENERAL_SCHEMES, is_cad(domain), *opts)
+    region = graded_region(domain)
+    field, e = size_field(size, region.bounds), unit_exponent(shapely.get_coordinates(region))
+    smooth = general.smooth if smooth is None else smooth
+    with rec.stage("mesh"):
+        if not e:
+            return general.mesh(region, size=field, smooth=smooth)
+        work = scaled_geometry(region, e)  # a very small or large region: scaled by 2**e, then back
+        local = field.local((0, 0), 2.0**-e) if isinstance(field, Field) else _scaled_size(field, e, work)
+        return _unscaled(e, lambda: general.mesh(work, size=local, smooth=smooth))
 
 
 def _mesh_convex(

@@ -20,6 +20,7 @@ import pytest
 
 import cadquad
 from cadquad import cad, errors
+from cadquad.cad import occ, occ_topology
 
 bd = pytest.importorskip("build123d")
 
@@ -63,18 +64,22 @@ def old_topology(shape):
             o, z, x = (np.array(tuple(v), dtype=np.float64) for v in (plane.origin, plane.z_dir, plane.x_dir))
             # The face's tolerance came with the OCP reader (it widens validate's area check);
             # build123d has no call for it, so the oracle asks OpenCascade the same way.
-            tolerance = cad._max_tolerance(f.wrapped)
+            tolerance = occ_topology._max_tolerance(f.wrapped)
             out_faces.append(
                 cad.CadFace(f.geom_type.name, float(f.area), loops, o, z, x, tolerance=tolerance)
             )
         else:
             out_faces.append(cad.CadFace(f.geom_type.name, float(f.area), ()))
     bb = shape.bounding_box()
+    # The faces of each solid, through build123d's own solids() and faces().
+    face_index = {f: i for i, f in enumerate(faces)}
+    solids = tuple(tuple(face_index[f] for f in s.faces()) for s in shape.solids())
     return cad.Topology(
         tuple(out_faces),
         tuple(edges),
         np.array([tuple(v) for v in vertices], dtype=np.float64).reshape(-1, 3),
         np.array([bb.size.X, bb.size.Y, bb.size.Z], dtype=np.float64),
+        solids=solids,
     )
 
 
@@ -124,6 +129,7 @@ def same(a, b):
 def assert_same_topology(new, old):
     assert same(new.vertices, old.vertices) and same(new.bbox, old.bbox)
     assert len(new.faces) == len(old.faces) and len(new.edges) == len(old.edges)
+    assert new.solids == old.solids
     for f, g in zip(new.faces, old.faces, strict=True):
         assert (f.kind, f.area, f.loops) == (g.kind, g.area, g.loops)
         assert same(f.origin, g.origin) and same(f.normal, g.normal) and same(f.x_dir, g.x_dir)
@@ -320,7 +326,7 @@ def test_step_files_with_several_roots_read_as_build123d_reads_them(tmp_path, wr
     for kind, listing in (("FACE", old.faces()), ("EDGE", old.edges()), ("VERTEX", old.vertices())):
         from OCP import TopAbs
 
-        mine = cad._edges(new) if kind == "EDGE" else cad._entities(new, getattr(TopAbs, f"TopAbs_{kind}"))
+        mine = occ._edges(new) if kind == "EDGE" else occ._entities(new, getattr(TopAbs, f"TopAbs_{kind}"))
         assert [s.Orientation() for s in mine] == [s.wrapped.Orientation() for s in listing]
         assert len(mine) > 3
     topo = check(path, (1.5, 0.9))

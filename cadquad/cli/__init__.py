@@ -3,7 +3,8 @@
 - ``cadquad mesh`` (:mod:`cadquad.cli.mesh`): mesh a polygon or a CAD part, write it;
 - ``cadquad quality`` (:mod:`cadquad.cli.quality`): the element-quality table of a mesh;
 - ``cadquad models`` (:mod:`cadquad.cli.models`): the bundled models;
-- ``cadquad formats`` (:mod:`cadquad.cli.formats`): the file formats.
+- ``cadquad formats`` (:mod:`cadquad.cli.formats`): the file formats;
+- ``cadquad batch`` (:mod:`cadquad.cli.batch`): many inputs on Dask, a manifest, resumable.
 
 Errors print one line on stderr and exit with status 2.
 """
@@ -18,7 +19,7 @@ from typing import NoReturn
 __all__ = ["main"]
 
 #: The subcommands, in the order ``cadquad --help`` lists them.
-COMMANDS = ("mesh", "models", "formats", "quality")
+COMMANDS = ("mesh", "models", "formats", "quality", "batch")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,9 +28,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _commands() -> dict:
-    from cadquad.cli import formats, mesh, models, quality
+    from cadquad.cli import batch, formats, mesh, models, quality
 
-    return {"mesh": mesh, "models": models, "formats": formats, "quality": quality}
+    return {"mesh": mesh, "models": models, "formats": formats, "quality": quality, "batch": batch}
 
 
 def _build_parser() -> argparse.ArgumentParser:

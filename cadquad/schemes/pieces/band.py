@@ -11,6 +11,7 @@ diametral circle and tried again, and if it stays missing it is reported
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import shapely
@@ -35,6 +36,7 @@ def triangulate(
     direct: bool = True,
     loop: NDArray[np.int64] | None = None,
     params: PiecesParams = DEFAULT,
+    sizes: Any = None,
 ) -> tuple[PlanarPieces, Interior]:
     """Delaunay triangles of the boundary nodes ``coarse`` and a lattice of interior
     nodes, the boundary ``segments`` (pairs of indices into ``coarse``, the domain
@@ -43,7 +45,8 @@ def triangulate(
     quadrilateral pieces as they are; only the rest is triangulated. ``state`` and
     ``add``: the interior of an earlier call, and nodes to add to it. ``loop``: which
     boundary loop each segment is on, when touching loops share nodes (so the loops
-    cannot be told from the segments' order).
+    cannot be told from the segments' order). ``sizes``: a graded lattice spacing, a
+    callable on points (:func:`~cadquad.schemes.pieces.lattice.interior`).
 
     Raises
     ------
@@ -55,7 +58,7 @@ def triangulate(
     mid = 0.5 * (a + b)
     half = 0.5 * np.hypot(*(b - a).T)
     if state is None:
-        state = interior(polygon, a, b, spacing, direct, segments, loop, params)
+        state = interior(polygon, a, b, spacing, direct, segments, loop, params, sizes)
     elif add is not None and len(add):
         state = replace(
             state, inner=np.vstack([state.inner, add]), deep=np.r_[state.deep, np.zeros(len(add), dtype=bool)]
@@ -65,7 +68,7 @@ def triangulate(
         for _ in range(3):
             band = np.flatnonzero(~state.deep)
             sub = np.vstack([coarse, state.inner[band]])
-            to_full = np.r_[np.arange(nb), nb + band]
+            to_full = np.concatenate([np.arange(nb), nb + band])  # not np.r_: its overhead
             tri, missing = _delaunay_inside(sub, segments, polygon, state)
             tri = to_full[tri]
             if not missing.size:
@@ -122,7 +125,7 @@ def _delaunay_inside(
             state.qhull = (qh, n0)
     raw = qh.simplices.astype(np.int64)
     # Qhull's points: the first n0, the four far corners, then the added ones.
-    index = np.r_[np.arange(n0), np.full(4, -1), n0 + np.arange(qh.npoints - n0 - 4)]
+    index = np.concatenate([np.arange(n0), np.full(4, -1), n0 + np.arange(qh.npoints - n0 - 4)])
     tri = index[raw]
     tri = tri[(tri >= 0).all(axis=1)]
     p = pts[tri]

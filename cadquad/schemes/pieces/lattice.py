@@ -23,6 +23,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.kernels.topology import unique_pairs
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import loop_of_segment
 
@@ -90,6 +91,7 @@ class SizeField:
     mid_tree: Any  # cKDTree of the segment midpoints
     spacing: float
     grading: float
+    user: Any = None  # a graded lattice spacing (a callable on points), or None
 
     @classmethod
     def of(
@@ -100,6 +102,7 @@ class SizeField:
         segments: NDArray[np.int64] | None,
         loop: NDArray[np.int64] | None,
         params: PiecesParams,
+        user: Any = None,
     ) -> SizeField:
         from scipy.spatial import cKDTree
 
@@ -121,16 +124,19 @@ class SizeField:
             diameter = np.hypot(*(hi - lo).T)
             floor[diameter[loop] < params.small_loop * spacing] = 0.0
         dense_floor = np.repeat(floor, len(t))
-        return cls(half, dense, dense_len, dense_floor, cKDTree(dense), cKDTree(mid), spacing, params.grading)
+        return cls(
+            half, dense, dense_len, dense_floor, cKDTree(dense), cKDTree(mid), spacing, params.grading, user
+        )
 
     def at(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         """The size field at points ``p`` (N, 2), from the nearest 16 samples."""
         kq = min(16, len(self.dense))
         d, j = self.tree.query(p, k=kq)
         d, j = d.reshape(len(p), kq), j.reshape(len(p), kq)
-        return np.minimum(
+        out = np.minimum(
             (np.maximum(self.dense_len[j], self.dense_floor[j]) + self.grading * d).min(axis=1), self.spacing
         )
+        return out if self.user is None else np.minimum(out, self.user(p))
 
 
 def interior(
@@ -142,12 +148,16 @@ def interior(
     segments: NDArray[np.int64] | None = None,
     loop: NDArray[np.int64] | None = None,
     params: PiecesParams = DEFAULT,
+    sizes: Any = None,
 ) -> Interior:
     """Interior nodes: a rectangular lattice over the polygon's minimum rotated
     rectangle (spacings ``<= spacing`` dividing its sides exactly, so a rectangle's
     lattice meets its boundary nodes), refined like a quadtree towards boundary
     segments shorter than the spacing, kept clear of the boundary; and the lattice
     cells deep inside, which are pieces as they are.
+
+    ``sizes``: a graded lattice spacing (a callable on points); the quadtree then
+    refines wherever it is below the spacing too, not only near the boundary.
 
     One nearest-boundary query per lattice cell decides, for most of the face, what
     the exact tests would: a cell far from the boundary is not refined, its corner
@@ -162,29 +172,33 @@ def interior(
     my = max(1, math.ceil(ly / spacing - TOL.count))
     step = max(lx / mx, ly / my)
     grid = Lattice(corner, ex, ey, mx, my)
-    field = SizeField.of(a, b, spacing, segments, loop, params)
-    ci, cj = np.meshgrid(np.arange(mx), np.arange(my), indexing="ij")
-    cells = np.column_stack([ci.ravel(), cj.ravel()]).astype(np.int64)
+    field = SizeField.of(a, b, spacing, segments, loop, params, sizes)
+    # The cells in row-major (i, j) order, as meshgrid(indexing="ij") would list them;
+    # built from divmod, which is cheaper per face.
+    flat = np.arange(mx * my, dtype=np.int64)
+    cells = np.column_stack([flat // my, flat % my])
     centre = grid.xy(cells + 0.5)
     d0, in0 = _cell_distances(centre, field.dense, field.tree, polygon, grid, (params.far + 1.0) * step)
     # The size field is at least min_refined spacings plus grading times the distance:
     # only cells near the boundary can need refining.
-    near = (d0 < params.far * step).ravel()
+    # (A graded size refines anywhere: every cell is looked at.)
+    near = (d0 < params.far * step).ravel() | (sizes is not None)
     flagged0 = np.zeros(mx * my, dtype=bool)
     flagged0[near] = field.at(centre[near]) < params.split_below * step
     flagged0 = flagged0.reshape(mx, my)
     nodes, level_of = _refined_nodes(grid, cells[flagged0.ravel()], field, step, max(lx, ly), params)
     # Level-0 nodes: safe (no test needed) when every cell around is inside and far.
-    pad_d = np.pad(d0, 1, constant_values=-np.inf)
-    pad_in = np.pad(in0, 1, constant_values=False)
+    pad_d = np.full((mx + 2, my + 2), -np.inf)  # np.pad's result, without its overhead
+    pad_d[1:-1, 1:-1] = d0
+    pad_in = np.zeros((mx + 2, my + 2), dtype=bool)
+    pad_in[1:-1, 1:-1] = in0
     around_d = np.minimum.reduce([pad_d[1:, 1:], pad_d[:-1, 1:], pad_d[1:, :-1], pad_d[:-1, :-1]])
     around_in = pad_in[1:, 1:] & pad_in[:-1, 1:] & pad_in[1:, :-1] & pad_in[:-1, :-1]
     safe = (around_d >= params.far * step) & around_in  # (mx + 1, my + 1)
-    ni, nj = np.meshgrid(np.arange(mx + 1), np.arange(my + 1), indexing="ij")
     lat = np.flatnonzero(~safe.ravel())
-    cand_ij = np.concatenate([np.column_stack([ni.ravel()[lat], nj.ravel()[lat]]).astype(np.float64), *nodes])
+    cand_ij = np.concatenate([np.column_stack([lat // (my + 1), lat % (my + 1)]).astype(np.float64), *nodes])
     cand_level = np.concatenate([np.zeros(len(lat)), *level_of])
-    cand_lat = np.r_[lat, np.full(len(cand_ij) - len(lat), -1)]
+    cand_lat = np.concatenate([lat, np.full(len(cand_ij) - len(lat), -1)])  # not np.r_: its overhead
     cand = grid.xy(cand_ij)
     own = step / 2**cand_level
     keep = _clear_of_boundary(cand, own, polygon, field, params)
@@ -207,7 +221,7 @@ def interior(
             layer,
         ]
     )
-    lat_id = np.r_[safe_id, cand_lat[keep], np.full(len(layer), -1)]
+    lat_id = np.concatenate([safe_id, cand_lat[keep], np.full(len(layer), -1)])
     state = no_direct(
         Interior(
             inner,
@@ -238,7 +252,7 @@ def _refined_nodes(
         if not len(cells) or step / 2**level < TOL.finest * longer:
             break
         kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
-        kids = np.unique(kids, axis=0)
+        kids = unique_pairs(kids)
         nodes.append(kids.astype(np.float64) / 2**level)
         level_of.append(np.full(len(kids), float(level)))
         cells = (2 * cells[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)

@@ -87,6 +87,13 @@ class PiecesParams:
     #: adds the feet of the nodes that keep a segment out; near a sharp corner the feet of
     #: feet stop after a round or two).
     pairing_rounds: int = 30
+    #: Pairing puts no node closer to another than this fraction of its side's even
+    #: division (as the even division's retries stop at 64 times finer) ...
+    pairing_finest: float = 1.0 / 64
+    #: ... and stops once the boundary has this many times the even division's nodes (a
+    #: sliver a few 1e-5 wide, ``tests/test_pieces_regions.py``, needs about 5x): a boundary that
+    #: still keeps segments out then is refused, not meshed for minutes.
+    pairing_nodes: int = 16
     #: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
     #: Delaunay test loses its triangles there.
     tiny_loop: float = 0.01
