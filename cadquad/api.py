@@ -182,16 +182,14 @@ def mesh(
         a ``.step`` / ``.stp`` / ``.brep`` file, a ``.json`` / ``.geojson`` polygon
         file, or a bundled model name (``cadquad.models.names()``).
     divisions : int, optional
-        The paper's ``n``: even, at least 2. Every side of every subregion is
-        divided into ``n`` equal parts (for ``"mapped"``: every side of every
-        patch into ``n`` parts, as even as the polygon vertices on it allow).
+        The paper's ``n``: even, at least 2: every side of every subregion into ``n``
+        equal parts (``"mapped"``: every patch side, as even as its vertices allow).
     size : float, optional
-        Target element size: no quad edge is longer than ``size``, with the
-        smallest even ``n`` that achieves it (``"mapped"``: every patch side its
-        own count from its length, by interval assignment,
-        :mod:`cadquad.schemes.mapped.intervals`). Give ``divisions`` or ``size``, not
-        both; with neither, ``n = 4`` (:data:`DEFAULT_DIVISIONS`) for the paper's
-        schemes and ``n = 8`` for ``"mapped"`` (:data:`DEFAULT_DIVISIONS_MAPPED`).
+        Target element size: no quad edge longer than ``size``, with the smallest even
+        ``n`` that achieves it (``"mapped"``: each patch side its own count, by interval
+        assignment, :mod:`cadquad.schemes.mapped.intervals`). Give ``divisions`` or
+        ``size``, not both; with neither, ``n = 4`` (:data:`DEFAULT_DIVISIONS`) for the
+        paper's schemes, ``n = 8`` for ``"mapped"`` (:data:`DEFAULT_DIVISIONS_MAPPED`).
     scheme : {"mapped", "quads", "fan", "pieces", "triangles"}, optional
         ``"pieces"`` (the default for concave polygons, holes and CAD faces): Delaunay
         triangles merged greedily into convex quadrilaterals, each piece split as in
