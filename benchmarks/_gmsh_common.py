@@ -1,9 +1,11 @@
-"""What the Gmsh benchmarks share: starting a quiet single-threaded session, and calibrating
-Gmsh's element size to a target quad count."""
+"""What the Gmsh benchmarks share: starting a quiet single-threaded session, calibrating
+Gmsh's element size to a target quad count, and timing a call (best of a few runs)."""
 
 from __future__ import annotations
 
+import gc
 import math
+import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -71,3 +73,20 @@ def start_gmsh() -> tuple[Any, str]:
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.option.setNumber("General.NumThreads", 1)
     return gmsh, gmsh.option.getString("General.Version")
+
+
+def nice(x: float) -> float:
+    """``x`` rounded to 3 significant digits."""
+    return float(f"{x:.3g}")
+
+
+def best_of(fn: Callable[[], Any], repeats: int) -> tuple[Any, float]:
+    """``(last result, best time)`` of ``repeats`` calls, garbage collected before each."""
+    out, best = None, math.inf
+    for _ in range(repeats):
+        out = None
+        gc.collect()
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return out, best

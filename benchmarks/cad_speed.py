@@ -82,19 +82,17 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
-import gc
 import math
 import os
 import platform
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-from _gmsh_common import calibrate_size, start_gmsh
+from _gmsh_common import best_of, calibrate_size, nice, start_gmsh
 from numpy.typing import NDArray
 
 import cadquad
@@ -198,18 +196,6 @@ class Notes:
 
 
 # --------------------------------------------------------------------------- timing
-
-
-def best_of(fn: Callable[[], Any], repeats: int) -> tuple[Any, float]:
-    """``(last result, best time)`` of ``repeats`` calls, garbage collected before each."""
-    out, best = None, math.inf
-    for _ in range(repeats):
-        out = None
-        gc.collect()
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
 
 
 # --------------------------------------------------------------------------- cadquad
@@ -497,11 +483,6 @@ def gmsh_row(session: Gmsh, info: PartInfo, method: str, target: int, repeats: i
         )
     except Exception as exc:  # one Gmsh failure must not stop the run
         return Row(label, note=f"failed: {_failure(exc)}", issues=[f"failed: {_failure(exc)}"])
-
-
-def nice(x: float) -> float:
-    """``x`` rounded to 3 significant digits."""
-    return float(f"{x:.3g}")
 
 
 def run_part(
