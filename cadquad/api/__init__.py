@@ -3,7 +3,9 @@
 :func:`mesh` checks the options, classifies the domain once (:mod:`cadquad.domains.classify`:
 a CAD shape, a general region or a convex polygon), meshes it with the scheme asked for
 or the default for its kind (:data:`cadquad.schemes.REGISTRY`), and records in the
-mesh's ``info`` how it was made (:class:`~cadquad.quadmesh.MeshInfo`).
+mesh's ``info`` how it was made (:class:`~cadquad.quadmesh.MeshInfo`). The option checks
+are in :mod:`cadquad.api.options`, the meshing of very small or large domains scaled by a
+power of two in :mod:`cadquad.api.scaling`.
 
 The fallback policy
 -------------------
@@ -32,11 +34,9 @@ flipped        mapped  quads   after smoothing, rounding flipped a corner of the
 from __future__ import annotations
 
 import contextlib
-import math
-import numbers
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -45,20 +45,28 @@ import shapely
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
+from cadquad.api.options import (
+    NUMBERINGS,
+    check_cad_options,
+    check_divisions_and_size,
+    check_numbering,
+    check_polygon_options,
+    check_smooth,
+    general_what,
+)
+from cadquad.api.scaling import scaled_size, unscaled
 from cadquad.domains.classify import cad_model, classify, is_cad
 from cadquad.domains.polygon import DEFAULT_INTERIOR_POINT, Domain, resolve_interior_point
 from cadquad.domains.sizing import Field, check_graded_options, graded_region, is_graded, size_field
 from cadquad.errors import (
     CadquadError,
-    DomainError,
     FallbackWarning,
     MeshTooLargeError,
     NonConvexError,
     ParameterError,
 )
 from cadquad.kernels.geometry import corner_cross
-from cadquad.kernels.scale import ORDINARY, TINY, scaled, scaled_geometry, unit_exponent
-from cadquad.kernels.smoothing import SMOOTHING_METHODS
+from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 from cadquad.quadmesh import Fallback, QuadMesh
 from cadquad.schemes import DEFAULT_SMOOTH, GENERAL_SCHEMES, REGISTRY, SCHEMES
 from cadquad.schemes import scheme as get_scheme
@@ -95,8 +103,6 @@ DEFAULT_GENERAL_SCHEME = "pieces"
 #: When the default mapped scheme gives more than this many times ``area / size^2``
 #: quads (a very short side), the general scheme takes over (rule ``too-fine``).
 MAPPED_BLOWUP = 2.0
-
-NUMBERINGS = ("default", "paper")
 
 
 @dataclass(frozen=True)
@@ -301,20 +307,13 @@ def _dispatch(
     given = scheme
     if scheme is not None:
         get_scheme(scheme)  # a known scheme, or a ParameterError listing them
-    if numbering not in NUMBERINGS:
-        raise ParameterError(f"unknown numbering {numbering!r}; choose one of: {', '.join(NUMBERINGS)}")
-    _check_divisions_and_size(divisions, size)
-    _check_smooth(smooth)
+    check_numbering(numbering)
+    check_divisions_and_size(divisions, size)
+    check_smooth(smooth)
     if is_cad(domain):
         from cadquad.cad import mesh_shape
 
-        if divisions is not None:
-            raise ParameterError("CAD shapes are meshed by size: give size=, not divisions=")
-        if interior_point is not None:
-            raise ParameterError(
-                f"interior_point={interior_point!r} is not used for a CAD shape: its faces are meshed "
-                "by pieces, which have no interior point; leave interior_point unset"
-            )
+        check_cad_options(divisions, interior_point)
         with rec.stage("mesh"):
             return mesh_shape(
                 cad_model(domain) or domain,
@@ -324,23 +323,14 @@ def _dispatch(
                 strict=strict,
                 tolerance=tolerance,
             )
-    if tolerance is not None:
-        raise ParameterError(
-            f"tolerance={tolerance!r} is the chord tolerance on a CAD shape's curved edges; this domain "
-            "is a polygon (straight sides only): leave tolerance unset"
-        )
-    if strict:
-        raise ParameterError(
-            f"strict={strict!r} refuses a CAD shape's non-planar faces; this domain is a planar polygon: "
-            "leave strict unset"
-        )
+    check_polygon_options(tolerance, strict)
     with rec.stage("classify"):
         found = classify(domain, None if scheme is None else get_scheme(scheme).kind)
     region = found.region
     if region is not None:
         if interior_point is not None:
             raise ParameterError(
-                f"interior_point={interior_point!r} is not used {_general_what(region, given)}: the "
+                f"interior_point={interior_point!r} is not used {general_what(region, given)}: the "
                 "pieces have no interior point; leave interior_point unset (the convex schemes use it)"
             )
         general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)
@@ -353,12 +343,12 @@ def _dispatch(
                 )
             # A very small or large region: meshed scaled by an exact power of two, then scaled back.
             work = scaled_geometry(region, e)
-            return _unscaled(
+            return unscaled(
                 e,
                 lambda: general.mesh(
                     work,
                     divisions=divisions,
-                    size=_scaled_size(size, e, work),
+                    size=scaled_size(size, e, work),
                     numbering=numbering,
                     smooth=smooth,
                 ),
@@ -386,8 +376,8 @@ def _dispatch(
     if ip is not None and not isinstance(ip, str):
         ip = scaled(resolve_interior_point(dom, ip), e)  # checked (and named) as given
     work_dom = replace(dom, vertices=scaled(dom.vertices, e))
-    work_size = _scaled_size(size, e, work_dom.polygon)
-    return _unscaled(
+    work_size = scaled_size(size, e, work_dom.polygon)
+    return unscaled(
         e, lambda: _mesh_convex(work_dom, divisions, work_size, scheme, given, ip, numbering, smooth, rec)
     )
 
@@ -395,7 +385,7 @@ def _dispatch(
 def _dispatch_graded(domain: Any, size: Any, scheme: Any, smooth: Any, rec: _Record, *opts: Any) -> QuadMesh:
     """:func:`mesh` with a graded size (:mod:`cadquad.domains.sizing`): by the pieces, convex or not."""
     general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)  # known, or a ParameterError listing them
-    _check_smooth(smooth)
+    check_smooth(smooth)
     check_graded_options(size, scheme, GENERAL_SCHEMES, is_cad(domain), *opts)
     region = graded_region(domain)
     field, e = size_field(size, region.bounds), unit_exponent(shapely.get_coordinates(region))
@@ -404,8 +394,8 @@ def _dispatch_graded(domain: Any, size: Any, scheme: Any, smooth: Any, rec: _Rec
         if not e:
             return general.mesh(region, size=field, smooth=smooth)
         work = scaled_geometry(region, e)  # a very small or large region: scaled by 2**e, then back
-        local = field.local((0, 0), 2.0**-e) if isinstance(field, Field) else _scaled_size(field, e, work)
-        return _unscaled(e, lambda: general.mesh(work, size=local, smooth=smooth))
+        local = field.local((0, 0), 2.0**-e) if isinstance(field, Field) else scaled_size(field, e, work)
+        return unscaled(e, lambda: general.mesh(work, size=local, smooth=smooth))
 
 
 def _mesh_convex(
@@ -493,106 +483,6 @@ def _mesh_convex(
             dom, divisions=divisions if size is None else None, size=size, interior_point=interior_point
         )
     return out
-
-
-def _check_smooth(smooth: Any) -> None:
-    if smooth is None or isinstance(smooth, (bool, np.bool_)):
-        return
-    if isinstance(smooth, str) and smooth in SMOOTHING_METHODS:
-        return
-    raise ParameterError(
-        f"smooth must be True, False, None or a method ({', '.join(SMOOTHING_METHODS)}), got {smooth!r}"
-        + ("" if isinstance(smooth, str) else f" ({type(smooth).__name__})")
-    )
-
-
-def _check_divisions_and_size(divisions: Any, size: Any) -> None:
-    if divisions is not None and size is not None:
-        raise ParameterError(f"give divisions or size, not both (divisions={divisions!r}, size={size!r})")
-    if divisions is not None:
-        if isinstance(divisions, bool) or not isinstance(divisions, numbers.Integral):
-            if isinstance(divisions, numbers.Real) and float(divisions).is_integer():
-                raise ParameterError(
-                    f"divisions must be an integer, got {divisions!r} ({type(divisions).__name__})"
-                )
-            raise ParameterError(f"divisions must be an even integer >= 2, got {divisions!r}")
-        if divisions < 2 or divisions % 2:
-            why = "odd" if divisions % 2 else "less than 2"
-            raise ParameterError(
-                f"divisions must be an even integer >= 2 (the paper's n = 2m), got {divisions} ({why})"
-            )
-    if size is not None:
-        if isinstance(size, bool) or not isinstance(size, numbers.Real):
-            raise ParameterError(f"size must be a positive number, got {size!r}")
-        if not math.isfinite(size) or size <= 0:
-            raise ParameterError(f"size must be a positive finite number, got {size!r}")
-
-
-def _general_what(region: Any, given: str | None) -> str:
-    """How the message refusing an interior point names what the pieces mesh."""
-    if given in GENERAL_SCHEMES:
-        return f"by scheme {given!r}"
-    if isinstance(region, shapely.MultiPolygon):
-        return f"for a region of {len(region.geoms)} parts, which is meshed by pieces"
-    if len(region.interiors):
-        return f"for a polygon with {len(region.interiors)} hole(s), which is meshed by pieces"
-    return "for a concave polygon, which is meshed by pieces"
-
-
-def _scaled_size(size: Any, e: int, work: Any) -> float | None:
-    """``size`` for the domain scaled by ``2**e`` (``work``, about one across)."""
-    if size is None:
-        return None
-    with np.errstate(over="ignore", under="ignore"):
-        h = float(np.ldexp(float(size), e))
-    if h >= 2.0**ORDINARY:  # overflowing, and far larger than the domain either way: its coarsest mesh
-        return 2.0**ORDINARY
-    if h < 2.0**-50:  # over 1e15 elements across, which every scheme refuses: say so in the user's numbers
-        x0, y0, x1, y1 = work.bounds
-        across = float(np.ldexp(max(x1 - x0, y1 - y0), -e))
-        raise MeshTooLargeError(
-            f"size={size!r} asks for about 1e{math.log10(across) - math.log10(float(size)):.0f} elements "
-            f"across a domain {across:.3g} wide; far too many"
-        )
-    return h
-
-
-def _unscaled(e: int, make: Callable[[], QuadMesh]) -> QuadMesh:
-    """The mesh ``make`` gives of a domain scaled by ``2**e``, scaled back (exactly: only
-    the exponents change), refused where its coordinates would leave float64's normal range."""
-    try:
-        out = make()
-    except CadquadError as exc:
-        note = f" (lengths here are those of the domain scaled by 2**{e} to about one unit across)"
-        try:
-            again = type(exc)(f"{exc}{note}")
-        except TypeError:  # an error type with other arguments: as it is
-            raise exc from None
-        raise again from None
-    points = scaled(out.points, -e)
-    if not np.isfinite(points).all():
-        raise DomainError(
-            f"the mesh's coordinates would overflow float64 (beyond {np.finfo(np.float64).max:.3g}): "
-            "mesh the domain in smaller units"
-        )
-    ends = out.points[out.edges]
-    shortest = float(np.ldexp(np.hypot(*(ends[:, 1] - ends[:, 0]).T).min(), -e)) if len(ends) else 1.0
-    if shortest < TINY:
-        raise DomainError(
-            f"the mesh's shortest edge would be {shortest:.3g} long, below {TINY:.3g}, the smallest normal "
-            "float64: its coordinates would lose their precision; mesh the domain in larger units"
-        )
-    return replace(
-        out,
-        points=points,
-        polygon=None if out.polygon is None else scaled(out.polygon, -e),
-        region=None if out.region is None else scaled_geometry(out.region, -e),
-        info=replace(
-            out.info,
-            interior_point=None if out.interior_point is None else scaled(out.interior_point, -e),
-            subregions=tuple(scaled(c, -e) for c in out.subregions),
-        ),
-    )
 
 
 def _strictly_convex(m: QuadMesh) -> bool:
