@@ -19,6 +19,7 @@ import os
 import re
 import shutil
 import subprocess
+from dataclasses import replace
 from pathlib import Path
 
 import meshio
@@ -491,6 +492,20 @@ def test_calculix_second_order(ccx, tmp_path, kind, element):
     m = elevated(cadquad.mesh(PLATE, **MESHES["fan_distorted"]), kind)
     out = run_ccx(ccx, tmp_path, m, element=element)
     assert_exact(errors_vs_exact(m, out))
+
+
+def test_calculix_second_order_of_unordered_sets(ccx, tmp_path):
+    # A node set given in no order along its side (as np.unique of its edges makes it)
+    # must still get its mid-edge nodes from second_order: before, only chains did, so
+    # the support on N_left held the corners alone and sigma_xx was off by 63 %.
+    m = cadquad.mesh(PLATE, **MESHES["fan_distorted"])
+    rng = np.random.default_rng(7)
+    shuffled = {k: rng.permutation(np.unique(e)) for k, e in m.edge_sets.items()}
+    q8 = replace(m, point_sets=shuffled).second_order("quad8")
+    for k, e in m.edge_sets.items():
+        assert len(q8.point_sets[k]) == len(np.unique(e)) + len(e)
+    out = run_ccx(ccx, tmp_path, q8, element="CPS8")
+    assert_exact(errors_vs_exact(q8, out))
 
 
 def test_calculix_shell_edge_surface(ccx, tmp_path):

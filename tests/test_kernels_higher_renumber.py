@@ -32,6 +32,18 @@ def test_quad9_adds_the_centres_and_curves_move_mid_nodes():
     assert pts[el[0, 4]].tolist() == [0.5, -0.1]  # on the curve, not the chord
 
 
+def test_sets_that_are_not_chains_get_the_nodes_between_their_nodes():
+    edges = topology.edge_table(Q, 6)[0]
+    sets = {"bottom": [2, 0, 1], "left_quad": [4, 0, 3, 1], "apart": [0, 2]}
+    pts, el, out = higher.second_order(P, Q, edges, "quad9", sets)
+    assert out["bottom"][:3].tolist() == [2, 0, 1]  # its own nodes first, as given
+    assert sorted(map(tuple, pts[out["bottom"][3:]].tolist())) == [(0.5, 0.0), (1.5, 0.0)]
+    # A whole quad: its four mid-edge nodes and (quad9) its centre.
+    extra = pts[out["left_quad"][4:]].tolist()
+    assert sorted(map(tuple, extra)) == [(0.0, 0.5), (0.5, 0.0), (0.5, 0.5), (0.5, 1.0), (1.0, 0.5)]
+    assert out["apart"].tolist() == [0, 2]  # no edge joins them: nothing between
+
+
 def test_midpoints_of_recovers_the_mid_edge_nodes():
     edges = topology.edge_table(Q, 6)[0]
     _, el, _ = higher.second_order(P, Q, edges, "quad8", {})

@@ -40,7 +40,9 @@ def second_order(
         (:func:`cadquad.kernels.topology.edge_table`): mid-edge node ``N + i`` is on edge ``i``.
     kind : {"quad8", "quad9"}
     point_sets : mapping of str to (P,) int64
-        Node chains along edges get their mid-edge nodes between their nodes.
+        Node chains along edges get their mid-edge nodes between their nodes; any other
+        set gets, after its nodes, the mid-edge node of every edge whose two ends are in it
+        (and, Q9, the centre of every quad whose four corners are).
     curve_edges, curve_points : optional
         Edges along curves (node pairs) and the curve's point halfway along each: their
         mid-edge nodes go there, not on the chord.
@@ -92,7 +94,15 @@ def second_order(
             both[0::2], both[1::2] = chain, mid
             out_sets[name] = both[:-1] if ring else both
         else:
-            out_sets[name] = nodes
+            # Not a chain (a sorted or unordered set of nodes): every mid-edge node between
+            # two of its nodes joins it, and (Q9) every centre of a quad wholly in it. Without
+            # them a support or a load on the set would leave the mid-edge nodes free.
+            inside = np.zeros(len(out_points), dtype=bool)
+            inside[nodes] = True
+            extra = [n + np.flatnonzero(inside[edges[:, 0]] & inside[edges[:, 1]])]
+            if kind == "quad9":
+                extra.append(n + len(edges) + np.flatnonzero(inside[q].all(axis=1)))
+            out_sets[name] = np.concatenate([nodes.astype(np.int64, copy=False), *extra])
     return out_points, conn, out_sets
 
 
