@@ -14,9 +14,13 @@ background field (Frontal-Delaunay for quads, ``RecombineAll``, Blossom full-qua
 steps afterwards: boundary nodes on the hole moved radially onto the circle (cadquad
 meshes the hole as a polygon; Gmsh's nodes are on it already), quad8 mid-edge nodes
 added by :meth:`cadquad.QuadMesh.second_order` and moved onto the circle too, the same
-deck. The converged reference is the mean of the finest CPS4 runs of the two meshers
-(``h = 0.07``; ccx's CPS8 nodal stress at the hole's top is not trusted, see
-``docs/graded.md``).
+deck. The converged reference is the mean of the finest CPS8 runs of the two meshers
+(``h = 0.07``).
+
+The section is thin (``THICKNESS``, a thousandth of the plate's width): ccx expands plane
+stress elements into bricks of the section's thickness, so a thickness of the hole's
+radius is a thick plate, with ``sigma_zz`` up to 0.3 at the hole and a Kt 1.5-2 % higher
+(measured at h = 0.5: CPS8 3.132 at thickness 1, 3.080 at 0.01).
 
 Run: ``python benchmarks/kt_plate.py [--quick] [--picture docs/kt_plate.png]``.
 """
@@ -41,6 +45,7 @@ from cadquad.quadmesh import QuadMesh
 W = 10.0
 R = 1.0
 E_MOD, NU = 1000.0, 0.3
+THICKNESS = 0.001 * W
 LEVELS = (1.6, 1.2, 0.9, 0.7, 0.5, 0.35, 0.25)
 REFERENCE = (0.1, 0.07)
 
@@ -154,7 +159,7 @@ DECK = """*INCLUDE, INPUT=mesh.inp
 *ELASTIC
 {e!r}, {nu!r}
 *SOLID SECTION, ELSET=EALL, MATERIAL=M
-1.
+{t!r}
 *BOUNDARY
 N_left, 1, 1, 0.
 N_bottom, 2, 2, 0.
@@ -172,7 +177,7 @@ def kt(m: QuadMesh, order: int, folder: Path) -> tuple[float, int]:
     """Kt and the degrees of freedom of ``m`` solved by ccx."""
     fm = fea_mesh(m, order)
     fm.write(folder / "mesh.inp", element="CPS4" if order == 1 else "CPS8")
-    (folder / "plate.inp").write_text(DECK.format(e=E_MOD, nu=NU))
+    (folder / "plate.inp").write_text(DECK.format(e=E_MOD, nu=NU, t=THICKNESS))
     env = dict(os.environ, OMP_NUM_THREADS="1", CCX_NPROC_EQUATION_SOLVER="1")
     r = subprocess.run(
         ["ccx", "-i", "plate"], cwd=folder, capture_output=True, text=True, env=env, timeout=3600
@@ -215,22 +220,20 @@ def main(argv: list[str] | None = None) -> int:
             for h in (*levels, *(() if args.quick else REFERENCE)):
                 m = make(h)
                 for order in (1, 2):
-                    if h in REFERENCE and order == 2:
-                        continue
                     k, dof = kt(m, order, folder)
                     rows.setdefault((name, order), []).append((h, len(m.quads), dof, k))
                     print(
                         f"{name:8s} CPS{4 * order} h={h:<5g} quads={len(m.quads):6d} dof={dof:7d} Kt={k:.5f}",
                         flush=True,
                     )
-    refs = [r[-1][3] for (n, o), r in rows.items() if o == 1 and r[-1][0] in REFERENCE]
+    refs = [r[-1][3] for (n, o), r in rows.items() if o == 2 and r[-1][0] in REFERENCE]
     ref = float(np.mean(refs)) if refs else float("nan")
-    print(f"\nreference Kt (finest CPS4 of each mesher: {', '.join(f'{v:.5f}' for v in refs)}): {ref:.5f}\n")
+    print(f"\nreference Kt (finest CPS8 of each mesher: {', '.join(f'{v:.5f}' for v in refs)}): {ref:.5f}\n")
     print("| mesher | element | DOF within 1 % | DOF within 0.5 % | monotonic |")
     print("|---|---|---|---|---|")
     need: dict[tuple[str, int], tuple[float, float]] = {}
     for (name, order), r in sorted(rows.items()):
-        data = [x for x in r if x[0] not in REFERENCE]
+        data = [x for x in r if order == 1 or x[0] not in REFERENCE]  # CPS8's finest are the reference
         err = np.array([abs(x[3] / ref - 1.0) for x in data])
         dof = np.array([x[2] for x in data])
 
@@ -264,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
         fig, ax = plt.subplots(figsize=(7, 4.5))
         style = {"cadquad": "-o", "gmsh": "--s"}
         for (name, order), r in sorted(rows.items()):
-            data = [x for x in r if x[0] not in REFERENCE]
+            data = [x for x in r if order == 1 or x[0] not in REFERENCE]
             ax.semilogx(
                 [x[2] for x in data], [x[3] for x in data], style[name], label=f"{name} CPS{4 * order}"
             )
