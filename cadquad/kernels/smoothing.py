@@ -87,8 +87,8 @@ class _Topology:
         q = quads
         n = len(points)
         self.quads = q
-        self.order, counts, self.starts = topology.incidence(q, n)
-        self.has_quads = counts > 0
+        self.order, self.counts, self.starts = topology.incidence(q, n)
+        self.has_quads = self.counts > 0
         self.quad_of_slot = self.order // 4
         self.edges, edge_counts = topology.edge_table(q, n)
         boundary = np.zeros(n, dtype=bool)
@@ -182,6 +182,41 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
     return p - step[:, None] * grad
 
 
+_NEXT = np.array([1, 2, 3, 0])
+_PREV = np.array([3, 0, 1, 2])
+
+
+def _judge(
+    xy: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The scaled Jacobian, shortest and longest edge of quads ``xy`` (M, 4, 2): the values
+    of :func:`scaled_jacobian` and :func:`edge_lengths` to the bit, from one set of edges
+    (the back-off loop calls this hundreds of times per sweep on a few dozen quads)."""
+    e = xy[:, _NEXT] - xy
+    ex, ey = e[..., 0], e[..., 1]
+    ln = np.sqrt(ex * ex + ey * ey)
+    alpha = ex[:, _PREV] * ey - ey[:, _PREV] * ex
+    return np.asarray(scaled_jacobian_of(alpha, ln)), ln.min(axis=1), ln.max(axis=1)
+
+
+def _too_bad(
+    at: NDArray[np.int64] | slice,
+    new_sj: NDArray[np.float64],
+    limit: NDArray[np.float64],
+    new_len: NDArray[np.float64],
+    len0: NDArray[np.float64],
+    new_max: NDArray[np.float64],
+    cap: NDArray[np.float64] | None,
+) -> NDArray[np.bool_]:
+    """Which quads ``at`` a sweep's move may not keep: worse than allowed, or an edge
+    shrunk below a quarter of its original length (scaled Jacobians do not see size: this
+    keeps quads from collapsing), or grown beyond the size asked for."""
+    bad = (new_sj[at] < limit[at]) | (new_len[at] < 0.25 * len0[at])
+    if cap is not None:
+        bad |= new_max[at] > cap[at]
+    return bad
+
+
 def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
     return edge_lengths(xy).min(axis=1)
 
@@ -263,36 +298,26 @@ def smooth(
         # shrinking, so it ends; with every node back the mesh is the old one).
         floor = float(sj.min())
         moving = movable & np.any(cand != p, axis=1)
-        new_sj = scaled_jacobian(cand[quads])
+        new_sj, new_len, new_max = _judge(cand[quads])
         # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
         # to a near-degenerate 1e-6 unless it already was that bad.
         limit = np.minimum(sj, max(floor, NEAR_DEGENERATE))
-        lengths = edge_lengths(cand[quads])
-        new_len = lengths.min(axis=1)
-        new_max = lengths.max(axis=1)
-        while True:
-            # Worse than allowed, or an edge shrunk below a quarter of its original length
-            # (scaled Jacobians do not see size: this keeps quads from collapsing), or
-            # grown beyond the size asked for.
-            bad = (new_sj < limit) | (new_len < 0.25 * len0)
-            if cap is not None:
-                bad |= new_max > cap
-            if not bad.any():
-                break
-            back = np.zeros(len(p), dtype=bool)
-            back[quads[bad].ravel()] = True
-            back &= moving
-            if not back.any():  # cannot happen: a worse quad has a moved node
+        # The whole mesh is tested once; after that only the quads around the nodes just
+        # put back can change, so only those are tested again (a bad quad has all its
+        # moved nodes put back, so it is among them). Each round costs what the wave of
+        # put-back nodes touches, not the mesh: at 300k quads there are hundreds of rounds.
+        bad = np.flatnonzero(_too_bad(slice(None), new_sj, limit, new_len, len0, new_max, cap))
+        while len(bad):
+            back = np.unique(quads[bad])
+            back = back[moving[back]]
+            if not len(back):  # cannot happen: a worse quad has a moved node
                 cand, new_sj = p.copy(), sj
                 break
             cand[back] = p[back]
-            moving &= ~back
-            # Only the quads of the nodes just put back changed: evaluate those again.
-            touched = np.flatnonzero(back[quads].any(axis=1))
-            new_sj[touched] = scaled_jacobian(cand[quads[touched]])
-            lengths = edge_lengths(cand[quads[touched]])
-            new_len[touched] = lengths.min(axis=1)
-            new_max[touched] = lengths.max(axis=1)
+            moving[back] = False
+            touched = np.unique(topo.quad_of_slot[_slots(back, topo.counts, topo.starts)[0]])
+            new_sj[touched], new_len[touched], new_max[touched] = _judge(cand[quads[touched]])
+            bad = touched[_too_bad(touched, new_sj, limit, new_len, len0, new_max, cap)]
         step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
         gain = float(new_sj.mean() - sj.mean())
         p, sj = cand, new_sj
