@@ -41,7 +41,6 @@ from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
 from cadquad.kernels import topology
 from cadquad.kernels.geometry import (
-    corner_cross,
     cross2,
     edge_lengths,
     norm2,
@@ -140,7 +139,7 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
         return s / np.maximum(deg, 1)[:, None]
     xy = p[q]
     if method == "centroid":
-        c = xy.mean(axis=1)
+        c = (xy[:, 0] + xy[:, 1] + xy[:, 2] + xy[:, 3]) / 4  # xy.mean(axis=1) to the bit, faster
         d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
         area = np.abs(0.5 * (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
         wx, wy = area * c[:, 0], area * c[:, 1]
@@ -182,21 +181,36 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
     return p - step[:, None] * grad
 
 
-_NEXT = np.array([1, 2, 3, 0])
-_PREV = np.array([3, 0, 1, 2])
-
-
 def _judge(
     xy: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The scaled Jacobian, shortest and longest edge of quads ``xy`` (M, 4, 2): the values
     of :func:`scaled_jacobian` and :func:`edge_lengths` to the bit, from one set of edges
     (the back-off loop calls this hundreds of times per sweep on a few dozen quads)."""
-    e = xy[:, _NEXT] - xy
-    ex, ey = e[..., 0], e[..., 1]
-    ln = np.sqrt(ex * ex + ey * ey)
-    alpha = ex[:, _PREV] * ey - ey[:, _PREV] * ex
-    return np.asarray(scaled_jacobian_of(alpha, ln)), ln.min(axis=1), ln.max(axis=1)
+    x = [xy[:, k, 0] for k in range(4)]  # corner by corner, as scaled_jacobian: no gathers
+    y = [xy[:, k, 1] for k in range(4)]
+    ex = [x[(k + 1) % 4] - x[k] for k in range(4)]
+    ey = [y[(k + 1) % 4] - y[k] for k in range(4)]
+    ln = [np.sqrt(ex[k] * ex[k] + ey[k] * ey[k]) for k in range(4)]
+    alpha = [ex[k - 1] * ey[k] - ey[k - 1] * ex[k] for k in range(4)]
+    shortest = np.minimum(np.minimum(ln[0], ln[1]), np.minimum(ln[2], ln[3]))
+    longest = np.maximum(np.maximum(ln[0], ln[1]), np.maximum(ln[2], ln[3]))
+    return np.asarray(scaled_jacobian_of(alpha, ln)), shortest, longest
+
+
+def _convex(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether every corner cross product of each quad ``xy`` (M, 4, 2), taken about its
+    own first node, is positive: ``corner_cross(xy - xy[:, :1]).min(axis=1) > 0`` to the
+    bit, corner by corner (no gathers of the whole (M, 4, 2) array)."""
+    x = [xy[:, k, 0] - xy[:, 0, 0] for k in range(4)]
+    y = [xy[:, k, 1] - xy[:, 0, 1] for k in range(4)]
+    ex = [x[(k + 1) % 4] - x[k] for k in range(4)]
+    ey = [y[(k + 1) % 4] - y[k] for k in range(4)]
+    ok = None
+    for k in range(4):  # a loop over the four corners
+        pos = ex[k - 1] * ey[k] - ey[k - 1] * ex[k] > 0
+        ok = pos if ok is None else ok & pos
+    return ok
 
 
 def _too_bad(
@@ -263,15 +277,12 @@ def smooth(
         raise ParameterError("smoothing works on 2-D meshes (points of shape (N, 2))")
     topo = _Topology(p, quads, sides)
     p0 = p.copy()
-    sj = scaled_jacobian(p[quads])
+    sj, len0, max0 = _judge(p0[quads])
     before_min, before_mean = float(sj.min()), float(sj.mean())
     e = topo.edges
     h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
     movable = topo.free | topo.slide
-    len0 = _shortest_edge(p0[quads])
-    cap = None
-    if max_edge is not None:
-        cap = np.maximum(edge_lengths(p0[quads]).max(axis=1), max_edge)
+    cap = None if max_edge is None else np.maximum(max0, max_edge)
     s_idx = topo.slide
     gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
     gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
@@ -325,10 +336,7 @@ def smooth(
             break
     # Last guard: corner cross products about each quad's own node (the accurate ones)
     # must stay positive wherever they were; otherwise keep the mesh as it was.
-    xy, xy0 = p[quads], p0[quads]
-    now = corner_cross(xy - xy[:, :1]).min(axis=1) > 0
-    before = corner_cross(xy0 - xy0[:, :1]).min(axis=1) > 0
-    if np.any(before & ~now):
+    if np.any(_convex(p0[quads]) & ~_convex(p[quads])):
         p, sj = p0, scaled_jacobian(p0[quads])
     moved = int(np.count_nonzero(np.any(p != p0, axis=1)))
     p.flags.writeable = False
