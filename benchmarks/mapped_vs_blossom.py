@@ -305,25 +305,35 @@ def summary(results: list[Result], label: str) -> list[str]:
     return lines
 
 
-def speed(names: list[str], targets: tuple[int, ...], b: Blossom) -> list[str]:
-    lines = ["== speed: generation + smoothing (cadquad) vs generate(2) (Blossom), best of 2"]
+def speed(names: list[str], targets: tuple[int, ...], b: Blossom, repeats: int = 3) -> list[str]:
+    lines = [
+        f"== speed: generation + smoothing (cadquad) vs generate(2) (Blossom), best of {repeats} each, "
+        "interleaved in one run"
+    ]
     for name in names:
         v = _ccw(np.asarray(cadquad.models.load(name).vertices, dtype=float))
         for target in targets:
             h = math.sqrt(polygon_area(v) / (target / 1.3))
-            times, m = [], None
-            for _ in range(2):
+            m = cadquad.mesh(v, size=h)
+            # Blossom's size is corrected once by the square root of the count ratio (a
+            # 300k calibration would take many minutes); times are compared per quad.
+            g = b.run(v, h)
+            gh = h
+            if g["quads"] and abs(g["quads"] / len(m.quads) - 1) > 0.1:
+                gh = h * math.sqrt(g["quads"] / len(m.quads))
+                g = b.run(v, gh)
+            times, b_times = [], [g["seconds"]]
+            for k in range(repeats):  # alternate the two, so a busy spell hits both alike
                 m = cadquad.mesh(v, size=h)
                 times.append(sum(t for s, t in m.info.timings if s in ("mesh", "smooth")))
-            # Two Blossom runs at most (a 300k calibration would take many minutes): the
-            # second corrected by the square root of the count ratio; times compared per quad.
-            g = b.run(v, h)
-            if g["quads"] and abs(g["quads"] / len(m.quads) - 1) > 0.1:
-                g = b.run(v, h * math.sqrt(g["quads"] / len(m.quads)))
-            ratio = (g["seconds"] / max(g["quads"], 1)) / (min(times) / len(m.quads))
+                if k < repeats - 1:
+                    b_times.append(b.run(v, gh)["seconds"])
+            t_cq, t_b = min(times), min(b_times)
+            ratio = (t_b / max(g["quads"], 1)) / (t_cq / len(m.quads))
+            stages = ", ".join(f"{s} {t:.3f}s" for s, t in m.info.timings if s in ("mesh", "smooth"))
             lines.append(
-                f"{name} ~{target}: cadquad {len(m.quads)} quads {min(times):.3f}s ({m.scheme}); "
-                f"Blossom {g['quads']} quads {g['seconds']:.3f}s; per-quad time ratio {ratio:.1f}x"
+                f"{name} ~{target}: cadquad {len(m.quads)} quads {t_cq:.3f}s ({m.scheme}; last run {stages}); "
+                f"Blossom {g['quads']} quads {t_b:.3f}s; per-quad time ratio Blossom / cadquad {ratio:.1f}x"
             )
     return lines
 
@@ -335,6 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gmsh", action="store_true", help="also mesh every domain by Blossom at matched count")
     ap.add_argument("--speed", action="store_true", help="time ratios at ~3k and ~300k quads")
     ap.add_argument("--list", action="store_true", help="one line per domain")
+    ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
     args = ap.parse_args(argv)
     ds = domains(args.random, args.seed)
     b = Blossom() if args.gmsh or args.speed else None
@@ -367,7 +378,7 @@ def main(argv: list[str] | None = None) -> int:
             ok = sum(r.scheme == "mapped" and not r.rules for r in sub)
             print(f"  {fam:14s} mapped {ok}/{len(sub)}")
     if args.speed:
-        print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], (3000, 300000), b)))
+        print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], tuple(args.targets), b)))
     if b is not None:
         b.gmsh.finalize()
     return 0
