@@ -51,3 +51,80 @@ def test_improve_worst_raises_the_worst_quad_and_keeps_fixed_nodes():
     good = P.copy()
     good[4] = [1, 1]
     assert np.array_equal(improve_worst(good, Q, free), good)
+
+
+def _smooth_oracle(points, quads, max_edge, sweeps=30, tol=1e-4):
+    """The back-off as first written: after each put-back, every quad of the mesh is
+    tested again (no sliding nodes). Returns the points and the most rounds in a sweep."""
+    from cadquad.kernels import smoothing as sm
+    from cadquad.kernels.geometry import edge_lengths
+
+    p = np.array(points, dtype=float)
+    topo = sm._Topology(p, quads, None)
+    sj = scaled_jacobian(p[quads])
+    e = topo.edges
+    h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T)))
+    len0 = edge_lengths(p[quads]).min(axis=1)
+    cap = np.maximum(edge_lengths(p[quads]).max(axis=1), max_edge)
+    most = 0
+    for _ in range(sweeps):
+        cand = np.where(topo.free[:, None], sm._propose(p, topo, "centroid"), p)
+        moving = topo.free & np.any(cand != p, axis=1)
+        limit = np.minimum(sj, max(float(sj.min()), sm.NEAR_DEGENERATE))
+        rounds = 0
+        while True:
+            lengths = edge_lengths(cand[quads])
+            new_sj = scaled_jacobian(cand[quads])
+            bad = (new_sj < limit) | (lengths.min(axis=1) < 0.25 * len0) | (lengths.max(axis=1) > cap)
+            if not bad.any():
+                break
+            back = np.zeros(len(p), dtype=bool)
+            back[quads[bad].ravel()] = True
+            back &= moving
+            cand[back] = p[back]
+            moving &= ~back
+            rounds += 1
+        most = max(most, rounds)
+        step = float(np.max(np.hypot(*(cand - p).T)))
+        gain = float(new_sj.mean() - sj.mean())
+        p, sj = cand, new_sj
+        if step < tol * h or gain < tol * 0.1:
+            break
+    return p, most
+
+
+@pytest.mark.parametrize("name, per", [("eight_sided", 2000.0), ("six_sided", 700.0), ("moin", 300.0)])
+def test_back_off_retesting_only_touched_quads_matches_retesting_the_whole_mesh(name, per):
+    # Sized mapped meshes whose edges sit near the size: putting one node back stretches
+    # its neighbour's edge past the cap, a wave of put-backs many rounds long.
+    import cadquad
+
+    area = cadquad.mesh(name, divisions=2, smooth=False).area
+    h = float(np.sqrt(area / per))
+    m = cadquad.mesh(name, size=h, scheme="mapped", smooth=False)
+    want, most = _smooth_oracle(m.points, m.quads, h)
+    got, report = smooth(m.points, m.quads, max_edge=h)
+    assert most >= 3  # the wave is there: the incremental re-test is exercised
+    assert np.array_equal(got, want)  # bit for bit
+    lengths = np.hypot(*(got[np.roll(m.quads, -1, axis=1)] - got[m.quads]).transpose(2, 0, 1))
+    assert lengths.max() <= h
+    assert report.min_sj_after >= report.min_sj_before
+
+
+def test_corner_by_corner_helpers_equal_the_geometry_kernels_to_the_bit():
+    from cadquad.kernels import smoothing as sm
+    from cadquad.kernels.geometry import corner_cross, edge_lengths
+
+    rng = np.random.default_rng(7)
+    xy = rng.normal(size=(2000, 4, 2)) * 10.0 ** rng.uniform(-6, 6, size=(2000, 1, 1)) + rng.normal(
+        size=(2000, 1, 2)
+    )
+    xy[::9, 2] = xy[::9, 1]  # zero-length edges
+    xy[::13, 3] = xy[::13, 1]  # flat corners
+    sj, shortest, longest = sm._judge(xy)
+    assert np.array_equal(sj, scaled_jacobian(xy))
+    assert np.array_equal(shortest, edge_lengths(xy).min(axis=1))
+    assert np.array_equal(longest, edge_lengths(xy).max(axis=1))
+    convex = sm._convex(xy)
+    assert np.array_equal(convex, corner_cross(xy - xy[:, :1]).min(axis=1) > 0)
+    assert 0 < convex.sum() < len(xy)  # both kinds are there
