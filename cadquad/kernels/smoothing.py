@@ -41,7 +41,6 @@ from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
 from cadquad.kernels import topology
 from cadquad.kernels.geometry import (
-    corner_cross,
     cross2,
     edge_lengths,
     norm2,
@@ -87,8 +86,8 @@ class _Topology:
         q = quads
         n = len(points)
         self.quads = q
-        self.order, counts, self.starts = topology.incidence(q, n)
-        self.has_quads = counts > 0
+        self.order, self.counts, self.starts = topology.incidence(q, n)
+        self.has_quads = self.counts > 0
         self.quad_of_slot = self.order // 4
         self.edges, edge_counts = topology.edge_table(q, n)
         boundary = np.zeros(n, dtype=bool)
@@ -140,7 +139,7 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
         return s / np.maximum(deg, 1)[:, None]
     xy = p[q]
     if method == "centroid":
-        c = xy.mean(axis=1)
+        c = (xy[:, 0] + xy[:, 1] + xy[:, 2] + xy[:, 3]) / 4  # xy.mean(axis=1) to the bit, faster
         d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
         area = np.abs(0.5 * (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
         wx, wy = area * c[:, 0], area * c[:, 1]
@@ -180,6 +179,56 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
         )
     )
     return p - step[:, None] * grad
+
+
+def _judge(
+    xy: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The scaled Jacobian, shortest and longest edge of quads ``xy`` (M, 4, 2): the values
+    of :func:`scaled_jacobian` and :func:`edge_lengths` to the bit, from one set of edges
+    (the back-off loop calls this hundreds of times per sweep on a few dozen quads)."""
+    x = [xy[:, k, 0] for k in range(4)]  # corner by corner, as scaled_jacobian: no gathers
+    y = [xy[:, k, 1] for k in range(4)]
+    ex = [x[(k + 1) % 4] - x[k] for k in range(4)]
+    ey = [y[(k + 1) % 4] - y[k] for k in range(4)]
+    ln = [np.sqrt(ex[k] * ex[k] + ey[k] * ey[k]) for k in range(4)]
+    alpha = [ex[k - 1] * ey[k] - ey[k - 1] * ex[k] for k in range(4)]
+    shortest = np.minimum(np.minimum(ln[0], ln[1]), np.minimum(ln[2], ln[3]))
+    longest = np.maximum(np.maximum(ln[0], ln[1]), np.maximum(ln[2], ln[3]))
+    return np.asarray(scaled_jacobian_of(alpha, ln)), shortest, longest
+
+
+def _convex(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether every corner cross product of each quad ``xy`` (M, 4, 2), taken about its
+    own first node, is positive: ``corner_cross(xy - xy[:, :1]).min(axis=1) > 0`` to the
+    bit, corner by corner (no gathers of the whole (M, 4, 2) array)."""
+    x = [xy[:, k, 0] - xy[:, 0, 0] for k in range(4)]
+    y = [xy[:, k, 1] - xy[:, 0, 1] for k in range(4)]
+    ex = [x[(k + 1) % 4] - x[k] for k in range(4)]
+    ey = [y[(k + 1) % 4] - y[k] for k in range(4)]
+    ok = None
+    for k in range(4):  # a loop over the four corners
+        pos = ex[k - 1] * ey[k] - ey[k - 1] * ex[k] > 0
+        ok = pos if ok is None else ok & pos
+    return ok
+
+
+def _too_bad(
+    at: NDArray[np.int64] | slice,
+    new_sj: NDArray[np.float64],
+    limit: NDArray[np.float64],
+    new_len: NDArray[np.float64],
+    len0: NDArray[np.float64],
+    new_max: NDArray[np.float64],
+    cap: NDArray[np.float64] | None,
+) -> NDArray[np.bool_]:
+    """Which quads ``at`` a sweep's move may not keep: worse than allowed, or an edge
+    shrunk below a quarter of its original length (scaled Jacobians do not see size: this
+    keeps quads from collapsing), or grown beyond the size asked for."""
+    bad = (new_sj[at] < limit[at]) | (new_len[at] < 0.25 * len0[at])
+    if cap is not None:
+        bad |= new_max[at] > cap[at]
+    return bad
 
 
 def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -228,15 +277,12 @@ def smooth(
         raise ParameterError("smoothing works on 2-D meshes (points of shape (N, 2))")
     topo = _Topology(p, quads, sides)
     p0 = p.copy()
-    sj = scaled_jacobian(p[quads])
+    sj, len0, max0 = _judge(p0[quads])
     before_min, before_mean = float(sj.min()), float(sj.mean())
     e = topo.edges
     h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
     movable = topo.free | topo.slide
-    len0 = _shortest_edge(p0[quads])
-    cap = None
-    if max_edge is not None:
-        cap = np.maximum(edge_lengths(p0[quads]).max(axis=1), max_edge)
+    cap = None if max_edge is None else np.maximum(max0, max_edge)
     s_idx = topo.slide
     gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
     gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
@@ -263,36 +309,26 @@ def smooth(
         # shrinking, so it ends; with every node back the mesh is the old one).
         floor = float(sj.min())
         moving = movable & np.any(cand != p, axis=1)
-        new_sj = scaled_jacobian(cand[quads])
+        new_sj, new_len, new_max = _judge(cand[quads])
         # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
         # to a near-degenerate 1e-6 unless it already was that bad.
         limit = np.minimum(sj, max(floor, NEAR_DEGENERATE))
-        lengths = edge_lengths(cand[quads])
-        new_len = lengths.min(axis=1)
-        new_max = lengths.max(axis=1)
-        while True:
-            # Worse than allowed, or an edge shrunk below a quarter of its original length
-            # (scaled Jacobians do not see size: this keeps quads from collapsing), or
-            # grown beyond the size asked for.
-            bad = (new_sj < limit) | (new_len < 0.25 * len0)
-            if cap is not None:
-                bad |= new_max > cap
-            if not bad.any():
-                break
-            back = np.zeros(len(p), dtype=bool)
-            back[quads[bad].ravel()] = True
-            back &= moving
-            if not back.any():  # cannot happen: a worse quad has a moved node
+        # The whole mesh is tested once; after that only the quads around the nodes just
+        # put back can change, so only those are tested again (a bad quad has all its
+        # moved nodes put back, so it is among them). Each round costs what the wave of
+        # put-back nodes touches, not the mesh: at 300k quads there are hundreds of rounds.
+        bad = np.flatnonzero(_too_bad(slice(None), new_sj, limit, new_len, len0, new_max, cap))
+        while len(bad):
+            back = np.unique(quads[bad])
+            back = back[moving[back]]
+            if not len(back):  # cannot happen: a worse quad has a moved node
                 cand, new_sj = p.copy(), sj
                 break
             cand[back] = p[back]
-            moving &= ~back
-            # Only the quads of the nodes just put back changed: evaluate those again.
-            touched = np.flatnonzero(back[quads].any(axis=1))
-            new_sj[touched] = scaled_jacobian(cand[quads[touched]])
-            lengths = edge_lengths(cand[quads[touched]])
-            new_len[touched] = lengths.min(axis=1)
-            new_max[touched] = lengths.max(axis=1)
+            moving[back] = False
+            touched = np.unique(topo.quad_of_slot[_slots(back, topo.counts, topo.starts)[0]])
+            new_sj[touched], new_len[touched], new_max[touched] = _judge(cand[quads[touched]])
+            bad = touched[_too_bad(touched, new_sj, limit, new_len, len0, new_max, cap)]
         step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
         gain = float(new_sj.mean() - sj.mean())
         p, sj = cand, new_sj
@@ -300,10 +336,7 @@ def smooth(
             break
     # Last guard: corner cross products about each quad's own node (the accurate ones)
     # must stay positive wherever they were; otherwise keep the mesh as it was.
-    xy, xy0 = p[quads], p0[quads]
-    now = corner_cross(xy - xy[:, :1]).min(axis=1) > 0
-    before = corner_cross(xy0 - xy0[:, :1]).min(axis=1) > 0
-    if np.any(before & ~now):
+    if np.any(_convex(p0[quads]) & ~_convex(p[quads])):
         p, sj = p0, scaled_jacobian(p0[quads])
     moved = int(np.count_nonzero(np.any(p != p0, axis=1)))
     p.flags.writeable = False
