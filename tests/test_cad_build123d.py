@@ -181,6 +181,21 @@ def test_cad_errors(tmp_path):
         cadquad.mesh(box, divisions=4)
 
 
+@pytest.mark.parametrize("kind", ["quad8", "quad9"])
+def test_second_order_face_sets_hold_every_node_of_their_elements(kind):
+    # A face's node set is no chain: before, second_order kept its corners only, so a
+    # support on N_face_k in a CPS8 deck held 244 of the face's 704 nodes.
+    m = mesh("plate_with_holes", size=4.0)
+    q = m.second_order(kind)
+    faces = [k for k in q.point_sets if k.startswith("face_")]
+    assert faces
+    for k in faces:
+        in_face = np.isin(q.quads, m.point_sets[k]).all(axis=1)
+        want = np.unique(q.elements[in_face])
+        assert np.array_equal(np.unique(q.point_sets[k]), want), k
+        assert len(q.point_sets[k]) == len(want), k  # no node twice
+
+
 def test_second_order_nodes_lie_on_the_cad_curves():
     m = mesh("fillet_sketch", size=3.0)
     q8 = m.second_order("quad8")
