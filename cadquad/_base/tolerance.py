@@ -64,6 +64,9 @@ class Tolerances:
     #: Nodes of a side divided alike at sharp corners closer than this fraction of the
     #: side are one node.
     merge_nodes: float = 1e-6
+    #: A straight-sided quadrilateral face gets its grid directly when the nodes of
+    #: opposite sides sit at the same fractions of their length within this.
+    grid_match: float = 1e-6
     #: The pieces' lattice is refined no finer than this fraction of its longer side.
     finest: float = 1e-9
     #: A move of the worst-quad search counts only when it raises the smallest scaled

@@ -383,6 +383,7 @@ class _FaceResult:
     flips: tuple[bool, ...]  # each loop walked against its chain's direction?
     normal: NDArray[np.float64]
     origin: NDArray[np.float64]
+    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, or "grid"
 
     def ids(self, disc: _Discretization) -> NDArray[np.int64]:
         """The global id of each local boundary node, in ``disc``'s numbering (the face's
@@ -425,6 +426,7 @@ def _mesh_face(
     scheme: str,
     smooth: Any,
 ) -> _FaceResult:
+    from cadquad.schemes.pieces.grid import grid_face
     from cadquad.schemes.pieces.loops import mesh_loops
     from cadquad.schemes.pieces.values import MissingSegments
 
@@ -456,6 +458,11 @@ def _mesh_face(
         uv = np.concatenate([u for u, _ in loops2d])[first][inv]
         cuts = np.cumsum([len(g) for g in coarse])[:-1]
         loops2d = [(u, m) for u, (_, m) in zip(np.split(uv, cuts), loops2d, strict=True)]
+    elif scheme == "pieces" and len(loops) == 1 and not any(j in disc.curve_mid for j, _ in loops[0]):
+        # A rectangle-like face with matched sides: its grid at once, not a few ms of pieces.
+        fm = grid_face(*loops2d[0])
+        if fm is not None:
+            return _FaceResult(fm, frame, loops, tuple(flips), z, o, "grid")
     try:
         fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False, shared=shared)
     except MissingSegments as exc:
@@ -464,7 +471,7 @@ def _mesh_face(
         raise
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
-    return _FaceResult(fm, frame, loops, tuple(flips), z, o)
+    return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme)
 
 
 def _edge_cells(
@@ -561,6 +568,7 @@ def _assemble(
             + [np.stack([disc.nodes[j][:-1], disc.nodes[j][1:]], axis=1) for j in disc.curve_mid]
         ),
         curve_points=np.concatenate([np.zeros((0, 3))] + [disc.curve_mid[j] for j in disc.curve_mid]),
+        face_schemes=tuple(results[i].scheme for i in planar),
     )
     return QuadMesh(
         points=np.concatenate(pts),

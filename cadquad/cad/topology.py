@@ -56,6 +56,11 @@ class CadInfo:
     curve_points : (B, 3) float64
         ... and the point of the curve halfway between their nodes: where
         :meth:`QuadMesh.second_order` puts their mid-edge nodes.
+    face_schemes : tuple of str
+        How each meshed face was meshed: the scheme asked for (``"pieces"``,
+        ``"triangles"``), or ``"grid"`` for a face of four straight sides whose opposite
+        sides carry matching nodes, made a structured grid directly
+        (:func:`cadquad.schemes.pieces.grid.grid_face`).
     """
 
     faces: tuple[str, ...]
@@ -69,6 +74,7 @@ class CadInfo:
     bodies: int = 0
     curve_edges: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    face_schemes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
