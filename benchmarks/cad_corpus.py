@@ -48,9 +48,10 @@ rounded to 3 digits, default 25 and 80; the diagonal of the part's bounding box)
    (:func:`scaled_jacobian`): minimum and mean.
 
 Printed: per size, one row per part (flat faces, of which B-spline; faces meshed by
-cadquad and by Gmsh; quads; min / mean scaled Jacobian; times; Gmsh / cadquad), what
-went wrong per part, and totals: the time of all parts for each mesher, the ratio, flat
-faces lost and parts lost (no mesh at all).
+cadquad and by Gmsh; quads; min / mean scaled Jacobian; times; Gmsh / cadquad; cadquad's
+seconds per 10,000 quads), what went wrong per part, and totals: the time of all parts for
+each mesher, the ratio, flat faces lost and parts lost (no mesh at all), and the parts over
+issue 15's 3 s per 10,000 quads. The load average is printed at the start and the end.
 
 Run from the repository root::
 
@@ -94,6 +95,7 @@ QUICK_PARTS = (
     "fillet_bracket",
 )
 COUNT_TOLERANCE = 0.10  # Gmsh's count must be within 10 % of the target
+PER_10K_GOAL = 3.0  # issue 15: no part over 3 s per 10,000 quads
 CALIBRATION_STOP = 0.05
 CALIBRATION_RUNS = 6
 MATCH_TOLERANCE = 1e-6  # a Gmsh surface matches a face within this (relative to the diagonal / area)
@@ -532,6 +534,16 @@ def fmt_ms(t: float | None) -> str:
     return "-" if t is None else f"{1e3 * t:,.0f}"
 
 
+def per_10k(r: Run) -> float | None:
+    """Seconds per 10,000 quads (issue 15's second goal), or None without a mesh."""
+    return 1e4 * r.time_s / r.quads if r.quads and r.time_s else None
+
+
+def fmt_per_10k(r: Run) -> str:
+    v = per_10k(r)
+    return "-" if v is None else f"{v:.2f}"
+
+
 def fmt_sj(r: Run) -> str:
     return "-" if not r.quads else f"{r.sj_min:.2f} / {r.sj_mean:.2f}"
 
@@ -554,6 +566,7 @@ def size_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], k: int) -> l
         "cadquad ms",
         "Gmsh ms",
         "Gmsh / cadquad",
+        "cadquad s / 10k quads",
     )
     rows, problems = [], []
     for info, results in parts:
@@ -572,6 +585,7 @@ def size_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], k: int) -> l
                 fmt_ms(c.time_s),
                 fmt_ms(g.time_s),
                 ratio,
+                fmt_per_10k(c),
             ]
         )
         said = [f"cadquad: {c.error}"] if c.error else []
@@ -627,7 +641,18 @@ def totals_report(
                 f"{g_lost:,} = {g_lost / max(flat, 1):.0%} ({g_parts} of {len(results)})",
             ]
         )
-    return ["## Totals", "", *table(header, rows), ""]
+    out = ["## Totals", "", *table(header, rows), ""]
+    for k, d in enumerate(divisions):
+        slow = [
+            f"`{info.name}` {per_10k(res[k].cadquad):.2f}"
+            for info, res in parts
+            if (per_10k(res[k].cadquad) or 0.0) > PER_10K_GOAL
+        ]
+        out.append(
+            f"- diagonal / {d:g}: parts over {PER_10K_GOAL:g} s per 10k quads (cadquad): "
+            + (", ".join(slow) if slow else "none")
+        )
+    return out + [""]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -668,6 +693,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         log(f"Gmsh unavailable: {first_line(exc)}")
         have_gmsh = False
     t_start = time.perf_counter()
+    load_start = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     parts, file_notes = [], []
     for path in files:
         info = describe(path)
@@ -688,7 +714,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "flat faces not typed PLANE. SJ: scaled Jacobian, computed here the same way for both.",
     ]
     if hasattr(os, "getloadavg"):
-        out[-1] += f" Load average {os.getloadavg()[0]:.2f} at the end."
+        out[-1] += f" Load average {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end."
     out.append("")
     if file_notes:
         out += [*file_notes, ""]

@@ -31,7 +31,9 @@ The pipeline (:func:`mesh_shape`), by module:
 4. **Each face** in its own frame, build123d's ``Plane(face)`` (origin at the face's
    centre, ``z`` its outward normal, flipped for reversed faces): the outer loop
    counter-clockwise and the holes clockwise in 2-D, meshed by
-   :func:`cadquad.schemes.pieces.loops.mesh_loops`, lifted back: quads are counter-clockwise
+   :func:`cadquad.schemes.pieces.loops.mesh_loops` (a face of four straight sides whose
+   opposite sides carry matching nodes: its grid, :func:`cadquad.schemes.pieces.grid.grid_face`,
+   named in ``m.cad.face_schemes``), lifted back: quads are counter-clockwise
    about the face's outward normal.
 
 Sets, with stable names in build123d's order: ``cell_sets["face_i"]`` (the quads of

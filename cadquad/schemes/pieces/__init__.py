@@ -10,5 +10,6 @@ In pipeline order:
 - :mod:`~cadquad.schemes.pieces.split`: every piece split into quads (the paper's n = 2);
 - :mod:`~cadquad.schemes.pieces.improve`: the worst quads raised after smoothing;
 - :mod:`~cadquad.schemes.pieces.loops`: one face from its loops (steps 1-5);
+- :mod:`~cadquad.schemes.pieces.grid`: a CAD face of four straight, matched sides: its grid at once;
 - :mod:`~cadquad.schemes.pieces.region`: a region's parts, sets, checks: the scheme.
 """
