@@ -458,3 +458,24 @@ def test_batches_one_after_another_on_a_cluster_that_stays(tmp_path):
             quiet=True,
         )
     assert first.counts["ok"] == 1 and second.counts == {"ok": 1, "failed": 0, "cached": 1}
+
+
+def test_the_local_cluster_wakes_its_event_loop_rarely():
+    """The local cluster's scheduler and workers share this process's event loop thread
+    with the client: no 10 ms profiler, no 20 ms tick, no memory monitor waking it (they
+    took ~0.1 of a core from the helpers), and the caller's own Dask settings untouched."""
+    import dask
+
+    from cadquad._batch._cluster import connect
+
+    before = dask.config.get("distributed.admin.tick.interval")
+    with connect(None, 2, dashboard=False) as (client, local):
+        assert local
+        servers = [client.cluster.scheduler, *client.cluster.workers.values()]
+        for server in servers:
+            callbacks = server.periodic_callbacks
+            assert "profile" not in callbacks and "memory_monitor" not in callbacks, sorted(callbacks)
+            assert callbacks["tick"].callback_time >= 1000
+            assert callbacks["monitor"].callback_time >= 2000
+    assert dask.config.get("distributed.admin.tick.interval") == before
+    assert dask.config.get("distributed.worker.profile.enabled")

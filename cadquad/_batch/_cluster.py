@@ -13,10 +13,23 @@ from typing import Any, TextIO
 from cadquad._batch._need import need
 from cadquad.errors import ParameterError
 
-__all__ = ["connect", "usable_cores", "Bar", "CONNECT_TIMEOUT"]
+__all__ = ["connect", "usable_cores", "Bar", "CONNECT_TIMEOUT", "QUIET_LOOP"]
 
 #: Seconds to wait for a scheduler at an address before giving up.
 CONNECT_TIMEOUT = 10.0
+
+#: Dask settings of the local cluster, whose scheduler and workers share one event loop
+#: thread in this process with the client. Dask's defaults wake it about 270 times a
+#: second (a 10 ms statistical profiler per worker, a 20 ms tick per server, a system
+#: monitor twice a second): about 0.1 of a core (measured, 2 workers), taken from the
+#: helpers that mesh when they use every core. The profiler would only sample a thread
+#: waiting on its helper's pipe, and the tick only warns of a blocked loop; with these
+#: the loop takes about a third of that.
+QUIET_LOOP = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
 
 
 def usable_cores() -> int:
@@ -44,12 +57,18 @@ def connect(scheduler: Any, workers: int | None, dashboard: bool = True) -> Iter
     with _dask_quiet():
         own_client, cluster, local = True, None, False
         if scheduler is None:
-            cluster = distributed.LocalCluster(
-                n_workers=workers or usable_cores(),
-                threads_per_worker=1,
-                processes=False,
-                dashboard_address=":8787" if dashboard else None,
-            )
+            import dask
+
+            with dask.config.set(QUIET_LOOP):
+                cluster = distributed.LocalCluster(
+                    n_workers=workers or usable_cores(),
+                    threads_per_worker=1,
+                    processes=False,
+                    dashboard_address=":8787" if dashboard else None,
+                    # No memory monitor (ten looks a second at this process's size): the
+                    # meshing's memory is the helpers', which it does not see.
+                    memory_limit=0,
+                )
             client = distributed.Client(cluster)
             local = True
         elif isinstance(scheduler, distributed.Client):
