@@ -5,9 +5,16 @@ machine the ratios move with it):
 
 1. **Speed-up**: ``--parts`` (40) parametric plates with two holes, each about
    ``--quads`` (5,000) quads, meshed and written to ``.inp``: the serial loop
-   (``cadquad.mesh`` + ``QuadMesh.write``, in this process, imports warm) against
-   ``cadquad.batch(..., workers=2)``, cold (its Dask import and local cluster counted)
-   and on a cluster already running. Goal: at least 1.7 x with 2 workers on 2 cores.
+   (``cadquad.mesh`` + ``QuadMesh.write``, imports warm) against
+   ``cadquad.batch(..., workers=2)`` on its local cluster already running, and against
+   the **ceiling** of this machine: the same parts split over two plain forked processes,
+   no Dask. The loop and the plain processes run in a fresh interpreter (no Dask loaded,
+   no cluster's event loop beside them). ``--repeat`` (3) rounds, each round all three
+   one after another under one load; the best of each is kept. The cold start (Dask's
+   import and the cluster's start counted) is timed once. Printed with it: the parts' own
+   seconds in the helpers against those in the plain processes, and where the batch's
+   CPU goes (helpers, and the client with the local scheduler and workers). Goal: at
+   least 1.7 x with 2 workers on 2 cores.
 2. **Overhead per input** beyond the meshing itself: ``--tiny`` (200) one-quad-ish
    squares on a running 2-worker cluster; overhead = (wall x workers - the rows' own
    seconds) / inputs, i.e. worker time not spent meshing and writing (the fork, the
@@ -17,7 +24,8 @@ machine the ratios move with it):
    rewrite), and a resume of it (everything cached), to scale up to 10,000 parts on paper
    (``docs/batch.md``). The manifest's part is also timed alone, 10,000 rows.
 
-Run: ``python benchmarks/batch_speed.py [--parts 40] [--quads 5000] [--tiny 200] [--many 1000]``.
+Run: ``python benchmarks/batch_speed.py [--parts 40] [--quads 5000] [--tiny 200] [--many 1000] [--repeat 3]``
+(about 2 minutes on an idle 2-core machine).
 """
 
 from __future__ import annotations
@@ -65,27 +73,82 @@ def size_for(quads: int) -> float:
 
 def cpu() -> float:
     """CPU seconds of this process and of its children reaped so far (the helpers)."""
-    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+    return own_cpu() + kids_cpu()
 
 
-def serial(parts: list, size: float, out: Path) -> tuple[float, float]:
-    t, c = time.perf_counter(), cpu()
-    for i, part in enumerate(parts):
+def own_cpu() -> float:
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    return me.ru_utime + me.ru_stime
+
+
+def kids_cpu() -> float:
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return kids.ru_utime + kids.ru_stime
+
+
+def mesh_all(parts: list, size: float, out: Path) -> float:
+    """Mesh and write ``parts`` (pairs of index and callable) one after another, as a
+    user's loop does; return the seconds spent."""
+    t = time.perf_counter()
+    for i, part in parts:
         cadquad.mesh(part(), size=size).write(out / f"part-{i}.inp")
-    return time.perf_counter() - t, cpu() - c
+    return time.perf_counter() - t
 
 
-def timed_batch(inputs, out: Path, **kwargs) -> tuple[float, Any, float]:
-    """Wall time, rows and CPU time (the helpers reaped at the end, so that it counts
+def plain(parts: list, size: float, out: Path) -> dict[str, list[float]]:
+    """In a process that has imported nothing but cadquad: the serial loop, then the same
+    parts split over two forked processes (every other part each, as two workers take
+    them), no Dask: the ceiling of this machine for two workers. Wall and CPU seconds of
+    each, and the parts' own seconds summed in the two processes."""
+    indexed = list(enumerate(parts))
+    mesh_all(indexed[:2], size, out)  # imports and first-call costs, as the batch's warm-up
+    c = own_cpu()
+    t_serial = mesh_all(indexed, size, out)
+    c_serial = own_cpu() - c
+    t, c = time.perf_counter(), kids_cpu()
+    pipes = []
+    for k in range(2):
+        r, w = os.pipe()
+        if os.fork() == 0:
+            os.close(r)
+            os.write(w, repr(mesh_all(indexed[k::2], size, out)).encode())
+            os._exit(0)
+        os.close(w)
+        pipes.append(r)
+    own = 0.0
+    for r in pipes:
+        with os.fdopen(r) as f:
+            own += float(f.read())
+    os.wait()
+    os.wait()
+    return {"serial": [t_serial, c_serial], "ceiling": [time.perf_counter() - t, kids_cpu() - c, own]}
+
+
+def plain_in_fresh_process(size: float, parts: int, out: Path) -> dict[str, list[float]]:
+    """:func:`plain` in a new interpreter: this one has Dask loaded and a cluster running,
+    whose event loop and heap the user's loop does not have."""
+    import json
+    import subprocess
+    import sys
+
+    out.mkdir(exist_ok=True)
+    cmd = [sys.executable, __file__, "--parts", str(parts), "--plain", repr(size), str(out)]
+    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+
+
+def timed_batch(inputs, out: Path, **kwargs) -> tuple[float, Any, float, float]:
+    """Wall time, rows, the client's CPU time (this process: with a local cluster, its
+    scheduler and workers too) and the helpers' (reaped at the end, so that it counts
     theirs: on a cluster the caller keeps they would live on)."""
     from cadquad._batch._worker import stop_helpers
 
-    t, c = time.perf_counter(), cpu()
+    stop_helpers()  # helpers of an earlier batch: their CPU is not this batch's
+    t, c, k = time.perf_counter(), own_cpu(), kids_cpu()
     rows = cadquad.batch(inputs, out, quiet=True, resume=False, **kwargs)
     wall = time.perf_counter() - t
+    c = own_cpu() - c
     stop_helpers()
-    return wall, rows, cpu() - c
+    return wall, rows, c, kids_cpu() - k
 
 
 def load() -> str:
@@ -98,38 +161,95 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--quads", type=int, default=5000)
     ap.add_argument("--tiny", type=int, default=200)
     ap.add_argument("--many", type=int, default=1000)
+    ap.add_argument("--repeat", type=int, default=3, help="rounds of measurement 1 (best of them is kept)")
+    ap.add_argument("--plain", nargs=2, metavar=("SIZE", "OUT"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    radii = [6.0 + 8.0 * i / max(args.parts - 1, 1) for i in range(args.parts)]
+    parts = [functools.partial(plate, r) for r in radii]
+    if args.plain:  # the child of plain_in_fresh_process
+        import json
+
+        print(json.dumps(plain(parts, float(args.plain[0]), Path(args.plain[1]))))
+        return
     print(f"load average at start: {load()} ({os.cpu_count()} cores)")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        # 1. Speed-up on parametric plates.
+        # 1. Speed-up on parametric plates, in rounds (each: the loop and the two plain
+        # processes in a fresh interpreter, then the batch), so that each round's figures
+        # share one load; the best of each is kept.
         size = size_for(args.quads)
-        radii = [6.0 + 8.0 * i / max(args.parts - 1, 1) for i in range(args.parts)]
-        parts = [functools.partial(plate, r) for r in radii]
         quads = [len(cadquad.mesh(plate(r), size=size).quads) for r in (radii[0], radii[-1])]
         print(f"\n1. {args.parts} plates, size {size:.3f}: {quads[0]:,} to {quads[1]:,} quads each")
-        (tmp / "serial").mkdir()
-        t_serial, c_serial = serial(parts, size, tmp / "serial")
-        t_cold, rows, c_cold = timed_batch(parts, tmp / "cold", size=size, workers=2)
-        assert rows.counts["ok"] == args.parts, rows.failed
-        mesh_seconds = sum(r["seconds"] for r in rows)
-        from distributed import Client, LocalCluster  # after the cold run, which paid for it
+        print("   round  serial loop   2 plain processes     batch, 2 workers (running)   load average")
+        best: dict[str, tuple] = {}
+        for r in range(args.repeat):
+            p = plain_in_fresh_process(size, args.parts, tmp / "plain")
+            if r == 0:  # cold: Dask's import and the local cluster's start counted
+                t_cold, rows, _, _ = timed_batch(parts, tmp / "cold", size=size, workers=2)
+                assert rows.counts["ok"] == args.parts, rows.failed
+                # The local cluster cadquad.batch makes, kept running across batches.
+                from cadquad._batch._cluster import connect
 
-        with (
-            LocalCluster(n_workers=2, threads_per_worker=1, processes=False) as cluster,
-            Client(cluster) as client,
-        ):
-            cadquad.batch(
-                parts[:2], tmp / "warmup", size=size, scheduler=client, quiet=True
-            )  # worker warm-up
-            t_warm, _, c_warm = timed_batch(parts, tmp / "warm", size=size, scheduler=client)
-
+                cluster = connect(None, 2, dashboard=False)
+                client, _ = cluster.__enter__()
+                cadquad.batch(parts[:2], tmp / "warmup", size=size, scheduler=client, quiet=True)
+            t_warm, rows, c_client, c_helpers = timed_batch(parts, tmp / "warm", size=size, scheduler=client)
+            own = sum(row["seconds"] for row in rows)
+            t_serial, t_ceiling = p["serial"][0], p["ceiling"][0]
+            print(
+                f"   {r + 1:5d}  {t_serial:8.2f} s  {t_ceiling:8.2f} s: {t_serial / t_ceiling:4.2f} x  "
+                f"{t_warm:8.2f} s: {t_serial / t_warm:4.2f} x           {load()}"
+            )
+            for name, entry in (
+                ("serial", p["serial"]),
+                ("ceiling", p["ceiling"]),
+                ("batch", [t_warm, c_client, c_helpers, own]),
+            ):
+                if name not in best or entry[0] < best[name][0]:
+                    best[name] = tuple(entry)
+        t_serial, c_serial = best["serial"]
+        t_ceiling, c_ceiling, own_ceiling = best["ceiling"]
+        t_warm, c_client, c_helpers, own = best["batch"]
+        print(f"   best of {args.repeat} (load average now {load()}):")
+        print(
+            f"   serial loop (mesh + write):              {t_serial:7.2f} s  ({t_serial / args.parts * 1e3:.0f} ms a part)"
+        )
+        print(
+            f"   ceiling, 2 plain processes (no Dask):    {t_ceiling:7.2f} s  -> {t_serial / t_ceiling:.2f} x"
+        )
+        print(
+            f"   cadquad.batch, 2 workers, running:       {t_warm:7.2f} s  -> {t_serial / t_warm:.2f} x"
+            f"  ({t_ceiling / t_warm:.0%} of the ceiling)"
+        )
+        print(
+            f"   cadquad.batch, 2 workers, cold start:    {t_cold:7.2f} s  -> {t_serial / t_cold:.2f} x  (round 1)"
+        )
+        print(
+            f"   the parts' own seconds, summed: {own_ceiling:.2f} s in the plain processes, {own:.2f} s in "
+            f"the batch's helpers ({own / own_ceiling:.2f} x)"
+        )
+        print(
+            f"   CPU seconds: serial {c_serial:.2f}, plain processes {c_ceiling:.2f}, batch {c_client + c_helpers:.2f}"
+            f" (helpers {c_helpers:.2f}, client with the local scheduler and workers {c_client:.2f})"
+        )
+        try:
             # 2. Overhead per input.
             tiny = [functools.partial(square, i) for i in range(args.tiny)]
             cadquad.batch(tiny[:4], tmp / "tiny-warmup", size=0.5, scheduler=client, quiet=True)
-            t_tiny, tiny_rows, c_tiny = timed_batch(tiny, tmp / "tiny", size=0.5, scheduler=client)
+            t_tiny, tiny_rows, c_tiny, k_tiny = timed_batch(tiny, tmp / "tiny", size=0.5, scheduler=client)
             own = sum(r["seconds"] for r in tiny_rows)
             overhead = (t_tiny * 2 - own) / args.tiny
+            print(
+                f"\n2. {args.tiny} tiny inputs on a running 2-worker cluster: {t_tiny:.2f} s, own {own:.2f} s"
+            )
+            print(
+                f"   overhead per input beyond meshing: {overhead * 1e3:.1f} ms (goal < 50 ms; load {load()})"
+            )
+            print(
+                f"   CPU per input, all in (client, scheduler, helpers): {(c_tiny + k_tiny) / args.tiny * 1e3:.1f} ms"
+            )
+            med = statistics.median(r["seconds"] for r in tiny_rows)
+            print(f"   (median own seconds of a tiny input: {med * 1e3:.1f} ms)")
 
             # 3. Many tiny inputs: the client's and the scheduler's share.
             many = [functools.partial(square, i) for i in range(args.many)]
@@ -138,7 +258,7 @@ def main(argv: list[str] | None = None) -> None:
             t = time.perf_counter()
             expand(many)
             t_expand = time.perf_counter() - t
-            t_many, many_rows, _ = timed_batch(many, tmp / "many", size=0.5, scheduler=client)
+            t_many, many_rows, _, _ = timed_batch(many, tmp / "many", size=0.5, scheduler=client)
             t = time.perf_counter()
             cached = cadquad.batch(many, tmp / "many", size=0.5, scheduler=client, quiet=True)
             t_resume = time.perf_counter() - t
@@ -146,6 +266,8 @@ def main(argv: list[str] | None = None) -> None:
             t = time.perf_counter()
             client.gather(client.map(lambda x: x, range(args.many), pure=False))
             t_tasks = time.perf_counter() - t
+        finally:
+            cluster.__exit__(None, None, None)
         many_own = sum(r["seconds"] for r in many_rows)
 
         from cadquad._batch._manifest import Journal
@@ -166,21 +288,6 @@ def main(argv: list[str] | None = None) -> None:
         Journal(journal_dir)
         t_read = time.perf_counter() - t
 
-    print(
-        f"   serial loop (mesh + write):            {t_serial:7.2f} s  ({t_serial / args.parts * 1e3:.0f} ms a part)"
-    )
-    print(f"   cadquad.batch, 2 workers, cold start:  {t_cold:7.2f} s  -> {t_serial / t_cold:.2f} x")
-    print(f"   cadquad.batch, 2 workers, running:     {t_warm:7.2f} s  -> {t_serial / t_warm:.2f} x")
-    print(f"   (the rows' own seconds, summed: {mesh_seconds:.2f} s over 2 workers)")
-    print(
-        f"   CPU seconds: serial {c_serial:.2f}, batch cold {c_cold:.2f}, running {c_warm:.2f}; "
-        f"CPU-bound estimate for 2 idle cores: {c_serial / (c_warm / 2):.2f} x"
-    )
-    print(f"\n2. {args.tiny} tiny inputs on a running 2-worker cluster: {t_tiny:.2f} s, own {own:.2f} s")
-    print(f"   overhead per input beyond meshing: {overhead * 1e3:.1f} ms (goal < 50 ms)")
-    print(f"   CPU per input, all in (client, scheduler, helpers): {c_tiny / args.tiny * 1e3:.1f} ms")
-    med = statistics.median(r["seconds"] for r in tiny_rows)
-    print(f"   (median own seconds of a tiny input: {med * 1e3:.1f} ms)")
     print(
         f"\n3. {args.many} tiny inputs, 2 workers: {t_many:.2f} s ({t_many / args.many * 1e3:.1f} ms an input)"
     )
