@@ -180,8 +180,12 @@ def main(argv: list[str] | None = None) -> None:
         size = size_for(args.quads)
         quads = [len(cadquad.mesh(plate(r), size=size).quads) for r in (radii[0], radii[-1])]
         print(f"\n1. {args.parts} plates, size {size:.3f}: {quads[0]:,} to {quads[1]:,} quads each")
-        print("   round  serial loop   2 plain processes     batch, 2 workers (running)   load average")
+        print(
+            "   round  serial loop   2 plain processes    batch, 2 workers    own s helpers/plain"
+            "  CPU s: loop plain batch   load average"
+        )
         best: dict[str, tuple] = {}
+        ratios: dict[str, list[float]] = {"ceiling": [], "batch": [], "own": []}
         for r in range(args.repeat):
             p = plain_in_fresh_process(size, args.parts, tmp / "plain")
             if r == 0:  # cold: Dask's import and the local cluster's start counted
@@ -195,10 +199,14 @@ def main(argv: list[str] | None = None) -> None:
                 cadquad.batch(parts[:2], tmp / "warmup", size=size, scheduler=client, quiet=True)
             t_warm, rows, c_client, c_helpers = timed_batch(parts, tmp / "warm", size=size, scheduler=client)
             own = sum(row["seconds"] for row in rows)
-            t_serial, t_ceiling = p["serial"][0], p["ceiling"][0]
+            (t_serial, c_serial), (t_ceiling, c_ceiling, own_ceiling) = p["serial"], p["ceiling"]
+            ratios["ceiling"].append(t_serial / t_ceiling)
+            ratios["batch"].append(t_serial / t_warm)
+            ratios["own"].append(own / own_ceiling)
             print(
                 f"   {r + 1:5d}  {t_serial:8.2f} s  {t_ceiling:8.2f} s: {t_serial / t_ceiling:4.2f} x  "
-                f"{t_warm:8.2f} s: {t_serial / t_warm:4.2f} x           {load()}"
+                f"{t_warm:6.2f} s: {t_serial / t_warm:4.2f} x  {own / own_ceiling:11.2f} x"
+                f"       {c_serial:5.2f} {c_ceiling:5.2f} {c_client + c_helpers:5.2f}   {load()}"
             )
             for name, entry in (
                 ("serial", p["serial"]),
@@ -210,27 +218,29 @@ def main(argv: list[str] | None = None) -> None:
         t_serial, c_serial = best["serial"]
         t_ceiling, c_ceiling, own_ceiling = best["ceiling"]
         t_warm, c_client, c_helpers, own = best["batch"]
+        med = {k: statistics.median(v) for k, v in ratios.items()}
         print(f"   best of {args.repeat} (load average now {load()}):")
         print(
             f"   serial loop (mesh + write):              {t_serial:7.2f} s  ({t_serial / args.parts * 1e3:.0f} ms a part)"
         )
         print(
             f"   ceiling, 2 plain processes (no Dask):    {t_ceiling:7.2f} s  -> {t_serial / t_ceiling:.2f} x"
+            f"  (median of the rounds' ratios {med['ceiling']:.2f} x)"
         )
         print(
             f"   cadquad.batch, 2 workers, running:       {t_warm:7.2f} s  -> {t_serial / t_warm:.2f} x"
-            f"  ({t_ceiling / t_warm:.0%} of the ceiling)"
+            f"  (median of the rounds' ratios {med['batch']:.2f} x; {t_ceiling / t_warm:.0%} of the ceiling)"
         )
         print(
             f"   cadquad.batch, 2 workers, cold start:    {t_cold:7.2f} s  -> {t_serial / t_cold:.2f} x  (round 1)"
         )
         print(
-            f"   the parts' own seconds, summed: {own_ceiling:.2f} s in the plain processes, {own:.2f} s in "
-            f"the batch's helpers ({own / own_ceiling:.2f} x)"
+            f"   a part's own seconds in the batch's helpers against the plain processes': median {med['own']:.2f} x"
         )
         print(
-            f"   CPU seconds: serial {c_serial:.2f}, plain processes {c_ceiling:.2f}, batch {c_client + c_helpers:.2f}"
-            f" (helpers {c_helpers:.2f}, client with the local scheduler and workers {c_client:.2f})"
+            f"   CPU seconds (best rounds): serial {c_serial:.2f}, plain processes {c_ceiling:.2f}, batch "
+            f"{c_client + c_helpers:.2f} (helpers {c_helpers:.2f}, client with the local scheduler and workers "
+            f"{c_client:.2f})"
         )
         try:
             # 2. Overhead per input.
