@@ -136,6 +136,45 @@ def plain_in_fresh_process(size: float, parts: int, out: Path) -> dict[str, list
     return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
 
 
+def serve(parts: list, size: float, out: Path) -> None:
+    """The plain side of :func:`paired`: mesh the part whose index comes on stdin, print
+    its seconds; until stdin ends."""
+    import sys
+
+    indexed = list(enumerate(parts))
+    mesh_all(indexed[:2], size, out)
+    for line in sys.stdin:
+        i = int(line)
+        if i < 0:  # the end (no end of file: the helpers forked meanwhile hold the pipe)
+            return
+        print(mesh_all([indexed[i]], size, out), flush=True)
+
+
+def paired(parts: list, size: float, out: Path, client: Any) -> list[float]:
+    """Each part meshed alone, twice in a row: in a plain process (a fresh interpreter
+    with cadquad only) and in a batch helper on ``client`` (a batch of that one part):
+    the ratios of its own seconds, helper over plain. One part runs at a time and the
+    two of a pair run back to back, so that both see the same load."""
+    import subprocess
+    import sys
+
+    out.mkdir(exist_ok=True)
+    cmd = [sys.executable, __file__, "--parts", str(len(parts)), "--serve", repr(size), str(out)]
+    ratios = []
+    with subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True) as server:
+        for i, part in enumerate(parts):
+            server.stdin.write(f"{i}\n")
+            server.stdin.flush()
+            alone = float(server.stdout.readline())
+            rows = cadquad.batch(
+                [part], out / f"helper-{i}", size=size, scheduler=client, quiet=True, resume=False
+            )
+            ratios.append(rows[0]["seconds"] / alone)
+        server.stdin.write("-1\n")
+        server.stdin.close()
+    return ratios
+
+
 def timed_batch(inputs, out: Path, **kwargs) -> tuple[float, Any, float, float]:
     """Wall time, rows, the client's CPU time (this process: with a local cluster, its
     scheduler and workers too) and the helpers' (reaped at the end, so that it counts
@@ -163,6 +202,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--many", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3, help="rounds of measurement 1 (best of them is kept)")
     ap.add_argument("--plain", nargs=2, metavar=("SIZE", "OUT"), help=argparse.SUPPRESS)
+    ap.add_argument("--serve", nargs=2, metavar=("SIZE", "OUT"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     radii = [6.0 + 8.0 * i / max(args.parts - 1, 1) for i in range(args.parts)]
     parts = [functools.partial(plate, r) for r in radii]
@@ -170,6 +210,9 @@ def main(argv: list[str] | None = None) -> None:
         import json
 
         print(json.dumps(plain(parts, float(args.plain[0]), Path(args.plain[1]))))
+        return
+    if args.serve:  # the child of paired
+        serve(parts, float(args.serve[0]), Path(args.serve[1]))
         return
     print(f"load average at start: {load()} ({os.cpu_count()} cores)")
     with tempfile.TemporaryDirectory() as tmp:
@@ -243,6 +286,13 @@ def main(argv: list[str] | None = None) -> None:
             f"{c_client:.2f})"
         )
         try:
+            ratios = paired(parts, size, tmp / "paired", client)
+            q = statistics.quantiles(ratios, n=4)
+            print(
+                f"   a part alone, in a helper against a plain process, {len(ratios)} pairs back to back: "
+                f"median {statistics.median(ratios):.2f} x (quartiles {q[0]:.2f}-{q[2]:.2f}; load {load()})"
+            )
+
             # 2. Overhead per input.
             tiny = [functools.partial(square, i) for i in range(args.tiny)]
             cadquad.batch(tiny[:4], tmp / "tiny-warmup", size=0.5, scheduler=client, quiet=True)
