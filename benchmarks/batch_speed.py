@@ -25,7 +25,7 @@ machine the ratios move with it):
    (``docs/batch.md``). The manifest's part is also timed alone, 10,000 rows.
 
 Run: ``python benchmarks/batch_speed.py [--parts 40] [--quads 5000] [--tiny 200] [--many 1000] [--repeat 3]``
-(about 2.5 minutes on an idle 2-core machine).
+(under 3 minutes on an idle 2-core machine).
 """
 
 from __future__ import annotations
