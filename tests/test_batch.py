@@ -479,3 +479,33 @@ def test_the_local_cluster_wakes_its_event_loop_rarely():
             assert callbacks["monitor"].callback_time >= 2000
     assert dask.config.get("distributed.admin.tick.interval") == before
     assert dask.config.get("distributed.worker.profile.enabled")
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="reads /proc (Linux)")
+def test_helpers_do_not_hold_the_callers_pipes(tmp_path):
+    """A pipe the caller has open when a helper forks (a subprocess it runs, say) must not
+    stay open in the helper: its reader would wait for an end of file for as long as the
+    helper lives, which on a cluster the caller keeps is until the cluster closes."""
+    from distributed import Client, LocalCluster
+
+    from cadquad._batch import _worker
+
+    r, w = os.pipe()
+    ours = os.fstat(w).st_ino
+    try:
+        with (
+            LocalCluster(n_workers=1, threads_per_worker=1, processes=False) as cluster,
+            Client(cluster) as client,
+        ):
+            done = cadquad.batch(
+                [functools.partial(plate, 5.0)], tmp_path, size=SIZE, scheduler=client, quiet=True
+            )
+            assert done.counts["ok"] == 1
+            helpers = list(_worker._HELPERS)
+            assert helpers  # still alive: the cluster stays
+            for pid in helpers:
+                held = [os.readlink(f) for f in Path(f"/proc/{pid}/fd").iterdir()]
+                assert f"pipe:[{ours}]" not in held, held
+    finally:
+        os.close(r)
+        os.close(w)

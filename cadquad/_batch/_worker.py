@@ -356,6 +356,7 @@ def _serve(tasks: int, results: int, log: int, parent: int) -> NoReturn:
         signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C in the client ends helpers at once
         os.dup2(log, 1)  # what OpenCascade prints goes to a crash's row, not the terminal
         os.dup2(log, 2)
+        _close_inherited((0, 1, 2, tasks, results, log))
         import faulthandler
 
         faulthandler.enable(file=log)  # a crash writes where it happened
@@ -377,6 +378,18 @@ def _serve(tasks: int, results: int, log: int, parent: int) -> NoReturn:
         code = 70
     finally:
         os._exit(code)
+
+
+def _close_inherited(keep: tuple[int, ...]) -> None:
+    """Close every descriptor the helper inherited but ``keep``: a pipe the caller had
+    open at the fork (a ``subprocess`` it was running, its own pipes) would otherwise
+    stay open in the helper, and the caller's reader would wait for an end of file for
+    as long as the helper lives (the whole life of a running cluster)."""
+    start, end = 0, os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 65536
+    for fd in [*sorted(set(keep)), end]:  # a handful of descriptors, not nodes
+        if start < fd:  # never an empty range: os.closerange(0, 0) closes every descriptor
+            os.closerange(start, fd)
+        start = fd + 1
 
 
 def _die_with(parent: int) -> None:
