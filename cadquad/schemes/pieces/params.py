@@ -98,6 +98,29 @@ class PiecesParams:
     #: Delaunay test loses its triangles there.
     tiny_loop: float = 0.01
 
+    # -- boundary-aligned layers (:mod:`~cadquad.schemes.pieces.layers`) ---------------------
+
+    #: Rows of quads along every boundary loop before the pieces mesh the rest (0: none,
+    #: the meshes as before).
+    rows: int = 0
+    #: A ring node with an interior angle below this (degrees) is a convex corner: one
+    #: corner quad ...
+    layer_convex: float = 135.0
+    #: ... above this, a re-entrant corner: a fan of quads.
+    layer_reentrant: float = 225.0
+    #: A row stops where it would come within this many sizes of another ring (or of its
+    #: own ring's other side): room left for the pieces between.
+    layer_gap: float = 1.0
+    #: A row whose quads (before smoothing) have a scaled Jacobian below this is not made.
+    layer_min_sj: float = 0.3
+    #: The offset ring grows (a node takes three) where its edges would be longer than
+    #: this many sizes.
+    layer_stretch: float = 1.0
+    #: Where a node grows the ring: its middle offset node this many depths out ...
+    layer_lift: float = 1.35
+    #: ... and the two beside it this many depths along the boundary.
+    layer_spread: float = 0.577
+
 
 #: The parameters cadquad meshes with.
 DEFAULT = PiecesParams()

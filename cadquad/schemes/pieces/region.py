@@ -24,7 +24,7 @@ from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import EDGE_SLACK, Field, is_graded, size_field
 from cadquad.errors import DomainError, InvalidMeshError, MeshTooLargeError, ParameterError
 from cadquad.kernels import validity
-from cadquad.quadmesh import MeshInfo, QuadMesh
+from cadquad.quadmesh import Fallback, MeshInfo, QuadMesh
 from cadquad.schemes.pieces.boundary import (
     matched_loop,
     paired_loops,
@@ -32,11 +32,13 @@ from cadquad.schemes.pieces.boundary import (
     sharp_corners,
     with_touch_points,
 )
+from cadquad.schemes.pieces.layered import mesh_layered
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
+    "LAYERS_RULE",
     "mesh_pieces",
     "mesh_region",
     "size_for_divisions",
@@ -45,6 +47,10 @@ __all__ = [
     "edge_size_ratio",
     "graded_count",
 ]
+
+#: The name of the provenance rule for rows along the boundary cut short or left out
+#: (``mesh.info.fallbacks``, pieces to pieces: the mesh has fewer rows there than asked).
+LAYERS_RULE = "layers-cut"
 
 
 def mesh_pieces(
@@ -199,10 +205,16 @@ def mesh_region(
     # one node within a part, and merged across parts below.
     touched, side_of, inside, between = with_touch_points(given, TOL.length * model_scale(coords))
     n_parts = len(given)
+    cut: list[Fallback] = []
     local = size.local(origin, 1.0) if isinstance(size, Field) else size
     for p, part in enumerate(touched):
         rings = [r - origin for r in part]
-        fm, loops, sides, missing, tried = _mesh_part(rings, local, scheme, smooth, p in inside, params)
+        notes: list[str] = []
+        fm, loops, sides, missing, tried = _mesh_part(
+            rings, local, scheme, smooth, p in inside, params, notes
+        )
+        where = f"part {p}, " if n_parts > 1 else ""
+        cut.extend(Fallback(scheme, scheme, f"boundary layers ({LAYERS_RULE}): {where}{n}") for n in notes)
         if fm is None:
             flat = _smallest(local, rings)
             raise _unrecovered(p, n_parts, rings, loops, missing, flat, origin, side_of[p], tried, params)
@@ -248,7 +260,7 @@ def mesh_region(
         edge_sets=edge_sets,
         cell_sets=cell_sets,
         region=region,
-        info=MeshInfo(scheme=scheme),
+        info=MeshInfo(scheme=scheme, fallbacks=tuple(cut)),
     )
 
 
@@ -343,10 +355,13 @@ def _mesh_part(
     smooth: Any,
     shared: bool,
     params: PiecesParams = DEFAULT,
+    notes: list[str] | None = None,
 ) -> tuple[Any, list[Any], list[NDArray[np.int64]], NDArray[np.int64], str]:
     """Mesh one part bounded by ``rings``: its face mesh, loops and the ring side of each
     loop segment; or ``None``, the loops of the last try, the segments it missed and what
-    was tried."""
+    was tried. With ``params.rows``, the layers' notes (rows cut short or left out) go
+    into ``notes``."""
+    notes = [] if notes is None else notes
     factors = [np.ones(len(r) - 1, dtype=np.int64) for r in rings]
     # The last try's loops with the segments it missed (for the message if all fail).
     report: tuple[list[Any], list[NDArray[np.int64]], NDArray[np.int64]] = (
@@ -358,6 +373,10 @@ def _mesh_part(
 
     def attempt(loops: list[Any], sides: list[NDArray[np.int64]], check: bool) -> Any:
         nonlocal report
+        if params.rows:
+            layered = _layered(loops, rings, size, scheme, smooth, shared, params, notes)
+            if layered is not None:
+                return layered
         try:
             fm = mesh_loops(
                 loops, size, smooth=smooth, merge=scheme == "pieces", shared=shared, params=params
@@ -428,6 +447,41 @@ def _mesh_part(
             break
     loops, sides, missing = report
     return None, loops, sides, missing, tried
+
+
+def _layered(
+    loops: list[Any],
+    rings: list[NDArray[np.float64]],
+    size: float | Field,
+    scheme: str,
+    smooth: Any,
+    shared: bool,
+    params: PiecesParams,
+    notes: list[str],
+) -> Any:
+    """The part's mesh with ``params.rows`` rows along its loops
+    (:func:`~cadquad.schemes.pieces.layered.mesh_layered`), checked; or ``None`` (the
+    part is meshed without rows) with why in ``notes``, as are rows cut short."""
+    notes.clear()
+    if shared:
+        notes.append("no rows: the part's boundary loops touch")
+        return None
+    try:
+        fm, cut = mesh_layered(
+            loops, size, params.rows, smooth=smooth, merge=scheme == "pieces", params=params
+        )
+    except DomainError as exc:  # the pieces inside the rows could not be made
+        notes.append(f"no rows: the region inside them could not be meshed ({str(exc).splitlines()[0]})")
+        return None
+    notes.extend(cut)
+    if fm is None:
+        notes.append("no rows: none could be made")
+        return None
+    if not _face_valid(fm, rings):  # never an invalid mesh: without rows instead
+        notes.clear()
+        notes.append("no rows: the mesh with them was not valid")
+        return None
+    return fm
 
 
 def _face_valid(fm: Any, rings: list[NDArray[np.float64]]) -> bool:

@@ -1,0 +1,124 @@
+"""One face with boundary-aligned layers: rows along its loops, the pieces inside.
+
+:func:`mesh_layered` makes the rows of :func:`~cadquad.schemes.pieces.layers.grow_rows`
+from the loops' nodes as the pieces mesher divides them (coarse nodes and midpoints
+alternating), then meshes the region inside the innermost rings by
+:func:`~cadquad.schemes.pieces.loops.mesh_loops` with those rings as its loops: every
+second ring node a coarse node, the ones between the midpoints that the paper's split
+puts on every boundary piece side (so the pieces conform to the rows exactly). The rows
+and the pieces' band are then smoothed together and their worst quads raised; the
+face's own boundary nodes stay where the caller put them, numbered first as
+:class:`~cadquad.schemes.pieces.values.FaceMesh` says.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from cadquad.domains.sizing import Field
+from cadquad.kernels import smoothing
+from cadquad.schemes.pieces.improve import improve_faces
+from cadquad.schemes.pieces.layers import grow_rows
+from cadquad.schemes.pieces.loops import band_edge_caps, mesh_loops
+from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
+from cadquad.schemes.pieces.values import FaceMesh
+
+__all__ = ["mesh_layered"]
+
+
+def _interleave(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
+    out = np.empty((2 * len(a), *a.shape[1:]), dtype=a.dtype)
+    out[0::2], out[1::2] = a, b
+    return out
+
+
+def _coarse_first(ring: NDArray[np.float64]) -> int:
+    """0 or 1: which of the ring's alternate nodes to make the coarse nodes of the pieces
+    inside, the ones where the ring turns most (its corners stay corners of the pieces)."""
+    prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
+    a, b = ring - prev, nxt - ring
+    turn = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
+    return int(turn[1::2].sum() > turn[0::2].sum())
+
+
+def mesh_layered(
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    size: float | Field,
+    rows: int,
+    *,
+    smooth: bool | str = True,
+    merge: bool = True,
+    params: PiecesParams = DEFAULT,
+) -> tuple[FaceMesh | None, list[str]]:
+    """The face bounded by ``loops`` (as :func:`~cadquad.schemes.pieces.loops.mesh_loops`
+    takes them, loops that do not touch) with up to ``rows`` rows of quads along each loop;
+    and a note for each loop that got fewer rows. ``None`` (and the notes) when no loop
+    got a row: the caller meshes the face without.
+
+    Raises what :func:`~cadquad.schemes.pieces.loops.mesh_loops` raises for the region
+    inside the rows (:class:`~cadquad.schemes.pieces.values.MissingSegments`: the caller
+    meshes the face without rows).
+    """
+    graded = isinstance(size, Field)
+
+    def sizes(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return size(p) if graded else np.full(len(p), float(size))  # type: ignore[operator]
+
+    counts = [len(c) for c, _ in loops]
+    nb = sum(counts)
+    first = np.cumsum([0] + counts[:-1])
+    rings = [_interleave(c, m) for c, m in loops]
+    ring_ids = [
+        _interleave(s + np.arange(k), nb + s + np.arange(k)) for s, k in zip(first, counts, strict=True)
+    ]
+    made, notes = grow_rows(rings, rows, sizes, params)
+    if not any(made):
+        return None, notes
+    points = [np.concatenate([c for c, _ in loops]), np.concatenate([m for _, m in loops])]
+    quads = []
+    next_id = 2 * nb
+    inner_ids, inner_loops = [], []
+    for ids, ring, row_list in zip(ring_ids, rings, made, strict=True):  # a loop over loops
+        xy = ring
+        for row in row_list:  # a loop over its rows
+            new = next_id + np.arange(len(row.points))
+            points.append(row.points)
+            quads.append(np.concatenate([ids, new])[row.quads])
+            ids, xy, next_id = new, row.points, next_id + len(new)
+        s = _coarse_first(xy)
+        ids, xy = np.roll(ids, -s), np.roll(xy, -s, axis=0)
+        inner_ids.append(ids)
+        inner_loops.append((xy[0::2], xy[1::2]))
+    inside = shapely.Polygon(inner_loops[0][0], [c for c, _ in inner_loops[1:]])
+    if not inside.is_valid:
+        return None, [*notes, f"the region inside the rows is not valid ({shapely.is_valid_reason(inside)})"]
+    fm = mesh_loops(inner_loops, size, smooth=smooth, merge=merge, improve=False, params=params)
+    coarse_ids = np.concatenate([ids[0::2] for ids in inner_ids])
+    mid_ids = np.concatenate([ids[1::2] for ids in inner_ids])
+    n_in = len(fm.points) - fm.n_boundary
+    remap = np.concatenate([coarse_ids, mid_ids, next_id + np.arange(n_in)])
+    points.append(fm.points[fm.n_boundary :])
+    all_points = np.concatenate(points)
+    layer_quads = np.concatenate(quads)
+    all_quads = np.concatenate([layer_quads, remap[fm.quads]])
+    band = np.concatenate([np.arange(len(layer_quads)), len(layer_quads) + fm.band])
+    out = FaceMesh(all_points, all_quads, 2 * nb, fm.pieces, band)
+    if smooth:
+        # The rows and the pieces' band together: the interface between them moves too.
+        nodes, local = np.unique(all_quads[band], return_inverse=True)
+        method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
+        cap = band_edge_caps(out, size) if graded else float(size)  # type: ignore[arg-type]
+        moved, _report = smoothing.smooth(
+            all_points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
+        )
+        all_points = all_points.copy()
+        all_points[nodes] = moved
+        out = replace(out, points=all_points)
+    caps = band_edge_caps(out, size) if graded else float(size)  # type: ignore[arg-type]
+    out = replace(out, points=improve_faces([out], caps)[0])
+    return out, notes

@@ -1,0 +1,247 @@
+"""Boundary-aligned layers: rows of quads along every loop, the rest by the pieces.
+
+:func:`offset_row` makes one row: from a closed ring of nodes (the region on its left),
+an offset ring one local size inward and the quads between the two. Each node of the
+ring gets
+
+- at a **convex corner** (interior angle below
+  :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_convex`): one corner quad (the
+  corner node and its two neighbours, and one new node completing a parallelogram); the
+  offset ring loses the neighbours' nodes, two fewer, so the count stays even;
+- at a **re-entrant corner** (above
+  :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_reentrant`): a fan of
+  ``2 f + 1`` offset nodes (``f`` fan quads, one per quarter turn), two more each;
+- elsewhere, one offset node along the bisector (mitred); where the offset ring's edges
+  grow past the size (around a hole the rings get longer), a node takes three offset
+  nodes and one fan quad, two more nodes on the ring.
+
+So on a straight or smooth boundary every boundary node is in exactly two quads, and the
+ring's count stays even: every second node is a coarse node of the next pieces step.
+:func:`grow_rows` makes up to ``rows`` rows for all loops at once and stops a loop's rows
+where its next row would be invalid (a folded quad, a self-intersecting ring) or would
+come within :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_gap` sizes of
+another ring (thin walls, slots, holes close to each other or to the outer loop); what
+was cut is said, for the mesh's provenance. :mod:`~cadquad.schemes.pieces.layered` meshes
+the rest and puts the two together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from cadquad.kernels.geometry import corner_cross, scaled_jacobian
+from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
+
+__all__ = ["Row", "offset_row", "grow_rows"]
+
+#: A size on points ``(k, 2) -> (k,)``.
+Sizes = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of quads: the new ring's nodes and the quads, indexing the old ring's
+    nodes ``0 .. n - 1`` and then the new ring's ``n ..``."""
+
+    points: NDArray[np.float64]  # (k, 2) the offset ring, in order, the region on its left
+    quads: NDArray[np.int64]  # (q, 4) counter-clockwise
+
+
+def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    return v / np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)[:, None]
+
+
+def _left(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.column_stack([-v[:, 1], v[:, 0]])
+
+
+def _runs_every_second(mark: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Of each run of marked nodes (in ring order, not wrapping), every second one,
+    from the run's first: no two kept nodes side by side."""
+    idx = np.arange(len(mark))
+    start = np.r_[True, ~mark[:-1]] & mark
+    first = np.maximum.accumulate(np.where(start, idx, 0))
+    keep = mark & ((idx - first) % 2 == 0)
+    if keep[0] and keep[-1]:  # the ring closes: the last one touches the first
+        keep[-1] = False
+    return keep
+
+
+def offset_row(
+    ring: NDArray[np.float64], sizes: Sizes, params: PiecesParams = DEFAULT
+) -> tuple[Row | None, str]:
+    """One row inward from a closed ``ring`` (n, 2) of nodes (not repeating the first;
+    the region on the left of its direction): the row, or ``None`` and why not.
+
+    The row's depth at each node is its edges' mean length, at most the size there
+    (so the first rows are near-square quads), averaged with its neighbours' so that
+    the offset ring does not wave.
+    """
+    n = len(ring)
+    prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
+    e_in, e_out = ring - prev, nxt - ring
+    l_in, l_out = np.hypot(*e_in.T), np.hypot(*e_out.T)
+    t_in, t_out = _unit(e_in), _unit(e_out)
+    n_in, n_out = _left(t_in), _left(t_out)
+    # The turn at each node, positive to the left (towards the region): the interior
+    # angle is pi minus it.
+    turn = np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
+    angle = np.degrees(np.pi - turn)
+    cap = sizes(ring)
+    depth = np.minimum(0.5 * (l_in + l_out), cap)
+    depth = np.minimum(0.25 * (np.roll(depth, 1) + 2.0 * depth + np.roll(depth, -1)), cap)
+
+    convex = angle < params.layer_convex
+    fan = angle > params.layer_reentrant
+    taken = np.roll(convex, 1) | np.roll(convex, -1)  # the neighbours of a corner
+    if (taken & (convex | fan)).any() or (np.roll(convex, 1) & np.roll(convex, -1)).any():
+        return None, "corners too close together (a side of one segment between them)"
+    f = np.where(fan, np.maximum(1, np.rint((angle - 180.0) / 90.0)), 0).astype(np.int64)
+
+    bis = _unit(n_in + n_out)
+    miter = 1.0 / np.maximum(np.cos(0.5 * turn), 0.5)
+    base = ring + (depth * miter)[:, None] * bis
+    plain = ~(convex | fan | taken)
+    # Where the offset ring's edges would be longer than the size at them, a node
+    # between them takes a fan of three (two more on the ring).
+    nb = np.where(convex[:, None], prev + nxt - ring, base)
+    nb_next = np.roll(nb, -1, axis=0)
+    long = np.hypot(*(nb_next - nb).T) > sizes(0.5 * (nb + nb_next)) * params.layer_stretch
+    want = plain & (long | np.roll(long, 1)) & ~np.roll(taken | convex, 1) & ~np.roll(taken | convex, -1)
+    grow = _runs_every_second(want)
+    f = f + grow.astype(np.int64)
+
+    count = np.where(taken, 0, 1) + 2 * f
+    if count.sum() < 4:
+        return None, "too few nodes left for a ring"
+    start = np.cumsum(count) - count
+    owner = np.repeat(np.arange(n), count)
+    k = np.arange(count.sum()) - start[owner]
+    width = np.maximum(count[owner] - 1, 1)
+    # A fan: directions from the incoming side's normal to the outgoing's, a quarter turn
+    # per quad; the nodes between at the kite's far corner.
+    phi0 = np.arctan2(n_in[owner, 1], n_in[owner, 0])
+    step = turn[owner] / width
+    far = np.where(k % 2 == 1, 1.0 / np.maximum(np.cos(step), 0.5), 1.0)
+    d = depth[owner] * far
+    ang = phi0 + step * k
+    pts = ring[owner] + d[:, None] * np.column_stack([np.cos(ang), np.sin(ang)])
+    # A node that grows the ring on a smooth side: three nodes beside and above its
+    # offset node, the kite's tip at the boundary node.
+    g = grow[owner]
+    tangent = _unit(t_in + t_out)[owner]
+    lift = np.where(k == 1, params.layer_lift, 1.0) * depth[owner]
+    side = np.where(k == 1, 0.0, np.where(k == 0, -1.0, 1.0)) * params.layer_spread * depth[owner]
+    grown = ring[owner] + lift[:, None] * bis[owner] + side[:, None] * tangent
+    single = count[owner] == 1
+    pts = np.where(g[:, None], grown, np.where(single[:, None], nb[owner], pts))
+
+    # First and last new node of each old node (a corner's neighbours: the corner's node).
+    first, last = start.copy(), start + count - 1
+    before = np.roll(convex, -1)  # node i is just before a corner at i + 1
+    after = np.roll(convex, 1)
+    first[before], last[before] = np.roll(start, -1)[before], np.roll(start, -1)[before]
+    first[after], last[after] = np.roll(start, 1)[after], np.roll(start, 1)[after]
+
+    i = np.arange(n)
+    j = (i + 1) % n
+    plain_edge = ~(convex[i] | convex[j])
+    edge_quads = np.column_stack([i, j, n + first[j], n + last[i]])[plain_edge]
+    c = np.flatnonzero(convex)
+    corner_quads = np.column_stack([(c - 1) % n, c, (c + 1) % n, n + start[c]])
+    fo = np.repeat(np.arange(n), f)
+    fk = np.arange(f.sum()) - np.repeat(np.cumsum(f) - f, f)
+    s = n + start[fo] + 2 * fk
+    fan_quads = np.column_stack([fo, s + 2, s + 1, s])
+    quads = np.concatenate([edge_quads, corner_quads, fan_quads]).astype(np.int64)
+
+    xy = np.vstack([ring, pts])[quads]
+    if (corner_cross(xy) <= 0).any():
+        return None, "a quad of the row folds"
+    sj = float(scaled_jacobian(xy).min())
+    if sj < params.layer_min_sj:
+        return None, f"a quad of the row has a scaled Jacobian of {sj:.2f}"
+    new = shapely.LinearRing(pts)
+    if not new.is_simple:
+        return None, "the offset ring crosses itself"
+    if np.sign(shapely.Polygon(pts).area * _orientation(pts)) != np.sign(_orientation(ring)):
+        return None, "the offset ring turns over"
+    return Row(pts, quads), ""
+
+
+def _orientation(ring: NDArray[np.float64]) -> float:
+    """Twice the signed area of a closed ring (positive counter-clockwise)."""
+    x, y = ring[:, 0], ring[:, 1]
+    return float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
+
+
+def _close_rings(rings: list[NDArray[np.float64]], sizes: Sizes, gap: float) -> NDArray[np.bool_]:
+    """Which rings come within ``gap`` times the size of another ring, or of a part of
+    themselves more than twice that far along the ring (the two sides of a slot)."""
+    seg_a = np.concatenate(rings)
+    seg_b = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
+    which = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+    step = np.hypot(*(seg_b - seg_a).T)
+    # Each segment's start, as arc length along its ring, and its ring's length.
+    arc = np.concatenate([np.r_[0.0, np.cumsum(np.hypot(*np.diff(r, axis=0).T))] for r in rings])
+    total = np.bincount(which, weights=step)[which]
+    lines = shapely.linestrings(np.stack([seg_a, seg_b], axis=1))
+    cap = gap * sizes(0.5 * (seg_a + seg_b))
+    a, b = shapely.STRtree(lines).query(lines, predicate="dwithin", distance=float(cap.max()))
+    keep = a < b
+    a, b = a[keep], b[keep]
+    along = np.abs(arc[a] - arc[b])
+    along = np.minimum(along, total[a] - along) - np.maximum(step[a], step[b])
+    limit = np.minimum(cap[a], cap[b])
+    near = (which[a] != which[b]) | (along > 2.0 * limit)
+    a, b, limit = a[near], b[near], limit[near]
+    hit = shapely.distance(lines[a], lines[b]) < limit
+    out = np.zeros(len(rings), dtype=bool)
+    out[which[a[hit]]] = True
+    out[which[b[hit]]] = True
+    return out
+
+
+def grow_rows(
+    rings: list[NDArray[np.float64]], rows: int, sizes: Sizes, params: PiecesParams = DEFAULT
+) -> tuple[list[list[Row]], list[str]]:
+    """Up to ``rows`` rows along each of the closed ``rings`` (the outer first), all
+    loops in step: each loop's rows, and a note for each loop that got fewer (which, how
+    many, why)."""
+    made: list[list[Row]] = [[] for _ in rings]
+    why = [""] * len(rings)
+    current = [r.copy() for r in rings]
+    active = np.ones(len(rings), dtype=bool)
+    for _row in range(rows):  # a loop over rows; each row's nodes are vectorized
+        proposed: dict[int, Row] = {}
+        for r in np.flatnonzero(active).tolist():  # a loop over loops
+            row, reason = offset_row(current[r], sizes, params)
+            if row is None:
+                active[r], why[r] = False, reason
+            else:
+                proposed[r] = row
+        while proposed:  # take back the rows that come too close, until none does
+            trial = [proposed[r].points if r in proposed else current[r] for r in range(len(rings))]
+            close = _close_rings(trial, sizes, params.layer_gap)
+            back = [r for r in proposed if close[r]]
+            if not back:
+                break
+            for r in back:
+                del proposed[r]
+                active[r], why[r] = False, "another boundary or a part of its own too close"
+        for r, row in proposed.items():
+            made[r].append(row)
+            current[r] = row.points
+        if not active.any():
+            break
+    notes = []
+    for r in range(len(rings)):
+        if len(made[r]) < rows:
+            name = "the outer loop" if r == 0 else f"hole {r - 1}"
+            notes.append(f"{name}: {len(made[r])} of {rows} rows ({why[r]})")
+    return made, notes
