@@ -20,6 +20,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
 from cadquad.kernels import smoothing
 from cadquad.schemes.pieces.improve import improve_faces
@@ -94,6 +95,12 @@ def mesh_layered(
         ids, xy = np.roll(ids, -s), np.roll(xy, -s, axis=0)
         inner_ids.append(ids)
         inner_loops.append((xy[0::2], xy[1::2]))
+    # The pieces inside take coarse segments up to twice the size (each split in two).
+    chords = np.concatenate([np.roll(c, -1, axis=0) - c for c, _ in inner_loops])
+    centres = np.concatenate([c + 0.5 * (np.roll(c, -1, axis=0) - c) for c, _ in inner_loops])
+    over = float((np.hypot(*chords.T) / (2.0 * sizes(centres))).max())
+    if over > 1.0 + TOL.size:
+        return None, [*notes, f"no rows: a segment of the region inside is {over:.2f} times twice the size"]
     inside = shapely.Polygon(inner_loops[0][0], [c for c, _ in inner_loops[1:]])
     if not inside.is_valid:
         return None, [*notes, f"the region inside the rows is not valid ({shapely.is_valid_reason(inside)})"]

@@ -27,6 +27,7 @@ the rest and puts the two together.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -34,6 +35,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import corner_cross, scaled_jacobian
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 
@@ -73,14 +75,15 @@ def _runs_every_second(mark: NDArray[np.bool_]) -> NDArray[np.bool_]:
 
 
 def offset_row(
-    ring: NDArray[np.float64], sizes: Sizes, params: PiecesParams = DEFAULT
+    ring: NDArray[np.float64], sizes: Sizes, params: PiecesParams = DEFAULT, limit: float = 1.0
 ) -> tuple[Row | None, str]:
     """One row inward from a closed ``ring`` (n, 2) of nodes (not repeating the first;
     the region on the left of its direction): the row, or ``None`` and why not.
 
     The row's depth at each node is its edges' mean length, at most the size there
     (so the first rows are near-square quads), averaged with its neighbours' so that
-    the offset ring does not wave.
+    the offset ring does not wave. No edge of the row may be longer than ``limit``
+    times the size at its midpoint (the mesh's own promise).
     """
     n = len(ring)
     prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
@@ -112,7 +115,7 @@ def offset_row(
     nb = np.where(convex[:, None], prev + nxt - ring, base)
     nb_next = np.roll(nb, -1, axis=0)
     long = np.hypot(*(nb_next - nb).T) > sizes(0.5 * (nb + nb_next)) * params.layer_stretch
-    want = plain & (long | np.roll(long, 1)) & ~np.roll(taken | convex, 1) & ~np.roll(taken | convex, -1)
+    want = plain & (long | np.roll(long, 1))
     grow = _runs_every_second(want)
     f = f + grow.astype(np.int64)
 
@@ -137,7 +140,10 @@ def offset_row(
     tangent = _unit(t_in + t_out)[owner]
     lift = np.where(k == 1, params.layer_lift, 1.0) * depth[owner]
     side = np.where(k == 1, 0.0, np.where(k == 0, -1.0, 1.0)) * params.layer_spread * depth[owner]
-    grown = ring[owner] + lift[:, None] * bis[owner] + side[:, None] * tangent
+    # (Shrunk so that the kite's sides from the boundary node are the depth long.)
+    grown = ring[owner] + (lift[:, None] * bis[owner] + side[:, None] * tangent) / math.hypot(
+        1.0, params.layer_spread
+    )
     single = count[owner] == 1
     pts = np.where(g[:, None], grown, np.where(single[:, None], nb[owner], pts))
 
@@ -166,6 +172,15 @@ def offset_row(
     sj = float(scaled_jacobian(xy).min())
     if sj < params.layer_min_sj:
         return None, f"a quad of the row has a scaled Jacobian of {sj:.2f}"
+    # Every new edge within the size at its midpoint (the rows meet the size as the
+    # pieces do; where growing could not keep them so, the rows stop).
+    nxt_pts = np.roll(pts, -1, axis=0)
+    stretch = float((np.hypot(*(nxt_pts - pts).T) / sizes(0.5 * (pts + nxt_pts))).max())
+    radial = xy[:, [0, 1, 2, 3]] - xy[:, [3, 0, 1, 2]]
+    mids = 0.5 * (xy + xy[:, [3, 0, 1, 2]])
+    stretch = max(stretch, float((np.hypot(*radial.reshape(-1, 2).T) / sizes(mids.reshape(-1, 2))).max()))
+    if stretch > limit * (1.0 + TOL.size):
+        return None, f"an edge of the row would be {stretch:.2f} times the size"
     new = shapely.LinearRing(pts)
     if not new.is_simple:
         return None, "the offset ring crosses itself"
@@ -208,11 +223,15 @@ def _close_rings(rings: list[NDArray[np.float64]], sizes: Sizes, gap: float) -> 
 
 
 def grow_rows(
-    rings: list[NDArray[np.float64]], rows: int, sizes: Sizes, params: PiecesParams = DEFAULT
+    rings: list[NDArray[np.float64]],
+    rows: int,
+    sizes: Sizes,
+    params: PiecesParams = DEFAULT,
+    limit: float = 1.0,
 ) -> tuple[list[list[Row]], list[str]]:
     """Up to ``rows`` rows along each of the closed ``rings`` (the outer first), all
     loops in step: each loop's rows, and a note for each loop that got fewer (which, how
-    many, why)."""
+    many, why). ``limit``: as :func:`offset_row` takes it."""
     made: list[list[Row]] = [[] for _ in rings]
     why = [""] * len(rings)
     current = [r.copy() for r in rings]
@@ -220,7 +239,7 @@ def grow_rows(
     for _row in range(rows):  # a loop over rows; each row's nodes are vectorized
         proposed: dict[int, Row] = {}
         for r in np.flatnonzero(active).tolist():  # a loop over loops
-            row, reason = offset_row(current[r], sizes, params)
+            row, reason = offset_row(current[r], sizes, params, limit)
             if row is None:
                 active[r], why[r] = False, reason
             else:

@@ -115,7 +115,7 @@ class PiecesParams:
     layer_min_sj: float = 0.3
     #: The offset ring grows (a node takes three) where its edges would be longer than
     #: this many sizes.
-    layer_stretch: float = 1.0
+    layer_stretch: float = 0.9
     #: Where a node grows the ring: its middle offset node this many depths out ...
     layer_lift: float = 1.35
     #: ... and the two beside it this many depths along the boundary.
