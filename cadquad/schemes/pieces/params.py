@@ -115,9 +115,9 @@ class PiecesParams:
     layer_min_sj: float = 0.3
     #: The offset ring grows (a node takes three) where its edges would be longer than
     #: this many sizes.
-    layer_stretch: float = 0.9
+    layer_stretch: float = 0.8
     #: Where a node grows the ring: its middle offset node this many depths out ...
-    layer_lift: float = 1.35
+    layer_lift: float = 1.15
     #: ... and the two beside it this many depths along the boundary.
     layer_spread: float = 0.577
 
