@@ -108,13 +108,18 @@ def offset_row(
 
     bis = _unit(n_in + n_out)
     miter = 1.0 / np.maximum(np.cos(0.5 * turn), 0.5)
-    base = ring + (depth * miter)[:, None] * bis
+    # (A mitred node's radial edge is longer than the depth: kept within the size too.)
+    base = ring + np.minimum(depth * miter, cap)[:, None] * bis
     plain = ~(convex | fan | taken)
     # Where the offset ring's edges would be longer than the size at them, a node
     # between them takes a fan of three (two more on the ring).
     nb = np.where(convex[:, None], prev + nxt - ring, base)
     nb_next = np.roll(nb, -1, axis=0)
-    long = np.hypot(*(nb_next - nb).T) > sizes(0.5 * (nb + nb_next)) * params.layer_stretch
+    new_len = np.hypot(*(nb_next - nb).T)
+    # (Only where the ring gets longer, around holes: a straight side keeps its nodes.)
+    long = (new_len > sizes(0.5 * (nb + nb_next)) * params.layer_stretch) & (
+        new_len > l_out * params.layer_longer
+    )
     want = plain & (long | np.roll(long, 1))
     grow = _runs_every_second(want)
     f = f + grow.astype(np.int64)

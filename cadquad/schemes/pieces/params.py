@@ -112,10 +112,12 @@ class PiecesParams:
     #: own ring's other side): room left for the pieces between.
     layer_gap: float = 1.0
     #: A row whose quads (before smoothing) have a scaled Jacobian below this is not made.
-    layer_min_sj: float = 0.3
+    layer_min_sj: float = 0.2
     #: The offset ring grows (a node takes three) where its edges would be longer than
-    #: this many sizes.
+    #: this many sizes ...
     layer_stretch: float = 0.8
+    #: ... and more than this many times longer than the edge it is offset from.
+    layer_longer: float = 1.05
     #: Where a node grows the ring: its middle offset node this many depths out ...
     layer_lift: float = 1.15
     #: ... and the two beside it this many depths along the boundary.

@@ -1,0 +1,127 @@
+"""Boundary-aligned layers in the pieces mesher (``PiecesParams.rows``).
+
+Checked on every layered mesh: it validates; no edge is longer than the size (a graded
+size: ``EDGE_SLACK`` times the size at its midpoint); rows cut short are recorded in
+``info.fallbacks``. With rows, every boundary node off the corners is in exactly two
+quads (without, the pieces put some in one or three).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cadquad.domains.region import as_region
+from cadquad.domains.sizing import EDGE_SLACK, Refine, size_field
+from cadquad.schemes.pieces.params import DEFAULT
+from cadquad.schemes.pieces.region import LAYERS_RULE, edge_size_ratio, longest_edge, mesh_pieces
+
+PLATE = shapely.box(0, 0, 10, 6).difference(shapely.Point(3, 3).buffer(1.0, quad_segs=8))
+
+
+def mesh_rows(region, size, rows):
+    return mesh_pieces(as_region(region), size=size, params=replace(DEFAULT, rows=rows))
+
+
+def boundary_valence(m):
+    """Quads at each boundary node, and whether the node is a corner of the outer loop
+    (the holes' polygon vertices are a smooth boundary here)."""
+    nodes = np.unique(m.boundary_edges)
+    per_node = np.bincount(m.quads.ravel(), minlength=len(m.points))
+    corners = shapely.get_coordinates(m.region.exterior)
+    d = np.hypot(*(m.points[nodes][:, None, :] - corners[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+    return per_node[nodes], d < 1e-9
+
+
+def layer_notes(m):
+    return [f.why for f in m.info.fallbacks if LAYERS_RULE in f.why]
+
+
+def test_rows_put_every_smooth_boundary_node_in_two_quads():
+    for rows in (1, 2, 3):
+        m = mesh_rows(PLATE, 0.4, rows)
+        m.validate()
+        assert not layer_notes(m), layer_notes(m)
+        valence, corner = boundary_valence(m)
+        assert (valence[~corner] == 2).all(), np.unique(valence[~corner], return_counts=True)
+        assert (valence[corner] == 1).all()  # the rectangle's four corners: one corner quad
+        assert longest_edge(m) <= 0.4 * (1 + 1e-9)
+
+
+def test_without_rows_the_pieces_leave_irregular_boundary_nodes():
+    # The property above is the rows' doing: the pieces alone do not have it.
+    valence, corner = boundary_valence(mesh_rows(PLATE, 0.4, 0))
+    assert (valence[~corner] != 2).any()
+
+
+def test_thin_wall_cuts_the_rows_and_says_so():
+    # Two holes 0.3 apart at size 0.4: the rings between them would meet.
+    region = shapely.box(0, 0, 8, 4).difference(
+        shapely.MultiPolygon([shapely.Point(2.5, 2, 0).buffer(1.0), shapely.Point(4.8, 2).buffer(1.0)])
+    )
+    m = mesh_rows(region, 0.4, 3)
+    m.validate()
+    notes = layer_notes(m)
+    assert notes and all("rows" in n for n in notes), notes
+    assert any("hole" in n for n in notes)
+
+
+def test_reentrant_corner_gets_a_fan():
+    ell = shapely.Polygon([(0, 0), (4, 0), (4, 2), (2, 2), (2, 4), (0, 4)])
+    m = mesh_rows(ell, 0.3, 2)
+    m.validate()
+    assert not layer_notes(m), layer_notes(m)
+    at = int(np.argmin(np.hypot(*(m.points - [2.0, 2.0]).T)))
+    # The re-entrant corner node is in three quads (the fan's one between its sides' rows).
+    assert int((m.quads == at).any(axis=1).sum()) == 3
+
+
+@st.composite
+def regions(draw):
+    w, hgt = draw(st.floats(3.0, 8.0)), draw(st.floats(2.0, 6.0))
+    outer = shapely.box(0, 0, w, hgt)
+    kind = draw(st.sampled_from(["holes", "slot", "disc", "notch"]))
+    if kind == "holes":
+        holes = []
+        for _ in range(draw(st.integers(1, 3))):
+            r = draw(st.floats(0.15, 0.3 * min(w, hgt)))
+            x, y = draw(st.floats(r + 0.05, w - r - 0.05)), draw(st.floats(r + 0.05, hgt - r - 0.05))
+            holes.append(shapely.Point(x, y).buffer(r, quad_segs=draw(st.integers(2, 12))))
+        region = outer.difference(shapely.union_all(holes))
+    elif kind == "slot":
+        t = draw(st.floats(0.05, 0.6))
+        region = outer.difference(shapely.box(0.3 * w, 0.5 * hgt - 0.5 * t, w + 1, 0.5 * hgt + 0.5 * t))
+    elif kind == "disc":
+        region = shapely.Point(0, 0).buffer(0.5 * w, quad_segs=draw(st.integers(3, 16)))
+    else:
+        region = outer.difference(shapely.box(0.5 * w, 0.5 * hgt, w + 1, hgt + 1))
+    if isinstance(region, shapely.MultiPolygon):
+        region = max(region.geoms, key=lambda g: g.area)
+    h = draw(st.floats(0.15, 0.8))
+    graded = draw(st.booleans())
+    size = (
+        [h, Refine(near=[(draw(st.floats(0, w)), draw(st.floats(0, hgt)))], size=0.4 * h, growth=1.3)]
+        if graded
+        else h
+    )
+    return region, size, draw(st.integers(1, 4))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(regions())
+def test_random_layered_regions(case):
+    region, size, rows = case
+    m = mesh_rows(region, size, rows)
+    m.validate()
+    if isinstance(size, list):
+        field = size_field(size, region.bounds)
+        assert edge_size_ratio(m.points, m.edges, field).max() <= EDGE_SLACK
+    else:
+        assert longest_edge(m) <= size * (1 + 1e-9)
+    assert abs(m.area - region.area) <= 1e-9 * region.area
+    for why in layer_notes(m):
+        assert "rows" in why
