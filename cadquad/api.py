@@ -64,7 +64,7 @@ from cadquad.schemes import DEFAULT_SMOOTH, GENERAL_SCHEMES, REGISTRY, SCHEMES
 from cadquad.schemes import scheme as get_scheme
 from cadquad.schemes.mapped.assemble import DEFAULT_DIVISIONS_MAPPED, MappedTooFine, NoMappedLayout
 from cadquad.schemes.paper.assemble import DEFAULT_DIVISIONS
-from cadquad.schemes.pieces.region import longest_edge
+from cadquad.schemes.pieces.region import longest_edge, rows_asked
 
 __all__ = [
     "mesh",
@@ -165,6 +165,7 @@ def mesh(
     strict: bool = False,
     tolerance: float | None = None,
     progress: Any = None,
+    layers: int = 0,
 ) -> QuadMesh:
     """Mesh a planar domain or the planar faces of a CAD shape with all-quadrilateral elements.
 
@@ -198,25 +199,21 @@ def mesh(
         ``"mapped"`` (the default for them, :data:`DEFAULT_SCHEME`): structured grids on
         a few logical quadrilaterals, smoothed; the best quads, see
         :mod:`cadquad.schemes.mapped`. ``"quads"``: the paper's quadrilateral subregions
-        around the interior point (Figs 7-8); a quadrilateral is its own
-        subregion and a triangle is refined directly. ``"fan"``: the earlier
-        paper's triangles joining the interior point to every side (Programs
+        around the interior point (Figs 7-8); a quadrilateral is its own subregion and a triangle is refined
+        directly. ``"fan"``: the earlier paper's triangles joining the interior point to every side (Programs
         4-5). With ``numbering="paper"`` the default is ``"quads"``.
     interior_point : (x, y) or {"centroid", "inscribed", "polylabel"}, optional
-        The point the subregions meet at; it must lie strictly inside. ``None``
-        uses :data:`DEFAULT_INTERIOR_POINT` where the scheme needs a point (not
-        for triangles, nor for quadrilaterals under ``"quads"``). A point given
-        for those is used: they are then decomposed around it.
+        The point the subregions meet at; it must lie strictly inside. ``None`` uses :data:`DEFAULT_INTERIOR_POINT`
+        where the scheme needs a point (not for triangles, nor for quadrilaterals under ``"quads"``). A point
+        given for those is used: they are then decomposed around it.
     numbering : {"default", "paper"}
         ``"paper"`` numbers a single quadrilateral exactly as the paper does
         (Fig. 3c, eq. (5), Programs 1-3), with its diagonal 2-4 as given.
     smooth : bool or {"centroid", "laplace", "condition"}, optional
-        Smooth the mesh afterwards (:meth:`QuadMesh.smoothed`); never inverts.
-        Default (None): on for ``"mapped"``, off for the paper's schemes, which
-        stay exactly the paper's (:data:`DEFAULT_SMOOTH`).
+        Smooth the mesh afterwards (:meth:`QuadMesh.smoothed`); never inverts. Default (None): on for
+        ``"mapped"``, off for the paper's schemes, which stay exactly the paper's (:data:`DEFAULT_SMOOTH`).
     strict : bool
-        CAD input: refuse a shape with a non-planar face (default: skip it, with a
-        warning naming it).
+        CAD input: refuse a shape with a non-planar face (default: skip it, with a warning naming it).
     tolerance : float, optional
         CAD input: the chord tolerance, the largest distance allowed between a
         curved edge and the mesh's straight boundary edges (default ``size / 50``).
@@ -224,6 +221,9 @@ def mesh(
         Report the stages of long work (each CAD face, each smoothing sweep): ``True``
         shows a status line on stderr once the call has run for a second; a callable
         ``f(stage, done, total)`` is called instead. Default: nothing is shown.
+    layers : int
+        Rows of quads along every boundary loop where the pieces mesh (rings around holes), the pieces inside
+        (``docs/graded.md``); rows cut short (thin walls, slots) are in ``info.fallbacks``. Default 0: none.
 
     Returns
     -------
@@ -264,7 +264,7 @@ def mesh(
     >>> bool(m.validate().quads.shape[0] == 3 * 6 * m.divisions**2 // 4)
     True
     """
-    with _progress.reporting(progress):
+    with _progress.reporting(progress), rows_asked(layers, is_cad(domain)):
         rec = _Record(scheme)
         out = _dispatch(
             domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance, rec
@@ -275,7 +275,7 @@ def mesh(
             out.info,
             asked=scheme,
             size=None if size is None or is_graded(size) else float(size),
-            fallbacks=tuple(rec.fallbacks),
+            fallbacks=(*out.info.fallbacks, *rec.fallbacks),  # the layers' notes first
             timings=tuple(rec.timings),
         ),
     )

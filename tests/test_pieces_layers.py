@@ -125,3 +125,26 @@ def test_random_layered_regions(case):
     assert abs(m.area - region.area) <= 1e-9 * region.area
     for why in layer_notes(m):
         assert "rows" in why
+
+
+def test_mesh_keyword_layers():
+    import pytest
+
+    import cadquad
+    from cadquad.errors import ParameterError
+
+    m = cadquad.mesh(PLATE, size=0.4, layers=2)
+    assert np.array_equal(m.quads, mesh_rows(PLATE, 0.4, 2).quads)
+    assert not np.array_equal(cadquad.mesh(PLATE, size=0.4).quads.shape, m.quads.shape)
+    # Rows cut short reach the mesh's provenance through cadquad.mesh too.
+    slot = shapely.box(0, 0, 6, 3).difference(shapely.box(2, 1.4, 7, 1.6))
+    cut = cadquad.mesh(slot, size=0.4, layers=3)
+    cut.validate()
+    assert layer_notes(cut)
+    for bad in (-1, 1.5, "2", True, 65):
+        with pytest.raises(ParameterError, match="layers must be"):
+            cadquad.mesh(PLATE, size=0.4, layers=bad)
+    from cadquad.schemes.pieces.region import rows_asked
+
+    with pytest.raises(ParameterError, match="CAD"), rows_asked(2, cad=True):
+        pass
