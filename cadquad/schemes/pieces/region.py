@@ -70,7 +70,9 @@ def rows_asked(layers: Any, cad: bool = False) -> Iterator[None]:
     if isinstance(layers, bool) or not isinstance(layers, (int, np.integer)) or not 0 <= layers <= 64:
         raise ParameterError(f"layers must be a whole number of rows from 0 to 64, got {layers!r}")
     if layers and cad:
-        raise ParameterError(f"layers={layers} is for planar regions; the faces of CAD shapes take no rows yet")
+        raise ParameterError(
+            f"layers={layers} is for planar regions; the faces of CAD shapes take no rows yet"
+        )
     token = _ROWS.set(int(layers))
     try:
         yield
