@@ -21,7 +21,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.domains.sizing import Field
+from cadquad.domains.sizing import EDGE_SLACK, Field
 from cadquad.kernels import smoothing
 from cadquad.schemes.pieces.improve import improve_faces
 from cadquad.schemes.pieces.layers import grow_rows
@@ -77,7 +77,7 @@ def mesh_layered(
     ring_ids = [
         _interleave(s + np.arange(k), nb + s + np.arange(k)) for s, k in zip(first, counts, strict=True)
     ]
-    made, notes = grow_rows(rings, rows, sizes, params)
+    made, notes = grow_rows(rings, rows, sizes, params, 1.0, EDGE_SLACK if graded else 1.0)
     if not any(made):
         return None, notes
     points = [np.concatenate([c for c, _ in loops]), np.concatenate([m for _, m in loops])]

@@ -36,7 +36,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.geometry import corner_cross, scaled_jacobian
+from cadquad.kernels.geometry import corner_cross, edge_lengths, scaled_jacobian
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 
 __all__ = ["Row", "offset_row", "grow_rows"]
@@ -75,16 +75,51 @@ def _runs_every_second(mark: NDArray[np.bool_]) -> NDArray[np.bool_]:
 
 
 def offset_row(
-    ring: NDArray[np.float64], sizes: Sizes, params: PiecesParams = DEFAULT, limit: float = 1.0
+    ring: NDArray[np.float64],
+    sizes: Sizes,
+    params: PiecesParams = DEFAULT,
+    limit: float = 1.0,
+    slack: float = 1.0,
 ) -> tuple[Row | None, str]:
     """One row inward from a closed ``ring`` (n, 2) of nodes (not repeating the first;
     the region on the left of its direction): the row, or ``None`` and why not.
 
     The row's depth at each node is its edges' mean length, at most the size there
     (so the first rows are near-square quads), averaged with its neighbours' so that
-    the offset ring does not wave. No edge of the row may be longer than ``limit``
-    times the size at its midpoint (the mesh's own promise).
+    the offset ring does not wave. No edge along the new ring may be longer than
+    ``limit`` times the size at its midpoint (the pieces inside take its pairs of edges
+    as segments up to twice the size), no other edge of the row longer than ``slack``
+    times (the mesh's own promise: 1 for a constant size, more for a graded one). A corner quad's new node
+    is placed by :func:`_row`'s rule, or where that fails, by each of its six places
+    for every corner in turn (the first row that passes).
     """
+    row, why, _ = _row(ring, sizes, params, limit, slack, None)
+    if row is not None or why.startswith("corners"):
+        return row, why
+    # Each corner at the place that does best there, the whole row made with each place
+    # at every corner in turn (the ring's growth beside a corner changes which is best).
+    scores = [_row(ring, sizes, params, limit, slack, np.full(len(ring), k))[2] for k in range(6)]
+    pick = np.argmin(np.stack([sc for sc in scores if sc is not None] or [np.zeros(len(ring))]), axis=0)
+    row, _why, _ = _row(ring, sizes, params, limit, slack, pick)
+    return (row, "") if row is not None else (None, why)
+
+
+def _row(
+    ring: NDArray[np.float64],
+    sizes: Sizes,
+    params: PiecesParams,
+    limit: float,
+    slack: float,
+    corners: NDArray[np.int64] | None,
+) -> tuple[Row | None, str, NDArray[np.float64] | None]:
+    """:func:`offset_row` with the corner quads' new nodes at the place that fits best
+    (``corners=None``: the parallelogram on the corner's edges, the offsets of both sides
+    at their depths, one of the two mixes, or a neighbour moved along its side's normal by
+    the depth beyond it; whichever makes its edges shortest against the size, the ring's
+    neighbours taken as they are before it grows) or, ``corners[i]``, at place
+    ``corners[i]`` of these six at corner ``i``. Also how bad each corner's quads are
+    (their longest edge over ``slack`` sizes, or along the ring over ``limit``; 10 for a
+    folded or too skewed one), to choose by."""
     n = len(ring)
     prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
     e_in, e_out = ring - prev, nxt - ring
@@ -103,7 +138,7 @@ def offset_row(
     fan = angle > params.layer_reentrant
     taken = np.roll(convex, 1) | np.roll(convex, -1)  # the neighbours of a corner
     if (taken & (convex | fan)).any() or (np.roll(convex, 1) & np.roll(convex, -1)).any():
-        return None, "corners too close together (a side of one segment between them)"
+        return None, "corners too close together (a side of one segment between them)", None
     f = np.where(fan, np.maximum(1, np.rint((angle - 180.0) / 90.0)), 0).astype(np.int64)
 
     bis = _unit(n_in + n_out)
@@ -113,7 +148,22 @@ def offset_row(
     plain = ~(convex | fan | taken)
     # Where the offset ring's edges would be longer than the size at them, a node
     # between them takes a fan of three (two more on the ring).
-    nb = np.where(convex[:, None], prev + nxt - ring, base)
+    # A corner quad's new node (see the docstring; depths and edge lengths differ where
+    # the size grades, and the ring grows beside a corner on a hole's side).
+    sin = np.maximum(np.sin(np.radians(angle)), 0.5)
+    by_depth_out = np.minimum(np.roll(depth, 2) / sin, cap)  # from the corner along the next side
+    by_depth_in = np.minimum(np.roll(depth, -2) / sin, cap)  # ... and back along the previous one
+    options = [(l_out, l_in), (by_depth_out, by_depth_in), (l_out, by_depth_in), (by_depth_out, l_in)]
+    places = np.stack(
+        [ring + a[:, None] * t_out - b[:, None] * t_in for a, b in options]
+        + [nxt + np.roll(depth, -2)[:, None] * n_out, prev + np.roll(depth, 2)[:, None] * n_in]
+    )
+    around = np.stack([np.roll(base, 2, axis=0), prev, nxt, np.roll(base, -2, axis=0)])
+    far = np.stack([np.roll(cap, 2), cap, cap, np.roll(cap, -2)])
+    worst = (np.hypot(*(places[:, None] - around[None]).transpose(3, 0, 1, 2)) / far[None]).max(axis=1)
+    pick = np.argmin(worst, axis=0) if corners is None else corners
+    corner_node = places[pick, np.arange(n)]
+    nb = np.where(convex[:, None], corner_node, base)
     nb_next = np.roll(nb, -1, axis=0)
     new_len = np.hypot(*(nb_next - nb).T)
     # (Only where the ring gets longer, around holes: a straight side keeps its nodes.)
@@ -126,7 +176,7 @@ def offset_row(
 
     count = np.where(taken, 0, 1) + 2 * f
     if count.sum() < 4:
-        return None, "too few nodes left for a ring"
+        return None, "too few nodes left for a ring", None
     start = np.cumsum(count) - count
     owner = np.repeat(np.arange(n), count)
     k = np.arange(count.sum()) - start[owner]
@@ -172,26 +222,34 @@ def offset_row(
     quads = np.concatenate([edge_quads, corner_quads, fan_quads]).astype(np.int64)
 
     xy = np.vstack([ring, pts])[quads]
-    if (corner_cross(xy) <= 0).any():
-        return None, "a quad of the row folds"
-    sj = float(scaled_jacobian(xy).min())
-    if sj < params.layer_min_sj:
-        return None, f"a quad of the row has a scaled Jacobian of {sj:.2f}"
-    # Every new edge within the size at its midpoint (the rows meet the size as the
-    # pieces do; where growing could not keep them so, the rows stop).
+    sj = scaled_jacobian(xy)
+    # Every edge within the size at its midpoint (the rows meet the size as the pieces
+    # do; where growing could not keep them so, the rows stop).
+    ratio = edge_lengths(xy) / sizes(0.5 * (xy + np.roll(xy, -1, axis=1)).reshape(-1, 2)).reshape(-1, 4)
+    # The new ring's edges (the pieces' boundary next) within ``limit`` sizes, the
+    # others (across the row) within ``slack`` sizes.
     nxt_pts = np.roll(pts, -1, axis=0)
-    stretch = float((np.hypot(*(nxt_pts - pts).T) / sizes(0.5 * (pts + nxt_pts))).max())
-    radial = xy[:, [0, 1, 2, 3]] - xy[:, [3, 0, 1, 2]]
-    mids = 0.5 * (xy + xy[:, [3, 0, 1, 2]])
-    stretch = max(stretch, float((np.hypot(*radial.reshape(-1, 2).T) / sizes(mids.reshape(-1, 2))).max()))
-    if stretch > limit * (1.0 + TOL.size):
-        return None, f"an edge of the row would be {stretch:.2f} times the size"
+    along = np.hypot(*(nxt_pts - pts).T) / sizes(0.5 * (pts + nxt_pts))
+    folded = (corner_cross(xy) <= 0).any(axis=1) | (sj < params.layer_min_sj)
+    bad = np.where(folded, 10.0, ratio.max(axis=1) / slack)
+    at_node = np.zeros(n + len(pts))
+    np.maximum.at(at_node, quads.ravel(), np.repeat(bad, 4))
+    at_node[n:] = np.maximum(at_node[n:], np.maximum(along, np.roll(along, 1)) / limit)
+    score = np.where(convex, at_node[np.minimum(n + start, len(at_node) - 1)], 0.0)
+    if (corner_cross(xy) <= 0).any():
+        return None, "a quad of the row folds", score
+    if float(sj.min()) < params.layer_min_sj:
+        return None, f"a quad of the row has a scaled Jacobian of {float(sj.min()):.2f}", score
+    if float(along.max()) > limit * (1.0 + TOL.size):
+        return None, f"an edge along the row would be {float(along.max()):.2f} times the size", score
+    if float(ratio.max()) > slack * (1.0 + TOL.size):
+        return None, f"an edge across the row would be {float(ratio.max()):.2f} times the size", score
     new = shapely.LinearRing(pts)
     if not new.is_simple:
-        return None, "the offset ring crosses itself"
+        return None, "the offset ring crosses itself", score
     if np.sign(shapely.Polygon(pts).area * _orientation(pts)) != np.sign(_orientation(ring)):
-        return None, "the offset ring turns over"
-    return Row(pts, quads), ""
+        return None, "the offset ring turns over", score
+    return Row(pts, quads), "", score
 
 
 def _orientation(ring: NDArray[np.float64]) -> float:
@@ -233,10 +291,11 @@ def grow_rows(
     sizes: Sizes,
     params: PiecesParams = DEFAULT,
     limit: float = 1.0,
+    slack: float = 1.0,
 ) -> tuple[list[list[Row]], list[str]]:
     """Up to ``rows`` rows along each of the closed ``rings`` (the outer first), all
     loops in step: each loop's rows, and a note for each loop that got fewer (which, how
-    many, why). ``limit``: as :func:`offset_row` takes it."""
+    many, why). ``limit``, ``slack``: as :func:`offset_row` takes them."""
     made: list[list[Row]] = [[] for _ in rings]
     why = [""] * len(rings)
     current = [r.copy() for r in rings]
@@ -244,7 +303,7 @@ def grow_rows(
     for _row in range(rows):  # a loop over rows; each row's nodes are vectorized
         proposed: dict[int, Row] = {}
         for r in np.flatnonzero(active).tolist():  # a loop over loops
-            row, reason = offset_row(current[r], sizes, params, limit)
+            row, reason = offset_row(current[r], sizes, params, limit, slack)
             if row is None:
                 active[r], why[r] = False, reason
             else:
