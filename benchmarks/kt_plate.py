@@ -18,7 +18,10 @@ deck. The converged reference is the mean of the finest CPS4 runs of the two mes
 (``h = 0.07``; ccx's CPS8 nodal stress at the hole's top is not trusted, see
 ``docs/graded.md``).
 
-Run: ``python benchmarks/kt_plate.py [--quick] [--picture docs/kt_plate.png]``.
+``--layers K`` adds cadquad with ``K`` rows of quads along the boundary
+(``cadquad.mesh(..., layers=K)``) as a third mesher, in the same run.
+
+Run: ``python benchmarks/kt_plate.py [--quick] [--layers 3] [--picture docs/kt_plate.png]``.
 """
 
 from __future__ import annotations
@@ -49,13 +52,13 @@ def size_field(h: float):
     return lambda p: h * (0.25 + 0.75 * np.minimum(1.0, (np.hypot(p[:, 0], p[:, 1]) - R) / 5.0))
 
 
-def cadquad_mesh(h: float) -> QuadMesh:
+def cadquad_mesh(h: float, layers: int = 0) -> QuadMesh:
     # The hole as a polygon whose sides are about twice the size there (each becomes two
     # edges): finer sides would force tiny elements, coarser ones a cruder circle.
     n = max(4, int(np.ceil((0.5 * np.pi * R) / (2.0 * 0.25 * h))))
     arc = [(R * np.cos(t), R * np.sin(t)) for t in np.linspace(0.0, 0.5 * np.pi, n + 1)]
     region = shapely.Polygon([*arc, (0.0, W), (W, W), (W, 0.0)][::-1])
-    return cadquad.mesh(region, size=size_field(h))
+    return cadquad.mesh(region, size=size_field(h), layers=layers)
 
 
 def gmsh_mesh(h: float) -> QuadMesh:
@@ -203,6 +206,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="three levels, no reference runs")
     ap.add_argument("--picture", help="write the Kt-vs-DOF curves here (matplotlib)")
+    ap.add_argument(
+        "--layers", type=int, default=0, help="also cadquad with this many rows along the boundary"
+    )
     args = ap.parse_args(argv)
     if shutil.which("ccx") is None:
         print("ccx (CalculiX) is not on PATH", file=sys.stderr)
@@ -211,9 +217,14 @@ def main(argv: list[str] | None = None) -> int:
     rows: dict[tuple[str, int], list[tuple[float, int, int, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        for name, make in (("cadquad", cadquad_mesh), ("gmsh", gmsh_mesh)):
+        makers = [("cadquad", cadquad_mesh), ("gmsh", gmsh_mesh)]
+        if args.layers:
+            makers.insert(1, (f"cadquad+{args.layers}rows", lambda h: cadquad_mesh(h, args.layers)))
+        for name, make in makers:
             for h in (*levels, *(() if args.quick else REFERENCE)):
                 m = make(h)
+                for f in m.info.fallbacks:
+                    print(f"  {name} h={h:g}: {f.why}", flush=True)
                 for order in (1, 2):
                     if h in REFERENCE and order == 2:
                         continue
@@ -223,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
                         f"{name:8s} CPS{4 * order} h={h:<5g} quads={len(m.quads):6d} dof={dof:7d} Kt={k:.5f}",
                         flush=True,
                     )
-    refs = [r[-1][3] for (n, o), r in rows.items() if o == 1 and r[-1][0] in REFERENCE]
+    refs = [r[-1][3] for (n, o), r in rows.items() if o == 1 and r[-1][0] in REFERENCE and "rows" not in n]
     ref = float(np.mean(refs)) if refs else float("nan")
     print(f"\nreference Kt (finest CPS4 of each mesher: {', '.join(f'{v:.5f}' for v in refs)}): {ref:.5f}\n")
     print("| mesher | element | DOF within 1 % | DOF within 0.5 % | monotonic |")
@@ -262,7 +273,7 @@ def main(argv: list[str] | None = None) -> int:
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(7, 4.5))
-        style = {"cadquad": "-o", "gmsh": "--s"}
+        style = {"cadquad": "-o", "gmsh": "--s", f"cadquad+{args.layers}rows": "-^"}
         for (name, order), r in sorted(rows.items()):
             data = [x for x in r if x[0] not in REFERENCE]
             ax.semilogx(
