@@ -1,0 +1,246 @@
+"""Boundary-aligned layers: quality at the boundary, cadquad with and without rows against Gmsh's Blossom.
+
+One run, the same regions for every mesher. The regions are plates with holes (and a
+slot and a re-entrant corner), polygons whose circles have 64 sides. Each is meshed
+
+1. by cadquad at ``size`` (the holes as 64-gons) with ``layers=0`` (the pieces as before) and with
+   ``layers=K`` for each ``K`` of ``--rows``;
+2. by Gmsh 4.15 (OCC kernel, the holes true circles, Frontal-Delaunay for quads,
+   ``RecombineAll``, Blossom full-quad) at a uniform size calibrated so that its quad
+   count is within 10 % of cadquad's ``layers=0`` mesh (up to 6 runs, the closest kept).
+
+Per mesh: the quads; the share of the quads touching a straight side (a polygon side
+at least :data:`STRAIGHT` long: the plates' and slot's sides, not the circles' facets)
+whose two interior angles at that side are both within 90 +- 20 degrees; the worst and
+mean scaled Jacobian (``cadquad.quality``); the irregular interior nodes (not in
+exactly four quads); and the rows cut short (``info.fallbacks``).
+
+Run: ``python benchmarks/layers_quality.py [--rows 1 2 3] [--picture docs/layers_plate.png]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+import cadquad
+from cadquad.quadmesh import QuadMesh
+
+#: A polygon side at least this long is a straight side of the part (the circles'
+#: facets are shorter than 0.6 here).
+STRAIGHT = 1.0
+
+
+#: The regions: an outer polygon, circular holes ``(x, y, r)``, rectangular cut-outs, and
+#: the size. cadquad gets the holes as 64-gons, Gmsh as true circles (its full-quad
+#: Blossom refuses curves of one element, which the 64-gons' facets are).
+SPECS = {
+    "plate, 2 holes": ([(0, 0), (10, 0), (10, 6), (0, 6)], [(3, 3, 1.0), (7, 3, 1.5)], [], 0.4),
+    "plate, 4 holes": (
+        [(0, 0), (12, 0), (12, 8), (0, 8)],
+        [(3, 2.5, 1.0), (9, 2.5, 1.0), (3, 5.5, 0.8), (9, 5.5, 1.2)],
+        [],
+        0.4,
+    ),
+    "bracket, 2 holes + slot": (
+        [(0, 0), (10, 0), (10, 4), (4, 4), (4, 10), (0, 10)],
+        [(2, 2, 0.9), (2, 7.5, 0.7)],
+        [(6, 1.5, 9, 2.5)],
+        0.35,
+    ),
+}
+
+
+def region_of(outer, discs, boxes) -> shapely.Polygon:
+    cut = [shapely.Point(x, y).buffer(r, quad_segs=16) for x, y, r in discs] + [
+        shapely.box(*b) for b in boxes
+    ]
+    return shapely.Polygon(outer).difference(shapely.union_all(cut))
+
+
+@dataclass
+class Measured:
+    quads: int
+    square_share: float
+    touching: int
+    min_sj: float
+    mean_sj: float
+    irregular: int
+    cut: int
+
+
+def straight_sides(region: shapely.Polygon) -> list[tuple[np.ndarray, np.ndarray]]:
+    out = []
+    for ring in [region.exterior, *region.interiors]:
+        c = np.asarray(ring.coords)
+        for a, b in zip(c[:-1], c[1:], strict=True):
+            if np.hypot(*(b - a)) >= STRAIGHT:
+                out.append((a, b))
+    return out
+
+
+def measure(m: QuadMesh, region: shapely.Polygon) -> Measured:
+    p, q = m.points, m.quads
+    # Directed quad sides; a boundary side is in one quad only.
+    sides = np.stack([q, np.roll(q, -1, axis=1)], axis=-1).reshape(-1, 2)
+    key = np.sort(sides, axis=1)
+    _, inv, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    on_boundary = counts[inv.ravel()] == 1
+    a, b = p[sides[:, 0]], p[sides[:, 1]]
+    straight = np.zeros(len(sides), dtype=bool)
+    scale = float(np.ptp(np.asarray(region.bounds).reshape(2, 2), axis=0).max())
+    for s0, s1 in straight_sides(region):  # a loop over the polygon's sides
+        d = s1 - s0
+        length = float(np.hypot(*d))
+        n = np.array([-d[1], d[0]]) / length
+        on = (np.abs((a - s0) @ n) < 1e-9 * scale) & (np.abs((b - s0) @ n) < 1e-9 * scale)
+        t_a, t_b = (a - s0) @ d / length**2, (b - s0) @ d / length**2
+        straight |= on & (t_a > -1e-9) & (t_a < 1 + 1e-9) & (t_b > -1e-9) & (t_b < 1 + 1e-9)
+    hit = np.flatnonzero(on_boundary & straight)
+    quad_of, corner = hit // 4, hit % 4
+    xy = p[q]
+    v_prev = np.roll(xy, 1, axis=1) - xy
+    v_next = np.roll(xy, -1, axis=1) - xy
+    cosang = (v_prev * v_next).sum(axis=2) / (
+        np.hypot(*v_prev.transpose(2, 0, 1)) * np.hypot(*v_next.transpose(2, 0, 1))
+    )
+    ang = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
+    at_a, at_b = ang[quad_of, corner], ang[quad_of, (corner + 1) % 4]
+    good = (np.abs(at_a - 90) <= 20) & (np.abs(at_b - 90) <= 20)
+    touching = np.unique(quad_of)
+    good_quads = np.unique(quad_of[good])
+    bad_quads = np.unique(quad_of[~good])
+    share = float(len(np.setdiff1d(good_quads, bad_quads)) / max(len(touching), 1))
+    per_node = np.bincount(q.ravel(), minlength=len(p))
+    boundary_nodes = np.unique(sides[on_boundary])
+    interior = np.ones(len(p), dtype=bool)
+    interior[boundary_nodes] = False
+    sj = cadquad.quality(m).scaled_jacobian
+    cut = sum("layers-cut" in f.why for f in m.info.fallbacks)
+    return Measured(
+        len(q),
+        share,
+        len(touching),
+        float(sj.min()),
+        float(sj.mean()),
+        int((per_node[interior] != 4).sum()),
+        cut,
+    )
+
+
+def gmsh_blossom(spec, h: float) -> QuadMesh:
+    import gmsh
+
+    outer, discs, boxes, _size = spec
+    gmsh.initialize(interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        gmsh.model.add("r")
+        occ = gmsh.model.occ
+        pts = [occ.addPoint(float(x), float(y), 0.0) for x, y in outer]
+        lines = [occ.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+        face = occ.addPlaneSurface([occ.addCurveLoop(lines)])
+        tools = [(2, occ.addDisk(x, y, 0, r, r)) for x, y, r in discs]
+        tools += [(2, occ.addRectangle(x0, y0, 0, x1 - x0, y1 - y0)) for x0, y0, x1, y1 in boxes]
+        occ.cut([(2, face)], tools)
+        occ.synchronize()
+        opt = gmsh.option
+        opt.setNumber("Mesh.MeshSizeMin", h)
+        opt.setNumber("Mesh.MeshSizeMax", h)
+        opt.setNumber("Mesh.Algorithm", 8)
+        opt.setNumber("Mesh.RecombineAll", 1)
+        opt.setNumber("Mesh.RecombinationAlgorithm", 3)
+        gmsh.model.mesh.generate(2)
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        types, _, nodes = gmsh.model.mesh.getElements(2)
+        index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+        index[tags.astype(np.int64)] = np.arange(len(tags))
+        q = np.concatenate(
+            [
+                index[np.asarray(n, dtype=np.int64)].reshape(-1, 4)
+                for t, n in zip(types, nodes, strict=True)
+                if t == 3
+            ]
+        )
+        points = xyz.reshape(-1, 3)[:, :2].copy()
+    finally:
+        gmsh.finalize()
+    used = np.unique(q)
+    new = np.full(len(points), -1, dtype=np.int64)
+    new[used] = np.arange(len(used))
+    points, q = points[used], new[q]
+    xy = points[q]
+    area = (
+        xy[:, :, 0] * np.roll(xy[:, :, 1], -1, axis=1) - np.roll(xy[:, :, 0], -1, axis=1) * xy[:, :, 1]
+    ).sum(1)
+    q[area < 0] = q[area < 0][:, ::-1]
+    return QuadMesh(points=points, quads=q)
+
+
+def calibrated_gmsh(spec, target: int, h: float) -> QuadMesh:
+    best = None
+    for _ in range(12):
+        try:
+            m = gmsh_blossom(spec, h)
+        except Exception as exc:  # Blossom needs an even boundary count: a hair smaller
+            if "divided by 2" not in str(exc):
+                raise
+            h *= 0.98
+            continue
+        if best is None or abs(len(m.quads) - target) < abs(len(best.quads) - target):
+            best = m
+        if abs(len(m.quads) / target - 1) <= 0.1:
+            break
+        h *= float(np.sqrt(len(m.quads) / target))
+    return best
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--picture", help="write the first plate before / after here (matplotlib)")
+    args = ap.parse_args(argv)
+    print(
+        "| region | mesher | quads | straight-side quads at 90 +- 20 | worst SJ | mean SJ | irregular interior | rows cut |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    shown = {}
+    for name, spec in SPECS.items():  # a loop over the regions
+        region, size = region_of(*spec[:3]), spec[3]
+        base = cadquad.mesh(region, size=size)
+        runs = [("cadquad layers=0", base)]
+        runs += [(f"cadquad layers={k}", cadquad.mesh(region, size=size, layers=k)) for k in args.rows]
+        runs.append(("Gmsh Blossom", calibrated_gmsh(spec, len(base.quads), size)))
+        for label, m in runs:  # a loop over the meshers
+            if label.startswith("cadquad"):
+                m.validate()
+            r = measure(m, region)
+            print(
+                f"| {name} | {label} | {r.quads} | {100 * r.square_share:.1f} % of {r.touching} | {r.min_sj:.3f} | "
+                f"{r.mean_sj:.3f} | {r.irregular} | {r.cut} |",
+                flush=True,
+            )
+            if not shown.get(label) and name == "plate, 2 holes":
+                shown[label] = m
+    if args.picture:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        after = f"cadquad layers={max(args.rows)}"
+        fig, axes = plt.subplots(1, 2, figsize=(13, 4.3))
+        for ax, label in zip(axes, ("cadquad layers=0", after), strict=True):
+            shown[label].plot(ax=ax)
+            ax.set_title(f"{label}: {len(shown[label].quads)} quads")
+        fig.tight_layout()
+        fig.savefig(args.picture, dpi=100)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
