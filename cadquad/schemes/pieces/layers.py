@@ -52,6 +52,7 @@ class Row:
 
     points: NDArray[np.float64]  # (k, 2) the offset ring, in order, the region on its left
     quads: NDArray[np.int64]  # (q, 4) counter-clockwise
+    depth: NDArray[np.float64]  # (k,) the depth the next row takes at each new node
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -80,27 +81,29 @@ def offset_row(
     params: PiecesParams = DEFAULT,
     limit: float = 1.0,
     slack: float = 1.0,
+    depth: NDArray[np.float64] | None = None,
 ) -> tuple[Row | None, str]:
     """One row inward from a closed ``ring`` (n, 2) of nodes (not repeating the first;
     the region on the left of its direction): the row, or ``None`` and why not.
 
-    The row's depth at each node is its edges' mean length, at most the size there
-    (so the first rows are near-square quads), averaged with its neighbours' so that
-    the offset ring does not wave. No edge along the new ring may be longer than
+    The row's depth at each node is ``depth`` (the row before's, :attr:`Row.depth`) or,
+    for the first row, its edges' mean length, averaged with its neighbours' so that the
+    offset ring does not wave; at most the size there (so the first rows are near-square
+    quads, and the rows keep their depth where the ring grew and its edges got shorter). No edge along the new ring may be longer than
     ``limit`` times the size at its midpoint (the pieces inside take its pairs of edges
     as segments up to twice the size), no other edge of the row longer than ``slack``
     times (the mesh's own promise: 1 for a constant size, more for a graded one). A corner quad's new node
     is placed by :func:`_row`'s rule, or where that fails, by each of its six places
     for every corner in turn (the first row that passes).
     """
-    row, why, _ = _row(ring, sizes, params, limit, slack, None)
+    row, why, _ = _row(ring, sizes, params, limit, slack, depth, None)
     if row is not None or why.startswith("corners"):
         return row, why
     # Each corner at the place that does best there, the whole row made with each place
     # at every corner in turn (the ring's growth beside a corner changes which is best).
-    scores = [_row(ring, sizes, params, limit, slack, np.full(len(ring), k))[2] for k in range(6)]
+    scores = [_row(ring, sizes, params, limit, slack, depth, np.full(len(ring), k))[2] for k in range(6)]
     pick = np.argmin(np.stack([sc for sc in scores if sc is not None] or [np.zeros(len(ring))]), axis=0)
-    row, _why, _ = _row(ring, sizes, params, limit, slack, pick)
+    row, _why, _ = _row(ring, sizes, params, limit, slack, depth, pick)
     return (row, "") if row is not None else (None, why)
 
 
@@ -110,6 +113,7 @@ def _row(
     params: PiecesParams,
     limit: float,
     slack: float,
+    given_depth: NDArray[np.float64] | None,
     corners: NDArray[np.int64] | None,
 ) -> tuple[Row | None, str, NDArray[np.float64] | None]:
     """:func:`offset_row` with the corner quads' new nodes at the place that fits best
@@ -131,7 +135,7 @@ def _row(
     turn = np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
     angle = np.degrees(np.pi - turn)
     cap = sizes(ring)
-    depth = np.minimum(0.5 * (l_in + l_out), cap)
+    depth = 0.5 * (l_in + l_out) if given_depth is None else given_depth
     depth = np.minimum(0.25 * (np.roll(depth, 1) + 2.0 * depth + np.roll(depth, -1)), cap)
 
     convex = angle < params.layer_convex
@@ -167,10 +171,13 @@ def _row(
     nb_next = np.roll(nb, -1, axis=0)
     new_len = np.hypot(*(nb_next - nb).T)
     # (Only where the ring gets longer, around holes: a straight side keeps its nodes.)
-    long = (new_len > sizes(0.5 * (nb + nb_next)) * params.layer_stretch) & (
-        new_len > l_out * params.layer_longer
+    at_new = sizes(0.5 * (nb + nb_next))
+    # (Also wherever the edge would be longer than the size: a side the size falls away from.)
+    long = ((new_len > at_new * params.layer_stretch) & (new_len > l_out * params.layer_longer)) | (
+        new_len > at_new * limit * (1.0 + TOL.size)
     )
-    want = plain & (long | np.roll(long, 1))
+    # (Not beside a fan: its nodes are placed below, ``base`` is no measure of them.)
+    want = plain & (long | np.roll(long, 1)) & ~np.roll(fan, 1) & ~np.roll(fan, -1)
     grow = _runs_every_second(want)
     f = f + grow.astype(np.int64)
 
@@ -249,7 +256,7 @@ def _row(
         return None, "the offset ring crosses itself", score
     if np.sign(shapely.Polygon(pts).area * _orientation(pts)) != np.sign(_orientation(ring)):
         return None, "the offset ring turns over", score
-    return Row(pts, quads), "", score
+    return Row(pts, quads, depth[owner]), "", score
 
 
 def _orientation(ring: NDArray[np.float64]) -> float:
@@ -299,11 +306,12 @@ def grow_rows(
     made: list[list[Row]] = [[] for _ in rings]
     why = [""] * len(rings)
     current = [r.copy() for r in rings]
+    depths: list[NDArray[np.float64] | None] = [None] * len(rings)
     active = np.ones(len(rings), dtype=bool)
     for _row in range(rows):  # a loop over rows; each row's nodes are vectorized
         proposed: dict[int, Row] = {}
         for r in np.flatnonzero(active).tolist():  # a loop over loops
-            row, reason = offset_row(current[r], sizes, params, limit, slack)
+            row, reason = offset_row(current[r], sizes, params, limit, slack, depths[r])
             if row is None:
                 active[r], why[r] = False, reason
             else:
@@ -319,7 +327,7 @@ def grow_rows(
                 active[r], why[r] = False, "another boundary or a part of its own too close"
         for r, row in proposed.items():
             made[r].append(row)
-            current[r] = row.points
+            current[r], depths[r] = row.points, row.depth
         if not active.any():
             break
     notes = []
