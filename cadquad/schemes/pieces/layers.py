@@ -202,10 +202,10 @@ def _row(
     tangent = _unit(t_in + t_out)[owner]
     lift = np.where(k == 1, params.layer_lift, 1.0) * depth[owner]
     side = np.where(k == 1, 0.0, np.where(k == 0, -1.0, 1.0)) * params.layer_spread * depth[owner]
-    # (Shrunk so that the kite's sides from the boundary node are the depth long.)
-    grown = ring[owner] + (lift[:, None] * bis[owner] + side[:, None] * tangent) / math.hypot(
-        1.0, params.layer_spread
-    )
+    # (At the row's depth, the ring running straight on, shrunk only where the kite's
+    # sides from the boundary node would be longer than ``slack`` sizes.)
+    shrink = np.minimum(1.0, slack * cap / (depth * math.hypot(1.0, params.layer_spread)))[owner]
+    grown = ring[owner] + shrink[:, None] * (lift[:, None] * bis[owner] + side[:, None] * tangent)
     single = count[owner] == 1
     pts = np.where(g[:, None], grown, np.where(single[:, None], nb[owner], pts))
 
