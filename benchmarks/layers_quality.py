@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
         for ax, label in zip(axes, ("cadquad layers=0", after), strict=True):
             shown[label].plot(ax=ax)
             ax.set_title(f"{label}: {len(shown[label].quads)} quads")
-        fig.tight_layout()
+        fig.tight_layout(rect=(0, 0, 1, 0.95))
         fig.savefig(args.picture, dpi=100)
     return 0
 
