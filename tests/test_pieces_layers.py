@@ -78,6 +78,12 @@ def test_reentrant_corner_gets_a_fan():
     at = int(np.argmin(np.hypot(*(m.points - [2.0, 2.0]).T)))
     # The re-entrant corner node is in three quads (the fan's one between its sides' rows).
     assert int((m.quads == at).any(axis=1).sum()) == 3
+    # Its neighbours along the sides are in two, as every other node off the corners (no
+    # ring growth beside the fan: the fan's placeholder node once made them grow).
+    valence, corner = boundary_valence(m)
+    nodes = np.unique(m.boundary_edges)
+    off = ~corner
+    assert (valence[off] == 2).all(), m.points[nodes[off][valence[off] != 2]].tolist()
 
 
 @st.composite
