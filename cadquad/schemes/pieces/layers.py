@@ -6,14 +6,15 @@ ring gets
 
 - at a **convex corner** (interior angle below
   :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_convex`): one corner quad (the
-  corner node and its two neighbours, and one new node completing a parallelogram); the
-  offset ring loses the neighbours' nodes, two fewer, so the count stays even;
+  corner node and its two neighbours, and one new node where the quad's edges fit the
+  size best); the offset ring loses the neighbours' nodes, two fewer, so the count stays
+  even;
 - at a **re-entrant corner** (above
   :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_reentrant`): a fan of
   ``2 f + 1`` offset nodes (``f`` fan quads, one per quarter turn), two more each;
 - elsewhere, one offset node along the bisector (mitred); where the offset ring's edges
   grow past the size (around a hole the rings get longer), a node takes three offset
-  nodes and one fan quad, two more nodes on the ring.
+  nodes and one kite-shaped quad, two more nodes on the ring.
 
 So on a straight or smooth boundary every boundary node is in exactly two quads, and the
 ring's count stays even: every second node is a coarse node of the next pieces step.
@@ -56,7 +57,7 @@ class Row:
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    return v / np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)[:, None]
+    return v / np.maximum(np.hypot(v[:, 0], v[:, 1]), np.finfo(np.float64).tiny)[:, None]
 
 
 def _left(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -89,12 +90,13 @@ def offset_row(
     The row's depth at each node is ``depth`` (the row before's, :attr:`Row.depth`) or,
     for the first row, its edges' mean length, averaged with its neighbours' so that the
     offset ring does not wave; at most the size there (so the first rows are near-square
-    quads, and the rows keep their depth where the ring grew and its edges got shorter). No edge along the new ring may be longer than
-    ``limit`` times the size at its midpoint (the pieces inside take its pairs of edges
-    as segments up to twice the size), no other edge of the row longer than ``slack``
-    times (the mesh's own promise: 1 for a constant size, more for a graded one). A corner quad's new node
-    is placed by :func:`_row`'s rule, or where that fails, by each of its six places
-    for every corner in turn (the first row that passes).
+    quads, and the rows keep their depth where the ring grew and its edges got shorter).
+    No edge along the new ring may be longer than ``limit`` times the size at its
+    midpoint (the pieces inside take its pairs of edges as segments up to twice the size),
+    no other edge of the row longer than ``slack`` times (the mesh's own promise: 1 for a
+    constant size, more for a graded one). A corner quad's new node is placed by
+    :func:`_row`'s rule; where that row fails, each corner takes the place of the six that
+    did best there over six rows made with one place at every corner.
     """
     row, why, _ = _row(ring, sizes, params, limit, slack, depth, None)
     if row is not None or why.startswith("corners"):
@@ -150,8 +152,6 @@ def _row(
     # (A mitred node's radial edge is longer than the depth: kept within the size too.)
     base = ring + np.minimum(depth * miter, cap)[:, None] * bis
     plain = ~(convex | fan | taken)
-    # Where the offset ring's edges would be longer than the size at them, a node
-    # between them takes a fan of three (two more on the ring).
     # A corner quad's new node (see the docstring; depths and edge lengths differ where
     # the size grades, and the ring grows beside a corner on a hole's side).
     sin = np.maximum(np.sin(np.radians(angle)), 0.5)
@@ -163,16 +163,18 @@ def _row(
         + [nxt + np.roll(depth, -2)[:, None] * n_out, prev + np.roll(depth, 2)[:, None] * n_in]
     )
     around = np.stack([np.roll(base, 2, axis=0), prev, nxt, np.roll(base, -2, axis=0)])
-    far = np.stack([np.roll(cap, 2), cap, cap, np.roll(cap, -2)])
-    worst = (np.hypot(*(places[:, None] - around[None]).transpose(3, 0, 1, 2)) / far[None]).max(axis=1)
+    cap_around = np.stack([np.roll(cap, 2), cap, cap, np.roll(cap, -2)])
+    worst = (np.hypot(*(places[:, None] - around[None]).transpose(3, 0, 1, 2)) / cap_around[None]).max(axis=1)
     pick = np.argmin(worst, axis=0) if corners is None else corners
     corner_node = places[pick, np.arange(n)]
     nb = np.where(convex[:, None], corner_node, base)
     nb_next = np.roll(nb, -1, axis=0)
     new_len = np.hypot(*(nb_next - nb).T)
-    # (Only where the ring gets longer, around holes: a straight side keeps its nodes.)
+    # Where the offset ring's edges would be longer than the size at them, a node between
+    # them takes a kite of three (two more on the ring): past ``layer_stretch`` sizes where
+    # the ring gets longer (around holes; a straight side keeps its nodes), and wherever
+    # an edge would pass the size (a side the size falls away from).
     at_new = sizes(0.5 * (nb + nb_next))
-    # (Also wherever the edge would be longer than the size: a side the size falls away from.)
     long = ((new_len > at_new * params.layer_stretch) & (new_len > l_out * params.layer_longer)) | (
         new_len > at_new * limit * (1.0 + TOL.size)
     )
