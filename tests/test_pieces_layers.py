@@ -154,3 +154,20 @@ def test_mesh_keyword_layers():
 
     with pytest.raises(ParameterError, match="CAD"), rows_asked(2, cad=True):
         pass
+
+
+def test_a_convex_polygon_with_layers_is_meshed_by_pieces_with_rows():
+    # Before, the default mapped scheme took it and made no rows, silently.
+    import pytest
+
+    import cadquad
+    from cadquad.errors import ParameterError
+
+    square = [(0, 0), (4, 0), (4, 3), (0, 3)]
+    m = cadquad.mesh(square, size=0.5, layers=2).validate()
+    assert m.scheme == "pieces" and m.info.asked is None
+    valence, corner = boundary_valence(m)
+    assert (valence[~corner] == 2).all() and (valence[corner] == 1).all()
+    for scheme in ("mapped", "quads", "fan"):
+        with pytest.raises(ParameterError, match="takes no rows"):
+            cadquad.mesh(square, size=0.5, layers=2, scheme=scheme)

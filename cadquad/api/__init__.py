@@ -49,6 +49,7 @@ from cadquad.api.options import (
     NUMBERINGS,
     check_cad_options,
     check_divisions_and_size,
+    check_layers_scheme,
     check_numbering,
     check_polygon_options,
     check_smooth,
@@ -270,10 +271,12 @@ def mesh(
     >>> bool(m.validate().quads.shape[0] == 3 * 6 * m.divisions**2 // 4)
     True
     """
+    check_layers_scheme(layers, scheme)
     with _progress.reporting(progress), rows_asked(layers, is_cad(domain)):
         rec = _Record(scheme)
+        run = "pieces" if layers and scheme is None and not is_cad(domain) else scheme  # rows: by pieces
         out = _dispatch(
-            domain, divisions, size, scheme, interior_point, numbering, smooth, strict, tolerance, rec
+            domain, divisions, size, run, interior_point, numbering, smooth, strict, tolerance, rec
         )
     return replace(
         out,

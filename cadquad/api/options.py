@@ -22,6 +22,16 @@ def check_numbering(numbering: Any) -> None:
         raise ParameterError(f"unknown numbering {numbering!r}; choose one of: {', '.join(NUMBERINGS)}")
 
 
+def check_layers_scheme(layers: Any, scheme: Any) -> None:
+    """Rows along the boundary are made by the pieces mesher only."""
+    if layers and scheme is not None and scheme not in GENERAL_SCHEMES:
+        raise ParameterError(
+            f"layers={layers!r} puts rows along the boundary before the pieces mesh the rest; scheme "
+            f"{scheme!r} takes no rows: leave scheme unset (a convex polygon is then meshed by pieces) "
+            f"or use {' or '.join(repr(g) for g in GENERAL_SCHEMES)}"
+        )
+
+
 def check_cad_options(divisions: Any, interior_point: Any) -> None:
     """The options a CAD shape does not take."""
     if divisions is not None:
