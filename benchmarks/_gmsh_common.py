@@ -9,6 +9,8 @@ import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+import numpy as np
+
 R = TypeVar("R")
 
 
@@ -73,6 +75,41 @@ def start_gmsh() -> tuple[Any, str]:
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.option.setNumber("General.NumThreads", 1)
     return gmsh, gmsh.option.getString("General.Version")
+
+
+def blossom_quads(gmsh: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Mesh the current model with Frontal-Delaunay for quads (``Mesh.Algorithm = 8``),
+    recombined by Blossom full-quad (``RecombineAll``, ``RecombinationAlgorithm = 3``), the
+    sizes set beforehand; return :func:`model_quads`."""
+    gmsh.option.setNumber("Mesh.Algorithm", 8)
+    gmsh.option.setNumber("Mesh.RecombineAll", 1)
+    gmsh.option.setNumber("Mesh.RecombinationAlgorithm", 3)
+    gmsh.model.mesh.generate(2)
+    return model_quads(gmsh)
+
+
+def model_quads(gmsh: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The current Gmsh model's 2-D mesh as ``(points (N, 2), quads (M, 4))``: only the
+    nodes the quads use, every quad counter-clockwise; a ``RuntimeError`` if the mesh holds
+    anything but quads (Blossom full-quad should leave none)."""
+    tags, xyz, _ = gmsh.model.mesh.getNodes()
+    types, _, nodes = gmsh.model.mesh.getElements(2)
+    if any(t != 3 for t in types):
+        raise RuntimeError(f"Gmsh left non-quad elements (types {sorted(set(types))})")
+    index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+    index[tags.astype(np.int64)] = np.arange(len(tags))
+    q = np.concatenate([index[np.asarray(n, dtype=np.int64)].reshape(-1, 4) for n in nodes])
+    points = xyz.reshape(-1, 3)[:, :2]
+    used = np.unique(q)
+    new = np.full(len(points), -1, dtype=np.int64)
+    new[used] = np.arange(len(used))
+    points, q = points[used].copy(), new[q]
+    xy = points[q]
+    area = (
+        xy[:, :, 0] * np.roll(xy[:, :, 1], -1, axis=1) - np.roll(xy[:, :, 0], -1, axis=1) * xy[:, :, 1]
+    ).sum(1)
+    q[area < 0] = q[area < 0][:, ::-1]
+    return points, q
 
 
 def nice(x: float) -> float:

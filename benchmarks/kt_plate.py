@@ -45,6 +45,9 @@ import shapely
 import cadquad
 from cadquad.quadmesh import QuadMesh
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _gmsh_common import blossom_quads  # noqa: E402
+
 W = 10.0
 R = 1.0
 E_MOD, NU = 1000.0, 0.3
@@ -87,34 +90,9 @@ def gmsh_mesh(h: float) -> QuadMesh:
         opt.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
         opt.setNumber("Mesh.MeshSizeFromPoints", 0)
         opt.setNumber("Mesh.MeshSizeFromCurvature", 0)
-        opt.setNumber("Mesh.Algorithm", 8)
-        opt.setNumber("Mesh.RecombineAll", 1)
-        opt.setNumber("Mesh.RecombinationAlgorithm", 3)
-        gmsh.model.mesh.generate(2)
-        tags, xyz, _ = gmsh.model.mesh.getNodes()
-        types, _, nodes = gmsh.model.mesh.getElements(2)
-        index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
-        index[tags.astype(np.int64)] = np.arange(len(tags))
-        quads = [
-            index[np.asarray(n, dtype=np.int64)].reshape(-1, 4)
-            for t, n in zip(types, nodes, strict=True)
-            if t == 3
-        ]
-        if len(quads) != len(types):
-            raise RuntimeError("Gmsh left non-quad elements")
-        points = xyz.reshape(-1, 3)[:, :2].copy()
-        q = np.concatenate(quads)
+        points, q = blossom_quads(gmsh)
     finally:
         gmsh.finalize()
-    used = np.unique(q)
-    new = np.full(len(points), -1, dtype=np.int64)
-    new[used] = np.arange(len(used))
-    points, q = points[used], new[q]
-    xy = points[q]
-    area = 0.5 * (
-        (xy[:, :, 0] * np.roll(xy[:, :, 1], -1, axis=1)) - (np.roll(xy[:, :, 0], -1, axis=1) * xy[:, :, 1])
-    ).sum(1)
-    q[area < 0] = q[area < 0][:, ::-1]
     return QuadMesh(points=points, quads=q)
 
 

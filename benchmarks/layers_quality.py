@@ -21,13 +21,18 @@ Run: ``python benchmarks/layers_quality.py [--rows 1 2 3] [--picture docs/layers
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import shapely
 
 import cadquad
 from cadquad.quadmesh import QuadMesh
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _gmsh_common import blossom_quads  # noqa: E402
 
 #: A polygon side at least this long is a straight side of the part (the circles'
 #: facets are shorter than 0.6 here).
@@ -151,33 +156,9 @@ def gmsh_blossom(spec, h: float) -> QuadMesh:
         opt = gmsh.option
         opt.setNumber("Mesh.MeshSizeMin", h)
         opt.setNumber("Mesh.MeshSizeMax", h)
-        opt.setNumber("Mesh.Algorithm", 8)
-        opt.setNumber("Mesh.RecombineAll", 1)
-        opt.setNumber("Mesh.RecombinationAlgorithm", 3)
-        gmsh.model.mesh.generate(2)
-        tags, xyz, _ = gmsh.model.mesh.getNodes()
-        types, _, nodes = gmsh.model.mesh.getElements(2)
-        index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
-        index[tags.astype(np.int64)] = np.arange(len(tags))
-        q = np.concatenate(
-            [
-                index[np.asarray(n, dtype=np.int64)].reshape(-1, 4)
-                for t, n in zip(types, nodes, strict=True)
-                if t == 3
-            ]
-        )
-        points = xyz.reshape(-1, 3)[:, :2].copy()
+        points, q = blossom_quads(gmsh)
     finally:
         gmsh.finalize()
-    used = np.unique(q)
-    new = np.full(len(points), -1, dtype=np.int64)
-    new[used] = np.arange(len(used))
-    points, q = points[used], new[q]
-    xy = points[q]
-    area = (
-        xy[:, :, 0] * np.roll(xy[:, :, 1], -1, axis=1) - np.roll(xy[:, :, 0], -1, axis=1) * xy[:, :, 1]
-    ).sum(1)
-    q[area < 0] = q[area < 0][:, ::-1]
     return QuadMesh(points=points, quads=q)
 
 
