@@ -49,7 +49,7 @@ from cadquad.api.options import (
     NUMBERINGS,
     check_cad_options,
     check_divisions_and_size,
-    check_layers_scheme,
+    check_layers,
     check_numbering,
     check_polygon_options,
     check_smooth,
@@ -73,7 +73,9 @@ from cadquad.schemes import DEFAULT_SMOOTH, GENERAL_SCHEMES, REGISTRY, SCHEMES
 from cadquad.schemes import scheme as get_scheme
 from cadquad.schemes.mapped.assemble import DEFAULT_DIVISIONS_MAPPED, MappedTooFine, NoMappedLayout
 from cadquad.schemes.paper.assemble import DEFAULT_DIVISIONS
-from cadquad.schemes.pieces.region import longest_edge, rows_asked
+from cadquad.schemes.pieces.params import DEFAULT as PIECES_DEFAULT
+from cadquad.schemes.pieces.params import PiecesParams
+from cadquad.schemes.pieces.region import longest_edge
 
 __all__ = [
     "mesh",
@@ -271,12 +273,13 @@ def mesh(
     >>> bool(m.validate().quads.shape[0] == 3 * 6 * m.divisions**2 // 4)
     True
     """
-    check_layers_scheme(layers, scheme)
-    with _progress.reporting(progress), rows_asked(layers, is_cad(domain)):
+    check_layers(layers, scheme, is_cad(domain))
+    pieces = replace(PIECES_DEFAULT, rows=int(layers))  # what the pieces mesh with, rows included
+    with _progress.reporting(progress):
         rec = _Record(scheme)
-        run = "pieces" if layers and scheme is None and not is_cad(domain) else scheme  # rows: by pieces
+        run = "pieces" if layers and scheme is None else scheme  # rows: a convex polygon by pieces too
         out = _dispatch(
-            domain, divisions, size, run, interior_point, numbering, smooth, strict, tolerance, rec
+            domain, divisions, size, run, interior_point, numbering, smooth, strict, tolerance, rec, pieces
         )
     return replace(
         out,
@@ -301,11 +304,13 @@ def _dispatch(
     strict: Any,
     tolerance: Any,
     rec: _Record,
+    pieces: PiecesParams,
 ) -> QuadMesh:
-    """:func:`mesh` without the progress reporting and the provenance."""
+    """:func:`mesh` without the progress reporting and the provenance; ``pieces``: the
+    parameters of the pieces mesher (``layers=`` is their ``rows``)."""
     if is_graded(size):
         return _dispatch_graded(
-            domain, size, scheme, smooth, rec, divisions, numbering, tolerance, strict, interior_point
+            domain, size, scheme, smooth, rec, pieces, divisions, numbering, tolerance, strict, interior_point
         )
     given = scheme
     if scheme is not None:
@@ -342,7 +347,7 @@ def _dispatch(
         with rec.stage("mesh"):
             if not e:
                 return general.mesh(
-                    region, divisions=divisions, size=size, numbering=numbering, smooth=smooth
+                    region, divisions=divisions, size=size, numbering=numbering, smooth=smooth, params=pieces
                 )
             # A very small or large region: meshed scaled by an exact power of two, then scaled back.
             work = scaled_geometry(region, e)
@@ -354,6 +359,7 @@ def _dispatch(
                     size=scaled_size(size, e, work),
                     numbering=numbering,
                     smooth=smooth,
+                    params=pieces,
                 ),
             )
     if scheme is None:  # the paper's numbering is the paper's scheme
@@ -385,7 +391,9 @@ def _dispatch(
     )
 
 
-def _dispatch_graded(domain: Any, size: Any, scheme: Any, smooth: Any, rec: _Record, *opts: Any) -> QuadMesh:
+def _dispatch_graded(
+    domain: Any, size: Any, scheme: Any, smooth: Any, rec: _Record, pieces: PiecesParams, *opts: Any
+) -> QuadMesh:
     """:func:`mesh` with a graded size (:mod:`cadquad.domains.sizing`): by the pieces, convex or not."""
     general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)  # known, or a ParameterError listing them
     check_smooth(smooth)
@@ -395,10 +403,10 @@ def _dispatch_graded(domain: Any, size: Any, scheme: Any, smooth: Any, rec: _Rec
     smooth = general.smooth if smooth is None else smooth
     with rec.stage("mesh"):
         if not e:
-            return general.mesh(region, size=field, smooth=smooth)
+            return general.mesh(region, size=field, smooth=smooth, params=pieces)
         work = scaled_geometry(region, e)  # a very small or large region: scaled by 2**e, then back
         local = field.local((0, 0), 2.0**-e) if isinstance(field, Field) else scaled_size(field, e, work)
-        return unscaled(e, lambda: general.mesh(work, size=local, smooth=smooth))
+        return unscaled(e, lambda: general.mesh(work, size=local, smooth=smooth, params=pieces))
 
 
 def _mesh_convex(

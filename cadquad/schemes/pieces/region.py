@@ -12,10 +12,6 @@ that defeats every try.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
-from contextvars import ContextVar
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -43,7 +39,6 @@ from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
     "LAYERS_RULE",
-    "rows_asked",
     "mesh_pieces",
     "mesh_region",
     "size_for_divisions",
@@ -56,28 +51,6 @@ __all__ = [
 #: The name of the provenance rule for rows along the boundary cut short or left out
 #: (``mesh.info.fallbacks``, pieces to pieces: the mesh has fewer rows there than asked).
 LAYERS_RULE = "layers-cut"
-
-#: The rows :func:`cadquad.mesh`'s ``layers=`` asks for, while it runs (:func:`rows_asked`).
-_ROWS: ContextVar[int] = ContextVar("cadquad_pieces_rows", default=0)
-
-
-@contextmanager
-def rows_asked(layers: Any, cad: bool = False) -> Iterator[None]:
-    """While in the block, the pieces mesh with ``layers`` rows along every boundary loop
-    (:attr:`~cadquad.schemes.pieces.params.PiecesParams.rows`): how :func:`cadquad.mesh`
-    passes its ``layers=`` down to whichever call meshes by pieces. Checked here: a whole
-    number from 0 to 64, and 0 for CAD shapes (their faces take no rows yet)."""
-    if isinstance(layers, bool) or not isinstance(layers, (int, np.integer)) or not 0 <= layers <= 64:
-        raise ParameterError(f"layers must be a whole number of rows from 0 to 64, got {layers!r}")
-    if layers and cad:
-        raise ParameterError(
-            f"layers={layers} is for planar regions; the faces of CAD shapes take no rows yet"
-        )
-    token = _ROWS.set(int(layers))
-    try:
-        yield
-    finally:
-        _ROWS.reset(token)
 
 
 def mesh_pieces(
@@ -108,8 +81,6 @@ def mesh_pieces(
         raise ParameterError(
             f"numbering='paper' is the paper's numbering of a quadrilateral; not for {scheme!r}"
         )
-    if _ROWS.get() and not params.rows:  # cadquad.mesh(..., layers=k)
-        params = replace(params, rows=_ROWS.get())
     if size is None:
         size = size_for_divisions(region, divisions) if divisions is not None else default_size(region)
     if is_graded(size):
