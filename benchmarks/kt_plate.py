@@ -46,7 +46,7 @@ import cadquad
 from cadquad.quadmesh import QuadMesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _gmsh_common import blossom_quads  # noqa: E402
+from _gmsh_common import blossom_quads, start_gmsh  # noqa: E402
 
 W = 10.0
 R = 1.0
@@ -70,12 +70,8 @@ def cadquad_mesh(h: float, layers: int = 0) -> QuadMesh:
 
 
 def gmsh_mesh(h: float) -> QuadMesh:
-    import gmsh
-
-    gmsh.initialize(interruptible=False)
+    gmsh, _ = start_gmsh()  # quiet, one thread
     try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("General.NumThreads", 1)
         gmsh.model.add("plate")
         occ = gmsh.model.occ
         plate = occ.addRectangle(0, 0, 0, W, W)

@@ -32,7 +32,7 @@ import cadquad
 from cadquad.quadmesh import QuadMesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _gmsh_common import blossom_quads  # noqa: E402
+from _gmsh_common import blossom_quads, start_gmsh  # noqa: E402
 
 #: A polygon side at least this long is a straight side of the part (the circles'
 #: facets are shorter than 0.6 here).
@@ -137,13 +137,9 @@ def measure(m: QuadMesh, region: shapely.Polygon) -> Measured:
 
 
 def gmsh_blossom(spec, h: float) -> QuadMesh:
-    import gmsh
-
     outer, discs, boxes, _size = spec
-    gmsh.initialize(interruptible=False)
+    gmsh, _ = start_gmsh()  # quiet, one thread
     try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("General.NumThreads", 1)
         gmsh.model.add("r")
         occ = gmsh.model.occ
         pts = [occ.addPoint(float(x), float(y), 0.0) for x, y in outer]
