@@ -423,7 +423,11 @@ class QuadMesh:
         the polygon's boundary, and every point set on its side; no set lists a member
         twice. A mesh under about 1e-30 or over 1e30 across is checked scaled by an
         exact power of two, where its areas and cross products neither under- nor
-        overflow (see :mod:`cadquad.kernels.validity`).
+        overflow (see :mod:`cadquad.kernels.validity`). An assembly of solids
+        (``cad.bodies``): edges and orientation are checked solid by solid, so a mesh
+        edge may lie on three quads where solids meet and a quad two solids share faces
+        out of one of them; nodes of different solids may coincide only when they were
+        meshed one by one (not ``cad.conformed``).
 
         Raises
         ------
@@ -436,12 +440,16 @@ class QuadMesh:
             raise InvalidMeshError("invalid mesh:\n  - " + "\n  - ".join(problems))
         return self
 
-    def _bodies(self) -> tuple[NDArray[np.int64], ...]:
-        """An assembly meshed solid by solid: each solid's nodes (``point_sets["solid_k"]``)."""
+    def _bodies(self) -> tuple[tuple[NDArray[np.int64], NDArray[np.int64]], ...]:
+        """An assembly of solids: each solid's nodes and quads (``point_sets`` and
+        ``cell_sets["solid_k"]``)."""
         names = [f"solid_{k}" for k in range(getattr(self.cad, "bodies", 0))]
-        if not names or any(n not in self.point_sets for n in names):
+        if not names or any(n not in self.point_sets or n not in self.cell_sets for n in names):
             return ()
-        return tuple(np.asarray(self.point_sets[n], dtype=np.int64) for n in names)
+        return tuple(
+            (np.asarray(self.point_sets[n], dtype=np.int64), np.asarray(self.cell_sets[n], dtype=np.int64))
+            for n in names
+        )
 
     def _problems(self) -> list[str]:
         """The failed invariants (:func:`cadquad.kernels.validity.problems`), sets aside."""
@@ -464,8 +472,10 @@ class QuadMesh:
             region=self.region,
             faces=faces,
             table=(self.edges, self.edge_counts),
-            # An assembly meshed solid by solid: its solids' nodes may coincide where they touch.
+            # An assembly: manifold and oriented solid by solid; meshed solid by solid, its
+            # solids' nodes may coincide where they touch, imprinted (conformed) not.
             bodies=self._bodies(),
+            conformed=bool(getattr(self.cad, "conformed", False)),
         )
 
     # -- output ----------------------------------------------------------------------

@@ -48,6 +48,7 @@ from cadquad._base.tolerance import TOL
 from cadquad.api.options import (
     NUMBERINGS,
     check_cad_options,
+    check_conform,
     check_divisions_and_size,
     check_layers,
     check_numbering,
@@ -175,6 +176,7 @@ def mesh(
     tolerance: float | None = None,
     progress: Any = None,
     layers: int = 0,
+    conform: bool = False,
 ) -> QuadMesh:
     """Mesh a planar domain or the planar faces of a CAD shape with all-quadrilateral elements.
 
@@ -233,6 +235,9 @@ def mesh(
     layers : int
         Rows of quads along every boundary loop where the pieces mesh (rings around holes), the pieces inside
         (``docs/graded.md``); rows cut short (thin walls, slots) are in ``info.fallbacks``. Default 0: none.
+    conform : bool
+        CAD input: imprint touching solids so the faces and edges where they touch are meshed once and shared
+        (:mod:`cadquad.cad.imprint`). Default: each solid meshed on its own nodes (sets ``solid_k`` either way).
 
     Returns
     -------
@@ -274,13 +279,13 @@ def mesh(
     True
     """
     check_layers(layers, scheme, is_cad(domain))
+    check_conform(conform, is_cad(domain))
     pieces = replace(PIECES_DEFAULT, rows=int(layers))  # what the pieces mesh with, rows included
     with _progress.reporting(progress):
         rec = _Record(scheme)
         run = "pieces" if layers and scheme is None else scheme  # rows: a convex polygon by pieces too
-        out = _dispatch(
-            domain, divisions, size, run, interior_point, numbering, smooth, strict, tolerance, rec, pieces
-        )
+        opts = (interior_point, numbering, smooth, strict, tolerance, rec, pieces, conform)
+        out = _dispatch(domain, divisions, size, run, *opts)
     return replace(
         out,
         info=replace(
@@ -305,6 +310,7 @@ def _dispatch(
     tolerance: Any,
     rec: _Record,
     pieces: PiecesParams,
+    conform: bool = False,
 ) -> QuadMesh:
     """:func:`mesh` without the progress reporting and the provenance; ``pieces``: the
     parameters of the pieces mesher (``layers=`` is their ``rows``)."""
@@ -319,11 +325,11 @@ def _dispatch(
     check_divisions_and_size(divisions, size)
     check_smooth(smooth)
     if is_cad(domain):
-        from cadquad.cad import mesh_shape
+        from cadquad.cad import mesh_conformed, mesh_shape
 
         check_cad_options(divisions, interior_point)
         with rec.stage("mesh"):
-            return mesh_shape(
+            return (mesh_conformed if conform else mesh_shape)(
                 cad_model(domain) or domain,
                 size=size,
                 scheme=scheme or DEFAULT_GENERAL_SCHEME,

@@ -50,6 +50,17 @@ def check_cad_options(divisions: Any, interior_point: Any) -> None:
         )
 
 
+def check_conform(conform: Any, cad: bool) -> None:
+    """``conform=``: True or False, and True only for CAD shapes (assemblies of solids)."""
+    if not isinstance(conform, (bool, np.bool_)):
+        raise ParameterError(f"conform must be True or False, got {conform!r} ({type(conform).__name__})")
+    if conform and not cad:
+        raise ParameterError(
+            "conform=True imprints the touching solids of a CAD assembly; this domain is a planar "
+            "polygon or region, which is meshed conforming anyway: leave conform unset"
+        )
+
+
 def check_polygon_options(tolerance: Any, strict: Any) -> None:
     """The CAD options a polygon does not take."""
     if tolerance is not None:

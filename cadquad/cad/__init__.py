@@ -19,7 +19,8 @@ The pipeline (:func:`mesh_shape`), by module:
    B-spline is meshed in its plane) is skipped with a :class:`NonPlanarFaceWarning`
    naming it, or refused with ``strict=True``. A planar face that cannot be meshed is
    left out whole and named (:class:`FaceNotMeshedWarning`, ``QuadMesh.cad.failed``;
-   ``strict=True`` raises). Several solids are meshed solid by solid (sets ``solid_k``).
+   ``strict=True`` raises). Several solids are meshed solid by solid (sets ``solid_k``),
+   or, with ``conform=True``, imprinted first (:mod:`cadquad.cad.imprint`).
 3. **Edges, once.** Every edge of a meshed face is divided once, on the true curve,
    into ``2 m`` pieces: ``m`` coarse segments no longer than ``2 size`` (and, on a
    curve, turning at most 30 degrees and keeping the chord error of the final
@@ -46,6 +47,7 @@ the edge's own direction; a closed edge's seam node is listed once, first) and
 from __future__ import annotations
 
 from cadquad.cad.faces import DEFAULT_CHORD, MAX_TURN_DEG, mesh_topology
+from cadquad.cad.imprint import mesh_conformed
 from cadquad.cad.occ import load_shape
 from cadquad.cad.occ_topology import mesh_shape, topology
 from cadquad.cad.topology import (
@@ -59,6 +61,7 @@ from cadquad.cad.topology import (
 
 __all__ = [
     "mesh_shape",
+    "mesh_conformed",
     "mesh_topology",
     "load_shape",
     "topology",

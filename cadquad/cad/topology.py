@@ -49,6 +49,9 @@ class CadInfo:
         ``"solid_k"`` hold each one's quads and nodes). Each solid is meshed on its own
         nodes, so where solids touch without sharing faces or edges their nodes coincide;
         :meth:`QuadMesh.validate` accepts that between different solids. 0 otherwise.
+    conformed : bool
+        The solids were imprinted first (``conform=True``): faces and edges where they
+        touch are meshed once and shared, no nodes coincide.
     tolerance : float
         The chord tolerance used.
     curve_edges : (B, 2) int64
@@ -72,6 +75,7 @@ class CadInfo:
     tolerance: float
     failed: tuple[str, ...] = ()
     bodies: int = 0
+    conformed: bool = False
     curve_edges: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
     face_schemes: tuple[str, ...] = ()

@@ -104,6 +104,11 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         metavar="T",
         help="CAD input: chord tolerance on curved edges (default size/50)",
     )
+    m.add_argument(
+        "--conform",
+        action="store_true",
+        help="CAD input: imprint touching solids so they share nodes (default: each solid on its own)",
+    )
 
     return m
 
@@ -204,6 +209,7 @@ def run(args: argparse.Namespace) -> int:
             interior_point=_interior(args.interior_point, metadata),
             numbering=args.numbering,
             progress=_progress_wanted(args),
+            conform=args.conform,  # refused for a polygon, not ignored
             **extra,
         )
     for w in caught:  # e.g. the non-planar faces of a CAD part, skipped

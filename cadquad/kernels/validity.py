@@ -30,7 +30,8 @@ def problems(
     region: Any = None,
     faces: Sequence[tuple[str, NDArray[np.float64], float, float, NDArray[np.int64]]] = (),
     table: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
-    bodies: Sequence[NDArray[np.int64]] = (),
+    bodies: Sequence[tuple[NDArray[np.int64], NDArray[np.int64]]] = (),
+    conformed: bool = False,
 ) -> list[str]:
     """One message per failed invariant of the quads (see :meth:`cadquad.QuadMesh.validate`).
 
@@ -49,10 +50,18 @@ def problems(
         may be from it) and its quads.
     table : (edges, counts), optional
         The quads' :func:`cadquad.kernels.topology.edge_table`, when already known.
-    bodies : sequence of int64 arrays
-        3-D meshes of separate solids (an assembly meshed solid by solid): each solid's
-        nodes. Nodes of different solids may coincide (where the solids touch); nodes of
-        one solid, or of none, may not.
+    bodies : sequence of (nodes, cells) int64 arrays
+        3-D meshes of an assembly of solids: each solid's nodes and quads (``solid_k`` is
+        the ``k``-th). Edges in at most two quads and consistent orientation are then
+        checked within each solid (and among the quads of none): a mesh edge may lie on
+        three or more quads where solids meet, and a quad two solids share (a face they
+        touch along, meshed once) faces out of one of them, so it may be clockwise about
+        the other's face and is turned over for the other's orientation check. Nodes of
+        different solids may coincide (solids meshed one by one, touching) unless
+        ``conformed``.
+    conformed : bool
+        The solids were imprinted and meshed as one (``conform=True``): no two nodes may
+        coincide anywhere.
 
     Examples
     --------
@@ -74,7 +83,7 @@ def problems(
     edges, counts = topology.edge_table(q, n) if table is None else table
     used = q if elements is None else elements
     if p.shape[1] != 2:
-        return _problems_3d(p, q, used, counts, faces, bodies)
+        return _problems_3d(p, q, used, counts, faces, bodies, conformed)
     e = unit_exponent(p)
     if e:
         # A very small or large mesh: its areas and cross products would under- or
@@ -189,23 +198,35 @@ def _problems_3d(
     used: NDArray[np.int64],
     counts: NDArray[np.int64],
     faces: Sequence[tuple[str, NDArray[np.float64], float, float, NDArray[np.int64]]],
-    bodies: Sequence[NDArray[np.int64]] = (),
+    bodies: Sequence[tuple[NDArray[np.int64], NDArray[np.int64]]] = (),
+    conformed: bool = False,
 ) -> list[str]:
     """The checks of a 3-D mesh of planar CAD faces: nodes used and distinct, edges in
-    at most two quads with consistent orientation, every quad strictly convex and
-    counter-clockwise about its face's outward normal, and every face's quads adding
+    at most two quads with consistent orientation (within each solid, when ``bodies``),
+    every quad strictly convex and counter-clockwise about its face's outward normal
+    (a quad shared by solids: about one of its faces'), and every face's quads adding
     up to its area (within the chord tolerance's share for curved edges)."""
     out: list[str] = []
-    out += _node_problems(p, used, bodies)
-    if (counts > 2).any():
-        out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
-    if not topology.directed_once(q, len(p)):
-        out.append("an edge is used twice in the same direction (inconsistent orientation)")
+    out += _node_problems(p, used, () if conformed else [nodes for nodes, _ in bodies])
+    shared = np.zeros(len(q), dtype=bool)
+    if bodies:
+        out += _body_problems(q, len(p), [cells for _, cells in bodies], shared)
+    else:
+        if (counts > 2).any():
+            out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
+        if not topology.directed_once(q, len(p)):
+            out.append("an edge is used twice in the same direction (inconsistent orientation)")
+    ccw_once = np.zeros(len(q), dtype=bool)  # a shared quad counter-clockwise about one of its faces
+    in_face = np.zeros(len(q), dtype=bool)
     for name, normal, area, slack, cells in faces:  # a loop over CAD faces
         xyz = p[q[cells]]
         e = np.roll(xyz, -1, axis=1) - xyz
         cross = np.cross(np.roll(e, 1, axis=1), e) @ normal
-        bad = np.flatnonzero((cross <= 0).any(axis=1))
+        ccw = (cross > 0).all(axis=1)
+        # A quad two solids share belongs to a face of each, their normals opposite.
+        bad = np.flatnonzero(~ccw & ~(shared[cells] & (cross < 0).all(axis=1)))
+        ccw_once[cells[ccw]] = True
+        in_face[cells] = True
         if bad.size:
             out.append(
                 f"{name}: {bad.size} quad(s) not strictly convex and counter-clockwise about "
@@ -214,7 +235,66 @@ def _problems_3d(
         got = float(quad_areas_3d(p, q[cells]).sum())
         if abs(got - area) > slack + TOL.area_check * area:
             out.append(f"{name}: quad areas sum to {got:.9g}, the face's area is {area:.9g}")
+    backwards = np.flatnonzero(in_face & ~ccw_once)
+    if backwards.size:
+        out.append(
+            f"{backwards.size} quad(s) shared by solids clockwise about the normal of every face "
+            f"holding them, first quad {int(backwards[0])}"
+        )
     return out
+
+
+def _body_problems(
+    q: NDArray[np.int64], n: int, bodies: Sequence[NDArray[np.int64]], shared: NDArray[np.bool_]
+) -> list[str]:
+    """Edges in at most two quads and consistent orientation, within each solid and among
+    the quads of none; marks in ``shared`` the quads of two or more solids."""
+    member = np.bincount(np.concatenate([np.asarray(c, dtype=np.int64) for c in bodies]), minlength=len(q))
+    shared |= member[: len(q)] >= 2
+    groups = [(f"solid_{k}", np.asarray(c, dtype=np.int64)) for k, c in enumerate(bodies)]
+    groups.append(("the quads of no solid", np.flatnonzero(member[: len(q)] == 0)))
+    out = []
+    for name, cells in groups:  # a loop over solids
+        if not cells.size:
+            continue
+        _, cnt = topology.edge_table(q[cells], n)
+        if (cnt > 2).any():
+            out.append(f"{name}: {int((cnt > 2).sum())} edge(s) shared by more than two of its quads")
+        elif not _orientable(q[cells], n, ~shared[cells]):
+            out.append(
+                f"{name}: its quads are not consistently oriented (an edge used twice in the same "
+                "direction), even with the quads it shares with other solids turned over"
+            )
+    return out
+
+
+def _orientable(q: NDArray[np.int64], n: int, fixed: NDArray[np.bool_]) -> bool:
+    """Whether the quads (no edge on more than two) are consistently oriented once some of
+    the quads not ``fixed`` are turned over: a two-colouring of the quads' adjacency,
+    each quad a vertex ``+`` (as it is) and ``-`` (turned over); two quads on an edge in
+    opposite directions link ``+`` to ``+`` and ``-`` to ``-``, in the same direction ``+``
+    to ``-``. Consistent when no quad's ``+`` and ``-`` are joined and no two fixed
+    quads must be turned relative to each other."""
+    if fixed.all():
+        return topology.directed_once(q, n)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(q)
+    e = topology.sides(q)
+    key = topology.edge_keys(e, max(n, 1))
+    order = np.argsort(key, kind="stable")
+    pair = np.flatnonzero(key[order][1:] == key[order][:-1])
+    i, j = order[pair], order[pair + 1]
+    a, b = i // 4, j // 4
+    flip = (e[i, 0] == e[j, 0]).astype(np.int64) * m  # the same direction: + to -
+    rows = np.concatenate([a, a + m])
+    cols = np.concatenate([b + flip, b + m - flip])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(2 * m, 2 * m))
+    comp = connected_components(graph, directed=False)[1]
+    if (comp[:m] == comp[m:]).any():
+        return False
+    return not np.intersect1d(comp[:m][fixed], comp[m:][fixed]).size
 
 
 def repeated_members(
