@@ -316,3 +316,64 @@ def test_calculix_carries_the_load_through_the_shared_face(ccx, tmp_path):
     assert rz == pytest.approx(1000.0, rel=1e-6), out
     rz, _ = shell_reaction(ccx, tmp_path / "apart", mesh(shape), floor, roof)
     assert not rz == pytest.approx(1000.0, rel=1e-6)
+
+
+CORPUS = ROOT / "tests" / "data" / "corpus"
+
+
+def test_a_face_that_cannot_be_meshed_is_left_out_whole():
+    """horn_plate's crescent faces end in a 0-degree cusp and cannot be meshed. A bar lying
+    along its top face (a line contact) cuts that face in two: the part without the cusp
+    could be meshed, but half a face is never given, so it is left out with the rest,
+    named by the original face; the bar's faces are all meshed, every quad is in a face's
+    set, and strict=True refuses the part, naming the original faces."""
+    horn = bd.Solid(load_shape(CORPUS / "horn_plate.step"))
+    bar = bd.Pos(15, 0, 3 + 0.5 * 2**0.5) * bd.Rot(45, 0, 0) * bd.Box(40, 1, 1)
+    shape = bd.Compound([horn, bar])
+    with pytest.warns(cadquad.cad.FaceNotMeshedWarning, match=r"face_5: left out whole, a part of it: "):
+        m = mesh(shape, conform=True).validate()
+    assert "face_5" not in m.cad.faces and "face_5" not in m.cell_sets
+    assert {f"face_{i}" for i in range(6, 12)} <= set(m.cad.faces)
+    in_a_face = np.zeros(len(m.quads), dtype=bool)
+    for f in m.cad.faces:
+        in_a_face[m.cell_sets[f]] = True
+    assert in_a_face.all()
+    assert [f.split(":")[0] for f in m.cad.failed] == ["face_4", "face_5"]
+    with pytest.raises(
+        cadquad.errors.DomainError, match=r"not meshed: face_0 \(CYLINDER\), face_2 .*\(strict=True\)"
+    ):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            cadquad.mesh(shape, size=0.8, conform=True, strict=True)
+
+
+ASSEMBLY_PARTS = [
+    "stacked_boxes",
+    "bolt_plate_stack",
+    "pcb_components",
+    "tile_grid",
+    "keyed_hub",
+    "qfn16",
+    "soic16_assembly",
+]
+
+
+@pytest.mark.parametrize("part", ASSEMBLY_PARTS)
+def test_corpus_assemblies_conform(part):
+    """The corpus's assemblies (STEP files of touching solids): conformed, every planar
+    face meshed, valid, no coincident nodes, and the solids share quads where they touch
+    (solid by solid they share none)."""
+    path = CORPUS / f"{part}.step"
+    size = float(f"{topology(load_shape(path)).diagonal / 25:.3g}")
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r".*non-planar face")
+        m = cadquad.mesh(path, size=size, conform=True).validate()
+        apart = cadquad.mesh(path, size=size)
+    assert m.cad.faces == apart.cad.faces and not m.cad.failed
+    assert coincident_pair(m.points, 1e-9 * np.ptp(m.points)) is None
+
+    def shared(x: cadquad.QuadMesh) -> int:
+        member = np.concatenate([x.cell_sets[f"solid_{k}"] for k in range(x.cad.bodies)])
+        return int((np.bincount(member) > 1).sum())
+
+    assert shared(m) > 0 and shared(apart) == 0

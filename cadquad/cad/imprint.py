@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from cadquad.cad.faces import _check_scheme, mesh_topology
 from cadquad.cad.occ import _edges, _entities, _ocp, _xyz, load_shape
 from cadquad.cad.occ_topology import mesh_shape, topology
+from cadquad.cad.topology import FaceNotMeshedWarning, NonPlanarFaceWarning
 from cadquad.errors import CadquadError, DomainError, InvalidMeshError
 from cadquad.quadmesh import QuadMesh
 
@@ -110,22 +111,71 @@ def mesh_conformed(
     if len(_entities(shape, TopAbs_SOLID)) < 2:
         return mesh_shape(shape, **opts)  # nothing to imprint
     imp = imprint(shape)
-    rename = _renamer(imp)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            fused = mesh_topology(topology(imp.shape), **opts)
-        except CadquadError as exc:  # the pieces' names are the fused shape's: say the original faces
-            raise type(exc)(rename(str(exc))) from None
-    for w in caught:  # the same warnings, naming the original faces
-        warnings.warn(rename(str(w.message)), w.category, stacklevel=3)
-    out = _original_sets(fused, imp, shape, rename)
+    topo, rename = topology(imp.shape), _renamer(imp)
+    owners: dict[int, list[int]] = {}  # the original faces each piece is part of
+    for i, pieces in enumerate(imp.faces):  # a loop over CAD faces
+        for p in pieces:
+            owners.setdefault(p, []).append(i)
+    why: dict[int, str] = {}  # the original faces left out, and why
+    chosen: list[int] | None = None  # the pieces to mesh (None: all)
+    others: dict[str, type[Warning]] = {}
+    for _ in range(len(topo.faces)):  # a loop over meshing attempts: each one leaves out more
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                fused = mesh_topology(topo, faces=chosen, **opts)
+            except CadquadError as exc:  # the pieces' names are the fused shape's: say the originals'
+                raise type(exc)(rename(str(exc))) from None
+        others.update({rename(str(w.message)): w.category for w in caught if not _ours(w.category)})
+        lost = {int(re.match(r"face_(\d+)", f)[1]): f for f in fused.cad.failed}
+        for p, reason in lost.items():  # a loop over failed pieces
+            for i in owners.get(p, []):
+                whole = imp.faces[i] == (p,)
+                text = reason.split(": ", 1)[-1]
+                why.setdefault(
+                    i, f"face_{i}: " + (text if whole else f"left out whole, a part of it: {text}")
+                )
+        # Never half a face: a piece of only left-out faces goes too (a shared one stays
+        # while a face holding it is whole), and the rest is meshed again.
+        drop = {p for p, of in owners.items() if p in lost or all(i in why for i in of)}
+        if not drop - set(lost):
+            break
+        chosen = [p for p in range(len(topo.faces)) if p not in drop]
+        if not chosen:
+            raise DomainError("no face of the assembly could be meshed: " + "; ".join(why.values()))
+    skipped = {i: f"face_{i} ({topo.faces[imp.faces[i][0]].kind})" for i in _skipped(fused, imp)}
+    planar = [i for i, pieces in enumerate(imp.faces) if pieces and i not in skipped]
+    if skipped:  # as the solid-by-solid mesher says it, naming the original faces
+        msg = f"{len(skipped)} non-planar face(s) not meshed: {', '.join(skipped.values())}"
+        warnings.warn(msg, NonPlanarFaceWarning, stacklevel=3)
+    failed = tuple(why[i] for i in sorted(why))
+    if failed:
+        warnings.warn(
+            f"{len(failed)} of {len(planar)} planar face(s) not meshed (the others are): "
+            + "; ".join(failed),
+            FaceNotMeshedWarning,
+            stacklevel=3,
+        )
+    for text, category in others.items():  # any other warning, once, naming the original faces
+        warnings.warn(text, category, stacklevel=3)
+    out = _original_sets(fused, imp, shape, tuple(skipped.values()), failed)
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         raise InvalidMeshError(
             "the imprinted assembly's mesh is not valid (please report the part); " + "; ".join(problems)
         )
     return out
+
+
+def _ours(category: type[Warning]) -> bool:
+    """The warnings :func:`mesh_conformed` says again itself, naming the original faces."""
+    return issubclass(category, (NonPlanarFaceWarning, FaceNotMeshedWarning))
+
+
+def _skipped(fused: QuadMesh, imp: Imprint) -> list[int]:
+    """The original faces with a piece left out as not planar."""
+    pieces = {int(re.match(r"face_(\d+)", f)[1]) for f in fused.cad.skipped}
+    return [i for i, ps in enumerate(imp.faces) if pieces.intersection(ps)]
 
 
 def imprint(shape: Any) -> Imprint:
@@ -235,7 +285,9 @@ def _renamer(imp: Imprint) -> Any:
     return lambda text: re.sub(r"\bface_(\d+)\b", name, text)
 
 
-def _original_sets(fused: QuadMesh, imp: Imprint, shape: Any, rename: Any) -> QuadMesh:
+def _original_sets(
+    fused: QuadMesh, imp: Imprint, shape: Any, skipped: tuple[str, ...], failed: tuple[str, ...]
+) -> QuadMesh:
     """The mesh of the fused shape with its sets and :class:`CadInfo` naming the
     original faces, edges and solids."""
     cad = fused.cad
@@ -244,7 +296,6 @@ def _original_sets(fused: QuadMesh, imp: Imprint, shape: Any, rename: Any) -> Qu
     new_cells: dict[str, NDArray[np.int64]] = {}
     new_points: dict[str, NDArray[np.int64]] = {}
     faces, rows, turned_rows = [], [], []
-    skipped = [rename(s) for s in cad.skipped]
     for i, pieces in enumerate(imp.faces):  # a loop over CAD faces
         names = [f"face_{p}" for p in pieces]
         if not names or not all(n in meshed for n in names):
@@ -281,8 +332,8 @@ def _original_sets(fused: QuadMesh, imp: Imprint, shape: Any, rename: Any) -> Qu
         origins=origins.reshape(-1, 3),
         areas=areas,
         area_slack=np.array([cad.area_slack[r].sum() for r in rows]).reshape(-1),
-        skipped=tuple(dict.fromkeys(skipped)),
-        failed=tuple(rename(s) for s in cad.failed),
+        skipped=skipped,
+        failed=failed,
         bodies=len(imp.solids),
         conformed=True,
         face_schemes=schemes,
