@@ -253,11 +253,19 @@ def imprint(shape: Any) -> Imprint:
 
 def _modified(builder: Any, shape: Any) -> list[Any]:
     """The pieces the fuse made of a shape: its ``Modified`` list, or the shape itself."""
-    from OCP.TopoDS import TopoDS
+    from OCP.collections import List_TopoDS_Shape
 
-    cast = {"FACE": TopoDS.Face, "EDGE": TopoDS.Edge, "SOLID": TopoDS.Solid}[shape.ShapeType().name[7:]]
     mod = builder.Modified(shape)
-    return [cast(s) for s in mod] if mod.Size() else ([] if builder.IsDeleted(shape) else [shape])
+    if not mod.Size():
+        return [] if builder.IsDeleted(shape) else [shape]
+    # Popped from a copy (the builder's own list is its history): iterating the list from
+    # Python costs about 0.5 ms a face, First() a microsecond.
+    rest, out = List_TopoDS_Shape(), []
+    rest.Assign(mod)
+    while not rest.IsEmpty():  # a loop over a CAD shape's pieces
+        out.append(rest.First())
+        rest.RemoveFirst()
+    return out
 
 
 def _images(builder: Any, shape: Any, index: dict[int, int]) -> list[int]:
