@@ -161,6 +161,18 @@ def test_shared_face_is_oriented_for_one_solid_and_checked_per_solid():
     up = np.cross(xyz[:, 1] - xyz[:, 0], xyz[:, 2] - xyz[:, 1]) @ n0
     assert (up > 0).all() or (up < 0).all()  # one way for all: outward of one solid
 
+    # Turned over as a whole, the shared quads face out of the other solid: as valid.
+    quads = m.quads.copy()
+    quads[both] = quads[both, ::-1]
+    replace(m, quads=quads).validate()
+    # A shared quad clockwise about the normals of both faces holding it is not.
+    normals = m.cad.normals.copy()
+    normals[m.cad.faces.index("face_5" if (up > 0).all() else "face_10")] *= -1  # the face they face out of
+    with pytest.raises(
+        cadquad.errors.InvalidMeshError, match=r"\d+ quad\(s\) shared by solids clockwise about"
+    ):
+        replace(m, cad=replace(m.cad, normals=normals)).validate()
+
     alone = np.setdiff1d(m.cell_sets["solid_1"], both)[0]
     quads = m.quads.copy()
     quads[alone] = quads[alone, ::-1]

@@ -35,7 +35,7 @@ from cadquad.cad.occ import _edges, _entities, _ocp, _xyz, load_shape
 from cadquad.cad.occ_topology import mesh_shape, topology
 from cadquad.cad.topology import FaceNotMeshedWarning, NonPlanarFaceWarning
 from cadquad.errors import CadquadError, DomainError, InvalidMeshError
-from cadquad.quadmesh import QuadMesh
+from cadquad.quadmesh import QuadMesh, repeated_set_members
 
 __all__ = ["mesh_conformed", "imprint"]
 
@@ -159,7 +159,7 @@ def mesh_conformed(
     for text, category in others.items():  # any other warning, once, naming the original faces
         warnings.warn(text, category, stacklevel=3)
     out = _original_sets(fused, imp, shape, tuple(skipped.values()), failed)
-    problems = out._problems()
+    problems = out._problems() + repeated_set_members(out)
     if problems:  # never hand out a mesh that validate() rejects
         raise InvalidMeshError(
             "the imprinted assembly's mesh is not valid (please report the part); " + "; ".join(problems)
@@ -225,6 +225,9 @@ def imprint(shape: Any) -> Imprint:
     face_index = {hash(f): i for i, f in enumerate(out_faces)}
     edge_index = {hash(e): j for j, e in enumerate(_edges(fused))}
     face_pieces = [_images(builder, f, face_index) for f in faces]
+    gone = [i for i, pieces in enumerate(face_pieces) if not pieces]
+    if gone:  # nothing is lost silently
+        raise DomainError(f"OpenCascade's general fuse lost face_{gone[0]} ({len(gone)} face(s) in all)")
     # How each piece faces in its own solid (or as its free face's piece) against how the
     # fused shape lists it.
     listed = {i: f.Orientation() for i, f in enumerate(out_faces)}

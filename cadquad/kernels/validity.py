@@ -235,7 +235,7 @@ def _problems_3d(
         got = float(quad_areas_3d(p, q[cells]).sum())
         if abs(got - area) > slack + TOL.area_check * area:
             out.append(f"{name}: quad areas sum to {got:.9g}, the face's area is {area:.9g}")
-    backwards = np.flatnonzero(in_face & ~ccw_once)
+    backwards = np.flatnonzero(in_face & shared & ~ccw_once)
     if backwards.size:
         out.append(
             f"{backwards.size} quad(s) shared by solids clockwise about the normal of every face "
