@@ -308,7 +308,7 @@ def _dispatch(
 ) -> QuadMesh:
     """:func:`mesh` without the progress reporting and the provenance; ``pieces``: the
     parameters of the pieces mesher (``layers=`` is their ``rows``)."""
-    if is_graded(size):
+    if is_graded(size) and not is_cad(domain):  # a CAD shape's graded size: cadquad.cad.graded
         return _dispatch_graded(
             domain, size, scheme, smooth, rec, pieces, divisions, numbering, tolerance, strict, interior_point
         )
@@ -397,7 +397,7 @@ def _dispatch_graded(
     """:func:`mesh` with a graded size (:mod:`cadquad.domains.sizing`): by the pieces, convex or not."""
     general = get_scheme(scheme or DEFAULT_GENERAL_SCHEME)  # known, or a ParameterError listing them
     check_smooth(smooth)
-    check_graded_options(size, scheme, GENERAL_SCHEMES, is_cad(domain), *opts)
+    check_graded_options(size, scheme, GENERAL_SCHEMES, *opts)
     region = graded_region(domain)
     field, e = size_field(size, region.bounds), unit_exponent(shapely.get_coordinates(region))
     smooth = general.smooth if smooth is None else smooth

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from cadquad.domains.sizing import is_graded
 from cadquad.errors import ParameterError
 from cadquad.kernels.smoothing import SMOOTHING_METHODS
 from cadquad.schemes import GENERAL_SCHEMES
@@ -90,7 +91,7 @@ def check_divisions_and_size(divisions: Any, size: Any) -> None:
             raise ParameterError(
                 f"divisions must be an even integer >= 2 (the paper's n = 2m), got {divisions} ({why})"
             )
-    if size is not None:
+    if size is not None and not is_graded(size):  # a graded size (CAD) is checked as it is read
         if isinstance(size, bool) or not isinstance(size, numbers.Real):
             raise ParameterError(f"size must be a positive number, got {size!r}")
         if not math.isfinite(size) or size <= 0:

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
+from cadquad.cad.graded import GradedEdges, face_field
 from cadquad.cad.topology import (
     CadEdge,
     CadFace,
@@ -25,6 +26,7 @@ from cadquad.cad.topology import (
     NonPlanarFaceWarning,
     Topology,
 )
+from cadquad.domains.sizing import Field, cad_size_field
 from cadquad.errors import (
     CadquadError,
     DegenerateDomainError,
@@ -82,7 +84,7 @@ def _check_scheme(scheme: str) -> None:
 def mesh_topology(
     topo: Topology,
     *,
-    size: float | None = None,
+    size: Any = None,
     scheme: str = "pieces",
     smooth: bool | str = True,
     strict: bool = False,
@@ -95,9 +97,11 @@ def mesh_topology(
     ----------
     topo : Topology
         The shape, from :func:`topology` or another CAD kernel's adapter.
-    size : float, optional
+    size : float or graded size, optional
         No quad edge longer than this (default: a twentieth of the bounding box's
-        diagonal). Must be positive and no larger than the shape.
+        diagonal). Must be positive and no larger than the shape. A graded size (a
+        callable on ``(N, 3)`` points, :class:`~cadquad.domains.sizing.Refine`, a list):
+        see :mod:`cadquad.cad.graded`.
     scheme : {"pieces", "triangles"}
         See :func:`cadquad.mesh`.
     smooth : bool or str
@@ -127,18 +131,15 @@ def mesh_topology(
         raise ParameterError("no faces chosen to mesh")
     scale = topo.diagonal or 1.0
     extent = float(np.max(topo.bbox))
-    if size is None:
-        size = scale / 20.0
-    size = float(size)
-    if not math.isfinite(size) or size <= 0:
-        raise ParameterError(f"size must be a positive finite number, got {size!r}")
-    if size > scale:
+    size = cad_size_field(scale / 20.0 if size is None else size)
+    graded = isinstance(size, Field)  # then each edge is divided by the size along it (cadquad.cad.graded)
+    if not graded and size > scale:
         bx, by, bz = (float(v) for v in topo.bbox)
         raise ParameterError(
             f"size={size:.6g} is larger than the shape itself (bounding box {bx:.6g} x "
             f"{by:.6g} x {bz:.6g}, diagonal {scale:.6g})"
         )
-    chord = size * DEFAULT_CHORD if tolerance is None else float(tolerance)
+    chord = (1.0 if graded else size * DEFAULT_CHORD) if tolerance is None else float(tolerance)
     if not math.isfinite(chord) or chord <= 0:
         raise ParameterError(f"tolerance must be a positive finite number, got {tolerance!r}")
 
@@ -170,8 +171,16 @@ def mesh_topology(
             why[i] = _reason(i, exc)
     meshable = [i for i in planar if i not in why]
     used = sorted({j for i in meshable for loop in face_loops[i] for j, _ in loop})
-    counts = {j: _initial_count(topo.edges[j], size, chord) for j in used}
-    _check_memory(topo, meshable, used, counts, size)
+    divide = GradedEdges(topo, used, size, _initial_count, tolerance) if graded else None
+    counts = divide.counts if divide else {j: _initial_count(topo.edges[j], size, chord) for j in used}
+    chord = divide.chord if divide else chord
+    if divide:
+        _check_memory(
+            topo, meshable, used, counts, divide.quads(topo, meshable, face_loops), "the size field"
+        )
+    else:
+        area = sum(topo.faces[i].area for i in meshable)
+        _check_memory(topo, meshable, used, counts, area / size**2, f"size={size:.6g}")
     holders: dict[int, list[int]] = {}  # the faces holding each edge
     for i in meshable:
         for j in {j for loop in face_loops[i] for j, _ in loop}:
@@ -180,7 +189,7 @@ def mesh_topology(
     samples: dict[tuple[int, int], NDArray[np.float64]] = {}  # an edge's nodes, by edge and count
     todo = meshable
     for attempt in range(RECOVERY_ATTEMPTS + 1):
-        disc = _Discretization(topo, counts, samples)
+        disc = _Discretization(topo, counts, samples, divide)
         missed: dict[int, set[int]] = {}
         for done, i in enumerate(todo):
             _progress.report("meshing faces", done, len(todo))
@@ -210,7 +219,8 @@ def mesh_topology(
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
     _progress.report("raising the worst quads", 0, 1)
     done_faces = [i for i in meshable if i in face_meshes]
-    raised = improve_faces([face_meshes[i].mesh for i in done_faces], size)
+    caps = divide.caps([face_meshes[i] for i in done_faces]) if divide else size
+    raised = improve_faces([face_meshes[i].mesh for i in done_faces], caps)
     for i, pts in zip(done_faces, raised, strict=True):
         face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
         bad = _face_problem(topo, i, face_meshes[i], chord)
@@ -235,40 +245,42 @@ def mesh_topology(
     planar = [i for i in planar if i in face_meshes]
     kept = {j for i in planar for loop in face_loops[i] for j, _ in loop}
     if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
-        disc = _Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples)
+        disc = _Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
     out = _assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
     # be that much longer than the curve's equal pieces.
     slack = 2.0 * max(topo.faces[i].tolerance for i in planar)
-    if longest > size * (1 + TOL.size) + slack:
+    if divide:
+        divide.check(out.points, out.edges, slack)
+    elif longest > size * (1 + TOL.size) + slack:
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects: say which faces failed
         raise InvalidMeshError(
-            f"cadquad could not mesh every face validly at size={size:g} (please report the part); "
-            + "; ".join(problems)
+            f"cadquad could not mesh every face validly {'with the size field' if graded else f'at size={size:g}'} "
+            "(please report the part); " + "; ".join(problems)
         )
     return out
 
 
 def _check_memory(
-    topo: Topology, planar: list[int], used: list[int], counts: dict[int, int], size: float
+    topo: Topology, planar: list[int], used: list[int], counts: dict[int, int], per_area: float, what: str
 ) -> None:
-    """Refuse a size that would not fit in memory before any edge is divided: the quads
-    of the faces (about 1.5 per ``size^2`` of area, 2 per ``size`` of boundary, as the
-    general mesher makes them) at the measured peak bytes per quad."""
+    """Refuse a size that would not fit in memory before any face is meshed: the quads
+    of the faces (about 1.5 per ``size^2`` of area, ``per_area`` the integral of ``1 / size^2``,
+    2 per ``size`` of boundary, as the general mesher makes them) at the measured peak bytes per quad."""
     from cadquad._base import memory as _memory
 
     area = sum(topo.faces[i].area for i in planar)
     boundary = 2.0 * sum(2 * counts[j] for j in used)  # mesh edges on CAD edges, each seen by two faces
-    quads = 1.5 * area / size**2 + 2.0 * boundary + 16 * len(planar)
+    quads = 1.5 * per_area + 2.0 * boundary + 16 * len(planar)
     if not math.isfinite(quads):
         quads = float("inf")
     _memory.check(
         int(min(quads, 1e30) * _memory.GENERAL_BYTES_PER_QUAD),
-        f"size={size:.6g} on {len(planar)} planar face(s) of total area {area:.6g} would give about "
+        f"{what} on {len(planar)} planar face(s) of total area {area:.6g} would give about "
         f"{quads:,.0f} quads, which",
         hint="Use a larger size.",
     )
@@ -336,6 +348,7 @@ class _Discretization:
         topo: Topology,
         counts: dict[int, int],
         samples: dict[tuple[int, int], NDArray[np.float64]] | None = None,
+        graded: GradedEdges | None = None,
     ) -> None:
         self.counts = dict(counts)
         samples = {} if samples is None else samples
@@ -355,7 +368,7 @@ class _Discretization:
         for (j, k), (a, b) in zip(counts.items(), new[ends], strict=True):  # a loop over CAD edges
             k = 2 * k
             if (j, k) not in samples:  # kept across recovery attempts: only changed edges resampled
-                samples[j, k] = topo.edges[j].sample(2 * k)
+                samples[j, k] = graded.sample(j, k) if graded else topo.edges[j].sample(2 * k)
             fine = samples[j, k]  # the nodes, and halfway between them
             pts = fine[0::2].copy()
             if topo.edges[j].kind != "LINE":
@@ -422,7 +435,7 @@ def _mesh_face(
     index: int,
     loops: list[list[tuple[int, bool]]],
     disc: _Discretization,
-    size: float,
+    size: float | Field,
     scheme: str,
     smooth: Any,
 ) -> _FaceResult:
@@ -458,11 +471,15 @@ def _mesh_face(
         uv = np.concatenate([u for u, _ in loops2d])[first][inv]
         cuts = np.cumsum([len(g) for g in coarse])[:-1]
         loops2d = [(u, m) for u, (_, m) in zip(np.split(uv, cuts), loops2d, strict=True)]
+    elif isinstance(size, Field):  # graded: by the pieces (a grid would not follow the size inside)
+        pass
     elif scheme == "pieces" and len(loops) == 1 and not any(j in disc.curve_mid for j, _ in loops[0]):
         # A rectangle-like face with matched sides: its grid at once, not a few ms of pieces.
         fm = grid_face(*loops2d[0])
         if fm is not None:
             return _FaceResult(fm, frame, loops, tuple(flips), z, o, "grid")
+    if isinstance(size, Field):  # the field in the face's frame
+        size = face_field(size, o, frame)
     try:
         fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False, shared=shared)
     except MissingSegments as exc:

@@ -45,6 +45,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
 
 __all__ = [
@@ -54,6 +55,8 @@ __all__ = [
     "Sizing",
     "Field",
     "size_field",
+    "cad_size_field",
+    "surface_points",
     "is_graded",
     "DEFAULT_GROWTH",
     "EDGE_SLACK",
@@ -96,8 +99,9 @@ class Refine:
     ----------
     near : points, shapely geometry, build123d shapes, or a list of them
         Points as an ``(N, 2)`` (or ``(N, 3)``) array or one ``(x, y)``; any shapely
-        geometry (2-D: a hole's ring, a line, a point); build123d edges, wires, faces or
-        vertices (sampled every ``size / 4`` along their edges).
+        geometry (2-D: a hole's ring, a line, a point); build123d edges, wires, faces,
+        solids or vertices: a shape with faces by its surfaces and edges, else by its edges,
+        else by its vertices, as points at most ``size / 4`` apart (:func:`surface_points`).
     size : float
         The element size at ``near``.
     growth : float
@@ -189,16 +193,52 @@ def _near(near: Any, size: float) -> tuple[NDArray[np.float64] | None, Any]:
 
 
 def _b3d_points(shape: Any, size: float) -> NDArray[np.float64]:
+    """A build123d shape as points at most ``size / 4`` apart: its faces' surfaces (each
+    face's tessellation, within ``size / 20``, filled in), its edges, or its vertices."""
+    spacing = 0.25 * size
     edges = list(shape.edges()) if hasattr(shape, "edges") else []
-    pts = []
+    pts: list[NDArray[np.float64]] = []
     for e in edges:  # a loop over CAD edges
-        k = int(min(10_000, max(2, math.ceil(float(e.length) / (0.25 * size)) + 1)))
-        pts.extend(tuple(v) for v in e.positions(np.linspace(0.0, 1.0, k).tolist()))
+        k = int(min(10_000, max(2, math.ceil(float(e.length) / spacing) + 1)))
+        pts.append(np.asarray([tuple(v) for v in e.positions(np.linspace(0.0, 1.0, k).tolist())]))
+    for f in list(shape.faces()) if hasattr(shape, "faces") else []:  # a loop over CAD faces
+        vs, tris = f.tessellate(0.2 * spacing)
+        if tris:
+            pts.append(surface_points(np.asarray([tuple(v) for v in vs]), np.asarray(tris), spacing))
     if not pts and hasattr(shape, "vertices"):
-        pts = [(v.X, v.Y, v.Z) for v in shape.vertices()]
-    if not pts:
-        raise ParameterError(f"Refine near= {type(shape).__name__} has no edges or vertices")
-    return np.asarray(pts, dtype=np.float64)
+        pts = [np.asarray([(v.X, v.Y, v.Z) for v in shape.vertices()]).reshape(-1, 3)]
+    if not pts or not sum(len(p) for p in pts):
+        raise ParameterError(f"Refine near= {type(shape).__name__} has no faces, edges or vertices")
+    return np.concatenate(pts).astype(np.float64)
+
+
+def surface_points(
+    vertices: NDArray[np.float64], triangles: NDArray[np.int64], spacing: float
+) -> NDArray[np.float64]:
+    """Points on the triangles ``(T, 3)`` of ``vertices`` ``(V, 3)``, at most ``spacing``
+    apart: each triangle in rows parallel to its longest side, at most ``spacing`` apart,
+    each row divided into pieces at most ``spacing`` long (about ``area / spacing^2`` points
+    however thin the triangles). Any point of the surface is within ``spacing / sqrt(2)`` of
+    one of them."""
+    v = np.asarray(vertices, dtype=np.float64)[np.asarray(triangles, dtype=np.int64)]  # (T, 3, 3)
+    side = np.linalg.norm(np.roll(v, -1, axis=1) - v, axis=2)  # side c joins corners c and c + 1
+    c = np.argmax(side, axis=1)
+    t = np.arange(len(v))
+    a, b, apex = v[t, c], v[t, (c + 1) % 3], v[t, (c + 2) % 3]
+    base = side[t, c]
+    height = np.linalg.norm(np.cross(b - a, apex - a), axis=1) / np.maximum(base, TOL.divisor)
+    rows = np.maximum(1, np.ceil(height / spacing - TOL.count)).astype(np.int64)
+    # Every row of every triangle: its triangle and its place s from the base (0) to the apex (1).
+    tri = np.repeat(t, rows + 1)
+    s_row = (np.arange(len(tri)) - np.repeat(np.cumsum(rows + 1) - (rows + 1), rows + 1)) / rows[tri]
+    p0 = a[tri] + s_row[:, None] * (apex[tri] - a[tri])
+    p1 = b[tri] + s_row[:, None] * (apex[tri] - b[tri])
+    pieces = np.ceil((1.0 - s_row) * base[tri] / spacing - TOL.count).clip(0).astype(np.int64)
+    row = np.repeat(np.arange(len(tri)), pieces + 1)
+    q = (np.arange(len(row)) - np.repeat(np.cumsum(pieces + 1) - (pieces + 1), pieces + 1)) / np.maximum(
+        pieces[row], 1
+    )
+    return p0[row] + q[:, None] * (p1[row] - p0[row])
 
 
 class Sizing:
@@ -370,6 +410,11 @@ class Field:
         to the coordinates the sizes were given in (a CAD face's plane into 3-D)."""
         return Field(self.sizing, None, 1.0, np.zeros(2), lift)
 
+    def space(self, xyz: ArrayLike) -> NDArray[np.float64]:
+        """The size at points ``(N, 3)`` of space, for a field of a CAD shape
+        (:func:`cad_size_field`)."""
+        return self.sizing.raw(np.asarray(xyz, dtype=np.float64).reshape(-1, 3))
+
     @property
     def growth(self) -> float:
         return self.sizing.growth
@@ -379,16 +424,16 @@ def check_graded_options(
     size: Any,
     scheme: str | None,
     general: Sequence[str],
-    cad: bool,
     divisions: Any,
     numbering: str,
     tolerance: Any,
     strict: Any,
     interior_point: Any,
 ) -> None:
-    """The options :func:`cadquad.mesh` refuses with a graded ``size``, each a
-    :class:`~cadquad.errors.ParameterError` that says why: the convex schemes divide whole
-    sides evenly, CAD shapes do not take one yet, and the pieces have no interior point."""
+    """The options :func:`cadquad.mesh` refuses with a graded ``size`` on a polygon or region,
+    each a :class:`~cadquad.errors.ParameterError` that says why: the convex schemes divide
+    whole sides evenly, and the pieces have no interior point (CAD shapes take a graded size
+    through :func:`cadquad.cad.mesh_topology`, :func:`cad_size_field`)."""
     if divisions is not None:
         raise ParameterError(f"give divisions or size, not both (divisions={divisions!r}, size={size!r})")
     if scheme is not None and scheme not in general:
@@ -398,10 +443,6 @@ def check_graded_options(
         )
     if numbering != "default":
         raise ParameterError("numbering='paper' is the paper's scheme, which cannot follow a graded size")
-    if cad:
-        raise ParameterError(
-            "graded sizes (callables, Refine) are not yet taken for CAD shapes: give a number as size="
-        )
     if tolerance is not None or strict:
         raise ParameterError("tolerance= and strict= are for CAD shapes; this domain is a polygon")
     if interior_point is not None:
@@ -435,6 +476,19 @@ def size_field(size: Any, bounds: Sequence[float]) -> float | Field:
     if not s.refines and not s.callables:
         return min(s.caps)
     return Field(s, _graded_grid(s, bounds))
+
+
+def cad_size_field(size: Any) -> float | Field:
+    """``size`` as given for a CAD shape: a float for a number, else a :class:`Field` over
+    points ``(N, 3)`` of space (:meth:`Field.space`; each face's own through
+    :meth:`Field.lifted`). A callable is taken as given there: no background grid limits
+    its slope in 3-D, so keeping it within ``growth - 1`` is the caller's part."""
+    if isinstance(size, Field):
+        return size
+    if not is_graded(size):
+        return _positive("size", size)
+    s = size if isinstance(size, Sizing) else Sizing(size)
+    return min(s.caps) if not s.refines and not s.callables else Field(s)
 
 
 def local_sizes(size: float | Field, points: NDArray[np.float64]) -> float | NDArray[np.float64]:
