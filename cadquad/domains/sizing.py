@@ -201,7 +201,15 @@ def _b3d_points(shape: Any, size: float) -> NDArray[np.float64]:
     for e in edges:  # a loop over CAD edges
         k = int(min(10_000, max(2, math.ceil(float(e.length) / spacing) + 1)))
         pts.append(np.asarray([tuple(v) for v in e.positions(np.linspace(0.0, 1.0, k).tolist())]))
-    for f in list(shape.faces()) if hasattr(shape, "faces") else []:  # a loop over CAD faces
+    faces = list(shape.faces()) if hasattr(shape, "faces") else []
+    need = 2.0 * sum(float(f.area) for f in faces) / spacing**2
+    if need > SURFACE_POINTS:
+        raise ParameterError(
+            f"Refine near= {type(shape).__name__} of area {sum(float(f.area) for f in faces):.6g} "
+            f"sampled every {spacing:.3g} (a quarter of size={size:g}) takes about {need:.3g} points, "
+            f"over {SURFACE_POINTS:,}: give a larger Refine size, or refine near its edges"
+        )
+    for f in faces:  # a loop over CAD faces
         vs, tris = f.tessellate(0.2 * spacing)
         if tris:
             pts.append(surface_points(np.asarray([tuple(v) for v in vs]), np.asarray(tris), spacing))
@@ -212,14 +220,19 @@ def _b3d_points(shape: Any, size: float) -> NDArray[np.float64]:
     return np.concatenate(pts).astype(np.float64)
 
 
+#: The most points a :class:`Refine` samples the surfaces of its build123d faces with.
+SURFACE_POINTS = 4_000_000
+
+
 def surface_points(
     vertices: NDArray[np.float64], triangles: NDArray[np.int64], spacing: float
 ) -> NDArray[np.float64]:
     """Points on the triangles ``(T, 3)`` of ``vertices`` ``(V, 3)``, at most ``spacing``
     apart: each triangle in rows parallel to its longest side, at most ``spacing`` apart,
     each row divided into pieces at most ``spacing`` long (about ``area / spacing^2`` points
-    however thin the triangles). Any point of the surface is within ``spacing / sqrt(2)`` of
-    one of them."""
+    however thin the triangles). Any point of the surface is within ``sqrt(5) / 2`` times
+    ``spacing`` of one of them (a row at most ``spacing`` below it, reaching under it: the
+    base being the longest side, its two angles are acute)."""
     v = np.asarray(vertices, dtype=np.float64)[np.asarray(triangles, dtype=np.int64)]  # (T, 3, 3)
     side = np.linalg.norm(np.roll(v, -1, axis=1) - v, axis=2)  # side c joins corners c and c + 1
     c = np.argmax(side, axis=1)

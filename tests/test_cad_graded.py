@@ -1,0 +1,190 @@
+"""Graded sizes on CAD shapes (cadquad.cad.graded), on real build123d parts: no mocks.
+
+Seeded parts (boxes with holes, filleted plates, plates with a slot) meshed with
+``Refine`` near an edge or a hole's face: each mesh must be valid, conforming across
+faces (every mesh edge on a CAD edge between two meshed faces in exactly two quads),
+keep the promise (no edge longer than ``EDGE_SLACK`` times the size at its midpoint),
+and be finer near the feature than away from it. Before graded CAD sizes these raised
+``ParameterError``.
+"""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import cadquad
+from cadquad.cad import NonPlanarFaceWarning
+from cadquad.domains.sizing import EDGE_SLACK, Refine, surface_points
+from cadquad.errors import MeshTooLargeError, ParameterError
+
+bd = pytest.importorskip("build123d")
+
+
+def _part(seed: int):
+    """A seeded part: a box with one or two holes, a filleted plate with a hole, or a plate
+    with a slot; and the feature to refine near (a hole's face, or one of its edges)."""
+    rng = np.random.default_rng(seed)
+    kind = seed % 3
+    lx, ly, t = float(rng.uniform(12, 20)), float(rng.uniform(6, 10)), float(rng.uniform(1, 3))
+    part = bd.Box(lx, ly, t)
+    if kind == 1:
+        part = bd.fillet(part.edges().filter_by(bd.Axis.Z), radius=float(rng.uniform(0.8, 2.0)))
+    if kind == 2:
+        slot = bd.extrude(bd.SlotCenterToCenter(float(rng.uniform(3, 5)), float(rng.uniform(1, 2))), t)
+        part = part - bd.Pos(float(rng.uniform(-2, 2)), 0, -t / 2) * slot
+    else:
+        for k in range(1 + seed % 2):
+            x = (-0.25 + 0.5 * k) * lx + float(rng.uniform(-1, 1))
+            part = part - bd.Pos(x, float(rng.uniform(-1, 1)), 0) * bd.Cylinder(
+                float(rng.uniform(0.8, 1.6)), t
+            )
+    curved = [f for f in part.faces() if f.geom_type != bd.GeomType.PLANE and abs(f.center().Z) < 1e-9]
+    if kind == 1:
+        curved = [f for f in curved if f.area < 2 * math.pi * 1.7 * t]  # the hole, not a fillet
+    hole = max(curved, key=lambda f: f.area) if kind != 1 else min(curved, key=lambda f: abs(f.center().X))
+    near = hole if seed % 2 else max(hole.edges(), key=lambda e: e.center().Z)  # the face, or its top edge
+    return part, near
+
+
+def _mesh(part, size):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPlanarFaceWarning)  # the holes' and fillets' walls
+        return cadquad.mesh(part, size=size)
+
+
+SEEDS = range(12)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_refine_near_a_feature(seed):
+    part, near = _part(seed)
+    h = 1.2
+    refine = Refine(near=near, size=0.2, growth=1.25)
+    m = _mesh(part, [h, refine])
+    m.validate()
+    assert m.info.size is None  # a graded mesh, as for regions
+    # The promise, measured with the Refine itself in 3-D.
+    a, b = m.points[m.edges[:, 0]], m.points[m.edges[:, 1]]
+    local = np.minimum(h, refine(0.5 * (a + b)))
+    ratio = np.linalg.norm(b - a, axis=1) / local
+    assert ratio.max() <= EDGE_SLACK, ratio.max()
+    # Conforming: a mesh edge on a CAD edge between two meshed faces is in two quads, one each.
+    side = np.sort(m.quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1)
+    keys, uses = np.unique(side, axis=0, return_counts=True)
+    assert uses.max() <= 2
+    meshed = set(m.cad.faces)
+    for name, pairs in m.edge_sets.items():
+        faces = {f for f in meshed if len(np.intersect1d(m.cell_sets[f], m.cell_sets[name]))}
+        if len(faces) == 2:
+            found = np.searchsorted(keys.view("i8,i8").ravel(), np.sort(pairs, axis=1).view("i8,i8").ravel())
+            assert (uses[found] == 2).all(), name
+    # Finer near the feature than away from it: the quads' mean area by their distance.
+    centre = m.points[m.quads].mean(axis=1)
+    d = refine.distance(centre)
+    area = _areas(m)
+    close, far = area[d < 0.5], area[d > (h - 0.2) / 0.25 + 1.0]
+    assert len(close) and len(far)
+    assert close.mean() < 0.25 * far.mean(), (close.mean(), far.mean())
+    # The same part at the constant size h: fewer quads.
+    assert len(m.quads) > len(_mesh(part, h).quads)
+
+
+def _areas(m):
+    xyz = m.points[m.quads]
+    return 0.5 * (
+        np.linalg.norm(np.cross(xyz[:, 1] - xyz[:, 0], xyz[:, 2] - xyz[:, 0]), axis=1)
+        + np.linalg.norm(np.cross(xyz[:, 2] - xyz[:, 0], xyz[:, 3] - xyz[:, 0]), axis=1)
+    )
+
+
+def test_edge_nodes_follow_the_size():
+    """Along a straight CAD edge refined at one end the node spacing grows away from it,
+    each mesh edge within the size at its midpoint; the edge's nodes are shared by its two faces."""
+    box = bd.Box(10, 2, 2)
+    corner = np.array([[-5.0, -1.0, -1.0]])
+    r = Refine(near=corner, size=0.1, growth=1.3)
+    m = _mesh(box, [1.0, r])
+    m.validate()
+    spans = []
+    for name, pairs in m.edge_sets.items():
+        p = m.points[pairs]
+        if np.ptp(p[:, :, 0]) > 9:  # an edge along x
+            length = np.linalg.norm(p[:, 1] - p[:, 0], axis=1)
+            mid = p.mean(axis=1)
+            assert (length <= np.minimum(1.0, r(mid)) * (1 + 1e-9)).all(), name
+            spans.append(length[np.argsort(np.abs(mid[:, 0] + 5))])
+    assert len(spans) == 4
+    close = [s for s in spans if s[0] < 0.2]
+    assert close and all(s[-1] > 5 * s[0] for s in close)
+
+
+def test_callable_on_3d_points():
+    """A callable takes (N, 3) points on a CAD shape: finer where z is high."""
+    box = bd.Box(6, 6, 6)
+    seen = []
+
+    def f(p):
+        seen.append(p.shape[1])
+        return 0.3 + 0.2 * (3.0 - p[:, 2])
+
+    m = _mesh(box, f)
+    m.validate()
+    assert set(seen) == {3}
+    areas, z = _areas(m), m.points[m.quads].mean(axis=1)[:, 2]
+    assert areas[z > 2.5].mean() < 0.5 * areas[z < -2.5].mean()
+
+
+def test_a_numbers_only_list_is_constant():
+    box = bd.Box(4, 2, 1)
+    a, b = _mesh(box, [0.5, 0.8]), _mesh(box, 0.5)
+    assert np.array_equal(a.quads, b.quads) and np.array_equal(a.points, b.points)
+    assert a.info.size is None and b.info.size == 0.5
+
+
+def test_bad_graded_sizes_are_named():
+    box = bd.Box(4, 2, 1)
+    with pytest.raises(ParameterError, match="positive and finite"):
+        _mesh(box, lambda p: -np.ones(len(p)))
+    with pytest.raises(ParameterError, match="one size per point"):
+        _mesh(box, lambda p: np.ones(3))
+    with pytest.raises(ParameterError, match="divisions or size"):
+        cadquad.mesh(box, size=[Refine(near=[(0, 0, 0)], size=0.1)], divisions=4)
+    with pytest.raises(ParameterError, match=r"Face of area 2 sampled every 2.5e-07 .* over 4,000,000"):
+        Refine(near=box.faces(), size=1e-6)
+    with pytest.raises(MeshTooLargeError, match="the size field on 6 planar face"):
+        _mesh(box, [Refine(near=box.edges(), size=1e-6)])
+
+
+def test_surface_points_cover_thin_triangles():
+    """Rows along each triangle's longest side: every point within sqrt(5) / 2 spacing, and
+    about area / spacing^2 points however thin the triangle (a lattice by the longest side
+    would put ~ (L / spacing)^2 / 2 on it)."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(3)
+    v = np.array([[0, 0, 0], [20, 0, 0], [0, 0.05, 0], [7, 3, 2.0]])
+    t = np.array([[0, 1, 2], [0, 1, 3]])
+    pts = surface_points(v, t, 0.1)
+    tree = cKDTree(pts)
+    for tri in t:
+        u = rng.random((20000, 2))
+        u[u.sum(axis=1) > 1] = 1 - u[u.sum(axis=1) > 1]
+        x = v[tri[0]] + u[:, :1] * (v[tri[1]] - v[tri[0]]) + u[:, 1:] * (v[tri[2]] - v[tri[0]])
+        assert tree.query(x)[0].max() <= 0.1 * math.sqrt(5) / 2
+    assert len(pts) < 3 * (0.5 * 20 * 0.05 + 0.5 * np.linalg.norm(np.cross(v[1], v[3]))) / 0.01 + 2000
+
+
+def test_refine_near_a_face_measures_to_its_surface():
+    """A hole's face as near=: the distance is to its surface (its middle too), not to its edges."""
+    plate = bd.Box(10, 10, 4) - bd.Cylinder(1.0, 4)
+    hole = [f for f in plate.faces() if f.geom_type == bd.GeomType.CYLINDER][0]
+    r = Refine(near=hole, size=0.2, growth=1.2)
+    a = np.linspace(0.1, 6.2, 50)
+    mid = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])  # halfway down the hole's wall
+    assert r.distance(mid).max() <= 0.05 * math.sqrt(5) / 2 + 0.2 / 20
+    assert r.distance(3 * mid).min() >= 2.0 - 0.01
+    # Its edges alone (the hole's two circles and its seam at x = 1) are 2 away from the
+    # middle of the wall's far side.
+    assert Refine(near=hole.edges(), size=0.2).distance([[-1.0, 0.0, 0.0]])[0] >= 2.0 - 1e-9
