@@ -188,3 +188,82 @@ def test_refine_near_a_face_measures_to_its_surface():
     # Its edges alone (the hole's two circles and its seam at x = 1) are 2 away from the
     # middle of the wall's far side.
     assert Refine(near=hole.edges(), size=0.2).distance([[-1.0, 0.0, 0.0]])[0] >= 2.0 - 1e-9
+
+
+def _plate_step(tmp_path):
+    plate = bd.Box(12, 8, 2) - bd.Pos(2, 1, 0) * bd.Cylinder(1.5, 2)
+    path = tmp_path / "plate.step"
+    bd.export_step(plate, str(path))
+    hole = [i for i, f in enumerate(plate.faces()) if f.geom_type == bd.GeomType.CYLINDER]
+    top = [j for j, e in enumerate(plate.edges()) if e.geom_type == bd.GeomType.CIRCLE and e.center().Z > 0.5]
+    return str(path), hole[0], top[0], len(plate.edges()), len(plate.faces())
+
+
+def test_cli_refine_near_cad_faces_and_edges(tmp_path, capsys):
+    from cadquad.cli import main
+
+    path, hole, top, _, _ = _plate_step(tmp_path)
+    out = tmp_path / "m.inp"
+    args = ["mesh", path, "-o", str(out), "--no-picture", "-q", "--size", "1"]
+    assert main(args) == 0
+    plain = cadquad.read(out)
+    for extra, near in (
+        (["--refine-near-faces", str(hole)], "face"),
+        (["--refine-near-edges", str(top)], "edge"),
+        (["--refine-near", "3.5,1,1"], "point"),
+    ):
+        assert main(args + extra + ["--refine-size", "0.15", "--growth", "1.2"]) == 0, near
+        m = cadquad.read(out)
+        assert len(m.quads) > 1.5 * len(plain.quads), near
+        a, b = m.points[m.edges[:, 0]], m.points[m.edges[:, 1]]
+        mid, length = 0.5 * (a + b), np.linalg.norm(b - a, axis=1)
+        if near == "face":  # the distance to the hole's wall
+            d = np.abs(np.hypot(mid[:, 0] - 2, mid[:, 1] - 1) - 1.5)
+        elif near == "edge":  # to its top circle
+            d = np.hypot(np.hypot(mid[:, 0] - 2, mid[:, 1] - 1) - 1.5, mid[:, 2] - 1)
+        else:
+            d = np.linalg.norm(mid - [3.5, 1, 1], axis=1)
+        # The sampled features (every size / 4, a tessellation within size / 20): a little slack.
+        assert (length <= EDGE_SLACK * np.minimum(1.0, 0.15 + 0.2 * d) + 0.01).all(), near
+        assert length[d < 0.1].max() < 0.3, near
+    assert capsys.readouterr().err.count("warning") == 4  # the hole's wall, not meshed, each time
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            ["--refine-near-edges", "99", "--refine-size", "0.1"],
+            "--refine-near-edges 99: the part has {edges} edges",
+        ),
+        (
+            ["--refine-near-faces", "-1", "--refine-size", "0.1"],
+            "--refine-near-faces -1: the part has {faces} faces",
+        ),
+        (["--refine-near-faces", "1.5", "--refine-size", "0.1"], "give face indices"),
+        (
+            ["--refine-near", "1,2", "--refine-size", "0.1"],
+            "give triples X,Y,Z for a CAD part (got 2 numbers)",
+        ),
+        (["--refine-near-edges", "1"], "go together"),
+    ],
+)
+def test_cli_refine_near_cad_errors(tmp_path, capsys, extra, message):
+    from cadquad.cli import main
+
+    path, _, _, edges, faces = _plate_step(tmp_path)
+    out = tmp_path / "m.inp"
+    assert main(["mesh", path, "-o", str(out), "--no-picture", "-q", "--size", "1"] + extra) == 2
+    err = capsys.readouterr().err
+    assert message.format(edges=edges, faces=faces) in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+
+
+def test_cli_refine_near_edges_of_a_polygon_is_refused(tmp_path, capsys):
+    from cadquad.cli import main
+
+    out = tmp_path / "m.inp"
+    args = ["mesh", "six_sided", "-o", str(out), "--no-picture", "-q", "--refine-near-edges", "1"]
+    assert main(args + ["--refine-size", "0.1"]) == 2
+    assert "--refine-near-edges names a CAD part's edges; this input is a polygon" in capsys.readouterr().err
+    assert not out.exists()

@@ -48,7 +48,17 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     m.add_argument(
         "--refine-near",
         metavar="X,Y[,X,Y...]",
-        help="refine near these points (graded sizes, meshed by pieces); with --refine-size",
+        help="refine near these points (graded sizes, meshed by pieces; X,Y,Z for a CAD part); with --refine-size",
+    )
+    m.add_argument(
+        "--refine-near-edges",
+        metavar="J[,K...]",
+        help="CAD input: refine near these edges (edge_J, as the mesh's sets name them); with --refine-size",
+    )
+    m.add_argument(
+        "--refine-near-faces",
+        metavar="I[,J...]",
+        help="CAD input: refine near these faces (face_I, curved ones too: a hole's wall); with --refine-size",
     )
     m.add_argument("--refine-size", type=float, metavar="S", help="the element size at --refine-near")
     m.add_argument(
@@ -132,31 +142,78 @@ def _interior(text: str | None, meta: dict[str, Any]) -> Any:
     return text
 
 
-def _graded_size(args: argparse.Namespace) -> Any:
-    """``--size``, or with ``--refine-near``: ``[size, Refine(...)]`` (a graded size)."""
+_NEAR = ("--refine-near", "--refine-near-edges", "--refine-near-faces")
+
+
+def _graded_size(args: argparse.Namespace, domain: Any, cad: bool) -> Any:
+    """``--size``, or with ``--refine-near`` (points) or, for a CAD part, ``--refine-near-edges``
+    / ``--refine-near-faces`` (its edges and faces by index): ``[size, Refine(...)]``."""
     from cadquad.domains.sizing import DEFAULT_GROWTH, Refine
     from cadquad.errors import ParameterError
 
-    given = [args.refine_near is not None, args.refine_size is not None]
-    if not any(given):
+    given = [args.refine_near, args.refine_near_edges, args.refine_near_faces]
+    if all(v is None for v in given) and args.refine_size is None:
         if args.growth is not None:
             raise ParameterError(
                 "--growth grades sizes away from --refine-near: give --refine-near and --refine-size"
             )
         return args.size
-    if not all(given):
-        raise ParameterError("--refine-near and --refine-size go together: give both")
-    try:
-        xy = [float(v) for v in args.refine_near.split(",")]
-    except ValueError:
-        raise ParameterError(f"--refine-near {args.refine_near!r}: give numbers X,Y[,X,Y...]") from None
-    if len(xy) < 2 or len(xy) % 2:
-        raise ParameterError(f"--refine-near {args.refine_near!r}: give pairs X,Y (got {len(xy)} numbers)")
+    if all(v is None for v in given) or args.refine_size is None:
+        raise ParameterError(
+            "--refine-near (or --refine-near-edges / --refine-near-faces) and --refine-size go together: give both"
+        )
     if args.divisions is not None:
         raise ParameterError("--refine-near grades sizes: give --size (the size elsewhere), not --divisions")
+    near: list[Any] = []
+    if args.refine_near is not None:
+        dim, what = (3, "triples X,Y,Z for a CAD part") if cad else (2, "pairs X,Y")
+        try:
+            xy = [float(v) for v in args.refine_near.split(",")]
+        except ValueError:
+            raise ParameterError(f"--refine-near {args.refine_near!r}: give numbers X,Y[,X,Y...]") from None
+        if len(xy) < dim or len(xy) % dim:
+            raise ParameterError(f"--refine-near {args.refine_near!r}: give {what} (got {len(xy)} numbers)")
+        near.append([xy[i : i + dim] for i in range(0, len(xy), dim)])
+    picks = [(f, t) for f, t in zip(_NEAR[1:], given[1:], strict=True) if t is not None]
+    if picks and not cad:
+        raise ParameterError(
+            f"{picks[0][0]} names a CAD part's {picks[0][0].rsplit('-', 1)[1]}; this input is a polygon: "
+            "give points with --refine-near X,Y"
+        )
+    if picks:
+        near += _cad_features(domain, picks)
     growth = DEFAULT_GROWTH if args.growth is None else args.growth
-    refine = Refine(near=[xy[i : i + 2] for i in range(0, len(xy), 2)], size=args.refine_size, growth=growth)
+    refine = Refine(near=near[0] if len(near) == 1 else near, size=args.refine_size, growth=growth)
     return [refine] if args.size is None else [args.size, refine]
+
+
+def _cad_features(domain: Any, picks: list[tuple[str, str]]) -> list[Any]:
+    """The CAD part's edges and faces named by index (``edge_J``, ``face_I``: build123d's
+    order, as the mesh's sets), as build123d shapes for :class:`~cadquad.domains.sizing.Refine`."""
+    from cadquad._base.optional import require
+    from cadquad.cad import load_shape
+    from cadquad.domains.classify import cad_model
+    from cadquad.errors import ParameterError
+
+    bd = require("build123d", "refining near a CAD part's edges or faces")
+    shape = bd.Shape.cast(load_shape(cad_model(domain) or domain))
+    out = []
+    for flag, text in picks:  # a loop over the two options
+        kind = flag.rsplit("-", 1)[1]
+        items = list(shape.edges() if kind == "edges" else shape.faces())
+        try:
+            wanted = [int(v) for v in text.split(",")]
+        except ValueError:
+            raise ParameterError(
+                f"{flag} {text!r}: give {kind[:-1]} indices J[,K...] (whole numbers)"
+            ) from None
+        bad = [j for j in wanted if not 0 <= j < len(items)]
+        if bad:
+            raise ParameterError(
+                f"{flag} {bad[0]}: the part has {len(items)} {kind} ({kind[:-1]}_0 to {kind[:-1]}_{len(items) - 1})"
+            )
+        out += [items[j] for j in wanted]
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -186,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
             f"{given} only apply to .inp output (CalculiX / Abaqus), not to {str(out)!r}; write -o NAME.inp"
         )
 
-    size = _graded_size(args)
+    size = _graded_size(args, domain, is_cad(source))
     t0 = time.perf_counter()
     extra = {}
     if is_cad(source):
