@@ -324,6 +324,12 @@ def test_gui_command_under_xvfb(freecad_env, tmp_path):
     assert r["after_undo"] == ["Part::Feature"]  # Edit > Undo takes the mesh away again
     assert r["curved_accepted"] is False and r["curved_objects"] == ["Part::Feature"]
     assert len(r["curved_said"]) == 1 and "not planar: Face7 (CYLINDER)" in r["curved_said"][0]
+    # The refinement fields: near the selected edge and curved face, which is not meshed.
+    assert r["refine_accepted"] and not r["refine_said"], r["refine_said"]
+    assert r["refine_panel_near"] == [r["refine_edge"], r["refine_bore"]] == r["refine_near"]
+    assert sorted(r["refine_panel_faces"]) == sorted(r["top"]) == sorted(r["refine_faces"])
+    assert r["refine_size"] == 0.6 and r["refine_growth"] == 1.25
+    assert r["refine_quads"] > 2 * r["quads"]
     assert shot.stat().st_size > 10_000 and shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -343,3 +349,17 @@ def test_readme_freecad_example_runs(freecad_env, tmp_path):
     )
     r = _result(_run([_exe("freecadcmd"), str(script)], freecad_env))
     assert r["faces"] == ["Face2", "Face6"] and r["order"] == 2 and r["quads"] > 0
+
+
+def test_refine_near_a_bore_and_an_edge(freecad_env):
+    """The plugin's refinement: finer near the bore's wall (a curved face) and a straight
+    edge, measured in 3-D; the promise kept; what made it recorded; bad names named."""
+    r = _result(_run([_exe("freecadcmd"), str(SCRIPTS / "refine.py")], freecad_env))
+    assert "error" not in r, r.get("error")
+    assert r["graded"] > 2 * r["plain"]
+    assert r["worst_ratio"] <= 1.25 + 0.01  # EDGE_SLACK, against sizes sampled every refine_size / 4
+    assert r["near_bore_longest"] < 0.8 * 1.3 and r["far_longest"] > 2.5
+    assert r["refine_near"] == [r["bore"], r["edge"]] and r["refine_size"] == 0.8 and r["growth"] == 1.2
+    assert r["bore"] not in r["faces"] and r["min_sj"] > 0.2
+    assert "there is no Edge999: the shape has" in r["bad_Edge999"]
+    assert "'Wire1' is not a sub-shape name" in r["bad_Wire1"]

@@ -130,8 +130,10 @@ class Refine:
         what = f"{len(self._points)} points" if self._points is not None else self._geometry.geom_type
         return f"Refine(near=<{what}>, size={self.size:g}, growth={self.growth:g})"
 
-    def distance(self, points: ArrayLike) -> NDArray[np.float64]:
-        """The distance from each of ``points`` ``(N, 2)`` or ``(N, 3)`` to ``near``."""
+    def distance(self, points: ArrayLike, upper: float = np.inf) -> NDArray[np.float64]:
+        """The distance from each of ``points`` ``(N, 2)`` or ``(N, 3)`` to ``near``; ``inf``
+        for points farther than ``upper`` from its samples (found faster: a point far from
+        a ring of samples is about as far from many of them)."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, np.shape(points)[-1])
         d = np.full(len(p), np.inf)
         if self._tree is not None:
@@ -141,13 +143,15 @@ class Refine:
                 if p.shape[1] >= dim
                 else np.column_stack([p, np.zeros((len(p), dim - p.shape[1]))])
             )
-            d = np.minimum(d, self._tree.query(q)[0])
+            d = np.minimum(d, self._tree.query(q, distance_upper_bound=upper)[0])
         if self._geometry is not None:
             d = np.minimum(d, shapely.distance(shapely.points(p[:, :2]), self._geometry))
         return d
 
-    def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
-        return self.size + (self.growth - 1.0) * self.distance(points)
+    def __call__(self, points: ArrayLike, cap: float = np.inf) -> NDArray[np.float64]:
+        """The size at ``points``; where it would be over ``cap``, ``inf`` or a value over it."""
+        reach = (cap - self.size) / (self.growth - 1.0) if self.growth > 1.0 else np.inf
+        return self.size + (self.growth - 1.0) * self.distance(points, upper=max(reach, 0.0) * (1 + TOL.size))
 
 
 def _near(near: Any, size: float) -> tuple[NDArray[np.float64] | None, Any]:
@@ -293,9 +297,10 @@ class Sizing:
 
     def raw(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """The smallest part at ``points`` (N, d), checked; callables not yet graded."""
-        out = np.full(len(points), min(self.caps) if self.caps else np.inf)
-        for r in self.refines:  # a loop over the parts given
-            out = np.minimum(out, r(points))
+        cap = min(self.caps) if self.caps else np.inf
+        out = np.full(len(points), cap)
+        for r in self.refines:  # a loop over the parts given; beyond the cap's reach no search
+            out = np.minimum(out, r(points, cap))
         for f in self.callables:
             out = np.minimum(out, _call(f, points))
         return out

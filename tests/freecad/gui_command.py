@@ -106,6 +106,41 @@ def run():
         out["curved_said"] = said
         out["curved_objects"] = [o.TypeId for o in doc.Objects]
         Gui.Control.closeDialog()
+        # A refinement: the top faces to mesh, finer near the bore's wall (a curved face,
+        # selected) and the top front edge (selected), through the panel's two fields.
+        bore = max(
+            (i for i, f in enumerate(shape.Faces) if f.Surface.TypeId != "Part::GeomPlane"),
+            key=lambda i: shape.Faces[i].Area,
+        )
+        edge = next(
+            j
+            for j, e in enumerate(shape.Edges)
+            if e.Curve.TypeId == "Part::GeomLine"
+            and all(abs(v.Point.y) < 1e-9 and abs(v.Point.z - 5) < 1e-9 for v in e.Vertexes)
+        )
+        Gui.Selection.clearSelection()
+        for name in top + [f"Face{bore + 1}", f"Edge{edge + 1}"]:
+            Gui.Selection.addSelection(doc.Name, obj.Name, name)
+        Gui.runCommand(CadQuadGui.COMMAND)
+        panel = CadQuadGui.last_panel
+        panel.size.setValue(float(os.environ.get("CADQUAD_SIZE", "2.5")))
+        panel.refine_size.setValue(0.6)
+        panel.growth.setValue(1.25)
+        out["refine_panel_near"] = panel.near
+        out["refine_panel_faces"] = panel.faces
+        out["refine_accepted"] = bool(panel.accept())
+        out["refine_said"] = said[1:]
+        refined = panel.result
+        out.update(
+            refine_quads=refined.Quads,
+            refine_faces=list(refined.Faces),
+            refine_near=list(refined.RefineNear),
+            refine_size=float(refined.RefineSize),
+            refine_growth=float(refined.Growth),
+            refine_bore=f"Face{bore + 1}",
+            refine_edge=f"Edge{edge + 1}",
+            top=top,
+        )
     except Exception:
         out["error"] = traceback.format_exc()
     print("CADQUAD-RESULT " + json.dumps(out), flush=True)

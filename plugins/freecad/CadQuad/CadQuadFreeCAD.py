@@ -4,6 +4,8 @@ In ``freecadcmd`` or FreeCAD's Python console::
 
     import CadQuadFreeCAD
     mesh_obj = CadQuadFreeCAD.mesh_faces(part_obj, ["Face1", "Face3"], size=2.0, order=2)
+    # finer near a hole's wall and an edge: 0.5 there, growing by 1.2 per element away
+    mesh_obj = CadQuadFreeCAD.mesh_faces(part_obj, size=2.0, refine_size=0.5, refine_near=["Face7", "Edge3"])
 
 The faces are read with FreeCAD's own Part module (no build123d, no second
 OpenCascade in the process) into a :class:`cadquad.cad.Topology`, and meshed by
@@ -30,7 +32,17 @@ import cadquad
 from cadquad.cad import CadEdge, CadFace, NonPlanarFaceWarning, Topology, mesh_topology
 from cadquad.quality import quality
 
-__all__ = ["mesh_faces", "mesh", "topology", "to_fem_mesh", "planar_faces", "with_faces", "SCHEMES", "ORDERS"]
+__all__ = [
+    "mesh_faces",
+    "mesh",
+    "topology",
+    "to_fem_mesh",
+    "planar_faces",
+    "with_faces",
+    "refinement",
+    "SCHEMES",
+    "ORDERS",
+]
 
 #: The schemes a CAD face takes (see :func:`cadquad.mesh`); the first is the default.
 SCHEMES = ("pieces", "triangles")
@@ -38,6 +50,7 @@ SCHEMES = ("pieces", "triangles")
 ORDERS = (1, 2)
 
 _NAME = re.compile(r"^Face([1-9][0-9]*)$")
+_FEATURE = re.compile(r"^(Face|Edge|Vertex)([1-9][0-9]*)$")
 
 
 def _kind(geom) -> str:
@@ -190,7 +203,61 @@ def _face_indices(shape, faces) -> list[int] | None:
     return out
 
 
-def mesh(shape, faces=None, *, size, scheme=None, order=1, smooth=True, tolerance=None) -> cadquad.QuadMesh:
+def refinement(shape, names, refine_size, growth=None):
+    """A :class:`cadquad.Refine` near the shape's sub-shapes ``names`` (``"Edge3"``,
+    ``"Face7"``, ``"Vertex2"``): the size ``refine_size`` there, growing by ``growth`` (default
+    1.2) per element away. Measured in 3-D to points at most ``refine_size / 4`` apart: along
+    the edges, on the faces' surfaces (their tessellation, within ``refine_size / 20``)."""
+    from cadquad.domains.sizing import DEFAULT_GROWTH, surface_points
+
+    if isinstance(names, str):
+        names = [names]
+    if not names:
+        raise ValueError(
+            "refine_size is given but refine_near names nothing: give 'EdgeN', 'FaceN' or 'VertexN'"
+        )
+    spacing = 0.25 * float(refine_size)
+    pts = []
+    for name in names:  # a loop over the features named
+        m = _FEATURE.match(str(name))
+        if m is None:
+            raise ValueError(f"{name!r} is not a sub-shape name: expected 'FaceN', 'EdgeN' or 'VertexN'")
+        kind, k = m.group(1), int(m.group(2))
+        items = {"Face": shape.Faces, "Edge": shape.Edges, "Vertex": shape.Vertexes}[kind]
+        if k > len(items):
+            raise ValueError(
+                f"there is no {name}: the shape has {len(items)} {kind.lower()}s ({kind}1 to {kind}{len(items)})"
+            )
+        item = items[k - 1]
+        if kind == "Vertex":
+            pts.append(_xyz([item.Point]))
+            continue
+        edges = item.Edges if kind == "Face" else [item]
+        for e in edges:  # a loop over CAD edges
+            if not e.Degenerated:
+                pts.append(_xyz(e.discretize(Number=max(2, int(e.Length / spacing) + 2))))
+        if kind == "Face":
+            vs, tris = item.tessellate(0.2 * spacing)
+            if tris:
+                pts.append(surface_points(_xyz(vs), np.asarray(tris, dtype=np.int64), spacing))
+    return cadquad.Refine(
+        near=np.concatenate(pts), size=refine_size, growth=DEFAULT_GROWTH if growth is None else growth
+    )
+
+
+def mesh(
+    shape,
+    faces=None,
+    *,
+    size,
+    scheme=None,
+    order=1,
+    smooth=True,
+    tolerance=None,
+    refine_size=None,
+    growth=None,
+    refine_near=(),
+) -> cadquad.QuadMesh:
     """The cadquad mesh of a shape's faces (see :func:`mesh_faces`), as a :class:`cadquad.QuadMesh`."""
     if scheme is None:
         scheme = SCHEMES[0]
@@ -198,6 +265,10 @@ def mesh(shape, faces=None, *, size, scheme=None, order=1, smooth=True, toleranc
         raise ValueError(f"order must be 1 (4-node quads) or 2 (8-node quads), got {order!r}")
     shape = with_faces(shape)
     chosen = _face_indices(shape, faces)
+    if refine_size:  # graded: the size near the features, growing away, capped by size
+        size = [size, refinement(shape, refine_near, refine_size, growth)]
+    elif refine_near or growth is not None:
+        raise ValueError("refine_near and growth grade the size away from a refinement: give refine_size too")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", NonPlanarFaceWarning)
         m = mesh_topology(
@@ -231,7 +302,20 @@ def to_fem_mesh(m: cadquad.QuadMesh):
     return fm
 
 
-def mesh_faces(obj, faces=None, *, size, scheme=None, order=1, smooth=True, tolerance=None, name=None):
+def mesh_faces(
+    obj,
+    faces=None,
+    *,
+    size,
+    scheme=None,
+    order=1,
+    smooth=True,
+    tolerance=None,
+    refine_size=None,
+    growth=None,
+    refine_near=(),
+    name=None,
+):
     """Quad-mesh the planar faces of a Part object into a new ``Fem::FemMeshObject``.
 
     Parameters
@@ -254,6 +338,15 @@ def mesh_faces(obj, faces=None, *, size, scheme=None, order=1, smooth=True, tole
         Smooth the interior nodes (default on; never inverts a quad).
     tolerance : float, optional
         Chord tolerance for curved edges (default ``size / 50``).
+    refine_size : float, optional
+        A finer size near ``refine_near`` (0 or None: none), growing by ``growth`` per element
+        away (default 1.2) up to ``size`` (:func:`refinement`; no edge longer than 1.25 times
+        the size at its midpoint).
+    growth : float, optional
+        The neighbour size ratio away from ``refine_near``.
+    refine_near : list of str
+        The sub-shapes to refine near: ``"EdgeN"``, ``"FaceN"`` (curved ones too: a hole's
+        wall), ``"VertexN"``.
     name : str, optional
         The new object's name (default ``"<obj>_QuadMesh"``).
 
@@ -267,7 +360,18 @@ def mesh_faces(obj, faces=None, *, size, scheme=None, order=1, smooth=True, tole
     shape = getattr(obj, "Shape", None)
     if shape is None or shape.isNull():
         raise ValueError(f"{getattr(obj, 'Label', obj)!r} has no shape to mesh")
-    m = mesh(shape, faces, size=size, scheme=scheme, order=order, smooth=smooth, tolerance=tolerance)
+    m = mesh(
+        shape,
+        faces,
+        size=size,
+        scheme=scheme,
+        order=order,
+        smooth=smooth,
+        tolerance=tolerance,
+        refine_size=refine_size,
+        growth=growth,
+        refine_near=refine_near,
+    )
     doc = obj.Document
     out = doc.addObject("Fem::FemMeshObject", name or f"{obj.Name}_QuadMesh")
     out.FemMesh = to_fem_mesh(m)
@@ -279,6 +383,19 @@ def mesh_faces(obj, faces=None, *, size, scheme=None, order=1, smooth=True, tole
         ("App::PropertyString", "Scheme", "cadquad's scheme", scheme or SCHEMES[0]),
         ("App::PropertyInteger", "Order", "1: 4-node quads, 2: 8-node quads", int(order)),
         ("App::PropertyInteger", "Quads", "number of elements", int(len(m.quads))),
+        (
+            "App::PropertyLength",
+            "RefineSize",
+            "the size near RefineNear (0: none)",
+            float(refine_size or 0.0),
+        ),
+        (
+            "App::PropertyFloat",
+            "Growth",
+            "the neighbour size ratio away from RefineNear",
+            float(growth or 1.2),
+        ),
+        ("App::PropertyStringList", "RefineNear", "the sub-shapes refined near", list(refine_near or [])),
         ("App::PropertyFloat", "MinScaledJacobian", "the worst quad's scaled Jacobian", float(sj.min())),
         ("App::PropertyFloat", "MeanScaledJacobian", "the mean scaled Jacobian", float(sj.mean())),
     ]

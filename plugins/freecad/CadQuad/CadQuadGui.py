@@ -12,16 +12,30 @@ COMMAND = "CadQuad_MeshFaces"
 last_panel = None
 
 
+def _by_number(names, kind):
+    return sorted(
+        {n for n in names if n.startswith(kind) and n[len(kind) :].isdigit()},
+        key=lambda n: int(n[len(kind) :]),
+    )
+
+
 def selected_faces():
     """The Part object selected and its selected faces (``[]``: none chosen, so all
     planar faces), or ``(None, [])`` when nothing with a shape is selected."""
+    obj, faces, _ = selected()
+    return obj, faces
+
+
+def selected():
+    """The Part object selected, its selected faces and its other selected sub-shapes
+    (edges, vertices: what a refinement applies near), or ``(None, [], [])``."""
     for sel in Gui.Selection.getSelectionEx():
         obj = sel.Object
         if getattr(obj, "Shape", None) is None or obj.Shape.isNull():
             continue
-        faces = sorted({n for n in sel.SubElementNames if n.startswith("Face")}, key=lambda n: int(n[4:]))
-        return obj, faces
-    return None, []
+        names = sel.SubElementNames
+        return obj, _by_number(names, "Face"), _by_number(names, "Edge") + _by_number(names, "Vertex")
+    return None, [], []
 
 
 def _default_size(shape) -> float:
@@ -31,13 +45,19 @@ def _default_size(shape) -> float:
 
 
 class TaskPanel:
-    """Size, scheme, smoothing and element order; OK meshes, Cancel does nothing."""
+    """Size, scheme, smoothing, element order and a refinement (a finer size and its
+    growth near the selected edges, vertices and curved faces); OK meshes, Cancel does nothing."""
 
-    def __init__(self, obj, faces):
+    def __init__(self, obj, faces, others=()):
         import CadQuadFreeCAD
         from PySide import QtGui
 
-        self.obj, self.faces, self.result = obj, faces, None
+        self.obj, self.result = obj, None
+        # Curved faces cannot be meshed; selected, they are what a refinement applies near.
+        kinds = {n: CadQuadFreeCAD._kind(obj.Shape.Faces[int(n[4:]) - 1].Surface) for n in faces}
+        self.curved = [n for n in faces if kinds[n] != "PLANE"]
+        self.near = list(others) + self.curved
+        self.all_faces = list(faces)
         self.form = QtGui.QWidget()
         self.form.setWindowTitle("Quad-mesh faces")
         self.form.setWindowIcon(QtGui.QIcon(CadQuadResources.ICON))
@@ -63,14 +83,43 @@ class TaskPanel:
         self.order = QtGui.QComboBox()
         self.order.addItems(["1: 4-node quads", "2: 8-node quads"])
         layout.addRow("Order", self.order)
+        near = QtGui.QLabel(", ".join(self.near) if self.near else "(select edges or curved faces)")
+        near.setWordWrap(True)
+        layout.addRow("Refine near", near)
+        self.refine_size = QtGui.QDoubleSpinBox()
+        self.refine_size.setDecimals(4)
+        self.refine_size.setRange(0.0, 1e9)
+        self.refine_size.setSpecialValueText("off")
+        self.refine_size.setSuffix(" mm")
+        self.refine_size.setToolTip("The element size at the selected edges and curved faces (off: none)")
+        layout.addRow("Refinement size", self.refine_size)
+        self.growth = QtGui.QDoubleSpinBox()
+        self.growth.setDecimals(2)
+        self.growth.setRange(1.0, 3.0)
+        self.growth.setSingleStep(0.05)
+        self.growth.setValue(1.2)
+        self.growth.setToolTip("Neighbour size ratio away from the refinement (1.2: 20 % larger per element)")
+        layout.addRow("Growth", self.growth)
+
+    @property
+    def faces(self):
+        """The faces to mesh: the selected ones, less the curved ones a refinement applies near."""
+        if self.refine_size.value() > 0:
+            return [n for n in self.all_faces if n not in self.curved]
+        return self.all_faces
 
     def options(self):
-        return dict(
+        out = dict(
             size=self.size.value(),
             scheme=self.scheme.currentText(),
             smooth=self.smooth.isChecked(),
             order=self.order.currentIndex() + 1,
         )
+        if self.refine_size.value() > 0:
+            out.update(
+                refine_size=self.refine_size.value(), growth=self.growth.value(), refine_near=self.near
+            )
+        return out
 
     def accept(self):
         import CadQuadFreeCAD
@@ -141,14 +190,14 @@ class MeshFacesCommand:
         global last_panel
         from PySide import QtGui
 
-        obj, faces = selected_faces()
+        obj, faces, others = selected()
         if obj is None:
             QtGui.QMessageBox.information(
                 Gui.getMainWindow(), "Quad mesh", "Select a Part object, or some of its planar faces, first."
             )
             return
         try:
-            last_panel = TaskPanel(obj, faces)
+            last_panel = TaskPanel(obj, faces, others)
         except ImportError as exc:  # cadquad is not importable from FreeCAD's Python
             QtGui.QMessageBox.critical(
                 Gui.getMainWindow(), "Quad mesh", f"{exc}\n\nRun plugins/freecad/install.sh from cadquad."
