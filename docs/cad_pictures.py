@@ -76,6 +76,35 @@ def bracket_3d() -> Path:
     return out
 
 
+def plate_graded() -> Path:
+    """The plate meshed whole at size 2, refined near one hole's wall (0.4, growth 1.2): its top face."""
+    plate = bd.import_step(MODELS / "plate_with_holes.step")
+    hole = max((f for f in plate.faces() if f.geom_type == bd.GeomType.CYLINDER), key=lambda f: f.center().X)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPlanarFaceWarning)
+        m = cadquad.mesh(plate, size=[2.0, cadquad.Refine(near=hole, size=0.4, growth=1.2)])
+    top = max(m.cad.faces, key=lambda f: m.points[m.quads[m.cell_sets[f]]][..., 2].mean())
+    quads = m.quads[m.cell_sets[top]]
+    sj = cadquad.quality(m).scaled_jacobian[m.cell_sets[top]]
+    fig, ax = plt.subplots(figsize=(9, 5.6))
+    from matplotlib.collections import PolyCollection
+
+    pc = PolyCollection(m.points[quads][..., :2], array=sj, cmap="RdYlBu", edgecolors="k", linewidths=0.25)
+    pc.set_clim(0.0, 1.0)
+    ax.add_collection(pc)
+    ax.autoscale()
+    ax.set_aspect("equal")
+    ax.set_title(
+        f"plate_with_holes.step, size 2, Refine(near=hole wall, size=0.4, growth=1.2): top face "
+        f"{len(quads)} of {len(m.quads)} quads, scaled Jacobian min {sj.min():.3f}, mean {sj.mean():.3f}",
+        fontsize=9,
+    )
+    fig.colorbar(pc, ax=ax, label="scaled Jacobian", shrink=0.8)
+    out = HERE / "graded_cad_plate.png"
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    return out
+
+
 if __name__ == "__main__":
-    for path in (plate_top_face(), bracket_3d()):
+    for path in (plate_top_face(), bracket_3d(), plate_graded()):
         print(path)
