@@ -363,3 +363,5 @@ def test_refine_near_a_bore_and_an_edge(freecad_env):
     assert r["bore"] not in r["faces"] and r["min_sj"] > 0.2
     assert "there is no Edge999: the shape has" in r["bad_Edge999"]
     assert "'Wire1' is not a sub-shape name" in r["bad_Wire1"]
+    assert f"{r['bore']} of area 376.991 sampled every 2.5e-05" in r[f"bad_{r['bore']}"]
+    assert "takes over 4,000,000 points" in r[f"bad_{r['bore']}"]

@@ -54,9 +54,9 @@ try:
         edge=edge,
         min_sj=float(graded.MinScaledJacobian),
     )
-    for bad in (["Edge999"], ["Wire1"]):
+    for bad, fine in ((["Edge999"], 0.8), (["Wire1"], 0.8), ([bore], 1e-4)):
         try:
-            CadQuadFreeCAD.mesh_faces(obj, None, size=4.0, refine_size=0.8, refine_near=bad, name="Bad")
+            CadQuadFreeCAD.mesh_faces(obj, None, size=4.0, refine_size=fine, refine_near=bad, name="Bad")
             out[f"bad_{bad[0]}"] = "no error"
         except ValueError as exc:
             out[f"bad_{bad[0]}"] = str(exc)

@@ -208,7 +208,7 @@ def refinement(shape, names, refine_size, growth=None):
     ``"Face7"``, ``"Vertex2"``): the size ``refine_size`` there, growing by ``growth`` (default
     1.2) per element away. Measured in 3-D to points at most ``refine_size / 4`` apart: along
     the edges, on the faces' surfaces (their tessellation, within ``refine_size / 20``)."""
-    from cadquad.domains.sizing import DEFAULT_GROWTH, surface_points
+    from cadquad.domains.sizing import DEFAULT_GROWTH, SURFACE_POINTS, surface_points
 
     if isinstance(names, str):
         names = [names]
@@ -237,6 +237,11 @@ def refinement(shape, names, refine_size, growth=None):
             if not e.Degenerated:
                 pts.append(_xyz(e.discretize(Number=max(2, int(e.Length / spacing) + 2))))
         if kind == "Face":
+            if 2.0 * item.Area / spacing**2 > SURFACE_POINTS:
+                raise ValueError(
+                    f"{name} of area {item.Area:.6g} sampled every {spacing:.3g} (a quarter of the refinement "
+                    f"size) takes over {SURFACE_POINTS:,} points: give a larger refinement size, or its edges"
+                )
             vs, tris = item.tessellate(0.2 * spacing)
             if tris:
                 pts.append(surface_points(_xyz(vs), np.asarray(tris, dtype=np.int64), spacing))
