@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
+from cadquad.cad import intervals as _intervals
 from cadquad.cad.topology import (
     CadEdge,
     CadFace,
@@ -171,6 +172,8 @@ def mesh_topology(
     meshable = [i for i in planar if i not in why]
     used = sorted({j for i in meshable for loop in face_loops[i] for j, _ in loop})
     counts = {j: _initial_count(topo.edges[j], size, chord) for j in used}
+    plan = _intervals.assign(topo, meshable, face_loops, counts) if scheme == "pieces" else None
+    counts = plan.counts if plan else counts  # raised where the mappable faces' sides must match
     _check_memory(topo, meshable, used, counts, size)
     holders: dict[int, list[int]] = {}  # the faces holding each edge
     for i in meshable:
@@ -186,7 +189,7 @@ def mesh_topology(
             _progress.report("meshing faces", done, len(todo))
             face_meshes.pop(i, None)
             try:
-                face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth)
+                face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth, plan)
             except MissingSegments as exc:
                 missed[i] = exc.edges  # type: ignore[attr-defined]
             except CadquadError as exc:  # this face cannot be meshed: the others still are
@@ -383,7 +386,8 @@ class _FaceResult:
     flips: tuple[bool, ...]  # each loop walked against its chain's direction?
     normal: NDArray[np.float64]
     origin: NDArray[np.float64]
-    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, or "grid"
+    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, "grid" or "mapped"
+    unmapped: str = ""  # a mappable face meshed by pieces: why
 
     def ids(self, disc: _Discretization) -> NDArray[np.int64]:
         """The global id of each local boundary node, in ``disc``'s numbering (the face's
@@ -425,9 +429,11 @@ def _mesh_face(
     size: float,
     scheme: str,
     smooth: Any,
+    plan: _intervals.Assignment | None = None,
 ) -> _FaceResult:
     from cadquad.schemes.pieces.grid import grid_face
     from cadquad.schemes.pieces.loops import mesh_loops
+    from cadquad.schemes.pieces.submap import submap_face
     from cadquad.schemes.pieces.values import MissingSegments
 
     o, z, x = face.origin, face.normal, face.x_dir
@@ -451,18 +457,25 @@ def _mesh_face(
         coarse.append(gid[0::2])
     # Loops touching at a vertex (tangent holes, a hole touching the outline) give that
     # vertex in both: one node, meshed as such.
-    c = np.concatenate(coarse)
+    c, unmapped = np.concatenate(coarse), ""
     shared = len(np.unique(c)) < len(c)
     if shared:  # the same vertex: the same coordinates, exactly (as mesh_loops asks)
         _, first, inv = np.unique(c, return_index=True, return_inverse=True)
         uv = np.concatenate([u for u, _ in loops2d])[first][inv]
         cuts = np.cumsum([len(g) for g in coarse])[:-1]
         loops2d = [(u, m) for u, (_, m) in zip(np.split(uv, cuts), loops2d, strict=True)]
-    elif scheme == "pieces" and len(loops) == 1 and not any(j in disc.curve_mid for j, _ in loops[0]):
+    elif scheme == "pieces" and len(loops) == 1:
         # A rectangle-like face with matched sides: its grid at once, not a few ms of pieces.
-        fm = grid_face(*loops2d[0])
+        fm = None if any(j in disc.curve_mid for j, _ in loops[0]) else grid_face(*loops2d[0])
         if fm is not None:
             return _FaceResult(fm, frame, loops, tuple(flips), z, o, "grid")
+        unmapped = plan.dropped.get(index, "") if plan else ""
+        if plan and index in plan.corners:  # four logical sides: its transfinite grid
+            at = _intervals.fine_corners(loops[0], disc.counts, plan.corners[index], flips[0])
+            fm, why = submap_face(*loops2d[0], at, size)
+            if fm is not None:
+                return _FaceResult(fm, frame, loops, tuple(flips), z, o, "mapped")
+            unmapped = f"face_{index}: not mapped: {why}"
     try:
         fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False, shared=shared)
     except MissingSegments as exc:
@@ -471,7 +484,7 @@ def _mesh_face(
         raise
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
-    return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme)
+    return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped)
 
 
 def _edge_cells(
@@ -569,6 +582,7 @@ def _assemble(
         ),
         curve_points=np.concatenate([np.zeros((0, 3))] + [disc.curve_mid[j] for j in disc.curve_mid]),
         face_schemes=tuple(results[i].scheme for i in planar),
+        unmapped=tuple(results[i].unmapped for i in planar if results[i].unmapped),
     )
     return QuadMesh(
         points=np.concatenate(pts),

@@ -60,7 +60,12 @@ class CadInfo:
         How each meshed face was meshed: the scheme asked for (``"pieces"``,
         ``"triangles"``), or ``"grid"`` for a face of four straight sides whose opposite
         sides carry matching nodes, made a structured grid directly
-        (:func:`cadquad.schemes.pieces.grid.grid_face`).
+        (:func:`cadquad.schemes.pieces.grid.grid_face`), or ``"mapped"`` for a face of four
+        logical sides (chains of edges, maybe curved) made its transfinite grid after the
+        part's interval assignment (:mod:`cadquad.cad.intervals`).
+    unmapped : tuple of str
+        Faces of four logical sides meshed by the pieces mesher instead, each as
+        ``"face_i: not mapped: why"``.
     """
 
     faces: tuple[str, ...]
@@ -75,6 +80,7 @@ class CadInfo:
     curve_edges: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
     face_schemes: tuple[str, ...] = ()
+    unmapped: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.schemes.pieces.values import FaceMesh, PlanarPieces
 
-__all__ = ["grid_face", "MIN_CORNER_SINE"]
+__all__ = ["grid_face", "structured_quads", "MIN_CORNER_SINE"]
 
 #: The grid is taken only when every corner is within 30 degrees of a right angle: its
 #: quads' scaled Jacobians are then at least about this; a more skewed face goes to the
@@ -96,18 +96,40 @@ def grid_face(coarse: NDArray[np.float64], mids: NDArray[np.float64]) -> FaceMes
     local = np.empty(n, dtype=np.int64)
     local[0::2] = np.arange(m)
     local[1::2] = m + np.arange(m)
-    loop = local[order]
-    ids = np.empty((nx + 1, ny + 1), dtype=np.int64)  # ids[i, j]: i along the bottom, j up
-    ids[:, 0] = loop[: a + 1]
-    ids[nx, :] = loop[a : b + 1]
-    ids[:, ny] = loop[b : e + 1][::-1]
-    ids[0, :] = loop[e : n + 1][::-1]
-    ids[1:nx, 1:ny] = n + np.arange((nx - 1) * (ny - 1)).reshape(nx - 1, ny - 1)
+    quads = structured_quads(local[order], nx, ny, n)
     s = 0.5 * (s_bottom + s_top)[1:-1, None, None]
     t = 0.5 * (t_right + t_left)[None, 1:-1, None]
     p0, p1, p2, p3 = fine[order[[0, a, b, e]]]
     inner = (1 - s) * (1 - t) * p0 + s * (1 - t) * p1 + s * t * p2 + (1 - s) * t * p3
     points = np.concatenate([fine[0::2], fine[1::2], inner.reshape(-1, 2)])
-    quads = np.stack([ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]], axis=-1).reshape(-1, 4)
     pieces = PlanarPieces(points, np.zeros((0, 3), dtype=np.int64), quads, len(quads))
     return FaceMesh(points, quads, n, pieces)
+
+
+def structured_quads(loop: NDArray[np.int64], nx: int, ny: int, first: int) -> NDArray[np.int64]:
+    """The quads of an ``nx`` by ``ny`` grid on a boundary loop of ``2 (nx + ny)`` nodes.
+
+    Parameters
+    ----------
+    loop : (2 (nx + ny) + 1,) int64
+        The boundary's node ids counter-clockwise from the first corner, back to it:
+        ``nx`` segments along the bottom, ``ny`` up the right, then the top and left.
+    nx, ny : int
+        The grid's segments along and across.
+    first : int
+        The id of the first interior node; interior node ``(i, j)`` (``i`` along, ``j``
+        up, both from 1) is ``first + (i - 1) (ny - 1) + j - 1``.
+
+    Returns
+    -------
+    (nx ny, 4) int64
+        The quads, counter-clockwise, row by row along the bottom.
+    """
+    a, b, e, n = nx, nx + ny, 2 * nx + ny, 2 * (nx + ny)
+    ids = np.empty((nx + 1, ny + 1), dtype=np.int64)  # ids[i, j]: i along the bottom, j up
+    ids[:, 0] = loop[: a + 1]
+    ids[nx, :] = loop[a : b + 1]
+    ids[:, ny] = loop[b : e + 1][::-1]
+    ids[0, :] = loop[e : n + 1][::-1]
+    ids[1:nx, 1:ny] = first + np.arange((nx - 1) * (ny - 1)).reshape(nx - 1, ny - 1)
+    return np.stack([ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]], axis=-1).reshape(-1, 4)

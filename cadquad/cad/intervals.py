@@ -1,0 +1,353 @@
+"""Interval assignment across a whole CAD part: edge counts that make the mappable faces structured.
+
+Every CAD edge gets a coarse count from the size and chord rules
+(:func:`cadquad.cad.faces._initial_count`; the edge is then divided into twice that
+many pieces), each on its own. A planar face is *mappable* when its boundary is one loop
+with exactly four corners, vertices where the loop turns by 90 +- :data:`CORNER_DEG`
+degrees, every other vertex nearly straight (turning at most :data:`STRAIGHT_DEG`):
+its four logical sides are chains of CAD edges, straight or curved (a rectangle, a
+strip between two arcs, a slot's wall, a box's side broken by a vertex). Such a face is
+a structured grid (:func:`cadquad.schemes.pieces.submap.submap_face`) when the two
+opposite sides' counts sum equal.
+
+:func:`assign` chooses the counts of the whole part at once, as CUBIT's interval
+assignment does: every edge is one integer variable ``n_e`` shared by the faces holding
+it (so the faces still conform), ``n_e >= lo_e`` (its initial count), and on every
+mappable face ``sum(side 0) = sum(side 2)`` and ``sum(side 1) = sum(side 3)``. Among
+those, the counts of least total relative refinement ``sum n_e / lo_e`` are taken. The
+part splits into independent components (edges tied by some face); a component already
+balanced at its initial counts costs nothing, one tied only side-to-side by single edges
+is solved by classes of tied edges (each at its largest member's count, which is then
+optimal), and any other is a small integer program (HiGHS, :func:`scipy.optimize.milp`),
+as :mod:`cadquad.schemes.mapped.intervals` does for polygons.
+
+Two greedy repairs keep the rest of the part as it was asked for. When no counts satisfy a
+component's equalities, the faces whose equalities an elastic program must relax are
+left out of the mappable set. When the counts would divide some edge more than
+:data:`MAX_REFINEMENT` times as finely as its own rules ask, the face of the largest
+extra refinement ``sum (n_e - lo_e) / lo_e`` is left out. Either way, the component is
+solved again; each face left out is named with why in :attr:`Assignment.dropped`
+(recorded on the mesh as ``m.cad.unmapped``) and meshed by the pieces mesher.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad.cad.topology import Topology
+
+__all__ = [
+    "Assignment",
+    "assign",
+    "face_sides",
+    "fine_corners",
+    "CORNER_DEG",
+    "STRAIGHT_DEG",
+    "MAX_REFINEMENT",
+]
+
+#: A corner of a mappable face turns by 90 degrees, give or take this (interior angles
+#: 50 to 130 degrees: a structured grid's corner quad is then no worse than sin(50)).
+CORNER_DEG = 40.0
+
+#: Any other vertex of a mappable face turns by at most this: it lies on a side, where
+#: the grid's two quads share its interior angle of 180 +- this.
+STRAIGHT_DEG = 25.0
+
+#: A face is not mapped when that would divide an edge more than this many times as
+#: finely as the size and chord rules ask (a strip between arcs of radii 1 and 3 would
+#: divide the inner arc 3 times finer): the pieces mesher serves it better.
+MAX_REFINEMENT = 2.0
+
+#: Points per curved edge from which its end tangents are estimated (one-sided second
+#: differences: within about a degree on a half circle).
+_TANGENT_SAMPLES = 16
+
+
+@dataclass(frozen=True)
+class Assignment:
+    """The counts of a part's edges and its mappable faces' corners.
+
+    Attributes
+    ----------
+    counts : dict of int -> int
+        Every edge's coarse count, at least its initial one.
+    corners : dict of int -> tuple of int
+        Each face left mappable: the positions in its loop's chain of the four edges that
+        start a logical side, increasing.
+    dropped : dict of int -> str
+        Faces that are mappable in shape but whose counts could not be matched, each
+        with why (``"face_i: ..."``).
+    """
+
+    counts: dict[int, int]
+    corners: dict[int, tuple[int, int, int, int]] = field(default_factory=dict)
+    dropped: dict[int, str] = field(default_factory=dict)
+
+
+def _tangents(topo: Topology, j: int, cache: dict) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Edge ``j``'s unit tangents (3-D) at its start and end, along its own direction."""
+    if j not in cache:
+        e = topo.edges[j]
+        if e.kind == "LINE":
+            d = topo.vertices[e.end] - topo.vertices[e.start]
+            t0 = t1 = d
+        else:
+            p = e.sample(_TANGENT_SAMPLES)
+            t0 = -3 * p[0] + 4 * p[1] - p[2]
+            t1 = 3 * p[-1] - 4 * p[-2] + p[-3]
+        n0, n1 = float(np.linalg.norm(t0)), float(np.linalg.norm(t1))
+        cache[j] = None if n0 == 0 or n1 == 0 else (t0 / n0, t1 / n1)
+    return cache[j]
+
+
+def face_sides(
+    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict | None = None
+) -> tuple[int, int, int, int] | None:
+    """Face ``i``'s four logical sides, or ``None`` when it is not mappable.
+
+    Parameters
+    ----------
+    topo : Topology
+    i : int
+        The face (its frame gives the plane the angles are measured in).
+    chain : sequence of (edge, forward)
+        Its one loop, as :func:`cadquad.cad.faces._chain` walks it.
+    cache : dict, optional
+        Edge tangents already computed (shared between faces).
+
+    Returns
+    -------
+    tuple of 4 int or None
+        The positions in ``chain`` of the edges that start each side (increasing), when
+        the loop turns by 90 +- :data:`CORNER_DEG` degrees at exactly four vertices and by
+        at most :data:`STRAIGHT_DEG` at the others.
+    """
+    cache = {} if cache is None else cache
+    edges = [j for j, _ in chain]
+    if len(edges) < 4 or len(set(edges)) < len(edges):
+        return None  # fewer than four vertices, or an edge walked twice (a slit)
+    face = topo.faces[i]
+    x, z = face.x_dir, face.normal
+    frame = np.stack([x, np.cross(z, x)], axis=1)
+    ends = []
+    for j, fwd in chain:  # a loop over the face's CAD edges
+        t = _tangents(topo, j, cache)
+        if t is None:
+            return None
+        t0, t1 = t if fwd else (-t[1], -t[0])
+        ends.append((t0 @ frame, t1 @ frame))
+    t_in = np.array([ends[k - 1][1] for k in range(len(ends))])  # into the vertex starting edge k
+    t_out = np.array([t0 for t0, _ in ends])
+    turn = np.degrees(
+        np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
+    )
+    # The loop's sense from its polygon (the vertices and, on curves, their samples):
+    # turns are counter-clockwise positive.
+    pts = []
+    for j, fwd in chain:  # a loop over the face's CAD edges
+        e = topo.edges[j]
+        p = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_TANGENT_SAMPLES)
+        pts.append((p if fwd else p[::-1])[:-1])
+    uv = (np.concatenate(pts) - face.origin) @ frame
+    area = float((uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]).sum())
+    if area < 0:
+        turn = -turn
+    corner = np.abs(turn - 90.0) <= CORNER_DEG
+    straight = np.abs(turn) <= STRAIGHT_DEG
+    if int(corner.sum()) != 4 or not (corner | straight).all():
+        return None
+    c = np.flatnonzero(corner)
+    return int(c[0]), int(c[1]), int(c[2]), int(c[3])
+
+
+def _sides(corners: tuple[int, int, int, int], edges: list[int]) -> list[list[int]]:
+    """The edges of the four sides."""
+    k = len(edges)
+    cuts = list(corners) + [corners[0] + k]
+    return [[edges[p % k] for p in range(cuts[s], cuts[s + 1])] for s in range(4)]
+
+
+def fine_corners(
+    chain: Sequence[tuple[int, bool]], counts: dict[int, int], corners: Sequence[int], flip: bool
+) -> NDArray[np.int64]:
+    """The positions of a face's four corners among its loop's nodes (each edge divided
+    into ``2 counts[j]``; ``flip``: the loop walked the other way, from the same first node,
+    as :func:`cadquad.cad.faces._loop_nodes` walks it), increasing."""
+    start = np.concatenate([[0], np.cumsum([2 * counts[j] for j, _ in chain])])
+    pos = start[list(corners)]
+    if flip:
+        pos = (start[-1] - pos) % start[-1]
+    return np.sort(pos)
+
+
+def assign(
+    topo: Topology,
+    faces: Sequence[int],
+    loops: dict[int, list[list[tuple[int, bool]]]],
+    counts: dict[int, int],
+) -> Assignment:
+    """The edge counts of the whole part that make its mappable faces structured.
+
+    Parameters
+    ----------
+    topo : Topology
+    faces : sequence of int
+        The faces to be meshed.
+    loops : dict of int -> list of chains
+        Each face's loops, as :func:`cadquad.cad.faces._chain` walks them.
+    counts : dict of int -> int
+        Every edge's initial coarse count (a lower bound).
+
+    Returns
+    -------
+    Assignment
+        See :class:`Assignment`; edges of no mappable face keep their counts.
+    """
+    cache: dict = {}
+    sides: dict[int, list[list[int]]] = {}
+    corners: dict[int, tuple[int, int, int, int]] = {}
+    for i in faces:  # a loop over CAD faces
+        if len(loops[i]) != 1:
+            continue
+        c = face_sides(topo, i, loops[i][0], cache)
+        if c is not None:
+            corners[i] = c
+            sides[i] = _sides(c, [j for j, _ in loops[i][0]])
+    out = dict(counts)
+    dropped: dict[int, str] = {}
+    for group in _components(sides):  # a loop over groups of faces tied by their edges
+        while group:
+            n, why = _solve({i: sides[i] for i in group}, counts)
+            if not why:
+                out.update(n)
+                break
+            for i, reason in why.items():
+                dropped[i] = f"face_{i}: not mapped: {reason}"
+                group.remove(i)
+    return Assignment(out, {i: c for i, c in corners.items() if i not in dropped}, dropped)
+
+
+def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
+    """The faces in groups that share no edge with another group (union-find on edges)."""
+    parent: dict[int, int] = {}
+
+    def root(j: int) -> int:
+        while parent.setdefault(j, j) != j:
+            parent[j] = parent[parent[j]]
+            j = parent[j]
+        return j
+
+    for sd in sides.values():  # a loop over faces
+        first = root(sd[0][0])
+        for j in (j for side in sd for j in side):
+            parent[root(j)] = first
+    groups: dict[int, list[int]] = {}
+    for i, sd in sides.items():
+        groups.setdefault(root(sd[0][0]), []).append(i)
+    return list(groups.values())
+
+
+def _solve(
+    sides: dict[int, list[list[int]]], lo_counts: dict[int, int]
+) -> tuple[dict[int, int], dict[int, str]]:
+    """One component's counts, or the faces to leave out and why."""
+    edges = sorted({j for sd in sides.values() for side in sd for j in side})
+    index = {j: k for k, j in enumerate(edges)}
+    lo = np.array([lo_counts[j] for j in edges], dtype=np.int64)
+    rows = np.zeros((2 * len(sides), len(edges)))
+    for r, sd in enumerate(sides.values()):  # a loop over faces: side 0 - side 2, side 1 - side 3
+        for s in range(2):
+            for j in sd[s]:
+                rows[2 * r + s, index[j]] += 1.0
+            for j in sd[s + 2]:
+                rows[2 * r + s, index[j]] -= 1.0
+    if not (rows @ lo).any():  # balanced as they are
+        return dict(zip(edges, lo.tolist(), strict=True)), {}
+    if all(len(side) == 1 for sd in sides.values() for side in sd):
+        n = _tied_classes(sides, index, lo)
+    else:
+        n = _milp(rows, lo)
+        if n is None:
+            return {}, _conflicts(rows, lo, list(sides))
+    ratio = n / lo
+    if ratio.max() <= MAX_REFINEMENT:
+        return dict(zip(edges, n.tolist(), strict=True)), {}
+    extra = {i: sum(ratio[index[j]] - 1.0 for side in sd for j in side) for i, sd in sides.items()}
+    worst = max(extra, key=lambda i: (extra[i], -i))
+    k = max((index[j] for side in sides[worst] for j in side), key=lambda k: ratio[k])
+    return {}, {
+        worst: (
+            f"matching its opposite sides would divide edge_{edges[k]} into {int(n[k])} coarse pieces "
+            f"instead of {int(lo[k])} ({ratio[k]:.3g} times finer; at most {MAX_REFINEMENT:g})"
+        )
+    }
+
+
+def _tied_classes(
+    sides: dict[int, list[list[int]]], index: dict[int, int], lo: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """Only single edges tied to single edges: each class of tied edges at its largest
+    lower bound (optimal: every member must reach it, and none need more)."""
+    parent = list(range(len(lo)))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for sd in sides.values():  # a loop over faces
+        for s in range(2):
+            parent[root(index[sd[s][0]])] = root(index[sd[s + 2][0]])
+    roots = np.array([root(k) for k in range(len(lo))])
+    top = np.zeros(len(lo), dtype=np.int64)
+    np.maximum.at(top, roots, lo)
+    return top[roots]
+
+
+def _milp(rows: NDArray[np.float64], lo: NDArray[np.int64]) -> NDArray[np.int64] | None:
+    """Least ``sum n / lo`` with ``rows @ n = 0``, ``n >= lo`` integer (HiGHS), or
+    ``None`` when no counts satisfy the equalities."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    res = milp(
+        c=1.0 / lo,
+        constraints=LinearConstraint(rows, 0.0, 0.0),
+        integrality=np.ones(len(lo)),
+        bounds=Bounds(lo.astype(float), np.inf),
+    )
+    if res.x is None:
+        return None
+    n = np.round(res.x).astype(np.int64)
+    if (rows @ n).any() or (n < lo).any():
+        return None
+    return n
+
+
+def _conflicts(rows: NDArray[np.float64], lo: NDArray[np.int64], faces: list[int]) -> dict[int, str]:
+    """The faces whose equalities an elastic program must relax (each relaxed unit costs
+    more than any refinement) when no counts satisfy them all."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    nr, ne = rows.shape
+    # Variables: the counts, then each row's slack up and down (rows @ n + up - down = 0).
+    a = np.hstack([rows, np.eye(nr), -np.eye(nr)])
+    big = 1.0 + float((1.0 / lo).sum()) * 1e3
+    res = milp(
+        c=np.concatenate([1.0 / lo, np.full(2 * nr, big)]),
+        constraints=LinearConstraint(a, 0.0, 0.0),
+        integrality=np.concatenate([np.ones(ne), np.zeros(2 * nr)]),
+        bounds=Bounds(np.concatenate([lo.astype(float), np.zeros(2 * nr)]), np.inf),
+    )
+    slack = np.zeros(nr) if res.x is None else res.x[ne : ne + nr] + res.x[ne + nr :]
+    bad = sorted({faces[r // 2] for r in np.flatnonzero(slack > 0.5)}) or faces[:1]
+    return {
+        i: "its opposite sides' counts cannot be matched together with its neighbours' "
+        "(no edge counts satisfy all their faces)"
+        for i in bad
+    }
