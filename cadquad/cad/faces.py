@@ -209,6 +209,8 @@ def mesh_topology(
         finer = set().union(*missed.values())
         for j in finer:
             counts[j] *= 2
+        if plan:  # the mappable faces' sides matched again, on the doubled counts
+            plan, finer = _intervals.reassign(topo, meshable, face_loops, counts, finer)
         todo = sorted({i for j in finer for i in holders[j] if i not in why})
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
     _progress.report("raising the worst quads", 0, 1)

@@ -43,6 +43,7 @@ from cadquad.cad.topology import Topology
 __all__ = [
     "Assignment",
     "assign",
+    "reassign",
     "face_sides",
     "fine_corners",
     "CORNER_DEG",
@@ -230,6 +231,23 @@ def assign(
                 dropped[i] = f"face_{i}: not mapped: {reason}"
                 group.remove(i)
     return Assignment(out, {i: c for i, c in corners.items() if i not in dropped}, dropped)
+
+
+def reassign(
+    topo: Topology,
+    faces: Sequence[int],
+    loops: dict[int, list[list[tuple[int, bool]]]],
+    counts: dict[int, int],
+    changed: set[int],
+) -> tuple[Assignment, set[int]]:
+    """:func:`assign` again after some edges' counts were raised (the boundary recovery
+    divides edges finer): ``counts`` is updated in place to the new assignment, and the
+    edges whose counts changed since are returned with ``changed`` (their faces are to
+    be meshed again)."""
+    plan = assign(topo, faces, loops, counts)
+    changed = changed | {j for j, c in plan.counts.items() if c != counts[j]}
+    counts.update(plan.counts)
+    return plan, changed
 
 
 def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
