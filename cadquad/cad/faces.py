@@ -172,7 +172,7 @@ def mesh_topology(
     meshable = [i for i in planar if i not in why]
     used = sorted({j for i in meshable for loop in face_loops[i] for j, _ in loop})
     counts = {j: _initial_count(topo.edges[j], size, chord) for j in used}
-    plan = _intervals.assign(topo, meshable, face_loops, counts) if scheme == "pieces" else None
+    plan = _intervals.assign(topo, meshable, face_loops, counts, size) if scheme == "pieces" else None
     counts = plan.counts if plan else counts  # raised where the mappable faces' sides must match
     _check_memory(topo, meshable, used, counts, size)
     holders: dict[int, list[int]] = {}  # the faces holding each edge
@@ -210,7 +210,7 @@ def mesh_topology(
         for j in finer:
             counts[j] *= 2
         if plan:  # the mappable faces' sides matched again, on the doubled counts
-            plan, finer = _intervals.reassign(topo, meshable, face_loops, counts, finer)
+            plan, finer = _intervals.reassign(topo, meshable, face_loops, counts, finer, size)
         todo = sorted({i for j in finer for i in holders[j] if i not in why})
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
     _progress.report("raising the worst quads", 0, 1)

@@ -32,12 +32,14 @@ solved again; each face left out is named with why in :attr:`Assignment.dropped`
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.cad.topology import Topology
 
 __all__ = [
@@ -191,6 +193,7 @@ def assign(
     faces: Sequence[int],
     loops: dict[int, list[list[tuple[int, bool]]]],
     counts: dict[int, int],
+    size: float | None = None,
 ) -> Assignment:
     """The edge counts of the whole part that make its mappable faces structured.
 
@@ -203,6 +206,11 @@ def assign(
         Each face's loops, as :func:`cadquad.cad.faces._chain` walks them.
     counts : dict of int -> int
         Every edge's initial coarse count (a lower bound).
+    size : float, optional
+        The mesh size: the grid lines across a face are divided as its sides are, so two
+        opposite sides' counts also add up to at least the distance between the other
+        two sides (their Hausdorff distance) over ``2 size``: a strip whose middle is
+        wider than its ends gets its size met inside too.
 
     Returns
     -------
@@ -212,6 +220,7 @@ def assign(
     cache: dict = {}
     sides: dict[int, list[list[int]]] = {}
     corners: dict[int, tuple[int, int, int, int]] = {}
+    across: dict[int, tuple[int, int]] = {}  # the least count of sides 0 and 2, 1 and 3
     for i in faces:  # a loop over CAD faces
         if len(loops[i]) != 1:
             continue
@@ -219,11 +228,13 @@ def assign(
         if c is not None:
             corners[i] = c
             sides[i] = _sides(c, [j for j, _ in loops[i][0]])
+            if size is not None:
+                across[i] = _across(topo, i, loops[i][0], c, size)
     out = dict(counts)
     dropped: dict[int, str] = {}
     for group in _components(sides):  # a loop over groups of faces tied by their edges
         while group:
-            n, why = _solve({i: sides[i] for i in group}, counts)
+            n, why = _solve({i: sides[i] for i in group}, counts, across)
             if not why:
                 out.update(n)
                 break
@@ -239,15 +250,43 @@ def reassign(
     loops: dict[int, list[list[tuple[int, bool]]]],
     counts: dict[int, int],
     changed: set[int],
+    size: float | None = None,
 ) -> tuple[Assignment, set[int]]:
     """:func:`assign` again after some edges' counts were raised (the boundary recovery
     divides edges finer): ``counts`` is updated in place to the new assignment, and the
     edges whose counts changed since are returned with ``changed`` (their faces are to
     be meshed again)."""
-    plan = assign(topo, faces, loops, counts)
+    plan = assign(topo, faces, loops, counts, size)
     changed = changed | {j for j, c in plan.counts.items() if c != counts[j]}
     counts.update(plan.counts)
     return plan, changed
+
+
+def _across(
+    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], corners: Sequence[int], size: float
+) -> tuple[int, int]:
+    """The least coarse count of sides 0 and 2 (and of 1 and 3) for the grid lines across
+    the face between sides 1 and 3 (0 and 2) to be no longer than ``2 size`` a coarse
+    piece: the two sides' Hausdorff distance, on the edges' sampled points."""
+    import shapely
+
+    face = topo.faces[i]
+    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
+    pts = []
+    for j, fwd in chain:  # a loop over the face's CAD edges
+        e = topo.edges[j]
+        p = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_TANGENT_SAMPLES)
+        pts.append(((p if fwd else p[::-1]) - face.origin) @ frame)
+    k = len(chain)
+    cuts = list(corners) + [corners[0] + k]
+    line = [
+        shapely.LineString(np.concatenate([pts[p % k] for p in range(cuts[s], cuts[s + 1])]))
+        for s in range(4)
+    ]
+    return tuple(
+        max(1, math.ceil(line[s + 1].hausdorff_distance(line[(s + 3) % 4]) / (2.0 * size) - TOL.count))
+        for s in range(2)
+    )
 
 
 def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
@@ -271,25 +310,32 @@ def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
 
 
 def _solve(
-    sides: dict[int, list[list[int]]], lo_counts: dict[int, int]
+    sides: dict[int, list[list[int]]], lo_counts: dict[int, int], across: dict[int, tuple[int, int]]
 ) -> tuple[dict[int, int], dict[int, str]]:
     """One component's counts, or the faces to leave out and why."""
     edges = sorted({j for sd in sides.values() for side in sd for j in side})
     index = {j: k for k, j in enumerate(edges)}
     lo = np.array([lo_counts[j] for j in edges], dtype=np.int64)
-    rows = np.zeros((2 * len(sides), len(edges)))
-    for r, sd in enumerate(sides.values()):  # a loop over faces: side 0 - side 2, side 1 - side 3
+    rows = np.zeros((2 * len(sides), len(edges)))  # side 0 - side 2, side 1 - side 3 = 0
+    wide = np.zeros((2 * len(sides), len(edges)))  # side 0, side 1 >= need
+    need = np.ones(2 * len(sides))
+    for r, (i, sd) in enumerate(sides.items()):  # a loop over faces
         for s in range(2):
             for j in sd[s]:
                 rows[2 * r + s, index[j]] += 1.0
+                wide[2 * r + s, index[j]] += 1.0
             for j in sd[s + 2]:
                 rows[2 * r + s, index[j]] -= 1.0
-    if not (rows @ lo).any():  # balanced as they are
+            need[2 * r + s] = across.get(i, (1, 1))[s]
+    if not (rows @ lo).any() and (wide @ lo >= need).all():  # balanced as they are
         return dict(zip(edges, lo.tolist(), strict=True)), {}
     if all(len(side) == 1 for sd in sides.values() for side in sd):
-        n = _tied_classes(sides, index, lo)
+        # A side of one edge: its least count is a bound on that edge.
+        floor = lo.copy()
+        np.maximum.at(floor, np.argmax(wide, axis=1), need.astype(np.int64))
+        n = _tied_classes(sides, index, floor)
     else:
-        n = _milp(rows, lo)
+        n = _milp(rows, lo, wide, need)
         if n is None:
             return {}, _conflicts(rows, lo, list(sides))
     ratio = n / lo
@@ -328,21 +374,23 @@ def _tied_classes(
     return top[roots]
 
 
-def _milp(rows: NDArray[np.float64], lo: NDArray[np.int64]) -> NDArray[np.int64] | None:
-    """Least ``sum n / lo`` with ``rows @ n = 0``, ``n >= lo`` integer (HiGHS), or
-    ``None`` when no counts satisfy the equalities."""
+def _milp(
+    rows: NDArray[np.float64], lo: NDArray[np.int64], wide: NDArray[np.float64], need: NDArray[np.float64]
+) -> NDArray[np.int64] | None:
+    """Least ``sum n / lo`` with ``rows @ n = 0``, ``wide @ n >= need``, ``n >= lo``
+    integer (HiGHS), or ``None`` when no counts satisfy the equalities."""
     from scipy.optimize import Bounds, LinearConstraint, milp
 
     res = milp(
         c=1.0 / lo,
-        constraints=LinearConstraint(rows, 0.0, 0.0),
+        constraints=[LinearConstraint(rows, 0.0, 0.0), LinearConstraint(wide, need, np.inf)],
         integrality=np.ones(len(lo)),
         bounds=Bounds(lo.astype(float), np.inf),
     )
     if res.x is None:
         return None
     n = np.round(res.x).astype(np.int64)
-    if (rows @ n).any() or (n < lo).any():
+    if (rows @ n).any() or (wide @ n < need).any() or (n < lo).any():
         return None
     return n
 
