@@ -23,7 +23,7 @@ as :mod:`cadquad.schemes.mapped.intervals` does for polygons.
 
 Two greedy repairs keep the rest of the part as it was asked for. When no counts satisfy a
 component's equalities, the faces whose equalities an elastic program must relax are
-left out of the mappable set. When the counts would divide some edge more than
+left out of the mappable set one at a time (the one relaxed most first). When the counts would divide some edge more than
 :data:`MAX_REFINEMENT` times as finely as its own rules ask, the face of the largest
 extra refinement ``sum (n_e - lo_e) / lo_e`` is left out. Either way, the component is
 solved again; each face left out is named with why in :attr:`Assignment.dropped`
@@ -396,8 +396,8 @@ def _milp(
 
 
 def _conflicts(rows: NDArray[np.float64], lo: NDArray[np.int64], faces: list[int]) -> dict[int, str]:
-    """The faces whose equalities an elastic program must relax (each relaxed unit costs
-    more than any refinement) when no counts satisfy them all."""
+    """When no counts satisfy all the equalities: the face whose equalities an elastic
+    program relaxes most (each relaxed piece costs more than any refinement)."""
     from scipy.optimize import Bounds, LinearConstraint, milp
 
     nr, ne = rows.shape
@@ -411,9 +411,10 @@ def _conflicts(rows: NDArray[np.float64], lo: NDArray[np.int64], faces: list[int
         bounds=Bounds(np.concatenate([lo.astype(float), np.zeros(2 * nr)]), np.inf),
     )
     slack = np.zeros(nr) if res.x is None else res.x[ne : ne + nr] + res.x[ne + nr :]
-    bad = sorted({faces[r // 2] for r in np.flatnonzero(slack > 0.5)}) or faces[:1]
+    # Greedy: only the face relaxed most is left out (the others may then be solvable).
+    per_face = slack.reshape(-1, 2).sum(axis=1)
+    worst = faces[int(np.argmax(per_face))]
     return {
-        i: "its opposite sides' counts cannot be matched together with its neighbours' "
-        "(no edge counts satisfy all their faces)"
-        for i in bad
+        worst: "its opposite sides' counts cannot be matched together with its neighbours' "
+        f"(no edge counts satisfy all their faces: {per_face.max():.3g} pieces short)"
     }
