@@ -184,16 +184,19 @@ def test_chain_side_meshed_mapped_and_conforming():
     assert m.cad.unmapped == ()
 
 
-def test_slanted_grid_lines_too_long_fall_to_pieces_recorded():
-    # The same stack 1.0 high: C's sides are 2 pieces of exactly 0.5 across, and its grid
-    # lines across slant (its bottom's nodes are not under its top's), so they are longer
-    # than the size: C is left to the pieces mesher, and says why.
+def test_slanted_grid_lines_get_their_count():
+    # The same stack 1.0 high: C's ends are 1.0 long, one coarse piece (two of exactly
+    # 0.5) at size 0.5, but its grid's lines across slant (its bottom's nodes are not
+    # under its top's: 0.2 off at the junction), 1.02 long: the assignment predicts that
+    # from the counts and gives C's ends two coarse pieces, so C is still mapped.
     pts = [(x, {0.9: 1.0, 1.8: 2.0}.get(y, y)) for x, y in STACK]
-    m = cad_faces.mesh_topology(flat_topology(pts, STACK_FACES), size=0.5)
+    topo = flat_topology(pts, STACK_FACES)
+    m = cad_faces.mesh_topology(topo, size=0.5)
     m.validate()
-    assert m.cad.face_schemes == ("grid", "grid", "pieces")
-    assert len(m.cad.unmapped) == 1 and m.cad.unmapped[0].startswith("face_2: not mapped: ")
-    assert "longer than size=0.5" in m.cad.unmapped[0]
+    assert m.cad.face_schemes == ("grid", "grid", "mapped") and m.cad.unmapped == ()
+    ends = [j for j, e in enumerate(topo.edges) if {e.start, e.end} in ({2, 4}, {0, 5})]
+    assert [len(m.edge_sets[f"edge_{j}"]) for j in ends] == [4, 4]
+    check_structured(m, "face_2")
     assert longest_edge(m) <= 0.5 * (1 + 1e-9)
 
 

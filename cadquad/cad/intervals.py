@@ -66,6 +66,11 @@ STRAIGHT_DEG = 25.0
 #: divide the inner arc 3 times finer): the pieces mesher serves it better.
 MAX_REFINEMENT = 2.0
 
+#: How many times a component's counts are solved again for the lines across its faces'
+#: grids (:func:`_predicted`); after that, a face whose lines are still too long is left
+#: to the pieces mesher when its grid is checked.
+_PREDICTION_ROUNDS = 3
+
 #: Points per curved edge from which its end tangents are estimated (one-sided second
 #: differences: within about a degree on a half circle).
 _TANGENT_SAMPLES = 16
@@ -92,20 +97,21 @@ class Assignment:
     dropped: dict[int, str] = field(default_factory=dict)
 
 
-def _tangents(topo: Topology, j: int, cache: dict) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Edge ``j``'s unit tangents (3-D) at its start and end, along its own direction."""
+def _points(topo: Topology, j: int, cache: dict) -> NDArray[np.float64]:
+    """Edge ``j``'s points along its own direction (3-D): a line's two ends, a curve's
+    ``_TANGENT_SAMPLES + 1`` samples; computed once per edge (``cache``)."""
     if j not in cache:
         e = topo.edges[j]
-        if e.kind == "LINE":
-            d = topo.vertices[e.end] - topo.vertices[e.start]
-            t0 = t1 = d
-        else:
-            p = e.sample(_TANGENT_SAMPLES)
-            t0 = -3 * p[0] + 4 * p[1] - p[2]
-            t1 = 3 * p[-1] - 4 * p[-2] + p[-3]
-        n0, n1 = float(np.linalg.norm(t0)), float(np.linalg.norm(t1))
-        cache[j] = None if n0 == 0 or n1 == 0 else (t0 / n0, t1 / n1)
+        cache[j] = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_TANGENT_SAMPLES)
     return cache[j]
+
+
+def _end_tangents(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The (unnormalised) tangents at an edge's start and end from its points: one-sided
+    second differences on a curve's equal arc-length samples."""
+    if len(p) == 2:
+        return p[1] - p[0], p[1] - p[0]
+    return -3 * p[0] + 4 * p[1] - p[2], 3 * p[-1] - 4 * p[-2] + p[-3]
 
 
 def face_sides(
@@ -121,7 +127,7 @@ def face_sides(
     chain : sequence of (edge, forward)
         Its one loop, as :func:`cadquad.cad.faces._chain` walks it.
     cache : dict, optional
-        Edge tangents already computed (shared between faces).
+        Edge points already sampled (shared between faces).
 
     Returns
     -------
@@ -135,28 +141,18 @@ def face_sides(
     if len(edges) < 4 or len(set(edges)) < len(edges):
         return None  # fewer than four vertices, or an edge walked twice (a slit)
     face = topo.faces[i]
-    x, z = face.x_dir, face.normal
-    frame = np.stack([x, np.cross(z, x)], axis=1)
-    ends = []
-    for j, fwd in chain:  # a loop over the face's CAD edges
-        t = _tangents(topo, j, cache)
-        if t is None:
-            return None
-        t0, t1 = t if fwd else (-t[1], -t[0])
-        ends.append((t0 @ frame, t1 @ frame))
-    t_in = np.array([ends[k - 1][1] for k in range(len(ends))])  # into the vertex starting edge k
-    t_out = np.array([t0 for t0, _ in ends])
+    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
+    pts = [_points(topo, j, cache)[:: 1 if fwd else -1] for j, fwd in chain]
+    ends = np.array([_end_tangents(p) for p in pts]) @ frame  # (k, 2, 2): each edge's start, end
+    t_in, t_out = np.roll(ends[:, 1], 1, axis=0), ends[:, 0]  # at the vertex starting edge k
+    if not ((np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)).all():
+        return None  # a degenerate edge
     turn = np.degrees(
         np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
     )
     # The loop's sense from its polygon (the vertices and, on curves, their samples):
     # turns are counter-clockwise positive.
-    pts = []
-    for j, fwd in chain:  # a loop over the face's CAD edges
-        e = topo.edges[j]
-        p = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_TANGENT_SAMPLES)
-        pts.append((p if fwd else p[::-1])[:-1])
-    uv = (np.concatenate(pts) - face.origin) @ frame
+    uv = (np.concatenate([p[:-1] for p in pts]) - face.origin) @ frame
     area = float((uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]).sum())
     if area < 0:
         turn = -turn
@@ -229,13 +225,25 @@ def assign(
             corners[i] = c
             sides[i] = _sides(c, [j for j, _ in loops[i][0]])
             if size is not None:
-                across[i] = _across(topo, i, loops[i][0], c, size)
+                across[i] = _across(topo, i, loops[i][0], c, size, cache)
     out = dict(counts)
     dropped: dict[int, str] = {}
     for group in _components(sides):  # a loop over groups of faces tied by their edges
+        rounds = 0
         while group:
             n, why = _solve({i: sides[i] for i in group}, counts, across)
             if not why:
+                # The grid's slanted lines across may need more than the bound before the
+                # counts: raise the faces' bounds to what these counts' grids need, again.
+                grown = False
+                for i in group if size is not None and rounds < _PREDICTION_ROUNDS else ():
+                    need = _predicted(topo, i, loops[i][0], corners[i], n, size, cache)
+                    if need[0] > across[i][0] or need[1] > across[i][1]:
+                        across[i] = (max(need[0], across[i][0]), max(need[1], across[i][1]))
+                        grown = True
+                rounds += 1
+                if grown:
+                    continue
                 out.update(n)
                 break
             for i, reason in why.items():
@@ -262,31 +270,77 @@ def reassign(
     return plan, changed
 
 
+def _edge_uv(
+    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict
+) -> list[NDArray[np.float64]]:
+    """Each edge's points in face ``i``'s frame (2-D), in the loop's direction."""
+    face = topo.faces[i]
+    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
+    return [(_points(topo, j, cache)[:: 1 if fwd else -1] - face.origin) @ frame for j, fwd in chain]
+
+
+def _runs(corners: Sequence[int], k: int) -> list[range]:
+    """The chain positions of each side's edges."""
+    cuts = [*corners, corners[0] + k]
+    return [range(cuts[s], cuts[s + 1]) for s in range(4)]
+
+
+def _least(width: float, size: float) -> int:
+    """The least coarse count (pieces of ``2 size``) of a line ``width`` long."""
+    return max(1, math.ceil(width / (2.0 * size) - TOL.count))
+
+
 def _across(
-    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], corners: Sequence[int], size: float
+    topo: Topology,
+    i: int,
+    chain: Sequence[tuple[int, bool]],
+    corners: Sequence[int],
+    size: float,
+    cache: dict,
 ) -> tuple[int, int]:
     """The least coarse count of sides 0 and 2 (and of 1 and 3) for the grid lines across
     the face between sides 1 and 3 (0 and 2) to be no longer than ``2 size`` a coarse
-    piece: the two sides' Hausdorff distance, on the edges' sampled points."""
+    piece: the two sides' Hausdorff distance, on the edges' sampled points (a bound
+    before any count is known)."""
     import shapely
 
-    face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
-    pts = []
-    for j, fwd in chain:  # a loop over the face's CAD edges
-        e = topo.edges[j]
-        p = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_TANGENT_SAMPLES)
-        pts.append(((p if fwd else p[::-1]) - face.origin) @ frame)
+    uv = _edge_uv(topo, i, chain, cache)
     k = len(chain)
-    cuts = list(corners) + [corners[0] + k]
-    line = [
-        shapely.LineString(np.concatenate([pts[p % k] for p in range(cuts[s], cuts[s + 1])]))
-        for s in range(4)
-    ]
-    return tuple(
-        max(1, math.ceil(line[s + 1].hausdorff_distance(line[(s + 3) % 4]) / (2.0 * size) - TOL.count))
-        for s in range(2)
+    line = [shapely.LineString(np.concatenate([uv[p % k] for p in run])) for run in _runs(corners, k)]
+    return _least(line[1].hausdorff_distance(line[3]), size), _least(
+        line[0].hausdorff_distance(line[2]), size
     )
+
+
+def _predicted(
+    topo: Topology,
+    i: int,
+    chain: Sequence[tuple[int, bool]],
+    corners: Sequence[int],
+    counts: dict[int, int],
+    size: float,
+    cache: dict,
+) -> tuple[int, int]:
+    """As :func:`_across`, from the grid these counts make: its lines across join the
+    nodes of opposite sides with the same index, which a side of several unevenly divided
+    edges puts at other fractions than its opposite (a line across then slants, longer
+    than the distance between the sides)."""
+    uv = _edge_uv(topo, i, chain, cache)
+    k = len(chain)
+    side = []
+    for run in _runs(corners, k):  # four sides, each a loop over its CAD edges
+        nodes = []
+        for p in run:
+            q, c = uv[p % k], 2 * counts[chain[p % k][0]]
+            arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
+            at = np.linspace(0.0, arc[-1], c + 1)[:-1]  # equal arc length, as the edges are divided
+            nodes.append(np.stack([np.interp(at, arc, q[:, 0]), np.interp(at, arc, q[:, 1])], axis=1))
+        nodes.append(uv[(run[-1]) % k][-1:])
+        side.append(np.concatenate(nodes))
+    if len(side[0]) != len(side[2]) or len(side[1]) != len(side[3]):
+        return 1, 1  # not matched (yet): nothing to predict
+    longest = [float(np.hypot(*(side[a] - side[b][::-1]).T).max()) for a, b in ((1, 3), (0, 2))]
+    return _least(longest[0], size), _least(longest[1], size)
 
 
 def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
