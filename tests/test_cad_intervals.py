@@ -200,6 +200,23 @@ def test_slanted_grid_lines_get_their_count():
     assert longest_edge(m) <= 0.5 * (1 + 1e-9)
 
 
+def test_misaligned_sides_fall_to_pieces_recorded():
+    # C 0.3 high over A (0.2 wide) and B (4.6): C's bottom's third node is at x = 0.2, its
+    # top's at 0.8 (its top's 12 pieces even), so a grid line across would run 0.67 for
+    # C's 0.3: a sheared grid. C is left to the pieces mesher, named, and its top keeps
+    # its own count (5, not the 6 that matching would take).
+    pts = [(0, 0.9), (0.2, 0.9), (4.8, 0.9), (4.8, 0), (4.8, 1.2), (0, 1.2), (0, 0), (0.2, 0)]
+    topo = flat_topology(pts, STACK_FACES)
+    m = cad_faces.mesh_topology(topo, size=0.5)
+    m.validate()
+    assert m.cad.face_schemes == ("grid", "grid", "pieces")
+    assert len(m.cad.unmapped) == 1 and m.cad.unmapped[0].startswith("face_2: not mapped: ")
+    assert "do not line up" in m.cad.unmapped[0] and "0.3 wide" in m.cad.unmapped[0]
+    top = next(j for j, e in enumerate(topo.edges) if {e.start, e.end} == {4, 5})
+    assert len(m.edge_sets[f"edge_{top}"]) == 10
+    assert longest_edge(m) <= 0.5 * (1 + 1e-9)
+
+
 def test_conflicting_faces_are_dropped():
     # Face 0: e0 = e1 + e2; face 1: e1 = e0 + e3. Together e2 + e3 = 0: no counts do,
     # so the elastic program leaves one face out and the other is solved.

@@ -51,6 +51,7 @@ __all__ = [
     "CORNER_DEG",
     "STRAIGHT_DEG",
     "MAX_REFINEMENT",
+    "MAX_SLANT",
 ]
 
 #: A corner of a mappable face turns by 90 degrees, give or take this (interior angles
@@ -66,8 +67,13 @@ STRAIGHT_DEG = 25.0
 #: divide the inner arc 3 times finer): the pieces mesher serves it better.
 MAX_REFINEMENT = 2.0
 
+#: A face is not mapped when a line of its grid across (joining opposite sides' nodes of the
+#: same index) would be more than this many times as long as the face is wide: opposite
+#: sides whose nodes do not line up shear the grid (by about 50 degrees at this ratio).
+MAX_SLANT = 1.5
+
 #: How many times a component's counts are solved again for the lines across its faces'
-#: grids (:func:`_predicted`); after that, a face whose lines are still too long is left
+#: grids (:func:`_lines_across`); after that, a face whose lines are still too long is left
 #: to the pieces mesher when its grid is checked.
 _PREDICTION_ROUNDS = 3
 
@@ -216,6 +222,7 @@ def assign(
     cache: dict = {}
     sides: dict[int, list[list[int]]] = {}
     corners: dict[int, tuple[int, int, int, int]] = {}
+    width: dict[int, tuple[float, float]] = {}  # across the lines divided by sides 0 and 1
     across: dict[int, tuple[int, int]] = {}  # the least count of sides 0 and 2, 1 and 3
     for i in faces:  # a loop over CAD faces
         if len(loops[i]) != 1:
@@ -225,25 +232,39 @@ def assign(
             corners[i] = c
             sides[i] = _sides(c, [j for j, _ in loops[i][0]])
             if size is not None:
-                across[i] = _across(topo, i, loops[i][0], c, size, cache)
+                width[i] = _widths(topo, i, loops[i][0], c, cache)
+                across[i] = (_least(width[i][0], size), _least(width[i][1], size))
     out = dict(counts)
     dropped: dict[int, str] = {}
     for group in _components(sides):  # a loop over groups of faces tied by their edges
         rounds = 0
         while group:
             n, why = _solve({i: sides[i] for i in group}, counts, across)
-            if not why:
-                # The grid's slanted lines across may need more than the bound before the
-                # counts: raise the faces' bounds to what these counts' grids need, again.
-                grown = False
-                for i in group if size is not None and rounds < _PREDICTION_ROUNDS else ():
-                    need = _predicted(topo, i, loops[i][0], corners[i], n, size, cache)
+            if not why and size is not None and rounds < _PREDICTION_ROUNDS:
+                # The grid's lines across slant where opposite sides' nodes do not line up
+                # (a side of unevenly divided edges): raise the faces' bounds to what these
+                # counts' grids need and solve again; a face sheared too much is left out.
+                why, grown = {}, False
+                for i in group:
+                    line = _lines_across(topo, i, loops[i][0], corners[i], n, cache)
+                    if line is None:
+                        continue
+                    slant = [line[s] / max(width[i][s], TOL.divisor) for s in range(2)]
+                    if max(slant) > MAX_SLANT:
+                        s = int(np.argmax(slant))
+                        why[i] = (
+                            f"its opposite sides' nodes do not line up: a grid line across would be "
+                            f"{line[s]:.4g} long where the face is {width[i][s]:.4g} wide (at most {MAX_SLANT:.3g} times)"
+                        )
+                        continue
+                    need = (_least(line[0], size), _least(line[1], size))
                     if need[0] > across[i][0] or need[1] > across[i][1]:
                         across[i] = (max(need[0], across[i][0]), max(need[1], across[i][1]))
                         grown = True
                 rounds += 1
-                if grown:
+                if grown and not why:
                     continue
+            if not why:
                 out.update(n)
                 break
             for i, reason in why.items():
@@ -290,41 +311,32 @@ def _least(width: float, size: float) -> int:
     return max(1, math.ceil(width / (2.0 * size) - TOL.count))
 
 
-def _across(
-    topo: Topology,
-    i: int,
-    chain: Sequence[tuple[int, bool]],
-    corners: Sequence[int],
-    size: float,
-    cache: dict,
-) -> tuple[int, int]:
-    """The least coarse count of sides 0 and 2 (and of 1 and 3) for the grid lines across
-    the face between sides 1 and 3 (0 and 2) to be no longer than ``2 size`` a coarse
-    piece: the two sides' Hausdorff distance, on the edges' sampled points (a bound
-    before any count is known)."""
+def _widths(
+    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], corners: Sequence[int], cache: dict
+) -> tuple[float, float]:
+    """How far apart sides 1 and 3 are, and sides 0 and 2 (their Hausdorff distance, on the
+    edges' sampled points): the grid lines across, divided as sides 0 and 1 are, are at
+    least this long, so the counts must cover it (a bound before any count is known)."""
     import shapely
 
     uv = _edge_uv(topo, i, chain, cache)
     k = len(chain)
     line = [shapely.LineString(np.concatenate([uv[p % k] for p in run])) for run in _runs(corners, k)]
-    return _least(line[1].hausdorff_distance(line[3]), size), _least(
-        line[0].hausdorff_distance(line[2]), size
-    )
+    return line[1].hausdorff_distance(line[3]), line[0].hausdorff_distance(line[2])
 
 
-def _predicted(
+def _lines_across(
     topo: Topology,
     i: int,
     chain: Sequence[tuple[int, bool]],
     corners: Sequence[int],
     counts: dict[int, int],
-    size: float,
     cache: dict,
-) -> tuple[int, int]:
-    """As :func:`_across`, from the grid these counts make: its lines across join the
+) -> tuple[float, float] | None:
+    """The longest grid line across face ``i`` these counts make, between sides 1 and 3
+    and between sides 0 and 2 (``None`` when its sides do not match): the lines join the
     nodes of opposite sides with the same index, which a side of several unevenly divided
-    edges puts at other fractions than its opposite (a line across then slants, longer
-    than the distance between the sides)."""
+    edges puts at other fractions than its opposite, so they slant."""
     uv = _edge_uv(topo, i, chain, cache)
     k = len(chain)
     side = []
@@ -338,9 +350,9 @@ def _predicted(
         nodes.append(uv[(run[-1]) % k][-1:])
         side.append(np.concatenate(nodes))
     if len(side[0]) != len(side[2]) or len(side[1]) != len(side[3]):
-        return 1, 1  # not matched (yet): nothing to predict
-    longest = [float(np.hypot(*(side[a] - side[b][::-1]).T).max()) for a, b in ((1, 3), (0, 2))]
-    return _least(longest[0], size), _least(longest[1], size)
+        return None
+    a, b = (float(np.hypot(*(side[u] - side[v][::-1]).T).max()) for u, v in ((1, 3), (0, 2)))
+    return a, b
 
 
 def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
