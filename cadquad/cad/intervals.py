@@ -21,13 +21,21 @@ is solved by classes of tied edges (each at its largest member's count, which is
 optimal), and any other is a small integer program (HiGHS, :func:`scipy.optimize.milp`),
 as :mod:`cadquad.schemes.mapped.intervals` does for polygons.
 
-Two greedy repairs keep the rest of the part as it was asked for. When no counts satisfy a
-component's equalities, the faces whose equalities an elastic program must relax are
-left out of the mappable set one at a time (the one relaxed most first). When the counts would divide some edge more than
-:data:`MAX_REFINEMENT` times as finely as its own rules ask, the face of the largest
-extra refinement ``sum (n_e - lo_e) / lo_e`` is left out. Either way, the component is
-solved again; each face left out is named with why in :attr:`Assignment.dropped`
-(recorded on the mesh as ``m.cad.unmapped``) and meshed by the pieces mesher.
+With ``size``, each pair of opposite sides must also cover the face's width across over
+``2 size`` (the grid's lines across are divided as those sides are): first the Hausdorff
+distance between the other two sides, then, solved again up to
+:data:`_PREDICTION_ROUNDS` times, the longest line across that the counts' grid makes
+(:func:`_lines_across`: a side of unevenly divided edges puts its nodes at other
+fractions than its opposite's, and the lines slant).
+
+Greedy repairs keep the rest of the part as it was asked for, each leaving a face out of
+the mappable set and solving its component again: when no counts satisfy the
+equalities, the face an elastic program relaxes most; when the counts would divide some
+edge more than :data:`MAX_REFINEMENT` times as finely as its own rules ask, the face of
+the largest extra refinement ``sum (n_e - lo_e) / lo_e``; a face whose grid lines across
+would be more than :data:`MAX_SLANT` times its width (a sheared grid). Each is named with
+why in :attr:`Assignment.dropped` (recorded on the mesh as ``m.cad.unmapped``) and meshed
+by the pieces mesher.
 """
 
 from __future__ import annotations
