@@ -239,7 +239,11 @@ def assign(
         if c is not None:
             corners[i] = c
             sides[i] = _sides(c, [j for j, _ in loops[i][0]])
-            if size is not None:
+            # Four straight edges, evenly divided: a line across joins two opposite sides at
+            # equal fractions, so it is no longer than the longer of the other two sides (the
+            # norm of an affine function is largest at an end), whose own counts cover it.
+            straight = all(len(sd) == 1 and topo.edges[sd[0]].kind == "LINE" for sd in sides[i])
+            if size is not None and not straight:
                 width[i] = _widths(topo, i, loops[i][0], c, cache)
                 across[i] = (_least(width[i][0], size), _least(width[i][1], size))
     out = dict(counts)
@@ -253,7 +257,7 @@ def assign(
                 # (a side of unevenly divided edges): raise the faces' bounds to what these
                 # counts' grids need and solve again; a face sheared too much is left out.
                 why, grown = {}, False
-                for i in group:
+                for i in (i for i in group if i in width):
                     line = _lines_across(topo, i, loops[i][0], corners[i], n, cache)
                     if line is None:
                         continue
