@@ -71,8 +71,8 @@ CORNER_DEG = 40.0
 STRAIGHT_DEG = 25.0
 
 #: A face is not mapped when that would divide an edge more than this many times as
-#: finely as the size and chord rules ask (a strip between arcs of radii 1 and 3 would
-#: divide the inner arc 3 times finer): the pieces mesher serves it better.
+#: finely as the size and chord rules ask (a strip between arcs of radii 1 and 4 at size
+#: 0.3 would divide the inner arc 2.75 times finer): the pieces mesher serves it better.
 MAX_REFINEMENT = 2.0
 
 #: A face is not mapped when a line of its grid across (joining opposite sides' nodes of the
