@@ -17,11 +17,12 @@ from numpy.typing import NDArray
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
+from cadquad.cad import intervals as _intervals
+from cadquad.cad.assemble import area_slack, assemble
 from cadquad.cad.graded import GradedEdges, face_field
 from cadquad.cad.topology import (
     CadEdge,
     CadFace,
-    CadInfo,
     FaceNotMeshedWarning,
     NonPlanarFaceWarning,
     Topology,
@@ -36,7 +37,7 @@ from cadquad.errors import (
     ParameterError,
 )
 from cadquad.kernels.geometry import signed_area
-from cadquad.quadmesh import MeshInfo, QuadMesh
+from cadquad.quadmesh import QuadMesh
 
 #: Largest turn of a curved edge over one coarse segment (two mesh edges), degrees.
 MAX_TURN_DEG = 30.0
@@ -67,7 +68,7 @@ def _face_problem(topo: Topology, i: int, r: _FaceResult, chord: float) -> str:
     if bad:
         return f"{bad} of its {len(m.quads)} quads are not strictly convex"
     area, got = topo.faces[i].area, float(quad_areas(m.points, m.quads).sum())
-    if abs(got - area) > _area_slack(topo, i, chord) + TOL.area_check * area:
+    if abs(got - area) > area_slack(topo, i, chord) + TOL.area_check * area:
         return f"its quads' areas sum to {got:.9g}, the face's area is {area:.9g}"
     return ""
 
@@ -174,6 +175,13 @@ def mesh_topology(
     divide = GradedEdges(topo, used, size, _initial_count, tolerance) if graded else None
     counts = divide.counts if divide else {j: _initial_count(topo.edges[j], size, chord) for j in used}
     chord = divide.chord if divide else chord
+    # A graded size is followed by the pieces: no interval assignment, no structured faces.
+    plan = (
+        _intervals.assign(topo, meshable, face_loops, counts, size)
+        if scheme == "pieces" and not divide
+        else None
+    )
+    counts = plan.counts if plan else counts  # raised where the mappable faces' sides must match
     if divide:
         _check_memory(
             topo, meshable, used, counts, divide.quads(topo, meshable, face_loops), "the size field"
@@ -195,7 +203,7 @@ def mesh_topology(
             _progress.report("meshing faces", done, len(todo))
             face_meshes.pop(i, None)
             try:
-                face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth)
+                face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth, plan)
             except MissingSegments as exc:
                 missed[i] = exc.edges  # type: ignore[attr-defined]
             except CadquadError as exc:  # this face cannot be meshed: the others still are
@@ -215,6 +223,8 @@ def mesh_topology(
         finer = set().union(*missed.values())
         for j in finer:
             counts[j] *= 2
+        if plan:  # the mappable faces' sides matched again, on the doubled counts
+            plan, finer = _intervals.reassign(topo, meshable, face_loops, counts, finer, size)
         todo = sorted({i for j in finer for i in holders[j] if i not in why})
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
     _progress.report("raising the worst quads", 0, 1)
@@ -246,7 +256,7 @@ def mesh_topology(
     kept = {j for i in planar for loop in face_loops[i] for j, _ in loop}
     if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
         disc = _Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
-    out = _assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
+    out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
@@ -396,7 +406,8 @@ class _FaceResult:
     flips: tuple[bool, ...]  # each loop walked against its chain's direction?
     normal: NDArray[np.float64]
     origin: NDArray[np.float64]
-    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, or "grid"
+    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, "grid" or "mapped"
+    unmapped: str = ""  # a mappable face meshed by pieces: why
 
     def ids(self, disc: _Discretization) -> NDArray[np.int64]:
         """The global id of each local boundary node, in ``disc``'s numbering (the face's
@@ -438,9 +449,11 @@ def _mesh_face(
     size: float | Field,
     scheme: str,
     smooth: Any,
+    plan: _intervals.Assignment | None = None,
 ) -> _FaceResult:
     from cadquad.schemes.pieces.grid import grid_face
     from cadquad.schemes.pieces.loops import mesh_loops
+    from cadquad.schemes.pieces.submap import submap_face
     from cadquad.schemes.pieces.values import MissingSegments
 
     o, z, x = face.origin, face.normal, face.x_dir
@@ -464,20 +477,25 @@ def _mesh_face(
         coarse.append(gid[0::2])
     # Loops touching at a vertex (tangent holes, a hole touching the outline) give that
     # vertex in both: one node, meshed as such.
-    c = np.concatenate(coarse)
+    c, unmapped = np.concatenate(coarse), ""
     shared = len(np.unique(c)) < len(c)
     if shared:  # the same vertex: the same coordinates, exactly (as mesh_loops asks)
         _, first, inv = np.unique(c, return_index=True, return_inverse=True)
         uv = np.concatenate([u for u, _ in loops2d])[first][inv]
         cuts = np.cumsum([len(g) for g in coarse])[:-1]
         loops2d = [(u, m) for u, (_, m) in zip(np.split(uv, cuts), loops2d, strict=True)]
-    elif isinstance(size, Field):  # graded: by the pieces (a grid would not follow the size inside)
-        pass
-    elif scheme == "pieces" and len(loops) == 1 and not any(j in disc.curve_mid for j, _ in loops[0]):
+    elif scheme == "pieces" and len(loops) == 1 and not isinstance(size, Field):  # graded: pieces only
         # A rectangle-like face with matched sides: its grid at once, not a few ms of pieces.
-        fm = grid_face(*loops2d[0])
+        fm = None if any(j in disc.curve_mid for j, _ in loops[0]) else grid_face(*loops2d[0])
         if fm is not None:
             return _FaceResult(fm, frame, loops, tuple(flips), z, o, "grid")
+        unmapped = plan.dropped.get(index, "") if plan else ""
+        if plan and index in plan.corners:  # four logical sides: its transfinite grid
+            at = _intervals.fine_corners(loops[0], disc.counts, plan.corners[index], flips[0])
+            fm, why = submap_face(*loops2d[0], at, size)
+            if fm is not None:
+                return _FaceResult(fm, frame, loops, tuple(flips), z, o, "mapped")
+            unmapped = f"face_{index}: not mapped: {why}"
     if isinstance(size, Field):  # the field in the face's frame
         size = face_field(size, o, frame)
     try:
@@ -488,111 +506,4 @@ def _mesh_face(
         raise
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
-    return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme)
-
-
-def _edge_cells(
-    quads: NDArray[np.int64], edge_sets: dict[str, NDArray[np.int64]], n: int
-) -> dict[str, NDArray[np.int64]]:
-    """For each CAD edge, the quads with a side on it (one per side on an open edge,
-    two on an edge shared by two faces), sorted."""
-    if not edge_sets:
-        return {}
-    side = quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
-    key = np.minimum(side[:, 0], side[:, 1]) * np.int64(n) + np.maximum(side[:, 0], side[:, 1])
-    order = np.argsort(key, kind="stable")
-    skey, owner = key[order], order // 4
-    names = list(edge_sets)
-    pairs = np.concatenate([edge_sets[k] for k in names])
-    want = np.minimum(pairs[:, 0], pairs[:, 1]) * np.int64(n) + np.maximum(pairs[:, 0], pairs[:, 1])
-    lo, hi = np.searchsorted(skey, want, side="left"), np.searchsorted(skey, want, side="right")
-    # At most two quads hold a side: the first and, where there is one, the second.
-    first = owner[np.minimum(lo, len(skey) - 1)]
-    second = np.where(hi - lo > 1, owner[np.minimum(lo + 1, len(skey) - 1)], -1)
-    counts = np.cumsum([len(edge_sets[k]) for k in names])[:-1]
-    out = {}
-    for name, a, b in zip(names, np.split(first, counts), np.split(second, counts), strict=True):
-        cells = np.concatenate([a, b[b >= 0]])
-        out[name] = np.unique(cells)
-    return out
-
-
-def _area_slack(topo: Topology, i: int, chord: float) -> float:
-    """How far face ``i``'s mesh area may be from the kernel's: the chord tolerance times
-    its curved edges' length (chords cut inside convex curves), plus the face's own
-    tolerance times its perimeter (vertices may sit that far from the curves the kernel
-    integrates over)."""
-    edges = {j for loop in topo.faces[i].loops for j in loop}
-    perimeter = sum(topo.edges[j].length for j in edges)
-    return chord * _curve_length(topo, i) + topo.faces[i].tolerance * perimeter
-
-
-def _curve_length(topo: Topology, i: int) -> float:
-    """The length of face ``i``'s curved edges."""
-    edges = {j for loop in topo.faces[i].loops for j in loop}
-    return sum(topo.edges[j].length for j in edges if topo.edges[j].kind != "LINE")
-
-
-def _assemble(
-    topo: Topology,
-    planar: list[int],
-    results: dict[int, _FaceResult],
-    disc: _Discretization,
-    skipped: list[str],
-    failed: tuple[str, ...],
-    chord: float,
-    scheme: str,
-) -> QuadMesh:
-    n = disc.n_nodes
-    pts = [disc.points]
-    quads, cell_sets, point_sets = [], {}, {}
-    nq = 0
-    for i in planar:
-        r = results[i]
-        inner = r.points
-        glob = np.concatenate([r.ids(disc), n + np.arange(len(inner))])
-        q = glob[r.mesh.quads]
-        quads.append(q)
-        pts.append(inner)
-        cell_sets[f"face_{i}"] = nq + np.arange(len(q))
-        point_sets[f"face_{i}"] = np.unique(q)
-        nq += len(q)
-        n += len(inner)
-    edge_sets = {}
-    for j, ids in disc.nodes.items():
-        # A closed edge (a hole's circle) starts and ends at its seam vertex: list it once.
-        point_sets[f"edge_{j}"] = ids[:-1] if ids[0] == ids[-1] else ids
-        edge_sets[f"edge_{j}"] = np.stack([ids[:-1], ids[1:]], axis=1)
-    cell_sets.update(_edge_cells(np.concatenate(quads), edge_sets, n))
-    bodies = len(topo.solids) if len(topo.solids) > 1 else 0
-    for k, solid in enumerate(topo.solids if bodies else ()):  # a loop over solids
-        names = [f"face_{i}" for i in solid if f"face_{i}" in cell_sets]
-        cells = [cell_sets[f] for f in names] or [np.zeros(0, dtype=np.int64)]
-        cell_sets[f"solid_{k}"] = np.unique(np.concatenate(cells))
-        point_sets[f"solid_{k}"] = np.unique(np.concatenate([point_sets[f] for f in names] or cells))
-    info = CadInfo(
-        faces=tuple(f"face_{i}" for i in planar),
-        normals=np.array([results[i].normal for i in planar]),
-        origins=np.array([results[i].origin for i in planar]),
-        areas=np.array([topo.faces[i].area for i in planar]),
-        area_slack=np.array([_area_slack(topo, i, chord) for i in planar]),
-        skipped=tuple(skipped),
-        failed=failed,
-        bodies=bodies,
-        tolerance=chord,
-        curve_edges=np.concatenate(
-            [np.zeros((0, 2), dtype=np.int64)]
-            + [np.stack([disc.nodes[j][:-1], disc.nodes[j][1:]], axis=1) for j in disc.curve_mid]
-        ),
-        curve_points=np.concatenate([np.zeros((0, 3))] + [disc.curve_mid[j] for j in disc.curve_mid]),
-        face_schemes=tuple(results[i].scheme for i in planar),
-    )
-    return QuadMesh(
-        points=np.concatenate(pts),
-        quads=np.concatenate(quads),
-        point_sets=point_sets,
-        edge_sets=edge_sets,
-        cell_sets=cell_sets,
-        cad=info,
-        info=MeshInfo(scheme=scheme),
-    )
+    return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped)
