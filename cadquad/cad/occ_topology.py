@@ -143,13 +143,14 @@ def topology(shape: Any) -> Topology:
     out_faces = []
     for f in faces:  # a loop over CAD faces
         kind = surface_kinds[BRepAdaptor_Surface(f).GetType()]
-        area = _area(f)
-        plane = None if kind == "PLANE" else _flat_plane(f)
+        props = _surface_properties(f)  # once a face: its area and centre of area
+        area = float(props.Mass())
+        plane = None if kind == "PLANE" else _flat_plane(f, props)
         if kind == "PLANE" or plane is not None:
             outer = BRepTools.OuterWire_s(f)
             wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
             loops = tuple(tuple(edge_index[hash(e)] for e in _wire_edges(w)) for w in wires)
-            frame = _face_frame(f) if plane is None else plane
+            frame = _face_frame(f, props) if plane is None else plane
             out_faces.append(
                 CadFace(kind, area, loops, *frame, tolerance=_max_tolerance(f), flat=plane is not None)
             )
@@ -164,7 +165,9 @@ def topology(shape: Any) -> Topology:
     )
 
 
-def _flat_plane(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+def _flat_plane(
+    face: Any, props: Any
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
     """Origin, outward normal and x axis of a face whose surface is not typed a plane but
     is flat within the face's tolerance (a B-spline from a STEP export or a loft, say);
     None if it is not flat.
@@ -174,15 +177,15 @@ def _flat_plane(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], ND
     plane within it (``GeomLib_IsPlanarSurface`` fits inertia axes only about 1e-7 accurate
     and misses oblique loft walls flat to 1e-15). The origin is the face's centre of area
     (as for a plane), the normal points out of the face (its orientation taken into account).
+    ``props``: the face's surface properties (:func:`_surface_properties`).
     """
     from OCP.BRep import BRep_Tool
-    from OCP.BRepGProp import BRepGProp, BRepGProp_Face
+    from OCP.BRepGProp import BRepGProp_Face
     from OCP.BRepTools import BRepTools
     from OCP.GeomAbs import GeomAbs_BezierSurface, GeomAbs_BSplineSurface
     from OCP.GeomAdaptor import GeomAdaptor_Surface
     from OCP.GeomLib import GeomLib_IsPlanarSurface
     from OCP.gp import gp_Pnt, gp_Vec
-    from OCP.GProp import GProp_GProps
     from OCP.Precision import Precision
 
     tol = max(BRep_Tool.Tolerance_s(face), Precision.Confusion_s())
@@ -217,8 +220,6 @@ def _flat_plane(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], ND
         z = -z
     x = x - np.dot(x, z) * z
     x /= np.linalg.norm(x)
-    props = GProp_GProps()
-    BRepGProp.SurfaceProperties_s(face, props)
     origin = np.array(_xyz(props.CentreOfMass()), dtype=np.float64)
     return origin, z / np.linalg.norm(z), x
 
@@ -231,30 +232,32 @@ def _max_tolerance(face: Any) -> float:
     return max(BRep_Tool.MaxTolerance_s(face, TopAbs_VERTEX), BRep_Tool.MaxTolerance_s(face, TopAbs_EDGE))
 
 
-def _area(face: Any) -> float:
+def _surface_properties(face: Any) -> Any:
+    """The face's ``GProp`` surface properties (its area and centre of area), computed
+    once: an integration over the face, a tenth of the topology's time when asked twice."""
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
 
     props = GProp_GProps()
     BRepGProp.SurfaceProperties_s(face, props)
-    return float(props.Mass())
+    return props
 
 
-def _face_frame(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def _face_frame(
+    face: Any, props: Any
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Origin, outward normal and x axis of a planar face, as build123d's ``Plane(face)``
     gives them: the origin at the face's centre of area, ``x`` the surface's own x
     direction, ``z`` the face's normal (reversed faces flipped), both rounded to 14
-    decimals, then made an orthonormal right-handed frame by ``gp_Ax3``."""
+    decimals, then made an orthonormal right-handed frame by ``gp_Ax3``. ``props``: the
+    face's surface properties (:func:`_surface_properties`)."""
     from OCP.BRep import BRep_Tool
-    from OCP.BRepGProp import BRepGProp, BRepGProp_Face
+    from OCP.BRepGProp import BRepGProp_Face
     from OCP.Geom import Geom_BoundedSurface
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
-    from OCP.GProp import GProp_GProps
 
     surface = BRep_Tool.Surface_s(face)
-    props = GProp_GProps()
-    BRepGProp.SurfaceProperties_s(face, props)
     origin = props.CentreOfMass()
     if isinstance(surface, Geom_BoundedSurface):  # a trimmed plane: its x at mid-parameters
         x_vec, tangent_v = gp_Vec(), gp_Vec()

@@ -431,7 +431,8 @@ def _improve_region(
     order, counts, starts = topology.incidence(quads, n)
     node_of_slot = quads.ravel()[order]
     quad_of_slot = order // 4
-    corner_of_slot = order % 4
+    # Each slot's quad from the slot's corner on: a (moves), b, c (opposite), d.
+    ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
     angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.column_stack([np.cos(angles), np.sin(angles)])
     scale = np.full(n, 0.2)
@@ -444,22 +445,26 @@ def _improve_region(
     # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
     # each group's are contiguous), adding any that a move brings below.
     cand = np.flatnonzero(sj < below)
+    in_cand = sj < below  # cand as a mask, for adding quads in order at no sort
     pri = np.full(n, -1.0)
     mark = np.zeros(n, dtype=bool)
     idle = 0
+    gid = np.zeros(len(quads), dtype=np.int64) if group is None else group
     for _ in range(rounds):
-        cand = cand[sj[cand] < below]
+        low_c = sj[cand]
+        drop = low_c >= below
+        if drop.any():
+            in_cand[cand[drop]] = False
+            cand, low_c = cand[~drop], low_c[~drop]
         if not len(cand):
             break
         # The worst first: quads within a band above the current minimum (each group's).
-        low_c = sj[cand]
-        if group is None:
-            bad = cand[low_c < float(low_c.min()) + WORST_BAND]
-        else:
-            g = group[cand]
-            new_g = np.r_[True, g[1:] != g[:-1]]
-            worst = np.minimum.reduceat(low_c, np.flatnonzero(new_g))[np.cumsum(new_g) - 1]
-            bad = cand[low_c < worst + WORST_BAND]
+        g = gid[cand]
+        new_g = np.empty(len(g), dtype=bool)
+        new_g[:1] = True
+        np.not_equal(g[1:], g[:-1], out=new_g[1:])
+        worst = np.minimum.reduceat(low_c, np.flatnonzero(new_g))[np.cumsum(new_g) - 1]
+        bad = cand[low_c < worst + WORST_BAND]
         mark[quads[bad]] = True
         nodes = np.flatnonzero(mark)  # the bad quads' nodes, once each (sorted)
         mark[nodes] = False
@@ -468,18 +473,16 @@ def _improve_region(
             break
         # Independent set: a node goes if its random priority beats every other
         # candidate's in each of its quads (slots are grouped by node: reduceat).
-        pri[nodes] = rng.random(len(nodes))
         slot, owner, grp = _slots(nodes, counts, starts)
         sq = quad_of_slot[slot]
+        pri[nodes] = rng.random(len(nodes))
         beats = pri[node_of_slot[slot]] >= pri[quads[sq]].max(axis=1)
         keep = np.logical_and.reduceat(beats, grp)
         pri[nodes] = -1.0
         nodes = nodes[keep]
         slot, owner, grp = _slots(nodes, counts, starts)
-        sq, sc = quad_of_slot[slot], corner_of_slot[slot]
-        # Each slot's quad from the moving corner on: a (moves), b, c (opposite), d.
-        ring = quads[sq][np.arange(len(sq))[:, None], (sc[:, None] + np.arange(4)) % 4]
-        a, b, c, d = (p[ring[:, k]] for k in range(4))
+        sq = quad_of_slot[slot]
+        a, b, c, d = p[ring_of_slot[slot].T]
         bc, cd = c - b, d - c
         l_bc, l_cd, l_ab0, l_da0 = (norm2(v) for v in (bc, cd, b - a, a - d))
         shortest = np.minimum.reduceat(np.minimum(np.minimum(l_ab0, l_da0), np.minimum(l_bc, l_cd)), grp)
@@ -510,7 +513,10 @@ def _improve_region(
         scale[nodes[moved]] = np.minimum(scale[nodes[moved]] * WORST_GROW, 0.4)
         touched = sq[moved[owner]]
         sj[touched] = scaled_jacobian(p[quads[touched]])
-        cand = np.union1d(cand, touched[sj[touched] < below])
+        fresh = touched[(sj[touched] < below) & ~in_cand[touched]]
+        if len(fresh):
+            in_cand[fresh] = True
+            cand = np.flatnonzero(in_cand)
         idle = 0 if moved.any() else idle + 1
         if idle >= 3 or float(scale[nodes].max(initial=0.0)) < WORST_MIN_STEP:
             break
