@@ -47,12 +47,6 @@ XFAIL = {
         "a wire running twice along one edge is refused as a self-intersecting polygon: the part's "
         "only face, so no mesh",
     ),
-    # Found by the corpus.
-    "fillet_bracket": (
-        AssertionError,
-        "the base's top face (the rib's foot, the R5 fillet and two counterbores on it) gets quads "
-        "that are not convex: left out, named in m.cad.failed",
-    ),
 }
 
 

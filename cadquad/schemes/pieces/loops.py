@@ -37,12 +37,13 @@ from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
 from cadquad.kernels import smoothing
+from cadquad.kernels.geometry import corner_cross
 from cadquad.schemes.pieces.band import triangulate
 from cadquad.schemes.pieces.improve import improve_faces
 from cadquad.schemes.pieces.merge import absorb_triangles, merge_pairs
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.split import long_edge_midpoints, overlong_piece_centres, split_pieces
-from cadquad.schemes.pieces.values import FaceMesh, PlanarPieces, loop_of_segment
+from cadquad.schemes.pieces.values import BentSegments, FaceMesh, PlanarPieces, loop_of_segment
 
 __all__ = ["mesh_loops", "band_edge_caps"]
 
@@ -250,7 +251,52 @@ def _mesh_unit_loops(
                 points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
             )
             points[nodes] = moved
+    bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
+    if len(bent):
+        raise BentSegments(bent)
     return FaceMesh(points, quads, nb + len(mids), pieces, band)
+
+
+def _bent_segments(
+    points: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    coarse: NDArray[np.float64],
+    segments: NDArray[np.int64],
+    mids: NDArray[np.float64],
+    loop: NDArray[np.int64],
+    params: PiecesParams,
+) -> NDArray[np.int64]:
+    """The boundary segments whose midpoint, on a curve off their chord, is a corner of a
+    quad that is not strictly convex (after smoothing): a curve bulging into the face
+    across a narrow gap (a counterbore 0.5 mm from the outline) puts it beyond the
+    piece's middle. Dividing such a segment in two brings its midpoint four times closer
+    to the chord, the gap unchanged. Not the segments within two of a cusp, where the
+    gap narrows with the segments (:attr:`PiecesParams.cusp_corner`). Numbering as in
+    :func:`_mesh_unit_loops`' result: the coarse nodes, then segment ``i``'s midpoint."""
+    xy = points[quads]
+    bad = (corner_cross(xy - xy[:, :1]) <= 0).any(axis=1)
+    if not bad.any():
+        return np.zeros(0, dtype=np.int64)
+    nb = len(coarse)
+    held = quads[bad].ravel()
+    seg = np.unique(held[(held >= nb) & (held < nb + len(mids))] - nb)
+    chord_mid = 0.5 * (coarse[segments[seg, 0]] + coarse[segments[seg, 1]])
+    seg = seg[np.hypot(*(mids[seg] - chord_mid).T) > TOL.length]  # straight: nothing to gain
+    if not len(seg):
+        return seg
+    # The chords' angle at each segment's start, with the segment before it in its loop.
+    d = coarse[segments[:, 1]] - coarse[segments[:, 0]]
+    first = np.flatnonzero(np.r_[True, loop[1:] != loop[:-1]])
+    last = np.r_[first[1:], len(segments)] - 1
+    prev = np.arange(len(segments)) - 1
+    prev[first] = last
+    cross = d[prev, 0] * d[:, 1] - d[prev, 1] * d[:, 0]
+    angle = np.degrees(np.arctan2(np.abs(cross), -(d[prev] * d).sum(axis=1)))
+    cusp = angle < params.cusp_corner  # at the start of segment i
+    nxt = np.empty_like(prev)
+    nxt[prev] = np.arange(len(segments))
+    near = cusp | cusp[nxt] | cusp[prev] | cusp[nxt[nxt]]  # within two segments of a cusp
+    return seg[~near[seg]]
 
 
 def _scaled(size: float | Field, k: float) -> Any:

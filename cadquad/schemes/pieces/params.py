@@ -83,6 +83,10 @@ class PiecesParams:
     #: near it lie in the diametral circles of the other's segments unless both are divided
     #: alike, which the triangulation's recovery cannot always reach.
     sharp_corner: float = 30.0
+    #: Chords meeting at less than this (degrees) make a cusp (two tangent curves): dividing
+    #: the curves finer there gives the same shapes smaller, so a quad made not strictly
+    #: convex by a curve's midpoint near a cusp is not a reason to divide them finer.
+    cusp_corner: float = 5.0
     #: Rounds of pairing boundary nodes across narrow gaps before each meshing try (a round
     #: adds the feet of the nodes that keep a segment out; near a sharp corner the feet of
     #: feet stop after a round or two).

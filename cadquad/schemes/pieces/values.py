@@ -4,7 +4,8 @@
 what the triangulation makes (:mod:`~cadquad.schemes.pieces.band`) and the merges change
 (:mod:`~cadquad.schemes.pieces.merge`); :class:`FaceMesh` is one face's quads
 (:mod:`~cadquad.schemes.pieces.loops`); :class:`MissingSegments` says which boundary
-segments the triangulation lost, so the caller can divide them finer.
+segments the triangulation lost (:class:`BentSegments`: which curved ones bulge too far),
+so the caller can divide them finer.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from numpy.typing import NDArray
 
 from cadquad.errors import DomainError
 
-__all__ = ["PlanarPieces", "FaceMesh", "MissingSegments", "loop_of_segment"]
+__all__ = ["PlanarPieces", "FaceMesh", "MissingSegments", "BentSegments", "loop_of_segment"]
 
 
 class MissingSegments(DomainError):
@@ -26,6 +27,16 @@ class MissingSegments(DomainError):
     def __init__(self, segments: NDArray[np.int64]) -> None:
         self.segments = segments
         super().__init__(f"{len(segments)} boundary segment(s) not recovered by the triangulation")
+
+
+class BentSegments(MissingSegments):
+    """Boundary segments on a curve bulging so far into the face (a hole a little way from
+    the outline, say) that a quad holding the curve's midpoint is not strictly convex:
+    divided finer, their midpoints come four times closer to their chords."""
+
+    def __init__(self, segments: NDArray[np.int64]) -> None:
+        super().__init__(segments)
+        self.args = (f"{len(segments)} curved boundary segment(s) too coarse for the face: quads not convex",)
 
 
 @dataclass(frozen=True)

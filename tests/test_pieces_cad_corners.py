@@ -1,0 +1,45 @@
+"""CAD faces with zero-width features and curves across narrow gaps (issue 15).
+
+- A hole a little way from the outline: its arc's midpoints bulge into the thin wall
+  between (by the segment's sagitta); beyond the middle of their pieces they made quads
+  that were not strictly convex, and the face was left out. Those segments are now
+  divided finer (:class:`~cadquad.schemes.pieces.values.BentSegments`).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import cadquad
+from cadquad.kernels.geometry import corner_cross
+
+bd = pytest.importorskip("build123d")
+
+
+def strictly_convex(m: cadquad.QuadMesh) -> bool:
+    """Every quad strictly convex in the plane z = 0 it lies in (corner cross products > 0,
+    either winding: the part's top and bottom faces wind opposite ways seen from +z)."""
+    xy = np.asarray(m.points)[np.asarray(m.quads)][..., :2]
+    c = corner_cross(xy - xy[:, :1])
+    return bool(((c > 0).all(axis=1) | (c < 0).all(axis=1)).all())
+
+
+@pytest.mark.parametrize("gap", [0.5, 0.3])
+def test_a_hole_a_fraction_of_a_millimetre_from_the_outline_is_meshed(gap):
+    # A 60 x 40 plate, a 15 mm hole whose edge comes `gap` from the long side (as the
+    # counterbores of the corpus' fillet_bracket, 0.5 mm): at size 3.79 a coarse segment
+    # of the hole's arc has a sagitta of about 0.25 mm, most of the wall; with the hole
+    # under an outline node (x = 7.5), the old mesher left the face out (3-4 quads not
+    # strictly convex).
+    plate = bd.Box(60, 40, 2) - bd.Pos(7.5, -20 + gap + 7.5, 0) * bd.Cylinder(7.5, 2)
+    top = plate.faces().sort_by(bd.Axis.Z)[-1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no face left out (a FaceNotMeshedWarning)
+        m = cadquad.mesh(top, size=3.79)
+    assert m.cad.failed == ()
+    assert m.validate()
+    assert strictly_convex(m)
+    assert abs(m.area - top.area) < 1e-3 * top.area
