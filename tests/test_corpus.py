@@ -44,8 +44,8 @@ XFAIL = {
     ),
     "slit_face": (
         DomainError,
-        "a wire running twice along one edge is refused as a self-intersecting polygon: the part's "
-        "only face, so no mesh",
+        "a wire running twice along one edge (a slit: a crack) is refused by name, not meshed "
+        "(tests/test_pieces_cad_corners.py): the part's only face, so no mesh",
     ),
 }
 

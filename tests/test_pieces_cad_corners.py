@@ -4,19 +4,26 @@
   between (by the segment's sagitta); beyond the middle of their pieces they made quads
   that were not strictly convex, and the face was left out. Those segments are now
   divided finer (:class:`~cadquad.schemes.pieces.values.BentSegments`).
+- A wire running twice along one edge (a slit, the corpus' ``slit_face``): a crack, which
+  cadquad does not mesh; the face is refused naming the edge, not as "not a valid polygon".
 """
 
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import cadquad
+from cadquad.cad.topology import FaceNotMeshedWarning
+from cadquad.errors import DomainError
 from cadquad.kernels.geometry import corner_cross
 
 bd = pytest.importorskip("build123d")
+
+CORPUS = Path(__file__).resolve().parent / "data" / "corpus"
 
 
 def strictly_convex(m: cadquad.QuadMesh) -> bool:
@@ -43,3 +50,21 @@ def test_a_hole_a_fraction_of_a_millimetre_from_the_outline_is_meshed(gap):
     assert m.validate()
     assert strictly_convex(m)
     assert abs(m.area - top.area) < 1e-3 * top.area
+
+
+def test_a_slit_is_refused_naming_its_edge():
+    # 40 x 40 with a 22 mm slit from the middle of the left side: the outer wire runs out
+    # along edge 4 and back. The only face, so no mesh: one DomainError saying why.
+    with pytest.raises(DomainError, match=r"face_0: its wire runs along edge 4 twice.* 22 long.*cracks"):
+        cadquad.mesh(CORPUS / "slit_face.brep", size=2.26)
+
+
+def test_a_slit_face_leaves_the_other_faces_meshed():
+    # The slit face beside a plain one: the plain one is meshed, the slit one named.
+    slit = bd.import_brep(CORPUS / "slit_face.brep").faces()[0]
+    plain = bd.Pos(60, 0, 0) * bd.Rectangle(20, 20)
+    with pytest.warns(FaceNotMeshedWarning, match="runs along edge .* twice"):
+        m = cadquad.mesh(bd.Compound([slit, plain.faces()[0]]), size=2.26)
+    assert len(m.cad.faces) == 1 and len(m.cad.failed) == 1
+    assert "twice" in m.cad.failed[0]
+    assert m.validate()

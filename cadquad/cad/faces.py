@@ -7,6 +7,7 @@ kernel (see :mod:`cadquad.cad` for the pipeline and the sets it writes).
 from __future__ import annotations
 
 import math
+from collections import Counter
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -278,6 +279,14 @@ def _chain(loop: Sequence[int], edges: Sequence[CadEdge], face: int) -> list[tup
     """A wire's edges in traversal order, each with whether the walk runs along its
     own direction: walked by shared vertices, so any CAD kernel's edge order will do.
     (A loop over a wire's CAD edges, not over mesh nodes.)"""
+    twice = sorted(j for j, n in Counter(loop).items() if n > 1)
+    if twice:  # a slit: a crack would need its nodes doubled, one copy for each side
+        j = twice[0]
+        raise DomainError(
+            f"face_{face}: its wire runs along edge {j} twice, out and back (a slit of zero width "
+            f"from vertex {edges[j].start} to vertex {edges[j].end}, {edges[j].length:.6g} long): "
+            "cadquad does not mesh cracks; cut the slit open or split the face along it"
+        )
     left = list(loop)
     j = left.pop(0)
     # Walk on into the next edge listed, if it touches only one end of the first: a
