@@ -7,8 +7,8 @@ kernel (see :mod:`cadquad.cad` for the pipeline and the sets it writes).
 from __future__ import annotations
 
 import math
-from collections import Counter
 import warnings
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
