@@ -37,11 +37,6 @@ DIVISIONS = 25.0  # h = diagonal / 25: coarse (the benchmark's coarse size), abo
 
 XFAIL = {
     # Zero-degree corners (issue 15's second finding).
-    "horn_plate": (
-        AssertionError,
-        "the cusp where two tangent arcs meet gives quads that are not convex: the top and bottom faces "
-        "are left out, named in m.cad.failed",
-    ),
     "slit_face": (
         DomainError,
         "a wire running twice along one edge (a slit: a crack) is refused by name, not meshed "

@@ -4,6 +4,9 @@
   between (by the segment's sagitta); beyond the middle of their pieces they made quads
   that were not strictly convex, and the face was left out. Those segments are now
   divided finer (:class:`~cadquad.schemes.pieces.values.BentSegments`).
+- A cusp (two tangent arcs, the corpus' ``horn_plate``): the split of the tip's piece is
+  not convex at any size; the quads there are placed anew
+  (:mod:`~cadquad.schemes.pieces.cusp`), one quad with the cusp as its sharp corner.
 - A wire running twice along one edge (a slit, the corpus' ``slit_face``): a crack, which
   cadquad does not mesh; the face is refused naming the edge, not as "not a valid polygon".
 """
@@ -17,7 +20,7 @@ import numpy as np
 import pytest
 
 import cadquad
-from cadquad.cad.topology import FaceNotMeshedWarning
+from cadquad.cad.topology import FaceNotMeshedWarning, NonPlanarFaceWarning
 from cadquad.errors import DomainError
 from cadquad.kernels.geometry import corner_cross
 
@@ -68,3 +71,21 @@ def test_a_slit_face_leaves_the_other_faces_meshed():
     assert len(m.cad.faces) == 1 and len(m.cad.failed) == 1
     assert "twice" in m.cad.failed[0]
     assert m.validate()
+
+
+@pytest.mark.parametrize("size", [2.69, 2.0, 1.0, 0.841, 0.5])
+def test_a_cusp_of_two_tangent_arcs_is_meshed(size):
+    # The crescent's top and bottom faces end in a 0-degree tip; before, both faces were
+    # left out (2 quads not strictly convex each) at every one of these sizes.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPlanarFaceWarning)  # the arcs' cylinders
+        warnings.simplefilter("error", FaceNotMeshedWarning)
+        m = cadquad.mesh(CORPUS / "horn_plate.step", size=size)
+    assert m.cad.failed == () and len(m.cad.faces) == 3
+    assert m.validate()
+    xyz = np.asarray(m.points)
+    tip = np.flatnonzero(np.hypot(xyz[:, 0], xyz[:, 1] - 30.0) < 1e-9)  # the cusp, (0, 30)
+    assert len(tip) == 2  # one node on each face's tip, z = 0 and z = 3
+    # One quad a face has its (sharp, strictly convex: validate() above) corner there.
+    at_tip = np.isin(np.asarray(m.quads), tip).any(axis=1)
+    assert at_tip.sum() == 2

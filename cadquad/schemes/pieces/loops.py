@@ -39,6 +39,7 @@ from cadquad.errors import DomainError
 from cadquad.kernels import smoothing
 from cadquad.kernels.geometry import corner_cross
 from cadquad.schemes.pieces.band import triangulate
+from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
 from cadquad.schemes.pieces.improve import improve_faces
 from cadquad.schemes.pieces.merge import absorb_triangles, merge_pairs
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
@@ -236,6 +237,10 @@ def _mesh_unit_loops(
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     points, quads = points[order], rank[quads]
+    cusp = cusp_starts(coarse, segments, loop, params.cusp_corner)[0]
+    if cusp.any():  # a zero-degree corner: its quads placed anew (the split's are not convex)
+        caps = _quad_caps(points, quads, size) if graded else np.full(len(quads), float(size))  # type: ignore[arg-type]
+        points = open_cusps(points, quads, nb + len(mids), segments[cusp, 0], caps)
     band = np.zeros(0, dtype=np.int64)
     if smooth:
         # Only the quads of triangulated pieces move: the lattice cells taken as they
@@ -284,17 +289,7 @@ def _bent_segments(
     seg = seg[np.hypot(*(mids[seg] - chord_mid).T) > TOL.length]  # straight: nothing to gain
     if not len(seg):
         return seg
-    # The chords' angle at each segment's start, with the segment before it in its loop.
-    d = coarse[segments[:, 1]] - coarse[segments[:, 0]]
-    first = np.flatnonzero(np.r_[True, loop[1:] != loop[:-1]])
-    last = np.r_[first[1:], len(segments)] - 1
-    prev = np.arange(len(segments)) - 1
-    prev[first] = last
-    cross = d[prev, 0] * d[:, 1] - d[prev, 1] * d[:, 0]
-    angle = np.degrees(np.arctan2(np.abs(cross), -(d[prev] * d).sum(axis=1)))
-    cusp = angle < params.cusp_corner  # at the start of segment i
-    nxt = np.empty_like(prev)
-    nxt[prev] = np.arange(len(segments))
+    cusp, prev, nxt = cusp_starts(coarse, segments, loop, params.cusp_corner)
     near = cusp | cusp[nxt] | cusp[prev] | cusp[nxt[nxt]]  # within two segments of a cusp
     return seg[~near[seg]]
 
