@@ -29,6 +29,9 @@ RINGS = 4
 CANDIDATES = 256
 SWEEPS = 30
 
+#: A try ends after this many sweeps in a row gained nothing (each halving the box).
+IDLE_SWEEPS = 4
+
 #: The tries' first boxes, as fractions of the zone's extent (along and across the tip).
 START_BOXES = (0.1, 0.3, 0.03)
 
@@ -127,7 +130,10 @@ def _search(
     box ``half`` (along ``u``, ``v``) about it; a sweep that gains nothing halves the box."""
     q = q.copy()
     score = _score(q[at], cap)
+    idle = 0
     for _ in range(SWEEPS):
+        if idle == IDLE_SWEEPS:  # the box halved this often for nothing: settled
+            break
         gained = False
         for f in free:  # a loop over a few nodes
             du = rng.uniform(-1, 1, (CANDIDATES, 1)) * half[0]
@@ -141,6 +147,7 @@ def _search(
             j = int(got.argmax())
             if got[j] > score:
                 score, q, gained = float(got[j]), trial[j], True
+        idle = 0 if gained else idle + 1
         if not gained:
             half = half * 0.5
     return q
