@@ -102,24 +102,23 @@ def test_touching_loops_share_their_vertex():
 
 
 def test_a_face_that_cannot_be_meshed_is_named_and_left_out():
-    """horn_plate's crescent faces end in a 0-degree cusp the mesher cannot fill with
-    convex quads: the others are meshed, the two are named in a warning and in
-    ``m.cad.failed``, the mesh is valid, and ``strict=True`` raises naming them."""
-    path = corpus("horn_plate")
+    """slit_face's face (a wire running twice along one edge: a crack, not meshed) beside a
+    plain square: the square is meshed, the slit face named in a warning and in
+    ``m.cad.failed``, the mesh is valid, and ``strict=True`` raises naming it. (This was
+    horn_plate's cusp faces, meshed since.)"""
+    slit = bd.import_brep(corpus("slit_face")).faces()[0]
+    shape = bd.Compound([slit, (bd.Pos(60, 0, 0) * bd.Rectangle(20, 20)).faces()[0]])
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
-        m = cadquad.mesh(path, size=coarse(path))
+        m = cadquad.mesh(shape, size=2.26)
     lost = [w for w in seen if issubclass(w.category, cadquad.cad.FaceNotMeshedWarning)]
-    assert len(lost) == 1 and "face_4:" in str(lost[0].message) and "face_5:" in str(lost[0].message)
-    assert [f.split(":")[0] for f in m.cad.failed] == ["face_4", "face_5"]
-    assert "face_4" not in m.cad.faces and "face_4" not in m.cell_sets
-    assert m.cad.faces == ("face_1",)  # the root face; 0, 2 and 3 are curved
+    assert len(lost) == 1 and "face_0:" in str(lost[0].message) and "twice" in str(lost[0].message)
+    assert [f.split(":")[0] for f in m.cad.failed] == ["face_0"]
+    assert "face_0" not in m.cad.faces and "face_0" not in m.cell_sets
+    assert m.cad.faces == ("face_1",)
     m.validate()
-    topo = topology(load_shape(path))  # strict refuses the curved faces too: the planar ones only
-    with pytest.raises(
-        cadquad.errors.DomainError, match=r"2 of 3 .*\(strict=True\): face_4: .*convex.*face_5"
-    ):
-        cadquad.cad.mesh_topology(topo, size=coarse(path), faces=[1, 4, 5], strict=True)
+    with pytest.raises(cadquad.errors.DomainError, match=r"1 of 2 .*\(strict=True\): face_0: .*twice"):
+        cadquad.cad.mesh_topology(topology(shape), size=2.26, strict=True)
 
 
 def test_no_face_meshable_is_an_error():
