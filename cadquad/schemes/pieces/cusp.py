@@ -7,8 +7,9 @@ of the corner's piece (corner, midpoints, the piece's centre) gives quads that a
 convex, at every size alike (the curves' gap and the sagitta both grow as the square of
 the distance from the tip). :func:`open_cusps` places the split's interior nodes there
 anew: one quad whose sharp corner is the cusp, and its neighbours, strictly convex
-(the cusp quad's angle is the chords' angle, a fraction of a degree on
-``tests/data/corpus/horn_plate``: no quad can do better).
+(the cusp quad's angle is the boundary's own there, between its first mesh edge on
+each curve: a fraction of a degree on ``tests/data/corpus/horn_plate``; no quad at the
+tip can do better).
 """
 
 from __future__ import annotations
