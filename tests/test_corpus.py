@@ -37,21 +37,10 @@ DIVISIONS = 25.0  # h = diagonal / 25: coarse (the benchmark's coarse size), abo
 
 XFAIL = {
     # Zero-degree corners (issue 15's second finding).
-    "horn_plate": (
-        AssertionError,
-        "the cusp where two tangent arcs meet gives quads that are not convex: the top and bottom faces "
-        "are left out, named in m.cad.failed",
-    ),
     "slit_face": (
         DomainError,
-        "a wire running twice along one edge is refused as a self-intersecting polygon: the part's "
-        "only face, so no mesh",
-    ),
-    # Found by the corpus.
-    "fillet_bracket": (
-        AssertionError,
-        "the base's top face (the rib's foot, the R5 fillet and two counterbores on it) gets quads "
-        "that are not convex: left out, named in m.cad.failed",
+        "a wire running twice along one edge (a slit: a crack) is refused by name, not meshed "
+        "(tests/test_pieces_cad_corners.py): the part's only face, so no mesh",
     ),
 }
 
