@@ -150,10 +150,6 @@ def test_mesh_keyword_layers():
     for bad in (-1, 1.5, "2", True, 65):
         with pytest.raises(ParameterError, match="layers must be"):
             cadquad.mesh(PLATE, size=0.4, layers=bad)
-    import build123d as bd
-
-    with pytest.raises(ParameterError, match="CAD"):
-        cadquad.mesh(bd.Rectangle(4, 3), size=0.5, layers=2)
 
 
 def test_a_convex_polygon_with_layers_is_meshed_by_pieces_with_rows():

@@ -278,7 +278,7 @@ def mesh(
     >>> bool(m.validate().quads.shape[0] == 3 * 6 * m.divisions**2 // 4)
     True
     """
-    check_layers(layers, scheme, is_cad(domain))
+    check_layers(layers, scheme)
     check_conform(conform, is_cad(domain))
     pieces = replace(PIECES_DEFAULT, rows=int(layers))  # what the pieces mesh with, rows included
     with _progress.reporting(progress):
@@ -336,6 +336,7 @@ def _dispatch(
                 smooth=True if smooth is None else smooth,
                 strict=strict,
                 tolerance=tolerance,
+                layers=pieces.rows,
             )
     check_polygon_options(tolerance, strict)
     with rec.stage("classify"):

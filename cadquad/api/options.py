@@ -23,15 +23,10 @@ def check_numbering(numbering: Any) -> None:
         raise ParameterError(f"unknown numbering {numbering!r}; choose one of: {', '.join(NUMBERINGS)}")
 
 
-def check_layers(layers: Any, scheme: Any, cad: bool) -> None:
-    """``layers=``: a whole number of rows from 0 to 64, made by the pieces mesher only,
-    and not yet on CAD shapes."""
+def check_layers(layers: Any, scheme: Any) -> None:
+    """``layers=``: a whole number of rows from 0 to 64, made by the pieces mesher only."""
     if isinstance(layers, bool) or not isinstance(layers, (int, np.integer)) or not 0 <= layers <= 64:
         raise ParameterError(f"layers must be a whole number of rows from 0 to 64, got {layers!r}")
-    if layers and cad:
-        raise ParameterError(
-            f"layers={layers} is for planar regions; the faces of CAD shapes take no rows yet"
-        )
     if layers and scheme is not None and scheme not in GENERAL_SCHEMES:
         raise ParameterError(
             f"layers={layers!r} puts rows along the boundary before the pieces mesh the rest; scheme "

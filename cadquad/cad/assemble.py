@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad.cad.topology import CadInfo, Topology
-from cadquad.quadmesh import MeshInfo, QuadMesh
+from cadquad.quadmesh import Fallback, MeshInfo, QuadMesh
 
 __all__ = ["area_slack", "assemble"]
 
@@ -126,5 +126,12 @@ def assemble(
         edge_sets=edge_sets,
         cell_sets=cell_sets,
         cad=info,
-        info=MeshInfo(scheme=scheme),
+        info=MeshInfo(
+            scheme=scheme,
+            fallbacks=tuple(
+                Fallback(scheme, scheme, f"boundary layers (layers-cut): face_{i}: {note}")
+                for i in planar
+                for note in results[i].rows
+            ),
+        ),
     )

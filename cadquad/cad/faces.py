@@ -92,6 +92,7 @@ def mesh_topology(
     strict: bool = False,
     tolerance: float | None = None,
     faces: Sequence[int] | None = None,
+    layers: int = 0,
 ) -> QuadMesh:
     """Mesh the planar faces of a :class:`Topology`; conforming across shared edges.
 
@@ -116,6 +117,10 @@ def mesh_topology(
     faces : sequence of int, optional
         Mesh only these faces (indices into ``topo.faces``; default all). Their
         shared edges are still divided once.
+    layers : int
+        Rows of quads along every loop of each face meshed by the pieces (as for
+        regions, ``docs/graded.md``); structured faces need none. Rows cut short are
+        ``layers-cut`` notes in ``info.fallbacks``, naming the face.
     """
     from cadquad.schemes.pieces.improve import improve_faces
     from cadquad.schemes.pieces.values import MissingSegments
@@ -204,7 +209,9 @@ def mesh_topology(
             _progress.report("meshing faces", done, len(todo))
             face_meshes.pop(i, None)
             try:
-                face_meshes[i] = _mesh_face(topo.faces[i], i, face_loops[i], disc, size, scheme, smooth, plan)
+                face_meshes[i] = _mesh_face(
+                    topo.faces[i], i, face_loops[i], disc, size, scheme, smooth, plan, layers
+                )
             except MissingSegments as exc:
                 missed[i] = exc.edges  # type: ignore[attr-defined]
             except CadquadError as exc:  # this face cannot be meshed: the others still are
@@ -417,6 +424,7 @@ class _FaceResult:
     origin: NDArray[np.float64]
     scheme: str = "pieces"  # how the face was meshed: the scheme asked for, "grid" or "mapped"
     unmapped: str = ""  # a mappable face meshed by pieces: why
+    rows: tuple[str, ...] = ()  # with layers: the rows cut short or left out, and why
 
     def ids(self, disc: _Discretization) -> NDArray[np.int64]:
         """The global id of each local boundary node, in ``disc``'s numbering (the face's
@@ -459,9 +467,12 @@ def _mesh_face(
     scheme: str,
     smooth: Any,
     plan: _intervals.Assignment | None = None,
+    layers: int = 0,
 ) -> _FaceResult:
     from cadquad.schemes.pieces.grid import grid_face
     from cadquad.schemes.pieces.loops import mesh_loops
+    from cadquad.schemes.pieces.params import DEFAULT
+    from cadquad.schemes.pieces.region import mesh_with_rows
     from cadquad.schemes.pieces.submap import submap_face
     from cadquad.schemes.pieces.values import MissingSegments
 
@@ -507,6 +518,13 @@ def _mesh_face(
             unmapped = f"face_{index}: not mapped: {why}"
     if isinstance(size, Field):  # the field in the face's frame
         size = face_field(size, o, frame)
+    notes: list[str] = []
+    if layers:  # rows along the loops, the pieces inside; or, noted, the pieces alone
+        rings = [np.stack([c, m], axis=1).reshape(-1, 2) for c, m in loops2d]
+        rows = replace(DEFAULT, rows=layers)
+        fm = mesh_with_rows(loops2d, rings, size, scheme, smooth, shared, rows, notes)
+        if fm is not None:
+            return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped, tuple(notes))
     try:
         fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False, shared=shared)
     except MissingSegments as exc:
@@ -515,4 +533,4 @@ def _mesh_face(
         raise
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
-    return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped)
+    return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped, tuple(notes))

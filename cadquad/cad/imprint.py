@@ -73,6 +73,7 @@ def mesh_conformed(
     smooth: bool | str = True,
     strict: bool = False,
     tolerance: float | None = None,
+    layers: int = 0,
 ) -> QuadMesh:
     """Mesh a CAD shape's planar faces with touching solids made to conform.
 
@@ -81,7 +82,7 @@ def mesh_conformed(
     obj : build123d or OCP shape, or path
         See :func:`cadquad.cad.load_shape`. A shape of fewer than two solids is meshed
         as :func:`cadquad.cad.mesh_shape` meshes it: the same mesh.
-    size, scheme, smooth, strict, tolerance
+    size, scheme, smooth, strict, tolerance, layers
         See :func:`cadquad.cad.mesh_topology`.
 
     Returns
@@ -107,7 +108,14 @@ def mesh_conformed(
 
     _check_scheme(scheme)
     shape = load_shape(obj)
-    opts = {"size": size, "scheme": scheme, "smooth": smooth, "strict": strict, "tolerance": tolerance}
+    opts = {
+        "size": size,
+        "scheme": scheme,
+        "smooth": smooth,
+        "strict": strict,
+        "tolerance": tolerance,
+        "layers": layers,
+    }
     if len(_entities(shape, TopAbs_SOLID)) < 2:
         return mesh_shape(shape, **opts)  # nothing to imprint
     imp = imprint(shape)
@@ -159,6 +167,8 @@ def mesh_conformed(
     for text, category in others.items():  # any other warning, once, naming the original faces
         warnings.warn(text, category, stacklevel=3)
     out = _original_sets(fused, imp, shape, tuple(skipped.values()), failed)
+    notes = tuple(replace(f, why=rename(f.why)) for f in out.info.fallbacks)  # rows cut short, named
+    out = replace(out, info=replace(out.info, fallbacks=notes))
     problems = out._problems() + repeated_set_members(out)
     if problems:  # never hand out a mesh that validate() rejects
         raise InvalidMeshError(

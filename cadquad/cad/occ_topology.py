@@ -42,6 +42,7 @@ def mesh_shape(
     smooth: bool | str = True,
     strict: bool = False,
     tolerance: float | None = None,
+    layers: int = 0,
 ) -> QuadMesh:
     """Mesh every planar face of a CAD shape; conforming across shared edges.
 
@@ -49,7 +50,7 @@ def mesh_shape(
     ----------
     obj : build123d or OCP shape, or path
         See :func:`load_shape`.
-    size, scheme, smooth, strict, tolerance
+    size, scheme, smooth, strict, tolerance, layers
         See :func:`mesh_topology`.
 
     Returns
@@ -67,7 +68,13 @@ def mesh_shape(
     """
     _check_scheme(scheme)
     return mesh_topology(
-        topology(load_shape(obj)), size=size, scheme=scheme, smooth=smooth, strict=strict, tolerance=tolerance
+        topology(load_shape(obj)),
+        size=size,
+        scheme=scheme,
+        smooth=smooth,
+        strict=strict,
+        tolerance=tolerance,
+        layers=layers,
     )
 
 

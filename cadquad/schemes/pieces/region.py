@@ -38,6 +38,7 @@ from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
+    "mesh_with_rows",
     "LAYERS_RULE",
     "mesh_pieces",
     "mesh_region",
@@ -374,7 +375,7 @@ def _mesh_part(
     def attempt(loops: list[Any], sides: list[NDArray[np.int64]], check: bool) -> Any:
         nonlocal report
         if params.rows:
-            layered = _layered(loops, rings, size, scheme, smooth, shared, params, notes)
+            layered = mesh_with_rows(loops, rings, size, scheme, smooth, shared, params, notes)
             if layered is not None:
                 return layered
         try:
@@ -449,7 +450,7 @@ def _mesh_part(
     return None, loops, sides, missing, tried
 
 
-def _layered(
+def mesh_with_rows(
     loops: list[Any],
     rings: list[NDArray[np.float64]],
     size: float | Field,
