@@ -84,3 +84,32 @@ def test_rows_on_a_conformed_assembly_name_the_original_faces():
     for f in m.info.fallbacks:
         named = f.why.split(": ")[1]
         assert named.startswith(("face_", "a part of face_", "the part face_")), f.why
+
+
+def test_the_cli_takes_layers_for_a_cad_part(tmp_path):
+    import subprocess
+    import sys
+
+    meshio = pytest.importorskip("meshio")
+    shape, _, _ = _plate(np.random.default_rng(3))
+    step = tmp_path / "plate.step"
+    bd.export_step(shape, str(step))
+    out = tmp_path / "plate.inp"
+    run = [
+        sys.executable,
+        "-m",
+        "cadquad",
+        "mesh",
+        str(step),
+        "--size",
+        "1.2",
+        "--no-picture",
+        "-o",
+        str(out),
+    ]
+    rows = subprocess.run([*run, "--layers", "2"], capture_output=True, text=True)
+    assert rows.returncode == 0, rows.stderr
+    got = sum(len(c.data) for c in meshio.read(out).cells if c.type == "quad")
+    assert got == len(_mesh(step, size=1.2, layers=2).quads) != len(_mesh(step, size=1.2).quads)
+    bad = subprocess.run([*run, "--layers", "-1"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "layers must be" in bad.stderr

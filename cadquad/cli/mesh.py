@@ -119,6 +119,13 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         action="store_true",
         help="CAD input: imprint touching solids so they share nodes (default: each solid on its own)",
     )
+    m.add_argument(
+        "--layers",
+        type=int,
+        default=0,
+        metavar="K",
+        help="rows of quads along every boundary loop where the pieces mesh (default 0)",
+    )
 
     return m
 
@@ -267,6 +274,7 @@ def run(args: argparse.Namespace) -> int:
             numbering=args.numbering,
             progress=_progress_wanted(args),
             conform=args.conform,  # refused for a polygon, not ignored
+            layers=args.layers,
             **extra,
         )
     for w in caught:  # e.g. the non-planar faces of a CAD part, skipped
