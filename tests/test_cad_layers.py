@@ -110,6 +110,10 @@ def test_the_cli_takes_layers_for_a_cad_part(tmp_path):
     rows = subprocess.run([*run, "--layers", "2"], capture_output=True, text=True)
     assert rows.returncode == 0, rows.stderr
     got = sum(len(c.data) for c in meshio.read(out).cells if c.type == "quad")
-    assert got == len(_mesh(step, size=1.2, layers=2).quads) != len(_mesh(step, size=1.2).quads)
+    m = _mesh(step, size=1.2, layers=2)
+    assert got == len(m.quads) != len(_mesh(step, size=1.2).quads)
+    # The rows cut short are shown, as the mesh records them (before: not at all).
+    assert m.info.fallbacks
+    assert all(f"fallback: {f}" in rows.stdout for f in m.info.fallbacks), rows.stdout
     bad = subprocess.run([*run, "--layers", "-1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "layers must be" in bad.stderr

@@ -280,7 +280,8 @@ def run(args: argparse.Namespace) -> int:
     for w in caught:  # e.g. the non-planar faces of a CAD part, skipped
         print(f"cadquad: warning: {w.message}", file=sys.stderr)
     t_mesh = time.perf_counter() - t0
-    notes = []
+    # What the mesh's provenance records, shown: a scheme given way, rows cut short.
+    notes = [f"fallback: {f}" for f in m.info.fallbacks]
     if args.second_order:
         m = m.second_order(args.second_order)
         notes.append(f"{args.second_order} elements, {len(m.points)} nodes")
