@@ -99,6 +99,8 @@ class MeshInfo:
         What smoothing did, on a smoothed mesh.
     timings : tuple of (str, float)
         Seconds per stage of :func:`cadquad.mesh`.
+    cracks : tuple of str
+        Each slit of a CAD face meshed as a crack, its nodes doubled (``cad.cracks``).
     """
 
     scheme: str | None = None
@@ -111,6 +113,7 @@ class MeshInfo:
     subregions: tuple[NDArray[np.float64], ...] = ()
     smoothing: Any = None
     timings: tuple[tuple[str, float], ...] = ()
+    cracks: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.interior_point is not None:
@@ -391,7 +394,7 @@ class QuadMesh:
             elements=remap(self.elements),
             point_sets={k: new[v] for k, v in self.point_sets.items()},
             edge_sets={k: new[v] for k, v in self.edge_sets.items()},
-            cad=None if self.cad is None else replace(self.cad, curve_edges=new[self.cad.curve_edges]),
+            cad=None if self.cad is None else _renumbered_cad(self.cad, new),
         )
 
     def to_meshio(self, *, tags: str | None = "all") -> Any:
@@ -476,6 +479,8 @@ class QuadMesh:
             # solids' nodes may coincide where they touch, imprinted (conformed) not.
             bodies=self._bodies(),
             conformed=bool(getattr(self.cad, "conformed", False)),
+            # Slits meshed as cracks: their node pairs coincide, by design.
+            cracks=getattr(self.cad, "crack_pairs", None),
         )
 
     # -- output ----------------------------------------------------------------------
@@ -496,6 +501,13 @@ class QuadMesh:
         from cadquad.plot import plot
 
         return plot(self, ax=ax, **options)
+
+
+def _renumbered_cad(cad: Any, new: NDArray[np.int64]) -> Any:
+    """The CAD record's node pairs in a new numbering."""
+    pairs = getattr(cad, "crack_pairs", None)
+    extra = {} if pairs is None else {"crack_pairs": new[pairs]}
+    return replace(cad, curve_edges=new[cad.curve_edges], **extra)
 
 
 def _unpickle(state: dict[str, Any]) -> QuadMesh:

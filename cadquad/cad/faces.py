@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
+from cadquad.cad import crack as _crack
 from cadquad.cad import intervals as _intervals
 from cadquad.cad.assemble import area_slack, assemble
 from cadquad.cad.graded import GradedEdges, face_field
@@ -176,6 +177,11 @@ def mesh_topology(
             face_loops[i] = [_chain(loop, topo.edges, i) for loop in topo.faces[i].loops]
         except DomainError as exc:
             why[i] = _reason(i, exc)
+    for i, j, k in _crack.shared_slits(face_loops, topo):
+        why[i] = (
+            f"face_{i}: its slit along edge {j} also bounds face_{k}: cadquad meshes a slit as a crack "
+            "only where no other face holds it; split the faces or mesh them apart"
+        )
     meshable = [i for i in planar if i not in why]
     used = sorted({j for i in meshable for loop in face_loops[i] for j, _ in loop})
     divide = GradedEdges(topo, used, size, _initial_count, tolerance) if graded else None
@@ -265,6 +271,7 @@ def mesh_topology(
     if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
         disc = _Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
     out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
+    out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
     longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
@@ -308,14 +315,7 @@ def _chain(loop: Sequence[int], edges: Sequence[CadEdge], face: int) -> list[tup
     """A wire's edges in traversal order, each with whether the walk runs along its
     own direction: walked by shared vertices, so any CAD kernel's edge order will do.
     (A loop over a wire's CAD edges, not over mesh nodes.)"""
-    twice = sorted(j for j, n in Counter(loop).items() if n > 1)
-    if twice:  # a slit: a crack would need its nodes doubled, one copy for each side
-        j = twice[0]
-        raise DomainError(
-            f"face_{face}: its wire runs along edge {j} twice, out and back (a slit of zero width "
-            f"from vertex {edges[j].start} to vertex {edges[j].end}, {edges[j].length:.6g} long): "
-            "cadquad does not mesh cracks; cut the slit open or split the face along it"
-        )
+    twice = {j for j, n in Counter(loop).items() if n > 1}  # a slit: meshed as a crack (cadquad.cad.crack)
     left = list(loop)
     j = left.pop(0)
     # Walk on into the next edge listed, if it touches only one end of the first: a
@@ -325,8 +325,9 @@ def _chain(loop: Sequence[int], edges: Sequence[CadEdge], face: int) -> list[tup
     out = [(j, fwd)]
     at, home = (edges[j].end, edges[j].start) if fwd else (edges[j].start, edges[j].end)
     while left:
-        for k, e in enumerate(left):
+        for k, e in enumerate(_crack.walk_order(left, twice) if twice else left):
             if edges[e].start == at or edges[e].end == at:
+                k = left.index(e) if twice else k
                 fwd = edges[e].start == at
                 out.append((e, fwd))
                 at = edges[e].end if fwd else edges[e].start
@@ -336,6 +337,8 @@ def _chain(loop: Sequence[int], edges: Sequence[CadEdge], face: int) -> list[tup
             raise DomainError(f"face_{face}: a wire is not closed: no edge continues from vertex {at}")
     if at != home:
         raise DomainError(f"face_{face}: a wire is not closed: it ends at vertex {at}, not {home}")
+    if twice:
+        _crack.check_chain(out, edges, face)
     return out
 
 
@@ -425,6 +428,7 @@ class _FaceResult:
     scheme: str = "pieces"  # how the face was meshed: the scheme asked for, "grid" or "mapped"
     unmapped: str = ""  # a mappable face meshed by pieces: why
     rows: tuple[str, ...] = ()  # with layers: the rows cut short or left out, and why
+    cracks: tuple[int, ...] = ()  # the slit edges meshed as cracks (cadquad.cad.crack)
 
     def ids(self, disc: _Discretization) -> NDArray[np.int64]:
         """The global id of each local boundary node, in ``disc``'s numbering (the face's
@@ -481,7 +485,7 @@ def _mesh_face(
     # 3-vectors (the same products and differences, so the same bits).
     y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
     frame = np.stack([x, y], axis=1)
-    loops2d, seg_edge, flips, coarse = [], [], [], []
+    loops2d, seg_edge, flips, coarse, nodes_uv, owns = [], [], [], [], [], []
     for r, loop in enumerate(loops):
         gid, own = _loop_nodes(loop, disc, False)
         uv = (disc.points[gid] - o) @ frame
@@ -495,6 +499,14 @@ def _mesh_face(
         seg_edge.append(own[0::2])
         flips.append(flip)
         coarse.append(gid[0::2])
+        nodes_uv.append(uv)
+        owns.append(own)
+    slit = _crack.cracked(loops)
+    if slit:  # meshed opened, then put back (cadquad.cad.crack)
+        fm, notes = _crack.mesh_opened(
+            index, loops2d, nodes_uv, owns, slit, (frame, o), size, scheme, smooth, layers
+        )
+        return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, "", notes, slit)
     # Loops touching at a vertex (tangent holes, a hole touching the outline) give that
     # vertex in both: one node, meshed as such.
     c, unmapped = np.concatenate(coarse), ""

@@ -69,6 +69,13 @@ class CadInfo:
     unmapped : tuple of str
         Faces of four logical sides meshed by the pieces mesher instead, each as
         ``"face_i: not mapped: why"``.
+    cracks : tuple of str
+        The slit edges (a wire running out along them and back) meshed as cracks, as
+        ``"edge_j"`` (:mod:`cadquad.cad.crack`): their ``edge_j`` sets hold both sides.
+    crack_pairs : (P, 2) int64
+        Each node on a crack and its copy on the other side, at the same coordinates
+        (a tip is one node, not listed): the only coincident nodes
+        :meth:`QuadMesh.validate` accepts within a solid.
     """
 
     faces: tuple[str, ...]
@@ -85,6 +92,8 @@ class CadInfo:
     curve_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
     face_schemes: tuple[str, ...] = ()
     unmapped: tuple[str, ...] = ()
+    cracks: tuple[str, ...] = ()
+    crack_pairs: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ def problems(
     table: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
     bodies: Sequence[tuple[NDArray[np.int64], NDArray[np.int64]]] = (),
     conformed: bool = False,
+    cracks: NDArray[np.int64] | None = None,
 ) -> list[str]:
     """One message per failed invariant of the quads (see :meth:`cadquad.QuadMesh.validate`).
 
@@ -62,6 +63,9 @@ def problems(
     conformed : bool
         The solids were imprinted and meshed as one (``conform=True``): no two nodes may
         coincide anywhere.
+    cracks : (P, 2) int64, optional
+        The node pairs of declared cracks (a node and its copy on the crack's other
+        side): each pair must coincide exactly, bit for bit, and may; no other nodes may.
 
     Examples
     --------
@@ -83,7 +87,7 @@ def problems(
     edges, counts = topology.edge_table(q, n) if table is None else table
     used = q if elements is None else elements
     if p.shape[1] != 2:
-        return _problems_3d(p, q, used, counts, faces, bodies, conformed)
+        return _problems_3d(p, q, used, counts, faces, bodies, conformed, cracks)
     e = unit_exponent(p)
     if e:
         # A very small or large mesh: its areas and cross products would under- or
@@ -98,10 +102,11 @@ def problems(
                 polygon=None if polygon is None else scaled(polygon, e),
                 region=None if region is None else scaled_geometry(region, e),
                 table=(edges, counts),
+                cracks=cracks,
             )
         ]
     out: list[str] = []
-    out += _node_problems(p, used)
+    out += _node_problems(p, used, cracks=cracks)
     scale = model_scale(p) if n else 1.0
     cross = corner_cross(p[q] - p[q[:, :1]])
     bad = np.flatnonzero((cross <= 0).any(axis=1))
@@ -163,12 +168,32 @@ def _cover_problems(
 
 
 def _node_problems(
-    p: NDArray[np.float64], used: NDArray[np.int64], bodies: Sequence[NDArray[np.int64]] = ()
+    p: NDArray[np.float64],
+    used: NDArray[np.int64],
+    bodies: Sequence[NDArray[np.int64]] = (),
+    cracks: NDArray[np.int64] | None = None,
 ) -> list[str]:
     """Unused nodes (second-order nodes count as used) and coincident nodes (within each
-    of ``bodies`` and among the nodes of none, when given)."""
+    of ``bodies`` and among the nodes of none, when given), but for the declared
+    ``cracks`` pairs, which must coincide exactly."""
     out: list[str] = []
     n = len(p)
+    copies = np.zeros(n, dtype=bool)
+    if cracks is not None and len(cracks):
+        pairs = np.asarray(cracks, dtype=np.int64).reshape(-1, 2)
+        if pairs.min() < 0 or pairs.max() >= n:
+            return [f"crack node pairs span {pairs.min()}..{pairs.max()} but there are {n} points"]
+        apart = np.flatnonzero((p[pairs[:, 0]] != p[pairs[:, 1]]).any(axis=1) | (pairs[:, 0] == pairs[:, 1]))
+        if apart.size:
+            a, b = (int(v) for v in pairs[apart[0]])
+            out.append(
+                f"{apart.size} crack node pair(s) not two nodes at the same coordinates, first nodes "
+                f"{a} and {b} (distance {float(np.linalg.norm(p[a] - p[b])):.3g})"
+            )
+        # A copy is checked through its node: a third node on either is found on the node.
+        copies[pairs[:, 1]] = True
+        if np.bincount(pairs[:, 1], minlength=n)[pairs[:, 1]].max() > 1 or copies[pairs[:, 0]].any():
+            out.append("a crack node pair's copy is listed twice or is itself paired as a node")
     unused = np.flatnonzero(np.bincount(used.ravel(), minlength=n) == 0)
     if unused.size:
         out.append(f"{unused.size} unused node(s), first {int(unused[0])}")
@@ -179,6 +204,7 @@ def _node_problems(
         for b in bodies:  # a loop over solids
             alone[b] = False
         groups = [*bodies, np.flatnonzero(alone)]
+    groups = [g[~copies[g]] for g in groups]
     dup = None
     for g in groups:  # a loop over solids
         pair = coincident_pair(p[g], eps)
@@ -200,6 +226,7 @@ def _problems_3d(
     faces: Sequence[tuple[str, NDArray[np.float64], float, float, NDArray[np.int64]]],
     bodies: Sequence[tuple[NDArray[np.int64], NDArray[np.int64]]] = (),
     conformed: bool = False,
+    cracks: NDArray[np.int64] | None = None,
 ) -> list[str]:
     """The checks of a 3-D mesh of planar CAD faces: nodes used and distinct, edges in
     at most two quads with consistent orientation (within each solid, when ``bodies``),
@@ -207,7 +234,7 @@ def _problems_3d(
     (a quad shared by solids: about one of its faces'), and every face's quads adding
     up to its area (within the chord tolerance's share for curved edges)."""
     out: list[str] = []
-    out += _node_problems(p, used, () if conformed else [nodes for nodes, _ in bodies])
+    out += _node_problems(p, used, () if conformed else [nodes for nodes, _ in bodies], cracks)
     shared = np.zeros(len(q), dtype=bool)
     if bodies:
         out += _body_problems(q, len(p), [cells for _, cells in bodies], shared)
