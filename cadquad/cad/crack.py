@@ -90,41 +90,131 @@ def open_loops(
     pieces mesher, from its nodes ``uv`` ((2K, 2): coarse nodes at even positions) and the
     edge ``owns[r][p]`` of the segment starting at node ``p``.
 
-    A node on a slit is moved :data:`OPENING` of the slit's shortest piece to the left
-    of the walk (into the material); a tip (the walk turning straight back) stays; a
-    root (a slit meeting another edge) slides along that edge onto the moved side."""
+    Each side of a slit with a tip is turned rigidly about the tip, away from the other
+    side, so that its root moves :data:`OPENING` of the slit's shortest piece: a rigid
+    turn keeps every piece's length bit for bit but for rounding (the pieces mesher takes
+    no boundary piece longer than twice the size, and many are exactly that long). A slit
+    with two tips (a crack inside the face) is opened into a thin lens, one without a tip
+    (a cut joining two loops) moved that distance to the left of the walk, its roots slid
+    along their other edges."""
     out = []
     for pts, own in zip(uv, owns, strict=True):  # a loop over the face's loops
         on = np.isin(own, slit)
         prev_on = np.roll(on, 1)
-        after, before = np.roll(pts, -1, axis=0), np.roll(pts, 1, axis=0)
-        piece = np.linalg.norm(after - pts, axis=1)
         moved = pts.copy()
         if on.any():
+            after, before = np.roll(pts, -1, axis=0), np.roll(pts, 1, axis=0)
+            piece = np.linalg.norm(after - pts, axis=1)
             delta = OPENING * float(piece[on].min())
-            # Inside a slit (both segments on it): to the left of the walk through the node.
             through = after - before
-            left = np.stack([-through[:, 1], through[:, 0]], axis=1)
+            left = np.stack([-through[:, 1], through[:, 0]], axis=1)  # to the left of the walk
             norm = np.linalg.norm(left, axis=1)
             tip = on & prev_on & (norm == 0.0)  # the walk turns straight back: the tip stays
-            inside = on & prev_on & ~tip
-            moved[inside] += delta * left[inside] / norm[inside, None]
-            # A root: slid along its other edge until it is delta off the slit.
-            for p in np.flatnonzero(on ^ prev_on):  # a loop over the slits' roots (a few)
-                ahead = bool(on[p])  # the slit starts here (else it ends here)
-                along = after[p] - pts[p] if ahead else pts[p] - before[p]  # the slit's direction
-                other = before[p] - pts[p] if ahead else after[p] - pts[p]  # the other edge
-                n = np.array([-along[1], along[0]]) / np.linalg.norm(along)
-                t = other / np.linalg.norm(other)
-                cos = float(t @ n)
-                if cos < OPENING:  # the other edge runs along the slit or across the material
-                    raise DomainError(
-                        f"face_{face}: a slit meets edge {int(own[p - 1] if ahead else own[p])} at an angle "
-                        f"of {np.degrees(np.arcsin(min(1.0, abs(cos)))):.3g} deg: too narrow to mesh as a crack"
-                    )
-                moved[p] += (delta / cos) * t
+            run = _runs(on | prev_on)
+            for k in np.unique(run[run >= 0]):  # a loop over the loop's slits (a few)
+                nodes = _in_walk_order(np.flatnonzero(run == k), len(pts))
+                tips = nodes[tip[nodes]]
+                if len(tips) == 1:
+                    _turn_sides(moved, pts, nodes, int(tips[0]), left, delta, face)
+                else:
+                    inside = nodes[prev_on[nodes] & on[nodes] & ~tip[nodes]]
+                    scale = _lens(pts, nodes, tips) if len(tips) else np.ones(len(nodes))
+                    frac = dict(zip(nodes.tolist(), scale.tolist(), strict=True))
+                    f = np.array([frac[int(p)] for p in inside])  # a few nodes per slit
+                    moved[inside] += (delta * f / norm[inside])[:, None] * left[inside]
+                ends = nodes[on[nodes] ^ prev_on[nodes]]  # its roots
+                for p in ends:  # a loop over the slit's roots (two at most)
+                    _root(moved, pts, int(p), bool(on[p]), len(tips) == 1, own, delta, face)
         out.append((moved[0::2], moved[1::2]))
     return out
+
+
+def _runs(slit: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Which slit each node of a loop is on (its nodes one after another, round the
+    loop's start too), -1 off the slits."""
+    start = slit & ~np.roll(slit, 1)
+    run = np.cumsum(start) - 1
+    if not start.any():  # the whole loop is one slit (a crack inside the face)
+        return np.where(slit, 0, -1)
+    run[run < 0] = run.max()  # the slit running round the loop's start
+    return np.where(slit, run, -1)
+
+
+def _in_walk_order(nodes: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """A slit's node positions in walk order (a slit running round the loop's start comes
+    after the loop's end)."""
+    gap = np.flatnonzero(np.diff(nodes) > 1)
+    return nodes if not len(gap) else np.roll(nodes, -(int(gap[0]) + 1))
+
+
+def _turn_sides(
+    moved: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    nodes: NDArray[np.int64],
+    tip: int,
+    left: NDArray[np.float64],
+    delta: float,
+    face: int,
+) -> None:
+    """Turn each side of a slit with one tip rigidly about the tip, to the left of the
+    walk, by the angle that moves its farthest node ``delta``."""
+    at = int(np.flatnonzero(nodes == tip)[0])
+    for side in (nodes[:at], nodes[at + 1 :]):  # the walk out to the tip, and back
+        if not len(side):
+            continue
+        r = pts[side] - pts[tip]
+        phi = delta / float(np.linalg.norm(r, axis=1).max())
+        perp = np.stack([-r[:, 1], r[:, 0]], axis=1)  # where a counter-clockwise turn moves them
+        sign = 1.0 if float((perp * left[side]).sum()) > 0 else -1.0
+        c, s = np.cos(phi), sign * np.sin(phi)
+        turned = pts[tip] + np.stack([c * r[:, 0] - s * r[:, 1], s * r[:, 0] + c * r[:, 1]], axis=1)
+        if ((turned - pts[side]) * left[side]).sum(axis=1).min() <= 0:
+            raise DomainError(
+                f"face_{face}: a slit bends by more than a right angle seen from its tip: "
+                "cadquad meshes straighter slits as cracks; split the slit into its own faces"
+            )
+        moved[side] = turned
+
+
+def _lens(pts: NDArray[np.float64], nodes: NDArray[np.int64], tips: NDArray[np.int64]) -> NDArray[np.float64]:
+    """For a slit with two tips: each node's distance along the walk to the nearer tip
+    over the largest such distance (the lens closes at both tips)."""
+    seg = np.linalg.norm(pts[np.roll(nodes, -1)] - pts[nodes], axis=1)
+    at = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
+    total = float(seg.sum())
+    d = np.abs(at[:, None] - at[np.isin(nodes, tips)][None, :])
+    d = np.minimum(d, total - d).min(axis=1)
+    return d / max(float(d.max()), np.finfo(float).tiny)
+
+
+def _root(
+    moved: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    p: int,
+    ahead: bool,
+    turned: bool,
+    own: NDArray[np.int64],
+    delta: float,
+    face: int,
+) -> None:
+    """A root of a slit (where it meets another edge): a turned side moved it already
+    (the other edge must then get shorter), else it slides along the other edge until
+    it is ``delta`` off the slit."""
+    q = p + 1 if ahead else p - 1  # its neighbour on the slit
+    nxt = (p - 1 if ahead else p + 1) % len(pts)  # and on the other edge
+    along = pts[q % len(pts)] - pts[p] if ahead else pts[p] - pts[q]
+    other = pts[nxt] - pts[p]
+    n = np.array([-along[1], along[0]]) / np.linalg.norm(along)
+    t = other / np.linalg.norm(other)
+    cos = float(t @ (moved[p] - pts[p]) / np.linalg.norm(moved[p] - pts[p])) if turned else float(t @ n)
+    if cos < OPENING:  # the other edge runs along the slit or across the material
+        edge = int(own[p - 1] if ahead else own[p])
+        raise DomainError(
+            f"face_{face}: a slit meets edge {edge} at an angle of "
+            f"{np.degrees(np.arcsin(min(1.0, abs(cos)))):.3g} deg: too narrow to mesh as a crack"
+        )
+    if not turned:
+        moved[p] += (delta / cos) * t
 
 
 def mesh_opened(
@@ -138,10 +228,12 @@ def mesh_opened(
     scheme: str,
     smooth: Any,
     layers: int,
-) -> tuple[Any, tuple[str, ...]]:
+) -> tuple[Any, tuple[str, ...], float]:
     """Face ``index`` with its slits meshed by the pieces opened (:func:`open_loops`),
     every boundary node then put back (:func:`snap`): its mesh in its frame (``place``:
-    the frame's axes and origin) and the notes of rows cut short (with ``layers``)."""
+    the frame's axes and origin), the notes of rows cut short (with ``layers``) and the
+    farthest a node was put back (a quad edge beside a slit may be up to twice that longer
+    than the pieces made it)."""
     from cadquad.cad.graded import face_field
     from cadquad.domains.sizing import Field
     from cadquad.schemes.pieces.loops import mesh_loops
@@ -171,7 +263,9 @@ def mesh_opened(
         raise
     except DomainError as exc:
         raise DomainError(f"face_{index}: with its slit opened: {exc}") from None
-    return snap(fm, loops2d), tuple(notes)
+    back = snap(fm, loops2d)
+    moved = float(np.linalg.norm(back.points[: fm.n_boundary] - fm.points[: fm.n_boundary], axis=1).max())
+    return back, tuple(notes), moved
 
 
 def snap(fm: Any, loops2d: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> Any:

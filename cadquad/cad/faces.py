@@ -277,6 +277,8 @@ def mesh_topology(
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
     # be that much longer than the curve's equal pieces.
     slack = 2.0 * max(topo.faces[i].tolerance for i in planar)
+    # A slit's nodes were put back after meshing it open: an edge beside it that much longer.
+    slack += 2.0 * max(face_meshes[i].snapped for i in planar)
     if divide:
         divide.check(out.points, out.edges, slack)
     elif longest > size * (1 + TOL.size) + slack:
@@ -429,6 +431,7 @@ class _FaceResult:
     unmapped: str = ""  # a mappable face meshed by pieces: why
     rows: tuple[str, ...] = ()  # with layers: the rows cut short or left out, and why
     cracks: tuple[int, ...] = ()  # the slit edges meshed as cracks (cadquad.cad.crack)
+    snapped: float = 0.0  # the farthest a boundary node was put back after meshing the slits open
 
     def ids(self, disc: _Discretization) -> NDArray[np.int64]:
         """The global id of each local boundary node, in ``disc``'s numbering (the face's
@@ -503,10 +506,10 @@ def _mesh_face(
         owns.append(own)
     slit = _crack.cracked(loops)
     if slit:  # meshed opened, then put back (cadquad.cad.crack)
-        fm, notes = _crack.mesh_opened(
+        fm, notes, moved = _crack.mesh_opened(
             index, loops2d, nodes_uv, owns, slit, (frame, o), size, scheme, smooth, layers
         )
-        return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, "", notes, slit)
+        return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, "", notes, slit, moved)
     # Loops touching at a vertex (tangent holes, a hole touching the outline) give that
     # vertex in both: one node, meshed as such.
     c, unmapped = np.concatenate(coarse), ""
