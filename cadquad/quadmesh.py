@@ -354,7 +354,15 @@ class QuadMesh:
             self.cad.curve_edges if curved else None,
             self.cad.curve_points if curved else None,
         )
-        return replace(self, points=points, point_sets=point_sets, element_type=kind, elements=elements)
+        cad = self.cad
+        pairs = getattr(cad, "crack_pairs", None)
+        if pairs is not None and len(pairs):  # each crack piece's two mid-edge nodes coincide too
+            cad = replace(
+                cad, crack_pairs=np.concatenate([pairs, _mid_pairs(self.edges, pairs, len(self.points))])
+            )
+        return replace(
+            self, points=points, point_sets=point_sets, element_type=kind, elements=elements, cad=cad
+        )
 
     def smoothed(self, method: str | None = None, **options: Any) -> QuadMesh:
         """This mesh with nodes moved to better quads; never inverts and never lowers
@@ -501,6 +509,20 @@ class QuadMesh:
         from cadquad.plot import plot
 
         return plot(self, ax=ax, **options)
+
+
+def _mid_pairs(edges: NDArray[np.int64], pairs: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """The mid-edge node pairs of a crack's two sides (mid-edge node ``n + i`` on edge
+    ``i``): the edges that are one edge once each copy is put back on its node, the
+    edge of the nodes themselves first."""
+    back = np.arange(n, dtype=np.int64)
+    back[pairs[:, 1]] = pairs[:, 0]
+    closed = np.sort(back[edges], axis=1)
+    key = closed[:, 0] * np.int64(n) + closed[:, 1]
+    copies = (back[edges] != edges).sum(axis=1)
+    order = np.lexsort((copies, key))
+    same = np.flatnonzero(key[order][1:] == key[order][:-1])
+    return np.stack([n + order[same], n + order[same + 1]], axis=1)
 
 
 def _renumbered_cad(cad: Any, new: NDArray[np.int64]) -> Any:

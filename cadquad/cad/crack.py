@@ -115,7 +115,7 @@ def open_loops(
                 nodes = _in_walk_order(np.flatnonzero(run == k), len(pts))
                 tips = nodes[tip[nodes]]
                 if len(tips) == 1:
-                    _turn_sides(moved, pts, nodes, int(tips[0]), left, delta, face)
+                    _turn_sides(moved, pts, nodes, int(tips[0]), left, on & prev_on, delta, face)
                 else:
                     inside = nodes[prev_on[nodes] & on[nodes] & ~tip[nodes]]
                     scale = _lens(pts, nodes, tips) if len(tips) else np.ones(len(nodes))
@@ -153,6 +153,7 @@ def _turn_sides(
     nodes: NDArray[np.int64],
     tip: int,
     left: NDArray[np.float64],
+    slit_inside: NDArray[np.bool_],
     delta: float,
     face: int,
 ) -> None:
@@ -168,7 +169,8 @@ def _turn_sides(
         sign = 1.0 if float((perp * left[side]).sum()) > 0 else -1.0
         c, s = np.cos(phi), sign * np.sin(phi)
         turned = pts[tip] + np.stack([c * r[:, 0] - s * r[:, 1], s * r[:, 0] + c * r[:, 1]], axis=1)
-        if ((turned - pts[side]) * left[side]).sum(axis=1).min() <= 0:
+        inside = slit_inside[side]  # a root's own walk turns there: not looked at
+        if ((turned - pts[side]) * left[side]).sum(axis=1)[inside].min(initial=1.0) <= 0:
             raise DomainError(
                 f"face_{face}: a slit bends by more than a right angle seen from its tip: "
                 "cadquad meshes straighter slits as cracks; split the slit into its own faces"
