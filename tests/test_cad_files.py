@@ -101,34 +101,58 @@ def test_touching_loops_share_their_vertex():
     assert len(m.cad.faces) == 7 and not m.cad.failed
 
 
+def forked_slit_face() -> bd.Face:
+    """A 40 x 40 square whose wire runs out along a slit from (0, 20) to (12, 20) that
+    forks there to (22, 26) and (22, 14), and back: a branching crack, which cadquad
+    refuses (slit_face's straight slit is meshed as a crack)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex
+    from OCP.gp import gp_Dir, gp_Pln, gp_Pnt
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopoDS import TopoDS_Wire
+
+    at = {k: (x, y) for k, x, y in [("a", 0, 0), ("b", 40, 0), ("c", 40, 40), ("d", 0, 40), ("r", 0, 20)]}
+    at.update(f=(12, 20), u=(22, 26), w=(22, 14))
+    v = {k: BRepBuilderAPI_MakeVertex(gp_Pnt(x, y, 0)).Vertex() for k, (x, y) in at.items()}
+    edge = {
+        k: BRepBuilderAPI_MakeEdge(v[k[0]], v[k[1]]).Edge()
+        for k in ("ab", "bc", "cd", "dr", "rf", "fu", "fw", "ra")
+    }
+    builder, wire = BRep_Builder(), TopoDS_Wire()
+    builder.MakeWire(wire)
+    walk = ["ab", "bc", "cd", "dr", "rf", "fu", "-fu", "fw", "-fw", "-rf", "ra"]
+    for k in walk:  # out along the stem, up one branch and back, the other, back home
+        e = edge[k.lstrip("-")]
+        builder.Add(wire, e.Oriented(TopAbs_REVERSED) if k.startswith("-") else e)
+    return bd.Face(BRepBuilderAPI_MakeFace(gp_Pln(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), wire).Face())
+
+
 def test_a_face_that_cannot_be_meshed_is_named_and_left_out():
-    """slit_face's face (a wire running twice along one edge: a crack, not meshed) beside a
-    plain square: the square is meshed, the slit face named in a warning and in
-    ``m.cad.failed``, the mesh is valid, and ``strict=True`` raises naming it. (This was
-    horn_plate's cusp faces, meshed since.)"""
-    slit = bd.import_brep(corpus("slit_face")).faces()[0]
-    shape = bd.Compound([slit, (bd.Pos(60, 0, 0) * bd.Rectangle(20, 20)).faces()[0]])
+    """A face with a forked slit (a branching crack, refused) beside a plain square: the
+    square is meshed, the forked face named in a warning and in ``m.cad.failed``, the mesh
+    is valid, and ``strict=True`` raises naming it. (This was slit_face, a crack since,
+    and before it horn_plate's cusp faces.)"""
+    shape = bd.Compound([forked_slit_face(), (bd.Pos(60, 0, 0) * bd.Rectangle(20, 20)).faces()[0]])
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         m = cadquad.mesh(shape, size=2.26)
     lost = [w for w in seen if issubclass(w.category, cadquad.cad.FaceNotMeshedWarning)]
-    assert len(lost) == 1 and "face_0:" in str(lost[0].message) and "twice" in str(lost[0].message)
+    assert len(lost) == 1 and "face_0:" in str(lost[0].message) and "slits meet" in str(lost[0].message)
     assert [f.split(":")[0] for f in m.cad.failed] == ["face_0"]
-    assert "face_0" not in m.cad.faces and "face_0" not in m.cell_sets
+    assert "face_0" not in m.cell_sets
     assert m.cad.faces == ("face_1",)
     m.validate()
-    with pytest.raises(cadquad.errors.DomainError, match=r"1 of 2 .*\(strict=True\): face_0: .*twice"):
+    with pytest.raises(cadquad.errors.DomainError, match=r"1 of 2 .*\(strict=True\): face_0: .*slits meet"):
         cadquad.cad.mesh_topology(topology(shape), size=2.26, strict=True)
 
 
 def test_no_face_meshable_is_an_error():
-    """slit_face's only face (a wire running twice along one edge) cannot be meshed: with
-    nothing to return, the error names the face and why."""
-    path = corpus("slit_face")
+    """The forked slit face alone cannot be meshed: with nothing to return, the error
+    names the face and why."""
     with pytest.raises(
-        cadquad.errors.DomainError, match=r"1 of 1 planar face\(s\) could not be meshed: face_0: "
+        cadquad.errors.DomainError, match=r"1 of 1 planar face\(s\) could not be meshed: face_0: slits meet"
     ):
-        cadquad.mesh(path, size=coarse(path))
+        cadquad.mesh(forked_slit_face(), size=2.26)
 
 
 # -- assemblies of touching solids -----------------------------------------------------

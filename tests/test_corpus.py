@@ -28,21 +28,13 @@ import numpy as np
 import pytest
 
 import cadquad
-from cadquad.errors import DomainError
 
 bd = pytest.importorskip("build123d")
 
 CORPUS = Path(__file__).resolve().parent / "data" / "corpus"
 DIVISIONS = 25.0  # h = diagonal / 25: coarse (the benchmark's coarse size), about a minute for all
 
-XFAIL = {
-    # Zero-degree corners (issue 15's second finding).
-    "slit_face": (
-        DomainError,
-        "a wire running twice along one edge (a slit: a crack) is refused by name, not meshed "
-        "(tests/test_pieces_cad_corners.py): the part's only face, so no mesh",
-    ),
-}
+XFAIL: dict[str, tuple[type[Exception], str]] = {}  # none left: slit_face's slit is a crack now
 
 
 def parts() -> list[str]:

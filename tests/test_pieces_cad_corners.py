@@ -7,8 +7,9 @@
 - A cusp (two tangent arcs, the corpus' ``horn_plate``): the split of the tip's piece is
   not convex at any size; the quads there are placed anew
   (:mod:`~cadquad.schemes.pieces.cusp`), one quad with the cusp as its sharp corner.
-- A wire running twice along one edge (a slit, the corpus' ``slit_face``): a crack, which
-  cadquad does not mesh; the face is refused naming the edge, not as "not a valid polygon".
+- A wire running twice along one edge (a slit, the corpus' ``slit_face``): a crack, meshed
+  with the slit's nodes doubled (``tests/test_cad_crack.py`` has the rest); before, the face
+  was refused.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import pytest
 
 import cadquad
 from cadquad.cad.topology import FaceNotMeshedWarning, NonPlanarFaceWarning
-from cadquad.errors import DomainError
 from cadquad.kernels.geometry import corner_cross
 
 bd = pytest.importorskip("build123d")
@@ -55,21 +55,26 @@ def test_a_hole_a_fraction_of_a_millimetre_from_the_outline_is_meshed(gap):
     assert abs(m.area - top.area) < 1e-3 * top.area
 
 
-def test_a_slit_is_refused_naming_its_edge():
+def test_a_slit_is_meshed_as_a_crack():
     # 40 x 40 with a 22 mm slit from the middle of the left side: the outer wire runs out
-    # along edge 4 and back. The only face, so no mesh: one DomainError saying why.
-    with pytest.raises(DomainError, match=r"face_0: its wire runs along edge 4 twice.* 22 long.*cracks"):
-        cadquad.mesh(CORPUS / "slit_face.brep", size=2.26)
+    # along edge 4 and back. Its zero-degree "corners" (the tip, seen from the gap) are
+    # meshed with every quad strictly convex; both sides of the slit are boundary.
+    m = cadquad.mesh(CORPUS / "slit_face.brep", size=2.26)
+    assert m.validate() and m.cad.cracks == ("edge_4",) and m.cad.failed == ()
+    assert strictly_convex(m)
+    slit = {tuple(sorted(e)) for e in np.asarray(m.edge_sets["edge_4"]).tolist()}
+    assert slit <= {tuple(e) for e in np.asarray(m.boundary_edges).tolist()}
 
 
-def test_a_slit_face_leaves_the_other_faces_meshed():
-    # The slit face beside a plain one: the plain one is meshed, the slit one named.
+def test_a_slit_face_beside_another_face():
+    # The slit face beside a plain one: both meshed, the slit as a crack.
     slit = bd.import_brep(CORPUS / "slit_face.brep").faces()[0]
     plain = bd.Pos(60, 0, 0) * bd.Rectangle(20, 20)
-    with pytest.warns(FaceNotMeshedWarning, match="runs along edge .* twice"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FaceNotMeshedWarning)
         m = cadquad.mesh(bd.Compound([slit, plain.faces()[0]]), size=2.26)
-    assert len(m.cad.faces) == 1 and len(m.cad.failed) == 1
-    assert "twice" in m.cad.failed[0]
+    assert m.cad.faces == ("face_0", "face_1") and m.cad.failed == ()
+    assert m.cad.cracks == ("edge_4",) and len(m.cad.crack_pairs) == 10
     assert m.validate()
 
 
