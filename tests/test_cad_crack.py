@@ -13,6 +13,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import warnings
 from dataclasses import replace
 from pathlib import Path
@@ -365,11 +366,38 @@ def test_slits_cadquad_does_not_mesh_are_refused_by_name(what, match):
 def test_the_cli_meshes_the_slit_face(tmp_path):
     out = tmp_path / "slit.inp"
     env = dict(os.environ, PYTHONPATH=str(Path(cadquad.__file__).resolve().parent.parent))
-    exe = Path(os.sys.executable).with_name("cadquad")
-    cmd = [str(exe), "mesh", str(SLIT), "--size", "2.26", "-o", str(out), "--no-picture"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "cadquad",
+        "mesh",
+        str(SLIT),
+        "--size",
+        "2.26",
+        "-o",
+        str(out),
+        "--no-picture",
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         back = meshio.read(out)
     assert len(back.points) == len(cadquad.mesh(SLIT, size=2.26).points)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        dict(size=1.0, layers=2),  # rows along the opened slit and round its tip
+        dict(size=lambda p: 0.3 + 0.1 * np.linalg.norm(p - TIP, axis=1)),  # graded: finer at the tip
+        dict(size=2.26, scheme="triangles"),
+        dict(size=2.26, smooth=False),
+    ],
+    ids=["layers", "graded", "triangles", "unsmoothed"],
+)
+def test_the_crack_with_other_options(options):
+    m = cadquad.mesh(SLIT, **options)
+    check_crack(m, "edge_4", tips=1, roots=1)
+    assert strictly_convex_in_xy(m)
+    assert len(at(m, TIP)) == 1 and len(at(m, ROOT)) == 2
