@@ -282,15 +282,21 @@ def test_any_listing_of_the_wire_is_walked(loop):
     assert len(at(m, (6.0, 5.0, 0.0))) == 1 and len(at(m, (0.0, 5.0, 0.0))) == 2
 
 
-def test_a_crack_inside_a_face_has_two_tips():
-    # A wire that is one edge walked out and back, inside the square: a lens while
-    # meshed, both ends one node each.
+@pytest.mark.parametrize("size", [2.0, 1.0, 0.8, 0.5])
+def test_a_crack_inside_a_face_has_two_tips(size):
+    # A wire that is one edge walked out and back, inside the square: a thin lens while
+    # meshed, both ends one node each. At 2.0 the 4 mm crack is one coarse piece a side
+    # (given two: one would open into no polygon); at 1.0 and 0.5 its pieces are exactly
+    # twice the size, which the lens must not lengthen (else the mesher divides the face
+    # ever finer: 412 and 1,764 quads were seen, 3 to 4 times the plain square's).
     v = np.array([[0, 0, 0], [10, 0, 0], [10, 10, 0], [0, 10, 0], [3, 5, 0], [7, 5, 0]], dtype=float)
     edges = [line(v, 0, 1), line(v, 1, 2), line(v, 2, 3), line(v, 3, 0), line(v, 4, 5)]
-    m = mesh_topology(shape([flat(100.0, ((0, 1, 2, 3), (4, 4)))], edges, v), size=0.8)
+    m = mesh_topology(shape([flat(100.0, ((0, 1, 2, 3), (4, 4)))], edges, v), size=size)
     check_crack(m, "edge_4", tips=2, roots=0)
     assert len(at(m, (3.0, 5.0, 0.0))) == 1 and len(at(m, (7.0, 5.0, 0.0))) == 1
     assert strictly_convex_in_xy(m)
+    plain = mesh_topology(shape([flat(100.0, ((0, 1, 2, 3),))], edges[:4], v[:4]), size=size)
+    assert len(m.quads) < 2.5 * len(plain.quads)
 
 
 def test_a_curved_slit_and_its_second_order_nodes():

@@ -78,6 +78,16 @@ def check_chain(chain: list[tuple[int, bool]], edges: Sequence[CadEdge], face: i
             )
 
 
+def min_counts(counts: dict[int, int], face_loops: dict[int, list[list[tuple[int, bool]]]]) -> None:
+    """At least two coarse segments on each edge of a loop that is all slit (a crack inside
+    a face), so that the loop opened is a polygon of four corners or more (in place)."""
+    for loops in face_loops.values():  # a loop over CAD faces
+        for loop in loops:
+            if len(loop) > 1 and all(n == 2 for n in Counter(j for j, _ in loop).values()):
+                for j, _ in loop:
+                    counts[j] = max(counts[j], 2)
+
+
 def cracked(loops: list[list[tuple[int, bool]]]) -> tuple[int, ...]:
     """The edges a face's chained loops walk twice (its slits), sorted."""
     return tuple(sorted(j for j, n in Counter(j for loop in loops for j, _ in loop).items() if n > 1))
@@ -118,10 +128,15 @@ def open_loops(
                     _turn_sides(moved, pts, nodes, int(tips[0]), left, on & prev_on, delta, face)
                 else:
                     inside = nodes[prev_on[nodes] & on[nodes] & ~tip[nodes]]
-                    scale = _lens(pts, nodes, tips) if len(tips) else np.ones(len(nodes))
-                    frac = dict(zip(nodes.tolist(), scale.tolist(), strict=True))
-                    f = np.array([frac[int(p)] for p in inside])  # a few nodes per slit
-                    moved[inside] += (delta * f / norm[inside])[:, None] * left[inside]
+                    frac = np.ones(len(pts))
+                    if len(tips):
+                        frac[nodes] = _lens(pts, nodes, tips)
+                    moved[inside] += (delta * frac[inside] / norm[inside])[:, None] * left[inside]
+                    if len(tips) == 2:  # shrunk about its middle until no piece is longer than it was
+                        nxt = np.roll(nodes, -1)
+                        grown = np.linalg.norm(moved[nxt] - moved[nodes], axis=1) / piece[nodes]
+                        mid = 0.5 * (pts[tips[0]] + pts[tips[1]])
+                        moved[nodes] = mid + (moved[nodes] - mid) / max(1.0, float(grown.max()))
                 ends = nodes[on[nodes] ^ prev_on[nodes]]  # its roots
                 for p in ends:  # a loop over the slit's roots (two at most)
                     _root(moved, pts, int(p), bool(on[p]), len(tips) == 1, own, delta, face)

@@ -194,6 +194,7 @@ def mesh_topology(
         else None
     )
     counts = plan.counts if plan else counts  # raised where the mappable faces' sides must match
+    _crack.min_counts(counts, {i: face_loops[i] for i in meshable})  # a crack inside a face: 2 or more
     if divide:
         _check_memory(
             topo, meshable, used, counts, divide.quads(topo, meshable, face_loops), "the size field"
