@@ -387,8 +387,9 @@ def unzip(
             rebuilt[f"edge_{j}"] = edge_sets[f"edge_{j}"]
         for j in r.cracks:  # a loop over the slit's edges
             e = disc.nodes[j]
+            length = float(np.linalg.norm(np.diff(disc.xyz[j], axis=0), axis=1).sum())
             notes.append(
-                f"face_{i}: edge_{j} (from node {int(e[0])} to node {int(e[-1])}) meshed as a crack: "
+                f"face_{i}: edge_{j} ({length:.6g} long) meshed as a crack: "
                 f"{int(np.isin(e, gid[second]).sum())} of its {len(e)} nodes doubled"
             )
     pairs = np.stack([np.concatenate(orig), np.arange(len(out.points), n)], axis=1)
@@ -424,9 +425,7 @@ def unzip(
     )
 
 
-def shared_slits(
-    face_loops: dict[int, list[list[tuple[int, bool]]]], topo: Any
-) -> list[tuple[int, int, int]]:
+def shared_slits(face_loops: dict[int, list[list[tuple[int, bool]]]]) -> list[tuple[int, int, int]]:
     """``(face, edge, other face)`` for each slit edge of a face that another face's loops
     also hold: which side of the crack the other face joins is not known, so the slit
     face is left out (named)."""

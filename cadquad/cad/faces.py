@@ -177,7 +177,7 @@ def mesh_topology(
             face_loops[i] = [_chain(loop, topo.edges, i) for loop in topo.faces[i].loops]
         except DomainError as exc:
             why[i] = _reason(i, exc)
-    for i, j, k in _crack.shared_slits(face_loops, topo):
+    for i, j, k in _crack.shared_slits(face_loops):
         why[i] = (
             f"face_{i}: its slit along edge {j} also bounds face_{k}: cadquad meshes a slit as a crack "
             "only where no other face holds it; split the faces or mesh them apart"
