@@ -438,7 +438,9 @@ class QuadMesh:
         (``cad.bodies``): edges and orientation are checked solid by solid, so a mesh
         edge may lie on three quads where solids meet and a quad two solids share faces
         out of one of them; nodes of different solids may coincide only when they were
-        meshed one by one (not ``cad.conformed``).
+        meshed one by one (not ``cad.conformed``). A slit meshed as a crack
+        (``cad.crack_pairs``): each declared pair of nodes must coincide exactly, and only
+        those may.
 
         Raises
         ------
