@@ -99,6 +99,8 @@ class MeshInfo:
         What smoothing did, on a smoothed mesh.
     timings : tuple of (str, float)
         Seconds per stage of :func:`cadquad.mesh`.
+    cracks : tuple of str
+        Each slit of a CAD face meshed as a crack, its nodes doubled (``cad.cracks``).
     """
 
     scheme: str | None = None
@@ -111,6 +113,7 @@ class MeshInfo:
     subregions: tuple[NDArray[np.float64], ...] = ()
     smoothing: Any = None
     timings: tuple[tuple[str, float], ...] = ()
+    cracks: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.interior_point is not None:
@@ -351,7 +354,15 @@ class QuadMesh:
             self.cad.curve_edges if curved else None,
             self.cad.curve_points if curved else None,
         )
-        return replace(self, points=points, point_sets=point_sets, element_type=kind, elements=elements)
+        cad = self.cad
+        pairs = getattr(cad, "crack_pairs", None)
+        if pairs is not None and len(pairs):  # each crack piece's two mid-edge nodes coincide too
+            cad = replace(
+                cad, crack_pairs=np.concatenate([pairs, _mid_pairs(self.edges, pairs, len(self.points))])
+            )
+        return replace(
+            self, points=points, point_sets=point_sets, element_type=kind, elements=elements, cad=cad
+        )
 
     def smoothed(self, method: str | None = None, **options: Any) -> QuadMesh:
         """This mesh with nodes moved to better quads; never inverts and never lowers
@@ -391,7 +402,7 @@ class QuadMesh:
             elements=remap(self.elements),
             point_sets={k: new[v] for k, v in self.point_sets.items()},
             edge_sets={k: new[v] for k, v in self.edge_sets.items()},
-            cad=None if self.cad is None else replace(self.cad, curve_edges=new[self.cad.curve_edges]),
+            cad=None if self.cad is None else _renumbered_cad(self.cad, new),
         )
 
     def to_meshio(self, *, tags: str | None = "all") -> Any:
@@ -427,7 +438,9 @@ class QuadMesh:
         (``cad.bodies``): edges and orientation are checked solid by solid, so a mesh
         edge may lie on three quads where solids meet and a quad two solids share faces
         out of one of them; nodes of different solids may coincide only when they were
-        meshed one by one (not ``cad.conformed``).
+        meshed one by one (not ``cad.conformed``). A slit meshed as a crack
+        (``cad.crack_pairs``): each declared pair of nodes must coincide exactly, and only
+        those may.
 
         Raises
         ------
@@ -476,6 +489,8 @@ class QuadMesh:
             # solids' nodes may coincide where they touch, imprinted (conformed) not.
             bodies=self._bodies(),
             conformed=bool(getattr(self.cad, "conformed", False)),
+            # Slits meshed as cracks: their node pairs coincide, by design.
+            cracks=getattr(self.cad, "crack_pairs", None),
         )
 
     # -- output ----------------------------------------------------------------------
@@ -496,6 +511,27 @@ class QuadMesh:
         from cadquad.plot import plot
 
         return plot(self, ax=ax, **options)
+
+
+def _mid_pairs(edges: NDArray[np.int64], pairs: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """The mid-edge node pairs of a crack's two sides (mid-edge node ``n + i`` on edge
+    ``i``): the edges that are one edge once each copy is put back on its node, the
+    edge of the nodes themselves first."""
+    back = np.arange(n, dtype=np.int64)
+    back[pairs[:, 1]] = pairs[:, 0]
+    closed = np.sort(back[edges], axis=1)
+    key = closed[:, 0] * np.int64(n) + closed[:, 1]
+    copies = (back[edges] != edges).sum(axis=1)
+    order = np.lexsort((copies, key))
+    same = np.flatnonzero(key[order][1:] == key[order][:-1])
+    return np.stack([n + order[same], n + order[same + 1]], axis=1)
+
+
+def _renumbered_cad(cad: Any, new: NDArray[np.int64]) -> Any:
+    """The CAD record's node pairs in a new numbering."""
+    pairs = getattr(cad, "crack_pairs", None)
+    extra = {} if pairs is None else {"crack_pairs": new[pairs]}
+    return replace(cad, curve_edges=new[cad.curve_edges], **extra)
 
 
 def _unpickle(state: dict[str, Any]) -> QuadMesh:
