@@ -422,7 +422,7 @@ class _FaceResult:
     flips: tuple[bool, ...]  # each loop walked against its chain's direction?
     normal: NDArray[np.float64]
     origin: NDArray[np.float64]
-    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, "grid" or "mapped"
+    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, "grid", "mapped", "submapped"
     unmapped: str = ""  # a mappable face meshed by pieces: why
     rows: tuple[str, ...] = ()  # with layers: the rows cut short or left out, and why
 
@@ -474,6 +474,7 @@ def _mesh_face(
     from cadquad.schemes.pieces.params import DEFAULT
     from cadquad.schemes.pieces.region import mesh_with_rows
     from cadquad.schemes.pieces.submap import submap_face
+    from cadquad.schemes.pieces.submapped import submapped_face
     from cadquad.schemes.pieces.values import MissingSegments
 
     o, z, x = face.origin, face.normal, face.x_dir
@@ -516,6 +517,13 @@ def _mesh_face(
             if fm is not None:
                 return _FaceResult(fm, frame, loops, tuple(flips), z, o, "mapped")
             unmapped = f"face_{index}: not mapped: {why}"
+        elif plan and index in plan.turns:  # ends, sides and corners: its submapped grid
+            fm, why = submapped_face(
+                *loops2d[0], *_intervals.fine_turns(loops[0], disc.counts, plan.turns[index], flips[0]), size
+            )
+            if fm is not None:
+                return _FaceResult(fm, frame, loops, tuple(flips), z, o, "submapped")
+            unmapped = f"face_{index}: not submapped: {why}"
     if isinstance(size, Field):  # the field in the face's frame
         size = face_field(size, o, frame)
     notes: list[str] = []

@@ -55,6 +55,8 @@ __all__ = [
     "assign",
     "reassign",
     "face_sides",
+    "face_turns",
+    "fine_turns",
     "fine_corners",
     "CORNER_DEG",
     "STRAIGHT_DEG",
@@ -104,11 +106,14 @@ class Assignment:
     dropped : dict of int -> str
         Faces that are mappable in shape but whose counts could not be matched, each
         with why (``"face_i: ..."``).
+    turns : dict of int -> tuple of int
+        Each face left submappable: its vertices' turns (:func:`face_turns`).
     """
 
     counts: dict[int, int]
     corners: dict[int, tuple[int, int, int, int]] = field(default_factory=dict)
     dropped: dict[int, str] = field(default_factory=dict)
+    turns: dict[int, tuple[int, ...]] = field(default_factory=dict)
 
 
 def _points(topo: Topology, j: int, cache: dict) -> NDArray[np.float64]:
@@ -126,6 +131,32 @@ def _end_tangents(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[
     if len(p) == 2:
         return p[1] - p[0], p[1] - p[0]
     return -3 * p[0] + 4 * p[1] - p[2], 3 * p[-1] - 4 * p[-2] + p[-3]
+
+
+def _turns(
+    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict
+) -> NDArray[np.float64] | None:
+    """How far the loop turns at each vertex (degrees, counter-clockwise positive; vertex
+    ``k`` starts ``chain[k]``), or ``None`` for a loop of fewer than four edges, one
+    walking an edge twice (a slit) or one with a degenerate edge."""
+    edges = [j for j, _ in chain]
+    if len(edges) < 4 or len(set(edges)) < len(edges):
+        return None  # fewer than four vertices, or an edge walked twice (a slit)
+    face = topo.faces[i]
+    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
+    pts = [_points(topo, j, cache)[:: 1 if fwd else -1] for j, fwd in chain]
+    ends = np.array([_end_tangents(p) for p in pts]) @ frame  # (k, 2, 2): each edge's start, end
+    t_in, t_out = np.roll(ends[:, 1], 1, axis=0), ends[:, 0]  # at the vertex starting edge k
+    if not ((np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)).all():
+        return None  # a degenerate edge
+    turn = np.degrees(
+        np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
+    )
+    # The loop's sense from its polygon (the vertices and, on curves, their samples):
+    # turns are counter-clockwise positive.
+    uv = (np.concatenate([p[:-1] for p in pts]) - face.origin) @ frame
+    area = float((uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]).sum())
+    return -turn if area < 0 else turn
 
 
 def face_sides(
@@ -150,32 +181,52 @@ def face_sides(
         the loop turns by 90 +- :data:`CORNER_DEG` degrees at exactly four vertices and by
         at most :data:`STRAIGHT_DEG` at the others.
     """
-    cache = {} if cache is None else cache
-    edges = [j for j, _ in chain]
-    if len(edges) < 4 or len(set(edges)) < len(edges):
-        return None  # fewer than four vertices, or an edge walked twice (a slit)
-    face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
-    pts = [_points(topo, j, cache)[:: 1 if fwd else -1] for j, fwd in chain]
-    ends = np.array([_end_tangents(p) for p in pts]) @ frame  # (k, 2, 2): each edge's start, end
-    t_in, t_out = np.roll(ends[:, 1], 1, axis=0), ends[:, 0]  # at the vertex starting edge k
-    if not ((np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)).all():
-        return None  # a degenerate edge
-    turn = np.degrees(
-        np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
-    )
-    # The loop's sense from its polygon (the vertices and, on curves, their samples):
-    # turns are counter-clockwise positive.
-    uv = (np.concatenate([p[:-1] for p in pts]) - face.origin) @ frame
-    area = float((uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]).sum())
-    if area < 0:
-        turn = -turn
+    turn = _turns(topo, i, chain, {} if cache is None else cache)
+    if turn is None:
+        return None
     corner = np.abs(turn - 90.0) <= CORNER_DEG
     straight = np.abs(turn) <= STRAIGHT_DEG
     if int(corner.sum()) != 4 or not (corner | straight).all():
         return None
     c = np.flatnonzero(corner)
     return int(c[0]), int(c[1]), int(c[2]), int(c[3])
+
+
+def face_turns(
+    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict | None = None
+) -> tuple[int, ...] | None:
+    """Face ``i``'s vertex classes for submapping, or ``None`` when it is not submappable.
+
+    Parameters
+    ----------
+    topo, i, chain, cache
+        As :func:`face_sides` takes them.
+
+    Returns
+    -------
+    tuple of int or None
+        Each vertex's turn in quarter turns (vertex ``k`` starts ``chain[k]``): ``+1`` an
+        *end* (turning by 90 +- :data:`CORNER_DEG` degrees), ``0`` a *side* (at most
+        :data:`STRAIGHT_DEG`), ``-1`` a *corner* (an interior angle of 270 +- :data:`CORNER_DEG`,
+        turning by -90), when every vertex is one of them, at least one is a corner and
+        the turns sum to 4 (one loop around). Four-corner faces are :func:`face_sides`'s.
+    """
+    turn = _turns(topo, i, chain, {} if cache is None else cache)
+    if turn is None:
+        return None
+    end = np.abs(turn - 90.0) <= CORNER_DEG
+    side = np.abs(turn) <= STRAIGHT_DEG
+    corner = np.abs(turn + 90.0) <= CORNER_DEG
+    if not corner.any() or not (end | side | corner).all() or int(end.sum() - corner.sum()) != 4:
+        return None
+    return tuple(int(v) for v in end.astype(np.int64) - corner.astype(np.int64))
+
+
+def _directions(turns: Sequence[int], edges: list[int]) -> list[list[int]]:
+    """A submapped face's edges by their logical direction (i+, j+, i-, j-: the turns summed
+    up to each edge), the four "sides" whose opposite counts must sum equal."""
+    d = np.cumsum(turns) % 4
+    return [[edges[k] for k in np.flatnonzero(d == s)] for s in range(4)]
 
 
 def _sides(corners: tuple[int, int, int, int], edges: list[int]) -> list[list[int]]:
@@ -196,6 +247,21 @@ def fine_corners(
     if flip:
         pos = (start[-1] - pos) % start[-1]
     return np.sort(pos)
+
+
+def fine_turns(
+    chain: Sequence[tuple[int, bool]], counts: dict[int, int], turns: Sequence[int], flip: bool
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The positions among a face's loop's nodes of its vertices that turn (as
+    :func:`fine_corners` places them), increasing, and their turns (:func:`face_turns`)."""
+    t = np.asarray(turns, dtype=np.int64)
+    k = np.flatnonzero(t)
+    start = np.concatenate([[0], np.cumsum([2 * counts[j] for j, _ in chain])])
+    pos = start[k]
+    if flip:
+        pos = (start[-1] - pos) % start[-1]
+    order = np.argsort(pos)
+    return pos[order], t[k][order]
 
 
 def assign(
@@ -232,10 +298,15 @@ def assign(
     corners: dict[int, tuple[int, int, int, int]] = {}
     width: dict[int, tuple[float, float]] = {}  # across the lines divided by sides 0 and 1
     across: dict[int, tuple[int, int]] = {}  # the least count of sides 0 and 2, 1 and 3
+    turns: dict[int, tuple[int, ...]] = {}
     for i in faces:  # a loop over CAD faces
         if len(loops[i]) != 1:
             continue
         c = face_sides(topo, i, loops[i][0], cache)
+        t = None if c is not None else face_turns(topo, i, loops[i][0], cache)
+        if t is not None:  # submapped: the sums of its edges in opposite directions equal
+            turns[i] = t
+            sides[i] = _directions(t, [j for j, _ in loops[i][0]])
         if c is not None:
             corners[i] = c
             sides[i] = _sides(c, [j for j, _ in loops[i][0]])
@@ -282,7 +353,12 @@ def assign(
             for i, reason in why.items():
                 dropped[i] = f"face_{i}: not mapped: {reason}"
                 group.remove(i)
-    return Assignment(out, {i: c for i, c in corners.items() if i not in dropped}, dropped)
+    return Assignment(
+        out,
+        {i: c for i, c in corners.items() if i not in dropped},
+        dropped,
+        {i: t for i, t in turns.items() if i not in dropped},
+    )
 
 
 def reassign(
