@@ -11,10 +11,11 @@ on the path (the code before the assignment, say ``git archive <commit> | tar -x
 two alternating part by part; each call is timed best of ``--repeats`` (after a
 warm-up), end to end from the file.
 
-Printed per part and size: the faces meshed structured (``"grid"`` or ``"mapped"`` in
-``m.cad.face_schemes``) of the faces meshed, for both; quads; worst and mean scaled
-Jacobian; times and their ratio; the faces found mappable but left to pieces
-(``m.cad.unmapped``). Then the totals per size. The machine may be shared: times are
+Printed per part and size: the faces meshed structured (``"grid"``, ``"mapped"`` or
+``"submapped"`` in ``m.cad.face_schemes``) of the faces meshed, for both; quads; worst
+and mean scaled Jacobian (``!`` where the worst fell); times and their ratio; the faces
+found mappable but left to pieces (``m.cad.unmapped``). Then the totals per size, and
+the parts whose worst quad fell. The machine may be shared: times are
 best-of, and only totals' ratios mean much.
 
 Run from the repository root::
@@ -83,8 +84,9 @@ def measure(path: str, divisions: float, repeats: int) -> dict:
         "error": "",
         "time": best,
         "faces": len(schemes),
-        "structured": sum(s in ("grid", "mapped") for s in schemes),
+        "structured": sum(s in ("grid", "mapped", "submapped") for s in schemes),
         "mapped": schemes.count("mapped"),
+        "submapped": schemes.count("submapped"),
         "unmapped": list(getattr(m.cad, "unmapped", ())),
         "quads": len(m.quads),
         "sj_min": float(sj.min()),
@@ -135,7 +137,11 @@ def main(argv: list[str] | None = None) -> None:
             f"{'part':24s} {'structured':>15s} {'quads':>13s} {'worst SJ':>11s} {'mean SJ':>11s}"
             f" {'time s':>13s} {'ratio':>5s}  unmapped"
         )
-        tot = {k: {"faces": 0, "structured": 0, "mapped": 0, "quads": 0, "time": 0.0} for k in trees}
+        tot = {
+            k: {"faces": 0, "structured": 0, "mapped": 0, "submapped": 0, "quads": 0, "time": 0.0}
+            for k in trees
+        }
+        fell = []
         for p in files:  # one part at a time, both trees
             r = {k: ask(procs[k], {"path": str(p), "d": d, "repeats": args.repeats}) for k in trees}
             a, b = r["before"], r["after"]
@@ -145,12 +151,15 @@ def main(argv: list[str] | None = None) -> None:
                 print(f"{p.stem:24s} before: {a['error'] or 'ok'}; after: {b['error'] or 'ok'}")
                 continue
             for k in trees:
-                for f in ("faces", "structured", "mapped", "quads"):
-                    tot[k][f] += r[k][f]
+                for f in ("faces", "structured", "mapped", "submapped", "quads"):
+                    tot[k][f] += r[k].get(f, 0)
+            if b["sj_min"] < a["sj_min"]:
+                fell.append(f"{p.stem} {a['sj_min']:.3f} -> {b['sj_min']:.3f}")
             print(
                 f"{p.stem:24s} {a['structured']:3d}/{a['faces']:<3d}{b['structured']:4d}/{b['faces']:<3d}"
                 f" {a['quads']:6d} {b['quads']:6d} {a['sj_min']:5.2f} {b['sj_min']:5.2f}"
-                f" {a['sj_mean']:5.2f} {b['sj_mean']:5.2f} {a['time']:6.3f} {b['time']:6.3f}"
+                + ("!" if b["sj_min"] < a["sj_min"] else " ")
+                + f"{a['sj_mean']:5.2f} {b['sj_mean']:5.2f} {a['time']:6.3f} {b['time']:6.3f}"
                 f" {a['time'] / b['time']:5.2f}  {len(b['unmapped'])}"
                 + (f": {b['unmapped'][0][:90]}" if b["unmapped"] else "")
             )
@@ -158,10 +167,11 @@ def main(argv: list[str] | None = None) -> None:
         print(
             f"total: structured faces {a['structured']}/{a['faces']} ({100 * a['structured'] / a['faces']:.1f} %)"
             f" -> {b['structured']}/{b['faces']} ({100 * b['structured'] / b['faces']:.1f} %, of them"
-            f" {b['mapped']} mapped); quads {a['quads']} -> {b['quads']}"
+            f" {b['mapped']} mapped, {b['submapped']} submapped); quads {a['quads']} -> {b['quads']}"
             f" ({100 * (b['quads'] / a['quads'] - 1):+.1f} %); time {a['time']:.2f} s -> {b['time']:.2f} s"
             f" (before / after {a['time'] / b['time']:.2f})"
         )
+        print(f"worst quad fell on {len(fell)} part(s)" + "".join(f"\n  {x}" for x in fell))
     print(f"load average at end: {os.getloadavg()}")
     for p in procs.values():
         p.stdin.close()

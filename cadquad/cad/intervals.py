@@ -40,7 +40,6 @@ by the pieces mesher.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -49,6 +48,11 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.cad.topology import Topology
+from cadquad.cad.turns import CORNER_DEG, STRAIGHT_DEG, cut_needs, face_turns, fine_turns
+from cadquad.cad.turns import directions as _directions
+from cadquad.cad.turns import edge_uv as _edge_uv
+from cadquad.cad.turns import least_count as _least
+from cadquad.cad.turns import loop_turns as _turns
 
 __all__ = [
     "Assignment",
@@ -64,14 +68,6 @@ __all__ = [
     "MAX_SLANT",
 ]
 
-#: A corner of a mappable face turns by 90 degrees, give or take this (interior angles
-#: 50 to 130 degrees: a structured grid's corner quad is then no worse than sin(50)).
-CORNER_DEG = 40.0
-
-#: Any other vertex of a mappable face turns by at most this: it lies on a side, where
-#: the grid's two quads share its interior angle of 180 +- this.
-STRAIGHT_DEG = 25.0
-
 #: A face is not mapped when that would divide an edge more than this many times as
 #: finely as the size and chord rules ask (a strip between arcs of radii 1 and 4 at size
 #: 0.3 would divide the inner arc 2.75 times finer): the pieces mesher serves it better.
@@ -86,10 +82,6 @@ MAX_SLANT = 1.5
 #: grids (:func:`_lines_across`); after that, a face whose lines are still too long is left
 #: to the pieces mesher when its grid is checked.
 _PREDICTION_ROUNDS = 3
-
-#: Points per curved edge from which its end tangents are estimated (one-sided second
-#: differences: within about a degree on a half circle).
-_TANGENT_SAMPLES = 16
 
 
 @dataclass(frozen=True)
@@ -114,49 +106,6 @@ class Assignment:
     corners: dict[int, tuple[int, int, int, int]] = field(default_factory=dict)
     dropped: dict[int, str] = field(default_factory=dict)
     turns: dict[int, tuple[int, ...]] = field(default_factory=dict)
-
-
-def _points(topo: Topology, j: int, cache: dict) -> NDArray[np.float64]:
-    """Edge ``j``'s points along its own direction (3-D): a line's two ends, a curve's
-    ``_TANGENT_SAMPLES + 1`` samples; computed once per edge (``cache``)."""
-    if j not in cache:
-        e = topo.edges[j]
-        cache[j] = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_TANGENT_SAMPLES)
-    return cache[j]
-
-
-def _end_tangents(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The (unnormalised) tangents at an edge's start and end from its points: one-sided
-    second differences on a curve's equal arc-length samples."""
-    if len(p) == 2:
-        return p[1] - p[0], p[1] - p[0]
-    return -3 * p[0] + 4 * p[1] - p[2], 3 * p[-1] - 4 * p[-2] + p[-3]
-
-
-def _turns(
-    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict
-) -> NDArray[np.float64] | None:
-    """How far the loop turns at each vertex (degrees, counter-clockwise positive; vertex
-    ``k`` starts ``chain[k]``), or ``None`` for a loop of fewer than four edges, one
-    walking an edge twice (a slit) or one with a degenerate edge."""
-    edges = [j for j, _ in chain]
-    if len(edges) < 4 or len(set(edges)) < len(edges):
-        return None  # fewer than four vertices, or an edge walked twice (a slit)
-    face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
-    pts = [_points(topo, j, cache)[:: 1 if fwd else -1] for j, fwd in chain]
-    ends = np.array([_end_tangents(p) for p in pts]) @ frame  # (k, 2, 2): each edge's start, end
-    t_in, t_out = np.roll(ends[:, 1], 1, axis=0), ends[:, 0]  # at the vertex starting edge k
-    if not ((np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)).all():
-        return None  # a degenerate edge
-    turn = np.degrees(
-        np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
-    )
-    # The loop's sense from its polygon (the vertices and, on curves, their samples):
-    # turns are counter-clockwise positive.
-    uv = (np.concatenate([p[:-1] for p in pts]) - face.origin) @ frame
-    area = float((uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]).sum())
-    return -turn if area < 0 else turn
 
 
 def face_sides(
@@ -192,43 +141,6 @@ def face_sides(
     return int(c[0]), int(c[1]), int(c[2]), int(c[3])
 
 
-def face_turns(
-    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict | None = None
-) -> tuple[int, ...] | None:
-    """Face ``i``'s vertex classes for submapping, or ``None`` when it is not submappable.
-
-    Parameters
-    ----------
-    topo, i, chain, cache
-        As :func:`face_sides` takes them.
-
-    Returns
-    -------
-    tuple of int or None
-        Each vertex's turn in quarter turns (vertex ``k`` starts ``chain[k]``): ``+1`` an
-        *end* (turning by 90 +- :data:`CORNER_DEG` degrees), ``0`` a *side* (at most
-        :data:`STRAIGHT_DEG`), ``-1`` a *corner* (an interior angle of 270 +- :data:`CORNER_DEG`,
-        turning by -90), when every vertex is one of them, at least one is a corner and
-        the turns sum to 4 (one loop around). Four-corner faces are :func:`face_sides`'s.
-    """
-    turn = _turns(topo, i, chain, {} if cache is None else cache)
-    if turn is None:
-        return None
-    end = np.abs(turn - 90.0) <= CORNER_DEG
-    side = np.abs(turn) <= STRAIGHT_DEG
-    corner = np.abs(turn + 90.0) <= CORNER_DEG
-    if not corner.any() or not (end | side | corner).all() or int(end.sum() - corner.sum()) != 4:
-        return None
-    return tuple(int(v) for v in end.astype(np.int64) - corner.astype(np.int64))
-
-
-def _directions(turns: Sequence[int], edges: list[int]) -> list[list[int]]:
-    """A submapped face's edges by their logical direction (i+, j+, i-, j-: the turns summed
-    up to each edge), the four "sides" whose opposite counts must sum equal."""
-    d = np.cumsum(turns) % 4
-    return [[edges[k] for k in np.flatnonzero(d == s)] for s in range(4)]
-
-
 def _sides(corners: tuple[int, int, int, int], edges: list[int]) -> list[list[int]]:
     """The edges of the four sides."""
     k = len(edges)
@@ -247,21 +159,6 @@ def fine_corners(
     if flip:
         pos = (start[-1] - pos) % start[-1]
     return np.sort(pos)
-
-
-def fine_turns(
-    chain: Sequence[tuple[int, bool]], counts: dict[int, int], turns: Sequence[int], flip: bool
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """The positions among a face's loop's nodes of its vertices that turn (as
-    :func:`fine_corners` places them), increasing, and their turns (:func:`face_turns`)."""
-    t = np.asarray(turns, dtype=np.int64)
-    k = np.flatnonzero(t)
-    start = np.concatenate([[0], np.cumsum([2 * counts[j] for j, _ in chain])])
-    pos = start[k]
-    if flip:
-        pos = (start[-1] - pos) % start[-1]
-    order = np.argsort(pos)
-    return pos[order], t[k][order]
 
 
 def assign(
@@ -299,6 +196,7 @@ def assign(
     width: dict[int, tuple[float, float]] = {}  # across the lines divided by sides 0 and 1
     across: dict[int, tuple[int, int]] = {}  # the least count of sides 0 and 2, 1 and 3
     turns: dict[int, tuple[int, ...]] = {}
+    cuts: dict[int, list[tuple[dict[int, float], int]]] = {}  # a submapped face's cuts' least counts
     for i in faces:  # a loop over CAD faces
         if len(loops[i]) != 1:
             continue
@@ -307,6 +205,8 @@ def assign(
         if t is not None:  # submapped: the sums of its edges in opposite directions equal
             turns[i] = t
             sides[i] = _directions(t, [j for j, _ in loops[i][0]])
+            if size is not None:
+                cuts[i] = cut_needs(topo, i, loops[i][0], t, size, cache)
         if c is not None:
             corners[i] = c
             sides[i] = _sides(c, [j for j, _ in loops[i][0]])
@@ -322,7 +222,7 @@ def assign(
     for group in _components(sides):  # a loop over groups of faces tied by their edges
         rounds = 0
         while group:
-            n, why = _solve({i: sides[i] for i in group}, counts, across)
+            n, why = _solve({i: sides[i] for i in group}, counts, across, cuts)
             if not why and size is not None and rounds < _PREDICTION_ROUNDS:
                 # The grid's lines across slant where opposite sides' nodes do not line up
                 # (a side of unevenly divided edges): raise the faces' bounds to what these
@@ -351,7 +251,7 @@ def assign(
                 out.update(n)
                 break
             for i, reason in why.items():
-                dropped[i] = f"face_{i}: not mapped: {reason}"
+                dropped[i] = f"face_{i}: not {'submapped' if i in turns else 'mapped'}: {reason}"
                 group.remove(i)
     return Assignment(
         out,
@@ -379,24 +279,10 @@ def reassign(
     return plan, changed
 
 
-def _edge_uv(
-    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict
-) -> list[NDArray[np.float64]]:
-    """Each edge's points in face ``i``'s frame (2-D), in the loop's direction."""
-    face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
-    return [(_points(topo, j, cache)[:: 1 if fwd else -1] - face.origin) @ frame for j, fwd in chain]
-
-
 def _runs(corners: Sequence[int], k: int) -> list[range]:
     """The chain positions of each side's edges."""
     cuts = [*corners, corners[0] + k]
     return [range(cuts[s], cuts[s + 1]) for s in range(4)]
-
-
-def _least(width: float, size: float) -> int:
-    """The least coarse count (pieces of ``2 size``) of a line ``width`` long."""
-    return max(1, math.ceil(width / (2.0 * size) - TOL.count))
 
 
 def _widths(
@@ -464,9 +350,13 @@ def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
 
 
 def _solve(
-    sides: dict[int, list[list[int]]], lo_counts: dict[int, int], across: dict[int, tuple[int, int]]
+    sides: dict[int, list[list[int]]],
+    lo_counts: dict[int, int],
+    across: dict[int, tuple[int, int]],
+    cuts: dict[int, list[tuple[dict[int, float], int]]] | None = None,
 ) -> tuple[dict[int, int], dict[int, str]]:
-    """One component's counts, or the faces to leave out and why."""
+    """One component's counts, or the faces to leave out and why (``cuts``: submapped
+    faces' further bounds, :func:`cadquad.cad.turns.cut_needs`)."""
     edges = sorted({j for sd in sides.values() for side in sd for j in side})
     index = {j: k for k, j in enumerate(edges)}
     lo = np.array([lo_counts[j] for j in edges], dtype=np.int64)
@@ -481,6 +371,14 @@ def _solve(
             for j in sd[s + 2]:
                 rows[2 * r + s, index[j]] -= 1.0
             need[2 * r + s] = across.get(i, (1, 1))[s]
+    bounds = [c for i in sides for c in (cuts or {}).get(i, ())]
+    if bounds:
+        more = np.zeros((len(bounds), len(edges)))
+        for r, (coef, _) in enumerate(bounds):  # a loop over cuts
+            for j, c in coef.items():
+                more[r, index[j]] = c
+        wide = np.vstack([wide, more])
+        need = np.concatenate([need, [float(b) for _, b in bounds]])
     if not (rows @ lo).any() and (wide @ lo >= need).all():  # balanced as they are
         return dict(zip(edges, lo.tolist(), strict=True)), {}
     if all(len(side) == 1 for sd in sides.values() for side in sd):

@@ -89,7 +89,7 @@ def submapped_face(
     turns = np.asarray(turns, dtype=np.int64)
     node_turn = np.zeros(n, dtype=np.int64)
     node_turn[at] = turns
-    d = np.cumsum(node_turn) % 4  # segment k (node k to k + 1) runs in direction d[k]
+    d = (np.cumsum(node_turn) - node_turn[0]) % 4  # segment k (node k to k + 1): direction d[k], the first i+
     step = _STEP[d]
     gap = step.sum(axis=0)
     if gap.any():
