@@ -21,6 +21,12 @@ is solved by classes of tied edges (each at its largest member's count, which is
 optimal), and any other is a small integer program (HiGHS, :func:`scipy.optimize.milp`),
 as :mod:`cadquad.schemes.mapped.intervals` does for polygons.
 
+A *submapped* face (:func:`cadquad.cad.turns.face_turns`: one loop of ends, sides and
+corners, an L, T, U or staircase) joins the same program with its edges grouped by
+logical direction instead of sides: the i+ edges' counts sum equal the i- ones', the j+
+the j- ones', and each cut from a corner covers its length
+(:func:`cadquad.cad.turns.cut_needs`); :attr:`Assignment.turns` lists those left in.
+
 With ``size``, each pair of opposite sides must also cover the face's width across over
 ``2 size`` (the grid's lines across are divided as those sides are): first the Hausdorff
 distance between the other two sides, then, solved again up to
