@@ -249,3 +249,33 @@ def test_submapped_face_refuses_open_and_touching_lattices():
         fine[0::2], fine[1::2], np.cumsum([0] + k[:-1]), np.array([1, 1, 1, -1, 1, 1]), 1.0
     )
     assert fm is None and "do not close: 4 segments i+ against 4 i-, 4 j+ against 2 j-" in why
+
+
+def staircase_band(k):
+    """A band one unit wide climbing ``k`` unit steps: its vertices (counter-clockwise,
+    no collinear ones) and their turns."""
+    lower = [(0, 0)] + [p for s in range(1, k + 1) for p in ((s, s - 1), (s, s))]
+    upper = [(x - 1, y + 1) for x, y in lower][::-1]
+    ring = np.array(lower + [(k, k + 1)] + upper + [(-1, 0)], dtype=float)
+    a, b = ring - np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0) - ring
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return ring[cross != 0], np.sign(cross[cross != 0]).astype(np.int64)
+
+
+@pytest.mark.parametrize("k, meshed", [(3, True), (40, False)])
+def test_staircase_band_lattice_box(k, meshed):
+    # Every side divided into two: the lattice's box grows as k^2, its cells as k; a
+    # long band is refused (before its box is allocated), a short one meshed.
+    corner, turns = staircase_band(k)
+    assert turns.sum() == 4
+    nxt = np.roll(corner, -1, axis=0)
+    length = np.hypot(*(nxt - corner).T).round().astype(int)
+    fine = np.concatenate([np.linspace(p, q, 2 * c + 1)[:-1] for p, q, c in zip(corner, nxt, length, strict=True)])
+    at = np.concatenate([[0], np.cumsum(2 * length)[:-1]])
+    fm, why = submapped_face(fine[0::2], fine[1::2], at, turns, 1.0)
+    if meshed:
+        assert why == "" and len(fm.quads) == 4 * (2 * k + 1)  # the band's area, in quarter cells
+        xy = fm.points[fm.quads]
+        assert (corner_cross(xy - xy[:, :1]) > 0).all()
+    else:
+        assert fm is None and "lattice's box holds" in why and "at most 16 times" in why

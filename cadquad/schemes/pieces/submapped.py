@@ -31,7 +31,11 @@ from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import corner_cross, scaled_jacobian
 from cadquad.schemes.pieces.values import FaceMesh, PlanarPieces
 
-__all__ = ["submapped_face"]
+__all__ = ["submapped_face", "MAX_BOX_CELLS"]
+
+#: The lattice's arrays span the logical polygon's bounding box: a face whose box holds
+#: more than this many times its cells (a long thin staircase) is left to the pieces.
+MAX_BOX_CELLS = 16
 
 #: Each logical direction's lattice step (i+, j+, i-, j-).
 _STEP = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=np.int64)
@@ -101,6 +105,15 @@ def submapped_face(
     ij = np.concatenate([[[0, 0]], np.cumsum(step, axis=0)[:-1]])
     if len(np.unique(ij, axis=0)) < n:
         return None, "its logical polygon touches itself (two boundary nodes at one lattice position)"
+    cells = int(np.prod(np.ptp(ij, axis=0)))
+    area = int(abs((ij[:, 0] * np.roll(ij[:, 1], -1) - np.roll(ij[:, 0], -1) * ij[:, 1]).sum())) // 2
+    if (
+        cells > MAX_BOX_CELLS * area
+    ):  # a long thin staircase: the lattice's box, not its quads, would fill memory
+        return (
+            None,
+            f"its lattice's box holds {cells} cells for its {area} quads (at most {MAX_BOX_CELLS} times)",
+        )
     if not (np.hypot(*np.diff(fine[np.r_[np.arange(n), 0]], axis=0).T) > 0).all():
         return None, "two of its boundary nodes coincide"
     local = np.empty(n, dtype=np.int64)  # fine node k: coarse node k / 2 or midpoint (k - 1) / 2
