@@ -270,7 +270,9 @@ def test_staircase_band_lattice_box(k, meshed):
     assert turns.sum() == 4
     nxt = np.roll(corner, -1, axis=0)
     length = np.hypot(*(nxt - corner).T).round().astype(int)
-    fine = np.concatenate([np.linspace(p, q, 2 * c + 1)[:-1] for p, q, c in zip(corner, nxt, length, strict=True)])
+    fine = np.concatenate(
+        [np.linspace(p, q, 2 * c + 1)[:-1] for p, q, c in zip(corner, nxt, length, strict=True)]
+    )
     at = np.concatenate([[0], np.cumsum(2 * length)[:-1]])
     fm, why = submapped_face(fine[0::2], fine[1::2], at, turns, 1.0)
     if meshed:
