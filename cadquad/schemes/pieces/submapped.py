@@ -73,7 +73,7 @@ def submapped_face(
     Examples
     --------
     An L of 2 x 2 with a 1 x 1 notch, its segments 0.5 long: 12 quads, the cut from the
-    corner at (1, 1) running on along j to the nearer side (here, along i to (0, 1)).
+    corner at (1, 1) running on along j down to (1, 0) (its node first).
 
     >>> import numpy as np
     >>> corner = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=float)
@@ -83,7 +83,7 @@ def submapped_face(
     >>> fm, why = submapped_face(fine[0::2], fine[1::2], np.cumsum([0] + k[:-1]),
     ...                          np.array([1, 1, 1, -1, 1, 1]), 1.0)
     >>> why, fm.quads.shape, fm.points[16:].tolist()
-    ('', (12, 4), [[0.5, 1.0], [0.5, 1.5], [0.5, 0.5], [1.0, 0.5], [1.5, 0.5]])
+    ('', (12, 4), [[1.0, 0.5], [0.5, 0.5], [0.5, 1.0], [0.5, 1.5], [1.5, 0.5]])
     """
     m = len(coarse)
     n = 2 * m
