@@ -21,6 +21,12 @@ is solved by classes of tied edges (each at its largest member's count, which is
 optimal), and any other is a small integer program (HiGHS, :func:`scipy.optimize.milp`),
 as :mod:`cadquad.schemes.mapped.intervals` does for polygons.
 
+A *submapped* face (:func:`cadquad.cad.turns.face_turns`: one loop of ends, sides and
+corners, an L, T, U or staircase) joins the same program with its edges grouped by
+logical direction instead of sides: the i+ edges' counts sum equal the i- ones', the j+
+the j- ones', and each cut from a corner covers its length
+(:func:`cadquad.cad.turns.cut_needs`); :attr:`Assignment.turns` lists those left in.
+
 With ``size``, each pair of opposite sides must also cover the face's width across over
 ``2 size`` (the grid's lines across are divided as those sides are): first the Hausdorff
 distance between the other two sides, then, solved again up to
@@ -40,7 +46,6 @@ by the pieces mesher.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -49,26 +54,25 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.cad.topology import Topology
+from cadquad.cad.turns import CORNER_DEG, STRAIGHT_DEG, cut_needs, face_turns, fine_turns
+from cadquad.cad.turns import directions as _directions
+from cadquad.cad.turns import edge_uv as _edge_uv
+from cadquad.cad.turns import least_count as _least
+from cadquad.cad.turns import loop_turns as _turns
 
 __all__ = [
     "Assignment",
     "assign",
     "reassign",
     "face_sides",
+    "face_turns",
+    "fine_turns",
     "fine_corners",
     "CORNER_DEG",
     "STRAIGHT_DEG",
     "MAX_REFINEMENT",
     "MAX_SLANT",
 ]
-
-#: A corner of a mappable face turns by 90 degrees, give or take this (interior angles
-#: 50 to 130 degrees: a structured grid's corner quad is then no worse than sin(50)).
-CORNER_DEG = 40.0
-
-#: Any other vertex of a mappable face turns by at most this: it lies on a side, where
-#: the grid's two quads share its interior angle of 180 +- this.
-STRAIGHT_DEG = 25.0
 
 #: A face is not mapped when that would divide an edge more than this many times as
 #: finely as the size and chord rules ask (a strip between arcs of radii 1 and 4 at size
@@ -85,10 +89,6 @@ MAX_SLANT = 1.5
 #: to the pieces mesher when its grid is checked.
 _PREDICTION_ROUNDS = 3
 
-#: Points per curved edge from which its end tangents are estimated (one-sided second
-#: differences: within about a degree on a half circle).
-_TANGENT_SAMPLES = 16
-
 
 @dataclass(frozen=True)
 class Assignment:
@@ -104,28 +104,14 @@ class Assignment:
     dropped : dict of int -> str
         Faces that are mappable in shape but whose counts could not be matched, each
         with why (``"face_i: ..."``).
+    turns : dict of int -> tuple of int
+        Each face left submappable: its vertices' turns (:func:`face_turns`).
     """
 
     counts: dict[int, int]
     corners: dict[int, tuple[int, int, int, int]] = field(default_factory=dict)
     dropped: dict[int, str] = field(default_factory=dict)
-
-
-def _points(topo: Topology, j: int, cache: dict) -> NDArray[np.float64]:
-    """Edge ``j``'s points along its own direction (3-D): a line's two ends, a curve's
-    ``_TANGENT_SAMPLES + 1`` samples; computed once per edge (``cache``)."""
-    if j not in cache:
-        e = topo.edges[j]
-        cache[j] = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_TANGENT_SAMPLES)
-    return cache[j]
-
-
-def _end_tangents(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The (unnormalised) tangents at an edge's start and end from its points: one-sided
-    second differences on a curve's equal arc-length samples."""
-    if len(p) == 2:
-        return p[1] - p[0], p[1] - p[0]
-    return -3 * p[0] + 4 * p[1] - p[2], 3 * p[-1] - 4 * p[-2] + p[-3]
+    turns: dict[int, tuple[int, ...]] = field(default_factory=dict)
 
 
 def face_sides(
@@ -150,26 +136,9 @@ def face_sides(
         the loop turns by 90 +- :data:`CORNER_DEG` degrees at exactly four vertices and by
         at most :data:`STRAIGHT_DEG` at the others.
     """
-    cache = {} if cache is None else cache
-    edges = [j for j, _ in chain]
-    if len(edges) < 4 or len(set(edges)) < len(edges):
-        return None  # fewer than four vertices, or an edge walked twice (a slit)
-    face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
-    pts = [_points(topo, j, cache)[:: 1 if fwd else -1] for j, fwd in chain]
-    ends = np.array([_end_tangents(p) for p in pts]) @ frame  # (k, 2, 2): each edge's start, end
-    t_in, t_out = np.roll(ends[:, 1], 1, axis=0), ends[:, 0]  # at the vertex starting edge k
-    if not ((np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)).all():
-        return None  # a degenerate edge
-    turn = np.degrees(
-        np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
-    )
-    # The loop's sense from its polygon (the vertices and, on curves, their samples):
-    # turns are counter-clockwise positive.
-    uv = (np.concatenate([p[:-1] for p in pts]) - face.origin) @ frame
-    area = float((uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]).sum())
-    if area < 0:
-        turn = -turn
+    turn = _turns(topo, i, chain, {} if cache is None else cache)
+    if turn is None:
+        return None
     corner = np.abs(turn - 90.0) <= CORNER_DEG
     straight = np.abs(turn) <= STRAIGHT_DEG
     if int(corner.sum()) != 4 or not (corner | straight).all():
@@ -232,10 +201,18 @@ def assign(
     corners: dict[int, tuple[int, int, int, int]] = {}
     width: dict[int, tuple[float, float]] = {}  # across the lines divided by sides 0 and 1
     across: dict[int, tuple[int, int]] = {}  # the least count of sides 0 and 2, 1 and 3
+    turns: dict[int, tuple[int, ...]] = {}
+    cuts: dict[int, list[tuple[dict[int, float], int]]] = {}  # a submapped face's cuts' least counts
     for i in faces:  # a loop over CAD faces
         if len(loops[i]) != 1:
             continue
         c = face_sides(topo, i, loops[i][0], cache)
+        t = None if c is not None else face_turns(topo, i, loops[i][0], cache)
+        if t is not None:  # submapped: the sums of its edges in opposite directions equal
+            turns[i] = t
+            sides[i] = _directions(t, [j for j, _ in loops[i][0]])
+            if size is not None:
+                cuts[i] = cut_needs(topo, i, loops[i][0], t, size, cache)
         if c is not None:
             corners[i] = c
             sides[i] = _sides(c, [j for j, _ in loops[i][0]])
@@ -251,7 +228,7 @@ def assign(
     for group in _components(sides):  # a loop over groups of faces tied by their edges
         rounds = 0
         while group:
-            n, why = _solve({i: sides[i] for i in group}, counts, across)
+            n, why = _solve({i: sides[i] for i in group}, counts, across, cuts)
             if not why and size is not None and rounds < _PREDICTION_ROUNDS:
                 # The grid's lines across slant where opposite sides' nodes do not line up
                 # (a side of unevenly divided edges): raise the faces' bounds to what these
@@ -280,9 +257,14 @@ def assign(
                 out.update(n)
                 break
             for i, reason in why.items():
-                dropped[i] = f"face_{i}: not mapped: {reason}"
+                dropped[i] = f"face_{i}: not {'submapped' if i in turns else 'mapped'}: {reason}"
                 group.remove(i)
-    return Assignment(out, {i: c for i, c in corners.items() if i not in dropped}, dropped)
+    return Assignment(
+        out,
+        {i: c for i, c in corners.items() if i not in dropped},
+        dropped,
+        {i: t for i, t in turns.items() if i not in dropped},
+    )
 
 
 def reassign(
@@ -303,24 +285,10 @@ def reassign(
     return plan, changed
 
 
-def _edge_uv(
-    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict
-) -> list[NDArray[np.float64]]:
-    """Each edge's points in face ``i``'s frame (2-D), in the loop's direction."""
-    face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
-    return [(_points(topo, j, cache)[:: 1 if fwd else -1] - face.origin) @ frame for j, fwd in chain]
-
-
 def _runs(corners: Sequence[int], k: int) -> list[range]:
     """The chain positions of each side's edges."""
     cuts = [*corners, corners[0] + k]
     return [range(cuts[s], cuts[s + 1]) for s in range(4)]
-
-
-def _least(width: float, size: float) -> int:
-    """The least coarse count (pieces of ``2 size``) of a line ``width`` long."""
-    return max(1, math.ceil(width / (2.0 * size) - TOL.count))
 
 
 def _widths(
@@ -388,9 +356,13 @@ def _components(sides: dict[int, list[list[int]]]) -> list[list[int]]:
 
 
 def _solve(
-    sides: dict[int, list[list[int]]], lo_counts: dict[int, int], across: dict[int, tuple[int, int]]
+    sides: dict[int, list[list[int]]],
+    lo_counts: dict[int, int],
+    across: dict[int, tuple[int, int]],
+    cuts: dict[int, list[tuple[dict[int, float], int]]] | None = None,
 ) -> tuple[dict[int, int], dict[int, str]]:
-    """One component's counts, or the faces to leave out and why."""
+    """One component's counts, or the faces to leave out and why (``cuts``: submapped
+    faces' further bounds, :func:`cadquad.cad.turns.cut_needs`)."""
     edges = sorted({j for sd in sides.values() for side in sd for j in side})
     index = {j: k for k, j in enumerate(edges)}
     lo = np.array([lo_counts[j] for j in edges], dtype=np.int64)
@@ -405,6 +377,14 @@ def _solve(
             for j in sd[s + 2]:
                 rows[2 * r + s, index[j]] -= 1.0
             need[2 * r + s] = across.get(i, (1, 1))[s]
+    bounds = [c for i in sides for c in (cuts or {}).get(i, ())]
+    if bounds:
+        more = np.zeros((len(bounds), len(edges)))
+        for r, (coef, _) in enumerate(bounds):  # a loop over cuts
+            for j, c in coef.items():
+                more[r, index[j]] = c
+        wide = np.vstack([wide, more])
+        need = np.concatenate([need, [float(b) for _, b in bounds]])
     if not (rows @ lo).any() and (wide @ lo >= need).all():  # balanced as they are
         return dict(zip(edges, lo.tolist(), strict=True)), {}
     if all(len(side) == 1 for sd in sides.values() for side in sd):
