@@ -386,6 +386,8 @@ def test_the_cli_meshes_the_slit_face(tmp_path):
     ]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
+    # The doubled nodes are shown, as the mesh's provenance records them.
+    assert "crack: face_0: edge_4" in r.stdout, r.stdout
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         back = meshio.read(out)

@@ -280,8 +280,9 @@ def run(args: argparse.Namespace) -> int:
     for w in caught:  # e.g. the non-planar faces of a CAD part, skipped
         print(f"cadquad: warning: {w.message}", file=sys.stderr)
     t_mesh = time.perf_counter() - t0
-    # What the mesh's provenance records, shown: a scheme given way, rows cut short.
-    notes = [f"fallback: {f}" for f in m.info.fallbacks]
+    # What the mesh's provenance records, shown: a scheme given way, rows cut short, a slit
+    # meshed as a crack (its nodes doubled: a user writing a deck must know).
+    notes = [f"fallback: {f}" for f in m.info.fallbacks] + [f"crack: {c}" for c in m.info.cracks]
     if args.second_order:
         m = m.second_order(args.second_order)
         notes.append(f"{args.second_order} elements, {len(m.points)} nodes")
