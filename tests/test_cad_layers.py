@@ -3,6 +3,7 @@ pieces mesh, conforming with the neighbouring faces, rows cut short named by fac
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -117,3 +118,86 @@ def test_the_cli_takes_layers_for_a_cad_part(tmp_path):
     assert all(f"fallback: {f}" in rows.stdout for f in m.info.fallbacks), rows.stdout
     bad = subprocess.run([*run, "--layers", "-1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "layers must be" in bad.stderr
+
+
+def _top(m: cadquad.QuadMesh) -> str:
+    """The face set of the plate's top (the face of most quads at the largest z)."""
+    z = m.points[:, 2].max()
+    on = [f for f in m.cad.faces if np.allclose(m.points[m.quads[m.cell_sets[f]], 2], z)]
+    return max(on, key=lambda f: len(m.cell_sets[f]))
+
+
+def _hole_has_rows(m: cadquad.QuadMesh, face: str, centre, r: float, h: float) -> bool:
+    """Whether the nodes one quad edge in from the hole lie on a ring (a row along it)."""
+    shifted = m.points - np.r_[centre, 0.0]
+    moved = cadquad.QuadMesh(shifted, m.quads, cell_sets=m.cell_sets)
+    return bool(np.ptp(_first_ring_depths(moved, face, r)) < 0.3 * h)
+
+
+def _cut(m: cadquad.QuadMesh) -> dict[str, int]:
+    """The loops of the top with fewer rows than asked (``"hole 0": 1``, ...)."""
+    out = {}
+    for f in m.info.fallbacks:
+        if "layers-cut" in f.why and " of " in f.why:
+            loop, got = f.why.split(": ")[2], f.why.split(": ")[3].split(" of ")[0]
+            out[loop] = int(got)
+    return out
+
+
+def test_the_bundled_plate_with_holes_gets_rows_around_its_holes():
+    # A 5 mm ligament between each hole and a long side: rows from both sides do not
+    # fit, but the holes' do (before: both taken back, no rows on the face at all).
+    step = "models/cad/plate_with_holes.step"
+    m = _mesh(step, size=2, layers=2).validate()
+    top = _top(m)
+    assert _cut(m) == {"the outer loop": 0}, m.info.fallbacks
+    for x in (-35.0, 35.0):
+        for y in (-20.0, 20.0):
+            assert _hole_has_rows(m, top, (x, y), 5.0, 2.0)
+    # At size 4 the cut is right: a hole's row (its 12 segments: 1.3 deep) leaves 3.7 of
+    # the 5 mm, under one size (layer_gap) for the pieces between; the outer loop's row
+    # (4 deep) leaves 1 mm.
+    coarse = _mesh(step, size=4, layers=1).validate()
+    assert "no rows: none could be made" in " ".join(f.why for f in coarse.info.fallbacks)
+
+
+def _random_plate(rng: np.random.Generator, rows: int):
+    """A plate with 2 or 3 holes: each farther than ``rows + 1`` sizes from the plate's
+    sides, one of them (the first) nearer than ``2 rows + 1`` sizes (rows from both sides
+    do not fit), the holes ``2 rows + 2`` sizes apart or more; and the holes (centre,
+    radius, clearance to the sides) and the size."""
+    h = float(rng.uniform(0.8, 1.4))
+    w, d = float(rng.uniform(40, 55)), float(rng.uniform(28, 36))
+    holes = []
+    while len(holes) < int(rng.integers(2, 4)):  # a loop over holes placed (rejection)
+        r = float(rng.uniform(2.0, 4.0))
+        if not holes:  # the first near the side y = -d / 2
+            c_out = float(rng.uniform(rows + 1.2, 2 * rows + 0.8)) * h
+            centre = (float(rng.uniform(-w / 4, w / 4)), -d / 2 + r + c_out)
+        else:
+            centre = (float(rng.uniform(-w / 2 + r, w / 2 - r)), float(rng.uniform(-d / 2 + r, d / 2 - r)))
+            c_out = min(w / 2 - abs(centre[0]), d / 2 - abs(centre[1])) - r
+            if c_out < (rows + 1.2) * h:
+                continue
+        if all(math.dist(centre, c) - r - q > (2 * rows + 2) * h for c, q, _ in holes):
+            holes.append((centre, r, c_out))
+    plate = bd.Box(w, d, 3)
+    for (x, y), r, _ in holes:  # a loop over holes
+        plate = plate - bd.Pos(x, y, 0) * bd.Cylinder(r, 3)
+    return plate, holes, h
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("rows", [1, 2])
+def test_rows_where_the_clearance_allows_on_random_plates(seed, rows):
+    shape, holes, h = _random_plate(np.random.default_rng(100 + seed), rows)
+    m = _mesh(shape, size=h, layers=rows).validate()
+    # A hole more than rows + 1 sizes from every other loop gets rows: of a close pair,
+    # one gives way, not both (the rows made, as the mesh records them per loop).
+    cut = _cut(m)
+    assert not any(k.startswith("hole") and got == 0 for k, got in cut.items()), (cut, holes, h)
+    assert "none could be made" not in " ".join(f.why for f in m.info.fallbacks)
+    # A hole more than 2 rows + 1 sizes from every loop gets all its rows: only those
+    # nearer can be cut short.
+    near = sum(c < (2 * rows + 1) * h for _, _, c in holes)
+    assert sum(k.startswith("hole") for k in cut) <= near, (cut, holes, h)

@@ -21,8 +21,10 @@ ring's count stays even: every second node is a coarse node of the next pieces s
 :func:`grow_rows` makes up to ``rows`` rows for all loops at once and stops a loop's rows
 where its next row would be invalid (a folded quad, a self-intersecting ring) or would
 come within :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_gap` sizes of
-another ring (thin walls, slots, holes close to each other or to the outer loop); what
-was cut is said, for the mesh's provenance. :mod:`~cadquad.schemes.pieces.layered` meshes
+another ring (thin walls, slots, holes close to each other or to the outer loop): of two
+loops whose new rows come too close, one gives way (the one near most others, else the
+outer loop or the lower hole), so a hole near the plate's side keeps its rows; what was
+cut is said, for the mesh's provenance. :mod:`~cadquad.schemes.pieces.layered` meshes
 the rest and puts the two together.
 """
 
@@ -267,9 +269,10 @@ def _orientation(ring: NDArray[np.float64]) -> float:
     return float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
 
 
-def _close_rings(rings: list[NDArray[np.float64]], sizes: Sizes, gap: float) -> NDArray[np.bool_]:
-    """Which rings come within ``gap`` times the size of another ring, or of a part of
-    themselves more than twice that far along the ring (the two sides of a slot)."""
+def _close_pairs(rings: list[NDArray[np.float64]], sizes: Sizes, gap: float) -> NDArray[np.int64]:
+    """The pairs of rings ``(m, 2)`` (each pair once, the lower index first) that come
+    within ``gap`` times the size of each other; a ring within that of a part of itself
+    more than twice that far along the ring (the two sides of a slot) is a pair with itself."""
     seg_a = np.concatenate(rings)
     seg_b = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
     which = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
@@ -288,10 +291,29 @@ def _close_rings(rings: list[NDArray[np.float64]], sizes: Sizes, gap: float) -> 
     near = (which[a] != which[b]) | (along > 2.0 * limit)
     a, b, limit = a[near], b[near], limit[near]
     hit = shapely.distance(lines[a], lines[b]) < limit
-    out = np.zeros(len(rings), dtype=bool)
-    out[which[a[hit]]] = True
-    out[which[b[hit]]] = True
-    return out
+    pairs = np.sort(np.column_stack([which[a[hit]], which[b[hit]]]), axis=1)
+    return np.unique(pairs, axis=0).reshape(-1, 2).astype(np.int64)
+
+
+def _take_back(pairs: NDArray[np.int64], proposed: set[int]) -> list[int]:
+    """Which of the ``proposed`` rows to take back so that none of the close ``pairs``
+    is left with both rings new: a ring close to itself or to a ring that is not new,
+    and then, pair by pair, the ring in the most pairs (ties: the lower index, the outer
+    loop first). One ring of a close pair keeps its row: a hole near the outer loop
+    does not cost the outer loop's rows everywhere else, nor its own."""
+    back = set()
+    for a, b in pairs.tolist():  # a loop over close pairs of loops
+        if a == b or a not in proposed or b not in proposed:
+            back |= {r for r in (a, b) if r in proposed}
+    left = [(a, b) for a, b in pairs.tolist() if a not in back and b not in back]
+    while left:  # a greedy cover of the pairs left, the ring in most of them first
+        count: dict[int, int] = {}
+        for a, b in left:  # a loop over close pairs of loops
+            count[a], count[b] = count.get(a, 0) + 1, count.get(b, 0) + 1
+        r = min(count, key=lambda k: (-count[k], k))
+        back.add(r)
+        left = [(a, b) for a, b in left if r not in (a, b)]
+    return sorted(back)
 
 
 def grow_rows(
@@ -320,8 +342,7 @@ def grow_rows(
                 proposed[r] = row
         while proposed:  # take back the rows that come too close, until none does
             trial = [proposed[r].points if r in proposed else current[r] for r in range(len(rings))]
-            close = _close_rings(trial, sizes, params.layer_gap)
-            back = [r for r in proposed if close[r]]
+            back = _take_back(_close_pairs(trial, sizes, params.layer_gap), set(proposed))
             if not back:
                 break
             for r in back:
