@@ -151,8 +151,10 @@ def test_bad_graded_sizes_are_named():
         _mesh(box, lambda p: np.ones(3))
     with pytest.raises(ParameterError, match="divisions or size"):
         cadquad.mesh(box, size=[Refine(near=[(0, 0, 0)], size=0.1)], divisions=4)
-    with pytest.raises(ParameterError, match=r"Face of area 2 sampled every 2.5e-07 .* over 4,000,000"):
-        Refine(near=box.faces(), size=1e-6)
+    with pytest.raises(ParameterError, match=r"Face of area 12.5664 sampled every 2.5e-07 .* over 4,000,000"):
+        Refine(near=bd.Sphere(1).faces(), size=1e-6)  # a sphere is sampled
+    # Planes are measured exactly: no samples, however small the size.
+    assert Refine(near=box.faces(), size=1e-6).distance([[0.0, 0.0, 3.5]])[0] == pytest.approx(3.0)
     with pytest.raises(MeshTooLargeError, match="the size field on 6 planar face"):
         _mesh(box, [Refine(near=box.edges(), size=1e-6)])
 
@@ -267,3 +269,69 @@ def test_cli_refine_near_edges_of_a_polygon_is_refused(tmp_path, capsys):
     assert main(args + ["--refine-size", "0.1"]) == 2
     assert "--refine-near-edges names a CAD part's edges; this input is a polygon" in capsys.readouterr().err
     assert not out.exists()
+
+
+def _occ_distance(shape, points) -> np.ndarray:
+    """OpenCascade's exact distance (BRepExtrema) from each point to a face or an edge."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.gp import gp_Pnt
+
+    out = []
+    for p in points:  # a reference, point by point
+        v = BRepBuilderAPI_MakeVertex(gp_Pnt(*map(float, p))).Vertex()
+        out.append(BRepExtrema_DistShapeShape(v, shape.wrapped).Value())
+    return np.asarray(out)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_refine_near_planes_cylinders_lines_and_circles_is_exact(seed):
+    """Planes, whole cylinders (an arc of one too), lines and circles are measured exactly:
+    OpenCascade's distance to 1e-9 (a plane within s / 40 by its region's tessellation).
+    Before, their samples put the distance up to 0.61 s too far."""
+    rng = np.random.default_rng(seed)
+    part = bd.Box(12, 9, 4) - bd.Pos(2, 1, 0) * bd.Cylinder(float(rng.uniform(1, 2)), 4)
+    part = part + bd.Pos(-6, 0, 0) * bd.Cylinder(3, 4, arc_size=float(rng.uniform(60, 300)))
+    part = bd.Pos(*rng.uniform(-5, 5, 3)) * bd.Rot(*rng.uniform(0, 90, 3)) * part
+    lo, hi = np.array(tuple(part.bounding_box().min)) - 4, np.array(tuple(part.bounding_box().max)) + 4
+    s = 0.5
+    for feature in [*part.faces(), *part.edges()]:  # a loop over the part's faces and edges
+        r = Refine(near=feature, size=s)
+        assert r._points is None, (feature.geom_type, r)  # nothing sampled
+        pts = lo + rng.random((60, 3)) * (hi - lo)
+        err = np.abs(r.distance(pts) - _occ_distance(feature, pts))
+        assert err.max() <= (s / 40 if feature.geom_type == bd.GeomType.PLANE else 1e-9), feature.geom_type
+
+
+def test_a_cylinder_with_a_hole_in_it_is_sampled():
+    """A wall with a hole cut through it is not a whole parameter rectangle: sampled, within
+    the samples' bound (at most 0.61 s above the distance, s / 20 below: chords)."""
+    tube = bd.Cylinder(5, 10) - bd.Rot(0, 90, 0) * bd.Cylinder(1.5, 20)
+    wall = max(tube.faces().filter_by(bd.GeomType.CYLINDER), key=lambda f: f.area)
+    s = 0.4
+    r = Refine(near=wall, size=s)
+    assert r._points is not None
+    pts = np.random.default_rng(0).uniform(-8, 8, (200, 3))
+    gap = r.distance(pts) - _occ_distance(wall, pts)
+    assert gap.min() >= -s / 20 and gap.max() <= 0.61 * s
+    # Across the hole the exact distance is to the hole's rim, not the uncut cylinder.
+    assert r.distance([[5.0, 0.0, 0.0]])[0] > 1.0
+
+
+def test_the_promise_near_a_large_curved_face():
+    """flange_hex.step refined near its outer wall (radius 40, area 2513; before: 41,000
+    samples in a k-d tree, 14 s): the promise against the exact distance, 40 - rho, and the
+    quads by the wall near the refined size."""
+    flange = bd.import_step("models/cad/flange_hex.step")
+    wall = max(flange.faces().filter_by(bd.GeomType.CYLINDER), key=lambda f: f.area)
+    h, s = 5.7, 1.14
+    m = _mesh(flange, [h, Refine(near=wall, size=s, growth=1.2)]).validate()
+    e = np.stack([m.quads, np.roll(m.quads, -1, axis=1)], axis=-1).reshape(-1, 2)
+    a, b = m.points[e[:, 0]], m.points[e[:, 1]]
+    mid = 0.5 * (a + b)
+    size = np.minimum(h, s + 0.2 * (40.0 - np.hypot(mid[:, 0], mid[:, 1])))
+    ratio = np.linalg.norm(b - a, axis=1) / size
+    assert ratio.max() <= EDGE_SLACK
+    by_wall = np.hypot(mid[:, 0], mid[:, 1]) > 40.0 - 0.5 * s
+    assert np.linalg.norm(b - a, axis=1)[by_wall].max() <= EDGE_SLACK * (s + 0.1 * s)
+    assert np.median(np.linalg.norm(b - a, axis=1)[by_wall]) < 1.05 * s

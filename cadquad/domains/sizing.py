@@ -119,7 +119,7 @@ class Refine:
     def __init__(self, near: Any, size: float, growth: float = DEFAULT_GROWTH) -> None:
         self.size = _positive("Refine size", size)
         self.growth = _growth(growth)
-        self._points, self._geometry = _near(near, self.size)
+        self._points, self._geometry, self._faces = _near(near, self.size)
         self._tree = None
         if self._points is not None:
             from scipy.spatial import cKDTree
@@ -127,7 +127,9 @@ class Refine:
             self._tree = cKDTree(self._points)
 
     def __repr__(self) -> str:
-        what = f"{len(self._points)} points" if self._points is not None else self._geometry.geom_type
+        parts = [f"{len(self._points)} points"] if self._points is not None else []
+        parts += [self._geometry.geom_type] if self._geometry is not None else []
+        what = ", ".join(parts + ([f"{len(self._faces)} exact"] if self._faces else []))
         return f"Refine(near=<{what}>, size={self.size:g}, growth={self.growth:g})"
 
     def distance(self, points: ArrayLike, upper: float = np.inf) -> NDArray[np.float64]:
@@ -146,6 +148,11 @@ class Refine:
             d = np.minimum(d, self._tree.query(q, distance_upper_bound=upper)[0])
         if self._geometry is not None:
             d = np.minimum(d, shapely.distance(shapely.points(p[:, :2]), self._geometry))
+        if self._faces:
+            from cadquad.domains.surfaces import nearest
+
+            q = p if p.shape[1] == 3 else np.column_stack([p, np.zeros(len(p))])
+            d = np.minimum(d, nearest(self._faces, q))
         return d
 
     def __call__(self, points: ArrayLike, cap: float = np.inf) -> NDArray[np.float64]:
@@ -154,33 +161,39 @@ class Refine:
         return self.size + (self.growth - 1.0) * self.distance(points, upper=max(reach, 0.0) * (1 + TOL.size))
 
 
-def _near(near: Any, size: float) -> tuple[NDArray[np.float64] | None, Any]:
-    """``near`` as sample points (k-d tree) and/or one shapely geometry."""
+def _near(near: Any, size: float) -> tuple[NDArray[np.float64] | None, Any, list[Any]]:
+    """``near`` as sample points (k-d tree), one shapely geometry and CAD faces measured
+    exactly (:mod:`~cadquad.domains.surfaces`)."""
     if isinstance(near, shapely.Geometry):
         if near.is_empty:
             raise ParameterError("Refine near= is an empty geometry")
-        return None, near
+        return None, near, []
     if hasattr(near, "__geo_interface__") and not hasattr(near, "wrapped"):
         return _near(shapely.geometry.shape(near), size)
-    if hasattr(near, "wrapped"):  # a build123d shape: its edges sampled, or its vertices
-        return _b3d_points(near, size), None
+    if hasattr(near, "wrapped"):  # a build123d shape: its faces, its edges sampled, or its vertices
+        return _b3d_points(near, size)
     if isinstance(near, (list, tuple)) and near and not all(isinstance(v, numbers.Real) for v in near):
         try:
             arr = np.asarray(near, dtype=np.float64)
         except (TypeError, ValueError):
             arr = None
         if arr is None or arr.ndim != 2:  # a list of features
-            pts, geoms = [], []
+            pts, geoms, faces = [], [], []
             for item in near:  # a loop over the features given
-                p, g = _near(item, size)
+                p, g, f = _near(item, size)
                 if p is not None:
                     pts.append(p)
                 if g is not None:
                     geoms.append(g)
+                faces.extend(f)
             dims = {p.shape[1] for p in pts}
             if len(dims) > 1:
                 raise ParameterError("Refine near= mixes 2-D and 3-D points")
-            return (np.concatenate(pts) if pts else None), (shapely.union_all(geoms) if geoms else None)
+            return (
+                (np.concatenate(pts) if pts else None),
+                (shapely.union_all(geoms) if geoms else None),
+                faces,
+            )
     try:
         arr = np.asarray(near, dtype=np.float64)
     except (TypeError, ValueError):
@@ -193,35 +206,50 @@ def _near(near: Any, size: float) -> tuple[NDArray[np.float64] | None, Any]:
         raise ParameterError(f"Refine near= points must have shape (N, 2) or (N, 3), got {np.shape(near)}")
     if not np.isfinite(arr).all():
         raise ParameterError("Refine near= points must be finite")
-    return arr, None
+    return arr, None, []
 
 
-def _b3d_points(shape: Any, size: float) -> NDArray[np.float64]:
-    """A build123d shape as points at most ``size / 4`` apart: its faces' surfaces (each
-    face's tessellation, within ``size / 20``, filled in), its edges, or its vertices."""
+def _b3d_points(shape: Any, size: float) -> tuple[NDArray[np.float64] | None, None, list[Any]]:
+    """A build123d shape's faces, or edges when it has none, measured exactly where they
+    are of the common kinds (planes, whole cylinders, lines, circles:
+    :mod:`~cadquad.domains.surfaces`, a plane's region within ``size / 40``), and as points
+    at most ``size / 4`` apart the rest: the other faces' surfaces (each face's
+    tessellation, within ``size / 20``, filled in) and their edges, the other edges; a
+    shape without faces or edges by its vertices."""
+    from cadquad.domains.surfaces import exact_edge, exact_face
+
     spacing = 0.25 * size
-    edges = list(shape.edges()) if hasattr(shape, "edges") else []
+    faces = list(shape.faces()) if hasattr(shape, "faces") else []
+    exact = [exact_face(f, 0.1 * spacing) for f in faces]  # a loop over CAD faces
+    sampled = [f for f, e in zip(faces, exact, strict=True) if e is None]
+    if faces:  # the exact faces' edges are on them; the sampled faces' are sampled with them
+        edges = [e for f in sampled for e in f.edges()]
+    else:
+        edges = list(shape.edges()) if hasattr(shape, "edges") else []
+        exact = [exact_edge(e) for e in edges]  # a loop over CAD edges
+        edges = [e for e, x in zip(edges, exact, strict=True) if x is None]
     pts: list[NDArray[np.float64]] = []
     for e in edges:  # a loop over CAD edges
         k = int(min(10_000, max(2, math.ceil(float(e.length) / spacing) + 1)))
         pts.append(np.asarray([tuple(v) for v in e.positions(np.linspace(0.0, 1.0, k).tolist())]))
-    faces = list(shape.faces()) if hasattr(shape, "faces") else []
-    need = 2.0 * sum(float(f.area) for f in faces) / spacing**2
+    need = 2.0 * sum(float(f.area) for f in sampled) / spacing**2
     if need > SURFACE_POINTS:
         raise ParameterError(
-            f"Refine near= {type(shape).__name__} of area {sum(float(f.area) for f in faces):.6g} "
+            f"Refine near= {type(shape).__name__} of area {sum(float(f.area) for f in sampled):.6g} "
             f"sampled every {spacing:.3g} (a quarter of size={size:g}) takes about {need:.3g} points, "
             f"over {SURFACE_POINTS:,}: give a larger Refine size, or refine near its edges"
         )
-    for f in faces:  # a loop over CAD faces
+    for f in sampled:  # a loop over CAD faces
         vs, tris = f.tessellate(0.2 * spacing)
         if tris:
             pts.append(surface_points(np.asarray([tuple(v) for v in vs]), np.asarray(tris), spacing))
-    if not pts and hasattr(shape, "vertices"):
+    found = [e for e in exact if e is not None]
+    if not pts and not found and hasattr(shape, "vertices"):
         pts = [np.asarray([(v.X, v.Y, v.Z) for v in shape.vertices()]).reshape(-1, 3)]
-    if not pts or not sum(len(p) for p in pts):
+    if not found and (not pts or not sum(len(p) for p in pts)):
         raise ParameterError(f"Refine near= {type(shape).__name__} has no faces, edges or vertices")
-    return np.concatenate(pts).astype(np.float64)
+    points = np.concatenate(pts).astype(np.float64) if pts and sum(len(p) for p in pts) else None
+    return points, None, found
 
 
 #: The most points a :class:`Refine` samples the surfaces of its build123d faces with.
