@@ -156,7 +156,7 @@ def test_the_bundled_plate_with_holes_gets_rows_around_its_holes():
             assert _hole_has_rows(m, top, (x, y), 5.0, 2.0)
     # At size 4 the cut is right: a hole's row (its 12 segments: 1.3 deep) leaves 3.7 of
     # the 5 mm, under one size (layer_gap) for the pieces between; the outer loop's row
-    # (4 deep) leaves 1 mm.
+    # (3.75 deep) leaves 1.25 mm.
     coarse = _mesh(step, size=4, layers=1).validate()
     assert "no rows: none could be made" in " ".join(f.why for f in coarse.info.fallbacks)
 

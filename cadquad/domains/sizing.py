@@ -100,8 +100,10 @@ class Refine:
     near : points, shapely geometry, build123d shapes, or a list of them
         Points as an ``(N, 2)`` (or ``(N, 3)``) array or one ``(x, y)``; any shapely
         geometry (2-D: a hole's ring, a line, a point); build123d edges, wires, faces,
-        solids or vertices: a shape with faces by its surfaces and edges, else by its edges,
-        else by its vertices, as points at most ``size / 4`` apart (:func:`surface_points`).
+        solids or vertices: a shape with faces by its surfaces, else by its edges, else by
+        its vertices; planes, whole cylinders, lines and circles measured exactly
+        (:mod:`~cadquad.domains.surfaces`), other kinds as points at most ``size / 4``
+        apart (:func:`surface_points`).
     size : float
         The element size at ``near``.
     growth : float
