@@ -105,6 +105,36 @@ def plate_graded() -> Path:
     return out
 
 
+def plate_layers() -> Path:
+    """The plate meshed whole at size 2 with ``layers=2``: its top face (rows around the
+    holes; the outer loop gives way, 5 mm from them)."""
+    plate = bd.import_step(MODELS / "plate_with_holes.step")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NonPlanarFaceWarning)
+        m = cadquad.mesh(plate, size=2.0, layers=2)
+    top = max(m.cad.faces, key=lambda f: m.points[m.quads[m.cell_sets[f]]][..., 2].mean())
+    quads = m.quads[m.cell_sets[top]]
+    sj = cadquad.quality(m).scaled_jacobian[m.cell_sets[top]]
+    fig, ax = plt.subplots(figsize=(9, 5.6))
+    from matplotlib.collections import PolyCollection
+
+    pc = PolyCollection(m.points[quads][..., :2], array=sj, cmap="RdYlBu", edgecolors="k", linewidths=0.25)
+    pc.set_clim(0.0, 1.0)
+    ax.add_collection(pc)
+    ax.autoscale()
+    ax.set_aspect("equal")
+    cut = [f.why.split(": ", 2)[2] for f in m.info.fallbacks if top + ":" in f.why]
+    ax.set_title(
+        f"plate_with_holes.step, size 2, layers=2: top face {len(quads)} quads, scaled Jacobian min "
+        f"{sj.min():.3f}, mean {sj.mean():.3f}; cut: {'; '.join(cut) or 'none'}",
+        fontsize=8,
+    )
+    fig.colorbar(pc, ax=ax, label="scaled Jacobian", shrink=0.8)
+    out = HERE / "layers_cad_plate.png"
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    return out
+
+
 if __name__ == "__main__":
-    for path in (plate_top_face(), bracket_3d(), plate_graded()):
+    for path in (plate_top_face(), bracket_3d(), plate_graded(), plate_layers()):
         print(path)
