@@ -201,3 +201,17 @@ def test_rows_where_the_clearance_allows_on_random_plates(seed, rows):
     # nearer can be cut short.
     near = sum(c < (2 * rows + 1) * h for _, _, c in holes)
     assert sum(k.startswith("hole") for k in cut) <= near, (cut, holes, h)
+
+
+def test_of_two_close_loops_one_gives_way():
+    from cadquad.schemes.pieces.layers import _take_back
+
+    def back(pairs, proposed):
+        return _take_back(np.array(pairs, dtype=np.int64).reshape(-1, 2), set(proposed))
+
+    assert back([(0, 1), (0, 2)], {0, 1, 2}) == [0]  # the outer loop near two holes
+    assert back([(1, 2)], {0, 1, 2}) == [1]  # a tie: the lower
+    assert back([(1, 1)], {0, 1}) == [1]  # close to itself (a slot's sides)
+    assert back([(0, 1)], {1}) == [1]  # near a ring whose rows stopped
+    assert back([(0, 1)], {2}) == []  # two old rings, as close before
+    assert back([(0, 1), (1, 2), (2, 3)], {0, 1, 2, 3}) == [1, 2]

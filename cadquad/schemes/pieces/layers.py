@@ -305,7 +305,8 @@ def _take_back(pairs: NDArray[np.int64], proposed: set[int]) -> list[int]:
     for a, b in pairs.tolist():  # a loop over close pairs of loops
         if a == b or a not in proposed or b not in proposed:
             back |= {r for r in (a, b) if r in proposed}
-    left = [(a, b) for a, b in pairs.tolist() if a not in back and b not in back]
+    # (Two rings both not new were as close before: not this row's doing.)
+    left = [(a, b) for a, b in pairs.tolist() if {a, b} <= proposed and not {a, b} & back]
     while left:  # a greedy cover of the pairs left, the ring in most of them first
         count: dict[int, int] = {}
         for a, b in left:  # a loop over close pairs of loops
