@@ -335,3 +335,17 @@ def test_the_promise_near_a_large_curved_face():
     by_wall = np.hypot(mid[:, 0], mid[:, 1]) > 40.0 - 0.5 * s
     assert np.linalg.norm(b - a, axis=1)[by_wall].max() <= EDGE_SLACK * (s + 0.1 * s)
     assert np.median(np.linalg.norm(b - a, axis=1)[by_wall]) < 1.05 * s
+
+
+def test_a_size_far_too_small_is_refused_before_the_edges_are_refined(monkeypatch):
+    """The memory check runs on the integral's counts, before each edge's nodes are placed
+    and checked against the size (at 1e-6 on a 4-long edge that placing took half a minute
+    of a refusal's time): the edges are never refined."""
+    from cadquad.cad.graded import GradedEdges
+
+    refined: list[int] = []
+    monkeypatch.setattr(GradedEdges, "refine", lambda self: refined.append(1))
+    box = bd.Box(4, 2, 1)
+    with pytest.raises(MeshTooLargeError, match="the size field on 6 planar face"):
+        _mesh(box, [Refine(near=box.edges(), size=1e-6)])
+    assert refined == []

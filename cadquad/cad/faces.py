@@ -185,6 +185,11 @@ def mesh_topology(
     meshable = [i for i in planar if i not in why]
     used = sorted({j for i in meshable for loop in face_loops[i] for j, _ in loop})
     divide = GradedEdges(topo, used, size, _initial_count, tolerance) if graded else None
+    per_area = divide.quads(topo, meshable, face_loops) if divide else 0.0
+    if divide:  # refused on the integral's counts before the edges are refined: a size far too
+        # small would otherwise take minutes placing the nodes of edges never meshed
+        _check_memory(topo, meshable, used, divide.counts, per_area, "the size field")
+        divide.refine()
     counts = divide.counts if divide else {j: _initial_count(topo.edges[j], size, chord) for j in used}
     chord = divide.chord if divide else chord
     # A graded size is followed by the pieces: no interval assignment, no structured faces.
@@ -196,9 +201,7 @@ def mesh_topology(
     counts = plan.counts if plan else counts  # raised where the mappable faces' sides must match
     _crack.min_counts(counts, {i: face_loops[i] for i in meshable})  # a crack inside a face: 2 or more
     if divide:
-        _check_memory(
-            topo, meshable, used, counts, divide.quads(topo, meshable, face_loops), "the size field"
-        )
+        _check_memory(topo, meshable, used, counts, per_area, "the size field")
     else:
         area = sum(topo.faces[i].area for i in meshable)
         _check_memory(topo, meshable, used, counts, area / size**2, f"size={size:.6g}")

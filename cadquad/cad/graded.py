@@ -77,7 +77,14 @@ class _Edge:
         dens = np.maximum(0.5 / h, self.least / length) * length  # per unit of the arc's fraction
         self.cum = np.r_[0.0, np.cumsum(0.5 * (dens[1:] + dens[:-1]) / k)]
         self.count = max(self.least, math.ceil(self.cum[-1] - TOL.count))
-        for _ in range(8):  # a few more where a mesh edge is longer than the size at its midpoint
+        self.size = size
+
+    def refine(self) -> None:
+        """A few more coarse segments where a mesh edge is longer than the size at its
+        midpoint (after the memory check: with far too small a size the nodes alone would
+        take minutes to place)."""
+        size = self.size
+        for _ in range(8):
             nodes = self.points(self.count)[0::2]
             chord = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
             worst = float((chord / size.space(0.5 * (nodes[1:] + nodes[:-1]))).max())
@@ -122,9 +129,16 @@ class GradedEdges:
     ) -> None:
         self.size = size
         self.edges = {j: _Edge(topo.edges[j], size, initial_count, tolerance) for j in used}
-        self.counts = {j: e.count for j, e in self.edges.items()}
+        self.counts = {j: e.count for j, e in self.edges.items()}  # the integral's, until refine()
         curved = [e.chord for e in self.edges.values() if not e.line]
         self.chord = max(curved) if curved else min((e.chord for e in self.edges.values()), default=1.0)
+
+    def refine(self) -> None:
+        """Every edge's count raised until no mesh edge on it is longer than the size at
+        its midpoint (:attr:`counts` then final)."""
+        for e in self.edges.values():  # a loop over CAD edges
+            e.refine()
+        self.counts = {j: e.count for j, e in self.edges.items()}
 
     def sample(self, j: int, k: int) -> NDArray[np.float64]:
         """Edge ``j`` in ``k`` mesh edges (``k / 2`` coarse segments): ``2 k + 1`` points, as
