@@ -16,7 +16,10 @@ today: they are "faces lost"), a cylinder does not. The faces are read with buil
 ``import_brep``, in the order cadquad names them (``face_i``).
 
 Per part and element size ``h`` (``--divisions D``, repeatable: ``h = diagonal / D``
-rounded to 3 digits, default 25 and 80; the diagonal of the part's bounding box):
+rounded to 3 digits, default 25 and 80; the diagonal of the part's bounding box; or
+``--quads N``, repeatable: the size giving cadquad about ``N`` quads, from
+``sqrt(1.5 A / N)`` for the flat faces' area ``A``, adjusted by a few untimed calls
+(:func:`size_for`), rounded to 3 digits):
 
 1. cadquad: ``cadquad.mesh(path, size=h)`` end to end from the file, plus
    ``np.asarray`` of points and quads; a warm-up call, then the best of ``--repeats``
@@ -58,6 +61,7 @@ Run from the repository root::
     python benchmarks/cad_corpus.py                  # all 36 parts, h = diagonal / 25 and / 80
     python benchmarks/cad_corpus.py --quick          # 8 parts, one timed call each
     python benchmarks/cad_corpus.py --part qfn16 --part horn_plate --divisions 40 --repeats 5
+    python benchmarks/cad_corpus.py --quads 10000 --no-gmsh   # every part at about 10k quads
 """
 
 from __future__ import annotations
@@ -96,6 +100,9 @@ QUICK_PARTS = (
 )
 COUNT_TOLERANCE = 0.10  # Gmsh's count must be within 10 % of the target
 PER_10K_GOAL = 3.0  # issue 15: no part over 3 s per 10,000 quads
+QUADS_PER_AREA = 1.5  # quads per h^2 of flat area (the pieces mesher's count, cadquad.cad.faces)
+SLOWEST = 5  # the slowest parts named per size
+QUADS_CALLS = 5  # untimed cadquad calls to size a part for --quads N
 CALIBRATION_STOP = 0.05
 CALIBRATION_RUNS = 6
 MATCH_TOLERANCE = 1e-6  # a Gmsh surface matches a face within this (relative to the diagonal / area)
@@ -457,9 +464,47 @@ class Gmsh:
 # --------------------------------------------------------------------------- one part
 
 
+@dataclass(frozen=True)
+class Size:
+    """How each part's ``h`` is chosen: ``diagonal / D`` (``kind == "divisions"``) or for
+    about ``N`` quads (``kind == "quads"``)."""
+
+    kind: str
+    value: float
+
+    @property
+    def label(self) -> str:
+        return f"diagonal / {self.value:g}" if self.kind == "divisions" else f"about {self.value:,.0f} quads"
+
+
+def size_for(info: PartInfo, size: Size) -> float:
+    """The part's ``h``: ``diagonal / D``; or for about ``N`` quads, from ``sqrt(1.5 A / N)`` by
+    untimed cadquad calls (at most :data:`QUADS_CALLS`) until the count is within
+    :data:`COUNT_TOLERANCE` of ``N``: count taken as ``h^-p``, ``p = 2`` at first, then fitted to
+    the last two calls (between 1 and 3: the boundary's share makes it less than 2)."""
+    if size.kind == "divisions":
+        return nice(info.diagonal / size.value)
+    target = size.value
+    h, power, last = nice(math.sqrt(QUADS_PER_AREA * info.flat_area / target)), 2.0, None
+    for _ in range(QUADS_CALLS):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                count = len(cadquad.mesh(str(info.path), size=h).quads)
+            except Exception:  # no mesh here: this h stands (the timed run records why)
+                return h
+        if not count or abs(count / target - 1.0) <= COUNT_TOLERANCE:
+            return h
+        if last is not None and last[1] != count and last[0] != h:
+            power = min(3.0, max(1.0, -math.log(count / last[1]) / math.log(h / last[0])))
+        last = (h, count)
+        h = nice(h * (count / target) ** (1.0 / power))
+    return h
+
+
 @dataclass
 class SizeResult:
-    divisions: float
+    size: Size
     h: float
     target: int
     target_source: str
@@ -483,15 +528,15 @@ def gmsh_part(info: PartInfo, targets: Sequence[int], repeats: int) -> tuple[str
 
 
 def run_part(
-    info: PartInfo, divisions: Sequence[float], repeats: int, gmsh: bool
+    info: PartInfo, divisions: Sequence[Size], repeats: int, gmsh: bool
 ) -> tuple[list[SizeResult], list[str]]:
     """cadquad at every size, then Gmsh at the matching counts. Gmsh runs in a child process:
     it can crash on a bad face (a segmentation fault on ``slit_face`` was seen), and that
     must cost one part's Gmsh numbers, not the run."""
     sizes = []
     for d in divisions:
-        h = nice(info.diagonal / d)
-        log(f"{info.name}: h = {h:g} (diagonal / {d:g}): cadquad ...")
+        h = size_for(info, d)
+        log(f"{info.name}: h = {h:g} ({d.label}): cadquad ...")
         c = cadquad_run(info, h, repeats)
         if c.error:
             log(f"  cadquad: {c.error}")
@@ -554,7 +599,7 @@ def table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
 
 
 def size_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], k: int) -> list[str]:
-    d = parts[0][1][k].divisions
+    d = parts[0][1][k].size
     header = (
         "part",
         "h",
@@ -596,7 +641,7 @@ def size_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], k: int) -> l
             said.append(f"Gmsh calibrated to {sr.target:,} quads ({sr.target_source})")
         if said:
             problems.append(f"- `{info.name}`: " + "; ".join(said))
-    out = [f"### h = diagonal / {d:g}", ""]
+    out = [f"### h = {d.label}", ""]
     out += table(header, rows)
     if problems:
         out += ["", *problems]
@@ -604,7 +649,7 @@ def size_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], k: int) -> l
 
 
 def totals_report(
-    parts: Sequence[tuple[PartInfo, list[SizeResult]]], divisions: Sequence[float]
+    parts: Sequence[tuple[PartInfo, list[SizeResult]]], divisions: Sequence[Size]
 ) -> list[str]:
     header = (
         "size",
@@ -631,7 +676,7 @@ def totals_report(
         g_parts = sum(1 for _, r in results if not r.gmsh.ok)
         rows.append(
             [
-                f"diagonal / {d:g}",
+                d.label,
                 f"{ct:.2f}",
                 f"{gt:.2f}",
                 f"{gt / ct:.2f}" if ct else "-",
@@ -649,8 +694,15 @@ def totals_report(
             if (per_10k(res[k].cadquad) or 0.0) > PER_10K_GOAL
         ]
         out.append(
-            f"- diagonal / {d:g}: parts over {PER_10K_GOAL:g} s per 10k quads (cadquad): "
+            f"- {d.label}: parts over {PER_10K_GOAL:g} s per 10k quads (cadquad): "
             + (", ".join(slow) if slow else "none")
+        )
+        timed = sorted(
+            ((res[k].cadquad.time_s or 0.0, info.name, res[k].cadquad.quads) for info, res in parts), reverse=True
+        )
+        out.append(
+            f"- {d.label}: slowest parts (cadquad): "
+            + ", ".join(f"`{name}` {t:.2f} s ({q:,} quads)" for t, name, q in timed[:SLOWEST])
         )
     return out + [""]
 
@@ -669,6 +721,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="element size h = diagonal / D (repeatable; default 25 and 80)",
     )
     parser.add_argument(
+        "--quads",
+        type=int,
+        action="append",
+        default=None,
+        metavar="N",
+        help="every part sized for about N quads (repeatable; after any --divisions)",
+    )
+    parser.add_argument("--no-gmsh", action="store_true", help="cadquad only")
+    parser.add_argument(
         "--repeats", type=int, default=None, help="timed calls per mesh, best kept (default 3)"
     )
     parser.add_argument(
@@ -680,15 +741,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
     if repeats < 1:
         parser.error("--repeats must be at least 1")
-    divisions = tuple(args.divisions) if args.divisions else DIVISIONS
-    if min(divisions) <= 1:
+    if args.divisions and min(args.divisions) <= 1:
         parser.error("--divisions must exceed 1 (h = diagonal / D)")
+    if args.quads and min(args.quads) < 1:
+        parser.error("--quads must be at least 1")
+    divisions = tuple(Size("divisions", d) for d in args.divisions or ())
+    divisions += tuple(Size("quads", float(n)) for n in args.quads or ())
+    divisions = divisions or tuple(Size("divisions", d) for d in DIVISIONS)
     files = corpus_files(args.part or (QUICK_PARTS if args.quick else None))
 
+    have_gmsh = not args.no_gmsh
     try:
         import gmsh  # noqa: F401  (only to say so early: the children run it)
-
-        have_gmsh = True
     except ImportError as exc:
         log(f"Gmsh unavailable: {first_line(exc)}")
         have_gmsh = False
