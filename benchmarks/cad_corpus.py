@@ -648,9 +648,7 @@ def size_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], k: int) -> l
     return out + [""]
 
 
-def totals_report(
-    parts: Sequence[tuple[PartInfo, list[SizeResult]]], divisions: Sequence[Size]
-) -> list[str]:
+def totals_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], divisions: Sequence[Size]) -> list[str]:
     header = (
         "size",
         "cadquad total s",
@@ -698,7 +696,8 @@ def totals_report(
             + (", ".join(slow) if slow else "none")
         )
         timed = sorted(
-            ((res[k].cadquad.time_s or 0.0, info.name, res[k].cadquad.quads) for info, res in parts), reverse=True
+            ((res[k].cadquad.time_s or 0.0, info.name, res[k].cadquad.quads) for info, res in parts),
+            reverse=True,
         )
         out.append(
             f"- {d.label}: slowest parts (cadquad): "
