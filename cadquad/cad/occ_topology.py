@@ -6,7 +6,7 @@ them for the same shape, bit for bit; edges are sampled on the true curve.
 
 from __future__ import annotations
 
-from functools import cache, partial
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -145,7 +145,7 @@ def topology(shape: Any) -> Topology:
         kind = curve_kinds[curve.GetType()]
         length = _length(e)
         radius = float(curve.Circle().Radius()) if kind == "CIRCLE" else 0.0
-        sample = partial(_edge_points, e, kind, length, radius)
+        sample = _EdgeSampler(e, kind, length, radius)
         edges.append(CadEdge(kind=kind, length=length, start=a, end=b, sample=sample, radius=radius))
     out_faces = []
     for f in faces:  # a loop over CAD faces
@@ -300,14 +300,44 @@ def _bbox_size(shape: Any) -> NDArray[np.float64]:
     return np.array([b - a for a, b in zip(lo, hi, strict=True)], dtype=np.float64)
 
 
-def _edge_points(edge: Any, kind: str, length: float, radius: float, k: int) -> NDArray[np.float64]:
-    """``k + 1`` points at equal arc length along the edge, in its own direction."""
+class _EdgeSampler:
+    """An edge's :attr:`CadEdge.sample`: :func:`_edge_points`, its ends found once (each
+    costs two arc-length searches, and an edge is sampled at several counts)."""
+
+    __slots__ = ("edge", "kind", "length", "radius", "_ends")
+
+    def __init__(self, edge: Any, kind: str, length: float, radius: float) -> None:
+        self.edge, self.kind, self.length, self.radius = edge, kind, length, radius
+        self._ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def __call__(self, k: int) -> NDArray[np.float64]:
+        if self._ends is None:
+            self._ends = _edge_ends(self.edge)
+        return _edge_points(self.edge, self.kind, self.length, self.radius, k, self._ends)
+
+
+def _edge_ends(edge: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The edge's first and last points in its own direction, as build123d's ``edge @ 0``
+    and ``edge @ 1`` find them."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
 
     curve = BRepAdaptor_Curve(edge)
-    # The ends, as build123d's ``edge @ 0`` and ``edge @ 1`` find them.
     ends = [0.0, 1.0] if _forward(edge) else [1.0, 0.0]
     a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t)))) for t in ends)
+    return a, b
+
+
+def _edge_points(
+    edge: Any,
+    kind: str,
+    length: float,
+    radius: float,
+    k: int,
+    ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> NDArray[np.float64]:
+    """``k + 1`` points at equal arc length along the edge, in its own direction
+    (``ends``: :func:`_edge_ends`, when known)."""
+    a, b = _edge_ends(edge) if ends is None else ends
     t = np.linspace(0.0, 1.0, k + 1)
     if kind == "LINE":
         return a + t[:, None] * (b - a)

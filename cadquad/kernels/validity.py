@@ -218,23 +218,42 @@ def _problems_3d(
             out.append("an edge is used twice in the same direction (inconsistent orientation)")
     ccw_once = np.zeros(len(q), dtype=bool)  # a shared quad counter-clockwise about one of its faces
     in_face = np.zeros(len(q), dtype=bool)
-    for name, normal, area, slack, cells in faces:  # a loop over CAD faces
+    if faces:
+        # Every face's quads at once (a face's cells may be another's too, in an assembly):
+        # per-face numpy calls cost more than the arithmetic on a few dozen quads each.
+        sizes = np.array([len(f[4]) for f in faces], dtype=np.int64)
+        cells = np.concatenate([np.asarray(f[4], dtype=np.int64) for f in faces])
+        normal = np.repeat(np.array([f[1] for f in faces], dtype=np.float64).reshape(-1, 3), sizes, axis=0)
         xyz = p[q[cells]]
         e = np.roll(xyz, -1, axis=1) - xyz
-        cross = np.cross(np.roll(e, 1, axis=1), e) @ normal
+        c = np.cross(np.roll(e, 1, axis=1), e)
+        cross = (
+            c[..., 0] * normal[:, None, 0] + c[..., 1] * normal[:, None, 1] + c[..., 2] * normal[:, None, 2]
+        )
         ccw = (cross > 0).all(axis=1)
         # A quad two solids share belongs to a face of each, their normals opposite.
-        bad = np.flatnonzero(~ccw & ~(shared[cells] & (cross < 0).all(axis=1)))
+        bad = ~ccw & ~(shared[cells] & (cross < 0).all(axis=1))
         ccw_once[cells[ccw]] = True
         in_face[cells] = True
-        if bad.size:
-            out.append(
-                f"{name}: {bad.size} quad(s) not strictly convex and counter-clockwise about "
-                f"the face's normal, first quad {int(cells[bad[0]])}"
-            )
-        got = float(quad_areas_3d(p, q[cells]).sum())
-        if abs(got - area) > slack + TOL.area_check * area:
-            out.append(f"{name}: quad areas sum to {got:.9g}, the face's area is {area:.9g}")
+        start = np.concatenate([[0], np.cumsum(sizes)])
+        n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
+        quad_area = quad_areas_3d(p, q[cells])
+        got = np.array(
+            [quad_area[a:b].sum() for a, b in zip(start[:-1], start[1:], strict=True)]
+        )  # per CAD face
+        want = np.array([f[2] for f in faces], dtype=np.float64)
+        slack = np.array([f[3] for f in faces], dtype=np.float64)
+        off = np.abs(got - want) > slack + TOL.area_check * want
+        for k in np.flatnonzero((n_bad > 0) | off):  # a loop over the CAD faces with a problem
+            name, area = faces[k][0], faces[k][2]
+            if n_bad[k]:
+                first = int(cells[start[k] + np.flatnonzero(bad[start[k] : start[k + 1]])[0]])
+                out.append(
+                    f"{name}: {int(n_bad[k])} quad(s) not strictly convex and counter-clockwise about "
+                    f"the face's normal, first quad {first}"
+                )
+            if off[k]:
+                out.append(f"{name}: quad areas sum to {float(got[k]):.9g}, the face's area is {area:.9g}")
     backwards = np.flatnonzero(in_face & shared & ~ccw_once)
     if backwards.size:
         out.append(
