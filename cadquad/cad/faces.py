@@ -57,21 +57,37 @@ def _reason(i: int, exc: Exception) -> str:
     return msg if msg.startswith(f"face_{i}:") else f"face_{i}: {msg}"
 
 
-def _face_problem(topo: Topology, i: int, r: _FaceResult, chord: float) -> str:
-    """What :meth:`QuadMesh.validate` would reject in face ``i``'s mesh, in its own plane
-    (quads strictly convex and counter-clockwise, their areas adding up to the face's),
-    or ``""``: checked per face so that one bad face is left out, not the part."""
+def _face_problems(
+    topo: Topology, faces: Sequence[int], results: dict[int, _FaceResult], chord: float
+) -> dict[int, str]:
+    """What :meth:`QuadMesh.validate` would reject in each face's mesh, in its own plane
+    (quads strictly convex and counter-clockwise, their areas adding up to the face's), by
+    face (the faces with none left out): checked per face so that one bad face is left
+    out, not the part. All faces' quads at once (a face's own numpy calls cost more than
+    the arithmetic on its quads), each face's coordinates relative to its first node as
+    :func:`~cadquad.kernels.geometry.quad_areas` takes them, so the same bits."""
     from cadquad.kernels.geometry import corner_cross, quad_areas
 
-    m = r.mesh
-    xy = m.points[m.quads]
-    bad = int((corner_cross(xy - xy[:, :1]) <= 0).any(axis=1).sum())
-    if bad:
-        return f"{bad} of its {len(m.quads)} quads are not strictly convex"
-    area, got = topo.faces[i].area, float(quad_areas(m.points, m.quads).sum())
-    if abs(got - area) > area_slack(topo, i, chord) + TOL.area_check * area:
-        return f"its quads' areas sum to {got:.9g}, the face's area is {area:.9g}"
-    return ""
+    if not faces:
+        return {}
+    meshes = [results[i].mesh for i in faces]
+    sizes = np.array([len(m.quads) for m in meshes], dtype=np.int64)
+    rel = np.concatenate([m.points[m.quads] - m.points[0] for m in meshes]).reshape(-1, 4, 2)
+    bad = (corner_cross(rel - rel[:, :1]) <= 0).any(axis=1)
+    n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
+    # A first point at the origin: quad_areas' own shift is by zero, exactly.
+    flat = np.concatenate([np.zeros((1, 2)), rel.reshape(-1, 2)])
+    area_of = quad_areas(flat, 1 + np.arange(4 * len(rel), dtype=np.int64).reshape(-1, 4))
+    start = np.concatenate([[0], np.cumsum(sizes)])
+    out = {}
+    for k, i in enumerate(faces):  # a loop over CAD faces
+        if n_bad[k]:
+            out[i] = f"{int(n_bad[k])} of its {int(sizes[k])} quads are not strictly convex"
+            continue
+        area, got = topo.faces[i].area, float(area_of[start[k] : start[k + 1]].sum())
+        if abs(got - area) > area_slack(topo, i, chord) + TOL.area_check * area:
+            out[i] = f"its quads' areas sum to {got:.9g}, the face's area is {area:.9g}"
+    return out
 
 
 def _check_scheme(scheme: str) -> None:
@@ -240,11 +256,11 @@ def mesh_topology(
     caps = divide.caps([face_meshes[i] for i in done_faces]) if divide else size
     raised = improve_faces([face_meshes[i].mesh for i in done_faces], caps)
     for i, pts in zip(done_faces, raised, strict=True):
-        face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
-        bad = _face_problem(topo, i, face_meshes[i], chord)
-        if bad:  # never half a face: the whole face is left out
-            why[i] = f"face_{i}: {bad}"
-            del face_meshes[i]
+        if pts is not face_meshes[i].mesh.points:  # a face with a band: its nodes moved
+            face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
+    for i, bad in _face_problems(topo, done_faces, face_meshes, chord).items():
+        why[i] = f"face_{i}: {bad}"  # never half a face: the whole face is left out
+        del face_meshes[i]
     failed = tuple(why[i] for i in sorted(why))
     if failed:
         if strict or len(why) == len(planar):
@@ -452,7 +468,8 @@ def _loop_nodes(
     each; ``flip``: reversed, still starting at the same vertex (segment p then runs the
     other way along what was segment K - 1 - p)."""
     gid = np.concatenate([disc.nodes[j][:-1] if fwd else disc.nodes[j][:0:-1] for j, fwd in loop])
-    own = np.concatenate([np.full(2 * disc.counts[j], j) for j, _ in loop])
+    edges = [j for j, _ in loop]
+    own = np.repeat(np.array(edges, dtype=np.int64), [2 * disc.counts[j] for j in edges])
     if flip:
         gid, own = np.roll(gid[::-1], 1), own[::-1]
     return gid, own

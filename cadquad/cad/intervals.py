@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.cad.topology import Topology
+from cadquad.cad.topology import CadFace, Topology
 
 __all__ = [
     "Assignment",
@@ -155,10 +155,11 @@ def face_sides(
     if len(edges) < 4 or len(set(edges)) < len(edges):
         return None  # fewer than four vertices, or an edge walked twice (a slit)
     face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
+    frame = _frame(face)
     pts = [_points(topo, j, cache)[:: 1 if fwd else -1] for j, fwd in chain]
     ends = np.array([_end_tangents(p) for p in pts]) @ frame  # (k, 2, 2): each edge's start, end
-    t_in, t_out = np.roll(ends[:, 1], 1, axis=0), ends[:, 0]  # at the vertex starting edge k
+    # At the vertex starting edge k (the previous edge's end: np.roll's values, by index).
+    t_in, t_out = ends[np.arange(-1, len(chain) - 1), 1], ends[:, 0]
     if not ((np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)).all():
         return None  # a degenerate edge
     turn = np.degrees(
@@ -167,7 +168,8 @@ def face_sides(
     # The loop's sense from its polygon (the vertices and, on curves, their samples):
     # turns are counter-clockwise positive.
     uv = (np.concatenate([p[:-1] for p in pts]) - face.origin) @ frame
-    area = float((uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]).sum())
+    nxt = np.arange(1, len(uv) + 1) % len(uv)
+    area = float((uv[:, 0] * uv[nxt, 1] - uv[nxt, 0] * uv[:, 1]).sum())
     if area < 0:
         turn = -turn
     corner = np.abs(turn - 90.0) <= CORNER_DEG
@@ -176,6 +178,15 @@ def face_sides(
         return None
     c = np.flatnonzero(corner)
     return int(c[0]), int(c[1]), int(c[2]), int(c[3])
+
+
+def _frame(face: CadFace) -> NDArray[np.float64]:
+    """The face's frame axes x and y as columns, (3, 2): ``y = normal x x`` written out
+    (np.cross's set-up costs more than the arithmetic on one pair of 3-vectors; the same
+    products and differences, so the same bits)."""
+    x, z = face.x_dir, face.normal
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+    return np.stack([x, y], axis=1)
 
 
 def _sides(corners: tuple[int, int, int, int], edges: list[int]) -> list[list[int]]:
@@ -308,7 +319,7 @@ def _edge_uv(
 ) -> list[NDArray[np.float64]]:
     """Each edge's points in face ``i``'s frame (2-D), in the loop's direction."""
     face = topo.faces[i]
-    frame = np.stack([face.x_dir, np.cross(face.normal, face.x_dir)], axis=1)
+    frame = _frame(face)
     return [(_points(topo, j, cache)[:: 1 if fwd else -1] - face.origin) @ frame for j, fwd in chain]
 
 

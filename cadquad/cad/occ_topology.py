@@ -149,7 +149,9 @@ def topology(shape: Any) -> Topology:
         edges.append(CadEdge(kind=kind, length=length, start=a, end=b, sample=sample, radius=radius))
     out_faces = []
     for f in faces:  # a loop over CAD faces
-        kind = surface_kinds[BRepAdaptor_Surface(f).GetType()]
+        # The type only: unrestricted, so the face's UV bounds (a pass over its edges'
+        # curves on the surface) are not computed for it.
+        kind = surface_kinds[BRepAdaptor_Surface(f, False).GetType()]
         props = _surface_properties(f)  # once a face: its area and centre of area
         area = float(props.Mass())
         plane = None if kind == "PLANE" else _flat_plane(f, props)
@@ -260,7 +262,7 @@ def _face_frame(
     face's surface properties (:func:`_surface_properties`)."""
     from OCP.BRep import BRep_Tool
     from OCP.BRepGProp import BRepGProp_Face
-    from OCP.Geom import Geom_BoundedSurface
+    from OCP.Geom import Geom_BoundedSurface, Geom_Plane, Geom_RectangularTrimmedSurface
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
 
@@ -271,8 +273,13 @@ def _face_frame(
         surface.D1(0.5, 0.5, gp_Pnt(), x_vec, tangent_v)
     else:
         x_vec = gp_Vec(surface.Position().XDirection())
-    # The normal where the origin of space projects onto the surface.
-    u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
+    # The normal where the origin of space projects onto the surface. On a plane its
+    # derivatives, so the normal, are the same everywhere (the same bits): no projection.
+    basis = surface.BasisSurface() if isinstance(surface, Geom_RectangularTrimmedSurface) else surface
+    if isinstance(basis, Geom_Plane):
+        u, v = 0.0, 0.0
+    else:
+        u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
     z_vec = gp_Vec()
     BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
     x_dir, z_dir = (gp_Vec(*(round(c, 14) for c in _xyz(w))) for w in (x_vec, z_vec))

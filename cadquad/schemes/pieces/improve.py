@@ -23,11 +23,14 @@ def improve_faces(faces: list[FaceMesh], size: float | NDArray[np.float64]) -> l
     own boundary (the face's boundary, and where the band meets the lattice cells)
     stays put. ``size``: the longest edge allowed, one number, or one per band quad of
     the faces in turn (a graded size,
-    :func:`~cadquad.schemes.pieces.loops.band_edge_caps`)."""
-    out = [f.points.copy() for f in faces]
+    :func:`~cadquad.schemes.pieces.loops.band_edge_caps`). A face without a band gets its
+    own ``points`` back, not a copy (nothing of it moves)."""
+    out = [f.points for f in faces]  # a face without a band: its own points, unchanged
     work = [k for k, f in enumerate(faces) if len(f.band)]
     if not work:
         return out
+    for k in work:
+        out[k] = out[k].copy()
     pts, quads, group, nodes_of = [], [], [], []
     offset = 0
     for k in work:
