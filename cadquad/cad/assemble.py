@@ -77,18 +77,23 @@ def assemble(
     n = disc.n_nodes
     pts = [disc.points]
     quads, cell_sets, point_sets = [], {}, {}
-    nq = 0
-    for i in planar:
+    for i in planar:  # a loop over CAD faces
         r = results[i]
         inner = r.points
         glob = np.concatenate([r.ids(disc), n + np.arange(len(inner))])
-        q = glob[r.mesh.quads]
-        quads.append(q)
+        quads.append(glob[r.mesh.quads])
         pts.append(inner)
-        cell_sets[f"face_{i}"] = nq + np.arange(len(q))
-        point_sets[f"face_{i}"] = np.unique(q)
-        nq += len(q)
         n += len(inner)
+    # Each face's cells and sorted nodes, all faces at once: (face, node) keys sorted once.
+    sizes = np.array([len(q) for q in quads], dtype=np.int64)
+    bounds = np.concatenate([[0], np.cumsum(sizes)]).tolist()
+    cells = np.arange(bounds[-1], dtype=np.int64)
+    face_of = np.repeat(np.arange(len(quads), dtype=np.int64), 4 * sizes)
+    key = np.unique(face_of * np.int64(max(n, 1)) + np.concatenate(quads).ravel())
+    cut = np.searchsorted(key, np.arange(len(quads) + 1, dtype=np.int64) * np.int64(max(n, 1))).tolist()
+    for k, i in enumerate(planar):  # a loop over CAD faces
+        cell_sets[f"face_{i}"] = cells[bounds[k] : bounds[k + 1]]
+        point_sets[f"face_{i}"] = key[cut[k] : cut[k + 1]] - np.int64(k) * np.int64(max(n, 1))
     edge_sets = {}
     for j, ids in disc.nodes.items():
         # A closed edge (a hole's circle) starts and ends at its seam vertex: list it once.

@@ -405,29 +405,28 @@ class _Discretization:
         n = len(used)
         self.vertices = topo.vertices[used].reshape(-1, 3)
         self.nodes: dict[int, NDArray[np.int64]] = {}
-        self.xyz: dict[int, NDArray[np.float64]] = {}
         self.curve_mid: dict[int, NDArray[np.float64]] = {}
-        for (j, k), (a, b) in zip(counts.items(), new[ends], strict=True):  # a loop over CAD edges
-            k = 2 * k
-            if (j, k) not in samples:  # kept across recovery attempts: only changed edges resampled
-                samples[j, k] = graded.sample(j, k) if graded else topo.edges[j].sample(2 * k)
-            fine = samples[j, k]  # the nodes, and halfway between them
-            pts = fine[0::2].copy()
+        fine_of = []
+        for j, k in counts.items():  # a loop over CAD edges
+            if (j, 2 * k) not in samples:  # kept across recovery attempts: only changed edges resampled
+                samples[j, 2 * k] = graded.sample(j, 2 * k) if graded else topo.edges[j].sample(4 * k)
+            fine = samples[j, 2 * k]  # the nodes, and halfway between them
             if topo.edges[j].kind != "LINE":
                 self.curve_mid[j] = fine[1::2]  # mid-edge nodes of second-order elements
-            pts[0], pts[-1] = self.vertices[a], self.vertices[b]
-            ids = np.empty(k + 1, dtype=np.int64)
-            ids[0], ids[-1] = a, b
-            ids[1:-1] = n + np.arange(k - 1)
-            n += k - 1
-            self.nodes[j] = ids
-            self.xyz[j] = pts
+            fine_of.append(fine)
+        # Every edge's node ids at once: its two vertices at the ends, its inner nodes
+        # numbered on from the vertices, edge after edge.
+        pieces = 2 * np.array(list(counts.values()), dtype=np.int64).reshape(-1)
+        first = np.cumsum(pieces + 1) - (pieces + 1)  # where each edge's ids start
+        inner = n + np.cumsum(pieces - 1) - (pieces - 1)  # each edge's first inner id
+        ids = np.repeat(inner - first - 1, pieces + 1) + np.arange(int((pieces + 1).sum()), dtype=np.int64)
+        ids[first], ids[first + pieces] = new[ends[:, 0]], new[ends[:, 1]]
+        for j, a, b in zip(counts, first.tolist(), (first + pieces + 1).tolist(), strict=True):
+            self.nodes[j] = ids[a:b]
+        n += int((pieces - 1).sum())
         self.n_nodes = n
         # Every node's coordinates, once (each face reads its loops from them).
-        self.points = np.empty((n, 3))
-        self.points[: len(self.vertices)] = self.vertices
-        for j, ids in self.nodes.items():  # a loop over CAD edges
-            self.points[ids[1:-1]] = self.xyz[j][1:-1]
+        self.points = np.concatenate([self.vertices, *(fine[2:-1:2] for fine in fine_of)]).reshape(-1, 3)
 
 
 @dataclass(frozen=True)

@@ -151,7 +151,8 @@ def topology(shape: Any) -> Topology:
     for f in faces:  # a loop over CAD faces
         # The type only: unrestricted, so the face's UV bounds (a pass over its edges'
         # curves on the surface) are not computed for it.
-        kind = surface_kinds[BRepAdaptor_Surface(f, False).GetType()]
+        adaptor = BRepAdaptor_Surface(f, False)
+        kind = surface_kinds[adaptor.GetType()]
         props = _surface_properties(f)  # once a face: its area and centre of area
         area = float(props.Mass())
         plane = None if kind == "PLANE" else _flat_plane(f, props)
@@ -159,7 +160,7 @@ def topology(shape: Any) -> Topology:
             outer = BRepTools.OuterWire_s(f)
             wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
             loops = tuple(tuple(edge_index[hash(e)] for e in _wire_edges(w)) for w in wires)
-            frame = _face_frame(f, props) if plane is None else plane
+            frame = _face_frame(f, props, adaptor) if plane is None else plane
             out_faces.append(
                 CadFace(kind, area, loops, *frame, tolerance=_max_tolerance(f), flat=plane is not None)
             )
@@ -253,18 +254,21 @@ def _surface_properties(face: Any) -> Any:
 
 
 def _face_frame(
-    face: Any, props: Any
+    face: Any, props: Any, adaptor: Any = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Origin, outward normal and x axis of a planar face, as build123d's ``Plane(face)``
     gives them: the origin at the face's centre of area, ``x`` the surface's own x
     direction, ``z`` the face's normal (reversed faces flipped), both rounded to 14
     decimals, then made an orthonormal right-handed frame by ``gp_Ax3``. ``props``: the
-    face's surface properties (:func:`_surface_properties`)."""
+    face's surface properties (:func:`_surface_properties`); ``adaptor``: its unrestricted
+    ``BRepAdaptor_Surface``, when made already."""
     from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepGProp import BRepGProp_Face
     from OCP.Geom import Geom_BoundedSurface, Geom_Plane, Geom_RectangularTrimmedSurface
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
+    from OCP.TopAbs import TopAbs_REVERSED
 
     surface = BRep_Tool.Surface_s(face)
     origin = props.CentreOfMass()
@@ -274,15 +278,22 @@ def _face_frame(
     else:
         x_vec = gp_Vec(surface.Position().XDirection())
     # The normal where the origin of space projects onto the surface. On a plane its
-    # derivatives, so the normal, are the same everywhere (the same bits): no projection.
+    # derivatives, so the normal, are the same everywhere (the same bits): no projection,
+    # and BRepGProp_Face's normal (the located surface's D1U x D1V, turned over on a
+    # reversed face) is taken from the unrestricted surface, without the face's UV bounds
+    # (a plane's derivatives do not depend on them; a B-spline's evaluation may).
     basis = surface.BasisSurface() if isinstance(surface, Geom_RectangularTrimmedSurface) else surface
+    z_vec = gp_Vec()
     if isinstance(basis, Geom_Plane):
-        u, v = 0.0, 0.0
+        d1u, d1v = gp_Vec(), gp_Vec()
+        (BRepAdaptor_Surface(face, False) if adaptor is None else adaptor).D1(0.0, 0.0, gp_Pnt(), d1u, d1v)
+        z_vec = d1u.Crossed(d1v)
+        if face.Orientation() == TopAbs_REVERSED:
+            z_vec.Reverse()
     else:
         u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
-    z_vec = gp_Vec()
-    BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
-    x_dir, z_dir = (gp_Vec(*(round(c, 14) for c in _xyz(w))) for w in (x_vec, z_vec))
+        BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
+    x_dir, z_dir = (gp_Vec(round(w.X(), 14), round(w.Y(), 14), round(w.Z(), 14)) for w in (x_vec, z_vec))
     if z_dir.Magnitude() == 0.0 or x_dir.Magnitude() == 0.0:
         raise DegenerateDomainError("a planar face has no normal: its surface is degenerate")
     ax3 = gp_Ax3(gp_Pnt(origin.XYZ()), gp_Dir(z_dir.Normalized().XYZ()), gp_Dir(x_dir.Normalized().XYZ()))
