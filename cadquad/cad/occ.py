@@ -307,11 +307,14 @@ def _reversed(shape: Any) -> bool:
     return shape.Orientation() == TopAbs_REVERSED
 
 
-def _curve_param(curve: Any, fraction: float) -> float:
-    """The curve parameter at a fraction of its arc length (build123d's ``Edge.param_at``)."""
+def _curve_param(curve: Any, fraction: float, length: float | None = None) -> float:
+    """The curve parameter at a fraction of its arc length (build123d's ``Edge.param_at``);
+    ``length``: the curve's ``GCPnts_AbscissaPoint.Length``, when known (the same number:
+    an integration along a B-spline, not to be done twice)."""
     from OCP.GCPnts import GCPnts_AbscissaPoint
 
-    length = GCPnts_AbscissaPoint.Length_s(curve)
+    if length is None:
+        length = GCPnts_AbscissaPoint.Length_s(curve)
     return GCPnts_AbscissaPoint(curve, length * fraction, curve.FirstParameter()).Parameter()
 
 
@@ -341,10 +344,16 @@ def _wire_points(wire: Any, positions: Sequence[float]) -> NDArray[np.float64]:
     frac = np.divide(local, own, out=np.zeros_like(local), where=own != 0)
     forward = np.array([_forward(e) for e in edges])
     frac = np.where(forward[idx], frac, 1.0 - frac)
+    from OCP.GCPnts import GCPnts_AbscissaPoint
+
     curves = [BRepAdaptor_Curve(e) for e in edges]
+    arcs = [GCPnts_AbscissaPoint.Length_s(c) for c in curves]  # once an edge, not once a point
     # OpenCascade finds one parameter per call: a loop over sample points of a wire.
     return np.array(
-        [_xyz(curves[i].Value(_curve_param(curves[i], float(f)))) for i, f in zip(idx, frac, strict=True)]
+        [
+            _xyz(curves[i].Value(_curve_param(curves[i], float(f), arcs[i])))
+            for i, f in zip(idx, frac, strict=True)
+        ]
     )
 
 

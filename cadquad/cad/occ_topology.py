@@ -338,10 +338,12 @@ def _edge_ends(edge: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The edge's first and last points in its own direction, as build123d's ``edge @ 0``
     and ``edge @ 1`` find them."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GCPnts import GCPnts_AbscissaPoint
 
     curve = BRepAdaptor_Curve(edge)
+    length = GCPnts_AbscissaPoint.Length_s(curve)  # once for both ends
     ends = [0.0, 1.0] if _forward(edge) else [1.0, 0.0]
-    a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t)))) for t in ends)
+    a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t, length)))) for t in ends)
     return a, b
 
 
@@ -387,12 +389,14 @@ def _length_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
     """The fallback: ``k + 1`` points at equal distances along the edge, as build123d's
     ``positions(..., PositionMode.LENGTH)`` places them."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GCPnts import GCPnts_AbscissaPoint
 
     curve = BRepAdaptor_Curve(edge)
     d = np.linspace(0.0, 1.0, k + 1) * length
     if not _forward(edge):
         d = length - d
-    return np.array([_xyz(curve.Value(_curve_param(curve, float(s / length)))) for s in d])
+    arc = GCPnts_AbscissaPoint.Length_s(curve)  # once, not once a point
+    return np.array([_xyz(curve.Value(_curve_param(curve, float(s / length), arc))) for s in d])
 
 
 def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | None:
