@@ -319,7 +319,8 @@ def _curve_param(curve: Any, fraction: float, length: float | None = None) -> fl
 
 
 def _xyz(p: Any) -> tuple[float, float, float]:
-    return (p.X(), p.Y(), p.Z())
+    """A gp point's, vector's or direction's coordinates (``Coord()``: one call, not three)."""
+    return p.Coord()
 
 
 def _wire_points(wire: Any, positions: Sequence[float]) -> NDArray[np.float64]:
