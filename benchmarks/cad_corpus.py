@@ -548,7 +548,7 @@ def run_part(
             target, source = max(1, round(info.flat_area / h**2)), "A / h^2 (no cadquad mesh)"
         sizes.append((d, h, target, source, c))
     notes: list[str] = []
-    gruns = [Run(error="Gmsh not run")] * len(sizes)
+    gruns = [Run(error=NOT_RUN)] * len(sizes)
     if gmsh:
         import concurrent.futures
         import multiprocessing
@@ -570,6 +570,7 @@ def run_part(
 
 
 GMSH_VERSION = ["n/a"]  # set by the first Gmsh child
+NOT_RUN = "Gmsh not run"
 
 
 # --------------------------------------------------------------------------- report
@@ -635,9 +636,10 @@ def size_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], k: int) -> l
         )
         said = [f"cadquad: {c.error}"] if c.error else []
         said += [f"cadquad: {n}" for n in c.notes]
-        said += [g.error] if g.error else []
+        ran = g.error != NOT_RUN  # --no-gmsh: nothing to say about Gmsh
+        said += [g.error] if g.error and ran else []
         said += g.notes
-        if sr.target_source != "cadquad's count":
+        if sr.target_source != "cadquad's count" and ran:
             said.append(f"Gmsh calibrated to {sr.target:,} quads ({sr.target_source})")
         if said:
             problems.append(f"- `{info.name}`: " + "; ".join(said))
@@ -672,16 +674,17 @@ def totals_report(parts: Sequence[tuple[PartInfo, list[SizeResult]]], divisions:
         g_lost = sum(info.n_flat - (r.gmsh.meshed_flat if r.gmsh.ok else 0) for info, r in results)
         c_parts = sum(1 for _, r in results if not r.cadquad.ok)
         g_parts = sum(1 for _, r in results if not r.gmsh.ok)
+        ran = any(r.gmsh.error != NOT_RUN for _, r in results)
         rows.append(
             [
                 d.label,
                 f"{ct:.2f}",
-                f"{gt:.2f}",
-                f"{gt / ct:.2f}" if ct else "-",
+                f"{gt:.2f}" if ran else "-",
+                f"{gt / ct:.2f}" if ct and ran else "-",
                 f"{bc:.2f} / {bg:.2f} ({len(both)} parts, ratio {bg / bc:.2f})" if bc else "-",
                 f"{flat:,}",
                 f"{c_lost:,} = {c_lost / max(flat, 1):.0%} ({c_parts} of {len(results)})",
-                f"{g_lost:,} = {g_lost / max(flat, 1):.0%} ({g_parts} of {len(results)})",
+                f"{g_lost:,} = {g_lost / max(flat, 1):.0%} ({g_parts} of {len(results)})" if ran else "-",
             ]
         )
     out = ["## Totals", "", *table(header, rows), ""]
