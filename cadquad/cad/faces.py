@@ -58,21 +58,37 @@ def _reason(i: int, exc: Exception) -> str:
     return msg if msg.startswith(f"face_{i}:") else f"face_{i}: {msg}"
 
 
-def _face_problem(topo: Topology, i: int, r: _FaceResult, chord: float) -> str:
-    """What :meth:`QuadMesh.validate` would reject in face ``i``'s mesh, in its own plane
-    (quads strictly convex and counter-clockwise, their areas adding up to the face's),
-    or ``""``: checked per face so that one bad face is left out, not the part."""
+def _face_problems(
+    topo: Topology, faces: Sequence[int], results: dict[int, _FaceResult], chord: float
+) -> dict[int, str]:
+    """What :meth:`QuadMesh.validate` would reject in each face's mesh, in its own plane
+    (quads strictly convex and counter-clockwise, their areas adding up to the face's), by
+    face (the faces with none left out): checked per face so that one bad face is left
+    out, not the part. All faces' quads at once (a face's own numpy calls cost more than
+    the arithmetic on its quads), each face's coordinates relative to its first node as
+    :func:`~cadquad.kernels.geometry.quad_areas` takes them, so the same bits."""
     from cadquad.kernels.geometry import corner_cross, quad_areas
 
-    m = r.mesh
-    xy = m.points[m.quads]
-    bad = int((corner_cross(xy - xy[:, :1]) <= 0).any(axis=1).sum())
-    if bad:
-        return f"{bad} of its {len(m.quads)} quads are not strictly convex"
-    area, got = topo.faces[i].area, float(quad_areas(m.points, m.quads).sum())
-    if abs(got - area) > area_slack(topo, i, chord) + TOL.area_check * area:
-        return f"its quads' areas sum to {got:.9g}, the face's area is {area:.9g}"
-    return ""
+    if not faces:
+        return {}
+    meshes = [results[i].mesh for i in faces]
+    sizes = np.array([len(m.quads) for m in meshes], dtype=np.int64)
+    rel = np.concatenate([m.points[m.quads] - m.points[0] for m in meshes]).reshape(-1, 4, 2)
+    bad = (corner_cross(rel - rel[:, :1]) <= 0).any(axis=1)
+    n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
+    # A first point at the origin: quad_areas' own shift is by zero, exactly.
+    flat = np.concatenate([np.zeros((1, 2)), rel.reshape(-1, 2)])
+    area_of = quad_areas(flat, 1 + np.arange(4 * len(rel), dtype=np.int64).reshape(-1, 4))
+    start = np.concatenate([[0], np.cumsum(sizes)])
+    out = {}
+    for k, i in enumerate(faces):  # a loop over CAD faces
+        if n_bad[k]:
+            out[i] = f"{int(n_bad[k])} of its {int(sizes[k])} quads are not strictly convex"
+            continue
+        area, got = topo.faces[i].area, float(area_of[start[k] : start[k + 1]].sum())
+        if abs(got - area) > area_slack(topo, i, chord) + TOL.area_check * area:
+            out[i] = f"its quads' areas sum to {got:.9g}, the face's area is {area:.9g}"
+    return out
 
 
 def _check_scheme(scheme: str) -> None:
@@ -250,11 +266,11 @@ def mesh_topology(
     caps = divide.caps([face_meshes[i] for i in done_faces]) if divide else size
     raised = improve_faces([face_meshes[i].mesh for i in done_faces], caps)
     for i, pts in zip(done_faces, raised, strict=True):
-        face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
-        bad = _face_problem(topo, i, face_meshes[i], chord)
-        if bad:  # never half a face: the whole face is left out
-            why[i] = f"face_{i}: {bad}"
-            del face_meshes[i]
+        if pts is not face_meshes[i].mesh.points:  # a face with a band: its nodes moved
+            face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
+    for i, bad in _face_problems(topo, done_faces, face_meshes, chord).items():
+        why[i] = f"face_{i}: {bad}"  # never half a face: the whole face is left out
+        del face_meshes[i]
     failed = tuple(why[i] for i in sorted(why))
     if failed:
         if strict or len(why) == len(planar):
@@ -398,29 +414,28 @@ class _Discretization:
         n = len(used)
         self.vertices = topo.vertices[used].reshape(-1, 3)
         self.nodes: dict[int, NDArray[np.int64]] = {}
-        self.xyz: dict[int, NDArray[np.float64]] = {}
         self.curve_mid: dict[int, NDArray[np.float64]] = {}
-        for (j, k), (a, b) in zip(counts.items(), new[ends], strict=True):  # a loop over CAD edges
-            k = 2 * k
-            if (j, k) not in samples:  # kept across recovery attempts: only changed edges resampled
-                samples[j, k] = graded.sample(j, k) if graded else topo.edges[j].sample(2 * k)
-            fine = samples[j, k]  # the nodes, and halfway between them
-            pts = fine[0::2].copy()
+        fine_of = []
+        for j, k in counts.items():  # a loop over CAD edges
+            if (j, 2 * k) not in samples:  # kept across recovery attempts: only changed edges resampled
+                samples[j, 2 * k] = graded.sample(j, 2 * k) if graded else topo.edges[j].sample(4 * k)
+            fine = samples[j, 2 * k]  # the nodes, and halfway between them
             if topo.edges[j].kind != "LINE":
                 self.curve_mid[j] = fine[1::2]  # mid-edge nodes of second-order elements
-            pts[0], pts[-1] = self.vertices[a], self.vertices[b]
-            ids = np.empty(k + 1, dtype=np.int64)
-            ids[0], ids[-1] = a, b
-            ids[1:-1] = n + np.arange(k - 1)
-            n += k - 1
-            self.nodes[j] = ids
-            self.xyz[j] = pts
+            fine_of.append(fine)
+        # Every edge's node ids at once: its two vertices at the ends, its inner nodes
+        # numbered on from the vertices, edge after edge.
+        pieces = 2 * np.array(list(counts.values()), dtype=np.int64).reshape(-1)
+        first = np.cumsum(pieces + 1) - (pieces + 1)  # where each edge's ids start
+        inner = n + np.cumsum(pieces - 1) - (pieces - 1)  # each edge's first inner id
+        ids = np.repeat(inner - first - 1, pieces + 1) + np.arange(int((pieces + 1).sum()), dtype=np.int64)
+        ids[first], ids[first + pieces] = new[ends[:, 0]], new[ends[:, 1]]
+        for j, a, b in zip(counts, first.tolist(), (first + pieces + 1).tolist(), strict=True):
+            self.nodes[j] = ids[a:b]
+        n += int((pieces - 1).sum())
         self.n_nodes = n
         # Every node's coordinates, once (each face reads its loops from them).
-        self.points = np.empty((n, 3))
-        self.points[: len(self.vertices)] = self.vertices
-        for j, ids in self.nodes.items():  # a loop over CAD edges
-            self.points[ids[1:-1]] = self.xyz[j][1:-1]
+        self.points = np.concatenate([self.vertices, *(fine[2:-1:2] for fine in fine_of)]).reshape(-1, 3)
 
 
 @dataclass(frozen=True)
@@ -463,7 +478,8 @@ def _loop_nodes(
     each; ``flip``: reversed, still starting at the same vertex (segment p then runs the
     other way along what was segment K - 1 - p)."""
     gid = np.concatenate([disc.nodes[j][:-1] if fwd else disc.nodes[j][:0:-1] for j, fwd in loop])
-    own = np.concatenate([np.full(2 * disc.counts[j], j) for j, _ in loop])
+    edges = [j for j, _ in loop]
+    own = np.repeat(np.array(edges, dtype=np.int64), [2 * disc.counts[j] for j in edges])
     if flip:
         gid, own = np.roll(gid[::-1], 1), own[::-1]
     return gid, own

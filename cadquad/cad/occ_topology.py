@@ -6,7 +6,7 @@ them for the same shape, bit for bit; edges are sampled on the true curve.
 
 from __future__ import annotations
 
-from functools import cache, partial
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -145,11 +145,14 @@ def topology(shape: Any) -> Topology:
         kind = curve_kinds[curve.GetType()]
         length = _length(e)
         radius = float(curve.Circle().Radius()) if kind == "CIRCLE" else 0.0
-        sample = partial(_edge_points, e, kind, length, radius)
+        sample = _EdgeSampler(e, kind, length, radius)
         edges.append(CadEdge(kind=kind, length=length, start=a, end=b, sample=sample, radius=radius))
     out_faces = []
     for f in faces:  # a loop over CAD faces
-        kind = surface_kinds[BRepAdaptor_Surface(f).GetType()]
+        # The type only: unrestricted, so the face's UV bounds (a pass over its edges'
+        # curves on the surface) are not computed for it.
+        adaptor = BRepAdaptor_Surface(f, False)
+        kind = surface_kinds[adaptor.GetType()]
         props = _surface_properties(f)  # once a face: its area and centre of area
         area = float(props.Mass())
         plane = None if kind == "PLANE" else _flat_plane(f, props)
@@ -157,7 +160,7 @@ def topology(shape: Any) -> Topology:
             outer = BRepTools.OuterWire_s(f)
             wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
             loops = tuple(tuple(edge_index[hash(e)] for e in _wire_edges(w)) for w in wires)
-            frame = _face_frame(f, props) if plane is None else plane
+            frame = _face_frame(f, props, adaptor) if plane is None else plane
             out_faces.append(
                 CadFace(kind, area, loops, *frame, tolerance=_max_tolerance(f), flat=plane is not None)
             )
@@ -251,18 +254,21 @@ def _surface_properties(face: Any) -> Any:
 
 
 def _face_frame(
-    face: Any, props: Any
+    face: Any, props: Any, adaptor: Any = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Origin, outward normal and x axis of a planar face, as build123d's ``Plane(face)``
     gives them: the origin at the face's centre of area, ``x`` the surface's own x
     direction, ``z`` the face's normal (reversed faces flipped), both rounded to 14
     decimals, then made an orthonormal right-handed frame by ``gp_Ax3``. ``props``: the
-    face's surface properties (:func:`_surface_properties`)."""
+    face's surface properties (:func:`_surface_properties`); ``adaptor``: its unrestricted
+    ``BRepAdaptor_Surface``, when made already."""
     from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepGProp import BRepGProp_Face
-    from OCP.Geom import Geom_BoundedSurface
+    from OCP.Geom import Geom_BoundedSurface, Geom_Plane, Geom_RectangularTrimmedSurface
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
+    from OCP.TopAbs import TopAbs_REVERSED
 
     surface = BRep_Tool.Surface_s(face)
     origin = props.CentreOfMass()
@@ -271,11 +277,23 @@ def _face_frame(
         surface.D1(0.5, 0.5, gp_Pnt(), x_vec, tangent_v)
     else:
         x_vec = gp_Vec(surface.Position().XDirection())
-    # The normal where the origin of space projects onto the surface.
-    u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
+    # The normal where the origin of space projects onto the surface. On a plane its
+    # derivatives, so the normal, are the same everywhere (the same bits): no projection,
+    # and BRepGProp_Face's normal (the located surface's D1U x D1V, turned over on a
+    # reversed face) is taken from the unrestricted surface, without the face's UV bounds
+    # (a plane's derivatives do not depend on them; a B-spline's evaluation may).
+    basis = surface.BasisSurface() if isinstance(surface, Geom_RectangularTrimmedSurface) else surface
     z_vec = gp_Vec()
-    BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
-    x_dir, z_dir = (gp_Vec(*(round(c, 14) for c in _xyz(w))) for w in (x_vec, z_vec))
+    if isinstance(basis, Geom_Plane):
+        d1u, d1v = gp_Vec(), gp_Vec()
+        (BRepAdaptor_Surface(face, False) if adaptor is None else adaptor).D1(0.0, 0.0, gp_Pnt(), d1u, d1v)
+        z_vec = d1u.Crossed(d1v)
+        if face.Orientation() == TopAbs_REVERSED:
+            z_vec.Reverse()
+    else:
+        u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
+        BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
+    x_dir, z_dir = (gp_Vec(round(w.X(), 14), round(w.Y(), 14), round(w.Z(), 14)) for w in (x_vec, z_vec))
     if z_dir.Magnitude() == 0.0 or x_dir.Magnitude() == 0.0:
         raise DegenerateDomainError("a planar face has no normal: its surface is degenerate")
     ax3 = gp_Ax3(gp_Pnt(origin.XYZ()), gp_Dir(z_dir.Normalized().XYZ()), gp_Dir(x_dir.Normalized().XYZ()))
@@ -300,14 +318,46 @@ def _bbox_size(shape: Any) -> NDArray[np.float64]:
     return np.array([b - a for a, b in zip(lo, hi, strict=True)], dtype=np.float64)
 
 
-def _edge_points(edge: Any, kind: str, length: float, radius: float, k: int) -> NDArray[np.float64]:
-    """``k + 1`` points at equal arc length along the edge, in its own direction."""
+class _EdgeSampler:
+    """An edge's :attr:`CadEdge.sample`: :func:`_edge_points`, its ends found once (each
+    costs two arc-length searches, and an edge is sampled at several counts)."""
+
+    __slots__ = ("edge", "kind", "length", "radius", "_ends")
+
+    def __init__(self, edge: Any, kind: str, length: float, radius: float) -> None:
+        self.edge, self.kind, self.length, self.radius = edge, kind, length, radius
+        self._ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def __call__(self, k: int) -> NDArray[np.float64]:
+        if self._ends is None:
+            self._ends = _edge_ends(self.edge)
+        return _edge_points(self.edge, self.kind, self.length, self.radius, k, self._ends)
+
+
+def _edge_ends(edge: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The edge's first and last points in its own direction, as build123d's ``edge @ 0``
+    and ``edge @ 1`` find them."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GCPnts import GCPnts_AbscissaPoint
 
     curve = BRepAdaptor_Curve(edge)
-    # The ends, as build123d's ``edge @ 0`` and ``edge @ 1`` find them.
+    length = GCPnts_AbscissaPoint.Length_s(curve)  # once for both ends
     ends = [0.0, 1.0] if _forward(edge) else [1.0, 0.0]
-    a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t)))) for t in ends)
+    a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t, length)))) for t in ends)
+    return a, b
+
+
+def _edge_points(
+    edge: Any,
+    kind: str,
+    length: float,
+    radius: float,
+    k: int,
+    ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> NDArray[np.float64]:
+    """``k + 1`` points at equal arc length along the edge, in its own direction
+    (``ends``: :func:`_edge_ends`, when known)."""
+    a, b = _edge_ends(edge) if ends is None else ends
     t = np.linspace(0.0, 1.0, k + 1)
     if kind == "LINE":
         return a + t[:, None] * (b - a)
@@ -339,12 +389,14 @@ def _length_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
     """The fallback: ``k + 1`` points at equal distances along the edge, as build123d's
     ``positions(..., PositionMode.LENGTH)`` places them."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GCPnts import GCPnts_AbscissaPoint
 
     curve = BRepAdaptor_Curve(edge)
     d = np.linspace(0.0, 1.0, k + 1) * length
     if not _forward(edge):
         d = length - d
-    return np.array([_xyz(curve.Value(_curve_param(curve, float(s / length)))) for s in d])
+    arc = GCPnts_AbscissaPoint.Length_s(curve)  # once, not once a point
+    return np.array([_xyz(curve.Value(_curve_param(curve, float(s / length), arc))) for s in d])
 
 
 def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | None:
