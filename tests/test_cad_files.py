@@ -187,3 +187,19 @@ def test_assembly_is_meshed_solid_by_solid():
     bad = replace(m, points=np.concatenate([m.points, copy]), quads=quads, point_sets=sets)
     with pytest.raises(cadquad.errors.InvalidMeshError, match=r"coincide"):
         bad.validate()
+
+
+def test_a_face_whose_pieces_stay_too_long_is_divided_finer_not_the_part_lost():
+    """lead_frame at size 0.327: its die-pad face (168 edges, 8 holes) kept interior edges
+    of 0.3449 at the holes' corners (the nodes that would have split them hid boundary
+    segments), and the part-wide size check then raised for the whole part. The face's
+    edges near them are now divided finer, as for a missed segment: every planar face is
+    meshed, valid, within the size."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cadquad.cad.NonPlanarFaceWarning)
+        warnings.simplefilter("error", cadquad.cad.FaceNotMeshedWarning)
+        m = cadquad.mesh(corpus("lead_frame"), size=0.327)
+    m.validate()
+    assert len(m.cad.faces) == 94 and not m.cad.failed
+    xyz = m.points[m.quads]
+    assert np.linalg.norm(np.roll(xyz, -1, axis=1) - xyz, axis=-1).max() <= 0.327 * (1 + 1e-9)

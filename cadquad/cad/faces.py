@@ -231,6 +231,7 @@ def mesh_topology(
     for attempt in range(RECOVERY_ATTEMPTS + 1):
         disc = _Discretization(topo, counts, samples, divide)
         missed: dict[int, set[int]] = {}
+        overlong: dict[int, float] = {}
         for done, i in enumerate(todo):
             _progress.report("meshing faces", done, len(todo))
             face_meshes.pop(i, None)
@@ -240,6 +241,8 @@ def mesh_topology(
                 )
             except MissingSegments as exc:
                 missed[i] = exc.edges  # type: ignore[attr-defined]
+            except _Overlong as exc:  # recovered as a missed segment: its edges divided finer
+                missed[i], overlong[i] = exc.edges, exc.longest
             except CadquadError as exc:  # this face cannot be meshed: the others still are
                 why[i] = _reason(i, exc)
         if not missed:
@@ -247,7 +250,10 @@ def mesh_topology(
         if attempt == RECOVERY_ATTEMPTS:
             for i, edges in missed.items():
                 why[i] = (
-                    f"face_{i}: the triangulation did not recover its boundary along edges "
+                    f"face_{i}: its pieces keep an edge of {overlong[i]:.6g}, over size={size:.6g}, "
+                    f"after dividing edges {sorted(edges)} {2**RECOVERY_ATTEMPTS} times finer"
+                    if i in overlong
+                    else f"face_{i}: the triangulation did not recover its boundary along edges "
                     f"{sorted(edges)} after dividing them {2**RECOVERY_ATTEMPTS} times finer"
                 )
             break
@@ -576,4 +582,35 @@ def _mesh_face(
         raise
     except DomainError as exc:  # mesh_loops checks the loops: say which face
         raise DomainError(f"face_{index}: {exc}") from None
+    if not isinstance(size, Field):
+        _check_face_size(fm, size, face.tolerance, np.concatenate([c for c, _ in loops2d]), seg_edge)
     return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped, tuple(notes))
+
+
+class _Overlong(Exception):
+    """A face's pieces left an edge over the size (interior nodes that would have hidden
+    a boundary segment were dropped near a corner): the CAD edges near it, to be divided
+    finer as for a missed segment, and the longest edge."""
+
+    def __init__(self, edges: set[int], longest: float):
+        super().__init__(f"an edge of {longest:.6g}")
+        self.edges, self.longest = edges, longest
+
+
+def _check_face_size(
+    fm: Any, size: float, tolerance: float, coarse: NDArray[np.float64], seg_edge: list[NDArray[np.int64]]
+) -> None:
+    """Raise :class:`_Overlong` naming the CAD edges within two sizes of every quad edge of
+    the face's pieces longer than ``size`` (the part-wide check's rule and slack), all of
+    the face's edges if none is that near."""
+    p = fm.points[fm.quads]
+    d = np.roll(p, -1, axis=1) - p
+    length = np.sqrt((d**2).sum(axis=-1))
+    over = length > size * (1 + TOL.size) + 2.0 * tolerance
+    if not over.any():
+        return
+    mid = (p + 0.5 * d)[over]  # the long edges' midpoints, few
+    owner = np.concatenate(seg_edge)  # coarse node k starts a segment of that CAD edge
+    near = (((coarse[None, :, :] - mid[:, None, :]) ** 2).sum(axis=-1) <= (2.0 * size) ** 2).any(axis=0)
+    edges = {int(j) for j in owner[near]} or {int(j) for j in owner}
+    raise _Overlong(edges, float(length.max()))
