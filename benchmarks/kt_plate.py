@@ -22,8 +22,17 @@ stress elements into bricks of the section's thickness, so a thickness of the ho
 radius is a thick plate, with ``sigma_zz`` up to 0.3 at the hole and a Kt 1.5-2 % higher
 (measured at h = 0.5: CPS8 3.132 at thickness 1, 3.080 at 0.01).
 
-``--layers K`` adds cadquad with ``K`` rows of quads along the boundary
-(``cadquad.mesh(..., layers=K)``) as a third mesher, in the same run.
+Besides the shared field, cadquad's own grading: ``size=[H, cadquad.Refine(near=arc,
+size=H / k, growth=1.2)]``, a uniform far size ``H`` refined near the hole's arc (the
+polygon's sides as a shapely line), for ``H`` in ``REFINE_LEVELS`` and each ``k`` in
+``REFINE_K``. ``--layers K`` adds cadquad with ``K`` rows of quads along the boundary
+(``cadquad.mesh(..., layers=K)``) to the shared field and to the finest ``k``, in the
+same run. Every curve's DOF to stay within 1 % / 0.5 % is printed with its ratio to
+Gmsh's.
+
+For the meshes on the shared field the run also prints how the edges compare with the
+field: each edge's length over the size at its midpoint (median, 95th percentile,
+largest) and the quad count over the integral of ``1 / size^2`` over the plate.
 
 Run: ``python benchmarks/kt_plate.py [--quick] [--layers 3] [--picture docs/kt_plate.png]``.
 """
@@ -54,19 +63,66 @@ E_MOD, NU = 1000.0, 0.3
 THICKNESS = 0.001 * W
 LEVELS = (1.6, 1.2, 0.9, 0.7, 0.5, 0.35, 0.25)
 REFERENCE = (0.1, 0.07)
+REFINE_LEVELS = (*LEVELS, 0.18, 0.125)
+REFINE_K = (8, 16)
+GROWTH = 1.2
+CONVERGED = 3.0868  # the reference of the last full run: --quick measures against it
 
 
 def size_field(h: float):
     return lambda p: h * (0.25 + 0.75 * np.minimum(1.0, (np.hypot(p[:, 0], p[:, 1]) - R) / 5.0))
 
 
-def cadquad_mesh(h: float, layers: int = 0) -> QuadMesh:
+def field_radial(h: float, r: np.ndarray) -> np.ndarray:
+    return h * (0.25 + 0.75 * np.minimum(1.0, (r - R) / 5.0))
+
+
+def refine_radial(h: float, k: float, r: np.ndarray) -> np.ndarray:
+    return np.minimum(h, h / k + (GROWTH - 1.0) * (r - R))
+
+
+def hole_arc(size: float) -> list[tuple[float, float]]:
     # The hole as a polygon whose sides are about twice the size there (each becomes two
     # edges): finer sides would force tiny elements, coarser ones a cruder circle.
-    n = max(4, int(np.ceil((0.5 * np.pi * R) / (2.0 * 0.25 * h))))
-    arc = [(R * np.cos(t), R * np.sin(t)) for t in np.linspace(0.0, 0.5 * np.pi, n + 1)]
-    region = shapely.Polygon([*arc, (0.0, W), (W, W), (W, 0.0)][::-1])
-    return cadquad.mesh(region, size=size_field(h), layers=layers)
+    n = max(4, int(np.ceil((0.5 * np.pi * R) / (2.0 * size))))
+    return [(R * np.cos(t), R * np.sin(t)) for t in np.linspace(0.0, 0.5 * np.pi, n + 1)]
+
+
+def plate(arc: list[tuple[float, float]]) -> shapely.Polygon:
+    return shapely.Polygon([*arc, (0.0, W), (W, W), (W, 0.0)][::-1])
+
+
+def cadquad_mesh(h: float, layers: int = 0) -> QuadMesh:
+    return cadquad.mesh(plate(hole_arc(0.25 * h)), size=size_field(h), layers=layers)
+
+
+def refine_mesh(h: float, k: float, layers: int = 0) -> QuadMesh:
+    """Uniform ``h`` far away, ``cadquad.Refine`` to ``h / k`` at the hole's arc."""
+    arc = hole_arc(h / k)
+    near = cadquad.Refine(near=shapely.LineString(arc), size=h / k, growth=GROWTH)
+    return cadquad.mesh(plate(arc), size=[h, near], layers=layers)
+
+
+def size_integral(radial) -> float:
+    """The integral of ``1 / size^2`` over the plate for a size ``radial(r)``: in polar
+    coordinates, the angle inside the square at radius ``r`` is ``pi / 2`` up to ``W``,
+    then ``pi / 2 - 2 arccos(W / r)``."""
+    edges = np.linspace(R, W * np.sqrt(2.0), 200_001)
+    r = 0.5 * (edges[1:] + edges[:-1])
+    angle = 0.5 * np.pi - 2.0 * np.arccos(np.minimum(1.0, W / r))
+    return float(np.sum(angle * r / radial(r) ** 2) * (edges[1] - edges[0]))
+
+
+def edge_stats(m: QuadMesh, radial) -> tuple[float, float, float, float]:
+    """Median, 95th percentile and largest edge length over the size at its midpoint, and
+    the quad count over the integral of ``1 / size^2``."""
+    e = m.quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    a, b = m.points[e[:, 0]], m.points[e[:, 1]]
+    mid = 0.5 * (a + b)
+    ratio = np.hypot(*(b - a).T) / radial(np.hypot(*mid.T))
+    med, p95 = np.percentile(ratio, [50, 95])
+    return float(med), float(p95), float(ratio.max()), len(m.quads) / size_integral(radial)
 
 
 def gmsh_mesh(h: float) -> QuadMesh:
@@ -181,6 +237,43 @@ def _frd_sxx(path: Path, node: int) -> float:
     raise RuntimeError(f"node {node} has no stress in {path}")
 
 
+def _first_within(err: np.ndarray, dof: np.ndarray, tol: float) -> float:
+    """The fewest DOF from which every finer level stays within ``tol``."""
+    ok = err <= tol
+    for i in range(len(ok)):
+        if ok[i:].all():
+            return float(dof[i])
+    return float("nan")
+
+
+def _picture(path: str, rows: dict, ref: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
+    for ax, order in zip(axes, (1, 2), strict=True):
+        for (name, o), r in sorted(rows.items()):
+            if o != order:
+                continue
+            data = [x for x in r if order == 1 or x[0] not in REFERENCE]
+            style = "--s" if name == "gmsh" else ("-o" if name.startswith("field") else "-^")
+            ax.semilogx([x[2] for x in data], [x[3] for x in data], style, ms=4, label=name)
+        ax.axhline(ref, color="k", lw=0.8)
+        ax.axhspan(ref * 0.99, ref * 1.01, color="0.9")
+        ax.axhspan(ref * 0.995, ref * 1.005, color="0.8")
+        ax.set_xlabel("degrees of freedom")
+        ax.set_title(f"CPS{4 * order}")
+        if order == 2:  # CPS4's panel takes its own range (the h = 0.7 drop is 11 %)
+            ax.set_ylim(ref * 0.97, ref * 1.03)
+    axes[0].set_ylabel("Kt")
+    axes[1].legend(fontsize=8)
+    fig.suptitle(f"quarter plate with a hole: Kt vs DOF (reference {ref:.4f}; bands 1 %, 0.5 %)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="three levels, no reference runs")
@@ -192,79 +285,75 @@ def main(argv: list[str] | None = None) -> int:
     if shutil.which("ccx") is None:
         print("ccx (CalculiX) is not on PATH", file=sys.stderr)
         return 2
-    levels = LEVELS[:3] if args.quick else LEVELS
+    levels = LEVELS[:3] if args.quick else (*LEVELS, *REFERENCE)
+    fine = REFINE_LEVELS[:3] if args.quick else REFINE_LEVELS
+    L = args.layers
+    # name, mesher of a level, the levels, the size as a function of the radius (for the
+    # edge statistics of the meshes on the shared field)
+    makers = [("field", cadquad_mesh, levels, field_radial), ("gmsh", gmsh_mesh, levels, field_radial)]
+    if L:
+        makers.append((f"field+{L}rows", lambda h: cadquad_mesh(h, L), levels, None))
+    for k in REFINE_K:
+        makers.append((f"Refine H/{k}", lambda h, k=k: refine_mesh(h, k), fine, None))
+    if L:
+        k = REFINE_K[-1]
+        makers.append((f"Refine H/{k}+{L}rows", lambda h, k=k: refine_mesh(h, k, L), fine, None))
     rows: dict[tuple[str, int], list[tuple[float, int, int, float]]] = {}
+    stats: dict[str, list[tuple[float, int, tuple[float, float, float, float]]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        makers = [("cadquad", cadquad_mesh), ("gmsh", gmsh_mesh)]
-        if args.layers:
-            makers.insert(1, (f"cadquad+{args.layers}rows", lambda h: cadquad_mesh(h, args.layers)))
-        for name, make in makers:
-            for h in (*levels, *(() if args.quick else REFERENCE)):
+        for name, make, hs, radial in makers:
+            for h in hs:
                 m = make(h)
                 for f in m.info.fallbacks:
                     print(f"  {name} h={h:g}: {f.why}", flush=True)
+                if radial is not None:
+                    stats.setdefault(name, []).append(
+                        (h, len(m.quads), edge_stats(m, lambda r, h=h, radial=radial: radial(h, r)))
+                    )
                 for order in (1, 2):
                     k, dof = kt(m, order, folder)
                     rows.setdefault((name, order), []).append((h, len(m.quads), dof, k))
                     print(
-                        f"{name:8s} CPS{4 * order} h={h:<5g} quads={len(m.quads):6d} dof={dof:7d} Kt={k:.5f}",
+                        f"{name:16s} CPS{4 * order} h={h:<5g} quads={len(m.quads):6d} dof={dof:7d} Kt={k:.5f}",
                         flush=True,
                     )
-    refs = [r[-1][3] for (n, o), r in rows.items() if o == 2 and r[-1][0] in REFERENCE and "rows" not in n]
-    ref = float(np.mean(refs)) if refs else float("nan")
+    refs = [
+        r[-1][3] for (n, o), r in rows.items() if o == 2 and r[-1][0] in REFERENCE and n in ("field", "gmsh")
+    ]
+    ref = float(np.mean(refs)) if refs else CONVERGED
     print(f"\nreference Kt (finest CPS8 of each mesher: {', '.join(f'{v:.5f}' for v in refs)}): {ref:.5f}\n")
-    print("| mesher | element | DOF within 1 % | DOF within 0.5 % | monotonic |")
-    print("|---|---|---|---|---|")
+    print(
+        "Edges over the size at their midpoints, and quads over the integral of 1 / size^2 (shared field):\n"
+    )
+    print("| h | mesher | quads | edge/size median | p95 | max | quads / integral |")
+    print("|---|---|---|---|---|---|---|")
+    for name, st in stats.items():
+        for h, n, (med, p95, top, cnt) in st:
+            print(f"| {h:g} | {name} | {n} | {med:.3f} | {p95:.3f} | {top:.3f} | {cnt:.2f} |")
+    print(
+        "\n| mesher | element | DOF within 1 % | DOF within 0.5 % | / Gmsh's (1 %) | / Gmsh's (0.5 %) | monotonic |"
+    )
+    print("|---|---|---|---|---|---|---|")
     need: dict[tuple[str, int], tuple[float, float]] = {}
-    for (name, order), r in sorted(rows.items()):
+    for (name, order), r in rows.items():
         data = [x for x in r if order == 1 or x[0] not in REFERENCE]  # CPS8's finest are the reference
         err = np.array([abs(x[3] / ref - 1.0) for x in data])
         dof = np.array([x[2] for x in data])
-
-        def first_within(tol: float, err=err, dof=dof) -> float:
-            # The fewest DOF from which every finer level stays within tol.
-            ok = err <= tol
-            for i in range(len(ok)):
-                if ok[i:].all():
-                    return float(dof[i])
-            return float("nan")
-
-        ks = np.array([x[3] for x in data])
-        steps = np.diff(ks)
-        mono = bool((steps >= 0).all() or (steps <= 0).all())
-        need[(name, order)] = (first_within(0.01), first_within(0.005))
-        print(
-            f"| {name} | CPS{4 * order} | {need[(name, order)][0]:.0f} | {need[(name, order)][1]:.0f} | {mono} |"
-        )
+        need[(name, order)] = (_first_within(err, dof, 0.01), _first_within(err, dof, 0.005))
     for order in (1, 2):
-        c, g = need.get(("cadquad", order)), need.get(("gmsh", order))
-        if c and g:
+        g = need[("gmsh", order)]
+        for (name, o), (n1, n05) in need.items():
+            if o != order:
+                continue
+            ks = np.array([x[3] for x in rows[(name, o)] if o == 1 or x[0] not in REFERENCE])
+            steps = np.diff(ks)
+            mono = bool((steps >= 0).all() or (steps <= 0).all())
             print(
-                f"CPS{4 * order}: cadquad / Gmsh DOF ratio within 1 %: {c[0] / g[0]:.2f}, within 0.5 %: {c[1] / g[1]:.2f}"
+                f"| {name} | CPS{4 * order} | {n1:.0f} | {n05:.0f} | {n1 / g[0]:.2f} | {n05 / g[1]:.2f} | {mono} |"
             )
     if args.picture:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        style = {"cadquad": "-o", "gmsh": "--s", f"cadquad+{args.layers}rows": "-^"}
-        for (name, order), r in sorted(rows.items()):
-            data = [x for x in r if order == 1 or x[0] not in REFERENCE]
-            ax.semilogx(
-                [x[2] for x in data], [x[3] for x in data], style[name], label=f"{name} CPS{4 * order}"
-            )
-        ax.axhline(ref, color="k", lw=0.8)
-        ax.axhspan(ref * 0.99, ref * 1.01, color="0.9")
-        ax.axhspan(ref * 0.995, ref * 1.005, color="0.8")
-        ax.set_xlabel("degrees of freedom")
-        ax.set_ylabel("Kt")
-        ax.set_title(f"quarter plate with a hole: Kt vs DOF (reference {ref:.4f}; bands 1 %, 0.5 %)")
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(args.picture, dpi=110)
+        _picture(args.picture, rows, ref)
     return 0
 
 
