@@ -125,7 +125,11 @@ def edge_stats(m: QuadMesh, radial) -> tuple[float, float, float, float]:
     return float(med), float(p95), float(ratio.max()), len(m.quads) / size_integral(radial)
 
 
-def gmsh_mesh(h: float) -> QuadMesh:
+def gmsh_mesh(h: float, field: str | None = None) -> QuadMesh:
+    """Gmsh's Blossom full-quad on the shared field at ``h``, or on the ``MathEval``
+    expression ``field``."""
+    if field is None:
+        field = f"{h!r}*(0.25+0.75*Min(1,(Sqrt(x*x+y*y)-{R!r})/5))"
     gmsh, _ = start_gmsh()  # quiet, one thread
     try:
         gmsh.model.add("plate")
@@ -136,7 +140,7 @@ def gmsh_mesh(h: float) -> QuadMesh:
         occ.synchronize()
         f = gmsh.model.mesh.field
         fid = f.add("MathEval")
-        f.setString(fid, "F", f"{h!r}*(0.25+0.75*Min(1,(Sqrt(x*x+y*y)-{R!r})/5))")
+        f.setString(fid, "F", field)
         f.setAsBackgroundMesh(fid)
         opt = gmsh.option
         opt.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
@@ -146,6 +150,11 @@ def gmsh_mesh(h: float) -> QuadMesh:
     finally:
         gmsh.finalize()
     return QuadMesh(points=points, quads=q)
+
+
+def gmsh_refine(h: float, k: float) -> QuadMesh:
+    """Gmsh on the field of :func:`refine_mesh` (the distance to the hole is ``r - R``)."""
+    return gmsh_mesh(h, f"Min({h!r},{h / k!r}+{GROWTH - 1.0!r}*(Sqrt(x*x+y*y)-{R!r}))")
 
 
 def on_circle(points: np.ndarray, boundary: np.ndarray) -> np.ndarray:
@@ -258,7 +267,7 @@ def _picture(path: str, rows: dict, ref: float) -> None:
             if o != order:
                 continue
             data = [x for x in r if order == 1 or x[0] not in REFERENCE]
-            style = "--s" if name == "gmsh" else ("-o" if name.startswith("field") else "-^")
+            style = "--s" if name.startswith("gmsh") else ("-o" if name.startswith("field") else "-^")
             ax.semilogx([x[2] for x in data], [x[3] for x in data], style, ms=4, label=name)
         ax.axhline(ref, color="k", lw=0.8)
         ax.axhspan(ref * 0.99, ref * 1.01, color="0.9")
@@ -289,28 +298,32 @@ def main(argv: list[str] | None = None) -> int:
     fine = REFINE_LEVELS[:3] if args.quick else REFINE_LEVELS
     L = args.layers
     # name, mesher of a level, the levels, the size as a function of the radius (for the
-    # edge statistics of the meshes on the shared field)
-    makers = [("field", cadquad_mesh, levels, field_radial), ("gmsh", gmsh_mesh, levels, field_radial)]
+    # edge statistics), the Gmsh curve on the same field
+    makers = [
+        ("field", cadquad_mesh, levels, field_radial, "gmsh"),
+        ("gmsh", gmsh_mesh, levels, field_radial, "gmsh"),
+    ]
     if L:
-        makers.append((f"field+{L}rows", lambda h: cadquad_mesh(h, L), levels, None))
+        makers.append((f"field+{L}rows", lambda h: cadquad_mesh(h, L), levels, field_radial, "gmsh"))
     for k in REFINE_K:
-        makers.append((f"Refine H/{k}", lambda h, k=k: refine_mesh(h, k), fine, None))
-    if L:
-        k = REFINE_K[-1]
-        makers.append((f"Refine H/{k}+{L}rows", lambda h, k=k: refine_mesh(h, k, L), fine, None))
+        radial = lambda h, r, k=k: refine_radial(h, k, r)  # noqa: E731
+        twin = f"gmsh H/{k}"
+        makers.append((f"Refine H/{k}", lambda h, k=k: refine_mesh(h, k), fine, radial, twin))
+        if L and k == REFINE_K[-1]:
+            makers.append((f"Refine H/{k}+{L}rows", lambda h, k=k: refine_mesh(h, k, L), fine, radial, twin))
+        makers.append((twin, lambda h, k=k: gmsh_refine(h, k), fine, radial, twin))
     rows: dict[tuple[str, int], list[tuple[float, int, int, float]]] = {}
     stats: dict[str, list[tuple[float, int, tuple[float, float, float, float]]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        for name, make, hs, radial in makers:
+        for name, make, hs, radial, _ in makers:
             for h in hs:
                 m = make(h)
                 for f in m.info.fallbacks:
                     print(f"  {name} h={h:g}: {f.why}", flush=True)
-                if radial is not None:
-                    stats.setdefault(name, []).append(
-                        (h, len(m.quads), edge_stats(m, lambda r, h=h, radial=radial: radial(h, r)))
-                    )
+                stats.setdefault(name, []).append(
+                    (h, len(m.quads), edge_stats(m, lambda r, h=h, radial=radial: radial(h, r)))
+                )
                 for order in (1, 2):
                     k, dof = kt(m, order, folder)
                     rows.setdefault((name, order), []).append((h, len(m.quads), dof, k))
@@ -323,18 +336,18 @@ def main(argv: list[str] | None = None) -> int:
     ]
     ref = float(np.mean(refs)) if refs else CONVERGED
     print(f"\nreference Kt (finest CPS8 of each mesher: {', '.join(f'{v:.5f}' for v in refs)}): {ref:.5f}\n")
-    print(
-        "Edges over the size at their midpoints, and quads over the integral of 1 / size^2 (shared field):\n"
-    )
+    print("Edges over the size at their midpoints, and quads over the integral of 1 / size^2:\n")
     print("| h | mesher | quads | edge/size median | p95 | max | quads / integral |")
     print("|---|---|---|---|---|---|---|")
     for name, st in stats.items():
         for h, n, (med, p95, top, cnt) in st:
             print(f"| {h:g} | {name} | {n} | {med:.3f} | {p95:.3f} | {top:.3f} | {cnt:.2f} |")
     print(
-        "\n| mesher | element | DOF within 1 % | DOF within 0.5 % | / Gmsh's (1 %) | / Gmsh's (0.5 %) | monotonic |"
+        "\n| mesher | element | DOF within 1 % | DOF within 0.5 % | / Gmsh's, shared field (1 %, 0.5 %)"
+        " | / Gmsh's, same field (1 %, 0.5 %) | monotonic |"
     )
     print("|---|---|---|---|---|---|---|")
+    twins = {m[0]: m[4] for m in makers}
     need: dict[tuple[str, int], tuple[float, float]] = {}
     for (name, order), r in rows.items():
         data = [x for x in r if order == 1 or x[0] not in REFERENCE]  # CPS8's finest are the reference
@@ -349,8 +362,10 @@ def main(argv: list[str] | None = None) -> int:
             ks = np.array([x[3] for x in rows[(name, o)] if o == 1 or x[0] not in REFERENCE])
             steps = np.diff(ks)
             mono = bool((steps >= 0).all() or (steps <= 0).all())
+            t = need[(twins[name], order)]
             print(
-                f"| {name} | CPS{4 * order} | {n1:.0f} | {n05:.0f} | {n1 / g[0]:.2f} | {n05 / g[1]:.2f} | {mono} |"
+                f"| {name} | CPS{4 * order} | {n1:.0f} | {n05:.0f} | {n1 / g[0]:.2f}, {n05 / g[1]:.2f}"
+                f" | {n1 / t[0]:.2f}, {n05 / t[1]:.2f} | {mono} |"
             )
     if args.picture:
         _picture(args.picture, rows, ref)
