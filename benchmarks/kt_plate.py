@@ -267,8 +267,11 @@ def _picture(path: str, rows: dict, ref: float) -> None:
             if o != order:
                 continue
             data = [x for x in r if order == 1 or x[0] not in REFERENCE]
-            style = "--s" if name.startswith("gmsh") else ("-o" if name.startswith("field") else "-^")
-            ax.semilogx([x[2] for x in data], [x[3] for x in data], style, ms=4, label=name)
+            # One colour per size field, dashed squares for Gmsh, triangles for rows.
+            field = name.split()[-1].split("+")[0] if "/" in name else "field"
+            color = {"field": "C0", **{f"H/{k}": f"C{i + 1}" for i, k in enumerate(REFINE_K)}}[field]
+            style = "--s" if name.startswith("gmsh") else ("-^" if "rows" in name else "-o")
+            ax.semilogx([x[2] for x in data], [x[3] for x in data], style, color=color, ms=4, label=name)
         ax.axhline(ref, color="k", lw=0.8)
         ax.axhspan(ref * 0.99, ref * 1.01, color="0.9")
         ax.axhspan(ref * 0.995, ref * 1.005, color="0.8")
