@@ -25,14 +25,16 @@ radius is a thick plate, with ``sigma_zz`` up to 0.3 at the hole and a Kt 1.5-2 
 Besides the shared field, cadquad's own grading: ``size=[H, cadquad.Refine(near=arc,
 size=H / k, growth=1.2)]``, a uniform far size ``H`` refined near the hole's arc (the
 polygon's sides as a shapely line), for ``H`` in ``REFINE_LEVELS`` and each ``k`` in
-``REFINE_K``. ``--layers K`` adds cadquad with ``K`` rows of quads along the boundary
+``REFINE_K``, and Gmsh on the same field (``MathEval`` ``min(H, H / k + 0.2 (r - 1))``).
+``--layers K`` adds cadquad with ``K`` rows of quads along the boundary
 (``cadquad.mesh(..., layers=K)``) to the shared field and to the finest ``k``, in the
 same run. Every curve's DOF to stay within 1 % / 0.5 % is printed with its ratio to
-Gmsh's.
+Gmsh's on the shared field and on its own field.
 
-For the meshes on the shared field the run also prints how the edges compare with the
-field: each edge's length over the size at its midpoint (median, 95th percentile,
-largest) and the quad count over the integral of ``1 / size^2`` over the plate.
+For every mesh the run also prints how its edges compare with its field: each edge's
+length over the size at its midpoint (median, 95th percentile, largest) and the quad
+count over the integral of ``1 / size^2`` over the plate (the size measured from the
+circle, ``r - R``, for both meshers).
 
 Run: ``python benchmarks/kt_plate.py [--quick] [--layers 3] [--picture docs/kt_plate.png]``.
 """
