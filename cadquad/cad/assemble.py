@@ -73,7 +73,7 @@ def assemble(
     :class:`~cadquad.cad.topology.CadInfo` record.
 
     ``results`` holds each face's ``cadquad.cad.faces._FaceResult`` and ``disc`` the
-    edges' ``cadquad.cad.faces._Discretization``."""
+    edges' ``cadquad.cad.discretization.Discretization``."""
     n = disc.n_nodes
     pts = [disc.points]
     quads, cell_sets, point_sets = [], {}, {}

@@ -387,7 +387,7 @@ def unzip(
             rebuilt[f"edge_{j}"] = edge_sets[f"edge_{j}"]
         for j in r.cracks:  # a loop over the slit's edges
             e = disc.nodes[j]
-            length = float(np.linalg.norm(np.diff(disc.xyz[j], axis=0), axis=1).sum())
+            length = float(np.linalg.norm(np.diff(disc.points[disc.nodes[j]], axis=0), axis=1).sum())
             notes.append(
                 f"face_{i}: edge_{j} ({length:.6g} long) meshed as a crack: "
                 f"{int(np.isin(e, gid[second]).sum())} of its {len(e)} nodes doubled"

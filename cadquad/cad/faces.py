@@ -21,6 +21,7 @@ from cadquad._base.tolerance import TOL
 from cadquad.cad import crack as _crack
 from cadquad.cad import intervals as _intervals
 from cadquad.cad.assemble import area_slack, assemble
+from cadquad.cad.discretization import Discretization
 from cadquad.cad.graded import GradedEdges, face_field
 from cadquad.cad.topology import (
     CadEdge,
@@ -229,7 +230,7 @@ def mesh_topology(
     samples: dict[tuple[int, int], NDArray[np.float64]] = {}  # an edge's nodes, by edge and count
     todo = meshable
     for attempt in range(RECOVERY_ATTEMPTS + 1):
-        disc = _Discretization(topo, counts, samples, divide)
+        disc = Discretization(topo, counts, samples, divide)
         missed: dict[int, set[int]] = {}
         overlong: dict[int, float] = {}
         for done, i in enumerate(todo):
@@ -295,7 +296,7 @@ def mesh_topology(
     planar = [i for i in planar if i in face_meshes]
     kept = {j for i in planar for loop in face_loops[i] for j, _ in loop}
     if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
-        disc = _Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
+        disc = Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
     out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
     out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
     xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
@@ -397,53 +398,6 @@ def _initial_count(edge: CadEdge, size: float, chord: float) -> int:
     return m
 
 
-class _Discretization:
-    """Global node numbering of the edges: the vertices first, then each edge's inner nodes."""
-
-    def __init__(
-        self,
-        topo: Topology,
-        counts: dict[int, int],
-        samples: dict[tuple[int, int], NDArray[np.float64]] | None = None,
-        graded: GradedEdges | None = None,
-    ) -> None:
-        self.counts = dict(counts)
-        samples = {} if samples is None else samples
-        # Only the vertices of edges in use, renumbered in order of first use.
-        ends = np.array([(topo.edges[j].start, topo.edges[j].end) for j in counts], dtype=np.int64).reshape(
-            -1, 2
-        )
-        used, first = np.unique(ends.ravel(), return_index=True)
-        used = used[np.argsort(first)]
-        new = np.full(len(topo.vertices), -1, dtype=np.int64)
-        new[used] = np.arange(len(used))
-        n = len(used)
-        self.vertices = topo.vertices[used].reshape(-1, 3)
-        self.nodes: dict[int, NDArray[np.int64]] = {}
-        self.curve_mid: dict[int, NDArray[np.float64]] = {}
-        fine_of = []
-        for j, k in counts.items():  # a loop over CAD edges
-            if (j, 2 * k) not in samples:  # kept across recovery attempts: only changed edges resampled
-                samples[j, 2 * k] = graded.sample(j, 2 * k) if graded else topo.edges[j].sample(4 * k)
-            fine = samples[j, 2 * k]  # the nodes, and halfway between them
-            if topo.edges[j].kind != "LINE":
-                self.curve_mid[j] = fine[1::2]  # mid-edge nodes of second-order elements
-            fine_of.append(fine)
-        # Every edge's node ids at once: its two vertices at the ends, its inner nodes
-        # numbered on from the vertices, edge after edge.
-        pieces = 2 * np.array(list(counts.values()), dtype=np.int64).reshape(-1)
-        first = np.cumsum(pieces + 1) - (pieces + 1)  # where each edge's ids start
-        inner = n + np.cumsum(pieces - 1) - (pieces - 1)  # each edge's first inner id
-        ids = np.repeat(inner - first - 1, pieces + 1) + np.arange(int((pieces + 1).sum()), dtype=np.int64)
-        ids[first], ids[first + pieces] = new[ends[:, 0]], new[ends[:, 1]]
-        for j, a, b in zip(counts, first.tolist(), (first + pieces + 1).tolist(), strict=True):
-            self.nodes[j] = ids[a:b]
-        n += int((pieces - 1).sum())
-        self.n_nodes = n
-        # Every node's coordinates, once (each face reads its loops from them).
-        self.points = np.concatenate([self.vertices, *(fine[2:-1:2] for fine in fine_of)]).reshape(-1, 3)
-
-
 @dataclass(frozen=True)
 class _FaceResult:
     mesh: Any  # the face's cadquad.schemes.pieces.values.FaceMesh, in its 2-D frame
@@ -458,7 +412,7 @@ class _FaceResult:
     cracks: tuple[int, ...] = ()  # the slit edges meshed as cracks (cadquad.cad.crack)
     snapped: float = 0.0  # the farthest a boundary node was put back after meshing the slits open
 
-    def ids(self, disc: _Discretization) -> NDArray[np.int64]:
+    def ids(self, disc: Discretization) -> NDArray[np.int64]:
         """The global id of each local boundary node, in ``disc``'s numbering (the face's
         edges divided as when it was meshed; other edges may have changed since)."""
         coarse, mid = [], []
@@ -478,7 +432,7 @@ class _FaceResult:
 
 
 def _loop_nodes(
-    loop: list[tuple[int, bool]], disc: _Discretization, flip: bool
+    loop: list[tuple[int, bool]], disc: Discretization, flip: bool
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """A loop's nodes (each edge's but its last) and the edge of the segment starting at
     each; ``flip``: reversed, still starting at the same vertex (segment p then runs the
@@ -495,7 +449,7 @@ def _mesh_face(
     face: CadFace,
     index: int,
     loops: list[list[tuple[int, bool]]],
-    disc: _Discretization,
+    disc: Discretization,
     size: float | Field,
     scheme: str,
     smooth: Any,
