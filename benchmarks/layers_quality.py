@@ -13,7 +13,8 @@ Per mesh: the quads; the share of the quads touching a straight side (a polygon 
 at least :data:`STRAIGHT` long: the plates' and slot's sides, not the circles' facets)
 whose two interior angles at that side are both within 90 +- 20 degrees; the worst and
 mean scaled Jacobian (``cadquad.quality``); the irregular interior nodes (not in
-exactly four quads); and the rows cut short (``info.fallbacks``).
+exactly four quads); and the loops whose rows were cut short (``info.fallbacks``), with
+how many of them keep a last row part-way along the loop.
 
 Run: ``python benchmarks/layers_quality.py [--rows 1 2 3] [--picture docs/layers_plate.png]``.
 """
@@ -75,6 +76,7 @@ class Measured:
     mean_sj: float
     irregular: int
     cut: int
+    part_way: int
 
 
 def straight_sides(region: shapely.Polygon) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -125,6 +127,8 @@ def measure(m: QuadMesh, region: shapely.Polygon) -> Measured:
     interior[boundary_nodes] = False
     sj = cadquad.quality(m).scaled_jacobian
     cut = sum("layers-cut" in f.why for f in m.info.fallbacks)
+    # Of those, the loops whose last row ends part-way along the loop (row closure).
+    part_way = sum("layers-cut" in f.why and "% of the loop" in f.why for f in m.info.fallbacks)
     return Measured(
         len(q),
         share,
@@ -133,6 +137,7 @@ def measure(m: QuadMesh, region: shapely.Polygon) -> Measured:
         float(sj.mean()),
         int((per_node[interior] != 4).sum()),
         cut,
+        part_way,
     )
 
 
@@ -182,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--picture", help="write the first plate before / after here (matplotlib)")
     args = ap.parse_args(argv)
     print(
-        "| region | mesher | quads | straight-side quads at 90 +- 20 | worst SJ | mean SJ | irregular interior | rows cut |"
+        "| region | mesher | quads | straight-side quads at 90 +- 20 | worst SJ | mean SJ | irregular interior | loops cut (part-way) |"
     )
     print("|---|---|---|---|---|---|---|---|")
     shown = {}
@@ -198,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
             r = measure(m, region)
             print(
                 f"| {name} | {label} | {r.quads} | {100 * r.square_share:.1f} % of {r.touching} | {r.min_sj:.3f} | "
-                f"{r.mean_sj:.3f} | {r.irregular} | {r.cut} |",
+                f"{r.mean_sj:.3f} | {r.irregular} | {r.cut} ({r.part_way}) |",
                 flush=True,
             )
             if not shown.get(label) and name == "plate, 2 holes":

@@ -154,11 +154,11 @@ def test_the_bundled_plate_with_holes_gets_rows_around_its_holes():
     for x in (-35.0, 35.0):
         for y in (-20.0, 20.0):
             assert _hole_has_rows(m, top, (x, y), 5.0, 2.0)
-    # At size 4 the cut is right: a hole's row (its 12 segments: 1.3 deep) leaves 3.7 of
-    # the 5 mm, under one size (layer_gap) for the pieces between; the outer loop's row
-    # (3.75 deep) leaves 1.25 mm.
+    # At size 4 a hole's row (its 12 segments: 1.3 deep) leaves 3.7 of the 5 mm, under one
+    # size (layer_gap) for the pieces between, the outer loop's (3.75 deep) 1.25 mm: the
+    # rows end part-way there (row closure) and run along the rest (before: no rows).
     coarse = _mesh(step, size=4, layers=1).validate()
-    assert "no rows: none could be made" in " ".join(f.why for f in coarse.info.fallbacks)
+    assert "row 1 along" in " ".join(f.why for f in coarse.info.fallbacks)
 
 
 def _random_plate(rng: np.random.Generator, rows: int):

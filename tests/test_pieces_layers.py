@@ -167,3 +167,54 @@ def test_a_convex_polygon_with_layers_is_meshed_by_pieces_with_rows():
     for scheme in ("mapped", "quads", "fan"):
         with pytest.raises(ParameterError, match="takes no rows"):
             cadquad.mesh(square, size=0.5, layers=2, scheme=scheme)
+
+
+def _square_at_outline(m, region):
+    """The share of the outer loop's boundary edges whose quad has both its angles there
+    within 90 +- 20 degrees."""
+    q = m.quads
+    a, b = q, np.roll(q, -1, axis=1)
+    outer = shapely.LinearRing(shapely.get_coordinates(region.exterior))
+    on = shapely.distance(shapely.points(m.points), outer) < 1e-9
+    mid = shapely.points((0.5 * (m.points[a] + m.points[b])).reshape(-1, 2))
+    side = on[a] & on[b] & (shapely.distance(mid, outer).reshape(a.shape) < 1e-9)
+    xy = m.points[q]
+    vp, vn = np.roll(xy, 1, axis=1) - xy, np.roll(xy, -1, axis=1) - xy
+    cos = (vp * vn).sum(axis=2) / (np.hypot(*vp.transpose(2, 0, 1)) * np.hypot(*vn.transpose(2, 0, 1)))
+    ang = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    ok = (np.abs(ang - 90) <= 20) & (np.abs(np.roll(ang, -1, axis=1) - 90) <= 20)
+    return float(ok[side].mean())
+
+
+def test_a_hole_near_the_outline_keeps_the_rows_part_way():
+    # Seeded plates with a hole 0.2-0.9 sizes from the bottom side: the first row of the
+    # outer loop (and of the hole) would come too close there. Before row closure the row
+    # stopped for the whole loop (no rows at all on these); now it ends on each side of
+    # the hole and runs along the rest, and the mesh still keeps every invariant.
+    import re
+
+    rng = np.random.default_rng(7)
+    kept = 0
+    for _case in range(12):
+        w, hgt = rng.uniform(5, 9), rng.uniform(3, 6)
+        h, r = rng.uniform(0.25, 0.5), rng.uniform(0.5, 1.2)
+        d = rng.uniform(0.2, 0.9) * h
+        x = rng.uniform(r + 1, w - r - 1)
+        region = shapely.box(0, 0, w, hgt).difference(shapely.Point(x, r + d).buffer(r, quad_segs=8))
+        m = mesh_rows(region, h, 2)
+        m.validate()
+        assert longest_edge(m) <= h * (1 + 1e-9)
+        assert abs(m.area - region.area) <= 1e-9 * region.area
+        notes = " ".join(layer_notes(m))
+        along = re.findall(r"the outer loop: 0 of 2 rows, row 1 along (\d+) % of the loop", notes)
+        if not along:
+            continue
+        kept += 1
+        share = int(along[0]) / 100
+        assert 0.5 < share < 1.0, notes
+        # The row is there: along the share it runs, the quads at the outline are square,
+        # more of them than the pieces alone make.
+        square = _square_at_outline(m, region)
+        assert square >= share - 0.05, (square, share)
+        assert square > _square_at_outline(mesh_rows(region, h, 0), region)
+    assert kept >= 9, kept

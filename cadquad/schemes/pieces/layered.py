@@ -24,7 +24,7 @@ from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import EDGE_SLACK, Field
 from cadquad.kernels import smoothing
 from cadquad.schemes.pieces.improve import improve_faces
-from cadquad.schemes.pieces.layers import grow_rows
+from cadquad.schemes.pieces.layers import coarse_first, grow_rows
 from cadquad.schemes.pieces.loops import band_edge_caps, mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import FaceMesh
@@ -38,15 +38,6 @@ def _interleave(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
     return out
 
 
-def _coarse_first(ring: NDArray[np.float64]) -> int:
-    """0 or 1: which of the ring's alternate nodes to make the coarse nodes of the pieces
-    inside, the ones where the ring turns most (its corners stay corners of the pieces)."""
-    prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
-    a, b = ring - prev, nxt - ring
-    turn = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
-    return int(turn[1::2].sum() > turn[0::2].sum())
-
-
 def mesh_layered(
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
     size: float | Field,
@@ -55,11 +46,13 @@ def mesh_layered(
     smooth: bool | str = True,
     merge: bool = True,
     params: PiecesParams = DEFAULT,
+    closure: bool = True,
 ) -> tuple[FaceMesh | None, list[str]]:
     """The face bounded by ``loops`` (as :func:`~cadquad.schemes.pieces.loops.mesh_loops`
     takes them, loops that do not touch) with up to ``rows`` rows of quads along each loop;
     and a note for each loop that got fewer rows. ``None`` (and the notes) when no loop
-    got a row: the caller meshes the face without.
+    got a row: the caller meshes the face without. ``closure``: rows may end part-way
+    along a loop (:func:`~cadquad.schemes.pieces.layers.grow_rows`).
 
     Raises what :func:`~cadquad.schemes.pieces.loops.mesh_loops` raises for the region
     inside the rows (:class:`~cadquad.schemes.pieces.values.MissingSegments`: the caller
@@ -77,7 +70,7 @@ def mesh_layered(
     ring_ids = [
         _interleave(s + np.arange(k), nb + s + np.arange(k)) for s, k in zip(first, counts, strict=True)
     ]
-    made, notes = grow_rows(rings, rows, sizes, params, 1.0, EDGE_SLACK if graded else 1.0)
+    made, notes = grow_rows(rings, rows, sizes, params, 1.0, EDGE_SLACK if graded else 1.0, closure)
     if not any(made):
         return None, notes
     points = [np.concatenate([c for c, _ in loops]), np.concatenate([m for _, m in loops])]
@@ -87,11 +80,14 @@ def mesh_layered(
     for ids, ring, row_list in zip(ring_ids, rings, made, strict=True):  # a loop over loops
         xy = ring
         for row in row_list:  # a loop over its rows
-            new = next_id + np.arange(len(row.points))
+            both = np.concatenate([ids, next_id + np.arange(len(row.points))])
             points.append(row.points)
-            quads.append(np.concatenate([ids, new])[row.quads])
-            ids, xy, next_id = new, row.points, next_id + len(new)
-        s = _coarse_first(xy)
+            quads.append(both[row.quads])
+            # (A row that ends part-way: its ring runs back along the old one there.)
+            ids, xy = both[row.ring], np.vstack([xy, row.points])[row.ring]
+            next_id += len(row.points)
+        # (A row that ends part-way starts its ring at a coarse node, see ``_partial``.)
+        s = coarse_first(xy) if not row_list or row_list[-1].share == 1.0 else 0
         ids, xy = np.roll(ids, -s), np.roll(xy, -s, axis=0)
         inner_ids.append(ids)
         inner_loops.append((xy[0::2], xy[1::2]))

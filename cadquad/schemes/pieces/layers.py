@@ -42,7 +42,13 @@ from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import corner_cross, edge_lengths, scaled_jacobian
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 
-__all__ = ["Row", "offset_row", "grow_rows"]
+__all__ = ["Row", "offset_row", "grow_rows", "coarse_first"]
+
+#: The fewest ring edges a row that ends part-way keeps in one run, and leaves between two.
+_MIN_RUN, _MIN_GAP = 3, 2
+#: Passes of cutting a row where it comes too close to another ring (each cut can
+#: bring a new part close; past these the row is taken back whole).
+_CLOSE_PASSES = 8
 
 #: A size on points ``(k, 2) -> (k,)``.
 Sizes = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -53,9 +59,28 @@ class Row:
     """One row of quads: the new ring's nodes and the quads, indexing the old ring's
     nodes ``0 .. n - 1`` and then the new ring's ``n ..``."""
 
-    points: NDArray[np.float64]  # (k, 2) the offset ring, in order, the region on its left
+    points: NDArray[np.float64]  # (k, 2) the new nodes (a whole row: the offset ring, in order)
     quads: NDArray[np.int64]  # (q, 4) counter-clockwise
     depth: NDArray[np.float64]  # (k,) the depth the next row takes at each new node
+    #: The next ring, region on its left: indices into the old ring's nodes and then the
+    #: new ones (a whole row: ``n .. n + k - 1``; one that ends part-way runs back along
+    #: the old ring where it is not).
+    ring: NDArray[np.int64]
+    share: float = 1.0  # the share of the old ring's length the row runs along
+
+
+@dataclass(frozen=True)
+class _Draft:
+    """A whole row as :func:`_row` made it, valid or not, to cut where it is not: per
+    quad the ring edges it covers (``lo``, ``hi``) and whether it is bad; the old ring's
+    nodes a row may end at (``cut``: one new node, on a plain side)."""
+
+    row: Row
+    lo: NDArray[np.int64]
+    hi: NDArray[np.int64]
+    bad: NDArray[np.bool_]
+    cut: NDArray[np.bool_]
+    start: NDArray[np.int64]
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -85,9 +110,10 @@ def offset_row(
     limit: float = 1.0,
     slack: float = 1.0,
     depth: NDArray[np.float64] | None = None,
-) -> tuple[Row | None, str]:
+) -> tuple[Row | None, str, _Draft | None]:
     """One row inward from a closed ``ring`` (n, 2) of nodes (not repeating the first;
-    the region on the left of its direction): the row, or ``None`` and why not.
+    the region on the left of its direction): the row, or ``None`` and why not; and the
+    whole row as made, to cut where it is bad (``None`` where it cannot be made at all).
 
     The row's depth at each node is ``depth`` (the row before's, :attr:`Row.depth`) or,
     for the first row, its edges' mean length, averaged with its neighbours' so that the
@@ -100,15 +126,17 @@ def offset_row(
     :func:`_row`'s rule; where that row fails, each corner takes the place of the six that
     did best there over six rows made with one place at every corner.
     """
-    row, why, _ = _row(ring, sizes, params, limit, slack, depth, None)
+    row, why, _, draft = _row(ring, sizes, params, limit, slack, depth, None)
     if row is not None or why.startswith("corners"):
-        return row, why
+        return row, why, draft
     # Each corner at the place that does best there, the whole row made with each place
     # at every corner in turn (the ring's growth beside a corner changes which is best).
     scores = [_row(ring, sizes, params, limit, slack, depth, np.full(len(ring), k))[2] for k in range(6)]
     pick = np.argmin(np.stack([sc for sc in scores if sc is not None] or [np.zeros(len(ring))]), axis=0)
-    row, _why, _ = _row(ring, sizes, params, limit, slack, depth, pick)
-    return (row, "") if row is not None else (None, why)
+    row, _why, _, best = _row(ring, sizes, params, limit, slack, depth, pick)
+    if row is not None:
+        return row, "", best
+    return None, why, best if best is not None else draft
 
 
 def _row(
@@ -119,7 +147,7 @@ def _row(
     slack: float,
     given_depth: NDArray[np.float64] | None,
     corners: NDArray[np.int64] | None,
-) -> tuple[Row | None, str, NDArray[np.float64] | None]:
+) -> tuple[Row | None, str, NDArray[np.float64] | None, _Draft | None]:
     """:func:`offset_row` with the corner quads' new nodes at the place that fits best
     (``corners=None``: the parallelogram on the corner's edges, the offsets of both sides
     at their depths, one of the two mixes, or a neighbour moved along its side's normal by
@@ -146,7 +174,7 @@ def _row(
     fan = angle > params.layer_reentrant
     taken = np.roll(convex, 1) | np.roll(convex, -1)  # the neighbours of a corner
     if (taken & (convex | fan)).any() or (np.roll(convex, 1) & np.roll(convex, -1)).any():
-        return None, "corners too close together (a side of one segment between them)", None
+        return None, "corners too close together (a side of one segment between them)", None, None
     f = np.where(fan, np.maximum(1, np.rint((angle - 180.0) / 90.0)), 0).astype(np.int64)
 
     bis = _unit(n_in + n_out)
@@ -187,7 +215,7 @@ def _row(
 
     count = np.where(taken, 0, 1) + 2 * f
     if count.sum() < 4:
-        return None, "too few nodes left for a ring", None
+        return None, "too few nodes left for a ring", None, None
     start = np.cumsum(count) - count
     owner = np.repeat(np.arange(n), count)
     k = np.arange(count.sum()) - start[owner]
@@ -247,20 +275,42 @@ def _row(
     np.maximum.at(at_node, quads.ravel(), np.repeat(bad, 4))
     at_node[n:] = np.maximum(at_node[n:], np.maximum(along, np.roll(along, 1)) / limit)
     score = np.where(convex, at_node[np.minimum(n + start, len(at_node) - 1)], 0.0)
+    # Per quad, for a row that ends part-way: the ring edges it covers and whether it is
+    # bad (folded, too skewed, an edge over the size, a node on a crossing of the ring).
+    lo = np.concatenate([i[plain_edge], c - 1, fo]) % n
+    hi = np.concatenate([j[plain_edge], c + 1, fo]) % n
+    bad_node = np.zeros(n + len(pts), dtype=bool)
+    over = along > limit * (1.0 + TOL.size)
+    bad_node[n:] = over | np.roll(over, 1) | _crossing_nodes(pts)
+    bad = folded | (ratio.max(axis=1) > slack * (1.0 + TOL.size)) | bad_node[quads].any(axis=1)
+    row = Row(pts, quads, depth[owner], n + np.arange(len(pts)))
+    draft = _Draft(row, lo, hi, bad, plain & ~grow, start)
     if (corner_cross(xy) <= 0).any():
-        return None, "a quad of the row folds", score
+        return None, "a quad of the row folds", score, draft
     if float(sj.min()) < params.layer_min_sj:
-        return None, f"a quad of the row has a scaled Jacobian of {float(sj.min()):.2f}", score
+        return None, f"a quad of the row has a scaled Jacobian of {float(sj.min()):.2f}", score, draft
     if float(along.max()) > limit * (1.0 + TOL.size):
-        return None, f"an edge along the row would be {float(along.max()):.2f} times the size", score
+        return None, f"an edge along the row would be {float(along.max()):.2f} times the size", score, draft
     if float(ratio.max()) > slack * (1.0 + TOL.size):
-        return None, f"an edge across the row would be {float(ratio.max()):.2f} times the size", score
+        return None, f"an edge across the row would be {float(ratio.max()):.2f} times the size", score, draft
     new = shapely.LinearRing(pts)
     if not new.is_simple:
-        return None, "the offset ring crosses itself", score
+        return None, "the offset ring crosses itself", score, draft
     if np.sign(shapely.Polygon(pts).area * _orientation(pts)) != np.sign(_orientation(ring)):
-        return None, "the offset ring turns over", score
-    return Row(pts, quads, depth[owner]), "", score
+        return None, "the offset ring turns over", score, None
+    return row, "", score, draft
+
+
+def _crossing_nodes(pts: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """The nodes of a closed ring's segments that cross another (not a neighbour) segment."""
+    k = len(pts)
+    lines = shapely.linestrings(np.stack([pts, np.roll(pts, -1, axis=0)], axis=1))
+    a, b = shapely.STRtree(lines).query(lines, predicate="intersects")
+    gap = (b - a) % k
+    a = a[(gap > 1) & (gap < k - 1)]
+    hit = np.zeros(k, dtype=bool)
+    hit[a] = True
+    return hit | np.roll(hit, 1)
 
 
 def _orientation(ring: NDArray[np.float64]) -> float:
@@ -269,10 +319,93 @@ def _orientation(ring: NDArray[np.float64]) -> float:
     return float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
 
 
-def _close_pairs(rings: list[NDArray[np.float64]], sizes: Sizes, gap: float) -> NDArray[np.int64]:
-    """The pairs of rings ``(m, 2)`` (each pair once, the lower index first) that come
-    within ``gap`` times the size of each other; a ring within that of a part of itself
-    more than twice that far along the ring (the two sides of a slot) is a pair with itself."""
+def coarse_first(ring: NDArray[np.float64]) -> int:
+    """0 or 1: which of the ring's alternate nodes to make the coarse nodes of the pieces
+    inside, the ones where the ring turns most (its corners stay corners of the pieces)."""
+    prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
+    a, b = ring - prev, nxt - ring
+    turn = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
+    return int(turn[1::2].sum() > turn[0::2].sum())
+
+
+def _partial(
+    ring: NDArray[np.float64], draft: _Draft, bad: NDArray[np.bool_], params: PiecesParams
+) -> tuple[Row, NDArray[np.int64]] | None:
+    """The row of ``draft`` kept only where none of its ``bad`` quads are, ending at
+    plain nodes of the old ``ring``: at each end the last quad's side across the row
+    joins the new ring back to the old one (a step the pieces inside mesh), so the mesh
+    stays conforming and the next ring's count even. Runs shorter than ``_MIN_RUN`` ring
+    edges, and gaps narrower than ``_MIN_GAP``, are not kept (steps so close together
+    leave the pieces a notch too narrow to mesh well). The row and which of the draft's
+    new nodes it keeps; ``None`` where nothing is left."""
+    n, pts = len(ring), draft.row.points
+    e1 = np.where(draft.lo != draft.hi, draft.lo, (draft.lo - 1) % n)
+    e2 = np.where(draft.lo != draft.hi, (draft.hi - 1) % n, draft.lo)
+    bad_edge = np.zeros(n, dtype=bool)
+    bad_edge[e1[bad]] = bad_edge[e2[bad]] = True
+    if not bad_edge.any() or bad_edge.all():
+        return None
+    r0 = int(np.argmax(bad_edge))  # edge 0 of the rotated ring is bad: no run wraps
+    good = np.r_[False, ~np.roll(bad_edge, -r0), False].astype(np.int8)
+    starts, ends = np.flatnonzero(np.diff(good) == 1), np.flatnonzero(np.diff(good) == -1)
+    # Each end's step turns at two nodes side by side, the new one re-entrant: it must be
+    # a coarse node of the pieces inside (at a midpoint the quads there fold), the old one
+    # a midpoint. So a row ends at old nodes of one parity (the old ring's midpoints if it
+    # can) whose new node has the new ring's coarse parity: every gap and run then spans
+    # an even count, the new ring's coarse nodes stay coarse, and the ring starts at a
+    # coarse node.
+    # (Where each new node sits above an old one, the two rings' coarse nodes line up and
+    # no node is both: then the ends are old coarse nodes, the old ring's parity flips in
+    # the gaps, which only matters where a gap holds a corner: that mesh fails its checks
+    # and the rows stop for the whole loop instead.)
+    idx = np.arange(n)
+    cut = draft.cut & ((draft.start - coarse_first(pts)) % 2 == 0)
+    old_mid = (idx - coarse_first(ring)) % 2 == 1
+    cut = np.roll(cut & old_mid if (cut & old_mid).any() else cut & ~old_mid, -r0)
+    runs: list[tuple[int, int]] = []
+    for s0, t0 in zip(starts.tolist(), ends.tolist(), strict=True):  # a loop over runs
+        ok = s0 + np.flatnonzero(cut[np.arange(s0, t0 + 1) % n])  # nodes it may end at
+        if runs:
+            ok = ok[ok >= runs[-1][1] + _MIN_GAP]
+        if len(ok) >= 2 and ok[-1] - ok[0] >= _MIN_RUN:
+            runs.append((int(ok[0]), int(ok[-1])))
+    if runs and runs[0][0] + n - runs[-1][1] < _MIN_GAP:
+        runs.pop()
+    if not runs:
+        return None
+    kept = np.zeros(n, dtype=bool)
+    for a, b in runs:  # a loop over runs
+        kept[np.arange(a, b) % n] = True
+    kept = np.roll(kept, r0)
+    keep_q = kept[e1] & kept[e2]
+    new_parts, old_parts = [], []
+    k = len(pts)
+    for (a, b), (a_next, _) in zip(runs, runs[1:] + runs[:1], strict=True):  # a loop over runs
+        a, b, a_next = (a + r0) % n, (b + r0) % n, (a_next + r0) % n
+        sa, sb = int(draft.start[a]), int(draft.start[b])
+        new_parts.append(np.arange(sa, sb + (k if sb < sa else 0) + 1) % k)
+        old_parts.append(np.arange(b, a_next + (n if a_next <= b else 0) + 1) % n)
+    used = np.concatenate(new_parts)
+    where = np.full(k, -1, dtype=np.int64)
+    where[used] = np.arange(len(used))
+    quads = draft.row.quads[keep_q]
+    quads = np.where(quads >= n, n + where[np.maximum(quads - n, 0)], quads)
+    if (quads < 0).any():  # (a kept quad on a new node outside the runs: cannot be)
+        return None
+    ring_ids = np.concatenate([np.r_[n + where[p], o] for p, o in zip(new_parts, old_parts, strict=True)])
+    lengths = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
+    share = float(lengths[kept].sum() / lengths.sum())
+    return Row(pts[used], quads, draft.row.depth[used], ring_ids.astype(np.int64), share), used
+
+
+def _close_hits(
+    rings: list[NDArray[np.float64]], sizes: Sizes, gap: float
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The pairs of segments of the rings (segment ``k`` of a ring from its node ``k``;
+    ids over all rings in order) that come within ``gap`` times the size of each other,
+    each pair once, the lower id first; a segment within that of a part of its own ring
+    more than twice that far along it (the two sides of a slot) too; and each segment's
+    ring."""
     seg_a = np.concatenate(rings)
     seg_b = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
     which = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
@@ -291,8 +424,40 @@ def _close_pairs(rings: list[NDArray[np.float64]], sizes: Sizes, gap: float) -> 
     near = (which[a] != which[b]) | (along > 2.0 * limit)
     a, b, limit = a[near], b[near], limit[near]
     hit = shapely.distance(lines[a], lines[b]) < limit
-    pairs = np.sort(np.column_stack([which[a[hit]], which[b[hit]]]), axis=1)
-    return np.unique(pairs, axis=0).reshape(-1, 2).astype(np.int64)
+    return a[hit].astype(np.int64), b[hit].astype(np.int64), which.astype(np.int64)
+
+
+def _too_close(
+    trial: list[NDArray[np.float64]],
+    fresh: list[NDArray[np.bool_]],
+    sizes: Sizes,
+    gap: float,
+    proposed: set[int],
+) -> dict[int, NDArray[np.bool_]]:
+    """Where the ``proposed`` rows' new rings (``trial``, with their ``fresh`` nodes, the
+    rest on the old rings) come within ``gap`` sizes of another ring or of a far part of
+    their own: for each ring that must give way there, its trial nodes to cut. A new
+    segment near an old one (or its own ring) gives way; of two new ones, the ring that
+    :func:`_take_back` picks (a hole near the outer loop keeps its row there)."""
+    a, b, which = _close_hits(trial, sizes, gap)
+    f = np.concatenate([m & np.roll(m, -1) for m in fresh])  # a segment along the new row
+    fa, fb = f[a], f[b]
+    keep = fa | fb
+    a, b, fa, fb = a[keep], b[keep], fa[keep], fb[keep]
+    both = fa & fb & (which[a] != which[b])
+    back = set(_take_back(np.sort(np.column_stack([which[a[both]], which[b[both]]]), axis=1), proposed))
+    in_back = np.isin(which, sorted(back))
+    cut_a = fa & (~both | in_back[a])
+    cut_b = fb & (~both | in_back[b])
+    seg = np.zeros(len(which), dtype=bool)
+    seg[a[cut_a]] = seg[b[cut_b]] = True
+    out = {}
+    offsets = np.cumsum([0] + [len(t) for t in trial])
+    for r in sorted(proposed):  # a loop over loops
+        mine = seg[offsets[r] : offsets[r + 1]]
+        if mine.any():
+            out[r] = mine | np.roll(mine, 1)  # both nodes of each segment
+    return out
 
 
 def _take_back(pairs: NDArray[np.int64], proposed: set[int]) -> list[int]:
@@ -324,39 +489,78 @@ def grow_rows(
     params: PiecesParams = DEFAULT,
     limit: float = 1.0,
     slack: float = 1.0,
+    closure: bool = True,
 ) -> tuple[list[list[Row]], list[str]]:
     """Up to ``rows`` rows along each of the closed ``rings`` (the outer first), all
     loops in step: each loop's rows, and a note for each loop that got fewer (which, how
-    many, why). ``limit``, ``slack``: as :func:`offset_row` takes them."""
+    many, why). A row that would be bad somewhere, or come too close to another ring
+    there, is kept where it is not and ends part-way (:func:`_partial`); it is then that
+    loop's last row; ``closure=False``: the whole loop's row stops there instead.
+    ``limit``, ``slack``: as :func:`offset_row` takes them."""
     made: list[list[Row]] = [[] for _ in rings]
     why = [""] * len(rings)
     current = [r.copy() for r in rings]
     depths: list[NDArray[np.float64] | None] = [None] * len(rings)
     active = np.ones(len(rings), dtype=bool)
+    closed = "another boundary or a part of its own too close"
     for _row in range(rows):  # a loop over rows; each row's nodes are vectorized
         proposed: dict[int, Row] = {}
+        drafts: dict[int, tuple[_Draft, NDArray[np.bool_], NDArray[np.int64]]] = {}
         for r in np.flatnonzero(active).tolist():  # a loop over loops
-            row, reason = offset_row(current[r], sizes, params, limit, slack, depths[r])
-            if row is None:
+            row, reason, draft = offset_row(current[r], sizes, params, limit, slack, depths[r])
+            used = None if draft is None else np.arange(len(draft.row.points))
+            if row is None and draft is not None and closure:
+                part = _partial(current[r], draft, draft.bad, params)
+                row, used = part if part is not None else (None, None)
+            if row is None or draft is None or used is None:
                 active[r], why[r] = False, reason
-            else:
-                proposed[r] = row
-        while proposed:  # take back the rows that come too close, until none does
-            trial = [proposed[r].points if r in proposed else current[r] for r in range(len(rings))]
-            back = _take_back(_close_pairs(trial, sizes, params.layer_gap), set(proposed))
-            if not back:
+                continue
+            proposed[r], why[r] = row, reason
+            drafts[r] = (draft, draft.bad.copy(), used)
+        for _pass in range(_CLOSE_PASSES):  # cut the rows where they come too close
+            trial, fresh = [], []
+            for r in range(len(rings)):  # a loop over loops
+                n = len(current[r])
+                if r in proposed:
+                    trial.append(np.vstack([current[r], proposed[r].points])[proposed[r].ring])
+                    fresh.append(proposed[r].ring >= n)
+                else:
+                    trial.append(current[r])
+                    fresh.append(np.zeros(n, dtype=bool))
+            cuts = _too_close(trial, fresh, sizes, params.layer_gap, set(proposed))
+            if not cuts:
                 break
-            for r in back:
-                del proposed[r]
-                active[r], why[r] = False, "another boundary or a part of its own too close"
+            for r, near in cuts.items():  # a loop over loops
+                n = len(current[r])
+                draft, bad, used = drafts[r]
+                on = np.zeros(n + len(draft.row.points), dtype=bool)
+                on[n + used[proposed[r].ring[near & fresh[r]] - n]] = True
+                bad = bad | on[draft.row.quads].any(axis=1)
+                part = _partial(current[r], draft, bad, params) if closure else None
+                if part is None:
+                    del proposed[r]
+                    active[r], why[r] = False, closed
+                else:
+                    proposed[r], why[r] = part[0], closed
+                    drafts[r] = (draft, bad, part[1])
+        else:  # still too close after every pass: those rows are taken back whole
+            for r in cuts:  # a loop over loops
+                proposed.pop(r, None)
+                active[r], why[r] = False, closed
         for r, row in proposed.items():
             made[r].append(row)
-            current[r], depths[r] = row.points, row.depth
+            current[r] = np.vstack([current[r], row.points])[row.ring]
+            depths[r] = row.depth
+            if row.share < 1.0:
+                active[r] = False
         if not active.any():
             break
     notes = []
     for r in range(len(rings)):
-        if len(made[r]) < rows:
+        whole = sum(row.share == 1.0 for row in made[r])
+        if whole < rows:
             name = "the outer loop" if r == 0 else f"hole {r - 1}"
-            notes.append(f"{name}: {len(made[r])} of {rows} rows ({why[r]})")
+            part = [row.share for row in made[r] if row.share < 1.0]
+            along = f", row {whole + 1} along {100.0 * part[0]:.0f} % of the loop" if part else ""
+            notes.append(f"{name}: {whole} of {rows} rows{along} ({why[r]})")
     return made, notes

@@ -467,22 +467,48 @@ def mesh_with_rows(
     if shared:
         notes.append("no rows: the part's boundary loops touch")
         return None
-    try:
-        fm, cut = mesh_layered(
-            loops, size, params.rows, smooth=smooth, merge=scheme == "pieces", params=params
-        )
-    except DomainError as exc:  # the pieces inside the rows could not be made
-        notes.append(f"no rows: the region inside them could not be meshed ({str(exc).splitlines()[0]})")
-        return None
-    notes.extend(cut)
-    if fm is None:
-        notes.append("no rows: none could be made")
-        return None
-    if not _face_valid(fm, rings):  # never an invalid mesh: without rows instead
+    # Rows that end part-way first; where the region inside their steps cannot be meshed
+    # or the mesh is not valid, rows that stop for the whole loop, as before closure.
+    for closure in (True, False):  # a loop over two ways of cutting rows
         notes.clear()
-        notes.append("no rows: the mesh with them was not valid")
-        return None
-    return fm
+        try:
+            fm, cut = mesh_layered(
+                loops,
+                size,
+                params.rows,
+                smooth=smooth,
+                merge=scheme == "pieces",
+                params=params,
+                closure=closure,
+            )
+        except DomainError as exc:  # the pieces inside the rows could not be made
+            notes.append(f"no rows: the region inside them could not be meshed ({str(exc).splitlines()[0]})")
+            continue
+        notes.extend(cut)
+        if fm is None:
+            notes.append("no rows: none could be made")
+            continue
+        if not _face_valid(fm, rings):  # never an invalid mesh: without rows instead
+            notes.clear()
+            notes.append("no rows: the mesh with them was not valid")
+            continue
+        over = _over_size(fm, size)
+        if over > 1.0:  # (the pieces beside a row's end can pass it)
+            notes.clear()
+            notes.append(f"no rows: an edge of the mesh with them was {over:.3f} times the size allowed")
+            continue
+        return fm
+    return None
+
+
+def _over_size(fm: Any, size: float | Field) -> float:
+    """The longest edge of a part's mesh over what the size allows there (above 1: too long)."""
+    q = fm.quads
+    edges = np.stack([q, np.roll(q, -1, axis=1)], axis=-1).reshape(-1, 2)
+    if isinstance(size, Field):
+        return float(edge_size_ratio(fm.points, edges, size).max()) / EDGE_SLACK
+    d = fm.points[edges[:, 1]] - fm.points[edges[:, 0]]
+    return float(np.hypot(*d.T).max()) / (float(size) * (1.0 + TOL.size))
 
 
 def _face_valid(fm: Any, rings: list[NDArray[np.float64]]) -> bool:
