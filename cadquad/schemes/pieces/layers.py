@@ -49,6 +49,9 @@ _MIN_RUN, _MIN_GAP = 3, 2
 #: Passes of cutting a row where it comes too close to another ring (each cut can
 #: bring a new part close; past these the row is taken back whole).
 _CLOSE_PASSES = 8
+#: How far a part-way row's end node leans over its run from the boundary's normal
+#: (radians; see ``_lean_ends``).
+_END_LEAN = math.radians(30.0)
 
 #: A size on points ``(k, 2) -> (k,)``.
 Sizes = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -395,7 +398,37 @@ def _partial(
     ring_ids = np.concatenate([np.r_[n + where[p], o] for p, o in zip(new_parts, old_parts, strict=True)])
     lengths = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
     share = float(lengths[kept].sum() / lengths.sum())
-    return Row(pts[used], quads, draft.row.depth[used], ring_ids.astype(np.int64), share), used
+    ends = (np.array(runs, dtype=np.int64).reshape(-1, 2) + r0) % n
+    new_pts = _lean_ends(ring, pts[used], quads, ends, where[draft.start[ends]], params)
+    return Row(new_pts, quads, draft.row.depth[used], ring_ids.astype(np.int64), share), used
+
+
+def _lean_ends(
+    ring: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    ends: NDArray[np.int64],
+    tips: NDArray[np.int64],
+    params: PiecesParams,
+) -> NDArray[np.float64]:
+    """The new nodes ``pts`` of a part-way row with each run's end node (``tips``, above
+    old nodes ``ends``, (r, 2): each run's start and end) leaned over its run by
+    :data:`_END_LEAN` from the boundary's normal: the step's corner at the old node (a
+    midpoint of the pieces inside) opens from 90 degrees, its re-entrant one closes from
+    270, so the pieces' quads there stay convex. Not where a quad of the row would then
+    fold or be skewed below ``layer_min_sj`` (the ends stay square)."""
+    n = len(ring)
+    i = ends.ravel()
+    t = _unit(ring[(i + 1) % n] - ring[(i - 1) % n])
+    lean = np.tile([1.0, -1.0], len(ends))  # towards the run: forward at its start
+    arm = np.hypot(*(pts[tips.ravel()] - ring[i]).T)
+    c, sn = math.cos(_END_LEAN), math.sin(_END_LEAN)
+    out = pts.copy()
+    out[tips.ravel()] = ring[i] + arm[:, None] * (c * _left(t) + sn * lean[:, None] * t)
+    xy = np.vstack([ring, out])[quads]
+    if (corner_cross(xy) <= 0).any() or float(scaled_jacobian(xy).min()) < params.layer_min_sj:
+        return pts
+    return out
 
 
 def _close_hits(
