@@ -23,8 +23,11 @@ where its next row would be invalid (a folded quad, a self-intersecting ring) or
 come within :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_gap` sizes of
 another ring (thin walls, slots, holes close to each other or to the outer loop): of two
 loops whose new rows come too close, one gives way (the one near most others, else the
-outer loop or the lower hole), so a hole near the plate's side keeps its rows; what was
-cut is said, for the mesh's provenance. :mod:`~cadquad.schemes.pieces.layered` meshes
+outer loop or the lower hole), so a hole near the plate's side keeps its rows. A row
+bad or too close only somewhere is kept where it is fine and ends part-way (row
+closure, :func:`_partial`): each end a step back to the old ring, which the pieces
+inside take as their boundary; it is that loop's last row. What was cut is said, for
+the mesh's provenance. :mod:`~cadquad.schemes.pieces.layered` meshes
 the rest and puts the two together.
 """
 
