@@ -204,10 +204,10 @@ def test_rows_where_the_clearance_allows_on_random_plates(seed, rows):
 
 
 def test_of_two_close_loops_one_gives_way():
-    from cadquad.schemes.pieces.layers import _take_back
+    from cadquad.schemes.pieces.closeness import take_back
 
     def back(pairs, proposed):
-        return _take_back(np.array(pairs, dtype=np.int64).reshape(-1, 2), set(proposed))
+        return take_back(np.array(pairs, dtype=np.int64).reshape(-1, 2), set(proposed))
 
     assert back([(0, 1), (0, 2)], {0, 1, 2}) == [0]  # the outer loop near two holes
     assert back([(1, 2)], {0, 1, 2}) == [1]  # a tie: the lower

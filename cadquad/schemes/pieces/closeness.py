@@ -1,0 +1,105 @@
+"""Where a ring of rows comes too close to another ring, or to a far part of its own.
+
+:mod:`~cadquad.schemes.pieces.layers` asks, before it keeps a row, which of the new
+rings' segments come within a gap (in sizes) of another ring or of a far part of their
+own (the two sides of a slot): :func:`too_close` says which ring gives way there and
+which of its nodes to cut, :func:`take_back` which of two new rings close to each other
+yields (one keeps its row).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+__all__ = ["Sizes", "close_hits", "too_close", "take_back"]
+
+#: A size on points ``(k, 2) -> (k,)``.
+Sizes = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+def close_hits(
+    rings: list[NDArray[np.float64]], sizes: Sizes, gap: float
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The pairs of segments of the rings (segment ``k`` of a ring from its node ``k``;
+    ids over all rings in order) that come within ``gap`` times the size of each other,
+    each pair once, the lower id first; a segment within that of a part of its own ring
+    more than twice that far along it (the two sides of a slot) too; and each segment's
+    ring."""
+    seg_a = np.concatenate(rings)
+    seg_b = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
+    which = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+    step = np.hypot(*(seg_b - seg_a).T)
+    # Each segment's start, as arc length along its ring, and its ring's length.
+    arc = np.concatenate([np.r_[0.0, np.cumsum(np.hypot(*np.diff(r, axis=0).T))] for r in rings])
+    total = np.bincount(which, weights=step)[which]
+    lines = shapely.linestrings(np.stack([seg_a, seg_b], axis=1))
+    cap = gap * sizes(0.5 * (seg_a + seg_b))
+    a, b = shapely.STRtree(lines).query(lines, predicate="dwithin", distance=float(cap.max()))
+    keep = a < b
+    a, b = a[keep], b[keep]
+    along = np.abs(arc[a] - arc[b])
+    along = np.minimum(along, total[a] - along) - np.maximum(step[a], step[b])
+    limit = np.minimum(cap[a], cap[b])
+    near = (which[a] != which[b]) | (along > 2.0 * limit)
+    a, b, limit = a[near], b[near], limit[near]
+    hit = shapely.distance(lines[a], lines[b]) < limit
+    return a[hit].astype(np.int64), b[hit].astype(np.int64), which.astype(np.int64)
+
+
+def too_close(
+    trial: list[NDArray[np.float64]],
+    fresh: list[NDArray[np.bool_]],
+    sizes: Sizes,
+    gap: float,
+    proposed: set[int],
+) -> dict[int, NDArray[np.bool_]]:
+    """Where the ``proposed`` rows' new rings (``trial``, with their ``fresh`` nodes, the
+    rest on the old rings) come within ``gap`` sizes of another ring or of a far part of
+    their own: for each ring that must give way there, its trial nodes to cut. A new
+    segment near an old one (or its own ring) gives way; of two new ones, the ring that
+    :func:`take_back` picks (a hole near the outer loop keeps its row there)."""
+    a, b, which = close_hits(trial, sizes, gap)
+    f = np.concatenate([m & np.roll(m, -1) for m in fresh])  # a segment along the new row
+    fa, fb = f[a], f[b]
+    keep = fa | fb
+    a, b, fa, fb = a[keep], b[keep], fa[keep], fb[keep]
+    both = fa & fb & (which[a] != which[b])
+    back = set(take_back(np.sort(np.column_stack([which[a[both]], which[b[both]]]), axis=1), proposed))
+    in_back = np.isin(which, sorted(back))
+    cut_a = fa & (~both | in_back[a])
+    cut_b = fb & (~both | in_back[b])
+    seg = np.zeros(len(which), dtype=bool)
+    seg[a[cut_a]] = seg[b[cut_b]] = True
+    out = {}
+    offsets = np.cumsum([0] + [len(t) for t in trial])
+    for r in sorted(proposed):  # a loop over loops
+        mine = seg[offsets[r] : offsets[r + 1]]
+        if mine.any():
+            out[r] = mine | np.roll(mine, 1)  # both nodes of each segment
+    return out
+
+
+def take_back(pairs: NDArray[np.int64], proposed: set[int]) -> list[int]:
+    """Which of the ``proposed`` rows to take back so that none of the close ``pairs``
+    is left with both rings new: a ring close to itself or to a ring that is not new,
+    and then, pair by pair, the ring in the most pairs (ties: the lower index, the outer
+    loop first). One ring of a close pair keeps its row: a hole near the outer loop
+    does not cost the outer loop's rows everywhere else, nor its own."""
+    back = set()
+    for a, b in pairs.tolist():  # a loop over close pairs of loops
+        if a == b or a not in proposed or b not in proposed:
+            back |= {r for r in (a, b) if r in proposed}
+    # (Two rings both not new were as close before: not this row's doing.)
+    left = [(a, b) for a, b in pairs.tolist() if {a, b} <= proposed and not {a, b} & back]
+    while left:  # a greedy cover of the pairs left, the ring in most of them first
+        count: dict[int, int] = {}
+        for a, b in left:  # a loop over close pairs of loops
+            count[a], count[b] = count.get(a, 0) + 1, count.get(b, 0) + 1
+        r = min(count, key=lambda k: (-count[k], k))
+        back.add(r)
+        left = [(a, b) for a, b in left if r not in (a, b)]
+    return sorted(back)
