@@ -184,7 +184,11 @@ def _mesh_unit_loops(
             _scaled(size, params.split_below * 2.0 * 0.85**attempt * (1 + TOL.size)) if graded else None
         )
         state, add = None, None
-        before = math.inf
+        # The count of each kind of added node the round before: the rounds stop when
+        # a kind stops shrinking (a refused node), not when the piece centres, a
+        # different kind, outnumber the last round's edge midpoints (which started the
+        # whole face again finer: the far zone at 0.72 of the size, issue 14).
+        before = {"edges": math.inf, "centres": math.inf}
         for _ in range(6):
             pieces, state = triangulate(
                 coarse,
@@ -202,6 +206,7 @@ def _mesh_unit_loops(
                 for _ in range(params.absorb_rounds):  # rounds
                     pieces = absorb_triangles(pieces, size, params)
             add = long_edge_midpoints(pieces, twice, nb)
+            kind = "edges"
             if not len(add):
                 # A boundary midpoint on a convex curve sits beyond its chord, which can
                 # stretch the quads of its piece past size: those pieces get a node at
@@ -210,11 +215,12 @@ def _mesh_unit_loops(
                 points[len(pieces.points) : len(pieces.points) + len(mids)] = mids
                 split = (pieces, (points, quads, piece))  # reused below if these pieces stay
                 add = overlong_piece_centres(pieces, points, quads, piece, size)
-            if not len(add) or len(add) >= before:
+                kind = "centres"
+            if not len(add) or len(add) >= before[kind]:
                 break
             # Piece edges longer than 2 size would give quad edges longer than size:
             # their midpoints join the interior nodes, and the pieces are made again.
-            before = len(add)
+            before[kind] = len(add)
         if not len(add):
             break
         # A midpoint that would hide a boundary segment was refused: start again,
