@@ -4,7 +4,10 @@ Pairs of triangles sharing an edge merge into convex quadrilaterals (:func:`merg
 in each round every triangle picks its best partner, and pairs that picked each other
 merge (a locally dominant matching: the same result as sorting all pairs by quality and
 taking them greedily, in a few vectorized rounds), if the quad's scaled Jacobian is at
-least :attr:`~cadquad.schemes.pieces.params.PiecesParams.merge_min_sj`. A triangle left
+least :attr:`~cadquad.schemes.pieces.params.PiecesParams.merge_min_sj`; a convex
+boundary corner in just two triangles has their pair merge first
+(:attr:`~cadquad.schemes.pieces.params.PiecesParams.corner_max`), so the split gives the
+corner one quad with its whole angle rather than two with half of it. A triangle left
 over joins a neighbouring quad as a pentagon where that splits better
 (:func:`absorb_triangles`).
 """
@@ -18,11 +21,11 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import scaled_jacobian
-from cadquad.kernels.topology import edge_keys, find
+from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import PlanarPieces
 
-__all__ = ["merge_pairs", "absorb_triangles"]
+__all__ = ["merge_pairs", "absorb_triangles", "corner_nodes"]
 
 
 def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarPieces:
@@ -49,12 +52,15 @@ def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarP
     c, d = opp[cand], opp[twin[cand]]
     quad = np.stack([a, d, b, c], axis=1)
     sj = scaled_jacobian(pts[quad])
+    corner = corner_nodes(pieces, params.corner_max, count=2)
+    first = corner[a] | corner[b]  # the corner's only two pieces are this pair
     ok = sj >= params.merge_min_sj
-    cand_t1, cand_t2, quad, sj = t1[ok], t2[ok], quad[ok], sj[ok]
-    # Distinct integer weights: the rank by quality, ties broken by position, so no
-    # two pairs ever tie (a tie could let both take the same triangle).
+    cand_t1, cand_t2, quad, sj, first = t1[ok], t2[ok], quad[ok], sj[ok], first[ok]
+    # Distinct integer weights: the rank by quality (a corner's pair before all others),
+    # ties broken by position, so no two pairs ever tie (a tie could let both take the
+    # same triangle).
     weight = np.empty(len(sj), dtype=np.int64)
-    weight[np.argsort(-sj, kind="stable")] = np.arange(len(sj), 0, -1)
+    weight[np.lexsort((-sj, ~first))] = np.arange(len(sj), 0, -1)
     alive = np.ones(len(sj), dtype=bool)
     free = np.ones(nt, dtype=bool)
     chosen = np.zeros(len(sj), dtype=bool)
@@ -71,6 +77,36 @@ def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarP
         free[cand_t2[win]] = False
         alive &= free[cand_t1] & free[cand_t2]
     return PlanarPieces(pts, tri[free], np.concatenate([pieces.quads, quad[chosen]]), pieces.n_direct)
+
+
+def corner_nodes(pieces: PlanarPieces, max_angle: float, *, count: int) -> NDArray[np.bool_]:
+    """Which nodes are convex boundary corners of at most ``max_angle`` degrees in exactly
+    ``count`` pieces, (N,) bool.
+
+    A boundary node is one with exactly one piece side leaving it that no piece runs the
+    other way (a node where two loops touch has two, and is left out); its angle is the
+    sum of its pieces' angles there.
+    """
+    pts = pieces.points
+    n = np.int64(len(pts))
+    groups = [g for g in (pieces.triangles, pieces.quads, pieces.pentagons) if len(g)]
+    he = np.concatenate([sides(g) for g in groups])
+    key = np.sort(edge_keys(he, n, directed=True))
+    open_side = ~find(key, edge_keys(he[:, ::-1], n, directed=True))[1]
+    leaving = np.bincount(he[open_side, 0], minlength=len(pts))
+    nodes = np.concatenate([g.ravel() for g in groups])
+    angle = np.concatenate([_corner_angles(pts[g]).ravel() for g in groups])
+    total = np.bincount(nodes, weights=angle, minlength=len(pts))
+    at = np.bincount(nodes, minlength=len(pts))
+    return (leaving == 1) & (at == count) & (total <= np.radians(max_angle))
+
+
+def _corner_angles(p: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The interior angle (radians) at each corner of counter-clockwise convex k-gons (M, k, 2)."""
+    k = p.shape[1]
+    nxt, prv = (np.arange(k) + 1) % k, (np.arange(k) - 1) % k
+    u, v = p[:, nxt] - p, p[:, prv] - p
+    return np.arctan2(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0], (u * v).sum(axis=-1))
 
 
 def _split_quality(

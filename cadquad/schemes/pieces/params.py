@@ -71,6 +71,9 @@ class PiecesParams:
     #: Jacobian is at least this (0.2 to 0.65 measured on seven CAD cases gave the same
     #: worst and mean quads within noise; 0.5 is the middle).
     merge_min_sj: float = 0.5
+    #: A convex boundary corner of at most this (degrees) in exactly two triangles: their
+    #: pair merges first, so the corner ends in one quad of its whole angle, not two halves.
+    corner_max: float = 130.0
     #: Rounds in which triangles left over by the pair merge join a neighbouring
     #: quadrilateral as a pentagon (split into five quads) where that splits better ...
     absorb_rounds: int = 1
