@@ -213,9 +213,11 @@ def test_a_hole_near_the_outline_keeps_the_rows_part_way():
         share = int(along[0]) / 100
         assert 0.5 < share < 1.0, notes
         # The row is there: along the share it runs, the quads at the outline are square
-        # (all but the leaned ends), on most plates more of them than the pieces alone make.
+        # (all but the leaned ends), on most plates more of them than the pieces alone make
+        # (8 of the 12 since the pieces put a right-angled corner in one quad: their
+        # corner quads at the outline are square too).
         square = _square_at_outline(m, region)
         assert square >= share - 0.05, (square, share)
         better += square > _square_at_outline(mesh_rows(region, h, 0), region)
     assert kept >= 9, kept
-    assert better >= 0.75 * kept, (better, kept)
+    assert better > kept / 2, (better, kept)
