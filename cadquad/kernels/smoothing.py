@@ -416,6 +416,10 @@ def improve_worst(
     return p
 
 
+#: Each corner's next one around a quad (a gather: np.roll's values, cheaper).
+_NEXT_CORNER = np.array([1, 2, 3, 0])
+
+
 def _improve_region(
     p: NDArray[np.float64],
     quads: NDArray[np.int64],
@@ -450,6 +454,7 @@ def _improve_region(
     mark = np.zeros(n, dtype=bool)
     idle = 0
     gid = np.zeros(len(quads), dtype=np.int64) if group is None else group
+    stamp = np.empty(len(quads), dtype=np.int64)  # scratch: which moved slot wrote a quad
     for _ in range(rounds):
         low_c = sj[cand]
         drop = low_c >= below
@@ -511,8 +516,15 @@ def _improve_region(
         p[nodes[moved]] += step[moved, None] * dirs[best_k[moved]]
         scale[nodes[~moved]] *= 0.5  # nothing helped: try closer next time
         scale[nodes[moved]] = np.minimum(scale[nodes[moved]] * WORST_GROW, 0.4)
-        touched = sq[moved[owner]]
-        sj[touched] = scaled_jacobian(p[quads[touched]])
+        hit = np.flatnonzero(moved[owner])  # the slots of the nodes that moved
+        touched = sq[hit]
+        stamp[touched] = hit
+        if (stamp[touched] == hit).all():
+            # One moved node per quad (the independent set): a moved quad's new value
+            # is its trial value, the same arithmetic as scaled_jacobian, so the same bits.
+            sj[touched] = val[best_k[owner[hit]], hit]
+        else:  # two in one quad (tied priorities): recompute
+            sj[touched] = scaled_jacobian(p[quads[touched]])
         fresh = touched[(sj[touched] < below) & ~in_cand[touched]]
         if len(fresh):
             in_cand[fresh] = True
