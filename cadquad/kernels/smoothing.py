@@ -41,9 +41,7 @@ from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
 from cadquad.kernels import topology
 from cadquad.kernels.geometry import (
-    cross2,
     edge_lengths,
-    norm2,
     scaled_jacobian,
     scaled_jacobian_of,
 )
@@ -433,7 +431,6 @@ def _improve_region(
     """:func:`improve_worst`'s rounds on one region (``sj``: its quads' values)."""
     n = len(p)
     order, counts, starts = topology.incidence(quads, n)
-    node_of_slot = quads.ravel()[order]
     quad_of_slot = order // 4
     # Each slot's quad from the slot's corner on: a (moves), b, c (opposite), d.
     ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
@@ -454,6 +451,11 @@ def _improve_region(
     mark = np.zeros(n, dtype=bool)
     idle = 0
     gid = np.zeros(len(quads), dtype=np.int64) if group is None else group
+    # The longest side allowed, once (max_edge: a number, or one per quad).
+    limit = per_quad = None
+    if max_edge is not None:
+        limit = max_edge * (1 + TOL.exact)
+        per_quad = None if np.ndim(max_edge) == 0 else limit
     stamp = np.empty(len(quads), dtype=np.int64)  # scratch: which moved slot wrote a quad
     for _ in range(rounds):
         low_c = sj[cand]
@@ -480,49 +482,60 @@ def _improve_region(
         # candidate's in each of its quads (slots are grouped by node: reduceat).
         slot, owner, grp = _slots(nodes, counts, starts)
         sq = quad_of_slot[slot]
-        pri[nodes] = rng.random(len(nodes))
-        beats = pri[node_of_slot[slot]] >= pri[quads[sq]].max(axis=1)
+        draw = rng.random(len(nodes))
+        pri[nodes] = draw
+        beats = draw[owner] >= pri[quads[sq]].max(axis=1)
         keep = np.logical_and.reduceat(beats, grp)
         pri[nodes] = -1.0
         nodes = nodes[keep]
-        slot, owner, grp = _slots(nodes, counts, starts)
+        # The kept nodes' slots: a subset of the ones above, in the same order.
+        held = keep[owner]
+        slot, owner = slot[held], (np.cumsum(keep) - 1)[owner[held]]
+        cnt = counts[nodes]
+        grp = np.cumsum(cnt) - cnt
         sq = quad_of_slot[slot]
-        a, b, c, d = p[ring_of_slot[slot].T]
-        bc, cd = c - b, d - c
-        l_bc, l_cd, l_ab0, l_da0 = (norm2(v) for v in (bc, cd, b - a, a - d))
+        # x and y apart (contiguous arrays, no (..., 2) strides): norm2's and cross2's
+        # arithmetic written out, so the same bits.
+        ring = p[ring_of_slot[slot].T]  # (4, S, 2): a, b, c, d
+        (ax, bx, cx, dx), (ay, by, cy, dy) = ring[..., 0], ring[..., 1]
+        bcx, bcy, cdx, cdy = cx - bx, cy - by, dx - cx, dy - cy
+        ux, uy, vx, vy = bx - ax, by - ay, ax - dx, ay - dy
+        l_bc, l_cd = np.sqrt(bcx * bcx + bcy * bcy), np.sqrt(cdx * cdx + cdy * cdy)
+        l_ab0, l_da0 = np.sqrt(ux * ux + uy * uy), np.sqrt(vx * vx + vy * vy)
         shortest = np.minimum.reduceat(np.minimum(np.minimum(l_ab0, l_da0), np.minimum(l_bc, l_cd)), grp)
         best = np.minimum.reduceat(sj[sq], grp)
-        best_k = np.full(len(nodes), -1)
-        step = scale[nodes] * shortest
-        # The eight trial positions of a at once, (8, S, 2); only the three corners next
+        sc = scale[nodes]
+        step = sc * shortest
+        # The eight trial positions of a at once, (8, S); only the three corners next
         # to a and its two sides change (the scaled Jacobian, corner by corner).
-        at = a[None] + step[owner][None, :, None] * dirs[:, None, :]
-        da, ab = at - d, b - at
-        l_da, l_ab = norm2(da), norm2(ab)
+        st = step[owner]
+        atx, aty = ax + st * dirs[:, 0, None], ay + st * dirs[:, 1, None]
+        dax, day, abx, aby = atx - dx, aty - dy, bx - atx, by - aty
+        l_da, l_ab = np.sqrt(dax * dax + day * day), np.sqrt(abx * abx + aby * aby)
         # The trial quads' scaled Jacobians, corners a, b, c, d between edges da, ab, bc, cd.
         val = scaled_jacobian_of(
-            [cross2(da, ab), cross2(ab, bc), cross2(bc, cd), cross2(cd, da)], [l_ab, l_bc, l_cd, l_da]
+            [dax * aby - day * abx, abx * bcy - aby * bcx, bcx * cdy - bcy * cdx, cdx * day - cdy * dax],
+            [l_ab, l_bc, l_cd, l_da],
         )  # (8, S)
         ok_len = np.minimum(l_da, l_ab) >= floor[nodes][owner]
-        if max_edge is not None:
-            cap = max_edge if np.ndim(max_edge) == 0 else max_edge[sq]
-            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= cap * (1 + TOL.exact)
+        if limit is not None:
+            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= (
+                limit if per_quad is None else per_quad[sq]
+            )
         low = np.minimum.reduceat(np.where(ok_len, val, -np.inf), grp, axis=1)  # (8, nodes)
         k_best = low.argmax(axis=0)
-        w_best = low[k_best, np.arange(len(nodes))]
-        better = w_best > best + TOL.jacobian
-        best_k[better] = k_best[better]
-        moved = best_k >= 0
-        p[nodes[moved]] += step[moved, None] * dirs[best_k[moved]]
-        scale[nodes[~moved]] *= 0.5  # nothing helped: try closer next time
-        scale[nodes[moved]] = np.minimum(scale[nodes[moved]] * WORST_GROW, 0.4)
+        moved = low.max(axis=0) > best + TOL.jacobian  # the maximum is low[k_best]
+        p[nodes[moved]] += step[moved, None] * dirs[k_best[moved]]
+        # Nothing helped: try closer next time; a move helped: further.
+        sc = np.where(moved, np.minimum(sc * WORST_GROW, 0.4), sc * 0.5)
+        scale[nodes] = sc
         hit = np.flatnonzero(moved[owner])  # the slots of the nodes that moved
         touched = sq[hit]
         stamp[touched] = hit
         if (stamp[touched] == hit).all():
             # One moved node per quad (the independent set): a moved quad's new value
             # is its trial value, the same arithmetic as scaled_jacobian, so the same bits.
-            sj[touched] = val[best_k[owner[hit]], hit]
+            sj[touched] = val[k_best[owner[hit]], hit]
         else:  # two in one quad (tied priorities): recompute
             sj[touched] = scaled_jacobian(p[quads[touched]])
         fresh = touched[(sj[touched] < below) & ~in_cand[touched]]
@@ -530,7 +543,7 @@ def _improve_region(
             in_cand[fresh] = True
             cand = np.flatnonzero(in_cand)
         idle = 0 if moved.any() else idle + 1
-        if idle >= 3 or float(scale[nodes].max(initial=0.0)) < WORST_MIN_STEP:
+        if idle >= 3 or float(sc.max(initial=0.0)) < WORST_MIN_STEP:
             break
     return p
 
