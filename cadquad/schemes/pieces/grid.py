@@ -132,4 +132,7 @@ def structured_quads(loop: NDArray[np.int64], nx: int, ny: int, first: int) -> N
     ids[:, ny] = loop[b : e + 1][::-1]
     ids[0, :] = loop[e : n + 1][::-1]
     ids[1:nx, 1:ny] = first + np.arange((nx - 1) * (ny - 1)).reshape(nx - 1, ny - 1)
-    return np.stack([ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]], axis=-1).reshape(-1, 4)
+    quads = np.empty((nx, ny, 4), dtype=np.int64)  # np.stack's result, without its overhead
+    quads[..., 0], quads[..., 1] = ids[:-1, :-1], ids[1:, :-1]
+    quads[..., 2], quads[..., 3] = ids[1:, 1:], ids[:-1, 1:]
+    return quads.reshape(-1, 4)
