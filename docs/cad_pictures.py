@@ -76,6 +76,29 @@ def bracket_3d() -> Path:
     return out
 
 
+def _top_face_picture(m: cadquad.QuadMesh, name: str, title: str, fontsize: float) -> Path:
+    """The part's highest face coloured by scaled Jacobian, titled ``title`` followed by
+    its counts (``{cut}`` in ``title``: the rows cut short on it), written as ``name``."""
+    from matplotlib.collections import PolyCollection
+
+    top = max(m.cad.faces, key=lambda f: m.points[m.quads[m.cell_sets[f]]][..., 2].mean())
+    quads = m.quads[m.cell_sets[top]]
+    sj = cadquad.quality(m).scaled_jacobian[m.cell_sets[top]]
+    cut = [f.why.split(": ", 2)[2] for f in m.info.fallbacks if top + ":" in f.why]
+    fig, ax = plt.subplots(figsize=(9, 5.6))
+    pc = PolyCollection(m.points[quads][..., :2], array=sj, cmap="RdYlBu", edgecolors="k", linewidths=0.25)
+    pc.set_clim(0.0, 1.0)
+    ax.add_collection(pc)
+    ax.autoscale()
+    ax.set_aspect("equal")
+    counts = dict(n=len(quads), total=len(m.quads), lo=sj.min(), mean=sj.mean(), cut="; ".join(cut) or "none")
+    ax.set_title(title.format(**counts), fontsize=fontsize)
+    fig.colorbar(pc, ax=ax, label="scaled Jacobian", shrink=0.8)
+    out = HERE / name
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    return out
+
+
 def plate_graded() -> Path:
     """The plate meshed whole at size 2, refined near one hole's wall (0.4, growth 1.2): its top face."""
     plate = bd.import_step(MODELS / "plate_with_holes.step")
@@ -83,26 +106,11 @@ def plate_graded() -> Path:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NonPlanarFaceWarning)
         m = cadquad.mesh(plate, size=[2.0, cadquad.Refine(near=hole, size=0.4, growth=1.2)])
-    top = max(m.cad.faces, key=lambda f: m.points[m.quads[m.cell_sets[f]]][..., 2].mean())
-    quads = m.quads[m.cell_sets[top]]
-    sj = cadquad.quality(m).scaled_jacobian[m.cell_sets[top]]
-    fig, ax = plt.subplots(figsize=(9, 5.6))
-    from matplotlib.collections import PolyCollection
-
-    pc = PolyCollection(m.points[quads][..., :2], array=sj, cmap="RdYlBu", edgecolors="k", linewidths=0.25)
-    pc.set_clim(0.0, 1.0)
-    ax.add_collection(pc)
-    ax.autoscale()
-    ax.set_aspect("equal")
-    ax.set_title(
-        f"plate_with_holes.step, size 2, Refine(near=hole wall, size=0.4, growth=1.2): top face "
-        f"{len(quads)} of {len(m.quads)} quads, scaled Jacobian min {sj.min():.3f}, mean {sj.mean():.3f}",
-        fontsize=9,
+    title = (
+        "plate_with_holes.step, size 2, Refine(near=hole wall, size=0.4, growth=1.2): top face "
+        "{n} of {total} quads, scaled Jacobian min {lo:.3f}, mean {mean:.3f}"
     )
-    fig.colorbar(pc, ax=ax, label="scaled Jacobian", shrink=0.8)
-    out = HERE / "graded_cad_plate.png"
-    fig.savefig(out, dpi=110, bbox_inches="tight")
-    return out
+    return _top_face_picture(m, "graded_cad_plate.png", title, 9)
 
 
 def plate_layers() -> Path:
@@ -112,27 +120,11 @@ def plate_layers() -> Path:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NonPlanarFaceWarning)
         m = cadquad.mesh(plate, size=2.0, layers=2)
-    top = max(m.cad.faces, key=lambda f: m.points[m.quads[m.cell_sets[f]]][..., 2].mean())
-    quads = m.quads[m.cell_sets[top]]
-    sj = cadquad.quality(m).scaled_jacobian[m.cell_sets[top]]
-    fig, ax = plt.subplots(figsize=(9, 5.6))
-    from matplotlib.collections import PolyCollection
-
-    pc = PolyCollection(m.points[quads][..., :2], array=sj, cmap="RdYlBu", edgecolors="k", linewidths=0.25)
-    pc.set_clim(0.0, 1.0)
-    ax.add_collection(pc)
-    ax.autoscale()
-    ax.set_aspect("equal")
-    cut = [f.why.split(": ", 2)[2] for f in m.info.fallbacks if top + ":" in f.why]
-    ax.set_title(
-        f"plate_with_holes.step, size 2, layers=2: top face {len(quads)} quads, scaled Jacobian min "
-        f"{sj.min():.3f}, mean {sj.mean():.3f}; cut: {'; '.join(cut) or 'none'}",
-        fontsize=8,
+    title = (
+        "plate_with_holes.step, size 2, layers=2: top face {n} quads, scaled Jacobian min "
+        "{lo:.3f}, mean {mean:.3f}; cut: {cut}"
     )
-    fig.colorbar(pc, ax=ax, label="scaled Jacobian", shrink=0.8)
-    out = HERE / "layers_cad_plate.png"
-    fig.savefig(out, dpi=110, bbox_inches="tight")
-    return out
+    return _top_face_picture(m, "layers_cad_plate.png", title, 8)
 
 
 if __name__ == "__main__":
