@@ -28,7 +28,12 @@ polygon's sides as a shapely line), for ``H`` in ``REFINE_LEVELS`` and each ``k`
 ``REFINE_K``, and Gmsh on the same field (``MathEval`` ``min(H, H / k + 0.2 (r - 1))``).
 ``--layers K`` adds cadquad with ``K`` rows of quads along the boundary
 (``cadquad.mesh(..., layers=K)``) to the shared field and to the finest ``k``, in the
-same run. Every curve's DOF to stay within 1 % / 0.5 % is printed with its ratio to
+same run. The `Refine` sweeps start at ``H = 5`` (``COARSE``): in CPS8 both meshers are in
+the 1 % band from their coarse levels on, so how coarse each can go decides the DOF.
+
+The reference for what a quad mesh can reach: two hand-built graded O-grids
+(:func:`ogrid_mesh`, numpy here, not a cadquad feature), each refined 1-8 times each way.
+Every curve's DOF to stay within 1 % / 0.5 % is printed with its ratio to
 Gmsh's on the shared field and on its own field.
 
 For every mesh the run also prints how its edges compare with its field: each edge's
@@ -65,7 +70,17 @@ E_MOD, NU = 1000.0, 0.3
 THICKNESS = 0.001 * W
 LEVELS = (1.6, 1.2, 0.9, 0.7, 0.5, 0.35, 0.25)
 REFERENCE = (0.1, 0.07)
-REFINE_LEVELS = (*LEVELS, 0.18, 0.125)
+# The `Refine` sweeps start coarser than the shared field's: at H = 1.6 both meshers are
+# within 1 % in CPS8 already, so the DOF to reach the band is decided by how coarse each
+# can go. The levels from 1.6 on are the earlier runs' (their rows are unchanged).
+COARSE = (5.0, 4.0, 3.0, 2.5, 2.0)
+REFINE_LEVELS = (*COARSE, *LEVELS, 0.18, 0.125)
+# The reference O-grids (:func:`ogrid_mesh`): rows at level 1 and the growth over them.
+# "square": the quads near the hole about square (first row 0.57 deep at level 1 against
+# the hole's 0.79-long sides); "thin": a thinner first row (0.23 at level 1, 0.08 at 2),
+# flat quads where Kt's gradient is (the best of 30 such shapes tried).
+OGRIDS = {"O-grid square": (5, 1.6), "O-grid thin": (4, 3.0)}
+OGRID_LEVELS = (1, 2, 3, 4, 6, 8)
 REFINE_K = (8, 16)
 GROWTH = 1.2
 CONVERGED = 3.0868  # the reference of the last full run: --quick measures against it
@@ -103,6 +118,29 @@ def refine_mesh(h: float, k: float, layers: int = 0) -> QuadMesh:
     arc = hole_arc(h / k)
     near = cadquad.Refine(near=shapely.LineString(arc), size=h / k, growth=GROWTH)
     return cadquad.mesh(plate(arc), size=[h, near], layers=layers)
+
+
+def ogrid_mesh(m: int, rows: int, growth: float) -> QuadMesh:
+    """A hand-built graded O-grid, the reference for the fewest DOF a sensible quad mesh
+    needs (not a cadquad feature): ``2 m`` equal angles around the quarter hole, the rays
+    from the hole to the square's sides (one through its corner), ``rows * m`` rows along
+    them, each ``growth ** (1 / m)`` times as thick as the one before, so that level
+    ``m`` refines level 1 ``m`` times each way."""
+    n = 2 * m
+    t = np.linspace(0.0, 0.5 * np.pi, n + 1)
+    c, s = np.cos(t), np.sin(t)
+    inner = R * np.c_[c, s]
+    reach = W / np.maximum(c, s)  # on x = W below the corner, on y = W above it
+    outer = np.c_[reach * c, reach * s]
+    g = growth ** (1.0 / m)
+    k = rows * m
+    frac = (g ** np.arange(k + 1) - 1.0) / (g**k - 1.0)  # the same fractions on every ray
+    pts = inner[None, :, :] + frac[:, None, None] * (outer - inner)[None, :, :]
+    idx = np.arange((k + 1) * (n + 1)).reshape(k + 1, n + 1)
+    # (row j, ray i) -> (j + 1, i) -> (j + 1, i + 1) -> (j, i + 1): outward, then round
+    # the hole counterclockwise, so the quad is counterclockwise
+    quads = np.stack([idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]], axis=-1)
+    return QuadMesh(points=pts.reshape(-1, 2), quads=quads.reshape(-1, 4))
 
 
 def size_integral(radial) -> float:
@@ -273,6 +311,8 @@ def _picture(path: str, rows: dict, ref: float) -> None:
             field = name.split()[-1].split("+")[0] if "/" in name else "field"
             color = {"field": "C0", **{f"H/{k}": f"C{i + 1}" for i, k in enumerate(REFINE_K)}}[field]
             style = "--s" if name.startswith("gmsh") else ("-^" if "rows" in name else "-o")
+            if name.startswith("O-grid"):  # the hand-built references: grey, dotted
+                color, style = ("0.2" if "thin" in name else "0.6"), ":d"
             ax.semilogx([x[2] for x in data], [x[3] for x in data], style, color=color, ms=4, label=name)
         ax.axhline(ref, color="k", lw=0.8)
         ax.axhspan(ref * 0.99, ref * 1.01, color="0.9")
@@ -300,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
         print("ccx (CalculiX) is not on PATH", file=sys.stderr)
         return 2
     levels = LEVELS[:3] if args.quick else (*LEVELS, *REFERENCE)
-    fine = REFINE_LEVELS[:3] if args.quick else REFINE_LEVELS
+    fine = REFINE_LEVELS[: len(COARSE) + 3] if args.quick else REFINE_LEVELS
     L = args.layers
     # name, mesher of a level, the levels, the size as a function of the radius (for the
     # edge statistics), the Gmsh curve on the same field
@@ -317,6 +357,9 @@ def main(argv: list[str] | None = None) -> int:
         if L and k == REFINE_K[-1]:
             makers.append((f"Refine H/{k}+{L}rows", lambda h, k=k: refine_mesh(h, k, L), fine, radial, twin))
         makers.append((twin, lambda h, k=k: gmsh_refine(h, k), fine, radial, twin))
+    for name, (nr, g) in OGRIDS.items():
+        ml = OGRID_LEVELS[:3] if args.quick else OGRID_LEVELS
+        makers.append((name, lambda m, nr=nr, g=g: ogrid_mesh(m, nr, g), ml, None, f"gmsh H/{REFINE_K[0]}"))
     rows: dict[tuple[str, int], list[tuple[float, int, int, float]]] = {}
     stats: dict[str, list[tuple[float, int, tuple[float, float, float, float]]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -326,9 +369,10 @@ def main(argv: list[str] | None = None) -> int:
                 m = make(h)
                 for f in m.info.fallbacks:
                     print(f"  {name} h={h:g}: {f.why}", flush=True)
-                stats.setdefault(name, []).append(
-                    (h, len(m.quads), edge_stats(m, lambda r, h=h, radial=radial: radial(h, r)))
-                )
+                if radial is not None:  # a size field to compare with (not the O-grids)
+                    stats.setdefault(name, []).append(
+                        (h, len(m.quads), edge_stats(m, lambda r, h=h, radial=radial: radial(h, r)))
+                    )
                 for order in (1, 2):
                     k, dof = kt(m, order, folder)
                     rows.setdefault((name, order), []).append((h, len(m.quads), dof, k))
