@@ -23,11 +23,11 @@ radius is a thick plate, with ``sigma_zz`` up to 0.3 at the hole and a Kt 1.5-2 
 (measured at h = 0.5: CPS8 3.132 at thickness 1, 3.080 at 0.01).
 
 Besides the shared field, cadquad's own grading: ``size=[H, cadquad.Refine(near=arc,
-size=H / k, growth=1.2)]``, a uniform far size ``H`` refined near the hole's arc (the
-polygon's sides as a shapely line), for ``H`` in ``REFINE_LEVELS`` and each ``k`` in
-``REFINE_K``, and Gmsh on the same field (``MathEval`` ``min(H, H / k + 0.2 (r - 1))``).
-``--layers K`` adds cadquad with ``K`` rows of quads along the boundary
-(``cadquad.mesh(..., layers=K)``) to the shared field and to the finest ``k``, in the
+size=H / k, growth=g)]``, a uniform far size ``H`` refined near the hole's arc (the
+polygon's sides as a shapely line), for ``H`` in ``REFINE_LEVELS`` and each ``(k, g)`` in
+``REFINE_FIELDS``, each also with one row of quads along the boundary (``layers=1``),
+and Gmsh on the same field (``MathEval`` ``min(H, H / k + (g - 1) (r - 1))``).
+``--layers K`` adds cadquad with ``K`` rows to the shared field and to ``H/16``, in the
 same run. The `Refine` sweeps start at ``H = 5`` (``COARSE``): in CPS8 both meshers are in
 the 1 % band from their coarse levels on, so how coarse each can go decides the DOF.
 
@@ -81,7 +81,9 @@ REFINE_LEVELS = (*COARSE, *LEVELS, 0.18, 0.125)
 # flat quads where Kt's gradient is (the best of 30 such shapes tried).
 OGRIDS = {"O-grid square": (5, 1.6), "O-grid thin": (4, 3.0)}
 OGRID_LEVELS = (1, 2, 3, 4, 6, 8)
-REFINE_K = (8, 16)
+# (k, growth) of the `Refine` fields; the third grows faster, so its coarse levels are
+# coarser still (measured: there cadquad's one row is in the 1 % band from H = 5 on).
+REFINE_FIELDS = ((8, 1.2), (16, 1.2), (16, 1.4))
 GROWTH = 1.2
 CONVERGED = 3.0868  # the reference of the last full run: --quick measures against it
 
@@ -94,8 +96,8 @@ def field_radial(h: float, r: np.ndarray) -> np.ndarray:
     return h * (0.25 + 0.75 * np.minimum(1.0, (r - R) / 5.0))
 
 
-def refine_radial(h: float, k: float, r: np.ndarray) -> np.ndarray:
-    return np.minimum(h, h / k + (GROWTH - 1.0) * (r - R))
+def refine_radial(h: float, k: float, r: np.ndarray, growth: float = GROWTH) -> np.ndarray:
+    return np.minimum(h, h / k + (growth - 1.0) * (r - R))
 
 
 def hole_arc(size: float) -> list[tuple[float, float]]:
@@ -113,10 +115,10 @@ def cadquad_mesh(h: float, layers: int = 0) -> QuadMesh:
     return cadquad.mesh(plate(hole_arc(0.25 * h)), size=size_field(h), layers=layers)
 
 
-def refine_mesh(h: float, k: float, layers: int = 0) -> QuadMesh:
+def refine_mesh(h: float, k: float, layers: int = 0, growth: float = GROWTH) -> QuadMesh:
     """Uniform ``h`` far away, ``cadquad.Refine`` to ``h / k`` at the hole's arc."""
     arc = hole_arc(h / k)
-    near = cadquad.Refine(near=shapely.LineString(arc), size=h / k, growth=GROWTH)
+    near = cadquad.Refine(near=shapely.LineString(arc), size=h / k, growth=growth)
     return cadquad.mesh(plate(arc), size=[h, near], layers=layers)
 
 
@@ -192,9 +194,9 @@ def gmsh_mesh(h: float, field: str | None = None) -> QuadMesh:
     return QuadMesh(points=points, quads=q)
 
 
-def gmsh_refine(h: float, k: float) -> QuadMesh:
+def gmsh_refine(h: float, k: float, growth: float = GROWTH) -> QuadMesh:
     """Gmsh on the field of :func:`refine_mesh` (the distance to the hole is ``r - R``)."""
-    return gmsh_mesh(h, f"Min({h!r},{h / k!r}+{GROWTH - 1.0!r}*(Sqrt(x*x+y*y)-{R!r}))")
+    return gmsh_mesh(h, f"Min({h!r},{h / k!r}+{growth - 1.0!r}*(Sqrt(x*x+y*y)-{R!r}))")
 
 
 def on_circle(points: np.ndarray, boundary: np.ndarray) -> np.ndarray:
@@ -295,13 +297,18 @@ def _first_within(err: np.ndarray, dof: np.ndarray, tol: float) -> float:
     return float("nan")
 
 
+def _label(k: int, growth: float) -> str:
+    """A `Refine` field's name: ``H/k``, and its growth where it is not ``GROWTH``."""
+    return f"H/{k}" if growth == GROWTH else f"H/{k},{growth:g}"
+
+
 def _picture(path: str, rows: dict, ref: float) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.0))
     for ax, order in zip(axes, (1, 2), strict=True):
         for (name, o), r in sorted(rows.items()):
             if o != order:
@@ -309,8 +316,10 @@ def _picture(path: str, rows: dict, ref: float) -> None:
             data = [x for x in r if order == 1 or x[0] not in REFERENCE]
             # One colour per size field, dashed squares for Gmsh, triangles for rows.
             field = name.split()[-1].split("+")[0] if "/" in name else "field"
-            color = {"field": "C0", **{f"H/{k}": f"C{i + 1}" for i, k in enumerate(REFINE_K)}}[field]
+            color = {"field": "C0", **{_label(*f): f"C{i + 1}" for i, f in enumerate(REFINE_FIELDS)}}[field]
             style = "--s" if name.startswith("gmsh") else ("-^" if "rows" in name else "-o")
+            if "+1row" in name:
+                style = "-v"
             if name.startswith("O-grid"):  # the hand-built references: grey, dotted
                 color, style = ("0.2" if "thin" in name else "0.6"), ":d"
             ax.semilogx([x[2] for x in data], [x[3] for x in data], style, color=color, ms=4, label=name)
@@ -322,9 +331,11 @@ def _picture(path: str, rows: dict, ref: float) -> None:
         if order == 2:  # CPS4's panel takes its own range (the h = 0.7 drop is 11 %)
             ax.set_ylim(ref * 0.97, ref * 1.03)
     axes[0].set_ylabel("Kt")
-    axes[1].legend(fontsize=8)
+    # 16 curves: the legend beside the panels, not over them
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="center right")
     fig.suptitle(f"quarter plate with a hole: Kt vs DOF (reference {ref:.4f}; bands 1 %, 0.5 %)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 0.84, 1.0))
     fig.savefig(path, dpi=110)
 
 
@@ -350,16 +361,21 @@ def main(argv: list[str] | None = None) -> int:
     ]
     if L:
         makers.append((f"field+{L}rows", lambda h: cadquad_mesh(h, L), levels, field_radial, "gmsh"))
-    for k in REFINE_K:
-        radial = lambda h, r, k=k: refine_radial(h, k, r)  # noqa: E731
-        twin = f"gmsh H/{k}"
-        makers.append((f"Refine H/{k}", lambda h, k=k: refine_mesh(h, k), fine, radial, twin))
-        if L and k == REFINE_K[-1]:
-            makers.append((f"Refine H/{k}+{L}rows", lambda h, k=k: refine_mesh(h, k, L), fine, radial, twin))
-        makers.append((twin, lambda h, k=k: gmsh_refine(h, k), fine, radial, twin))
+    for k, g in REFINE_FIELDS:
+        radial = lambda h, r, k=k, g=g: refine_radial(h, k, r, g)  # noqa: E731
+        lab = _label(k, g)
+        twin = f"gmsh {lab}"
+        makers.append((f"Refine {lab}", lambda h, k=k, g=g: refine_mesh(h, k, 0, g), fine, radial, twin))
+        # One row along the boundary: the lever measured for the coarse levels.
+        makers.append((f"Refine {lab}+1row", lambda h, k=k, g=g: refine_mesh(h, k, 1, g), fine, radial, twin))
+        if L and (k, g) == REFINE_FIELDS[1]:
+            makers.append((f"Refine {lab}+{L}rows", lambda h, k=k: refine_mesh(h, k, L), fine, radial, twin))
+        makers.append((twin, lambda h, k=k, g=g: gmsh_refine(h, k, g), fine, radial, twin))
     for name, (nr, g) in OGRIDS.items():
         ml = OGRID_LEVELS[:3] if args.quick else OGRID_LEVELS
-        makers.append((name, lambda m, nr=nr, g=g: ogrid_mesh(m, nr, g), ml, None, f"gmsh H/{REFINE_K[0]}"))
+        makers.append(
+            (name, lambda m, nr=nr, g=g: ogrid_mesh(m, nr, g), ml, None, f"gmsh {_label(*REFINE_FIELDS[0])}")
+        )
     rows: dict[tuple[str, int], list[tuple[float, int, int, float]]] = {}
     stats: dict[str, list[tuple[float, int, tuple[float, float, float, float]]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
