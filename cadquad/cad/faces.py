@@ -141,7 +141,7 @@ def mesh_topology(
         ``layers-cut`` notes in ``info.fallbacks``, naming the face.
     """
     from cadquad.schemes.pieces.improve import improve_faces
-    from cadquad.schemes.pieces.values import MissingSegments
+    from cadquad.schemes.pieces.values import CrossingSegments, MissingSegments
 
     _check_scheme(scheme)
     if not topo.faces:
@@ -233,6 +233,7 @@ def mesh_topology(
         disc = Discretization(topo, counts, samples, divide)
         missed: dict[int, set[int]] = {}
         overlong: dict[int, float] = {}
+        crossed: dict[int, str] = {}
         for done, i in enumerate(todo):
             _progress.report("meshing faces", done, len(todo))
             face_meshes.pop(i, None)
@@ -242,6 +243,8 @@ def mesh_topology(
                 )
             except MissingSegments as exc:
                 missed[i] = exc.edges  # type: ignore[attr-defined]
+                if isinstance(exc, CrossingSegments):  # chords crossing: said so if it stays
+                    crossed[i] = str(exc)
             except _Overlong as exc:  # recovered as a missed segment: its edges divided finer
                 missed[i], overlong[i] = exc.edges, exc.longest
             except CadquadError as exc:  # this face cannot be meshed: the others still are
@@ -254,6 +257,8 @@ def mesh_topology(
                     f"face_{i}: its pieces keep an edge of {overlong[i]:.6g}, over size={size:.6g}, "
                     f"after dividing edges {sorted(edges)} {2**RECOVERY_ATTEMPTS} times finer"
                     if i in overlong
+                    else f"face_{i}: {crossed[i]} after dividing edges {sorted(edges)} {2**RECOVERY_ATTEMPTS} times finer"
+                    if i in crossed
                     else f"face_{i}: the triangulation did not recover its boundary along edges "
                     f"{sorted(edges)} after dividing them {2**RECOVERY_ATTEMPTS} times finer"
                 )

@@ -44,7 +44,13 @@ from cadquad.schemes.pieces.improve import improve_faces
 from cadquad.schemes.pieces.merge import absorb_triangles, merge_pairs
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.split import long_edge_midpoints, overlong_piece_centres, split_pieces
-from cadquad.schemes.pieces.values import BentSegments, FaceMesh, PlanarPieces, loop_of_segment
+from cadquad.schemes.pieces.values import (
+    BentSegments,
+    CrossingSegments,
+    FaceMesh,
+    PlanarPieces,
+    loop_of_segment,
+)
 
 __all__ = ["mesh_loops", "band_edge_caps"]
 
@@ -164,6 +170,10 @@ def _mesh_unit_loops(
     ).astype(np.int64)
     polygon = shapely.Polygon(loops[0][0], [c for c, _ in loops[1:]])
     if not polygon.is_valid:
+        crossing = crossing_segments(coarse, segments)
+        if len(crossing):  # chords of curves too coarse for the gap between them: divide finer
+            first = _lines(coarse, segments[crossing[:2]])
+            raise CrossingSegments(crossing, shapely.get_coordinates(shapely.intersection(*first))[0])
         raise DomainError(f"the face's boundary is not a valid polygon: {shapely.is_valid_reason(polygon)}")
     loop = loop_of_segment(segments)
     if node is not None:  # touching loops: one node where they touch
@@ -305,3 +315,21 @@ def _scaled(size: float | Field, k: float) -> Any:
     if isinstance(size, Field):
         return lambda p: k * size(p)
     return k * size
+
+
+def crossing_segments(coarse: NDArray[np.float64], segments: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The boundary segments (indices into ``segments``, node pairs into ``coarse``) whose
+    insides meet another segment: two that only share an end (neighbours, loops touching
+    at a node) do not count. Sorted so that the first two cross each other."""
+    lines = _lines(coarse, segments)
+    a, b = shapely.STRtree(lines).query(lines, predicate="intersects")
+    keep = (a < b) & ~shapely.touches(lines[a], lines[b])
+    pairs = np.stack([a[keep], b[keep]], axis=1)
+    if not len(pairs):
+        return np.zeros(0, dtype=np.int64)
+    rest = np.setdiff1d(pairs[1:].ravel(), pairs[0])
+    return np.concatenate([pairs[0], rest]).astype(np.int64)
+
+
+def _lines(coarse: NDArray[np.float64], segments: NDArray[np.int64]) -> NDArray[Any]:
+    return shapely.linestrings(coarse[segments])

@@ -4,8 +4,8 @@
 what the triangulation makes (:mod:`~cadquad.schemes.pieces.band`) and the merges change
 (:mod:`~cadquad.schemes.pieces.merge`); :class:`FaceMesh` is one face's quads
 (:mod:`~cadquad.schemes.pieces.loops`); :class:`MissingSegments` says which boundary
-segments the triangulation lost (:class:`BentSegments`: which curved ones bulge too far),
-so the caller can divide them finer.
+segments the triangulation lost (:class:`BentSegments`: which curved ones bulge too far;
+:class:`CrossingSegments`: which ones cross each other), so the caller can divide them finer.
 """
 
 from __future__ import annotations
@@ -17,7 +17,14 @@ from numpy.typing import NDArray
 
 from cadquad.errors import DomainError
 
-__all__ = ["PlanarPieces", "FaceMesh", "MissingSegments", "BentSegments", "loop_of_segment"]
+__all__ = [
+    "PlanarPieces",
+    "FaceMesh",
+    "MissingSegments",
+    "BentSegments",
+    "CrossingSegments",
+    "loop_of_segment",
+]
 
 
 class MissingSegments(DomainError):
@@ -37,6 +44,20 @@ class BentSegments(MissingSegments):
     def __init__(self, segments: NDArray[np.int64]) -> None:
         super().__init__(segments)
         self.args = (f"{len(segments)} curved boundary segment(s) too coarse for the face: quads not convex",)
+
+
+class CrossingSegments(MissingSegments):
+    """Boundary segments that cross each other: the chord of a curve cutting across a
+    corner of another loop close to it (a hole near a round outline), or the chords of two
+    curves meeting at a zero-degree corner. Divided finer, each chord comes four times
+    closer to its curve. ``at``: a point where two cross, in the loops' coordinates."""
+
+    def __init__(self, segments: NDArray[np.int64], at: NDArray[np.float64]) -> None:
+        super().__init__(segments)
+        self.at = at
+        self.args = (
+            f"{len(segments)} of its boundary segments cross each other (chords of curves too close)",
+        )
 
 
 @dataclass(frozen=True)
