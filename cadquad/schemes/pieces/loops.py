@@ -37,6 +37,7 @@ from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
 from cadquad.kernels import smoothing
+from cadquad.kernels.cleanup import clean_region
 from cadquad.kernels.geometry import corner_cross
 from cadquad.schemes.pieces.band import triangulate
 from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
@@ -253,6 +254,16 @@ def _mesh_unit_loops(
         # are stay (their nodes on the band's edge are the band's fixed boundary).
         t = len(pieces.triangles)
         band = np.flatnonzero((piece < t) | (piece >= t + pieces.n_direct))
+        if params.cleanup and len(band):  # fewer irregular nodes: cadquad.kernels.cleanup
+            points, quads, band = clean_region(
+                points,
+                quads,
+                band,
+                nb + len(mids),
+                _quad_caps(points, quads[band], size) if graded else size,
+                min_sj=params.cleanup_min_sj,
+                rounds=params.cleanup_rounds,
+            )
         if len(band):
             sub = quads[band]
             nodes, local = np.unique(sub, return_inverse=True)

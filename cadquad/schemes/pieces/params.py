@@ -130,6 +130,17 @@ class PiecesParams:
     #: ... and the two beside it this many depths along the boundary.
     layer_spread: float = 0.577
 
+    # -- topological clean-up of the band's quads (:mod:`cadquad.kernels.cleanup`) ---------
+
+    #: After the split and before smoothing, edge swaps, diagonal collapses, pair merges and
+    #: doublet removals lower the band's irregular nodes (off: see docs/graded.md, "Quality
+    #: at the boundary", for the measured figures).
+    cleanup: bool = False
+    #: An operation may lower its quads' worst scaled Jacobian (before smoothing) down to this.
+    cleanup_min_sj: float = 0.3
+    #: At most this many rounds of operations.
+    cleanup_rounds: int = 10
+
 
 #: The parameters cadquad meshes with.
 DEFAULT = PiecesParams()

@@ -1,0 +1,488 @@
+"""Topological clean-up of a quad mesh: fewer irregular nodes, the same boundary.
+
+A node is irregular when it is in more or fewer quads than its ideal valence: 4 inside,
+at a node that must stay (a boundary node, a node on the interface with quads that
+must not change) the number of right angles in the mesh's angle there (at least 1). Three
+local operations lower the sum of ``|valence - ideal|`` (the ideas of Kinney's
+"CleanUp", 1997, and of Staten and Canann; the code is cadquad's own):
+
+- **edge swap**: the interior edge shared by two quads becomes one of the two other
+  diagonals of their hexagon (its two ends lose a quad, the new diagonal's gain one);
+- **diagonal collapse**: a quad whose two opposite nodes are both free and in three
+  quads loses that diagonal: the two nodes become one, in four quads, one quad less;
+- **doublet removal**: a free node in exactly two quads goes, its two quads become one.
+
+The operations run in rounds. Each round finds every candidate, scores it (the drop of
+the valence sum, then the new quads' worst scaled Jacobian), and keeps a set that
+overlaps nowhere: each candidate claims the quads it changes and the nodes whose valence
+it counts, and is kept when it wins every claim. The kept ones are applied at once. An
+operation is taken only if its new quads are strictly convex, no new edge is longer than
+the cap of the quads it replaces, and its new quads' worst scaled Jacobian is at least the
+old quads' worst or ``min_sj``, whichever is lower. Nodes that must stay are never moved
+nor removed; the mesh's boundary edges (and those of the quads given) are never changed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cadquad._base.tolerance import TOL
+from cadquad.kernels.geometry import scaled_jacobian
+from cadquad.kernels.topology import edge_keys
+
+__all__ = ["cleanup", "clean_region", "irregular"]
+
+_NEXT = np.array([1, 2, 3, 0])
+_ROLL = np.array([[0, 1, 2, 3], [1, 2, 3, 0], [2, 3, 0, 1], [3, 0, 1, 2]])
+
+
+def irregular(quads: ArrayLike, n_points: int, keep: ArrayLike) -> int:
+    """How many nodes not in ``keep`` (a boolean mask, or node indices) are in other than
+    four quads.
+
+    Examples
+    --------
+    >>> irregular([[0, 1, 2, 3]], 4, [True] * 4)
+    0
+    """
+    q = np.asarray(quads, dtype=np.int64)
+    fixed = np.zeros(n_points, dtype=bool)
+    fixed[np.asarray(keep)] = True
+    valence = np.bincount(q.ravel(), minlength=n_points)
+    return int(((valence != 4) & (valence > 0) & ~fixed).sum())
+
+
+def cleanup(
+    points: ArrayLike,
+    quads: ArrayLike,
+    keep: ArrayLike,
+    cap: float | ArrayLike | None = None,
+    *,
+    min_sj: float = 0.3,
+    rounds: int = 10,
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Lower the mesh's irregular nodes by edge swaps, diagonal collapses and doublet
+    removals (see the module docstring).
+
+    Parameters
+    ----------
+    points : (N, 2) float64
+    quads : (M, 4) int64
+        Counter-clockwise, conforming.
+    keep : (N,) bool
+        Nodes that must stay where they are (the mesh's boundary nodes always do).
+    cap : float or (M,) float64, optional
+        The longest edge each quad may have; the quads an operation makes get the
+        smallest cap of those it replaces.
+    min_sj : float
+        An operation's new quads may have a worst scaled Jacobian below their old ones'
+        only down to this.
+    rounds : int
+        At most this many rounds.
+
+    Returns
+    -------
+    points : (N', 2) float64
+        The nodes still in a quad (and every kept one), in their order.
+    quads : (M', 4) int64
+
+    Examples
+    --------
+    A valence-3 pair across one quad of a 3 x 3 grid with a cut corner collapses:
+
+    >>> p = np.array([[0.0, 0], [1, 0], [2, 0], [0, 1], [1, 1], [2, 1], [0, 2], [1, 2], [2, 2]])
+    >>> q = np.array([[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]])
+    >>> p2, q2 = cleanup(p, q, np.arange(9) != 4)
+    >>> len(q2)  # a regular grid: nothing to do
+    4
+    """
+    p = np.array(points, dtype=np.float64)
+    q = np.array(quads, dtype=np.int64).reshape(-1, 4)
+    fixed = np.zeros(len(p), dtype=bool)
+    fixed[np.asarray(keep)] = True
+    p, q = _clean(p, q, fixed, cap, min_sj, rounds)
+    used = np.bincount(q.ravel(), minlength=len(p)) > 0
+    used |= fixed
+    rank = np.cumsum(used) - 1
+    return p[used], rank[q]
+
+
+def clean_region(
+    points: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    region: NDArray[np.int64],
+    n_keep: int,
+    cap: float | NDArray[np.float64] | None = None,
+    *,
+    min_sj: float = 0.3,
+    rounds: int = 10,
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """:func:`cleanup` of the quads ``region`` only: the nodes ``0 .. n_keep - 1`` and every
+    node of a quad outside the region stay, and so do the quads outside.
+
+    Returns
+    -------
+    points, quads
+        The nodes still used (the first ``n_keep`` in place), the quads outside the region
+        first, in their order, then the region's.
+    region : (R',) int64
+        Where the region's quads are now.
+    """
+    inside = np.zeros(len(quads), dtype=bool)
+    inside[region] = True
+    nodes, local = np.unique(quads[inside], return_inverse=True)
+    fixed = nodes < n_keep
+    fixed |= np.isin(nodes, quads[~inside])
+    sub_cap = cap if cap is None or np.ndim(cap) == 0 else np.asarray(cap)
+    moved, sub = _clean(points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, rounds)
+    p = points.copy()
+    p[nodes] = moved
+    q = np.concatenate([quads[~inside], nodes[sub]])
+    used = np.bincount(q.ravel(), minlength=len(p)) > 0
+    used[:n_keep] = True
+    rank = np.cumsum(used) - 1
+    n_out = int((~inside).sum())
+    return p[used], rank[q], np.arange(n_out, len(q), dtype=np.int64)
+
+
+def _ideal(p: NDArray[np.float64], q: NDArray[np.int64], fixed: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Each node's ideal valence: 4 when free, else the right angles in the mesh's angle
+    there (which no operation changes: kept nodes do not move)."""
+    xy = p[q]
+    u = xy[:, _NEXT[_NEXT[_NEXT]]] - xy  # to the previous corner
+    v = xy[:, _NEXT] - xy  # to the next corner
+    angle = np.arctan2(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0], (u * v).sum(axis=2))
+    total = np.bincount(q.ravel(), weights=np.abs(angle).ravel(), minlength=len(p))
+    ideal = np.maximum(np.rint(total / (0.5 * np.pi)), 1).astype(np.int64)
+    return np.where(fixed, ideal, 4)
+
+
+def _clean(
+    p: NDArray[np.float64],
+    q: NDArray[np.int64],
+    fixed: NDArray[np.bool_],
+    cap: float | ArrayLike | None,
+    min_sj: float,
+    rounds: int,
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The rounds; node numbers stay (a removed node is left unused)."""
+    p, q, fixed = p.copy(), q.copy(), fixed.copy()
+    caps = (
+        np.full(len(q), np.inf) if cap is None else np.broadcast_to(np.asarray(cap, float), (len(q),)).copy()
+    )
+    # The mesh's boundary nodes stay, whatever the caller said.
+    keys = edge_keys(np.stack([q, q[:, _NEXT]], axis=2).reshape(-1, 2), len(p))
+    uniq, count = np.unique(keys, return_counts=True)
+    open_edges = uniq[count == 1]
+    fixed[open_edges // len(p)] = True
+    fixed[open_edges % len(p)] = True
+    ideal = _ideal(p, q, fixed)
+    for _ in range(rounds):  # rounds
+        step = _round(p, q, fixed, caps, ideal, min_sj)
+        if step is None:
+            break
+        p, q, caps = step
+    return p, q
+
+
+def _round(
+    p: NDArray[np.float64],
+    q: NDArray[np.int64],
+    fixed: NDArray[np.bool_],
+    caps: NDArray[np.float64],
+    ideal: NDArray[np.int64],
+    min_sj: float,
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]] | None:
+    """One round: every candidate, the winners of their claims applied; ``None`` when
+    there is none."""
+    n, m = len(p), len(q)
+    valence = np.bincount(q.ravel(), minlength=n)
+    sj_old = scaled_jacobian(p[q])
+    ops = [_swaps(p, q, fixed, caps, ideal, valence, sj_old, min_sj)]
+    ops.append(_collapses(p, q, fixed, caps, ideal, valence, sj_old, min_sj))
+    ops.append(_merges(p, q, fixed, caps, ideal, valence, sj_old, min_sj))
+    ops.append(_doublets(p, q, fixed, valence))
+    claims = [o[0] for o in ops]
+    if not sum(len(c) for c in claims):
+        return None
+    width = max(c.shape[1] for c in claims)
+    # Claims as one id space: nodes 0 .. n - 1, quads n .. n + m - 1, padding n + m.
+    claim = np.concatenate(
+        [np.pad(c, ((0, 0), (0, width - c.shape[1])), constant_values=n + m) for c in claims]
+    )
+    score = np.concatenate([o[1] for o in ops])
+    prio = np.empty(len(score), dtype=np.int64)
+    prio[np.lexsort((-np.arange(len(score)), score))] = np.arange(len(score))
+    best = np.full(n + m + 1, -1, dtype=np.int64)
+    np.maximum.at(best, claim, prio[:, None])
+    won = ((best[claim] == prio[:, None]) | (claim == n + m)).all(axis=1)
+    p, q, caps = p.copy(), q.copy(), caps.copy()
+    gone = np.zeros(m, dtype=bool)
+    lo = 0
+    for c, _, apply in ops:  # the three kinds of operation
+        apply(p, q, caps, gone, won[lo : lo + len(c)])
+        lo += len(c)
+    return p, q[~gone], caps[~gone]
+
+
+def _ok(
+    p: NDArray[np.float64], new: NDArray[np.int64], old_worst: NDArray[np.float64], min_sj: float
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Whether the new quads (K, j, 4) of each candidate are strictly convex and no worse
+    than allowed, and their worst scaled Jacobian (K,)."""
+    worst = scaled_jacobian(p[new]).min(axis=1)
+    return (worst > TOL.jacobian) & (worst >= np.minimum(old_worst, min_sj)), worst
+
+
+def _swaps(p, q, fixed, caps, ideal, valence, sj_old, min_sj):  # type: ignore[no-untyped-def]
+    """Edge swaps: claims, scores and the function that applies the winners."""
+    n = len(p)
+    side = np.stack([q, q[:, _NEXT]], axis=2).reshape(-1, 2)
+    key = side[:, 0] * n + side[:, 1]
+    order = np.argsort(key)
+    twin_key = side[:, 1] * n + side[:, 0]
+    at = np.minimum(np.searchsorted(key[order], twin_key), len(key) - 1)
+    has = key[order[at]] == twin_key
+    first = np.flatnonzero(has & (side[:, 0] < side[:, 1]))
+    twin = order[at[first]]
+    qa, ia = first // 4, first % 4
+    qb, ib = twin // 4, twin % 4
+    a4 = q[qa][np.arange(len(qa))[:, None], _ROLL[ia]]  # a, b, x1, x2
+    b4 = q[qb][np.arange(len(qb))[:, None], _ROLL[ib]]  # b, a, y1, y2
+    a, b, x1, x2 = a4.T
+    y1, y2 = b4[:, 2], b4[:, 3]
+    hexagon = np.stack([a, y1, y2, b, x1, x2], axis=1)
+    hs = np.sort(hexagon, axis=1)
+    distinct = (hs[:, 1:] != hs[:, :-1]).all(axis=1)
+    edges = np.unique(edge_keys(side, n))
+
+    def dev(node, v):  # type: ignore[no-untyped-def]
+        return np.abs(v - ideal[node])
+
+    before = dev(a, valence[a]) + dev(b, valence[b])
+    out = []
+    for u, w, new in (  # the two other diagonals of the hexagon
+        (y1, x1, np.stack([np.stack([y1, y2, b, x1], 1), np.stack([x1, x2, a, y1], 1)], 1)),
+        (y2, x2, np.stack([np.stack([y2, b, x1, x2], 1), np.stack([x2, a, y1, y2], 1)], 1)),
+    ):
+        gain = before + dev(u, valence[u]) + dev(w, valence[w])
+        gain -= (
+            dev(a, valence[a] - 1) + dev(b, valence[b] - 1) + dev(u, valence[u] + 1) + dev(w, valence[w] + 1)
+        )
+        k = edge_keys(np.stack([u, w], axis=1), n)
+        fresh = ~np.isin(k, edges)
+        low = (~fixed[a] & (valence[a] < 4)) | (~fixed[b] & (valence[b] < 4))
+        cap = np.minimum(caps[qa], caps[qb])
+        short = np.hypot(*(p[u] - p[w]).T) <= cap * (1 + TOL.size)
+        cand = np.flatnonzero(distinct & fresh & ~low & (gain > 0) & short)
+        good, worst = _ok(p, new[cand], np.minimum(sj_old[qa[cand]], sj_old[qb[cand]]), min_sj)
+        c = cand[good]
+        out.append((c, gain[c] + 0.1 * worst[good], new[c], np.stack([u[c], w[c]], axis=1)))
+    # One of the two diagonals per edge: the better (a candidate per edge is enough).
+    idx = np.concatenate([o[0] for o in out])
+    score = np.concatenate([o[1] for o in out])
+    new = np.concatenate([o[2] for o in out])
+    ends = np.concatenate([o[3] for o in out])
+    pick = np.lexsort((-score, idx))
+    pick = pick[np.r_[True, idx[pick][1:] != idx[pick][:-1]]] if len(pick) else pick
+    idx, score, new, ends = idx[pick], score[pick], new[pick], ends[pick]
+    claim = np.column_stack([qa[idx] + n, qb[idx] + n, a[idx], b[idx], ends])
+    qa_c, qb_c = qa[idx], qb[idx]
+
+    def apply(p, q, caps, gone, won):  # type: ignore[no-untyped-def]
+        cap = np.minimum(caps[qa_c[won]], caps[qb_c[won]])
+        q[qa_c[won]] = new[won, 0]
+        q[qb_c[won]] = new[won, 1]
+        caps[qa_c[won]] = caps[qb_c[won]] = cap
+
+    return claim, score, apply
+
+
+def _collapses(p, q, fixed, caps, ideal, valence, sj_old, min_sj):  # type: ignore[no-untyped-def]
+    """Diagonal collapses: claims, scores and the function that applies the winners."""
+    n = len(p)
+    three = ~fixed & (valence == 3)
+    flat = q.ravel()
+    slots = np.argsort(flat, kind="stable")
+    start = np.concatenate([[0], np.cumsum(valence)])
+    rows = []
+    for k in (0, 1):  # the two diagonals of every quad
+        r = q[:, _ROLL[k]]
+        hit = np.flatnonzero(three[r[:, 0]] & three[r[:, 2]])
+        rows.append((hit, r[hit]))
+    quad = np.concatenate([h for h, _ in rows])
+    p0, p1, p2, p3 = np.concatenate([r for _, r in rows]).reshape(-1, 4).T
+    empty = (np.zeros((0, 9), np.int64), np.zeros(0), lambda *a: None)
+    if not len(quad):
+        return empty
+
+    def others(node):  # type: ignore[no-untyped-def]
+        """The node's two quads other than ``quad``, (K, 2)."""
+        around = slots[start[node][:, None] + np.arange(3)] // 4
+        keep = around != quad[:, None]
+        return np.sort(np.where(keep, around, -1), axis=1)[:, 1:]
+
+    o0, o2 = others(p0), others(p2)
+    ring = np.concatenate([o0, o2], axis=1)  # (K, 4) quads about the merged node
+    nodes = q[ring]  # (K, 4, 4)
+    own = np.stack([p0, p0, p2, p2], axis=1)[..., None]
+    at_m = nodes == own
+    # Nodes of p0's quads and of p2's (but the two themselves) meet only at p1 and p3.
+    s0 = np.where(at_m[:, :2], -1, nodes[:, :2]).reshape(-1, 8)
+    s2 = np.where(at_m[:, 2:], -2, nodes[:, 2:]).reshape(-1, 8)
+    meet = s0[:, :, None] == s2[:, None, :]
+    allowed = (s0 == p1[:, None]) | (s0 == p3[:, None])
+    clean = ~(meet & ~allowed[:, :, None]).any(axis=(1, 2))
+    # The merged node at the centre of its four edge neighbours (each seen twice).
+    pos = at_m.argmax(axis=2)
+    kk = np.arange(len(quad))[:, None]
+    jj = np.arange(4)[None, :]
+    prev = nodes[kk, jj, (pos + 3) % 4]
+    nxt = nodes[kk, jj, (pos + 1) % 4]
+    centre = 0.5 * (p[prev].mean(axis=1) + p[nxt].mean(axis=1))
+    # The trial quads: the merged node numbered after the mesh's nodes.
+    trial = np.vstack([p, centre])
+    new = np.where(at_m, len(p) + np.arange(len(quad))[:, None, None], nodes)
+    cap = caps[ring].min(axis=1)
+    reach = np.maximum(np.hypot(*(centre[:, None] - p[prev]).transpose(2, 0, 1)).max(axis=1),
+                       np.hypot(*(centre[:, None] - p[nxt]).transpose(2, 0, 1)).max(axis=1))  # fmt: skip
+    side_ok = (~fixed[p1] & (valence[p1] >= 4) | fixed[p1] & (valence[p1] >= 2)) & (
+        ~fixed[p3] & (valence[p3] >= 4) | fixed[p3] & (valence[p3] >= 2)
+    )
+    gain = 2 + np.abs(valence[p1] - ideal[p1]) + np.abs(valence[p3] - ideal[p3])
+    gain -= np.abs(valence[p1] - 1 - ideal[p1]) + np.abs(valence[p3] - 1 - ideal[p3])
+    old_worst = np.minimum(sj_old[quad], sj_old[ring].min(axis=1))
+    good, worst = _ok(trial, new, old_worst, min_sj)
+    c = np.flatnonzero(clean & side_ok & (gain > 0) & (reach <= cap * (1 + TOL.size)) & good)
+    claim = np.concatenate(
+        [np.column_stack([quad[c], ring[c]]) + n, np.stack([p0, p1, p2, p3], 1)[c]], axis=1
+    )
+    score = gain[c] + 0.1 * worst[c]
+    quad_c, ring_c, p0_c, p2_c, centre_c = quad[c], ring[c], p0[c], p2[c], centre[c]
+
+    def apply(p, q, caps, gone, won):  # type: ignore[no-untyped-def]
+        p[p0_c[won]] = centre_c[won]
+        r = ring_c[won]
+        q[r] = np.where(q[r] == p2_c[won][:, None, None], p0_c[won][:, None, None], q[r])
+        gone[quad_c[won]] = True
+
+    return claim, score, apply
+
+
+def _doublets(p, q, fixed, valence):  # type: ignore[no-untyped-def]
+    """Doublets (a free node in two quads): claims, scores and the function that applies
+    the winners."""
+    n = len(p)
+    d = np.flatnonzero(~fixed & (valence == 2))
+    slots = np.argsort(q.ravel(), kind="stable")
+    start = np.concatenate([[0], np.cumsum(valence)])
+    two = slots[start[d][:, None] + np.arange(2)]  # (K, 2) flat slots
+    q1, q2 = two[:, 0] // 4, two[:, 1] // 4
+    r1 = q[q1][np.arange(len(d))[:, None], _ROLL[two[:, 0] % 4]]  # d, a, x, b
+    r2 = q[q2][np.arange(len(d))[:, None], _ROLL[two[:, 1] % 4]]  # d, b, y, a
+    pair = (r2[:, 1] == r1[:, 3]) & (r2[:, 3] == r1[:, 1]) & (r1[:, 2] != r2[:, 2])
+    merged = np.stack([r1[:, 1], r1[:, 2], r1[:, 3], r2[:, 2]], axis=1)
+    worst = scaled_jacobian(p[merged])
+    c = np.flatnonzero(pair & (worst > TOL.jacobian))
+    claim = np.concatenate([np.stack([q1[c], q2[c]], 1) + n, np.stack([d[c], r1[c, 1], r1[c, 3]], 1)], axis=1)
+    # A doublet goes before any swap or collapse.
+    score = 100.0 + worst[c]
+    q1_c, q2_c, merged_c = q1[c], q2[c], merged[c]
+
+    def apply(p, q, caps, gone, won):  # type: ignore[no-untyped-def]
+        caps[q1_c[won]] = np.minimum(caps[q1_c[won]], caps[q2_c[won]])
+        q[q1_c[won]] = merged_c[won]
+        gone[q2_c[won]] = True
+
+    return claim, score, apply
+
+
+def _merges(p, q, fixed, caps, ideal, valence, sj_old, min_sj):  # type: ignore[no-untyped-def]
+    """Pair merges: two free valence-3 nodes ``c``, ``c'`` opposite across a free regular
+    node ``m`` (the centres of two triangles of the pieces across their shared edge's
+    midpoint, or a triangle's centre and a piece vertex in three quads). Their six quads
+    bound an 8-cycle ``v, s, t, s, v', s', t', s'`` (``v``, ``v'``: ``m``'s other
+    neighbours); four quads about one new node joined to the four ``s`` fill it: the two
+    3s and ``m`` go, ``v`` and ``v'`` lose a quad. Claims, scores and the function that
+    applies the winners."""
+    n = len(p)
+    empty = (np.zeros((0, 11), np.int64), np.zeros(0), lambda *a: None)
+    slots = np.argsort(q.ravel(), kind="stable")
+    start = np.concatenate([[0], np.cumsum(valence)])
+    mid = np.flatnonzero(~fixed & (valence == 4))
+    at = slots[start[mid][:, None] + np.arange(4)]  # (K, 4) flat slots of m's quads
+    mq = at // 4
+    rolled = q[mq[..., None], _ROLL[at % 4]]  # each of m's quads from m: m, n1, o, n2
+    n1, n2 = rolled[..., 1], rolled[..., 3]
+    # c is n1 of quad k and n2 of quad j; v_a = n2 of quad k, v_b = n1 of quad j; c' the rest.
+    three = ~fixed & (valence == 3)
+    kk, k = np.nonzero(three[n1])
+    c = n1[kk, k]
+    j = (n2[kk] == c[:, None]).argmax(axis=1)
+    va, vb = n2[kk, k], n1[kk, j]
+    rest = n1[kk]
+    other = (rest != c[:, None]) & (rest != va[:, None]) & (rest != vb[:, None])
+    c2 = np.where(other.sum(axis=1) == 1, rest[np.arange(len(kk)), other.argmax(axis=1)], -1)
+    ok = (c2 >= 0) & (c2 > c)
+    ok[ok] = three[c2[ok]]
+    kk, c, c2, va, vb = kk[ok], c[ok], c2[ok], va[ok], vb[ok]
+    if not len(kk):
+        return empty
+
+    def third(node):  # type: ignore[no-untyped-def]
+        """The node's quad that is not one of m's."""
+        around = slots[start[node][:, None] + np.arange(3)] // 4
+        out = (around[:, :, None] != mq[kk][:, None, :]).all(axis=2)
+        return np.where(out.sum(axis=1) == 1, around[np.arange(len(node)), out.argmax(axis=1)], -1)
+
+    region = np.column_stack([mq[kk], third(c), third(c2)])  # (K, 6)
+    rs = np.sort(region, axis=1)
+    good = (rs[:, 0] >= 0) & (rs[:, 1:] != rs[:, :-1]).all(axis=1)
+    region = np.where(good[:, None], region, 0)
+    sides = np.stack([q[region], q[region][..., _NEXT]], axis=3).reshape(-1, 24, 2)
+    # A side of the region's boundary: its reverse is not a side of the region.
+    rev = (sides[:, :, None, 0] == sides[:, None, :, 1]) & (sides[:, :, None, 1] == sides[:, None, :, 0])
+    outer = ~rev.any(axis=2)
+    good &= outer.sum(axis=1) == 8
+    pick = np.argsort(~outer, axis=1, kind="stable")[:, :8]
+    ring = np.take_along_axis(sides, pick[..., None], axis=1)  # (K, 8, 2) unordered
+    # Chain the sides from v_a: each next side starts where the last ended.
+    cycle = np.empty((len(kk), 8), dtype=np.int64)
+    cycle[:, 0] = va
+    for s in range(1, 8):  # the cycle's eight positions
+        hit = ring[:, :, 0] == cycle[:, s - 1, None]
+        good &= hit.sum(axis=1) == 1
+        cycle[:, s] = ring[np.arange(len(kk)), hit.argmax(axis=1), 1]
+    good &= (ring[:, :, 0] == cycle[:, 7, None]).any(axis=1) & (cycle[:, 4] == vb)
+    cs = np.sort(cycle, axis=1)
+    good &= (cs[:, 1:] != cs[:, :-1]).all(axis=1)
+    # v_a and v_b each lose a quad: a free one must keep three.
+    good &= ~(~fixed[va] & (valence[va] < 4)) & ~(~fixed[vb] & (valence[vb] < 4))
+    gain = 2 + sum(np.abs(valence[v] - ideal[v]) - np.abs(valence[v] - 1 - ideal[v]) for v in (va, vb))
+    good &= gain > 0
+    centre = p[cycle[:, 1::2]].mean(axis=1)
+    new_node = len(p) + np.arange(len(kk))
+    even, odd = cycle[:, 0::2], cycle[:, 1::2]
+    new = np.stack(
+        [even, odd, np.broadcast_to(new_node[:, None], even.shape), np.roll(odd, 1, axis=1)], axis=2
+    )
+    trial = np.vstack([p, centre])
+    cap = caps[region].min(axis=1)
+    reach = np.hypot(*(centre[:, None] - p[odd]).transpose(2, 0, 1)).max(axis=1)
+    fine, worst = _ok(trial, new, sj_old[region].min(axis=1), min_sj)
+    sel = np.flatnonzero(good & fine & (reach <= cap * (1 + TOL.size)))
+    m_node = mid[kk]
+    claim = np.column_stack([region[sel] + n, m_node[sel], c[sel], c2[sel], va[sel], vb[sel]])
+    score = gain[sel] + 0.1 * worst[sel]
+    region_c, m_c, centre_c = region[sel], m_node[sel], centre[sel]
+    new_c = np.where(new[sel] >= len(p), m_c[:, None, None], new[sel])  # the new node takes m's number
+
+    def apply(p, q, caps, gone, won):  # type: ignore[no-untyped-def]
+        r = region_c[won]
+        p[m_c[won]] = centre_c[won]
+        caps[r[:, :4]] = caps[r].min(axis=1)[:, None]
+        q[r[:, :4]] = new_c[won]
+        gone[r[:, 4:]] = True
+
+    return claim, score, apply
