@@ -59,7 +59,7 @@ def cleanup(
     keep: ArrayLike,
     cap: float | ArrayLike | None = None,
     *,
-    min_sj: float = 0.3,
+    min_sj: float = 0.1,
     rounds: int = 10,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Lower the mesh's irregular nodes by edge swaps, diagonal collapses and doublet
@@ -115,7 +115,7 @@ def clean_region(
     n_keep: int,
     cap: float | NDArray[np.float64] | None = None,
     *,
-    min_sj: float = 0.3,
+    min_sj: float = 0.1,
     rounds: int = 10,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """:func:`cleanup` of the quads ``region`` only: the nodes ``0 .. n_keep - 1`` and every
@@ -235,6 +235,19 @@ def _ok(
     return (worst > TOL.jacobian) & (worst >= np.minimum(old_worst, min_sj)), worst
 
 
+def _place(
+    p: NDArray[np.float64], new: NDArray[np.int64], guesses: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The best of a few positions (K, G, 2) for each candidate's one new node (numbered
+    ``len(p) + k`` in its new quads ``new`` (K, j, 4)): the one whose quads' worst scaled
+    Jacobian is highest (K, 2)."""
+    worst = np.stack(
+        [scaled_jacobian(np.vstack([p, guesses[:, g]])[new]).min(axis=1) for g in range(guesses.shape[1])],
+        axis=1,
+    )  # a loop over the few guesses
+    return guesses[np.arange(len(new)), worst.argmax(axis=1)]
+
+
 def _swaps(p, q, fixed, caps, ideal, valence, sj_old, min_sj):  # type: ignore[no-untyped-def]
     """Edge swaps: claims, scores and the function that applies the winners."""
     n = len(p)
@@ -341,9 +354,11 @@ def _collapses(p, q, fixed, caps, ideal, valence, sj_old, min_sj):  # type: igno
     prev = nodes[kk, jj, (pos + 3) % 4]
     nxt = nodes[kk, jj, (pos + 1) % 4]
     centre = 0.5 * (p[prev].mean(axis=1) + p[nxt].mean(axis=1))
-    # The trial quads: the merged node numbered after the mesh's nodes.
-    trial = np.vstack([p, centre])
+    # The trial quads: the merged node numbered after the mesh's nodes, at the best of its
+    # neighbours' centre, the diagonal's midpoint and either end.
     new = np.where(at_m, len(p) + np.arange(len(quad))[:, None, None], nodes)
+    centre = _place(p, new, np.stack([centre, 0.5 * (p[p0] + p[p2]), p[p0], p[p2]], axis=1))
+    trial = np.vstack([p, centre])
     cap = caps[ring].min(axis=1)
     reach = np.maximum(np.hypot(*(centre[:, None] - p[prev]).transpose(2, 0, 1)).max(axis=1),
                        np.hypot(*(centre[:, None] - p[nxt]).transpose(2, 0, 1)).max(axis=1))  # fmt: skip
@@ -461,18 +476,20 @@ def _merges(p, q, fixed, caps, ideal, valence, sj_old, min_sj):  # type: ignore[
     good &= ~(~fixed[va] & (valence[va] < 4)) & ~(~fixed[vb] & (valence[vb] < 4))
     gain = 2 + sum(np.abs(valence[v] - ideal[v]) - np.abs(valence[v] - 1 - ideal[v]) for v in (va, vb))
     good &= gain > 0
-    centre = p[cycle[:, 1::2]].mean(axis=1)
     new_node = len(p) + np.arange(len(kk))
     even, odd = cycle[:, 0::2], cycle[:, 1::2]
     new = np.stack(
         [even, odd, np.broadcast_to(new_node[:, None], even.shape), np.roll(odd, 1, axis=1)], axis=2
     )
+    # The new node at the best of: its neighbours' centre, the cycle's, m, and the three's.
+    m_node = mid[kk]
+    guesses = [p[odd].mean(axis=1), p[cycle].mean(axis=1), p[m_node], (p[c] + p[m_node] + p[c2]) / 3]
+    centre = _place(p, new, np.stack(guesses, axis=1))
     trial = np.vstack([p, centre])
     cap = caps[region].min(axis=1)
     reach = np.hypot(*(centre[:, None] - p[odd]).transpose(2, 0, 1)).max(axis=1)
     fine, worst = _ok(trial, new, sj_old[region].min(axis=1), min_sj)
     sel = np.flatnonzero(good & fine & (reach <= cap * (1 + TOL.size)))
-    m_node = mid[kk]
     claim = np.column_stack([region[sel] + n, m_node[sel], c[sel], c2[sel], va[sel], vb[sel]])
     score = gain[sel] + 0.1 * worst[sel]
     region_c, m_c, centre_c = region[sel], m_node[sel], centre[sel]

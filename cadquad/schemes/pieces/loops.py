@@ -14,9 +14,11 @@ units):
 4. **The paper's split, n = 2** (:mod:`~cadquad.schemes.pieces.split`): every piece
    into quads at its centre and edge midpoints; pieces too long for the size get more
    nodes and are made again.
-5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`), then the
-   worst quads raised (:mod:`~cadquad.schemes.pieces.improve`); boundary nodes stay on
-   the boundary exactly, where the caller put them.
+5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`), with
+   ``params.cleanup`` a topological clean-up of the band's quads
+   (:mod:`cadquad.kernels.cleanup`), then the worst quads raised
+   (:mod:`~cadquad.schemes.pieces.improve`); boundary nodes stay on the boundary
+   exactly, where the caller put them.
 
 All steps are vectorized; the loops run over rounds (merging, node insertion,
 smoothing sweeps), never over nodes or elements. The parameters of every step are one
@@ -254,16 +256,6 @@ def _mesh_unit_loops(
         # are stay (their nodes on the band's edge are the band's fixed boundary).
         t = len(pieces.triangles)
         band = np.flatnonzero((piece < t) | (piece >= t + pieces.n_direct))
-        if params.cleanup and len(band):  # fewer irregular nodes: cadquad.kernels.cleanup
-            points, quads, band = clean_region(
-                points,
-                quads,
-                band,
-                nb + len(mids),
-                _quad_caps(points, quads[band], size) if graded else size,
-                min_sj=params.cleanup_min_sj,
-                rounds=params.cleanup_rounds,
-            )
         if len(band):
             sub = quads[band]
             nodes, local = np.unique(sub, return_inverse=True)
@@ -273,6 +265,16 @@ def _mesh_unit_loops(
                 points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
             )
             points[nodes] = moved
+            if params.cleanup:  # fewer irregular nodes (cadquad.kernels.cleanup)
+                points, quads, band = clean_region(
+                    points,
+                    quads,
+                    band,
+                    nb + len(mids),
+                    _quad_caps(points, quads[band], size) if graded else size,
+                    min_sj=params.cleanup_min_sj,
+                    rounds=params.cleanup_rounds,
+                )
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):
         raise BentSegments(bent)

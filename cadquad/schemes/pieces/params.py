@@ -132,12 +132,13 @@ class PiecesParams:
 
     # -- topological clean-up of the band's quads (:mod:`cadquad.kernels.cleanup`) ---------
 
-    #: After the split and before smoothing, edge swaps, diagonal collapses, pair merges and
-    #: doublet removals lower the band's irregular nodes (off: see docs/graded.md, "Quality
-    #: at the boundary", for the measured figures).
+    #: After smoothing (before the worst quads are raised), edge swaps, diagonal collapses,
+    #: pair merges and doublet removals lower the band's irregular nodes: measured in
+    #: docs/graded.md, "Quality at the boundary" (before smoothing, on the split's rough
+    #: shapes, most merges made quads not convex: 292 -> 270 on a plate, not 253).
     cleanup: bool = False
-    #: An operation may lower its quads' worst scaled Jacobian (before smoothing) down to this.
-    cleanup_min_sj: float = 0.3
+    #: An operation may lower its quads' worst scaled Jacobian down to this.
+    cleanup_min_sj: float = 0.1
     #: At most this many rounds of operations.
     cleanup_rounds: int = 10
 
