@@ -62,6 +62,7 @@ def cleanup(
     *,
     min_sj: float = 0.1,
     rounds: int = 10,
+    swaps: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Lower the mesh's irregular nodes by edge swaps, diagonal collapses and doublet
     removals (see the module docstring).
@@ -81,6 +82,9 @@ def cleanup(
         only down to this.
     rounds : int
         At most this many rounds.
+    swaps : bool
+        Look for edge swaps (on the pieces' split meshes none gains: every edge there
+        has an end at a piece edge's midpoint, in four quads).
 
     Returns
     -------
@@ -102,7 +106,7 @@ def cleanup(
     q = np.array(quads, dtype=np.int64).reshape(-1, 4)
     fixed = np.zeros(len(p), dtype=bool)
     fixed[np.asarray(keep)] = True
-    p, q = _clean(p, q, fixed, cap, min_sj, rounds)
+    p, q = _clean(p, q, _with_boundary(q, fixed), cap, min_sj, rounds, swaps)
     used = np.bincount(q.ravel(), minlength=len(p)) > 0
     used |= fixed
     rank = np.cumsum(used) - 1
@@ -118,9 +122,12 @@ def clean_region(
     *,
     min_sj: float = 0.1,
     rounds: int = 10,
+    swaps: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """:func:`cleanup` of the quads ``region`` only: the nodes ``0 .. n_keep - 1`` and every
-    node of a quad outside the region stay, and so do the quads outside.
+    node of a quad outside the region stay, and so do the quads outside. Every node on
+    the region's boundary must be one of those (the pieces' band: its boundary is the
+    face's, or the lattice cells').
 
     Returns
     -------
@@ -136,7 +143,7 @@ def clean_region(
     fixed = nodes < n_keep
     fixed |= np.isin(nodes, quads[~inside])
     sub_cap = cap if cap is None or np.ndim(cap) == 0 else np.asarray(cap)
-    moved, sub = _clean(points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, rounds)
+    moved, sub = _clean(points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, rounds, swaps)
     p = points.copy()
     p[nodes] = moved
     q = np.concatenate([quads[~inside], nodes[sub]])
@@ -145,6 +152,17 @@ def clean_region(
     rank = np.cumsum(used) - 1
     n_out = int((~inside).sum())
     return p[used], rank[q], np.arange(n_out, len(q), dtype=np.int64)
+
+
+def _with_boundary(q: NDArray[np.int64], fixed: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``fixed`` and the mesh's boundary nodes (those of edges in one quad)."""
+    n = len(fixed)
+    keys = edge_keys(np.stack([q, q[:, _NEXT]], axis=2).reshape(-1, 2), n)
+    uniq, count = np.unique(keys, return_counts=True)
+    out = fixed.copy()
+    out[uniq[count == 1] // n] = True
+    out[uniq[count == 1] % n] = True
+    return out
 
 
 def _ideal(p: NDArray[np.float64], q: NDArray[np.int64], fixed: NDArray[np.bool_]) -> NDArray[np.int64]:
@@ -166,21 +184,17 @@ def _clean(
     cap: float | ArrayLike | None,
     min_sj: float,
     rounds: int,
+    swaps: bool,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """The rounds; node numbers stay (a removed node is left unused)."""
-    p, q, fixed = p.copy(), q.copy(), fixed.copy()
+    """The rounds (every boundary node in ``fixed``); node numbers stay (a removed node is
+    left unused)."""
+    p, q = p.copy(), q.copy()
     caps = (
         np.full(len(q), np.inf) if cap is None else np.broadcast_to(np.asarray(cap, float), (len(q),)).copy()
     )
-    # The mesh's boundary nodes stay, whatever the caller said.
-    keys = edge_keys(np.stack([q, q[:, _NEXT]], axis=2).reshape(-1, 2), len(p))
-    uniq, count = np.unique(keys, return_counts=True)
-    open_edges = uniq[count == 1]
-    fixed[open_edges // len(p)] = True
-    fixed[open_edges % len(p)] = True
     ideal = _ideal(p, q, fixed)
     for _ in range(rounds):  # rounds
-        step = _round(_Mesh(p, q, fixed, caps, ideal, min_sj))
+        step = _round(_Mesh(p, q, fixed, caps, ideal, min_sj), swaps)
         if step is None:
             break
         p, q, caps = step
@@ -228,11 +242,14 @@ class _Mesh:
         return np.abs(v - self.ideal[node]) - np.abs(v + by - self.ideal[node])
 
 
-def _round(mesh: _Mesh) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]] | None:
+def _round(
+    mesh: _Mesh, swaps: bool
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]] | None:
     """One round: every candidate, the winners of their claims applied; ``None`` when
     there is none."""
     n, m = mesh.n, len(mesh.q)
-    ops = [_swaps(mesh), _collapses(mesh), _merges(mesh, 3), _merges(mesh, 4), _doublets(mesh)]
+    ops = [_collapses(mesh), _merges(mesh, 3), _merges(mesh, 4), _doublets(mesh)]
+    ops += [_swaps(mesh)] if swaps else []
     claims = [o[0] for o in ops]
     if not sum(len(c) for c in claims):
         return None

@@ -274,6 +274,7 @@ def _mesh_unit_loops(
                     _quad_caps(points, quads[band], size) if graded else size,
                     min_sj=params.cleanup_min_sj,
                     rounds=params.cleanup_rounds,
+                    swaps=params.cleanup_swaps,
                 )
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):

@@ -141,6 +141,10 @@ class PiecesParams:
     cleanup_min_sj: float = 0.1
     #: At most this many rounds of operations.
     cleanup_rounds: int = 10
+    #: Edge swaps too: none gains on the split's quads (every edge has an end at a piece
+    #: edge's midpoint, in four quads; none was taken on 5 corpus parts and the three
+    #: plates of ``benchmarks/layers_quality.py``), and looking costs 30 % of the clean-up.
+    cleanup_swaps: bool = False
 
 
 #: The parameters cadquad meshes with.
