@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.kernels import smoothing
 from cadquad.kernels.geometry import norm2, scaled_jacobian
 from cadquad.kernels.topology import edge_keys
 
@@ -106,7 +107,7 @@ def cleanup(
     q = np.array(quads, dtype=np.int64).reshape(-1, 4)
     fixed = np.zeros(len(p), dtype=bool)
     fixed[np.asarray(keep)] = True
-    p, q = _clean(p, q, _with_boundary(q, fixed), cap, min_sj, rounds, swaps)
+    p, q, _ = _clean(p, q, _with_boundary(q, fixed), cap, min_sj, rounds, swaps)
     used = np.bincount(q.ravel(), minlength=len(p)) > 0
     used |= fixed
     rank = np.cumsum(used) - 1
@@ -123,11 +124,16 @@ def clean_region(
     min_sj: float = 0.1,
     rounds: int = 10,
     swaps: bool = True,
+    sweeps: int = 0,
+    method: str = smoothing.DEFAULT_SMOOTHING,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """:func:`cleanup` of the quads ``region`` only: the nodes ``0 .. n_keep - 1`` and every
     node of a quad outside the region stay, and so do the quads outside. Every node on
     the region's boundary must be one of those (the pieces' band: its boundary is the
-    face's, or the lattice cells').
+    face's, or the lattice cells'). With ``sweeps``, the quads about what changed (those
+    within one quad of a node moved or whose valence changed) are smoothed that many
+    sweeps (:func:`cadquad.kernels.smoothing.smooth`, ``method``, no edge over the cap):
+    an operation places its new node only.
 
     Returns
     -------
@@ -143,7 +149,21 @@ def clean_region(
     fixed = nodes < n_keep
     fixed |= np.isin(nodes, quads[~inside])
     sub_cap = cap if cap is None or np.ndim(cap) == 0 else np.asarray(cap)
-    moved, sub = _clean(points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, rounds, swaps)
+    before = np.bincount(local.ravel(), minlength=len(nodes))
+    moved, sub, caps = _clean(points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, rounds, swaps)
+    if sweeps and len(sub):
+        changed = (np.bincount(sub.ravel(), minlength=len(nodes)) != before) | (moved != points[nodes]).any(
+            axis=1
+        )
+        zone = np.zeros(len(nodes), dtype=bool)
+        zone[sub[changed[sub].any(axis=1)]] = True
+        near = np.flatnonzero(zone[sub].any(axis=1))
+        if len(near):
+            few, loc = np.unique(sub[near], return_inverse=True)
+            # The zone's own boundary stays: the band's boundary nodes are on it.
+            moved[few] = smoothing.smooth(
+                moved[few], loc.reshape(-1, 4), method=method, sweeps=sweeps, max_edge=caps[near]
+            )[0]
     p = points.copy()
     p[nodes] = moved
     q = np.concatenate([quads[~inside], nodes[sub]])
@@ -185,9 +205,9 @@ def _clean(
     min_sj: float,
     rounds: int,
     swaps: bool,
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """The rounds (every boundary node in ``fixed``); node numbers stay (a removed node is
-    left unused)."""
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+    """The rounds (every boundary node in ``fixed``): points, quads and their caps; node
+    numbers stay (a removed node is left unused)."""
     p, q = p.copy(), q.copy()
     caps = (
         np.full(len(q), np.inf) if cap is None else np.broadcast_to(np.asarray(cap, float), (len(q),)).copy()
@@ -198,7 +218,7 @@ def _clean(
         if step is None:
             break
         p, q, caps = step
-    return p, q
+    return p, q, caps
 
 
 class _Mesh:

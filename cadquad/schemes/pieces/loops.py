@@ -275,6 +275,8 @@ def _mesh_unit_loops(
                     min_sj=params.cleanup_min_sj,
                     rounds=params.cleanup_rounds,
                     swaps=params.cleanup_swaps,
+                    sweeps=params.cleanup_sweeps,
+                    method=method,
                 )
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):

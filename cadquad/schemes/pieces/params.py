@@ -145,6 +145,10 @@ class PiecesParams:
     #: edge's midpoint, in four quads; none was taken on 5 corpus parts and the three
     #: plates of ``benchmarks/layers_quality.py``), and looking costs 30 % of the clean-up.
     cleanup_swaps: bool = False
+    #: Smoothing sweeps of the quads about what the clean-up changed (an operation places
+    #: its new node only): 5 raised the mean scaled Jacobian of a third of the changed
+    #: fingerprint cases by 0.039 on average against 0.025 without (30: 0.040).
+    cleanup_sweeps: int = 5
 
 
 #: The parameters cadquad meshes with.
