@@ -206,7 +206,8 @@ def test_cap_is_kept():
     assert len(q2) == len(q)
 
 
-def test_clean_region_keeps_the_outside():
+@pytest.mark.parametrize("sweeps", [0, 5])
+def test_clean_region_keeps_the_outside(sweeps):
     m, size = random_pieces(3)
     p, q = np.asarray(m.points, dtype=float).copy(), np.asarray(m.quads)
     keep = boundary_mask(p, q)
@@ -214,14 +215,22 @@ def test_clean_region_keeps_the_outside():
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     p, q = p[order], rank[q]
-    region = np.arange(len(q) // 2, len(q))
-    outside = q[: len(q) // 2]
-    p2, q2, r2 = clean_region(p, q, region, int(keep.sum()), size)
-    assert np.array_equal(q2[: len(outside)], outside)  # node numbers below the first removed stay
-    assert np.array_equal(p2[: int(keep.sum())], p[: int(keep.sum())])
+    n_keep = int(keep.sum())
+    # The region: the quads right of the middle, numbered last.
+    right = p[q].mean(axis=1)[:, 0] > np.median(p[:, 0])
+    q = np.concatenate([q[~right], q[right]])
+    region = np.arange(int((~right).sum()), len(q))
+    outside = q[: len(q) - len(region)]
+    p2, q2, r2 = clean_region(p, q, region, n_keep, size, sweeps=sweeps)
+    # The quads outside, their nodes where they were (the interface too, smoothed or not).
+    assert np.array_equal(p2[q2[: len(outside)]], p[outside])
+    assert np.array_equal(p2[:n_keep], p[:n_keep])
     assert np.array_equal(r2, np.arange(len(outside), len(q2)))
+    assert len(q2) < len(q)  # something was done
     _, count = edge_table(q2, len(p2))
     assert count.max() == 2
+    assert (scaled_jacobian(p2[q2]) > 0).all()
+    assert quad_areas(p2, q2).sum() == pytest.approx(quad_areas(p, q).sum(), rel=1e-12)
 
 
 def test_the_pipeline_with_cleanup_validates_and_loses_irregular_nodes():

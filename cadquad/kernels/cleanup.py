@@ -2,15 +2,18 @@
 
 A node is irregular when it is in more or fewer quads than its ideal valence: 4 inside,
 at a node that must stay (a boundary node, a node on the interface with quads that
-must not change) the number of right angles in the mesh's angle there (at least 1). Three
-local operations lower the sum of ``|valence - ideal|`` (the ideas of Kinney's
-"CleanUp", 1997, and of Staten and Canann; the code is cadquad's own):
+must not change) the number of right angles in the mesh's angle there (at least 1). Four
+local operations lower the sum of ``|valence - ideal|`` (the first three are ideas of
+Kinney's "CleanUp", 1997, and of Staten and Canann; the code is cadquad's own):
 
 - **edge swap**: the interior edge shared by two quads becomes one of the two other
   diagonals of their hexagon (its two ends lose a quad, the new diagonal's gain one);
 - **diagonal collapse**: a quad whose two opposite nodes are both free and in three
   quads loses that diagonal: the two nodes become one, in four quads, one quad less;
-- **doublet removal**: a free node in exactly two quads goes, its two quads become one.
+- **doublet removal**: a free node in exactly two quads goes, its two quads become one;
+- **pair merge**: two free nodes in three (or three and four) quads, opposite across a
+  free regular node, and that node go; one new node refills their quads' cycle (the
+  pieces' split makes no swap or collapse worth it, see :func:`_merges`).
 
 The operations run in rounds. Each round finds every candidate, scores it (the drop of
 the valence sum, then the new quads' worst scaled Jacobian), and keeps a set that
