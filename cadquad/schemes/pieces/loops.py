@@ -14,9 +14,11 @@ units):
 4. **The paper's split, n = 2** (:mod:`~cadquad.schemes.pieces.split`): every piece
    into quads at its centre and edge midpoints; pieces too long for the size get more
    nodes and are made again.
-5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`), then the
-   worst quads raised (:mod:`~cadquad.schemes.pieces.improve`); boundary nodes stay on
-   the boundary exactly, where the caller put them.
+5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`), with
+   ``params.cleanup`` a topological clean-up of the band's quads
+   (:mod:`cadquad.kernels.cleanup`), then the worst quads raised
+   (:mod:`~cadquad.schemes.pieces.improve`); boundary nodes stay on the boundary
+   exactly, where the caller put them.
 
 All steps are vectorized; the loops run over rounds (merging, node insertion,
 smoothing sweeps), never over nodes or elements. The parameters of every step are one
@@ -37,6 +39,7 @@ from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
 from cadquad.kernels import smoothing
+from cadquad.kernels.cleanup import clean_region
 from cadquad.kernels.geometry import corner_cross
 from cadquad.schemes.pieces.band import triangulate
 from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
@@ -272,6 +275,19 @@ def _mesh_unit_loops(
                 points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
             )
             points[nodes] = moved
+            if params.cleanup:  # fewer irregular nodes (cadquad.kernels.cleanup)
+                points, quads, band = clean_region(
+                    points,
+                    quads,
+                    band,
+                    nb + len(mids),
+                    _quad_caps(points, quads[band], size) if graded else size,
+                    min_sj=params.cleanup_min_sj,
+                    rounds=params.cleanup_rounds,
+                    swaps=params.cleanup_swaps,
+                    sweeps=params.cleanup_sweeps,
+                    method=method,
+                )
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):
         raise BentSegments(bent)

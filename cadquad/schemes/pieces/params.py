@@ -130,6 +130,26 @@ class PiecesParams:
     #: ... and the two beside it this many depths along the boundary.
     layer_spread: float = 0.577
 
+    # -- topological clean-up of the band's quads (:mod:`cadquad.kernels.cleanup`) ---------
+
+    #: After smoothing (before the worst quads are raised), edge swaps, diagonal collapses,
+    #: pair merges and doublet removals lower the band's irregular nodes: measured in
+    #: docs/graded.md, "Quality at the boundary" (before smoothing, on the split's rough
+    #: shapes, most merges made quads not convex: 292 -> 270 on a plate, not 253).
+    cleanup: bool = False
+    #: An operation may lower its quads' worst scaled Jacobian down to this.
+    cleanup_min_sj: float = 0.1
+    #: At most this many rounds of operations.
+    cleanup_rounds: int = 10
+    #: Edge swaps too: none gains on the split's quads (every edge has an end at a piece
+    #: edge's midpoint, in four quads; none was taken on 5 corpus parts and the three
+    #: plates of ``benchmarks/layers_quality.py``), and looking costs 30 % of the clean-up.
+    cleanup_swaps: bool = False
+    #: Smoothing sweeps of the quads about what the clean-up changed (an operation places
+    #: its new node only): 5 raised the mean scaled Jacobian of a third of the changed
+    #: fingerprint cases by 0.039 on average against 0.025 without (30: 0.040).
+    cleanup_sweeps: int = 5
+
 
 #: The parameters cadquad meshes with.
 DEFAULT = PiecesParams()
