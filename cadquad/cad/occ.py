@@ -13,6 +13,7 @@ import sys
 import threading
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -232,21 +233,30 @@ def _compound(shapes: Sequence[Any]) -> Any:
     return comp
 
 
+@cache
+def _downcast(kind: Any) -> Any:
+    """``TopoDS.Face`` / ``Edge`` / ``Vertex`` / ``Wire`` for a ``TopAbs`` kind (an
+    enum's ``name`` is a slow lookup: once a kind, not once a call)."""
+    from OCP.TopoDS import TopoDS
+
+    cast = {"FACE": TopoDS.Face, "EDGE": TopoDS.Edge, "VERTEX": TopoDS.Vertex, "WIRE": TopoDS.Wire}
+    return cast.get(kind.name.removeprefix("TopAbs_"), lambda s: s)
+
+
 def _entities(shape: Any, kind: Any) -> list[Any]:
     """The distinct sub-shapes of one kind, as build123d's ``faces()`` / ``edges()`` /
     ``vertices()`` list them: in the order ``TopExp_Explorer`` first meets them, each
     with the orientation it is met with last (build123d keys a dict by ``hash``)."""
     from OCP.TopExp import TopExp_Explorer
-    from OCP.TopoDS import TopoDS
 
-    cast = {"FACE": TopoDS.Face, "EDGE": TopoDS.Edge, "VERTEX": TopoDS.Vertex, "WIRE": TopoDS.Wire}
-    down = cast.get(kind.name.removeprefix("TopAbs_"), lambda s: s)
+    down = _downcast(kind)
     out: dict[int, Any] = {}
     explorer = TopExp_Explorer(shape, kind)
-    while explorer.More():  # a loop over CAD sub-shapes
-        item = explorer.Current()
+    more, current, step = explorer.More, explorer.Current, explorer.Next
+    while more():  # a loop over CAD sub-shapes
+        item = current()
         out[hash(item)] = item
-        explorer.Next()
+        step()
     return [down(s) for s in out.values()]
 
 
@@ -293,18 +303,22 @@ def _length(shape: Any) -> float:
     return float(props.Mass())
 
 
+@cache
+def _orientations() -> tuple[Any, Any]:
+    """``TopAbs_FORWARD`` and ``TopAbs_REVERSED``, imported once (not once an edge)."""
+    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
+
+    return TopAbs_FORWARD, TopAbs_REVERSED
+
+
 def _forward(shape: Any) -> bool:
     """build123d's ``is_forward`` (what its ``@`` and ``positions`` go by)."""
-    from OCP.TopAbs import TopAbs_FORWARD
-
-    return shape.Orientation() == TopAbs_FORWARD
+    return shape.Orientation() == _orientations()[0]
 
 
 def _reversed(shape: Any) -> bool:
     """Reversed (an internal or external edge is neither this nor forward)."""
-    from OCP.TopAbs import TopAbs_REVERSED
-
-    return shape.Orientation() == TopAbs_REVERSED
+    return shape.Orientation() == _orientations()[1]
 
 
 def _curve_param(curve: Any, fraction: float, length: float | None = None) -> float:

@@ -6,6 +6,7 @@ them for the same shape, bit for bit; edges are sampled on the true curve.
 
 from __future__ import annotations
 
+import math
 from functools import cache
 from typing import Any
 
@@ -68,7 +69,7 @@ def mesh_shape(
     """
     _check_scheme(scheme)
     return mesh_topology(
-        topology(load_shape(obj)),
+        topology(load_shape(obj), curved_areas=False),  # the faces not meshed: not measured
         size=size,
         scheme=scheme,
         smooth=smooth,
@@ -110,7 +111,7 @@ def _kinds() -> tuple[dict[Any, str], dict[Any, str]]:
     return curves, surfaces
 
 
-def topology(shape: Any) -> Topology:
+def topology(shape: Any, *, curved_areas: bool = True) -> Topology:
     """The :class:`Topology` of a shape, in build123d's order of faces, edges and vertices.
 
     Parameters
@@ -119,33 +120,38 @@ def topology(shape: Any) -> Topology:
         As :func:`load_shape` gives it (a build123d shape is read through its ``wrapped``
         shape). Read with OpenCascade (OCP) alone: the faces, edges, planes, areas and
         lengths are those build123d reports for the same shape, bit for bit.
+    curved_areas : bool
+        Also measure the faces that are not meshed (curved: an integration over each, a
+        third of the topology's area time on the corpus). When False their
+        :attr:`CadFace.area` is NaN; :func:`mesh_shape` reads no such area.
     """
     _ocp()
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
     from OCP.BRepTools import BRepTools
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX, TopAbs_WIRE
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID, TopAbs_WIRE
     from OCP.TopExp import TopExp
 
     shape = _as_topods(shape)
     curve_kinds, surface_kinds = _kinds()
     faces = _entities(shape, TopAbs_FACE)
     all_edges = _edges(shape)
-    vertices = _entities(shape, TopAbs_VERTEX)
+    vertices = _vertices(shape)
     # Keyed by hash, as build123d keys them: the same TShape and location, any orientation.
     vertex_index = {hash(v): k for k, v in enumerate(vertices)}
-    vxyz = np.array([_xyz(BRep_Tool.Pnt_s(v)) for v in vertices], dtype=np.float64).reshape(-1, 3)
+    vxyz = np.array([BRep_Tool.Pnt_s(v).Coord() for v in vertices], dtype=np.float64).reshape(-1, 3)
     edge_index = {hash(e): j for j, e in enumerate(all_edges)}
     edges = []
+    first_vertex, last_vertex = TopExp.FirstVertex_s, TopExp.LastVertex_s
     for e in all_edges:  # a loop over CAD edges
         # The edge's own direction (its orientation taken into account), from its first vertex.
-        a = vertex_index[hash(TopExp.FirstVertex_s(e, True))]
-        b = vertex_index[hash(TopExp.LastVertex_s(e, True))]
+        a = vertex_index[hash(first_vertex(e, True))]
+        b = vertex_index[hash(last_vertex(e, True))]
         curve = BRepAdaptor_Curve(e)
         kind = curve_kinds[curve.GetType()]
         length = _length(e)
         radius = float(curve.Circle().Radius()) if kind == "CIRCLE" else 0.0
-        sample = _EdgeSampler(e, kind, length, radius)
+        sample = _EdgeSampler(e, kind, length, radius, curve)
         edges.append(CadEdge(kind=kind, length=length, start=a, end=b, sample=sample, radius=radius))
     out_faces = []
     for f in faces:  # a loop over CAD faces
@@ -153,9 +159,13 @@ def topology(shape: Any) -> Topology:
         # curves on the surface) are not computed for it.
         adaptor = BRepAdaptor_Surface(f, False)
         kind = surface_kinds[adaptor.GetType()]
-        props = _surface_properties(f)  # once a face: its area and centre of area
-        area = float(props.Mass())
-        plane = None if kind == "PLANE" else _flat_plane(f, props)
+        # Once a face: its area and centre of area (the origin of a meshed face's frame).
+        props = _surface_properties(f) if kind == "PLANE" or curved_areas else None
+        plane = None if kind == "PLANE" else _flat_plane(f)
+        if plane is not None:
+            props = _surface_properties(f) if props is None else props
+            plane = (np.array(_xyz(props.CentreOfMass()), dtype=np.float64), *plane)
+        area = math.nan if props is None else float(props.Mass())
         if kind == "PLANE" or plane is not None:
             outer = BRepTools.OuterWire_s(f)
             wires = [outer, *(w for w in _entities(f, TopAbs_WIRE) if not w.IsSame(outer))]
@@ -175,19 +185,17 @@ def topology(shape: Any) -> Topology:
     )
 
 
-def _flat_plane(
-    face: Any, props: Any
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
-    """Origin, outward normal and x axis of a face whose surface is not typed a plane but
-    is flat within the face's tolerance (a B-spline from a STEP export or a loft, say);
-    None if it is not flat.
+def _flat_plane(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Outward normal and x axis of a face whose surface is not typed a plane but is flat
+    within the face's tolerance (a B-spline from a STEP export or a loft, say); None if it
+    is not flat.
 
     Flat: OpenCascade's ``GeomLib_IsPlanarSurface`` at the face's tolerance (at least
     ``Precision::Confusion``), or, for a B-spline or Bezier surface, control points in one
     plane within it (``GeomLib_IsPlanarSurface`` fits inertia axes only about 1e-7 accurate
-    and misses oblique loft walls flat to 1e-15). The origin is the face's centre of area
-    (as for a plane), the normal points out of the face (its orientation taken into account).
-    ``props``: the face's surface properties (:func:`_surface_properties`).
+    and misses oblique loft walls flat to 1e-15). The normal points out of the face (its
+    orientation taken into account); the frame's origin is the face's centre of area, as
+    for a plane (:func:`topology` adds it).
     """
     from OCP.BRep import BRep_Tool
     from OCP.BRepGProp import BRepGProp_Face
@@ -230,8 +238,7 @@ def _flat_plane(
         z = -z
     x = x - np.dot(x, z) * z
     x /= np.linalg.norm(x)
-    origin = np.array(_xyz(props.CentreOfMass()), dtype=np.float64)
-    return origin, z / np.linalg.norm(z), x
+    return z / np.linalg.norm(z), x
 
 
 def _max_tolerance(face: Any) -> float:
@@ -318,31 +325,80 @@ def _bbox_size(shape: Any) -> NDArray[np.float64]:
     return np.array([b - a for a, b in zip(lo, hi, strict=True)], dtype=np.float64)
 
 
+def _vertices(shape: Any) -> list[Any]:
+    """The shape's distinct vertices in the order ``TopExp_Explorer`` first meets them, as
+    :func:`~cadquad.cad.occ._entities` lists them, found by OpenCascade's ``MapShapes`` in
+    one call (a vertex is met once per edge end: a Python loop over those cost a tenth of
+    the topology). Only their points and hashes are read, which their orientation (the
+    one met first here, last there) does not change."""
+    from OCP.collections import IndexedMap_TopoDS_Shape_TopTools_ShapeMapHasher as ShapeMap
+    from OCP.TopAbs import TopAbs_VERTEX
+    from OCP.TopExp import TopExp
+    from OCP.TopoDS import TopoDS
+
+    found = ShapeMap()
+    TopExp.MapShapes_s(shape, TopAbs_VERTEX, found)
+    return [TopoDS.Vertex(found.FindKey(i)) for i in range(1, found.Size() + 1)]
+
+
 class _EdgeSampler:
     """An edge's :attr:`CadEdge.sample`: :func:`_edge_points`, its ends found once (each
-    costs two arc-length searches, and an edge is sampled at several counts)."""
+    costs two arc-length searches, and an edge is sampled at several counts).
 
-    __slots__ = ("edge", "kind", "length", "radius", "_ends")
+    ``curve``: the edge's ``BRepAdaptor_Curve``, kept for a line or a circle only: those
+    are evaluated in closed form, so one adaptor serves every call with the same bits. A
+    B-spline's adaptor caches the span last evaluated: each call makes its own, as before.
+    """
 
-    def __init__(self, edge: Any, kind: str, length: float, radius: float) -> None:
+    __slots__ = ("edge", "kind", "length", "radius", "curve", "_ends", "_circle")
+
+    def __init__(self, edge: Any, kind: str, length: float, radius: float, curve: Any = None) -> None:
         self.edge, self.kind, self.length, self.radius = edge, kind, length, radius
+        self.curve = curve if kind in ("LINE", "CIRCLE") else None
         self._ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._circle: tuple[Any, ...] | None = None
 
     def __call__(self, k: int) -> NDArray[np.float64]:
         if self._ends is None:
-            self._ends = _edge_ends(self.edge)
-        return _edge_points(self.edge, self.kind, self.length, self.radius, k, self._ends)
+            self._ends = _edge_ends(self.edge, self.curve)
+        if self.kind == "CIRCLE" and self._circle is None:
+            self._circle = _circle_geometry(self.edge, self.curve)
+        return _edge_points(self.edge, self.kind, self.length, self.radius, k, self._ends, self._circle)
 
 
-def _edge_ends(edge: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+@cache
+def _confusion() -> float:
+    """OpenCascade's ``Precision::Confusion``: shorter curves have no arc-length parameters."""
+    from OCP.Precision import Precision
+
+    return float(Precision.Confusion_s())
+
+
+def _edge_ends(edge: Any, curve: Any = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The edge's first and last points in its own direction, as build123d's ``edge @ 0``
-    and ``edge @ 1`` find them."""
+    and ``edge @ 1`` find them (``GCPnts_AbscissaPoint`` at arc length 0 and the length).
+
+    ``curve``: the edge's adaptor if it is a line or circle, made already. There, as
+    ``GCPnts_AbscissaPoint`` itself finds it (a curve of one interval parametrised by arc
+    length times a ratio, 1 or the radius), arc length 0 is the first parameter and the
+    length ``u0 + length / ratio``, the same operations, so the same bits without its two
+    searches (each measures the curve again). Any other curve: its two searches."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.GCPnts import GCPnts_AbscissaPoint
+    from OCP.GeomAbs import GeomAbs_CN, GeomAbs_Line
 
+    forward = _forward(edge)
+    if curve is not None:
+        length = GCPnts_AbscissaPoint.Length_s(curve)
+        if length >= _confusion() and curve.NbIntervals(GeomAbs_CN) <= 1:  # else it raises, as before
+            ratio = 1.0 if curve.GetType() == GeomAbs_Line else curve.Circle().Radius()
+            u0 = curve.FirstParameter()
+            u1 = u0 + length / ratio
+            first, last = (u0, u1) if forward else (u1, u0)
+            return np.array(curve.Value(first).Coord()), np.array(curve.Value(last).Coord())
     curve = BRepAdaptor_Curve(edge)
     length = GCPnts_AbscissaPoint.Length_s(curve)  # once for both ends
-    ends = [0.0, 1.0] if _forward(edge) else [1.0, 0.0]
+    ends = [0.0, 1.0] if forward else [1.0, 0.0]
     a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t, length)))) for t in ends)
     return a, b
 
@@ -354,15 +410,16 @@ def _edge_points(
     radius: float,
     k: int,
     ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    circle: tuple[Any, ...] | None = None,
 ) -> NDArray[np.float64]:
     """``k + 1`` points at equal arc length along the edge, in its own direction
-    (``ends``: :func:`_edge_ends`, when known)."""
+    (``ends``: :func:`_edge_ends`, ``circle``: :func:`_circle_geometry`, when known)."""
     a, b = _edge_ends(edge) if ends is None else ends
     t = np.linspace(0.0, 1.0, k + 1)
     if kind == "LINE":
         return a + t[:, None] * (b - a)
     if kind == "CIRCLE":
-        pts = _circle_points(edge, t)
+        pts = _circle_points(edge, t, circle)
         if pts is not None and np.linalg.norm(pts[0] - a) <= TOL.circle_start * max(1.0, radius):
             return pts
     return _abscissa_points(edge, length, k)
@@ -399,18 +456,27 @@ def _length_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:
     return np.array([_xyz(curve.Value(_curve_param(curve, float(s / length), arc))) for s in d])
 
 
-def _circle_points(edge: Any, t: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """Points of a circular edge at fractions ``t`` of its length, in closed form."""
+def _circle_geometry(edge: Any, curve: Any = None) -> tuple[Any, ...]:
+    """A circular edge's centre, x and y axes (as arrays), radius and parameter range in
+    its own direction (``curve``: its adaptor, when made already)."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
 
-    ad = BRepAdaptor_Curve(edge)
+    ad = BRepAdaptor_Curve(edge) if curve is None else curve
     circ = ad.Circle()
     c = circ.Location()
     xa, ya = circ.XAxis().Direction(), circ.YAxis().Direction()
-    r = circ.Radius()
     u0, u1 = ad.FirstParameter(), ad.LastParameter()
     if _reversed(edge):
         u0, u1 = u1, u0
+    return np.array(_xyz(c)), np.array(_xyz(xa)), np.array(_xyz(ya)), circ.Radius(), u0, u1
+
+
+def _circle_points(
+    edge: Any, t: NDArray[np.float64], circle: tuple[Any, ...] | None = None
+) -> NDArray[np.float64] | None:
+    """Points of a circular edge at fractions ``t`` of its length, in closed form
+    (``circle``: :func:`_circle_geometry`, when known)."""
+    c, xa, ya, r, u0, u1 = _circle_geometry(edge) if circle is None else circle
     u = u0 + t * (u1 - u0)
     cu, su = np.cos(u)[:, None], np.sin(u)[:, None]
-    return np.array(_xyz(c)) + r * cu * np.array(_xyz(xa)) + r * su * np.array(_xyz(ya))
+    return c + r * cu * xa + r * su * ya

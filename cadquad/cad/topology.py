@@ -134,7 +134,8 @@ class CadFace:
         ``"PLANE"`` or the surface's name (``"CYLINDER"``, ...); planes and flat faces
         (``flat``) are meshed.
     area : float
-        The face's area, by the CAD kernel.
+        The face's area, by the CAD kernel (NaN for a face not meshed, from
+        ``topology(shape, curved_areas=False)``).
     loops : tuple of tuple of int
         Indices into :attr:`Topology.edges` of each wire's edges, the outer wire first,
         in any order and direction: the mesher chains them by their vertices.
