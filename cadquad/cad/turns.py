@@ -76,6 +76,33 @@ def _frame(face: CadFace) -> NDArray[np.float64]:
     return np.stack([x, y], axis=1)
 
 
+def _face_frame(topo: Topology, i: int, cache: dict) -> NDArray[np.float64]:
+    """:func:`_frame` of face ``i``, once per face (``cache``)."""
+    key = ("frame", i)
+    if key not in cache:
+        cache[key] = _frame(topo.faces[i])
+    return cache[key]
+
+
+def _tangents(
+    topo: Topology, cache: dict
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.int64]]:
+    """Every edge's :func:`end_tangents` walked along it and against it, (E, 2, 3) each,
+    which rows are filled, and each edge's (start, end) vertex, (E, 2). A line's rows are
+    filled for all lines at once: its end's point minus its start's both ways, as
+    :func:`end_tangents` takes them from :func:`edge_points` (the same differences, so the
+    same bits); a curve's when a loop first walks it (``cache``, as :func:`edge_points`)."""
+    if "tangents" not in cache:
+        # A loop over CAD edges: their kinds and vertices, once.
+        ends = np.array([(e.start, e.end) for e in topo.edges], dtype=np.int64).reshape(-1, 2)
+        line = np.array([e.kind == "LINE" for e in topo.edges], dtype=bool)
+        p, q = topo.vertices[ends[:, 0]], topo.vertices[ends[:, 1]]
+        along = np.repeat((q - p)[:, None, :], 2, axis=1)
+        against = np.repeat((p - q)[:, None, :], 2, axis=1)
+        cache["tangents"] = (along, against, line.copy(), ends)
+    return cache["tangents"]
+
+
 def loop_turns(
     topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict
 ) -> NDArray[np.float64] | None:
@@ -86,9 +113,16 @@ def loop_turns(
     if len(edges) < 4 or len(set(edges)) < len(edges):
         return None  # fewer than four vertices, or an edge walked twice (a slit)
     face = topo.faces[i]
-    frame = _frame(face)
-    pts = [edge_points(topo, j, cache)[:: 1 if fwd else -1] for j, fwd in chain]
-    ends = np.array([end_tangents(p) for p in pts]) @ frame  # (k, 2, 2): each edge's start, end
+    frame = _face_frame(topo, i, cache)
+    along, against, filled, vertex = _tangents(topo, cache)
+    idx = np.array(edges, dtype=np.int64)
+    fwd = np.array([f for _, f in chain], dtype=bool)
+    curved = [j for j in edges if not filled[j]]
+    for j in curved:  # a loop over the loop's curved CAD edges not walked before
+        p = edge_points(topo, j, cache)
+        along[j], against[j] = end_tangents(p), end_tangents(p[::-1])
+        filled[j] = True
+    ends = np.where(fwd[:, None, None], along[idx], against[idx]) @ frame  # (k, 2, 2): each edge's start, end
     # At the vertex starting edge k (the previous edge's end: np.roll's values, by index).
     t_in, t_out = ends[np.arange(-1, len(ends) - 1), 1], ends[:, 0]
     if not ((np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)).all():
@@ -98,7 +132,12 @@ def loop_turns(
     )
     # The loop's sense from its polygon (the vertices and, on curves, their samples):
     # turns are counter-clockwise positive.
-    uv = (np.concatenate([p[:-1] for p in pts]) - face.origin) @ frame
+    if any(topo.edges[j].kind != "LINE" for j in edges):
+        pts = [edge_points(topo, j, cache)[:: 1 if f else -1] for j, f in chain]
+        ring = np.concatenate([p[:-1] for p in pts])
+    else:  # each line's first vertex in the walk
+        ring = topo.vertices[np.where(fwd, vertex[idx, 0], vertex[idx, 1])]
+    uv = (ring - face.origin) @ frame
     nxt = np.arange(1, len(uv) + 1) % len(uv)
     area = float((uv[:, 0] * uv[nxt, 1] - uv[nxt, 0] * uv[:, 1]).sum())
     return -turn if area < 0 else turn
@@ -109,7 +148,7 @@ def edge_uv(
 ) -> list[NDArray[np.float64]]:
     """Each edge's points in face ``i``'s frame (2-D), in the loop's direction."""
     face = topo.faces[i]
-    frame = _frame(face)
+    frame = _face_frame(topo, i, cache)
     return [(edge_points(topo, j, cache)[:: 1 if fwd else -1] - face.origin) @ frame for j, fwd in chain]
 
 
