@@ -34,12 +34,17 @@ def _edge_cells(
     # At most two quads hold a side: the first and, where there is one, the second.
     first = owner[np.minimum(lo, len(skey) - 1)]
     second = np.where(hi - lo > 1, owner[np.minimum(lo + 1, len(skey) - 1)], -1)
-    counts = np.cumsum([len(edge_sets[k]) for k in names])[:-1]
-    out = {}
-    for name, a, b in zip(names, np.split(first, counts), np.split(second, counts), strict=True):
-        cells = np.concatenate([a, b[b >= 0]])
-        out[name] = np.unique(cells)
-    return out
+    # Each edge's cells sorted and once, all edges at once: (edge, cell) keys sorted once
+    # (as np.unique of each edge's own cells: the same integers).
+    sizes = np.array([len(edge_sets[k]) for k in names], dtype=np.int64)
+    edge_of = np.repeat(np.arange(len(names), dtype=np.int64), sizes)
+    width = np.int64(max(len(quads), 1))
+    key = np.unique(np.concatenate([edge_of * width + first, (edge_of * width + second)[second >= 0]]))
+    cut = np.searchsorted(key, np.arange(len(names) + 1, dtype=np.int64) * width).tolist()
+    return {
+        name: key[cut[k] : cut[k + 1]] - np.int64(k) * width
+        for k, name in enumerate(names)  # a loop over CAD edges' names
+    }
 
 
 def area_slack(topo: Topology, i: int, chord: float) -> float:
@@ -49,12 +54,11 @@ def area_slack(topo: Topology, i: int, chord: float) -> float:
     integrates over)."""
     edges = {j for loop in topo.faces[i].loops for j in loop}
     perimeter = sum(topo.edges[j].length for j in edges)
-    return chord * _curve_length(topo, i) + topo.faces[i].tolerance * perimeter
+    return chord * _curve_length(topo, edges) + topo.faces[i].tolerance * perimeter
 
 
-def _curve_length(topo: Topology, i: int) -> float:
-    """The length of face ``i``'s curved edges."""
-    edges = {j for loop in topo.faces[i].loops for j in loop}
+def _curve_length(topo: Topology, edges: set[int]) -> float:
+    """The length of the curved ones of these edges (a face's), summed in the set's order."""
     return sum(topo.edges[j].length for j in edges if topo.edges[j].kind != "LINE")
 
 
@@ -95,10 +99,16 @@ def assemble(
         cell_sets[f"face_{i}"] = cells[bounds[k] : bounds[k + 1]]
         point_sets[f"face_{i}"] = key[cut[k] : cut[k + 1]] - np.int64(k) * np.int64(max(n, 1))
     edge_sets = {}
-    for j, ids in disc.nodes.items():
+    # Every edge's node pairs from one stacked array of all edges' nodes (each edge's rows
+    # a view: the pair across two edges' nodes is in none).
+    chained = np.concatenate([np.zeros(0, dtype=np.int64), *disc.nodes.values()])
+    pairs = np.stack([chained[:-1], chained[1:]], axis=1)
+    at = 0
+    for j, ids in disc.nodes.items():  # a loop over CAD edges
         # A closed edge (a hole's circle) starts and ends at its seam vertex: list it once.
         point_sets[f"edge_{j}"] = ids[:-1] if ids[0] == ids[-1] else ids
-        edge_sets[f"edge_{j}"] = np.stack([ids[:-1], ids[1:]], axis=1)
+        edge_sets[f"edge_{j}"] = pairs[at : at + len(ids) - 1]
+        at += len(ids)
     cell_sets.update(_edge_cells(np.concatenate(quads), edge_sets, n))
     bodies = len(topo.solids) if len(topo.solids) > 1 else 0
     for k, solid in enumerate(topo.solids if bodies else ()):  # a loop over solids

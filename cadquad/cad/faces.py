@@ -440,9 +440,12 @@ def _loop_nodes(
     gid = np.concatenate([disc.nodes[j][:-1] if fwd else disc.nodes[j][:0:-1] for j, fwd in loop])
     edges = [j for j, _ in loop]
     own = np.repeat(np.array(edges, dtype=np.int64), [2 * disc.counts[j] for j in edges])
-    if flip:
-        gid, own = np.roll(gid[::-1], 1), own[::-1]
-    return gid, own
+    return _flipped(gid, own) if flip else (gid, own)
+
+
+def _flipped(gid: NDArray[np.int64], own: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """:func:`_loop_nodes`' nodes and edges reversed, from the same first node."""
+    return np.roll(gid[::-1], 1), own[::-1]
 
 
 def _mesh_face(
@@ -474,8 +477,8 @@ def _mesh_face(
         gid, own = _loop_nodes(loop, disc, False)
         uv = (disc.points[gid] - o) @ frame
         flip = (signed_area(uv) < 0) == (r == 0)  # outer loop counter-clockwise, holes clockwise
-        if flip:
-            gid, own = _loop_nodes(loop, disc, True)
+        if flip:  # the same nodes reversed: not gathered again
+            gid, own = _flipped(gid, own)
             uv = (disc.points[gid] - o) @ frame
         # Every edge has an even number of pieces and the loop starts at an edge's first
         # node, so the coarse nodes are the even positions.
