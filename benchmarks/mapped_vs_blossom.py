@@ -212,9 +212,9 @@ class Blossom:
         o.setNumber("Mesh.RecombinationAlgorithm", 3)
         for attempt in range(8):  # full-quad needs an even boundary count: nudge h until Gmsh has one
             try:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 gmsh.model.mesh.generate(2)
-                dt = time.perf_counter() - t0
+                dt, cpu = time.perf_counter() - t0, time.process_time() - c0
                 break
             except Exception:
                 if attempt == 7:
@@ -245,6 +245,7 @@ class Blossom:
             "sj_min": float(sj.min()),
             "sj_mean": float(sj.mean()),
             "seconds": dt,
+            "cpu": cpu,
             "edge": longest(xy, q),
         }
 
@@ -322,18 +323,24 @@ def speed(names: list[str], targets: tuple[int, ...], b: Blossom, repeats: int =
             if g["quads"] and abs(g["quads"] / len(m.quads) - 1) > 0.1:
                 gh = h * math.sqrt(g["quads"] / len(m.quads))
                 g = b.run(v, gh)
-            times, b_times = [], [g["seconds"]]
+            times, b_times, cpus, b_cpus = [], [g["seconds"]], [], [g["cpu"]]
             for k in range(repeats):  # alternate the two, so a busy spell hits both alike
+                c0 = time.process_time()  # CPU time: less at the mercy of other jobs than wall time
                 m = cadquad.mesh(v, size=h)
+                cpus.append(time.process_time() - c0)
                 times.append(sum(t for s, t in m.info.timings if s in ("mesh", "smooth")))
                 if k < repeats - 1:
-                    b_times.append(b.run(v, gh)["seconds"])
-            t_cq, t_b = min(times), min(b_times)
+                    r = b.run(v, gh)
+                    b_times.append(r["seconds"])
+                    b_cpus.append(r["cpu"])
+            t_cq, t_b, c_cq, c_b = min(times), min(b_times), min(cpus), min(b_cpus)
             ratio = (t_b / max(g["quads"], 1)) / (t_cq / len(m.quads))
+            c_ratio = (c_b / max(g["quads"], 1)) / (c_cq / len(m.quads))
             stages = ", ".join(f"{s} {t:.3f}s" for s, t in m.info.timings if s in ("mesh", "smooth"))
             lines.append(
                 f"{name} ~{target}: cadquad {len(m.quads)} quads {t_cq:.3f}s ({m.scheme}; last run {stages}); "
-                f"Blossom {g['quads']} quads {t_b:.3f}s; per-quad time ratio Blossom / cadquad {ratio:.1f}x"
+                f"Blossom {g['quads']} quads {t_b:.3f}s; per-quad time ratio Blossom / cadquad {ratio:.1f}x; "
+                f"CPU (cadquad: the whole mesh() call) {c_cq:.3f}s / {c_b:.3f}s, ratio {c_ratio:.1f}x"
             )
     return lines
 
