@@ -157,7 +157,16 @@ def mapped_mesh(
 
     # Sized, the counts at h are known before any grid is built (interval assignment is
     # cheap): a layout over the caller's cap is not a candidate at all.
-    fine = build(h, None) if n is None else None
+    fine = None
+    if n is None and choice is not None and "layout" in choice:
+        # The size loop's later calls: the layout chosen before, alone, when still under
+        # the cap (else every layout, as on the first call).
+        only = layouts(v, points, h, sized=True, only=choice["layout"])
+        lay = only[choice["layout"]]
+        if lay is not None and (max_quads is None or layout_counts(lay)[1] <= max_quads):
+            fine = only
+    if n is None and fine is None:
+        fine = build(h, None)
     over = [False] * (len(fine) if fine is not None else 64)
     if fine is not None and max_quads is not None:
         over = [lay is None or layout_counts(lay)[1] > max_quads for lay in fine]

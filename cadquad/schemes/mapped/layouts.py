@@ -25,7 +25,9 @@ one whose quads are best (after smoothing) is kept:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +35,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import interior_angles, scaled_jacobian
 from cadquad.schemes.mapped.intervals import assign
+from cadquad.schemes.mapped.kites import Chains, KiteCounts, kite_counts, widest
 
 __all__ = ["Layout", "layouts", "with_divisions", "FLAT_ANGLE"]
 
@@ -88,7 +91,7 @@ class Layout:
         needs, and each patch's widths across (a grid line from one side to its opposite
         is at least as long as the chord between them: a hexagon's block is wider in the
         middle than at its ends)."""
-        minimum: dict[tuple[int, int], int] = {}
+        keys, pairs = [], []
         for a, b, c, d in self.patches:
             for (p, q), (r, t), across in (
                 ((a, b), (d, c), (self.polyline(a, d), self.polyline(b, c))),
@@ -103,8 +106,13 @@ class Layout:
                 )
                 if key is None:  # both composite (the caps' straight chords): their sides suffice
                     continue
-                m = int(np.ceil(_widest(*across) / h - TOL.count))
-                minimum[key] = max(minimum.get(key, 1), m)
+                keys.append(key)
+                pairs.append(across)
+        w = widest(pairs) if pairs else None
+        minimum: dict[tuple[int, int], int] = {}
+        for i, (key, across) in enumerate(zip(keys, pairs, strict=True)):
+            m = int(np.ceil((_widest(*across) if w is None else float(w[i])) / h - TOL.count))
+            minimum[key] = max(minimum.get(key, 1), m)
         self.count = assign(self.sides, self.constraints(), h, minimum)
 
     def polyline(self, a: int, b: int) -> NDArray[np.float64]:
@@ -130,29 +138,13 @@ class Layout:
         return float(np.hypot(d[:, 0], d[:, 1]).sum())
 
 
-def _boundary_walk(v: NDArray[np.float64], s0: float, s1: float) -> NDArray[np.float64]:
-    """The boundary polyline between arc-length positions ``s0`` and ``s1`` (CCW, wrapping)."""
-    k = len(v)
-    seg = np.hypot(*(np.roll(v, -1, axis=0) - v).T)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    per = cum[-1]
-    if s1 <= s0:
-        s1 += per
-    pts = [_at(v, cum, s0 % per)]
-    start = np.searchsorted(cum, s0 % per, side="right")
-    s = cum[start] + (s0 // per) * per if (s0 % per) < cum[start] else s0
-    i = start
-    base = (s0 // per) * per
-    while True:
-        pos = base + cum[i % k] + (per if i >= k else 0.0) * (i // k)
-        if pos >= s1 - TOL.exact * per:
-            break
-        if pos > s0 + TOL.exact * per:
-            pts.append(v[i % k])
-        i += 1
-    pts.append(_at(v, cum, s1 % per))
-    del s
-    return np.array(pts)
+def _boundary_walk(
+    v: NDArray[np.float64], s0: float, s1: float, ch: Chains | None = None
+) -> NDArray[np.float64]:
+    """The boundary polyline between arc-length positions ``s0`` and ``s1`` (CCW, wrapping;
+    ``ch``: the polygon's :class:`~cadquad.schemes.mapped.kites.Chains`, if made)."""
+    rows, size = (Chains(v) if ch is None else ch).walks(np.array([s0]), np.array([s1]))
+    return rows[0, : size[0]]
 
 
 def _along(poly: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -200,33 +192,40 @@ def _kites(
     flat: float,
     foot: bool,
     sized: bool = False,
+    ch: Chains | None = None,
 ) -> Layout | None:
     """Kites around ``p`` at the vertices sharper than ``flat`` degrees; ``X`` on each
     chain at its middle, or (``foot``) at the chain's point nearest ``p``, which makes
     the kite's corners there right angles (kept at least a fifth of the chain from its ends).
 
     ``sized``: the counts come from ``h`` (interval assignment), and each ``X`` then moves
-    along its chain so the chain's two counts share it evenly (:func:`_balanced_kites`)."""
+    along its chain so the chain's two counts share it evenly (:func:`_balanced_kites`).
+    ``ch``: the polygon's :class:`~cadquad.schemes.mapped.kites.Chains` (made once per polygon)."""
     sharp = np.flatnonzero(angles < flat)
     if len(sharp) < 3:
         return None
-    cum = _arc(v)
-    per = cum[-1]
+    ch = Chains(v) if ch is None else ch
+    cum, per = ch.cum, ch.per
     ends = []
-    xs = []
     for j, i in enumerate(sharp):
         s0, s1 = cum[i], cum[sharp[(j + 1) % len(sharp)]]
-        if s1 <= s0:
-            s1 += per
-        ends.append((s0, s1))
-        x = 0.5 * (s0 + s1)
-        if foot:
-            f = s0 + _closest_on(_boundary_walk(v, s0 % per, s1 % per), p)
-            x = float(np.clip(f, s0 + 0.2 * (s1 - s0), s1 - 0.2 * (s1 - s0)))
-        xs.append(x)
+        ends.append((s0, s1 + per if s1 <= s0 else s1))
+    xs = [0.5 * (s0 + s1) for s0, s1 in ends]
+    if foot:  # every chain's walk at once
+        rows, size = ch.walks(np.array([s0 % per for s0, _ in ends]), np.array([s1 % per for _, s1 in ends]))
+        for j, (s0, s1) in enumerate(ends):
+            f = s0 + _closest_on(rows[j, : size[j]], p)
+            xs[j] = float(np.clip(f, s0 + 0.2 * (s1 - s0), s1 - 0.2 * (s1 - s0)))
     name = f"kites<{flat:g}{' foot' if foot else ''}"
-    lay = _kite_layout(v, p, sharp, xs, h, name)
-    return _balanced_kites(v, p, sharp, ends, lay, h) if sized else lay
+    counts = kite_counts(ch, p, sharp, xs, h)
+    if counts is None:  # degenerate chains: the per-side code
+        lay = _kite_layout(v, p, sharp, xs, h, name)
+        return _balanced_kites(v, p, sharp, ends, lay, h) if sized else lay
+    if sized:
+        counts = _balanced_counts(ch, p, sharp, ends, counts, h)
+    if counts is None:  # degenerate chains at some split points: the per-side code
+        return _balanced_kites(v, p, sharp, ends, _kite_layout(v, p, sharp, xs, h, name), h)
+    return _kite_layout(v, p, sharp, counts.xs, h, name, counts)
 
 
 def _kite_layout(
@@ -236,22 +235,45 @@ def _kite_layout(
     xs: list[float],
     h: float,
     name: str,
+    counts: KiteCounts | None = None,
 ) -> Layout:
-    """The kites with the chain points ``X`` at arc-length positions ``xs``, counts for ``h``."""
+    """The kites with the chain points ``X`` at arc-length positions ``xs``, counts for ``h``
+    (interval assignment; or ``counts``, the same made for many ``xs`` at once by
+    :func:`~cadquad.schemes.mapped.kites.kite_counts`, with their polylines)."""
     cum = _arc(v)
     per = cum[-1]
     lay = Layout(name)
     ip = lay.corner(p)
     vc = [lay.corner(v[i]) for i in sharp]
-    xc = [lay.corner(_at(v, cum, s % per)) for s in xs]
-    for j, i in enumerate(sharp):
-        nxt = (j + 1) % len(sharp)
-        lay.side(vc[j], xc[j], _boundary_walk(v, cum[i], xs[j] % per))
-        lay.side(xc[j], vc[nxt], _boundary_walk(v, xs[j] % per, cum[sharp[nxt]]))
+    k = len(sharp)
+    if counts is None:
+        xc = [lay.corner(_at(v, cum, s % per)) for s in xs]
+        first = [_boundary_walk(v, cum[i], xs[j] % per) for j, i in enumerate(sharp)]
+        last = [_boundary_walk(v, xs[j] % per, cum[sharp[(j + 1) % k]]) for j in range(k)]
+    else:
+        xc = [lay.corner(x) for x in counts.x.copy()]
+        first = [counts.first[0][j, : counts.first[1][j]].copy() for j in range(k)]
+        last = [counts.last[0][j, : counts.last[1][j]].copy() for j in range(k)]
+    for j in range(k):
+        nxt = (j + 1) % k
+        lay.side(vc[j], xc[j], first[j])
+        lay.side(xc[j], vc[nxt], last[j])
         lay.side(ip, xc[j])
-    for j in range(len(sharp)):
+    for j in range(k):
         lay.patches.append((ip, xc[j - 1], vc[j], xc[j]))
-    lay.assign(h)
+    if counts is None:
+        lay.assign(h)
+        return lay
+    # Spoke j, chain j+1's first part and chain j-1's last part: one class, count s[j]
+    # (the keys in interval assignment's order, both directions).
+    s = [int(c) for c in counts.s]
+    of = {}
+    for j in range(k):
+        of[(ip, xc[j])] = s[j]
+        of[(vc[j], xc[j])] = s[j - 1]
+        of[(vc[(j + 1) % k], xc[j])] = s[(j + 1) % k]
+    for key in sorted(of):
+        lay.count[key] = lay.count[key[::-1]] = of[key]
     return lay
 
 
@@ -274,22 +296,51 @@ def _balanced_kites(
     With ``X_j`` where the chain's pieces are all alike long, a chain whose halves needed
     unequal counts no longer forces its shorter half's spoke up; the spokes' lengths
     change with ``X``, so the counts are assigned again (a fixed-point iteration, kept
-    within :data:`SPLIT_WINDOW` of the chain's ends so no kite gets a sliver corner)."""
+    within :data:`SPLIT_WINDOW` of the chain's ends so no kite gets a sliver corner).
+    The layouts built one by one (degenerate chains); :func:`_balanced_counts` otherwise."""
     k = len(sharp)
     ip, xc = 0, list(range(1 + k, 1 + 2 * k))
     best, best_q = lay, _quads(lay)
     shape = _patch_shape(lay)
     for _ in range(6):
         s = [lay.count[(ip, xc[j])] for j in range(k)]
-        xs = []
-        for j, (s0, s1) in enumerate(ends):
-            f = s[j - 1] / (s[j - 1] + s[(j + 1) % k])
-            xs.append(s0 + (s1 - s0) * float(np.clip(f, SPLIT_WINDOW, 1 - SPLIT_WINDOW)))
-        lay = _kite_layout(v, p, sharp, xs, h, best.name)
+        lay = _kite_layout(v, p, sharp, _split_points(s, ends), h, best.name)
         q = _quads(lay)
         if q >= best_q or _patch_shape(lay) < min(0.9 * shape, 0.5):
             break  # no fewer quads, or kites misshapen (a kite's corner nearly flat)
         best, best_q = lay, q
+    return best
+
+
+def _split_points(s: list[int], ends: list[tuple[float, float]]) -> list[float]:
+    """Each chain's split point where its two counts' pieces are alike long."""
+    k = len(s)
+    xs = []
+    for j, (s0, s1) in enumerate(ends):
+        f = s[j - 1] / (s[j - 1] + s[(j + 1) % k])
+        xs.append(s0 + (s1 - s0) * float(np.clip(f, SPLIT_WINDOW, 1 - SPLIT_WINDOW)))
+    return xs
+
+
+def _balanced_counts(
+    ch: Chains,
+    p: NDArray[np.float64],
+    sharp: NDArray[np.int64],
+    ends: list[tuple[float, float]],
+    counts: KiteCounts,
+    h: float,
+) -> KiteCounts | None:
+    """:func:`_balanced_kites` on counts alone: the same rounds, the same choice, only the
+    kept split points' layout built afterwards (None: degenerate chains on the way)."""
+    best, shape = counts, counts.shape
+    for _ in range(6):
+        nxt = kite_counts(ch, p, sharp, _split_points([int(c) for c in counts.s], ends), h)
+        if nxt is None:
+            return None
+        counts = nxt
+        if counts.quads >= best.quads or counts.shape < min(0.9 * shape, 0.5):
+            break  # no fewer quads, or kites misshapen (a kite's corner nearly flat)
+        best = counts
     return best
 
 
@@ -303,11 +354,11 @@ def _quads(lay: Layout) -> int:
     return sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
 
 
-def _caps(v: NDArray[np.float64], angles: NDArray[np.float64], h: float) -> Layout | None:
-    """Elongated shapes with two sharp tips: a cap triangle at each tip (three kites
-    around its centroid) and one block between the chords that cut the caps off."""
+def _tips(angles: NDArray[np.float64]) -> tuple[int, int, list[int], list[int]] | None:
+    """The caps' two sharp tips and the vertices strictly between them (each way round,
+    CCW), or None when the polygon has no caps layout."""
     sharp = np.flatnonzero(angles < FLAT_ANGLE)
-    k = len(v)
+    k = len(angles)
     if len(sharp) != 2:
         return None
     ia, ib = int(sharp[0]), int(sharp[1])
@@ -315,6 +366,16 @@ def _caps(v: NDArray[np.float64], angles: NDArray[np.float64], h: float) -> Layo
     chain2 = [(ib + j) % k for j in range(1, (ia - ib) % k)]
     if len(chain1) < 2 or len(chain2) < 2:
         return None
+    return ia, ib, chain1, chain2
+
+
+def _caps(v: NDArray[np.float64], angles: NDArray[np.float64], h: float) -> Layout | None:
+    """Elongated shapes with two sharp tips: a cap triangle at each tip (three kites
+    around its centroid) and one block between the chords that cut the caps off."""
+    tips = _tips(angles)
+    if tips is None:
+        return None
+    ia, ib, chain1, chain2 = tips
     lay = Layout("caps")
     cid = {i: lay.corner(v[i]) for i in {ia, ib, chain1[0], chain1[-1], chain2[0], chain2[-1]}}
 
@@ -371,8 +432,9 @@ def _block_or_ogrid(
     s = np.sort(_four_corners(v, angles))
     lay = Layout("ogrid" if ogrid else "block")
     c = [lay.corner(_at(v, cum, si)) for si in s]
+    rows, size = Chains(v).walks(s, np.roll(s, -1))
     for j in range(4):
-        lay.side(c[j], c[(j + 1) % 4], _boundary_walk(v, s[j], s[(j + 1) % 4]))
+        lay.side(c[j], c[(j + 1) % 4], rows[j, : size[j]].copy())
     if not ogrid:
         lay.patches.append((c[0], c[1], c[2], c[3]))
         lay.assign(h)
@@ -391,16 +453,23 @@ def _block_or_ogrid(
 
 
 def layouts(
-    v: NDArray[np.float64], points: list[NDArray[np.float64]], h: float, sized: bool = False
-) -> list[Layout]:
+    v: NDArray[np.float64],
+    points: list[NDArray[np.float64]],
+    h: float,
+    sized: bool = False,
+    only: int | None = None,
+) -> list[Layout | None]:
     """Every applicable layout of the convex CCW polygon ``v`` for element size ``h``:
     kites around each candidate interior point with three flatness thresholds and two
     ways of placing ``X``, one block, and (five sides or more) an O-grid.
 
     ``sized``: the counts will be used as assigned (not replaced by
-    :func:`with_divisions`), so the kites' split points may move to suit them."""
+    :func:`with_divisions`), so the kites' split points may move to suit them.
+    ``only``: build that one of the list alone (the others None; the list is the same
+    length, which layouts apply is known before any is built)."""
     angles, _ = interior_angles(v)
-    out = []
+    ch = Chains(v)
+    makers: list[Callable[[], Layout | None]] = []
     for p in points:
         seen = set()
         for flat in (125.0, FLAT_ANGLE, 179.0):
@@ -408,20 +477,21 @@ def layouts(
             if key in seen:
                 continue
             seen.add(key)
+            if len(key) < 3:  # no kites at fewer than three sharp vertices
+                continue
             for foot in (False, True):
-                kites = _kites(v, p, angles, h, flat, foot, sized)
-                if kites is not None:
-                    out.append(kites)
-    caps = _caps(v, angles, h)
-    if caps is not None:
-        out.append(caps)
-    out.append(_block_or_ogrid(v, points[0], angles, h, ogrid=False))
+                makers.append(partial(_kites, v, p, angles, h, flat, foot, sized, ch))
+    if _tips(angles) is not None:
+        makers.append(partial(_caps, v, angles, h))
+    makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=False))
     if len(v) >= 5:
-        out.append(_block_or_ogrid(v, points[0], angles, h, ogrid=True))
+        makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=True))
         if sized:  # the inner block's sides take the ring's counts: larger, it is less over-refined
-            out.append(_block_or_ogrid(v, points[0], angles, h, ogrid=True, inner=0.7))
+            makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=True, inner=0.7))
+    out = [make() if only is None or i == only else None for i, make in enumerate(makers)]
     for lay in out:
-        lay.h = h
+        if lay is not None:
+            lay.h = h
     return out
 
 
