@@ -144,7 +144,9 @@ class KiteCounts:
 
     ``s[j]``: the count of spoke ``P X_j`` (kite ``j`` is an ``s[j-1] x s[j]`` grid);
     ``x``: the points ``X_j``; ``first``/``last``: chain ``j``'s polylines ``V_j -> X_j``
-    and ``X_j -> V_j+1`` (padded rows, with their sizes)."""
+    and ``X_j -> V_j+1`` (padded rows, with their sizes); ``widths``: kite ``j``'s counts
+    across (at least one), between spoke ``j`` and ``X_j-1 V_j`` and between spoke ``j-1``
+    and ``X_j V_j``, shape (2, k)."""
 
     xs: list[float]
     s: NDArray[np.int64]
@@ -153,6 +155,7 @@ class KiteCounts:
     last: tuple[NDArray[np.float64], NDArray]
     quads: int
     shape: float
+    widths: NDArray[np.int64]
 
 
 def kite_counts(
@@ -196,4 +199,5 @@ def kite_counts(
     corners = np.empty((k, 4, 2))
     corners[:, 0], corners[:, 1], corners[:, 2], corners[:, 3] = p, x[prev], ch.v[sharp], x
     quads = int((s[prev] * s).sum())
-    return KiteCounts(list(xs), s, x, first, last, quads, float(scaled_jacobian(corners).min()))
+    shape = float(scaled_jacobian(corners).min())
+    return KiteCounts(list(xs), s, x, first, last, quads, shape, np.stack([across_spoke, across_chain]))
