@@ -25,6 +25,7 @@ Run from the repository root (the machine may be shared: times are noisy, read r
     python benchmarks/mapped_vs_blossom.py                    # cadquad only, 300 random
     python benchmarks/mapped_vs_blossom.py --gmsh --speed     # the issue's table
     python benchmarks/mapped_vs_blossom.py --random 40 --gmsh --list
+    python benchmarks/mapped_vs_blossom.py --smoothing        # what smoothing buys, its cost
 """
 
 from __future__ import annotations
@@ -345,6 +346,50 @@ def speed(names: list[str], targets: tuple[int, ...], b: Blossom, repeats: int =
     return lines
 
 
+def smoothing(ds: list[Domain], sweeps: tuple[int, ...] = (1, 2, 3, 5, 10, 30)) -> list[str]:
+    """What smoothing buys the mapped meshes (those made without fallback): the worst and
+    mean scaled Jacobian unsmoothed and after a fixed number of sweeps (30: the default,
+    which stops earlier when the mean gains too little), and the CPU time (best of 2)."""
+    rows = []
+    for d in ds:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                m0 = cadquad.mesh(d.vertices, size=d.h, smooth=False)
+            except cadquad.errors.CadquadError:
+                continue
+        if m0.scheme != "mapped" or m0.info.fallbacks:
+            continue
+        sj = quality(m0)["scaled_jacobian"]
+        row = {"models": "@" in d.name, "quads": len(m0.quads), 0: (float(sj.min()), float(sj.mean()), 0.0)}
+        for n in sweeps:
+            cpu = math.inf
+            for _ in range(2):
+                c0 = time.process_time()
+                m = m0.smoothed(max_edge=d.h, sweeps=n)  # as cadquad.mesh smooths it (sweeps aside)
+                cpu = min(cpu, time.process_time() - c0)
+            sj = quality(m)["scaled_jacobian"]
+            row[n] = (float(sj.min()), float(sj.mean()), cpu)
+        rows.append(row)
+    lines = [f"== smoothing of the mapped meshes: fixed sweeps against the default ({sweeps[-1]})"]
+    for models in (True, False):
+        sub = [r for r in rows if r["models"] == models]
+        if not sub:
+            continue
+        lines.append(
+            f"{'models' if models else 'random'}: {len(sub)} meshes, {sum(r['quads'] for r in sub)} quads"
+        )
+        for n in (0, *sweeps):
+            low_min = sum(r[n][0] < r[sweeps[-1]][0] for r in sub)
+            low_mean = sum(r[n][1] < r[sweeps[-1]][1] for r in sub)
+            lines.append(
+                f"  sweeps {n:2d}: worst SJ {np.mean([r[n][0] for r in sub]):.4f}, mean SJ "
+                f"{np.mean([r[n][1] for r in sub]):.4f} (averages), CPU {sum(r[n][2] for r in sub):.2f}s; "
+                f"worst below the default's on {low_min}, mean on {low_mean}"
+            )
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--random", type=int, default=300, help="random convex polygons (default 300)")
@@ -352,6 +397,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gmsh", action="store_true", help="also mesh every domain by Blossom at matched count")
     ap.add_argument("--speed", action="store_true", help="time ratios at ~3k and ~300k quads")
     ap.add_argument("--list", action="store_true", help="one line per domain")
+    ap.add_argument(
+        "--smoothing", action="store_true", help="what smoothing buys the mapped meshes, and its cost"
+    )
     ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
     args = ap.parse_args(argv)
     ds = domains(args.random, args.seed)
@@ -384,6 +432,8 @@ def main(argv: list[str] | None = None) -> int:
         if sub:
             ok = sum(r.scheme == "mapped" and not r.rules for r in sub)
             print(f"  {fam:14s} mapped {ok}/{len(sub)}")
+    if args.smoothing:
+        print("\n".join(smoothing(ds)))
     if args.speed:
         print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], tuple(args.targets), b)))
     if b is not None:
