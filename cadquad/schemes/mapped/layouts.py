@@ -215,7 +215,7 @@ def _kites(
         rows, size = ch.walks(np.array([s0 % per for s0, _ in ends]), np.array([s1 % per for _, s1 in ends]))
         for j, (s0, s1) in enumerate(ends):
             f = s0 + _closest_on(rows[j, : size[j]], p)
-            xs[j] = float(np.clip(f, s0 + 0.2 * (s1 - s0), s1 - 0.2 * (s1 - s0)))
+            xs[j] = float(min(max(f, s0 + 0.2 * (s1 - s0)), s1 - 0.2 * (s1 - s0)))
     name = f"kites<{flat:g}{' foot' if foot else ''}"
     counts = kite_counts(ch, p, sharp, xs, h)
     if counts is None:  # degenerate chains: the per-side code
@@ -240,13 +240,13 @@ def _kite_layout(
     """The kites with the chain points ``X`` at arc-length positions ``xs``, counts for ``h``
     (interval assignment; or ``counts``, the same made for many ``xs`` at once by
     :func:`~cadquad.schemes.mapped.kites.kite_counts`, with their polylines)."""
-    cum = _arc(v)
-    per = cum[-1]
     lay = Layout(name)
     ip = lay.corner(p)
     vc = [lay.corner(v[i]) for i in sharp]
     k = len(sharp)
     if counts is None:
+        cum = _arc(v)
+        per = cum[-1]
         xc = [lay.corner(_at(v, cum, s % per)) for s in xs]
         first = [_boundary_walk(v, cum[i], xs[j] % per) for j, i in enumerate(sharp)]
         last = [_boundary_walk(v, xs[j] % per, cum[sharp[(j + 1) % k]]) for j in range(k)]
@@ -318,7 +318,7 @@ def _split_points(s: list[int], ends: list[tuple[float, float]]) -> list[float]:
     xs = []
     for j, (s0, s1) in enumerate(ends):
         f = s[j - 1] / (s[j - 1] + s[(j + 1) % k])
-        xs.append(s0 + (s1 - s0) * float(np.clip(f, SPLIT_WINDOW, 1 - SPLIT_WINDOW)))
+        xs.append(s0 + (s1 - s0) * float(min(max(f, SPLIT_WINDOW), 1 - SPLIT_WINDOW)))  # np.clip's value
     return xs
 
 
