@@ -26,6 +26,7 @@ Run from the repository root (the machine may be shared: times are noisy, read r
     python benchmarks/mapped_vs_blossom.py --gmsh --speed     # the issue's table
     python benchmarks/mapped_vs_blossom.py --random 40 --gmsh --list
     python benchmarks/mapped_vs_blossom.py --smoothing        # what smoothing buys, its cost
+    python benchmarks/mapped_vs_blossom.py --random 0 --layouts   # the layout search's CPU time
 """
 
 from __future__ import annotations
@@ -390,6 +391,40 @@ def smoothing(ds: list[Domain], sweeps: tuple[int, ...] = (1, 2, 3, 5, 10, 30)) 
     return lines
 
 
+def layout_times(names: list[str], target: int = 3000, repeats: int = 10) -> list[str]:
+    """CPU time of the layout search (every ``layouts`` call of one ``cadquad.mesh``) and of
+    the whole call, best of ``repeats``: run it on two trees to compare them."""
+    from cadquad.schemes.mapped import grid
+
+    spent = [0.0]
+    search = grid.layouts
+
+    def timed(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        c0 = time.process_time()
+        out = search(*args, **kwargs)
+        spent[0] += time.process_time() - c0
+        return out
+
+    grid.layouts = timed
+    lines = [f"== layout search, CPU, best of {repeats} (cadquad at {Path(cadquad.__file__).parent})"]
+    try:
+        for name in names:
+            v = _ccw(np.asarray(cadquad.models.load(name).vertices, dtype=float))
+            h = math.sqrt(polygon_area(v) / (target / 1.3))
+            best = (math.inf, math.inf)
+            for _ in range(repeats):
+                spent[0] = 0.0
+                c0 = time.process_time()
+                m = cadquad.mesh(v, size=h)
+                best = (min(best[0], time.process_time() - c0), min(best[1], spent[0]))
+            lines.append(
+                f"{name}: {len(m.quads)} quads, whole call {best[0]:.4f}s, layout search {best[1]:.4f}s"
+            )
+    finally:
+        grid.layouts = search
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--random", type=int, default=300, help="random convex polygons (default 300)")
@@ -400,6 +435,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--smoothing", action="store_true", help="what smoothing buys the mapped meshes, and its cost"
     )
+    ap.add_argument("--layouts", action="store_true", help="CPU time of the layout search at 3k quads")
     ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
     args = ap.parse_args(argv)
     ds = domains(args.random, args.seed)
@@ -434,6 +470,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {fam:14s} mapped {ok}/{len(sub)}")
     if args.smoothing:
         print("\n".join(smoothing(ds)))
+    if args.layouts:
+        print("\n".join(layout_times(["p5_case09_eight_sided", "p5_case05_six_sided"])))
     if args.speed:
         print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], tuple(args.targets), b)))
     if b is not None:
