@@ -25,6 +25,8 @@ Run from the repository root (the machine may be shared: times are noisy, read r
     python benchmarks/mapped_vs_blossom.py                    # cadquad only, 300 random
     python benchmarks/mapped_vs_blossom.py --gmsh --speed     # the issue's table
     python benchmarks/mapped_vs_blossom.py --random 40 --gmsh --list
+    python benchmarks/mapped_vs_blossom.py --smoothing        # what smoothing buys, its cost
+    python benchmarks/mapped_vs_blossom.py --random 0 --layouts   # the layout search's CPU time
 """
 
 from __future__ import annotations
@@ -212,9 +214,9 @@ class Blossom:
         o.setNumber("Mesh.RecombinationAlgorithm", 3)
         for attempt in range(8):  # full-quad needs an even boundary count: nudge h until Gmsh has one
             try:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 gmsh.model.mesh.generate(2)
-                dt = time.perf_counter() - t0
+                dt, cpu = time.perf_counter() - t0, time.process_time() - c0
                 break
             except Exception:
                 if attempt == 7:
@@ -245,6 +247,7 @@ class Blossom:
             "sj_min": float(sj.min()),
             "sj_mean": float(sj.mean()),
             "seconds": dt,
+            "cpu": cpu,
             "edge": longest(xy, q),
         }
 
@@ -322,19 +325,103 @@ def speed(names: list[str], targets: tuple[int, ...], b: Blossom, repeats: int =
             if g["quads"] and abs(g["quads"] / len(m.quads) - 1) > 0.1:
                 gh = h * math.sqrt(g["quads"] / len(m.quads))
                 g = b.run(v, gh)
-            times, b_times = [], [g["seconds"]]
+            times, b_times, cpus, b_cpus = [], [g["seconds"]], [], [g["cpu"]]
             for k in range(repeats):  # alternate the two, so a busy spell hits both alike
+                c0 = time.process_time()  # CPU time: less at the mercy of other jobs than wall time
                 m = cadquad.mesh(v, size=h)
+                cpus.append(time.process_time() - c0)
                 times.append(sum(t for s, t in m.info.timings if s in ("mesh", "smooth")))
                 if k < repeats - 1:
-                    b_times.append(b.run(v, gh)["seconds"])
-            t_cq, t_b = min(times), min(b_times)
+                    r = b.run(v, gh)
+                    b_times.append(r["seconds"])
+                    b_cpus.append(r["cpu"])
+            t_cq, t_b, c_cq, c_b = min(times), min(b_times), min(cpus), min(b_cpus)
             ratio = (t_b / max(g["quads"], 1)) / (t_cq / len(m.quads))
+            c_ratio = (c_b / max(g["quads"], 1)) / (c_cq / len(m.quads))
             stages = ", ".join(f"{s} {t:.3f}s" for s, t in m.info.timings if s in ("mesh", "smooth"))
             lines.append(
                 f"{name} ~{target}: cadquad {len(m.quads)} quads {t_cq:.3f}s ({m.scheme}; last run {stages}); "
-                f"Blossom {g['quads']} quads {t_b:.3f}s; per-quad time ratio Blossom / cadquad {ratio:.1f}x"
+                f"Blossom {g['quads']} quads {t_b:.3f}s; per-quad time ratio Blossom / cadquad {ratio:.1f}x; "
+                f"CPU (cadquad: the whole mesh() call) {c_cq:.3f}s / {c_b:.3f}s, ratio {c_ratio:.1f}x"
             )
+    return lines
+
+
+def smoothing(ds: list[Domain], sweeps: tuple[int, ...] = (1, 2, 3, 5, 10, 30)) -> list[str]:
+    """What smoothing buys the mapped meshes (those made without fallback): the worst and
+    mean scaled Jacobian unsmoothed and after a fixed number of sweeps (30: the default,
+    which stops earlier when the mean gains too little), and the CPU time (best of 2)."""
+    rows = []
+    for d in ds:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                m0 = cadquad.mesh(d.vertices, size=d.h, smooth=False)
+            except cadquad.errors.CadquadError:
+                continue
+        if m0.scheme != "mapped" or m0.info.fallbacks:
+            continue
+        sj = quality(m0)["scaled_jacobian"]
+        row = {"models": "@" in d.name, "quads": len(m0.quads), 0: (float(sj.min()), float(sj.mean()), 0.0)}
+        for n in sweeps:
+            cpu = math.inf
+            for _ in range(2):
+                c0 = time.process_time()
+                m = m0.smoothed(max_edge=d.h, sweeps=n)  # as cadquad.mesh smooths it (sweeps aside)
+                cpu = min(cpu, time.process_time() - c0)
+            sj = quality(m)["scaled_jacobian"]
+            row[n] = (float(sj.min()), float(sj.mean()), cpu)
+        rows.append(row)
+    lines = [f"== smoothing of the mapped meshes: fixed sweeps against the default ({sweeps[-1]})"]
+    for models in (True, False):
+        sub = [r for r in rows if r["models"] == models]
+        if not sub:
+            continue
+        lines.append(
+            f"{'models' if models else 'random'}: {len(sub)} meshes, {sum(r['quads'] for r in sub)} quads"
+        )
+        for n in (0, *sweeps):
+            low_min = sum(r[n][0] < r[sweeps[-1]][0] for r in sub)
+            low_mean = sum(r[n][1] < r[sweeps[-1]][1] for r in sub)
+            lines.append(
+                f"  sweeps {n:2d}: worst SJ {np.mean([r[n][0] for r in sub]):.4f}, mean SJ "
+                f"{np.mean([r[n][1] for r in sub]):.4f} (averages), CPU {sum(r[n][2] for r in sub):.2f}s; "
+                f"worst below the default's on {low_min}, mean on {low_mean}"
+            )
+    return lines
+
+
+def layout_times(names: list[str], target: int = 3000, repeats: int = 10) -> list[str]:
+    """CPU time of the layout search (every ``layouts`` call of one ``cadquad.mesh``) and of
+    the whole call, best of ``repeats``: run it on two trees to compare them."""
+    from cadquad.schemes.mapped import grid
+
+    spent = [0.0]
+    search = grid.layouts
+
+    def timed(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        c0 = time.process_time()
+        out = search(*args, **kwargs)
+        spent[0] += time.process_time() - c0
+        return out
+
+    grid.layouts = timed
+    lines = [f"== layout search, CPU, best of {repeats} (cadquad at {Path(cadquad.__file__).parent})"]
+    try:
+        for name in names:
+            v = _ccw(np.asarray(cadquad.models.load(name).vertices, dtype=float))
+            h = math.sqrt(polygon_area(v) / (target / 1.3))
+            best = (math.inf, math.inf)
+            for _ in range(repeats):
+                spent[0] = 0.0
+                c0 = time.process_time()
+                m = cadquad.mesh(v, size=h)
+                best = (min(best[0], time.process_time() - c0), min(best[1], spent[0]))
+            lines.append(
+                f"{name}: {len(m.quads)} quads, whole call {best[0]:.4f}s, layout search {best[1]:.4f}s"
+            )
+    finally:
+        grid.layouts = search
     return lines
 
 
@@ -345,6 +432,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gmsh", action="store_true", help="also mesh every domain by Blossom at matched count")
     ap.add_argument("--speed", action="store_true", help="time ratios at ~3k and ~300k quads")
     ap.add_argument("--list", action="store_true", help="one line per domain")
+    ap.add_argument(
+        "--smoothing", action="store_true", help="what smoothing buys the mapped meshes, and its cost"
+    )
+    ap.add_argument("--layouts", action="store_true", help="CPU time of the layout search at 3k quads")
     ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
     args = ap.parse_args(argv)
     ds = domains(args.random, args.seed)
@@ -377,6 +468,10 @@ def main(argv: list[str] | None = None) -> int:
         if sub:
             ok = sum(r.scheme == "mapped" and not r.rules for r in sub)
             print(f"  {fam:14s} mapped {ok}/{len(sub)}")
+    if args.smoothing:
+        print("\n".join(smoothing(ds)))
+    if args.layouts:
+        print("\n".join(layout_times(["p5_case09_eight_sided", "p5_case05_six_sided"])))
     if args.speed:
         print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], tuple(args.targets), b)))
     if b is not None:
