@@ -221,7 +221,14 @@ def quad_areas_3d(points: NDArray[np.float64], quads: NDArray[np.int64]) -> NDAr
     """
     ref = points[0] if len(points) else np.zeros(3)
     p = points[quads] - ref
-    return 0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1)
+    (ax, ay, az), (bx, by, bz) = (p[:, 2] - p[:, 0]).T, (p[:, 3] - p[:, 1]).T
+    # np.cross's arithmetic written out (the same bits, without its copies of the inputs),
+    # into an (M, 3) array as np.cross gives it, so the norm sums in the same order.
+    c = np.empty((len(p), 3))
+    c[:, 0] = ay * bz - az * by
+    c[:, 1] = az * bx - ax * bz
+    c[:, 2] = ax * by - ay * bx
+    return 0.5 * np.linalg.norm(c, axis=1)
 
 
 def cross2(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -317,14 +317,14 @@ def smooth(
         # put-back nodes touches, not the mesh: at 300k quads there are hundreds of rounds.
         bad = np.flatnonzero(_too_bad(slice(None), new_sj, limit, new_len, len0, new_max, cap))
         while len(bad):
-            back = np.unique(quads[bad])
+            back = topology.distinct(quads[bad])
             back = back[moving[back]]
             if not len(back):  # cannot happen: a worse quad has a moved node
                 cand, new_sj = p.copy(), sj
                 break
             cand[back] = p[back]
             moving[back] = False
-            touched = np.unique(topo.quad_of_slot[_slots(back, topo.counts, topo.starts)[0]])
+            touched = topology.distinct(topo.quad_of_slot[_slots(back, topo.counts, topo.starts)[0]])
             new_sj[touched], new_len[touched], new_max[touched] = _judge(cand[quads[touched]])
             bad = touched[_too_bad(touched, new_sj, limit, new_len, len0, new_max, cap)]
         step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0

@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "distinct",
     "sides",
     "edge_keys",
     "find",
@@ -22,6 +23,24 @@ __all__ = [
     "boundary_ring",
     "incidence",
 ]
+
+
+def distinct(values: NDArray[np.integer]) -> NDArray[np.integer]:
+    """The distinct values of an integer array, sorted: ``np.unique(values)``, element for
+    element, by a sort. numpy 2.4's ``np.unique`` finds integers' distinct values with a
+    hash table, 8-25 x slower than sorting from a thousand values up (26 ms against
+    1.2 ms for 100k edge keys; its ``return_*`` forms sort, and are not affected).
+
+    Examples
+    --------
+    >>> distinct(np.array([[3, 1], [1, 7]])).tolist()
+    [1, 3, 7]
+    """
+    s = np.sort(values, axis=None)
+    keep = np.empty(len(s), dtype=bool)
+    keep[:1] = True
+    np.not_equal(s[1:], s[:-1], out=keep[1:])
+    return s[keep]
 
 
 def sides(cells: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -57,7 +76,7 @@ def unique_pairs(pairs: NDArray[np.int64]) -> NDArray[np.int64]:
     if not len(pairs):
         return pairs.reshape(0, 2)
     n = np.int64(pairs[:, 1].max()) + 1
-    key = np.unique(pairs[:, 0] * n + pairs[:, 1])
+    key = distinct(pairs[:, 0] * n + pairs[:, 1])
     return np.stack([key // n, key % n], axis=1)
 
 
@@ -136,8 +155,8 @@ def directed_once(cells: NDArray[np.int64], n_points: int) -> bool:
     >>> directed_once(np.array([[0, 1, 2, 3], [1, 2, 5, 4]]), 6)  # side 1 -> 2 twice
     False
     """
-    e = sides(cells)
-    return len(np.unique(edge_keys(e, max(n_points, 1), directed=True))) == len(e)
+    key = np.sort(edge_keys(sides(cells), max(n_points, 1), directed=True))
+    return not (key[1:] == key[:-1]).any()
 
 
 def boundary_ring(quads: NDArray[np.int64], n_points: int) -> NDArray[np.int64]:
@@ -154,7 +173,7 @@ def boundary_ring(quads: NDArray[np.int64], n_points: int) -> NDArray[np.int64]:
     key = np.minimum(e[:, 0], e[:, 1]) * np.int64(n_points) + np.maximum(e[:, 0], e[:, 1])
     _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
     directed = e[cnt[inv.ravel()] == 1]
-    nodes = np.unique(directed[:, 0])
+    nodes = distinct(directed[:, 0])
     succ = np.searchsorted(nodes, directed[np.argsort(directed[:, 0]), 1])  # index of the next node
     m = len(nodes)
     last = int(np.flatnonzero(succ == 0)[0])  # the node before the first: cut the cycle there

@@ -120,7 +120,7 @@ def problems(
         out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
     if not topology.directed_once(q, n):
         out.append("an edge is used twice in the same direction (inconsistent orientation)")
-    euler = len(np.unique(q)) - len(edges) + len(q)  # corner nodes only
+    euler = len(topology.distinct(q)) - len(edges) + len(q)  # corner nodes only
     want_euler, what = 1, "1"
     if region is not None:
         want_euler, what = region_euler(region)
@@ -156,7 +156,7 @@ def _cover_problems(
     got = float(quad_areas(p, q).sum())
     if abs(got - want) > TOL.area_check * abs(want):
         out.append(f"quad areas sum to {got:.17g}, the {what}'s area is {want:.17g}")
-    bnodes = np.unique(boundary)
+    bnodes = topology.distinct(boundary)
     d = distance_to_boundary(p[bnodes], rings)
     far = d > TOL.length * scale * 10
     if far.any():
@@ -251,11 +251,16 @@ def _problems_3d(
         sizes = np.array([len(f[4]) for f in faces], dtype=np.int64)
         cells = np.concatenate([np.asarray(f[4], dtype=np.int64) for f in faces])
         normal = np.repeat(np.array([f[1] for f in faces], dtype=np.float64).reshape(-1, 3), sizes, axis=0)
-        xyz = p[q[cells]]
-        e = np.roll(xyz, -1, axis=1) - xyz
-        c = np.cross(np.roll(e, 1, axis=1), e)
+        # Corner k's cross product L_{k-1} x L_k and its normal component, coordinate by
+        # coordinate on (M, 4) arrays: np.cross's arithmetic (a1 b2 - a2 b1, ...) written
+        # out, so the same bits, without its copies of (M, 4, 3) arrays and np.roll's.
+        qc = q[cells]
+        ex, ey, ez = (c[:, _NEXT] - c for c in (p[:, 0][qc], p[:, 1][qc], p[:, 2][qc]))
+        ax, ay, az = ex[:, _PREV], ey[:, _PREV], ez[:, _PREV]
         cross = (
-            c[..., 0] * normal[:, None, 0] + c[..., 1] * normal[:, None, 1] + c[..., 2] * normal[:, None, 2]
+            (ay * ez - az * ey) * normal[:, None, 0]
+            + (az * ex - ax * ez) * normal[:, None, 1]
+            + (ax * ey - ay * ex) * normal[:, None, 2]
         )
         ccw = (cross > 0).all(axis=1)
         # A quad two solids share belongs to a face of each, their normals opposite.
@@ -288,6 +293,11 @@ def _problems_3d(
             f"holding them, first quad {int(backwards[0])}"
         )
     return out
+
+
+#: Each corner's next and previous one around a quad (gathers: np.roll's values, cheaper).
+_NEXT = np.array([1, 2, 3, 0])
+_PREV = np.array([3, 0, 1, 2])
 
 
 def _body_problems(
@@ -340,7 +350,9 @@ def _orientable(q: NDArray[np.int64], n: int, fixed: NDArray[np.bool_]) -> bool:
     comp = connected_components(graph, directed=False)[1]
     if (comp[:m] == comp[m:]).any():
         return False
-    return not np.intersect1d(comp[:m][fixed], comp[m:][fixed]).size
+    return not np.intersect1d(
+        topology.distinct(comp[:m][fixed]), topology.distinct(comp[m:][fixed]), assume_unique=True
+    ).size
 
 
 def repeated_members(
@@ -367,15 +379,19 @@ def repeated_members(
             m = np.asarray(members, dtype=np.int64)
             key = (m.min(axis=1) * n + m.max(axis=1)) if kind == "edge" and m.ndim == 2 else m.ravel()
             s = np.sort(key)
-            twice = np.unique(s[1:][s[1:] == s[:-1]])
+            twice = topology.distinct(s[1:][s[1:] == s[:-1]])
             if twice.size:
                 first = int(twice[0])
                 label = f"edge (nodes {first // n}, {first % n})" if kind == "edge" else f"{what} {first}"
                 out.append(
                     f"{kind} set {name!r} lists {twice.size} {what}(s) more than once ({len(key)} members, "
-                    f"{np.unique(s).size} distinct), first {label}"
+                    f"{topology.distinct(s).size} distinct), first {label}"
                 )
     return out
+
+
+#: An odd 64-bit multiplier (the golden ratio's), for :func:`coincident_pair`'s hash.
+_HASH_FACTOR = np.int64(-7046029254386353131)
 
 
 def coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | None:
@@ -395,6 +411,15 @@ def coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | Non
     shifts = np.array(np.meshgrid(*[[0.0, 0.5]] * d, indexing="ij")).reshape(d, -1).T
     for shift in shifts:  # 2^d shifted grids
         cell = np.floor((p - ref) / h + shift).astype(np.int64)
+        # Nodes sharing a cell share its hash (a wrapping product-xor of its indices): a
+        # grid with no repeated hash has no shared cell, found by one sort (a lexsort of
+        # the cells, below, costs 30 x more, and almost every mesh has no such pair).
+        key = cell[:, 0]
+        for k in range(1, d):  # a loop over the coordinates
+            key = key * _HASH_FACTOR ^ cell[:, k]
+        key = np.sort(key)
+        if not (key[1:] == key[:-1]).any():
+            continue
         order = np.lexsort(cell.T[::-1])
         c = cell[order]
         same = np.flatnonzero((c[1:] == c[:-1]).all(axis=1))

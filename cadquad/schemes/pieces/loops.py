@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
-from cadquad.kernels import smoothing
+from cadquad.kernels import smoothing, topology
 from cadquad.kernels.geometry import corner_cross
 from cadquad.schemes.pieces.band import triangulate
 from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
@@ -290,7 +290,7 @@ def _bent_segments(
         return np.zeros(0, dtype=np.int64)
     nb = len(coarse)
     held = quads[bad].ravel()
-    seg = np.unique(held[(held >= nb) & (held < nb + len(mids))] - nb)
+    seg = topology.distinct(held[(held >= nb) & (held < nb + len(mids))] - nb)
     chord_mid = 0.5 * (coarse[segments[seg, 0]] + coarse[segments[seg, 1]])
     seg = seg[np.hypot(*(mids[seg] - chord_mid).T) > TOL.length]  # straight: nothing to gain
     if not len(seg):

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.topology import edge_keys, sides, unique_pairs
+from cadquad.kernels.topology import distinct, edge_keys, sides, unique_pairs
 from cadquad.schemes.pieces.values import PlanarPieces
 
 __all__ = ["split_pieces", "long_edge_midpoints", "overlong_piece_centres", "GRADED_SLACK"]
@@ -104,7 +104,7 @@ def overlong_piece_centres(
         # The size changes along a piece: its halves can miss their own midpoints' sizes by
         # a little where no more nodes would help; GRADED_SLACK of it is let be.
         size = GRADED_SLACK
-    bad = np.unique(piece[length.max(axis=1) > size * (1 + TOL.size)])
+    bad = distinct(piece[length.max(axis=1) > size * (1 + TOL.size)])
     if not len(bad):
         return np.zeros((0, 2))
     t, q = len(pieces.triangles), len(pieces.quads)
