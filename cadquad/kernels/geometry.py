@@ -220,11 +220,13 @@ def quad_areas_3d(points: NDArray[np.float64], quads: NDArray[np.int64]) -> NDAr
     [2.0]
     """
     ref = points[0] if len(points) else np.zeros(3)
-    p = points[quads] - ref
-    (ax, ay, az), (bx, by, bz) = (p[:, 2] - p[:, 0]).T, (p[:, 3] - p[:, 1]).T
+    # points[quads] - ref, coordinate by coordinate (M, 4): the diagonals' components.
+    (ax, bx), (ay, by), (az, bz) = (
+        (c[:, 2] - c[:, 0], c[:, 3] - c[:, 1]) for c in (points[:, k][quads] - ref[k] for k in range(3))
+    )
     # np.cross's arithmetic written out (the same bits, without its copies of the inputs),
     # into an (M, 3) array as np.cross gives it, so the norm sums in the same order.
-    c = np.empty((len(p), 3))
+    c = np.empty((len(quads), 3))
     c[:, 0] = ay * bz - az * by
     c[:, 1] = az * bx - ax * bz
     c[:, 2] = ax * by - ay * bx

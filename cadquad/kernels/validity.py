@@ -409,17 +409,20 @@ def coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | Non
     ref = p.min(axis=0)
     d = p.shape[1]
     shifts = np.array(np.meshgrid(*[[0.0, 0.5]] * d, indexing="ij")).reshape(d, -1).T
+    u = (p - ref) / h
+    # Each coordinate's cell index in the grid shifted by 0 and by half a cell.
+    index = [[np.floor(u[:, k] + s).astype(np.int64) for s in (0.0, 0.5)] for k in range(d)]
     for shift in shifts:  # 2^d shifted grids
-        cell = np.floor((p - ref) / h + shift).astype(np.int64)
         # Nodes sharing a cell share its hash (a wrapping product-xor of its indices): a
         # grid with no repeated hash has no shared cell, found by one sort (a lexsort of
         # the cells, below, costs 30 x more, and almost every mesh has no such pair).
-        key = cell[:, 0]
+        key = index[0][int(shift[0] > 0)]
         for k in range(1, d):  # a loop over the coordinates
-            key = key * _HASH_FACTOR ^ cell[:, k]
+            key = key * _HASH_FACTOR ^ index[k][int(shift[k] > 0)]
         key = np.sort(key)
         if not (key[1:] == key[:-1]).any():
             continue
+        cell = np.floor((p - ref) / h + shift).astype(np.int64)
         order = np.lexsort(cell.T[::-1])
         c = cell[order]
         same = np.flatnonzero((c[1:] == c[:-1]).all(axis=1))
