@@ -83,3 +83,18 @@ def test_a_quad_turned_over_on_a_face_is_reported():
     assert any("face_0: 1 quad(s) not strictly convex" in m and "first quad 1" in m for m in out)
     ok = validity.problems(p, np.array([[0, 1, 2, 3], [1, 4, 5, 2]]), faces=faces)
     assert ok == []
+
+
+def test_row_reductions_are_numpy_reductions_to_the_bit():
+    from cadquad.kernels.rows import row_all, row_any, row_max, row_min
+
+    rng = np.random.default_rng(13)
+    values = np.array([0.0, -0.0, 1.0, -1.0, np.nan, np.inf, -np.inf, 2.5])
+    for k in (2, 3, 4, 5):
+        f = rng.choice(values, size=(400, k))
+        for mine, numpy_form in ((row_min, np.min), (row_max, np.max)):
+            assert np.array_equal(mine(f).view(np.int64), numpy_form(f, axis=-1).view(np.int64))
+        i = rng.integers(-5, 5, (400, k))
+        assert np.array_equal(row_min(i), i.min(axis=1)) and np.array_equal(row_max(i), i.max(axis=1))
+        b = rng.random((400, k)) < 0.3
+        assert np.array_equal(row_any(b), b.any(axis=1)) and np.array_equal(row_all(b), b.all(axis=1))

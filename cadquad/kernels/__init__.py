@@ -7,5 +7,6 @@
 - :mod:`~cadquad.kernels.renumber`: reverse Cuthill-McKee, bandwidth;
 - :mod:`~cadquad.kernels.quality`: Verdict's metric arrays;
 - :mod:`~cadquad.kernels.validity`: the invariants of a valid mesh;
-- :mod:`~cadquad.kernels.scale`: exact power-of-two scaling of extreme sizes.
+- :mod:`~cadquad.kernels.scale`: exact power-of-two scaling of extreme sizes;
+- :mod:`~cadquad.kernels.rows`: row minima, maxima, any and all, column by column.
 """

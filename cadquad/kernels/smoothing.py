@@ -45,6 +45,7 @@ from cadquad.kernels.geometry import (
     scaled_jacobian,
     scaled_jacobian_of,
 )
+from cadquad.kernels.rows import row_any, row_max, row_min
 
 __all__ = ["smooth", "improve_worst", "SmoothReport", "SMOOTHING_METHODS", "DEFAULT_SMOOTHING"]
 
@@ -230,7 +231,7 @@ def _too_bad(
 
 
 def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    return edge_lengths(xy).min(axis=1)
+    return row_min(edge_lengths(xy))
 
 
 def smooth(
@@ -306,7 +307,7 @@ def smooth(
         # its moved nodes go back (and the check repeats, the set of kept nodes only
         # shrinking, so it ends; with every node back the mesh is the old one).
         floor = float(sj.min())
-        moving = movable & np.any(cand != p, axis=1)
+        moving = movable & row_any(cand != p)
         new_sj, new_len, new_max = _judge(cand[quads])
         # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
         # to a near-degenerate 1e-6 unless it already was that bad.
@@ -336,7 +337,7 @@ def smooth(
     # must stay positive wherever they were; otherwise keep the mesh as it was.
     if np.any(_convex(p0[quads]) & ~_convex(p[quads])):
         p, sj = p0, scaled_jacobian(p0[quads])
-    moved = int(np.count_nonzero(np.any(p != p0, axis=1)))
+    moved = int(np.count_nonzero(row_any(p != p0)))
     p.flags.writeable = False
     report = SmoothReport(method, done, before_min, float(sj.min()), before_mean, float(sj.mean()), moved)
     return p, report
@@ -394,7 +395,7 @@ def improve_worst(
     for _ in range(WORST_RINGS):
         near = np.zeros(n, dtype=bool)
         near[quads[region].ravel()] = True
-        region = near[quads].any(axis=1)
+        region = row_any(near[quads])
     rq = np.flatnonzero(region)
     nodes, local = np.unique(quads[rq], return_inverse=True)
     local = local.reshape(-1, 4)
@@ -484,7 +485,7 @@ def _improve_region(
         sq = quad_of_slot[slot]
         draw = rng.random(len(nodes))
         pri[nodes] = draw
-        beats = draw[owner] >= pri[quads[sq]].max(axis=1)
+        beats = draw[owner] >= row_max(pri[quads[sq]])
         keep = np.logical_and.reduceat(beats, grp)
         pri[nodes] = -1.0
         nodes = nodes[keep]

@@ -127,10 +127,10 @@ def edge_table(cells: NDArray[np.int64], n_points: int) -> tuple[NDArray[np.int6
     [1, 1, 2, 1, 1, 1, 1]
     """
     e = sides(cells)
-    lo, hi = e.min(axis=1), e.max(axis=1)
+    lo, hi = np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])  # not .min(axis=1): 20 x slower
     n = np.int64(max(n_points, 1))
     key, cnt = np.unique(lo * n + hi, return_counts=True)
-    return np.stack([key // n, key % n], axis=1), cnt
+    return np.stack(np.divmod(key, n), axis=1), cnt
 
 
 def boundary_edges(cells: NDArray[np.int64], n_points: int) -> NDArray[np.int64]:

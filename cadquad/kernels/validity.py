@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.kernels import topology
 from cadquad.kernels.geometry import corner_cross, quad_areas, quad_areas_3d, signed_area
+from cadquad.kernels.rows import row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 
 __all__ = ["problems", "repeated_members", "coincident_pair", "distance_to_boundary", "region_euler"]
@@ -79,7 +80,7 @@ def problems(
     n = len(p)
     if q.size and (q.min() < 0 or q.max() >= n):
         return [f"quad node indices span {q.min()}..{q.max()} but there are {n} points"]
-    bad = np.flatnonzero(~np.isfinite(p).all(axis=1))
+    bad = np.flatnonzero(~row_all(np.isfinite(p)))
     if bad.size:  # every other check would compare NaN or inf: none is meaningful
         i = int(bad[0])
         where = ", ".join(f"{a}={c}" for a, c in zip("xyz", p[i], strict=False))
@@ -109,7 +110,7 @@ def problems(
     out += _node_problems(p, used, cracks=cracks)
     scale = model_scale(p) if n else 1.0
     cross = corner_cross(p[q] - p[q[:, :1]])
-    bad = np.flatnonzero((cross <= 0).any(axis=1))
+    bad = np.flatnonzero(row_any(cross <= 0))
     if bad.size:
         w = int(bad[np.argmin(cross[bad].min(axis=1))])
         out.append(
@@ -262,9 +263,9 @@ def _problems_3d(
             + (az * ex - ax * ez) * normal[:, None, 1]
             + (ax * ey - ay * ex) * normal[:, None, 2]
         )
-        ccw = (cross > 0).all(axis=1)
+        ccw = row_all(cross > 0)
         # A quad two solids share belongs to a face of each, their normals opposite.
-        bad = ~ccw & ~(shared[cells] & (cross < 0).all(axis=1))
+        bad = ~ccw & ~(shared[cells] & row_all(cross < 0))
         ccw_once[cells[ccw]] = True
         in_face[cells] = True
         start = np.concatenate([[0], np.cumsum(sizes)])

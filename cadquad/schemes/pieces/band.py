@@ -17,6 +17,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from cadquad.kernels.rows import row_all
 from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.lattice import Interior, drop_nodes, interior, no_direct
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
@@ -127,7 +128,7 @@ def _delaunay_inside(
     # Qhull's points: the first n0, the four far corners, then the added ones.
     index = np.concatenate([np.arange(n0), np.full(4, -1), n0 + np.arange(qh.npoints - n0 - 4)])
     tri = index[raw]
-    tri = tri[(tri >= 0).all(axis=1)]
+    tri = tri[row_all(tri >= 0)]
     p = pts[tri]
     cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
         p[:, 2, 0] - p[:, 0, 0]

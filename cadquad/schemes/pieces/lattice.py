@@ -23,6 +23,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.kernels.rows import row_all
 from cadquad.kernels.topology import unique_pairs
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import loop_of_segment
@@ -320,7 +321,7 @@ def _with_direct_cells(
     corners = np.stack(
         [node_at[ci, cj], node_at[ci + 1, cj], node_at[ci + 1, cj + 1], node_at[ci, cj + 1]], axis=1
     )
-    ok = (corners >= 0).all(axis=1)
+    ok = row_all(corners >= 0)
     ci, cj, corners = ci[ok], cj[ok], corners[ok]
     if not len(corners):
         return state

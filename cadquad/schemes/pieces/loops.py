@@ -38,6 +38,7 @@ from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
 from cadquad.kernels import smoothing, topology
 from cadquad.kernels.geometry import corner_cross
+from cadquad.kernels.rows import row_any, row_min
 from cadquad.schemes.pieces.band import triangulate
 from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
 from cadquad.schemes.pieces.improve import improve_faces
@@ -121,7 +122,7 @@ def _quad_caps(points: NDArray[np.float64], quads: NDArray[np.int64], size: Fiel
     """The smallest size at the midpoints of each quad's edges (M,)."""
     xy = points[quads]
     mids = 0.5 * (xy + np.roll(xy, -1, axis=1))
-    return size(mids.reshape(-1, 2)).reshape(-1, 4).min(axis=1)
+    return row_min(size(mids.reshape(-1, 2)).reshape(-1, 4))
 
 
 def _shared_nodes(coarse: NDArray[np.float64]) -> NDArray[np.int64] | None:
@@ -285,7 +286,7 @@ def _bent_segments(
     gap narrows with the segments (:attr:`PiecesParams.cusp_corner`). Numbering as in
     :func:`_mesh_unit_loops`' result: the coarse nodes, then segment ``i``'s midpoint."""
     xy = points[quads]
-    bad = (corner_cross(xy - xy[:, :1]) <= 0).any(axis=1)
+    bad = row_any(corner_cross(xy - xy[:, :1]) <= 0)
     if not bad.any():
         return np.zeros(0, dtype=np.int64)
     nb = len(coarse)

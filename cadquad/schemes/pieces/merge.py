@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import scaled_jacobian
+from cadquad.kernels.rows import row_all, row_max, row_min
 from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import PlanarPieces
@@ -121,8 +122,8 @@ def _split_quality(
     mid = 0.5 * (p + p[:, nxt])  # mid[:, j]: the edge j -> j + 1
     quads = np.stack([p, mid, np.broadcast_to(centre[:, None, :], p.shape), mid[:, prv]], axis=2)
     q = quads.reshape(-1, 4, 2)
-    longest = np.sqrt(((q[:, [1, 2, 3, 0]] - q) ** 2).sum(axis=-1)).max(axis=1)
-    return scaled_jacobian(q).reshape(-1, k).min(axis=1), longest.reshape(-1, k).max(axis=1)
+    longest = row_max(np.sqrt(((q[:, [1, 2, 3, 0]] - q) ** 2).sum(axis=-1)))
+    return row_min(scaled_jacobian(q).reshape(-1, k)), row_max(longest.reshape(-1, k))
 
 
 def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEFAULT) -> PlanarPieces:
@@ -163,7 +164,7 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     xy = pts[pent]
     e = xy[:, [1, 2, 3, 4, 0]] - xy  # np.roll's values by gathers, cheaper
     prev = e[:, [4, 0, 1, 2, 3]]
-    convex = ((prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]) > 0).all(axis=1)
+    convex = row_all((prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]) > 0)
     new, longest = _split_quality(pts, pent)
     old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])
     # A graded size (a callable): the size at the pentagon's centre.

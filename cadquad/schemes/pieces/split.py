@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.kernels.rows import row_max
 from cadquad.kernels.topology import distinct, edge_keys, sides, unique_pairs
 from cadquad.schemes.pieces.values import PlanarPieces
 
@@ -104,7 +105,7 @@ def overlong_piece_centres(
         # The size changes along a piece: its halves can miss their own midpoints' sizes by
         # a little where no more nodes would help; GRADED_SLACK of it is let be.
         size = GRADED_SLACK
-    bad = distinct(piece[length.max(axis=1) > size * (1 + TOL.size)])
+    bad = distinct(piece[row_max(length) > size * (1 + TOL.size)])
     if not len(bad):
         return np.zeros((0, 2))
     t, q = len(pieces.triangles), len(pieces.quads)

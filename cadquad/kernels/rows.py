@@ -1,0 +1,66 @@
+"""Reductions along each row of a short last axis, column by column.
+
+numpy 2.4 reduces ``a.min(axis=1)`` over a short last axis (a quad's 4 corners, an
+edge's 2 nodes) 10-40 x slower than the same ufunc applied column by column once there
+are a few hundred rows (120 us against 3 us for 5,000 edges). These fold the columns
+left to right, as the reduction does, so the values are the same to the bit (a minimum
+or maximum is exact; signed zeros and NaN come out as the reduction gives them).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["row_min", "row_max", "row_any", "row_all"]
+
+
+def _fold(ufunc: np.ufunc, a: NDArray) -> NDArray:
+    out = a[..., 0]
+    for j in range(1, a.shape[-1]):  # a loop over the (few) columns
+        out = ufunc(out, a[..., j])
+    return out
+
+
+def row_min(a: NDArray) -> NDArray:
+    """``a.min(axis=-1)``, column by column.
+
+    Examples
+    --------
+    >>> row_min(np.array([[3, 1, 2], [0, 5, -1]])).tolist()
+    [1, -1]
+    """
+    return _fold(np.minimum, a)
+
+
+def row_max(a: NDArray) -> NDArray:
+    """``a.max(axis=-1)``, column by column.
+
+    Examples
+    --------
+    >>> row_max(np.array([[3.0, 1, 2], [0, 5, -1]])).tolist()
+    [3.0, 5.0]
+    """
+    return _fold(np.maximum, a)
+
+
+def row_any(a: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``a.any(axis=-1)`` of a boolean array, column by column.
+
+    Examples
+    --------
+    >>> row_any(np.array([[False, True], [False, False]])).tolist()
+    [True, False]
+    """
+    return _fold(np.logical_or, a)
+
+
+def row_all(a: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``a.all(axis=-1)`` of a boolean array, column by column.
+
+    Examples
+    --------
+    >>> row_all(np.array([[True, True], [False, True]])).tolist()
+    [True, False]
+    """
+    return _fold(np.logical_and, a)
