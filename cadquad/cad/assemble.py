@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad.cad.topology import CadInfo, Topology
+from cadquad.kernels.topology import distinct
 from cadquad.quadmesh import Fallback, MeshInfo, QuadMesh
 
 __all__ = ["area_slack", "assemble"]
@@ -39,7 +40,7 @@ def _edge_cells(
     sizes = np.array([len(edge_sets[k]) for k in names], dtype=np.int64)
     edge_of = np.repeat(np.arange(len(names), dtype=np.int64), sizes)
     width = np.int64(max(len(quads), 1))
-    key = np.unique(np.concatenate([edge_of * width + first, (edge_of * width + second)[second >= 0]]))
+    key = distinct(np.concatenate([edge_of * width + first, (edge_of * width + second)[second >= 0]]))
     cut = np.searchsorted(key, np.arange(len(names) + 1, dtype=np.int64) * width).tolist()
     return {
         name: key[cut[k] : cut[k + 1]] - np.int64(k) * width
@@ -93,7 +94,7 @@ def assemble(
     bounds = np.concatenate([[0], np.cumsum(sizes)]).tolist()
     cells = np.arange(bounds[-1], dtype=np.int64)
     face_of = np.repeat(np.arange(len(quads), dtype=np.int64), 4 * sizes)
-    key = np.unique(face_of * np.int64(max(n, 1)) + np.concatenate(quads).ravel())
+    key = distinct(face_of * np.int64(max(n, 1)) + np.concatenate(quads).ravel())
     cut = np.searchsorted(key, np.arange(len(quads) + 1, dtype=np.int64) * np.int64(max(n, 1))).tolist()
     for k, i in enumerate(planar):  # a loop over CAD faces
         cell_sets[f"face_{i}"] = cells[bounds[k] : bounds[k + 1]]
@@ -114,8 +115,8 @@ def assemble(
     for k, solid in enumerate(topo.solids if bodies else ()):  # a loop over solids
         names = [f"face_{i}" for i in solid if f"face_{i}" in cell_sets]
         cells = [cell_sets[f] for f in names] or [np.zeros(0, dtype=np.int64)]
-        cell_sets[f"solid_{k}"] = np.unique(np.concatenate(cells))
-        point_sets[f"solid_{k}"] = np.unique(np.concatenate([point_sets[f] for f in names] or cells))
+        cell_sets[f"solid_{k}"] = distinct(np.concatenate(cells))
+        point_sets[f"solid_{k}"] = distinct(np.concatenate([point_sets[f] for f in names] or cells))
     info = CadInfo(
         faces=tuple(f"face_{i}" for i in planar),
         normals=np.array([results[i].normal for i in planar]),
