@@ -7,9 +7,12 @@ taking them greedily, in a few vectorized rounds), if the quad's scaled Jacobian
 least :attr:`~cadquad.schemes.pieces.params.PiecesParams.merge_min_sj`; a convex
 boundary corner in just two triangles has their pair merge first
 (:attr:`~cadquad.schemes.pieces.params.PiecesParams.corner_max`), so the split gives the
-corner one quad with its whole angle rather than two with half of it. A triangle left
-over joins a neighbouring quad as a pentagon where that splits better
-(:func:`absorb_triangles`).
+corner one quad with its whole angle rather than two with half of it. Best first
+strands triangles beside the pairs it took; with
+:attr:`~cadquad.schemes.pieces.params.PiecesParams.augment_min_sj` set (off by default:
+measured in docs/graded.md, "Fewer triangles left over"), rounds of augmenting paths
+re-pair them (:func:`_augment`). A triangle left over joins a neighbouring quad as a
+pentagon where that splits better (:func:`absorb_triangles`).
 """
 
 from __future__ import annotations
@@ -20,8 +23,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.errors import ParameterError
 from cadquad.kernels.geometry import scaled_jacobian
-from cadquad.kernels.rows import row_all, row_max, row_min
+from cadquad.kernels.rows import row_all, row_any, row_max, row_min
 from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import PlanarPieces
@@ -30,7 +34,19 @@ __all__ = ["merge_pairs", "absorb_triangles", "corner_nodes"]
 
 
 def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarPieces:
-    """Merge pairs of triangles sharing an edge into convex quadrilaterals, best first."""
+    """Merge pairs of triangles sharing an edge into convex quadrilaterals, best first.
+
+    Raises
+    ------
+    ParameterError
+        If ``params.augment_min_sj`` is set outside (0, 1]: a quad of scaled Jacobian 0
+        or less is not strictly convex.
+    """
+    if params.augment_min_sj is not None and not 0.0 < params.augment_min_sj <= 1.0:
+        raise ParameterError(
+            f"augment_min_sj must be in (0, 1] (a scaled Jacobian; 0 or less is a quad not "
+            f"strictly convex), got {params.augment_min_sj}"
+        )
     tri = pieces.triangles
     pts = pieces.points
     nt = len(tri)
@@ -55,28 +71,38 @@ def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarP
     sj = scaled_jacobian(pts[quad])
     corner = corner_nodes(pieces, params.corner_max, count=2)
     first = corner[a] | corner[b]  # the corner's only two pieces are this pair
-    ok = sj >= params.merge_min_sj
-    cand_t1, cand_t2, quad, sj, first = t1[ok], t2[ok], quad[ok], sj[ok], first[ok]
+    floor = (
+        params.merge_min_sj
+        if params.augment_min_sj is None
+        else min(params.merge_min_sj, params.augment_min_sj)
+    )
+    ok = sj >= floor
+    t1, t2, quad, sj, first = t1[ok], t2[ok], quad[ok], sj[ok], first[ok]
     # Distinct integer weights: the rank by quality (a corner's pair before all others),
     # ties broken by position, so no two pairs ever tie (a tie could let both take the
     # same triangle).
     weight = np.empty(len(sj), dtype=np.int64)
     weight[np.lexsort((-sj, ~first))] = np.arange(len(sj), 0, -1)
-    alive = np.ones(len(sj), dtype=bool)
+    alive = sj >= params.merge_min_sj
     free = np.ones(nt, dtype=bool)
     chosen = np.zeros(len(sj), dtype=bool)
     while alive.any():
         idx = np.flatnonzero(alive)
         best = np.full(nt, -1, dtype=np.int64)
-        np.maximum.at(best, cand_t1[idx], weight[idx])
-        np.maximum.at(best, cand_t2[idx], weight[idx])
-        win = idx[(best[cand_t1[idx]] == weight[idx]) & (best[cand_t2[idx]] == weight[idx])]
+        np.maximum.at(best, t1[idx], weight[idx])
+        np.maximum.at(best, t2[idx], weight[idx])
+        win = idx[(best[t1[idx]] == weight[idx]) & (best[t2[idx]] == weight[idx])]
         if not win.size:  # cannot happen: the best live pair is best for both its triangles
             break
         chosen[win] = True
-        free[cand_t1[win]] = False
-        free[cand_t2[win]] = False
-        alive &= free[cand_t1] & free[cand_t2]
+        free[t1[win]] = False
+        free[t2[win]] = False
+        alive &= free[t1] & free[t2]
+    if params.augment_min_sj is not None:
+        chosen = _augment(pieces, t1, t2, quad, sj, first, chosen, sj >= params.augment_min_sj)
+        free = np.ones(nt, dtype=bool)
+        free[t1[chosen]] = False
+        free[t2[chosen]] = False
     return PlanarPieces(pts, tri[free], np.concatenate([pieces.quads, quad[chosen]]), pieces.n_direct)
 
 
@@ -186,3 +212,114 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     keep_q = np.ones(len(qd), dtype=bool)
     keep_q[q[take]] = False  # never a direct cell: only merged quads were candidates
     return PlanarPieces(pts, tri[keep_t], qd[keep_q], nd, np.concatenate([pieces.pentagons, pent[take]]))
+
+
+def _augment(
+    pieces: PlanarPieces,
+    t1: NDArray[np.int64],
+    t2: NDArray[np.int64],
+    quad: NDArray[np.int64],
+    sj: NDArray[np.float64],
+    first: NDArray[np.bool_],
+    chosen: NDArray[np.bool_],
+    usable: NDArray[np.bool_],
+) -> NDArray[np.bool_]:
+    """The pairs ``chosen`` of :func:`merge_pairs` (triangles ``t1``, ``t2`` making
+    ``quad`` of scaled Jacobian ``sj``, a corner's pair where ``first``) with more pairs:
+    rounds of augmenting paths, (P,) bool.
+
+    A path runs from a free triangle through one or two merged pairs to another free
+    triangle (free - pair - free, free - pair - pair - free), each of its new pairs
+    ``usable``; flipping it re-pairs its triangles along it: one quadrilateral more, two
+    triangles fewer. A corner's pair is never flipped. A path is taken only if its new
+    quadrilaterals split (:func:`_split_quality`) no worse than its old pieces did: without
+    that test the flips made thin rhombi between close holes (the mean scaled Jacobian of
+    ``vent_hex_panel``'s perforated faces fell from 0.903 to 0.876). In each round the paths
+    are ranked by their new quadrilaterals' worst scaled Jacobian, then their sum, and
+    those best at each of their triangles flip; the rounds stop when none is left.
+    """
+    nt = len(pieces.triangles)
+    if not usable.any():
+        return chosen
+    # The worst quad of each piece's split, computed the first time a path needs it.
+    split_tri = np.full(nt, np.nan)
+    split_pair = np.full(len(sj), np.nan)
+    while True:
+        mate = np.full(nt, -1, dtype=np.int64)
+        pair = np.full(nt, -1, dtype=np.int64)
+        on = np.flatnonzero(chosen)
+        mate[t1[on]], mate[t2[on]] = t2[on], t1[on]
+        pair[t1[on]] = pair[t2[on]] = on
+        free = mate < 0
+        e = np.flatnonzero(usable & ~chosen)
+        src, dst, eid = np.concatenate([t1[e], t2[e]]), np.concatenate([t2[e], t1[e]]), np.concatenate([e, e])
+        held = ~free & ~first[np.maximum(pair, 0)]  # merged, and not a corner's pair
+        hang = free[src] & held[dst]
+        if not hang.any():
+            break
+        # The path ends: the free triangles beside each merged one (at most two: its
+        # third neighbour is its mate), grouped by the merged triangle.
+        order = np.argsort(dst[hang], kind="stable")
+        end_t, end_at, end_e = src[hang][order], dst[hang][order], eid[hang][order]
+        count = np.bincount(end_at, minlength=nt)
+        hi = np.cumsum(count)
+        lo = hi - count
+        last = len(end_t) - 1
+        # Each path: its triangles (padded to 6 by repeating its end), its new pairs and
+        # its old ones (padded by repeating one).
+        tris, new, old = [], [], []
+        # Free u - x = y - free v, each path once (x < y).
+        x = end_at
+        y = mate[x]
+        for k in (0, 1):  # the (at most two) ends at y
+            j = np.minimum(lo[y] + k, last)
+            ok = (x < y) & (lo[y] + k < hi[y]) & (end_t[j] != end_t)
+            i, j, v = np.flatnonzero(ok), j[ok], end_t[j[ok]]
+            tris.append(np.stack([end_t[i], x[i], y[i], v, v, v], axis=1))
+            new.append(np.stack([end_e[i], end_e[j], end_e[j]], axis=1))
+            old.append(np.stack([pair[x[i]], pair[x[i]]], axis=1))
+        # Free u - x1 = y1 - x2 = y2 - free v, through a step y1 - x2 between two pairs,
+        # each path once (y1 < x2).
+        mid = held[src] & held[dst] & (mate[src] != dst) & (src < dst)
+        y1, x2, step = src[mid], dst[mid], eid[mid]
+        x1, y2 = mate[y1], mate[x2]
+        for k1 in (0, 1):
+            for k2 in (0, 1):
+                ju = np.minimum(lo[x1] + k1, last)
+                jv = np.minimum(lo[y2] + k2, last)
+                ok = (lo[x1] + k1 < hi[x1]) & (lo[y2] + k2 < hi[y2]) & (end_t[ju] != end_t[jv])
+                ju, jv = ju[ok], jv[ok]
+                tris.append(np.stack([end_t[ju], x1[ok], y1[ok], x2[ok], y2[ok], end_t[jv]], axis=1))
+                new.append(np.stack([end_e[ju], step[ok], end_e[jv]], axis=1))
+                old.append(np.stack([pair[x1[ok]], pair[x2[ok]]], axis=1))
+        paths, new_e, old_e = np.concatenate(tris), np.concatenate(new), np.concatenate(old)
+        ends = paths[:, [0, 5]]
+        for cache, polys, at in (
+            (split_tri, pieces.triangles, ends),
+            (split_pair, quad, np.c_[new_e, old_e]),
+        ):
+            need = np.unique(at[np.isnan(cache[at])])
+            cache[need] = _split_quality(pieces.points, polys[need])[0]
+        was = np.minimum(row_min(split_tri[ends]), row_min(split_pair[old_e]))
+        keep = row_min(split_pair[new_e]) >= was
+        paths, new_e, old_e = paths[keep], new_e[keep], old_e[keep]
+        if not len(paths):
+            break
+        q = sj[new_e]
+        weight = np.empty(len(paths), dtype=np.int64)
+        weight[np.lexsort((q.sum(axis=1), row_min(q)))] = np.arange(1, len(paths) + 1)
+        alive = np.ones(len(paths), dtype=bool)
+        take = np.zeros(len(paths), dtype=bool)
+        used = np.zeros(nt, dtype=bool)
+        while alive.any():  # as the pairs above: the paths best at all their triangles
+            idx = np.flatnonzero(alive)
+            best = np.full(nt, -1, dtype=np.int64)
+            np.maximum.at(best, paths[idx].ravel(), np.repeat(weight[idx], paths.shape[1]))
+            win = idx[row_all(best[paths[idx]] == weight[idx, None])]
+            take[win] = True
+            used[paths[win].ravel()] = True
+            alive &= ~row_any(used[paths])
+        chosen = chosen.copy()
+        chosen[old_e[take].ravel()] = False
+        chosen[new_e[take].ravel()] = True
+    return chosen

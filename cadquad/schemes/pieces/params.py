@@ -74,6 +74,9 @@ class PiecesParams:
     #: A convex boundary corner of at most this (degrees) in exactly two triangles: their
     #: pair merges first, so the corner ends in one quad of its whole angle, not two halves.
     corner_max: float = 130.0
+    #: After the best-first merge, augmenting paths re-pair triangles so that fewer are
+    #: left over, each new pair at least this scaled Jacobian (None: no such rounds).
+    augment_min_sj: float | None = None
     #: Rounds in which triangles left over by the pair merge join a neighbouring
     #: quadrilateral as a pentagon (split into five quads) where that splits better ...
     absorb_rounds: int = 1
