@@ -136,18 +136,25 @@ def _corner_angles(p: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.arctan2(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0], (u * v).sum(axis=-1))
 
 
-def _split_quality(
-    points: NDArray[np.float64], polys: NDArray[np.int64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The worst scaled Jacobian and the longest edge of the n = 2 split of each convex
-    k-gon (straight-edge midpoints), as :func:`split_pieces` would make it."""
+def _split_quads(points: NDArray[np.float64], polys: NDArray[np.int64]) -> NDArray[np.float64]:
+    """The n = 2 split of each convex k-gon (straight-edge midpoints), as
+    :func:`split_pieces` would make it: (M * k, 4, 2), the k quads of each in turn."""
     k = polys.shape[1]
     p = points[polys]  # (M, k, 2)
     centre = p.mean(axis=1)
     nxt, prv = (np.arange(k) + 1) % k, (np.arange(k) - 1) % k  # gathers: np.roll's values, cheaper
     mid = 0.5 * (p + p[:, nxt])  # mid[:, j]: the edge j -> j + 1
     quads = np.stack([p, mid, np.broadcast_to(centre[:, None, :], p.shape), mid[:, prv]], axis=2)
-    q = quads.reshape(-1, 4, 2)
+    return quads.reshape(-1, 4, 2)
+
+
+def _split_quality(
+    points: NDArray[np.float64], polys: NDArray[np.int64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The worst scaled Jacobian and the longest edge of the split of each convex k-gon
+    (:func:`_split_quads`)."""
+    k = polys.shape[1]
+    q = _split_quads(points, polys)
     longest = row_max(np.sqrt(((q[:, [1, 2, 3, 0]] - q) ** 2).sum(axis=-1)))
     return row_min(scaled_jacobian(q).reshape(-1, k)), row_max(longest.reshape(-1, k))
 
@@ -232,18 +239,21 @@ def _augment(
     triangle (free - pair - free, free - pair - pair - free), each of its new pairs
     ``usable``; flipping it re-pairs its triangles along it: one quadrilateral more, two
     triangles fewer. A corner's pair is never flipped. A path is taken only if its new
-    quadrilaterals split (:func:`_split_quality`) no worse than its old pieces did: without
-    that test the flips made thin rhombi between close holes (the mean scaled Jacobian of
-    ``vent_hex_panel``'s perforated faces fell from 0.903 to 0.876). In each round the paths
+    quadrilaterals split (:func:`_split_quads`) no worse than its old pieces did, in the
+    worst scaled Jacobian and in the mean: without the worst's test the flips made thin
+    rhombi between close holes (the mean scaled Jacobian of ``vent_hex_panel``'s
+    perforated faces fell from 0.903 to 0.876); the mean's raised the mean of 80 random
+    plates' worst quads from 0.299 to 0.303 (0.301 without the flips). In each round the paths
     are ranked by their new quadrilaterals' worst scaled Jacobian, then their sum, and
     those best at each of their triangles flip; the rounds stop when none is left.
     """
     nt = len(pieces.triangles)
     if not usable.any():
         return chosen
-    # The worst quad of each piece's split, computed the first time a path needs it.
-    split_tri = np.full(nt, np.nan)
-    split_pair = np.full(len(sj), np.nan)
+    # The scaled Jacobians of each piece's split quads, computed the first time a path
+    # needs them.
+    split_tri = np.full((nt, 3), np.nan)
+    split_pair = np.full((len(sj), 4), np.nan)
     while True:
         mate = np.full(nt, -1, dtype=np.int64)
         pair = np.full(nt, -1, dtype=np.int64)
@@ -293,15 +303,26 @@ def _augment(
                 new.append(np.stack([end_e[ju], step[ok], end_e[jv]], axis=1))
                 old.append(np.stack([pair[x1[ok]], pair[x2[ok]]], axis=1))
         paths, new_e, old_e = np.concatenate(tris), np.concatenate(new), np.concatenate(old)
+        if not len(paths):
+            break
         ends = paths[:, [0, 5]]
         for cache, polys, at in (
             (split_tri, pieces.triangles, ends),
             (split_pair, quad, np.c_[new_e, old_e]),
         ):
-            need = np.unique(at[np.isnan(cache[at])])
-            cache[need] = _split_quality(pieces.points, polys[need])[0]
-        was = np.minimum(row_min(split_tri[ends]), row_min(split_pair[old_e]))
-        keep = row_min(split_pair[new_e]) >= was
+            need = np.unique(at[np.isnan(cache[at][..., 0])])
+            cache[need] = scaled_jacobian(_split_quads(pieces.points, polys[need])).reshape(cache[need].shape)
+        # The old pieces' split quads against the new ones', worst and mean (a path
+        # through one pair repeats its last end, new pair and old pair: counted once).
+        two = paths[:, 3] != paths[:, 5]
+        tri_q, old_q, new_q = split_tri[ends], split_pair[old_e], split_pair[new_e]
+        old_worst = np.minimum(row_min(tri_q.reshape(len(paths), -1)), row_min(old_q.reshape(len(paths), -1)))
+        new_worst = row_min(new_q.reshape(len(paths), -1))
+        old_mean = (tri_q.sum(axis=(1, 2)) + old_q[:, 0].sum(axis=1) + two * old_q[:, 1].sum(axis=1)) / (
+            10 + 4 * two
+        )
+        new_mean = (new_q[:, :2].sum(axis=(1, 2)) + two * new_q[:, 2].sum(axis=1)) / (8 + 4 * two)
+        keep = (new_worst >= old_worst) & (new_mean >= old_mean)
         paths, new_e, old_e = paths[keep], new_e[keep], old_e[keep]
         if not len(paths):
             break
