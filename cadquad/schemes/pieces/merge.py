@@ -255,9 +255,11 @@ def _augment(
     split_tri = np.full((nt, 3), np.nan)
     split_pair = np.full((len(sj), 4), np.nan)
     while True:
+        on = np.flatnonzero(chosen)
+        if nt - 2 * len(on) < 2:  # a path needs two free triangles
+            break
         mate = np.full(nt, -1, dtype=np.int64)
         pair = np.full(nt, -1, dtype=np.int64)
-        on = np.flatnonzero(chosen)
         mate[t1[on]], mate[t2[on]] = t2[on], t1[on]
         pair[t1[on]] = pair[t2[on]] = on
         free = mate < 0
