@@ -74,8 +74,12 @@ class PiecesParams:
     #: A convex boundary corner of at most this (degrees) in exactly two triangles: their
     #: pair merges first, so the corner ends in one quad of its whole angle, not two halves.
     corner_max: float = 130.0
-    #: After the best-first merge, augmenting paths re-pair triangles so that fewer are
-    #: left over, each new pair at least this scaled Jacobian (None: no such rounds).
+    #: After the best-first merge, rounds of augmenting paths (free triangle - merged
+    #: pair(s) - free triangle, re-paired) leave fewer triangles over, each new pair at
+    #: least this scaled Jacobian, a flip only where its pieces split no worse (None: no
+    #: rounds). Off: at 0.5, on the CAD corpus, irregular interior nodes -12 % and the
+    #: mean up on 28 of 36 parts, but the worst quad down on 8 (docs/graded.md, "Fewer
+    #: triangles left over").
     augment_min_sj: float | None = None
     #: Rounds in which triangles left over by the pair merge join a neighbouring
     #: quadrilateral as a pentagon (split into five quads) where that splits better ...
