@@ -244,8 +244,8 @@ def _augment(
     rhombi between close holes (the mean scaled Jacobian of ``vent_hex_panel``'s
     perforated faces fell from 0.903 to 0.876); the mean's raised the mean of 80 random
     plates' worst quads from 0.299 to 0.303 (0.301 without the flips). In each round the paths
-    are ranked by their new quadrilaterals' worst scaled Jacobian, then their sum, and
-    those best at each of their triangles flip; the rounds stop when none is left.
+    are ranked by their new quadrilaterals' worst scaled Jacobian, then their split's mean,
+    and those best at each of their triangles flip; the rounds stop when none is left.
     """
     nt = len(pieces.triangles)
     if not usable.any():
@@ -328,9 +328,8 @@ def _augment(
         paths, new_e, old_e = paths[keep], new_e[keep], old_e[keep]
         if not len(paths):
             break
-        q = sj[new_e]
         weight = np.empty(len(paths), dtype=np.int64)
-        weight[np.lexsort((q.sum(axis=1), row_min(q)))] = np.arange(1, len(paths) + 1)
+        weight[np.lexsort((new_mean[keep], row_min(sj[new_e])))] = np.arange(1, len(paths) + 1)
         alive = np.ones(len(paths), dtype=bool)
         take = np.zeros(len(paths), dtype=bool)
         used = np.zeros(nt, dtype=bool)
