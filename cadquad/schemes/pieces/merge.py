@@ -243,9 +243,10 @@ def _augment(
     worst scaled Jacobian and in the mean: without the worst's test the flips made thin
     rhombi between close holes (the mean scaled Jacobian of ``vent_hex_panel``'s
     perforated faces fell from 0.903 to 0.876); the mean's raised the mean of 80 random
-    plates' worst quads from 0.299 to 0.303 (0.301 without the flips). In each round the paths
-    are ranked by their new quadrilaterals' worst scaled Jacobian, then their split's mean,
-    and those best at each of their triangles flip; the rounds stop when none is left.
+    plates' worst quads from 0.299 to 0.303 (0.301 without the flips; 0.305 with the ranking
+    below). In each round the paths are ranked by their new quadrilaterals' worst scaled
+    Jacobian, then their split's mean, and those best at each of their triangles flip; the
+    rounds stop when none is left.
     """
     nt = len(pieces.triangles)
     if not usable.any():
