@@ -244,3 +244,59 @@ def test_the_pipeline_with_cleanup_validates_and_loses_irregular_nodes():
         off.quads, len(off.points), np.unique(off.boundary_edges)
     )
     assert np.hypot(*(on.points[on.edges[:, 0]] - on.points[on.edges[:, 1]]).T).max() <= 0.4 * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_no_operation_goes_below_the_floor(seed):
+    # The floor at the mesh's worst: the worst does not fall, and what is done is done
+    # at that floor or above (min_sj alone lets a quad of 0.8 become one of 0.1).
+    m, size = random_pieces(seed)
+    p, q = np.asarray(m.points), np.asarray(m.quads)
+    keep = boundary_mask(p, q)
+    floor = float(scaled_jacobian(p[q]).min())
+    p2, q2 = cleanup(p, q, keep, size, floor=floor)
+    assert scaled_jacobian(p2[q2]).min() >= floor
+    # A floor above the worst: every quad the clean-up made is at it or above.
+    high = floor + 0.5 * (1 - floor)
+    p3, q3 = cleanup(p, q, keep, size, floor=high)
+    made = ~np.isin(
+        np.sort(np.round(p3[q3], 12).reshape(len(q3), -1), axis=1).view([("", float)] * 8).ravel(),
+        np.sort(np.round(p[q], 12).reshape(len(q), -1), axis=1).view([("", float)] * 8).ravel(),
+    )
+    assert (scaled_jacobian(p3[q3])[made] >= high).all()
+
+
+def random_plate(seed: int) -> tuple[shapely.Polygon, float]:
+    """A random plate with round and slot-like holes and a random size (issue 14's check:
+    the clean-up must not lower the worst quad of such a plate)."""
+    rng = np.random.default_rng(seed)
+    w, h = rng.uniform(20, 80, 2)
+    plate = shapely.box(0, 0, w, h)
+    for _ in range(rng.integers(1, 8)):
+        r = rng.uniform(1, 6)
+        c = rng.uniform(0.1, 0.9, 2) * [w, h]
+        if rng.random() < 0.6:
+            hole = shapely.Point(*c).buffer(r, quad_segs=int(rng.integers(4, 16)))
+        else:
+            box = shapely.box(c[0] - r, c[1] - r / 2, c[0] + r, c[1] + r / 2)
+            hole = shapely.affinity.rotate(box, rng.uniform(0, 180))
+        cut = plate.difference(hole)
+        # Only holes that stay holes: not touching the outline nor another hole.
+        if cut.geom_type == "Polygon" and len(cut.interiors) == len(plate.interiors) + 1:
+            if cut.exterior.equals(plate.exterior):
+                plate = cut
+    return plate, float(np.hypot(w, h) / np.exp(rng.uniform(np.log(8), np.log(40))))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_worst_quad_never_falls_with_cleanup(seed):
+    # The old clean-up (operations down to 0.1, then the worst quads raised) lowered the
+    # worst on 5 of these 20 plates (seeds 9, 13, 15, 18, 19; by up to 0.02), 30 of 120.
+    plate, size = random_plate(seed)
+    off = mesh_pieces(as_region(plate), size=size)
+    on = mesh_pieces(as_region(plate), size=size, params=replace(DEFAULT, cleanup=True))
+    on.validate()
+    # To rounding: the floor is taken in the face's unit coordinates, the result in the
+    # caller's (the same quads' values differ in the 15th digit).
+    worst_on, worst_off = (scaled_jacobian(m.points[m.quads]).min() for m in (on, off))
+    assert worst_on >= worst_off - 1e-12

@@ -21,8 +21,15 @@ overlaps nowhere: each candidate claims the quads it changes and the nodes whose
 it counts, and is kept when it wins every claim. The kept ones are applied at once. An
 operation is taken only if its new quads are strictly convex, no new edge is longer than
 the cap of the quads it replaces, and its new quads' worst scaled Jacobian is at least the
-old quads' worst or ``min_sj``, whichever is lower. Nodes that must stay are never moved
-nor removed; the mesh's boundary edges (and those of the quads given) are never changed.
+old quads' worst or ``min_sj``, whichever is lower, and at least ``floor``. Nodes that
+must stay are never moved nor removed; the mesh's boundary edges (and those of the quads
+given) are never changed.
+
+``floor`` is how a caller keeps the mesh's worst quad: the pieces mesher raises the worst
+quads first (:func:`cadquad.kernels.smoothing.improve_worst`) and passes the worst that
+leaves. Checks on the operations alone do not keep it: with only ``min_sj`` (down to 0.1)
+or only "no worse than the quads replaced", the raising that follows got stuck lower on
+quads an operation had changed near the worst (12 of the 36 corpus parts).
 """
 
 from __future__ import annotations
@@ -65,6 +72,7 @@ def cleanup(
     cap: float | ArrayLike | None = None,
     *,
     min_sj: float = 0.1,
+    floor: float = -1.0,
     rounds: int = 10,
     swaps: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -84,6 +92,9 @@ def cleanup(
     min_sj : float
         An operation's new quads may have a worst scaled Jacobian below their old ones'
         only down to this.
+    floor : float
+        And never below this (the mesh's worst after its worst quads were raised: no
+        operation then makes a quad worse than the mesh's worst).
     rounds : int
         At most this many rounds.
     swaps : bool
@@ -110,7 +121,7 @@ def cleanup(
     q = np.array(quads, dtype=np.int64).reshape(-1, 4)
     fixed = np.zeros(len(p), dtype=bool)
     fixed[np.asarray(keep)] = True
-    p, q, _ = _clean(p, q, _with_boundary(q, fixed), cap, min_sj, rounds, swaps)
+    p, q, _ = _clean(p, q, _with_boundary(q, fixed), cap, min_sj, floor, rounds, swaps)
     used = np.bincount(q.ravel(), minlength=len(p)) > 0
     used |= fixed
     rank = np.cumsum(used) - 1
@@ -125,6 +136,7 @@ def clean_region(
     cap: float | NDArray[np.float64] | None = None,
     *,
     min_sj: float = 0.1,
+    floor: float = -1.0,
     rounds: int = 10,
     swaps: bool = True,
     sweeps: int = 0,
@@ -136,7 +148,8 @@ def clean_region(
     face's, or the lattice cells'). With ``sweeps``, the quads about what changed (those
     within one quad of a node moved or whose valence changed) are smoothed that many
     sweeps (:func:`cadquad.kernels.smoothing.smooth`, ``method``, no edge over the cap):
-    an operation places its new node only.
+    an operation places its new node only. The sweeps never take a quad below the worst
+    of those smoothed, so with every quad at ``floor`` or above, none ends below it.
 
     Returns
     -------
@@ -153,7 +166,9 @@ def clean_region(
     fixed |= np.isin(nodes, quads[~inside])
     sub_cap = cap if cap is None or np.ndim(cap) == 0 else np.asarray(cap)
     before = np.bincount(local.ravel(), minlength=len(nodes))
-    moved, sub, caps = _clean(points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, rounds, swaps)
+    moved, sub, caps = _clean(
+        points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, floor, rounds, swaps
+    )
     if sweeps and len(sub):
         changed = (np.bincount(sub.ravel(), minlength=len(nodes)) != before) | (moved != points[nodes]).any(
             axis=1
@@ -206,6 +221,7 @@ def _clean(
     fixed: NDArray[np.bool_],
     cap: float | ArrayLike | None,
     min_sj: float,
+    floor: float,
     rounds: int,
     swaps: bool,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
@@ -217,7 +233,7 @@ def _clean(
     )
     ideal = _ideal(p, q, fixed)
     for _ in range(rounds):  # rounds
-        step = _round(_Mesh(p, q, fixed, caps, ideal, min_sj), swaps)
+        step = _round(_Mesh(p, q, fixed, caps, ideal, min_sj, floor), swaps)
         if step is None:
             break
         p, q, caps = step
@@ -227,8 +243,9 @@ def _clean(
 class _Mesh:
     """One round's view of the mesh: its arrays and what every operation reads from them."""
 
-    def __init__(self, p, q, fixed, caps, ideal, min_sj):  # type: ignore[no-untyped-def]
+    def __init__(self, p, q, fixed, caps, ideal, min_sj, floor):  # type: ignore[no-untyped-def]
         self.p, self.q, self.fixed, self.caps, self.ideal, self.min_sj = p, q, fixed, caps, ideal, min_sj
+        self.floor = floor
         self.n = len(p)
         self.valence = np.bincount(q.ravel(), minlength=self.n)
         # Node-quad incidence: node i's slots (flat indices into q) are
@@ -314,7 +331,8 @@ def _ok(
     """Whether the new quads (K, j, 4) of each candidate are strictly convex and no worse
     than allowed, and their worst scaled Jacobian (K,)."""
     worst = scaled_jacobian(_corners(mesh.p, new, extra)).min(axis=1)
-    return (worst > TOL.jacobian) & (worst >= np.minimum(old_worst, mesh.min_sj)), worst
+    allowed = np.maximum(np.minimum(old_worst, mesh.min_sj), mesh.floor)
+    return (worst > TOL.jacobian) & (worst >= allowed), worst
 
 
 def _place(mesh: _Mesh, new: NDArray[np.int64], guesses: list[NDArray[np.float64]]) -> NDArray[np.float64]:

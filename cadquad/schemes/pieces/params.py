@@ -135,7 +135,9 @@ class PiecesParams:
     #: After smoothing (before the worst quads are raised), edge swaps, diagonal collapses,
     #: pair merges and doublet removals lower the band's irregular nodes: measured in
     #: docs/graded.md, "Quality at the boundary" (before smoothing, on the split's rough
-    #: shapes, most merges made quads not convex: 292 -> 270 on a plate, not 253).
+    #: shapes, most merges made quads not convex: 292 -> 270 on a plate, not 253). The
+    #: band's worst quads are raised first and no operation goes below the worst left,
+    #: so the face's worst does not fall; off by default for its cost (docs/graded.md).
     cleanup: bool = False
     #: An operation may lower its quads' worst scaled Jacobian down to this.
     cleanup_min_sj: float = 0.1
