@@ -21,15 +21,9 @@ overlaps nowhere: each candidate claims the quads it changes and the nodes whose
 it counts, and is kept when it wins every claim. The kept ones are applied at once. An
 operation is taken only if its new quads are strictly convex, no new edge is longer than
 the cap of the quads it replaces, and its new quads' worst scaled Jacobian is at least the
-old quads' worst or ``min_sj``, whichever is lower, and at least ``floor``. Nodes that
-must stay are never moved nor removed; the mesh's boundary edges (and those of the quads
-given) are never changed.
-
-``floor`` is how a caller keeps the mesh's worst quad: the pieces mesher raises the worst
-quads first (:func:`cadquad.kernels.smoothing.improve_worst`) and passes the worst that
-leaves. Checks on the operations alone do not keep it: with only ``min_sj`` (down to 0.1)
-or only "no worse than the quads replaced", the raising that follows got stuck lower on
-quads an operation had changed near the worst (12 of the 36 corpus parts).
+old quads' worst or ``min_sj``, whichever is lower, and at least ``floor`` (see
+:func:`clean_region`'s ``raise_worst``). Nodes that must stay are never moved nor removed;
+the mesh's boundary edges (and those of the quads given) are never changed.
 """
 
 from __future__ import annotations
@@ -93,8 +87,7 @@ def cleanup(
         An operation's new quads may have a worst scaled Jacobian below their old ones'
         only down to this.
     floor : float
-        And never below this (the mesh's worst after its worst quads were raised: no
-        operation then makes a quad worse than the mesh's worst).
+        And never below this.
     rounds : int
         At most this many rounds.
     swaps : bool
@@ -141,6 +134,7 @@ def clean_region(
     swaps: bool = True,
     sweeps: int = 0,
     method: str = smoothing.DEFAULT_SMOOTHING,
+    raise_worst: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """:func:`cleanup` of the quads ``region`` only: the nodes ``0 .. n_keep - 1`` and every
     node of a quad outside the region stay, and so do the quads outside. Every node on
@@ -148,8 +142,10 @@ def clean_region(
     face's, or the lattice cells'). With ``sweeps``, the quads about what changed (those
     within one quad of a node moved or whose valence changed) are smoothed that many
     sweeps (:func:`cadquad.kernels.smoothing.smooth`, ``method``, no edge over the cap):
-    an operation places its new node only. The sweeps never take a quad below the worst
-    of those smoothed, so with every quad at ``floor`` or above, none ends below it.
+    an operation places its new node only (none goes below the worst smoothed). With
+    ``raise_worst``, when the first round finds work, the worst quads are raised first
+    (:func:`~cadquad.kernels.smoothing.improve_worst`) and ``floor`` is the worst left: a
+    later raising (never lowering the worst) ends no lower than without the clean-up.
 
     Returns
     -------
@@ -166,13 +162,14 @@ def clean_region(
     fixed |= np.isin(nodes, quads[~inside])
     sub_cap = cap if cap is None or np.ndim(cap) == 0 else np.asarray(cap)
     before = np.bincount(local.ravel(), minlength=len(nodes))
-    moved, sub, caps = _clean(
-        points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, floor, rounds, swaps
-    )
-    if sweeps and len(sub):
-        changed = (np.bincount(sub.ravel(), minlength=len(nodes)) != before) | (moved != points[nodes]).any(
-            axis=1
+    start = points[nodes]
+    if raise_worst:
+        start, floor, rounds = _raised(
+            start, local.reshape(-1, 4), fixed, sub_cap, min_sj, floor, rounds, swaps
         )
+    moved, sub, caps = _clean(start, local.reshape(-1, 4), fixed, sub_cap, min_sj, floor, rounds, swaps)
+    if sweeps and len(sub):
+        changed = (np.bincount(sub.ravel(), minlength=len(nodes)) != before) | (moved != start).any(axis=1)
         zone = np.zeros(len(nodes), dtype=bool)
         zone[sub[changed[sub].any(axis=1)]] = True
         near = np.flatnonzero(zone[sub].any(axis=1))
@@ -190,6 +187,15 @@ def clean_region(
     rank = np.cumsum(used) - 1
     n_out = int((~inside).sum())
     return p[used], rank[q], np.arange(n_out, len(q), dtype=np.int64)
+
+
+def _raised(p, q, fixed, cap, min_sj, floor, rounds, swaps):  # type: ignore[no-untyped-def]
+    """``p`` raised, the worst left as the floor, ``rounds``; with no work (most faces): no rounds."""
+    caps = np.broadcast_to(np.inf if cap is None else np.asarray(cap, float), (len(q),))
+    if _round(_Mesh(p, q, fixed, caps, _ideal(p, q, fixed), min_sj, floor), swaps) is None:
+        return p, floor, 0
+    p = smoothing.improve_worst(p, q, ~fixed, max_edge=cap)
+    return p, max(floor, float(scaled_jacobian(p[q]).min())), rounds
 
 
 def _with_boundary(q: NDArray[np.int64], fixed: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -244,8 +250,8 @@ class _Mesh:
     """One round's view of the mesh: its arrays and what every operation reads from them."""
 
     def __init__(self, p, q, fixed, caps, ideal, min_sj, floor):  # type: ignore[no-untyped-def]
-        self.p, self.q, self.fixed, self.caps, self.ideal, self.min_sj = p, q, fixed, caps, ideal, min_sj
-        self.floor = floor
+        self.p, self.q, self.fixed, self.caps, self.ideal = p, q, fixed, caps, ideal
+        self.min_sj, self.floor = min_sj, floor
         self.n = len(p)
         self.valence = np.bincount(q.ravel(), minlength=self.n)
         # Node-quad incidence: node i's slots (flat indices into q) are

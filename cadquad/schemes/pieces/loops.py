@@ -40,7 +40,7 @@ from cadquad.domains.sizing import Field
 from cadquad.errors import DomainError
 from cadquad.kernels import smoothing, topology
 from cadquad.kernels.cleanup import clean_region
-from cadquad.kernels.geometry import corner_cross, scaled_jacobian
+from cadquad.kernels.geometry import corner_cross
 from cadquad.kernels.rows import row_any, row_min
 from cadquad.schemes.pieces.band import triangulate
 from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
@@ -277,16 +277,9 @@ def _mesh_unit_loops(
             )
             points[nodes] = moved
             if params.cleanup:  # fewer irregular nodes (cadquad.kernels.cleanup)
-                band_cap = _quad_caps(points, quads[band], size) if graded else size
-                # The worst quads raised first, as the pipeline's last step will: no
-                # operation may make a quad below the worst that leaves, so the face's
-                # worst after that step (which never lowers it) is at least the worst
-                # without the clean-up. Checks before it are not enough: the step gets
-                # stuck lower on quads an operation changed near the worst.
-                points[nodes] = smoothing.improve_worst(
-                    points[nodes], local.reshape(-1, 4), _inside(local.reshape(-1, 4)), max_edge=band_cap
-                )
-                floor = float(scaled_jacobian(points[quads[band]]).min())
+                # The band's worst quads raised first, the operations floored at the
+                # worst left: the face's worst after the last step (which raises the
+                # worst quads again, never lowering them) is no lower than without.
                 points, quads, band = clean_region(
                     points,
                     quads,
@@ -294,23 +287,16 @@ def _mesh_unit_loops(
                     nb + len(mids),
                     _quad_caps(points, quads[band], size) if graded else size,
                     min_sj=params.cleanup_min_sj,
-                    floor=floor,
                     rounds=params.cleanup_rounds,
                     swaps=params.cleanup_swaps,
                     sweeps=params.cleanup_sweeps,
                     method=method,
+                    raise_worst=True,
                 )
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):
         raise BentSegments(bent)
     return FaceMesh(points, quads, nb + len(mids), pieces, band)
-
-
-def _inside(quads: NDArray[np.int64]) -> NDArray[np.bool_]:
-    """The nodes of ``quads`` not on their boundary (what :func:`improve_faces` moves)."""
-    free = np.ones(int(quads.max()) + 1, dtype=bool)
-    free[topology.boundary_edges(quads, len(free)).ravel()] = False
-    return free
 
 
 def _bent_segments(
