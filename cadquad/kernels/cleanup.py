@@ -21,8 +21,9 @@ overlaps nowhere: each candidate claims the quads it changes and the nodes whose
 it counts, and is kept when it wins every claim. The kept ones are applied at once. An
 operation is taken only if its new quads are strictly convex, no new edge is longer than
 the cap of the quads it replaces, and its new quads' worst scaled Jacobian is at least the
-old quads' worst or ``min_sj``, whichever is lower. Nodes that must stay are never moved
-nor removed; the mesh's boundary edges (and those of the quads given) are never changed.
+old quads' worst or ``min_sj``, whichever is lower, and at least ``floor`` (see
+:func:`clean_region`'s ``raise_worst``). Nodes that must stay are never moved nor removed;
+the mesh's boundary edges (and those of the quads given) are never changed.
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ def cleanup(
     cap: float | ArrayLike | None = None,
     *,
     min_sj: float = 0.1,
+    floor: float = -1.0,
     rounds: int = 10,
     swaps: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -84,6 +86,8 @@ def cleanup(
     min_sj : float
         An operation's new quads may have a worst scaled Jacobian below their old ones'
         only down to this.
+    floor : float
+        And never below this.
     rounds : int
         At most this many rounds.
     swaps : bool
@@ -110,7 +114,7 @@ def cleanup(
     q = np.array(quads, dtype=np.int64).reshape(-1, 4)
     fixed = np.zeros(len(p), dtype=bool)
     fixed[np.asarray(keep)] = True
-    p, q, _ = _clean(p, q, _with_boundary(q, fixed), cap, min_sj, rounds, swaps)
+    p, q, _ = _clean(p, q, _with_boundary(q, fixed), cap, min_sj, floor, rounds, swaps)
     used = np.bincount(q.ravel(), minlength=len(p)) > 0
     used |= fixed
     rank = np.cumsum(used) - 1
@@ -125,10 +129,12 @@ def clean_region(
     cap: float | NDArray[np.float64] | None = None,
     *,
     min_sj: float = 0.1,
+    floor: float = -1.0,
     rounds: int = 10,
     swaps: bool = True,
     sweeps: int = 0,
     method: str = smoothing.DEFAULT_SMOOTHING,
+    raise_worst: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """:func:`cleanup` of the quads ``region`` only: the nodes ``0 .. n_keep - 1`` and every
     node of a quad outside the region stay, and so do the quads outside. Every node on
@@ -136,7 +142,10 @@ def clean_region(
     face's, or the lattice cells'). With ``sweeps``, the quads about what changed (those
     within one quad of a node moved or whose valence changed) are smoothed that many
     sweeps (:func:`cadquad.kernels.smoothing.smooth`, ``method``, no edge over the cap):
-    an operation places its new node only.
+    an operation places its new node only (none goes below the worst smoothed). With
+    ``raise_worst``, when the first round finds work, the worst quads are raised first
+    (:func:`~cadquad.kernels.smoothing.improve_worst`) and ``floor`` is the worst left: a
+    later raising (never lowering the worst) ends no lower than without the clean-up.
 
     Returns
     -------
@@ -153,11 +162,14 @@ def clean_region(
     fixed |= np.isin(nodes, quads[~inside])
     sub_cap = cap if cap is None or np.ndim(cap) == 0 else np.asarray(cap)
     before = np.bincount(local.ravel(), minlength=len(nodes))
-    moved, sub, caps = _clean(points[nodes], local.reshape(-1, 4), fixed, sub_cap, min_sj, rounds, swaps)
-    if sweeps and len(sub):
-        changed = (np.bincount(sub.ravel(), minlength=len(nodes)) != before) | (moved != points[nodes]).any(
-            axis=1
+    start = points[nodes]
+    if raise_worst:
+        start, floor, rounds = _raised(
+            start, local.reshape(-1, 4), fixed, sub_cap, min_sj, floor, rounds, swaps
         )
+    moved, sub, caps = _clean(start, local.reshape(-1, 4), fixed, sub_cap, min_sj, floor, rounds, swaps)
+    if sweeps and len(sub):
+        changed = (np.bincount(sub.ravel(), minlength=len(nodes)) != before) | (moved != start).any(axis=1)
         zone = np.zeros(len(nodes), dtype=bool)
         zone[sub[changed[sub].any(axis=1)]] = True
         near = np.flatnonzero(zone[sub].any(axis=1))
@@ -175,6 +187,15 @@ def clean_region(
     rank = np.cumsum(used) - 1
     n_out = int((~inside).sum())
     return p[used], rank[q], np.arange(n_out, len(q), dtype=np.int64)
+
+
+def _raised(p, q, fixed, cap, min_sj, floor, rounds, swaps):  # type: ignore[no-untyped-def]
+    """``p`` raised, the worst left as the floor, ``rounds``; with no work (most faces): no rounds."""
+    caps = np.broadcast_to(np.inf if cap is None else np.asarray(cap, float), (len(q),))
+    if _round(_Mesh(p, q, fixed, caps, _ideal(p, q, fixed), min_sj, floor), swaps) is None:
+        return p, floor, 0
+    p = smoothing.improve_worst(p, q, ~fixed, max_edge=cap)
+    return p, max(floor, float(scaled_jacobian(p[q]).min())), rounds
 
 
 def _with_boundary(q: NDArray[np.int64], fixed: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -206,6 +227,7 @@ def _clean(
     fixed: NDArray[np.bool_],
     cap: float | ArrayLike | None,
     min_sj: float,
+    floor: float,
     rounds: int,
     swaps: bool,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
@@ -217,7 +239,7 @@ def _clean(
     )
     ideal = _ideal(p, q, fixed)
     for _ in range(rounds):  # rounds
-        step = _round(_Mesh(p, q, fixed, caps, ideal, min_sj), swaps)
+        step = _round(_Mesh(p, q, fixed, caps, ideal, min_sj, floor), swaps)
         if step is None:
             break
         p, q, caps = step
@@ -227,8 +249,9 @@ def _clean(
 class _Mesh:
     """One round's view of the mesh: its arrays and what every operation reads from them."""
 
-    def __init__(self, p, q, fixed, caps, ideal, min_sj):  # type: ignore[no-untyped-def]
-        self.p, self.q, self.fixed, self.caps, self.ideal, self.min_sj = p, q, fixed, caps, ideal, min_sj
+    def __init__(self, p, q, fixed, caps, ideal, min_sj, floor):  # type: ignore[no-untyped-def]
+        self.p, self.q, self.fixed, self.caps, self.ideal = p, q, fixed, caps, ideal
+        self.min_sj, self.floor = min_sj, floor
         self.n = len(p)
         self.valence = np.bincount(q.ravel(), minlength=self.n)
         # Node-quad incidence: node i's slots (flat indices into q) are
@@ -314,7 +337,8 @@ def _ok(
     """Whether the new quads (K, j, 4) of each candidate are strictly convex and no worse
     than allowed, and their worst scaled Jacobian (K,)."""
     worst = scaled_jacobian(_corners(mesh.p, new, extra)).min(axis=1)
-    return (worst > TOL.jacobian) & (worst >= np.minimum(old_worst, mesh.min_sj)), worst
+    allowed = np.maximum(np.minimum(old_worst, mesh.min_sj), mesh.floor)
+    return (worst > TOL.jacobian) & (worst >= allowed), worst
 
 
 def _place(mesh: _Mesh, new: NDArray[np.int64], guesses: list[NDArray[np.float64]]) -> NDArray[np.float64]:

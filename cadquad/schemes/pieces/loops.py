@@ -277,6 +277,9 @@ def _mesh_unit_loops(
             )
             points[nodes] = moved
             if params.cleanup:  # fewer irregular nodes (cadquad.kernels.cleanup)
+                # The band's worst quads raised first, the operations floored at the
+                # worst left: the face's worst after the last step (which raises the
+                # worst quads again, never lowering them) is no lower than without.
                 points, quads, band = clean_region(
                     points,
                     quads,
@@ -288,6 +291,7 @@ def _mesh_unit_loops(
                     swaps=params.cleanup_swaps,
                     sweeps=params.cleanup_sweeps,
                     method=method,
+                    raise_worst=True,
                 )
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):
