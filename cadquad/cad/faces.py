@@ -20,6 +20,7 @@ from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
 from cadquad.cad import crack as _crack
 from cadquad.cad import intervals as _intervals
+from cadquad.cad import ogrid as _ogrid
 from cadquad.cad.assemble import area_slack, assemble
 from cadquad.cad.discretization import Discretization
 from cadquad.cad.graded import GradedEdges, face_field
@@ -230,6 +231,8 @@ def mesh_topology(
     samples: dict[tuple[int, int], NDArray[np.float64]] = {}  # an edge's nodes, by edge and count
     todo = meshable
     for attempt in range(RECOVERY_ATTEMPTS + 1):
+        if plan:  # the O-grid holes' edges divided at their cuts' ends
+            _ogrid.fill(topo, plan.ogrids, plan.split, samples)
         disc = Discretization(topo, counts, samples, divide)
         missed: dict[int, set[int]] = {}
         overlong: dict[int, float] = {}
@@ -411,7 +414,9 @@ class _FaceResult:
     flips: tuple[bool, ...]  # each loop walked against its chain's direction?
     normal: NDArray[np.float64]
     origin: NDArray[np.float64]
-    scheme: str = "pieces"  # how the face was meshed: the scheme asked for, "grid", "mapped", "submapped"
+    scheme: str = (
+        "pieces"  # how the face was meshed: the scheme asked for, "grid", "mapped", "submapped", "ogrid"
+    )
     unmapped: str = ""  # a mappable face meshed by pieces: why
     rows: tuple[str, ...] = ()  # with layers: the rows cut short or left out, and why
     cracks: tuple[int, ...] = ()  # the slit edges meshed as cracks (cadquad.cad.crack)
@@ -508,6 +513,13 @@ def _mesh_face(
         uv = np.concatenate([u for u, _ in loops2d])[first][inv]
         cuts = np.cumsum([len(g) for g in coarse])[:-1]
         loops2d = [(u, m) for u, (_, m) in zip(np.split(uv, cuts), loops2d, strict=True)]
+    elif plan and len(loops) == 2 and (index in plan.ogrids or index in plan.dropped):
+        fm, unmapped = plan.dropped.get(index, None), plan.dropped.get(index, "")
+        if index in plan.ogrids:  # its four patches' grids; else the pieces, named with why
+            fm, why = _ogrid.mesh_face(plan.ogrids[index], loops2d, size)
+            if fm is not None:
+                return _FaceResult(fm, frame, loops, tuple(flips), z, o, "ogrid")
+            unmapped = f"face_{index}: not an O-grid: {why}"
     elif scheme == "pieces" and len(loops) == 1 and not isinstance(size, Field):  # graded: pieces only
         # A rectangle-like face with matched sides: its grid at once, not a few ms of pieces.
         fm = None if any(j in disc.curve_mid for j, _ in loops[0]) else grid_face(*loops2d[0])

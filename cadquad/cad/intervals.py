@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.cad import ogrid as _ogrid
 from cadquad.cad.topology import Topology
 from cadquad.cad.turns import CORNER_DEG, STRAIGHT_DEG, cut_needs, face_turns, fine_turns
 from cadquad.cad.turns import directions as _directions
@@ -106,12 +107,18 @@ class Assignment:
         with why (``"face_i: ..."``).
     turns : dict of int -> tuple of int
         Each face left submappable: its vertices' turns (:func:`face_turns`).
+    ogrids : dict of int -> OGrid
+        Each face left an O-grid (:mod:`cadquad.cad.ogrid`), with its counts.
+    split : frozenset of int
+        The hole edges every O-grid candidate divides at its cuts' ends, kept or not.
     """
 
     counts: dict[int, int]
     corners: dict[int, tuple[int, int, int, int]] = field(default_factory=dict)
     dropped: dict[int, str] = field(default_factory=dict)
     turns: dict[int, tuple[int, ...]] = field(default_factory=dict)
+    ogrids: dict[int, _ogrid.OGrid] = field(default_factory=dict)
+    split: frozenset[int] = frozenset()
 
 
 def face_sides(
@@ -203,6 +210,11 @@ def assign(
     across: dict[int, tuple[int, int]] = {}  # the least count of sides 0 and 2, 1 and 3
     turns: dict[int, tuple[int, ...]] = {}
     cuts: dict[int, list[tuple[dict[int, float], int]]] = {}  # a submapped face's cuts' least counts
+    dropped: dict[int, str] = {}
+    ogrids, pseudo, lo, free = _ogrids(topo, faces, loops, counts, size, cache, dropped)
+    for og in ogrids.values():  # each patch one more face of four sides
+        for k, (sd, need) in og.patches().items():
+            sides[k], across[k], pseudo[k] = sd, need, og.face
     for i in faces:  # a loop over CAD faces
         if len(loops[i]) != 1:
             continue
@@ -224,11 +236,10 @@ def assign(
                 width[i] = _widths(topo, i, loops[i][0], c, cache)
                 across[i] = (_least(width[i][0], size), _least(width[i][1], size))
     out = dict(counts)
-    dropped: dict[int, str] = {}
     for group in _components(sides):  # a loop over groups of faces tied by their edges
         rounds = 0
         while group:
-            n, why = _solve({i: sides[i] for i in group}, counts, across, cuts)
+            n, why = _solve({i: sides[i] for i in group}, lo, across, cuts, free)
             if not why and size is not None and rounds < _PREDICTION_ROUNDS:
                 # The grid's lines across slant where opposite sides' nodes do not line up
                 # (a side of unevenly divided edges): raise the faces' bounds to what these
@@ -253,18 +264,87 @@ def assign(
                 rounds += 1
                 if grown and not why:
                     continue
+            if not why:  # the O-grid faces' arcs and patches on these counts
+                why = _ogrid_checks(topo, ogrids, pseudo, group, n, lo, out, size)
             if not why:
                 out.update(n)
                 break
             for i, reason in why.items():
+                if i in pseudo:  # a patch: its face, all four patches left out
+                    f = pseudo[i]
+                    dropped[f] = (
+                        reason if reason.startswith("face_") else f"face_{f}: not an O-grid: {reason}"
+                    )
+                    group[:] = [g for g in group if pseudo.get(g) != f]
+                    continue
                 dropped[i] = f"face_{i}: not {'submapped' if i in turns else 'mapped'}: {reason}"
                 group.remove(i)
+    kept = {f: og.counted(out) for f, og in ogrids.items() if f not in dropped}
+    for og in kept.values():
+        out.update(og.edge_counts())
     return Assignment(
-        out,
+        {j: c for j, c in out.items() if j >= 0},
         {i: c for i, c in corners.items() if i not in dropped},
         dropped,
         {i: t for i, t in turns.items() if i not in dropped},
+        kept,
+        frozenset(j for og in ogrids.values() for j in og.split),
     )
+
+
+def _ogrids(
+    topo: Topology,
+    faces: Sequence[int],
+    loops: dict[int, list[list[tuple[int, bool]]]],
+    counts: dict[int, int],
+    size: float | None,
+    cache: dict,
+    dropped: dict[int, str],
+) -> tuple[dict[int, _ogrid.OGrid], dict[int, int], dict[int, int], set[int]]:
+    """The O-grid candidates (:func:`cadquad.cad.ogrid.detect`; the refused ones into
+    ``dropped``), an empty map of patches to faces, the least counts with theirs, and the
+    variables whose refinement the program does not bound."""
+    ogrids: dict[int, _ogrid.OGrid] = {}
+    lo, free = dict(counts), set()
+    holders: dict[int, list[int]] = {}
+    for i in faces:  # a loop over CAD faces: who holds each edge
+        for j in {j for loop in loops[i] for j, _ in loop}:
+            holders.setdefault(j, []).append(i)
+    for i in faces if size is not None else ():
+        if len(loops[i]) != 2:
+            continue
+        c = face_sides(topo, i, loops[i][0], cache)
+        og = None if c is None else _ogrid.detect(topo, i, loops[i], c, counts, size, holders)
+        if isinstance(og, str):
+            dropped[i] = og
+        elif og is not None:
+            ogrids[i] = og
+            lo.update(og.lo)
+            free |= og.free
+    return ogrids, {}, lo, free
+
+
+def _ogrid_checks(
+    topo: Topology,
+    ogrids: dict[int, _ogrid.OGrid],
+    pseudo: dict[int, int],
+    group: list[int],
+    n: dict[int, int],
+    lo: dict[int, int],
+    counts: dict[int, int],
+    size: float | None,
+) -> dict[int, str]:
+    """The first O-grid face of the group whose arcs these counts divide too finely or whose
+    patches' grids are refused, by one of its patches, with why."""
+    for f in sorted({pseudo[i] for i in group if i in pseudo}):  # a loop over O-grid faces
+        og = ogrids[f]
+        why = _ogrid.too_fine(og, n, lo)
+        if not why:
+            og = og.counted(n)
+            why = _ogrid.check(topo, og, {**counts, **n, **og.edge_counts()}, size)  # type: ignore[arg-type]
+        if why:
+            return {next(i for i in group if pseudo.get(i) == f): why}
+    return {}
 
 
 def reassign(
@@ -360,9 +440,11 @@ def _solve(
     lo_counts: dict[int, int],
     across: dict[int, tuple[int, int]],
     cuts: dict[int, list[tuple[dict[int, float], int]]] | None = None,
+    free: set[int] | None = None,
 ) -> tuple[dict[int, int], dict[int, str]]:
     """One component's counts, or the faces to leave out and why (``cuts``: submapped
-    faces' further bounds, :func:`cadquad.cad.turns.cut_needs`)."""
+    faces' further bounds, :func:`cadquad.cad.turns.cut_needs`; ``free``: variables whose
+    refinement :data:`MAX_REFINEMENT` does not bound, an O-grid's hole and cuts)."""
     edges = sorted({j for sd in sides.values() for side in sd for j in side})
     index = {j: k for k, j in enumerate(edges)}
     lo = np.array([lo_counts[j] for j in edges], dtype=np.int64)
@@ -397,6 +479,8 @@ def _solve(
         if n is None:
             return {}, _conflicts(rows, lo, list(sides))
     ratio = n / lo
+    if free:
+        ratio[np.array([j in free for j in edges])] = 1.0
     if ratio.max() <= MAX_REFINEMENT:
         return dict(zip(edges, n.tolist(), strict=True)), {}
     extra = {i: sum(ratio[index[j]] - 1.0 for side in sd for j in side) for i, sd in sides.items()}

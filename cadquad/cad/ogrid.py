@@ -1,0 +1,541 @@
+"""O-grid CAD faces: a mappable face with one smooth hole, cut into four mapped patches.
+
+A planar face is an *O-grid face* when its outer loop is mappable (four corners, as
+:func:`cadquad.cad.intervals.face_sides` finds them) and it has exactly one inner loop
+that is a smooth closed curve (a circle, an ellipse, a slot of arcs and tangent lines:
+no vertex turning more than :data:`MAX_HOLE_TURN_DEG`), touching the outer loop nowhere.
+:func:`detect` cuts it from each corner ``P_i`` straight to the point ``Q_i`` where the
+ray from the hole's centroid through that corner leaves the hole (snapped to a hole
+vertex within :data:`SNAP` of a quarter of the hole's perimeter): four patches, patch
+``i`` bounded by outer side ``i``, cut ``i + 1``, the hole's arc from ``Q_i`` to
+``Q_{i+1}`` and cut ``i``. A face is refused, with why, when a cut crosses the hole or
+the outer loop, the cuts' ends are not in the corners' order around the hole, one cut is
+more than :data:`MAX_CUT_RATIO` times another (an off-centre hole), or a hole edge with a
+cut end inside it bounds another meshed face too (its nodes are then no longer the
+uniform division that face has).
+
+In the part-wide interval program (:mod:`cadquad.cad.intervals`) each patch is one more
+four-sided face: outer side ``i`` against the arc, one cut variable against itself (so
+all four cuts are equal), the cut covering the longest cut and the farthest an outer
+side is from its arc over ``2 size``. The hole is divided at its vertices and the cut
+ends into *segments*, each one variable (an edge with no cut end inside is its own
+variable; the pieces of an edge with cut ends inside are new ones, their sum that edge's
+count), each arc's count spread over its pieces of edges in proportion to their length
+(:meth:`OGrid.counted`), each piece divided evenly in arc length. The arcs may be
+divided up to :data:`MAX_HOLE_REFINEMENT` times as finely as their own rules ask (finer
+near the hole is what an O-grid is for), not more. With the counts known,
+:func:`check` meshes the patches on the nodes the edges will have
+(:func:`cadquad.schemes.pieces.submap.submap_face`'s transfinite grid; every quad
+strictly convex, no edge longer than ``size``), so a face refused there is solved out of
+the program again; :func:`mesh_face` makes the same grid on the face's own nodes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cadquad._base.tolerance import TOL
+from cadquad.cad.topology import CadEdge, Topology
+from cadquad.cad.turns import STRAIGHT_DEG, end_tangents, least_count
+
+__all__ = [
+    "OGrid",
+    "detect",
+    "check",
+    "mesh_face",
+    "fill",
+    "MAX_HOLE_TURN_DEG",
+    "MAX_CUT_RATIO",
+    "MAX_HOLE_REFINEMENT",
+    "SNAP",
+]
+
+#: The hole's loop turns by at most this at any vertex (a smooth curve).
+MAX_HOLE_TURN_DEG = STRAIGHT_DEG
+
+#: The longest cut is at most this many times the shortest: all four are divided alike, so
+#: an off-centre hole would give rows twice as long on one side as on the other.
+MAX_CUT_RATIO = 2.0
+
+#: A hole arc's count is at most this many times what its own size, turn and chord rules ask.
+MAX_HOLE_REFINEMENT = 4.0
+
+#: A cut end within this fraction of a quarter of the hole's perimeter of a hole vertex is
+#: put on the vertex (no sliver of a segment beside it).
+SNAP = 0.2
+
+#: Points per curved edge where the hole is found and cut.
+_SAMPLES = 64
+
+#: Pseudo variables (the hole's pieces of edges, the cut) and pseudo faces (the patches)
+#: in the program are negative, per face ``i`` from ``-(i + 1) * _SPAN``.
+_SPAN = 1 << 20
+
+
+@dataclass(frozen=True)
+class OGrid:
+    """One O-grid face: its cuts, its hole's segments and (once solved) their counts.
+
+    Attributes
+    ----------
+    face : int
+    outer : tuple of (edge, forward)
+        The outer loop counter-clockwise in the face's frame, from corner 0.
+    side_start : tuple of 4 int
+        The positions in ``outer`` where each side starts (side ``i`` from corner ``i``).
+    corner_uv, hole_uv : (4, 2) float64
+        The cuts' ends ``P_i`` on the corners and ``Q_i`` on the hole, in the face's frame.
+    segs : tuple of (var, edge, forward, t0, t1)
+        The hole counter-clockwise from ``Q_0``, in segments: the variable, the CAD edge,
+        whether the walk runs along the edge, and its arc-length fractions along the walk.
+    arcs : tuple of 4 tuple of int
+        Each arc's segments (indices into ``segs``), from ``Q_i`` to ``Q_{i+1}``.
+    split : tuple of int
+        The hole edges with a cut end inside (divided by their segments).
+    cut : int
+        The cuts' variable.
+    lo : dict of int -> int
+        The pseudo variables' least counts.
+    need : int
+        The cuts' least count.
+    free : frozenset of int
+        The variables whose refinement :data:`MAX_HOLE_REFINEMENT` bounds instead of the
+        program's rule (no other face holds them).
+    counts : dict of int -> int
+        After :meth:`counted`: every segment variable's and the cut's count.
+    """
+
+    face: int
+    outer: tuple[tuple[int, bool], ...]
+    side_start: tuple[int, int, int, int]
+    corner_uv: NDArray[np.float64]
+    hole_uv: NDArray[np.float64]
+    segs: tuple[tuple[int, int, bool, float, float], ...]
+    arcs: tuple[tuple[int, ...], ...]
+    split: tuple[int, ...]
+    cut: int
+    lo: dict[int, int]
+    need: int
+    free: frozenset[int]
+    counts: dict[int, int] | None = None
+
+    def sides(self) -> list[list[int]]:
+        """The outer sides' edges, counter-clockwise from corner 0."""
+        cuts = [*self.side_start, len(self.outer)]
+        return [[j for j, _ in self.outer[cuts[s] : cuts[s + 1]]] for s in range(4)]
+
+    def patches(self) -> dict[int, tuple[list[list[int]], tuple[int, int]]]:
+        """The four patches as the program's faces: pseudo face id -> (its four sides'
+        variables, its least counts across: sides 0 and 1)."""
+        out = {}
+        for k, side in enumerate(self.sides()):
+            arc = [self.segs[m][0] for m in self.arcs[k]]
+            out[-(self.face + 1) * _SPAN - k] = ([side, [self.cut], arc, [self.cut]], (1, self.need))
+        return out
+
+    def counted(self, n: dict[int, int]) -> OGrid:
+        """These counts solved (``n``, by variable): each arc's count spread over its
+        pieces of split edges in proportion to their length (the program sees them tied
+        only through the arc's sum, so any spread costs it the same)."""
+        counts = {self.cut: int(n[self.cut])}
+        for arc in self.arcs:  # a loop over the four arcs, then over their segments
+            var = [self.segs[m][0] for m in arc]
+            total = sum(int(n[v]) for v in var)
+            mine = [m for m in arc if self.segs[m][0] < 0]
+            for v in var:
+                counts[v] = int(n[v])
+            if not mine:
+                continue
+            left = total - sum(int(n[v]) for v in var if v >= 0)
+            share = np.array([self.segs[m][4] - self.segs[m][3] for m in mine])
+            lo = np.array([self.lo[self.segs[m][0]] for m in mine], dtype=np.int64)
+            target = left * share / share.sum()
+            got = np.maximum(lo, np.floor(target).astype(np.int64))
+            while got.sum() < left:  # a loop over a few segments: the largest shortfall first
+                got[int(np.argmax(target - got))] += 1
+            while got.sum() > left:
+                k = np.flatnonzero(got > lo)
+                got[k[int(np.argmin((target - got)[k]))]] -= 1
+            for m, g in zip(mine, got.tolist(), strict=True):
+                counts[self.segs[m][0]] = g
+        return replace(self, counts=counts)
+
+    def edge_counts(self) -> dict[int, int]:
+        """The split edges' counts: the sums of their segments'."""
+        out: dict[int, int] = {}
+        for var, j, *_ in self.segs:
+            if j in self.split:
+                out[j] = out.get(j, 0) + self.counts[var]  # type: ignore[index]
+        return out
+
+
+def _frame(topo: Topology, i: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Face ``i``'s origin and frame axes, as :func:`cadquad.cad.faces._mesh_face` takes them."""
+    face = topo.faces[i]
+    z, x = face.normal, face.x_dir
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+    return face.origin, np.stack([x, y], axis=1)
+
+
+def _points_at(edge: CadEdge, t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The edge's points at arc-length fractions ``t`` (along its own direction), (n, 3):
+    exactly on a circle (its centre and axes from three samples), on any other curve by
+    interpolating a fine equal arc-length sampling."""
+    t = np.asarray(t, dtype=np.float64)
+    if edge.kind == "CIRCLE" and edge.radius > 0:
+        p = edge.sample(4)
+        a, b = p[0] - p[2], p[1] - p[2]
+        axb = np.cross(a, b)
+        centre = p[2] + np.cross((a @ a) * b - (b @ b) * a, axb) / (2.0 * (axb @ axb))
+        u = (p[0] - centre) / np.linalg.norm(p[0] - centre)
+        v = (p[1] - centre) - ((p[1] - centre) @ u) * u
+        v /= np.linalg.norm(v)
+        ang = t[:, None] * (edge.length / edge.radius)
+        return centre + edge.radius * (np.cos(ang) * u + np.sin(ang) * v)
+    k = max(1024, 16 * len(t))
+    q = edge.sample(k)
+    x = np.clip(t, 0.0, 1.0) * k
+    lo = np.minimum(np.floor(x).astype(np.int64), k - 1)
+    f = (x - lo)[:, None]
+    return (1.0 - f) * q[lo] + f * q[lo + 1]
+
+
+def _walk(topo: Topology, chain: Sequence[tuple[int, bool]], o, frame) -> list[NDArray[np.float64]]:
+    """Each edge's points in the walk's direction, in the face's frame."""
+    out = []
+    for j, fwd in chain:  # a loop over CAD edges
+        e = topo.edges[j]
+        p = topo.vertices[[e.start, e.end]] if e.kind == "LINE" else e.sample(_SAMPLES)
+        out.append((p[:: 1 if fwd else -1] - o) @ frame)
+    return out
+
+
+def _ccw(chain, pts) -> tuple[list[tuple[int, bool]], list[NDArray[np.float64]], bool]:
+    """The loop counter-clockwise (reversed when it is not), from the same first vertex."""
+    ring = np.concatenate([p[:-1] for p in pts])
+    nxt = np.roll(ring, -1, axis=0)
+    if float((ring[:, 0] * nxt[:, 1] - nxt[:, 0] * ring[:, 1]).sum()) > 0:
+        return list(chain), pts, False
+    return [(j, not f) for j, f in reversed(chain)], [p[::-1] for p in reversed(pts)], True
+
+
+def detect(
+    topo: Topology,
+    i: int,
+    loops: Sequence[Sequence[tuple[int, bool]]],
+    corners: Sequence[int],
+    counts: dict[int, int],
+    size: float,
+    holders: dict[int, list[int]],
+) -> OGrid | str | None:
+    """Face ``i`` as an O-grid face, why not (``"face_i: not an O-grid: ..."``), or ``None``
+    when it is not one in shape (its hole not one smooth loop apart from the outer one).
+
+    Parameters
+    ----------
+    topo, i
+    loops : two chains
+        The outer loop and the hole, as :func:`cadquad.cad.faces._chain` walks them.
+    corners : 4 int
+        The outer loop's corners, as :func:`cadquad.cad.intervals.face_sides` gives them.
+    counts : dict of int -> int
+        The edges' initial counts.
+    size : float
+    holders : dict of int -> list of int
+        The meshed faces holding each edge.
+    """
+    import shapely
+
+    def no(why: str) -> str:
+        return f"face_{i}: not an O-grid: {why}"
+
+    outer, hole = (list(c) for c in loops)
+    ends = {v for j, _ in outer for v in (topo.edges[j].start, topo.edges[j].end)}
+    if any(v in ends for j, _ in hole for v in (topo.edges[j].start, topo.edges[j].end)):
+        return None  # the hole touches the outer loop
+    o, frame = _frame(topo, i)
+    hole, hpts, _ = _ccw(hole, _walk(topo, hole, o, frame))
+    tin = np.array([end_tangents(p)[1] for p in hpts])  # each edge's end, its successor's start
+    tout = np.roll(np.array([end_tangents(p)[0] for p in hpts]), -1, axis=0)
+    turn = np.degrees(
+        np.abs(np.arctan2(tin[:, 0] * tout[:, 1] - tin[:, 1] * tout[:, 0], (tin * tout).sum(1)))
+    )
+    if float(turn.max()) > MAX_HOLE_TURN_DEG:
+        return None  # a hole with corners: not a smooth curve
+    opts = _walk(topo, outer, o, frame)
+    outer_ccw, _, flipped = _ccw(outer, opts)
+    k = len(outer)
+    pos = sorted(((k - c) % k for c in corners) if flipped else corners)
+    # The corners' uv: each starts its edge in the counter-clockwise walk.
+    ouv = _walk(topo, outer_ccw, o, frame)
+    corner_uv = np.array([ouv[p][0] for p in pos])
+    ring_o = shapely.LinearRing(np.concatenate([p[:-1] for p in ouv]))
+    hring = np.concatenate([p[:-1] for p in hpts])
+    lengths = np.array([topo.edges[j].length for j, _ in hole])
+    start = np.concatenate([[0.0], np.cumsum(lengths)])
+    perimeter = float(start[-1])
+    # Each sample's arc length along the hole: samples are at equal arc length on an edge.
+    s_of = np.concatenate(
+        [start[m] + lengths[m] * np.arange(len(p) - 1) / (len(p) - 1) for m, p in enumerate(hpts)]
+    )
+    g = np.asarray(shapely.Polygon(hring).centroid.coords[0])
+    a, b = hring, np.roll(hring, -1, axis=0)
+    s_b = np.append(s_of[1:], perimeter)
+    cut_s = []
+    for p in corner_uv:  # a loop over the four corners: the hole point toward each
+        d, e = p - g, b - a
+        den = d[0] * e[:, 1] - d[1] * e[:, 0]
+        w = a - g
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den  # along the ray, 1 at the corner
+            mu = (w[:, 0] * d[1] - w[:, 1] * d[0]) / den  # along the hole's segment
+        hit = (np.abs(den) > TOL.divisor) & (mu >= 0) & (mu <= 1) & (lam > 0) & (lam < 1)
+        if not hit.any():
+            return no("a ray from its hole's centroid to a corner does not leave the hole")
+        m = int(np.flatnonzero(hit)[np.argmax(lam[hit])])
+        cut_s.append(float(s_of[m] + mu[m] * (s_b[m] - s_of[m])))
+    # Snap to the hole's vertices, then the cuts' order around the hole.
+    for c, s in enumerate(cut_s):
+        gap = np.abs((start[:-1] - s + perimeter / 2) % perimeter - perimeter / 2)
+        if gap.min() <= SNAP * perimeter / 4:
+            cut_s[c] = float(start[int(np.argmin(gap))])
+    rel = (np.array(cut_s) - cut_s[0]) % perimeter
+    if not (np.diff(rel) > TOL.count * perimeter).all():
+        return no("its cuts' ends on the hole are not in its corners' order")
+    # Breakpoints: the hole's vertices and the cut ends, as (edge position, fraction).
+    edge_of = [min(int(np.searchsorted(start, s, side="right")) - 1, len(hole) - 1) for s in cut_s]
+    frac = [(s - start[m]) / lengths[m] for s, m in zip(cut_s, edge_of, strict=True)]
+    cut_at = [(m, 0.0 if f <= TOL.count else f) for m, f in zip(edge_of, frac, strict=True)]
+    points = sorted({(m, 0.0) for m in range(len(hole))} | set(cut_at))
+    split = sorted({hole[m][0] for m, f in cut_at if f > 0.0})
+    for j in split:
+        others = [h for h in holders.get(j, []) if h != i]
+        if others:
+            return no(f"its hole's edge_{j}, to be divided at a cut's end, also bounds face_{others[0]}")
+    # The cuts: inside the face, crossing neither loop.
+    hole_pts = {}
+    for m, f in cut_at:
+        j, fwd = hole[m]
+        q = _points_at(topo.edges[j], np.array([f if fwd else 1.0 - f]))
+        hole_pts[m, f] = ((q - o) @ frame)[0]
+    hole_uv = np.array([hole_pts[c] for c in cut_at])
+    ring_h = shapely.LinearRing(hring)
+    region = shapely.Polygon(ring_o, [ring_h])
+    span = float(np.ptp(np.concatenate([corner_uv, hring]), axis=0).max())
+    length = np.hypot(*(corner_uv - hole_uv).T)
+    for c in range(4):
+        p, q = corner_uv[c], hole_uv[c]
+        eps = 1e3 * TOL.merge_nodes * span / max(length[c], TOL.divisor)
+        inner = shapely.LineString([p + eps * (q - p), q + eps * (p - q)])
+        if inner.intersects(ring_o) or inner.intersects(ring_h) or not region.contains(inner.centroid):
+            return no(f"its cut from corner ({p[0]:.4g}, {p[1]:.4g}) to its hole crosses a loop")
+    if length.max() > MAX_CUT_RATIO * length.min():
+        return no(
+            f"its hole is off-centre: its cuts are {length.min():.4g} to {length.max():.4g} long "
+            f"(at most {MAX_CUT_RATIO:g} times)"
+        )
+    # Segments from Q_0 on, counter-clockwise.
+    first = points.index(cut_at[0])
+    order = points[first:] + points[:first]
+    base = -(i + 1) * _SPAN
+    segs, lo = [], {}
+    for n, (m, f0) in enumerate(order):
+        m1, f1 = order[(n + 1) % len(order)]
+        t1 = f1 if m1 == m and f1 > f0 else 1.0
+        j, fwd = hole[m]
+        if f0 == 0.0 and t1 == 1.0 and j not in split:
+            var = j
+        else:
+            var = base - 1 - n
+            lo[var] = max(1, math.ceil(counts[j] * (t1 - f0) - TOL.count))
+        segs.append((var, j, fwd, f0, t1))
+    at = [order.index(c) for c in cut_at]
+    arcs = tuple(tuple(range(at[c], at[c + 1] if c < 3 else len(order))) for c in range(4))
+    # The cuts cover the longest cut and the farthest an outer side is from its arc.
+    ts = [0, *np.cumsum([len(p) - 1 for p in ouv]).tolist()]
+    oring = np.concatenate([p[:-1] for p in ouv])
+    far = float(length.max())
+    for c in range(4):
+        lo_c, hi_c = ts[pos[c]], ts[pos[(c + 1) % 4]] if c < 3 else len(oring)
+        side = shapely.LineString(np.concatenate([oring[lo_c:hi_c], oring[hi_c % len(oring)][None]]))
+        s0, s1 = cut_s[c], cut_s[(c + 1) % 4]
+        s1 = s1 if s1 > s0 else s1 + perimeter
+        arc = np.concatenate([hring, hring])[
+            (np.concatenate([s_of, s_of + perimeter]) >= s0 - TOL.count)
+            & (np.concatenate([s_of, s_of + perimeter]) <= s1 + TOL.count)
+        ]
+        arc = np.concatenate([hole_uv[c][None], arc, hole_uv[(c + 1) % 4][None]])
+        far = max(far, side.hausdorff_distance(shapely.LineString(arc)))
+    cut = base
+    lo[cut] = least_count(far, size)
+    free = {v for v, *_ in segs} | {cut}
+    return OGrid(
+        i,
+        tuple(outer_ccw[pos[0] :] + outer_ccw[: pos[0]]),
+        tuple((p - pos[0]) % k for p in pos),  # type: ignore[arg-type]
+        corner_uv,
+        hole_uv,
+        tuple(segs),
+        arcs,
+        tuple(split),
+        cut,
+        lo,
+        lo[cut],
+        frozenset(free),
+    )
+
+
+def too_fine(og: OGrid, n: dict[int, int], lo: dict[int, int]) -> str:
+    """Why these counts (``n``) divide one of the hole's arcs more than
+    :data:`MAX_HOLE_REFINEMENT` times as finely as its least counts (``lo``) ask, or ``""``."""
+    for c, arc in enumerate(og.arcs):  # a loop over the four arcs
+        var = [og.segs[m][0] for m in arc]
+        got, want = sum(int(n[v]) for v in var), sum(int(lo[v]) for v in var)
+        if got > MAX_HOLE_REFINEMENT * want:
+            return (
+                f"its hole's arc {c} would be divided into {got} coarse pieces instead of {want} "
+                f"({got / want:.3g} times finer; at most {MAX_HOLE_REFINEMENT:g})"
+            )
+    return ""
+
+
+def _segment(topo: Topology, og: OGrid, m: int) -> NDArray[np.float64]:
+    """Segment ``m``'s nodes and midpoints (3-D, along the walk, both ends): divided evenly
+    in arc length into twice its count."""
+    var, j, fwd, t0, t1 = og.segs[m]
+    t = np.linspace(t0, t1, 4 * og.counts[var] + 1)  # type: ignore[index]
+    return _points_at(topo.edges[j], t if fwd else 1.0 - t)
+
+
+def _hole_fine(topo: Topology, og: OGrid) -> dict[int, NDArray[np.float64]]:
+    """The split edges' nodes and midpoints (3-D, along each edge's own direction), as
+    :class:`~cadquad.cad.discretization.Discretization` takes an edge's samples."""
+    parts: dict[int, list[NDArray[np.float64]]] = {}
+    for var, j, fwd, t0, t1 in og.segs:  # a loop over the hole's segments
+        if j in og.split:
+            t = np.linspace(t0, t1, 4 * og.counts[var] + 1)  # type: ignore[index]
+            parts.setdefault(j, []).append(t if fwd else 1.0 - t)
+    # Along the edge's own direction, each joint once (the same fractions from both sides).
+    return {j: _points_at(topo.edges[j], np.unique(np.concatenate(ts))) for j, ts in parts.items()}
+
+
+def fill(topo: Topology, ogrids: dict[int, OGrid], split: frozenset[int], samples: dict) -> None:
+    """Put the O-grid faces' split edges' nodes into a :class:`~cadquad.cad.discretization.Discretization`'s
+    ``samples`` (keyed by edge and twice its count), dropping any other division of them
+    (``split``: every candidate's, kept or not)."""
+    for key in [key for key in samples if key[0] in split]:
+        del samples[key]
+    for og in ogrids.values():
+        for j, fine in _hole_fine(topo, og).items():
+            samples[j, (len(fine) - 1) // 2] = fine
+
+
+def _nodes(
+    topo: Topology, og: OGrid, counts: dict[int, int]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The outer loop's fine nodes counter-clockwise from corner 0 and the hole's from
+    ``Q_0``, in the face's frame, as the edges will be divided."""
+    o, frame = _frame(topo, og.face)
+    out = []
+    for j, fwd in og.outer:  # a loop over CAD edges
+        p = topo.edges[j].sample(4 * counts[j])[0::2]  # the nodes, not the curve's midpoints
+        out.append(p[:: 1 if fwd else -1][:-1])
+    for m, (var, j, fwd, *_) in enumerate(og.segs):
+        p = (
+            _segment(topo, og, m)
+            if j in og.split
+            else topo.edges[j].sample(4 * og.counts[var])[:: 1 if fwd else -1]  # type: ignore[index]
+        )
+        out.append(p[0:-1:2])
+    both = (np.concatenate(out) - o) @ frame
+    n_o = 2 * sum(counts[j] for j, _ in og.outer)
+    return both[:n_o], both[n_o:]
+
+
+def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size: float):
+    """The four patches' transfinite grids on the outer loop's fine nodes (counter-clockwise
+    from corner 0) and the hole's (counter-clockwise from ``Q_0``): the points, the quads
+    with the outer loop's nodes numbered ``0 ..``, the hole's on from them, then the cuts'
+    and the patches' own; or ``None`` and why."""
+    from cadquad.schemes.pieces.submap import submap_face
+
+    c2 = 2 * og.counts[og.cut]  # type: ignore[index]
+    arc = [2 * sum(og.counts[og.segs[m][0]] for m in a) for a in og.arcs]  # type: ignore[index]
+    n_o, n_h = len(outer), len(hole)
+    if sum(arc) != n_h or n_o != n_h:
+        return None, f"its outer loop has {n_o} nodes, its hole {n_h}, its arcs {sum(arc)}"
+    at_o = np.concatenate([[0], np.cumsum(arc)])  # outer side i matches arc i
+    span = float(np.ptp(outer, axis=0).max())
+    off = max(
+        float(np.hypot(*(outer[at_o[:4]] - og.corner_uv).T).max()),
+        float(np.hypot(*(hole[at_o[:4]] - og.hole_uv).T).max()),
+    )
+    if off > 1e-6 * span:  # the counts put the cuts' ends elsewhere: not these cuts
+        return None, f"its cuts' ends are {off:.3g} from its nodes"
+    cut_ids = n_o + n_h + np.arange(4 * (c2 - 1)).reshape(4, c2 - 1)  # cut i from its corner inward
+    f = np.linspace(0.0, 1.0, c2 + 1)[1:-1, None]
+    cut_pts = [outer[at_o[c]] + f * (hole[at_o[c]] - outer[at_o[c]]) for c in range(4)]
+    points = [outer, hole, *cut_pts]
+    quads = []
+    first = n_o + n_h + 4 * (c2 - 1)
+    for c in range(4):  # a loop over the four patches
+        d = (c + 1) % 4
+        side = np.arange(at_o[c], at_o[c] + arc[c] + 1) % n_o
+        back = n_o + np.arange(at_o[c] + arc[c], at_o[c] - 1, -1) % n_h  # the hole from Q_{c+1} to Q_c
+        ids = np.concatenate([side, cut_ids[d], back, cut_ids[c][::-1]])
+        xy = np.concatenate([outer[side], cut_pts[d], hole[back - n_o], cut_pts[c][::-1]])
+        corners = np.array([0, arc[c], arc[c] + c2, 2 * arc[c] + c2])
+        fm, why = submap_face(xy[0::2], xy[1::2], corners, size)
+        if fm is None:
+            return None, f"patch {c}: {why}"
+        local = np.concatenate([ids[0::2], ids[1::2], first + np.arange(len(fm.points) - len(xy))])
+        quads.append(local[fm.quads])
+        points.append(fm.points[len(xy) :])
+        first += len(fm.points) - len(xy)
+    return (np.concatenate(points), np.concatenate(quads)), ""
+
+
+def check(topo: Topology, og: OGrid, counts: dict[int, int], size: float) -> str:
+    """Why the patches' grids on these counts are refused (``""`` when taken)."""
+    return _grid(og, *_nodes(topo, og, counts), size)[1]
+
+
+def mesh_face(og: OGrid, loops2d: list, size: float):
+    """The O-grid face's mesh on its loops' nodes (``loops2d`` as
+    :func:`cadquad.cad.faces._mesh_face` has them: the outer loop counter-clockwise, the
+    hole clockwise, each its coarse nodes and midpoints), or ``None`` and why."""
+    from cadquad.schemes.pieces.values import FaceMesh, PlanarPieces
+
+    (oc, om), (hc, hm) = loops2d
+    m0, m1 = len(oc), len(hc)
+    outer = np.empty((2 * m0, 2))
+    outer[0::2], outer[1::2] = oc, om
+    hole = np.empty((2 * m1, 2))
+    hole[0::2], hole[1::2] = hc, hm
+    id_o = np.empty(2 * m0, dtype=np.int64)
+    id_o[0::2], id_o[1::2] = np.arange(m0), m0 + m1 + np.arange(m0)
+    id_h = np.empty(2 * m1, dtype=np.int64)
+    id_h[0::2], id_h[1::2] = m0 + np.arange(m1), 2 * m0 + m1 + np.arange(m1)
+    hole, id_h = np.roll(hole[::-1], 1, axis=0), np.roll(id_h[::-1], 1)  # counter-clockwise
+    a = int(np.argmin(np.hypot(*(oc - og.corner_uv[0]).T))) * 2
+    b = int(np.argmin(np.hypot(*(hole[0::2] - og.hole_uv[0]).T))) * 2
+    outer, id_o = np.roll(outer, -a, axis=0), np.roll(id_o, -a)
+    hole, id_h = np.roll(hole, -b, axis=0), np.roll(id_h, -b)
+    grid, why = _grid(og, outer, hole, size)
+    if grid is None:
+        return None, why
+    pts, quads = grid
+    n_b = 2 * (m0 + m1)
+    new = np.empty(len(pts), dtype=np.int64)
+    new[: 2 * m0] = id_o
+    new[2 * m0 : n_b] = id_h
+    new[n_b:] = n_b + np.arange(len(pts) - n_b)
+    points = np.empty_like(pts)
+    points[new] = pts
+    q = new[quads]
+    return FaceMesh(points, q, n_b, PlanarPieces(points, np.zeros((0, 3), dtype=np.int64), q, len(q))), ""
