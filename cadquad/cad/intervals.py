@@ -236,8 +236,9 @@ def assign(
                 width[i] = _widths(topo, i, loops[i][0], c, cache)
                 across[i] = (_least(width[i][0], size), _least(width[i][1], size))
     out = dict(counts)
-    for group in _components(sides):  # a loop over groups of faces tied by their edges
-        rounds = 0
+    todo, across0 = _components(sides), dict(across)
+    while todo:  # a loop over groups of faces tied by their edges
+        group, rounds = todo.pop(), 0
         while group:
             n, why = _solve({i: sides[i] for i in group}, lo, across, cuts, free)
             if not why and size is not None and rounds < _PREDICTION_ROUNDS:
@@ -269,14 +270,16 @@ def assign(
             if not why:
                 out.update(n)
                 break
+            if any(i in pseudo for i in why):  # an O-grid face left out: the others solved as if
+                # it had never been in (their components, their bounds as they were)
+                i = next(i for i in why if i in pseudo)
+                f, reason = pseudo[i], why[i]
+                dropped[f] = reason if reason.startswith("face_") else f"face_{f}: not an O-grid: {reason}"
+                rest = [g for g in group if pseudo.get(g) != f]
+                across.update({g: across0[g] for g in rest if g in across0})
+                todo.extend(_components({g: sides[g] for g in rest}))
+                break
             for i, reason in why.items():
-                if i in pseudo:  # a patch: its face, all four patches left out
-                    f = pseudo[i]
-                    dropped[f] = (
-                        reason if reason.startswith("face_") else f"face_{f}: not an O-grid: {reason}"
-                    )
-                    group[:] = [g for g in group if pseudo.get(g) != f]
-                    continue
                 dropped[i] = f"face_{i}: not {'submapped' if i in turns else 'mapped'}: {reason}"
                 group.remove(i)
     kept = {f: og.counted(out) for f, og in ogrids.items() if f not in dropped}

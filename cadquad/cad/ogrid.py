@@ -53,6 +53,7 @@ __all__ = [
     "MAX_CUT_RATIO",
     "MAX_HOLE_REFINEMENT",
     "SNAP",
+    "MIN_SCALED_JACOBIAN",
 ]
 
 #: The hole's loop turns by at most this at any vertex (a smooth curve).
@@ -65,12 +66,22 @@ MAX_CUT_RATIO = 2.0
 #: A hole arc's count is at most this many times what its own size, turn and chord rules ask.
 MAX_HOLE_REFINEMENT = 4.0
 
+#: The patches' worst quad has at least this scaled Jacobian (the lower end of its
+#: acceptable range, :data:`cadquad.quality.ACCEPTABLE`): a skewed O-grid is worse than the
+#: pieces, whose worst quads are about 0.7.
+MIN_SCALED_JACOBIAN = 0.5
+
 #: A cut end within this fraction of a quarter of the hole's perimeter of a hole vertex is
 #: put on the vertex (no sliver of a segment beside it).
 SNAP = 0.2
 
 #: Points per curved edge where the hole is found and cut.
 _SAMPLES = 64
+
+#: A cut's end on the hole is the point the ray from the hole's centroid through the corner
+#: leaves it, unless another hole point makes the cut's least angle with the loops (at the
+#: corner and at the hole) larger by more than this many degrees.
+_BETTER_DEG = 5.0
 
 #: Pseudo variables (the hole's pieces of edges, the cut) and pseudo faces (the patches)
 #: in the program are negative, per face ``i`` from ``-(i + 1) * _SPAN``.
@@ -205,6 +216,12 @@ def _points_at(edge: CadEdge, t: NDArray[np.float64]) -> NDArray[np.float64]:
     return (1.0 - f) * q[lo] + f * q[lo + 1]
 
 
+def _angle(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The angle between rows of ``u`` and ``v`` (degrees, 0 to 180)."""
+    cross = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return np.degrees(np.arctan2(np.abs(cross), (u * v).sum(axis=-1)))
+
+
 def _walk(topo: Topology, chain: Sequence[tuple[int, bool]], o, frame) -> list[NDArray[np.float64]]:
     """Each edge's points in the walk's direction, in the face's frame."""
     out = []
@@ -286,8 +303,14 @@ def detect(
     g = np.asarray(shapely.Polygon(hring).centroid.coords[0])
     a, b = hring, np.roll(hring, -1, axis=0)
     s_b = np.append(s_of[1:], perimeter)
-    cut_s = []
-    for p in corner_uv:  # a loop over the four corners: the hole point toward each
+    ring_h = shapely.LinearRing(hring)
+    region = shapely.Polygon(ring_o, [ring_h])
+    span = float(np.ptp(np.concatenate([corner_uv, hring]), axis=0).max())
+    tau = np.roll(hring, -1, axis=0) - np.roll(hring, 1, axis=0)  # the hole's tangent at each sample
+    cut_s, ray_s = [], []
+    for c, p in enumerate(corner_uv):  # a loop over the four corners: the hole point of each cut
+        t_out = end_tangents(ouv[pos[c]])[0]
+        t_in = end_tangents(ouv[pos[c] - 1])[1]
         d, e = p - g, b - a
         den = d[0] * e[:, 1] - d[1] * e[:, 0]
         w = a - g
@@ -295,18 +318,47 @@ def detect(
             lam = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den  # along the ray, 1 at the corner
             mu = (w[:, 0] * d[1] - w[:, 1] * d[0]) / den  # along the hole's segment
         hit = (np.abs(den) > TOL.divisor) & (mu >= 0) & (mu <= 1) & (lam > 0) & (lam < 1)
-        if not hit.any():
-            return no("a ray from its hole's centroid to a corner does not leave the hole")
-        m = int(np.flatnonzero(hit)[np.argmax(lam[hit])])
-        cut_s.append(float(s_of[m] + mu[m] * (s_b[m] - s_of[m])))
+        # Every hole sample the corner sees, scored by the cut's least angle with the sides
+        # at the corner and with the hole at its end; the centroid's ray unless a sample
+        # beats it by more than _BETTER_DEG (a symmetric face keeps its symmetric cuts).
+        q, t, s_q = hring, tau, s_of
+        if hit.any():  # the centroid's ray, last
+            m = int(np.flatnonzero(hit)[np.argmax(lam[hit])])
+            q = np.concatenate([q, (g + d * lam[m])[None]])
+            t = np.concatenate([t, e[m][None]])
+            s_q = np.append(s_q, s_of[m] + mu[m] * (s_b[m] - s_of[m]))
+        u = q - p
+        score = np.minimum.reduce([_angle(u, t_out), _angle(u, -t_in), _angle(-u, t), _angle(u, t)])
+        eps = (1e3 * TOL.merge_nodes * span / np.maximum(np.hypot(*u.T), TOL.divisor))[:, None]
+        lines = shapely.linestrings(np.stack([p + eps * u, q - eps * u], axis=1))
+        seen = ~(shapely.intersects(lines, ring_o) | shapely.intersects(lines, ring_h))
+        seen &= shapely.contains_xy(region, *(p + 0.5 * u).T)
+        if not seen.any():
+            return no(f"no straight cut from its corner ({p[0]:.4g}, {p[1]:.4g}) reaches its hole")
+        best = int(np.flatnonzero(seen)[np.argmax(score[seen])])
+        ray = hit.any() and bool(seen[-1])
+        if ray and score[-1] >= score[best] - _BETTER_DEG:
+            best = len(q) - 1
+        cut_s.append(float(s_q[best]))
+        ray_s.append(float(s_q[-1]) if ray else math.nan)
     # Snap to the hole's vertices, then the cuts' order around the hole.
     for c, s in enumerate(cut_s):
         gap = np.abs((start[:-1] - s + perimeter / 2) % perimeter - perimeter / 2)
         if gap.min() <= SNAP * perimeter / 4:
             cut_s[c] = float(start[int(np.argmin(gap))])
-    rel = (np.array(cut_s) - cut_s[0]) % perimeter
-    if not (np.diff(rel) > TOL.count * perimeter).all():
-        return no("its cuts' ends on the hole are not in its corners' order")
+    for c, s in enumerate(ray_s):
+        gap = np.abs((start[:-1] - s + perimeter / 2) % perimeter - perimeter / 2)
+        if gap.min() <= SNAP * perimeter / 4:
+            ray_s[c] = float(start[int(np.argmin(gap))])
+
+    def ordered(s: list[float]) -> bool:
+        rel = (np.array(s) - s[0]) % perimeter
+        return bool((np.diff(rel) > TOL.count * perimeter).all())
+
+    if not ordered(cut_s):  # the best cuts of each corner cross: the centroid's rays, if they do not
+        if not ordered(ray_s):
+            return no("its cuts' ends on the hole are not in its corners' order")
+        cut_s = ray_s
     # Breakpoints: the hole's vertices and the cut ends, as (edge position, fraction).
     edge_of = [min(int(np.searchsorted(start, s, side="right")) - 1, len(hole) - 1) for s in cut_s]
     frac = [(s - start[m]) / lengths[m] for s, m in zip(cut_s, edge_of, strict=True)]
@@ -324,9 +376,6 @@ def detect(
         q = _points_at(topo.edges[j], np.array([f if fwd else 1.0 - f]))
         hole_pts[m, f] = ((q - o) @ frame)[0]
     hole_uv = np.array([hole_pts[c] for c in cut_at])
-    ring_h = shapely.LinearRing(hring)
-    region = shapely.Polygon(ring_o, [ring_h])
-    span = float(np.ptp(np.concatenate([corner_uv, hring]), axis=0).max())
     length = np.hypot(*(corner_uv - hole_uv).T)
     for c in range(4):
         p, q = corner_uv[c], hole_uv[c]
@@ -497,7 +546,17 @@ def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size
         quads.append(local[fm.quads])
         points.append(fm.points[len(xy) :])
         first += len(fm.points) - len(xy)
-    return (np.concatenate(points), np.concatenate(quads)), ""
+    pts, q = np.concatenate(points), np.concatenate(quads)
+    xy = pts[q]
+    a, b = np.roll(xy, -1, axis=1) - xy, np.roll(xy, 1, axis=1) - xy
+    sj = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / (np.hypot(*a.T) * np.hypot(*b.T)).T
+    worst = float(sj.min())
+    if worst < MIN_SCALED_JACOBIAN:
+        return (
+            None,
+            f"its patches' worst quad has a scaled Jacobian of {worst:.3g} (at least {MIN_SCALED_JACOBIAN:g})",
+        )
+    return (pts, q), ""
 
 
 def check(topo: Topology, og: OGrid, counts: dict[int, int], size: float) -> str:
