@@ -210,10 +210,18 @@ def _points_at(edge: CadEdge, t: NDArray[np.float64]) -> NDArray[np.float64]:
         return centre + edge.radius * (np.cos(ang) * u + np.sin(ang) * v)
     k = max(1024, 16 * len(t))
     q = edge.sample(k)
+    # Cubic Lagrange interpolation in arc length on four neighbouring samples (exact at
+    # the samples themselves, so at the edge's ends): within about h^4 of the curve.
     x = np.clip(t, 0.0, 1.0) * k
-    lo = np.minimum(np.floor(x).astype(np.int64), k - 1)
-    f = (x - lo)[:, None]
-    return (1.0 - f) * q[lo] + f * q[lo + 1]
+    i0 = np.clip(np.floor(x).astype(np.int64) - 1, 0, k - 3)
+    u = (x - i0)[:, None]
+    w = [
+        -(u - 1) * (u - 2) * (u - 3) / 6,
+        u * (u - 2) * (u - 3) / 2,
+        -u * (u - 1) * (u - 3) / 2,
+        u * (u - 1) * (u - 2) / 6,
+    ]
+    return w[0] * q[i0] + w[1] * q[i0 + 1] + w[2] * q[i0 + 2] + w[3] * q[i0 + 3]
 
 
 def _angle(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -506,7 +514,7 @@ def _nodes(
     return both[:n_o], both[n_o:]
 
 
-def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size: float):
+def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size: float, smooth: bool = True):
     """The four patches' transfinite grids on the outer loop's fine nodes (counter-clockwise
     from corner 0) and the hole's (counter-clockwise from ``Q_0``): the points, the quads
     with the outer loop's nodes numbered ``0 ..``, the hole's on from them, then the cuts'
@@ -547,6 +555,10 @@ def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size
         points.append(fm.points[len(xy) :])
         first += len(fm.points) - len(xy)
     pts, q = np.concatenate(points), np.concatenate(quads)
+    if smooth:  # the cuts' and the patches' nodes (the loops' stay): the grid lines less sheared
+        from cadquad.kernels.smoothing import smooth as _smooth
+
+        pts = np.array(_smooth(pts, q, max_edge=size)[0])
     xy = pts[q]
     a, b = np.roll(xy, -1, axis=1) - xy, np.roll(xy, 1, axis=1) - xy
     sj = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / (np.hypot(*a.T) * np.hypot(*b.T)).T

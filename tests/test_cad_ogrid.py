@@ -1,0 +1,222 @@
+"""O-grid CAD faces: a mappable face with one smooth hole, cut into four transfinite patches.
+
+:func:`cadquad.cad.ogrid.detect` finds the faces and their cuts, the part-wide interval
+program (:func:`cadquad.cad.intervals.assign`) matches each patch's outer side with its
+arc of the hole and the four cuts with each other, and :func:`cadquad.cad.ogrid.mesh_face`
+meshes them. Checked here on build123d plates: the scheme recorded, conformity with the
+walls, every hole node on the hole, no irregular node inside, the counts' constraints,
+and the faces refused (an off-centre hole, a hole edge another face holds, a skewed
+O-grid, a graded size) meshed by the pieces with why.
+"""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+import shapely
+
+import cadquad
+from cadquad.cad import faces as cad_faces
+from cadquad.cad import intervals, ogrid
+from cadquad.cad.topology import CadEdge, CadFace, Topology
+from cadquad.domains.sizing import Refine
+
+bd = pytest.importorskip("build123d")
+
+
+def plate(w=10.0, h=10.0, r=2.0, at=(0.0, 0.0), slot=None):
+    with bd.BuildPart() as p:
+        with bd.BuildSketch():
+            bd.Rectangle(w, h)
+            with bd.Locations(at):
+                if slot:
+                    bd.SlotOverall(*slot, mode=bd.Mode.SUBTRACT)
+                else:
+                    bd.Circle(r, mode=bd.Mode.SUBTRACT)
+        bd.extrude(amount=1)
+    return p.part
+
+
+def quiet_mesh(shape, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the hole's wall is not planar: not meshed
+        return cadquad.mesh(shape, **kw)
+
+
+def face_names(m, scheme):
+    return [f for f, s in zip(m.cad.faces, m.cad.face_schemes, strict=True) if s == scheme]
+
+
+def edge_use(quads):
+    e = np.sort(np.stack([quads, np.roll(quads, -1, axis=1)], axis=-1).reshape(-1, 2), axis=1)
+    return np.unique(e, axis=0, return_counts=True)
+
+
+@pytest.mark.parametrize("size", [1.0, 0.4, 0.15])
+def test_plate_with_a_hole_is_two_ogrid_faces_conforming_with_the_walls(size):
+    m = quiet_mesh(plate(), size=size)
+    m.validate()
+    caps = face_names(m, "ogrid")
+    assert len(caps) == 2 and m.cad.unmapped == ()
+    assert sorted(face_names(m, "grid")) == sorted(f for f in m.cad.faces if f not in caps)
+    edges, n = edge_use(m.quads)
+    # A closed plate but for the hole's wall (not meshed): every mesh edge is in two quads
+    # except the two holes' edges, in one.
+    r = np.hypot(*m.points[edges].mean(axis=1)[:, :2].T)
+    assert (n[r > 2.0 + 1e-6] == 2).all()
+    assert (n[r < 2.0 + 1e-6] == 1).all() and (r < 2.0 + 1e-6).sum() > 0
+    for cap in caps:  # a loop over the two O-grid faces
+        q = m.quads[m.cell_sets[cap]]
+        e, k = edge_use(q)
+        boundary = np.unique(e[k == 1])
+        p = m.points[boundary]
+        rad = np.hypot(p[:, 0], p[:, 1])
+        on_hole = rad < 3.0
+        # Every hole node on the circle; as many on the hole as on the outer loop.
+        assert np.abs(rad[on_hole] - 2.0).max() < 1e-9
+        assert on_hole.sum() == (~on_hole).sum()
+        # A structured grid: no interior node in other than four quads.
+        nodes, val = np.unique(q, return_counts=True)
+        assert (val[~np.isin(nodes, boundary)] == 4).all()
+        longest = np.hypot(*np.diff(m.points[e], axis=1)[:, 0, :2].T).max()
+        assert longest <= size * (1 + 1e-9)
+
+
+def test_slot_and_ellipse_holes():
+    m = quiet_mesh(plate(slot=(5.0, 2.0)), size=0.4)
+    m.validate()
+    caps = face_names(m, "ogrid")
+    assert len(caps) == 2
+    slot = shapely.LineString([(-1.5, 0), (1.5, 0)]).buffer(1.0, quad_segs=256).exterior
+    q = m.quads[m.cell_sets[caps[0]]]
+    e, k = edge_use(q)
+    p = m.points[np.unique(e[k == 1])]
+    near = np.abs(p[:, 0]) < 2.6
+    inner = p[near & (np.abs(p[:, 1]) < 1.1)]
+    d = shapely.distance(slot, shapely.points(inner[:, :2]))
+    assert len(inner) > 8 and d.max() < 1e-3  # on the slot (its arcs sampled 1024 times here)
+
+    with bd.BuildPart() as p:
+        with bd.BuildSketch():
+            bd.Rectangle(10, 8)
+            bd.Ellipse(3, 2, mode=bd.Mode.SUBTRACT)
+        bd.extrude(amount=1)
+    m = quiet_mesh(p.part, size=0.4)
+    m.validate()
+    assert len(face_names(m, "ogrid")) == 2
+    pts = m.points[np.unique(m.quads[m.cell_sets[face_names(m, "ogrid")[0]]])]
+    on = (pts[:, 0] / 3) ** 2 + (pts[:, 1] / 2) ** 2
+    assert on.min() > 1 - 1e-6 and np.abs(on[on < 1.02] - 1).max() < 1e-6
+
+
+def loops_of(topo):
+    return {i: [cad_faces._chain(lp, topo.edges, i) for lp in f.loops] for i, f in enumerate(topo.faces)}
+
+
+def test_the_counts_match_each_patch_and_the_cuts():
+    from cadquad.cad.occ import load_shape
+    from cadquad.cad.occ_topology import topology
+
+    topo = topology(load_shape(plate(12.0, 8.0, 2.5)))
+    planar = [i for i, f in enumerate(topo.faces) if f.planar]
+    loops = loops_of(topo)
+    counts = {
+        j: cad_faces._initial_count(topo.edges[j], 0.5, 0.01)
+        for i in planar
+        for lp in loops[i]
+        for j, _ in lp
+    }
+    plan = intervals.assign(topo, planar, {i: loops[i] for i in planar}, counts, 0.5)
+    assert len(plan.ogrids) == 2
+    for og in plan.ogrids.values():
+        for side, arc in zip(og.sides(), og.arcs, strict=True):
+            assert sum(plan.counts[j] for j in side) == sum(og.counts[og.segs[m][0]] for m in arc)
+        lengths = np.hypot(*(og.corner_uv - og.hole_uv).T)
+        assert 2 * og.counts[og.cut] * 0.5 >= lengths.max()  # each cut's pieces no longer than size
+        # The hole edge's count: its segments' sum, each segment divided evenly.
+        (j,) = og.split
+        assert plan.counts[j] == sum(og.counts[v] for v, jj, *_ in og.segs if jj == j)
+
+
+def test_off_centre_hole_goes_to_the_pieces_with_why():
+    m = quiet_mesh(plate(at=(2.8, 0.0)), size=0.4)
+    m.validate()
+    assert face_names(m, "ogrid") == []
+    assert len(m.cad.unmapped) == 2
+    assert all("not an O-grid: its hole is off-centre" in u for u in m.cad.unmapped)
+    assert "at most 2 times" in m.cad.unmapped[0]
+
+
+def test_skewed_ogrid_goes_to_the_pieces_with_why():
+    m = quiet_mesh(plate(20.0, 8.0, slot=(10.0, 3.0)), size=0.5)
+    m.validate()
+    assert face_names(m, "ogrid") == []
+    assert all("scaled Jacobian of" in u and "at least 0.5" in u for u in m.cad.unmapped)
+
+
+def circle_edge(r, k0=0.0):
+    def sample(k):
+        t = k0 + np.linspace(0.0, 2 * math.pi, k + 1)
+        return np.stack([r * np.cos(t), r * np.sin(t), np.zeros(k + 1)], axis=1)
+
+    return sample
+
+
+def line_edge(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return lambda k: a + np.linspace(0.0, 1.0, k + 1)[:, None] * (b - a)
+
+
+def square_with_disk(fill: bool) -> Topology:
+    """A square 10 x 10 with a hole of radius 2 and, with ``fill``, the disk in the hole:
+    the circle then bounds two meshed faces."""
+    v = np.array([[-5, -5, 0], [5, -5, 0], [5, 5, 0], [-5, 5, 0], [2, 0, 0]], dtype=float)
+    edges = [CadEdge("LINE", 10.0, k, (k + 1) % 4, line_edge(v[k], v[(k + 1) % 4])) for k in range(4)]
+    edges.append(CadEdge("CIRCLE", 4 * math.pi, 4, 4, circle_edge(2.0), radius=2.0))
+    faces = [CadFace("PLANE", 100 - 4 * math.pi, ((0, 1, 2, 3), (4,)))]
+    if fill:
+        faces.append(CadFace("PLANE", 4 * math.pi, ((4,),)))
+    return Topology(tuple(faces), tuple(edges), v, np.array([10.0, 10.0, 0.0]))
+
+
+def test_a_hole_edge_another_face_holds_is_not_divided():
+    from cadquad.cad.faces import mesh_topology
+
+    m = mesh_topology(square_with_disk(False), size=0.5)
+    m.validate()
+    assert m.cad.face_schemes == ("ogrid",)
+    m = mesh_topology(square_with_disk(True), size=0.5)
+    m.validate()
+    assert m.cad.face_schemes == ("pieces", "pieces")
+    (why,) = m.cad.unmapped
+    assert why == "face_0: not an O-grid: its hole's edge_4, to be divided at a cut's end, also bounds face_1"
+    # The circle uniformly divided, as the disk needs it: its nodes at equal angles.
+    rad = np.hypot(m.points[:, 0], m.points[:, 1])
+    ang = np.sort(np.arctan2(m.points[np.abs(rad - 2) < 1e-9, 1], m.points[np.abs(rad - 2) < 1e-9, 0]))
+    assert np.ptp(np.diff(ang)) < 1e-9
+
+
+def test_detect_refuses_what_is_not_an_ogrid_in_shape():
+    from cadquad.cad.occ import load_shape
+    from cadquad.cad.occ_topology import topology
+
+    with bd.BuildPart() as p:  # a square hole: corners, not a smooth curve
+        with bd.BuildSketch():
+            bd.Rectangle(10, 10)
+            bd.Rectangle(3, 3, mode=bd.Mode.SUBTRACT)
+        bd.extrude(amount=1)
+    topo = topology(load_shape(p.part))
+    loops = loops_of(topo)
+    for i, f in enumerate(topo.faces):
+        if len(f.loops) == 2:
+            c = intervals.face_sides(topo, i, loops[i][0])
+            assert c is not None and ogrid.detect(topo, i, loops[i], c, {}, 0.5, {}) is None
+    m = quiet_mesh(p.part, size=0.5)
+    assert face_names(m, "ogrid") == [] and not any("O-grid" in u for u in m.cad.unmapped)
+
+
+def test_graded_size_meshes_the_faces_by_the_pieces():
+    m = quiet_mesh(plate(), size=[0.5, Refine(near=[(2.0, 0.0, 1.0)], size=0.15, growth=1.3)])
+    m.validate()
+    assert face_names(m, "ogrid") == []
