@@ -127,6 +127,30 @@ def plate_layers() -> Path:
     return _top_face_picture(m, "layers_cad_plate.png", title, 8)
 
 
+def plate_ogrid() -> list[Path]:
+    """A 10 x 10 plate with a hole of radius 2, and one with a 5 x 2 slot, at size 0.5: their
+    top faces, O-grid faces (``docs/mapped.md``)."""
+    out = []
+    for name, cut, what in (
+        ("ogrid_plate.png", None, "hole r = 2"),
+        ("ogrid_slot.png", (5, 2), "slot 5 x 2"),
+    ):
+        with bd.BuildPart() as p:
+            with bd.BuildSketch():
+                bd.Rectangle(10, 10)
+                if cut:
+                    bd.SlotOverall(*cut, mode=bd.Mode.SUBTRACT)
+                else:
+                    bd.Circle(2, mode=bd.Mode.SUBTRACT)
+            bd.extrude(amount=1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NonPlanarFaceWarning)
+            m = cadquad.mesh(p.part, size=0.5)
+        title = f"plate 10 x 10, {what}, size 0.5: an O-grid face, {{n}} quads, scaled Jacobian min {{lo:.3f}}, mean {{mean:.3f}}"
+        out.append(_top_face_picture(m, name, title, 9))
+    return out
+
+
 if __name__ == "__main__":
-    for path in (plate_top_face(), bracket_3d(), plate_graded(), plate_layers()):
+    for path in (plate_top_face(), bracket_3d(), plate_graded(), plate_layers(), *plate_ogrid()):
         print(path)

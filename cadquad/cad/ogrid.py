@@ -292,12 +292,9 @@ def detect(
     )
     if float(turn.max()) > MAX_HOLE_TURN_DEG:
         return None  # a hole with corners: not a smooth curve
-    opts = _walk(topo, outer, o, frame)
-    outer_ccw, _, flipped = _ccw(outer, opts)
+    outer_ccw, ouv, flipped = _ccw(outer, _walk(topo, outer, o, frame))
     k = len(outer)
-    pos = sorted(((k - c) % k for c in corners) if flipped else corners)
-    # The corners' uv: each starts its edge in the counter-clockwise walk.
-    ouv = _walk(topo, outer_ccw, o, frame)
+    pos = sorted(((k - c) % k for c in corners) if flipped else corners)  # each starts its edge
     corner_uv = np.array([ouv[p][0] for p in pos])
     ring_o = shapely.LinearRing(np.concatenate([p[:-1] for p in ouv]))
     hring = np.concatenate([p[:-1] for p in hpts])
@@ -378,12 +375,8 @@ def detect(
         if others:
             return no(f"its hole's edge_{j}, to be divided at a cut's end, also bounds face_{others[0]}")
     # The cuts: inside the face, crossing neither loop.
-    hole_pts = {}
-    for m, f in cut_at:
-        j, fwd = hole[m]
-        q = _points_at(topo.edges[j], np.array([f if fwd else 1.0 - f]))
-        hole_pts[m, f] = ((q - o) @ frame)[0]
-    hole_uv = np.array([hole_pts[c] for c in cut_at])
+    at_t = [(hole[m][0], np.array([f if hole[m][1] else 1.0 - f])) for m, f in cut_at]
+    hole_uv = np.array([((_points_at(topo.edges[j], t) - o) @ frame)[0] for j, t in at_t])
     length = np.hypot(*(corner_uv - hole_uv).T)
     for c in range(4):
         p, q = corner_uv[c], hole_uv[c]
@@ -514,7 +507,7 @@ def _nodes(
     return both[:n_o], both[n_o:]
 
 
-def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size: float, smooth: bool = True):
+def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size: float):
     """The four patches' transfinite grids on the outer loop's fine nodes (counter-clockwise
     from corner 0) and the hole's (counter-clockwise from ``Q_0``): the points, the quads
     with the outer loop's nodes numbered ``0 ..``, the hole's on from them, then the cuts'
@@ -554,15 +547,12 @@ def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size
         quads.append(local[fm.quads])
         points.append(fm.points[len(xy) :])
         first += len(fm.points) - len(xy)
-    pts, q = np.concatenate(points), np.concatenate(quads)
-    if smooth:  # the cuts' and the patches' nodes (the loops' stay): the grid lines less sheared
-        from cadquad.kernels.smoothing import smooth as _smooth
+    from cadquad.kernels.quality import metrics
+    from cadquad.kernels.smoothing import smooth
 
-        pts = np.array(_smooth(pts, q, max_edge=size)[0])
-    xy = pts[q]
-    a, b = np.roll(xy, -1, axis=1) - xy, np.roll(xy, 1, axis=1) - xy
-    sj = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / (np.hypot(*a.T) * np.hypot(*b.T)).T
-    worst = float(sj.min())
+    q = np.concatenate(quads)  # the cuts' and the patches' nodes smoothed (the loops' stay)
+    pts = np.array(smooth(np.concatenate(points), q, max_edge=size)[0])
+    worst = float(metrics(pts[q])["scaled_jacobian"].min())
     if worst < MIN_SCALED_JACOBIAN:
         return (
             None,
@@ -584,14 +574,9 @@ def mesh_face(og: OGrid, loops2d: list, size: float):
 
     (oc, om), (hc, hm) = loops2d
     m0, m1 = len(oc), len(hc)
-    outer = np.empty((2 * m0, 2))
-    outer[0::2], outer[1::2] = oc, om
-    hole = np.empty((2 * m1, 2))
-    hole[0::2], hole[1::2] = hc, hm
-    id_o = np.empty(2 * m0, dtype=np.int64)
-    id_o[0::2], id_o[1::2] = np.arange(m0), m0 + m1 + np.arange(m0)
-    id_h = np.empty(2 * m1, dtype=np.int64)
-    id_h[0::2], id_h[1::2] = m0 + np.arange(m1), 2 * m0 + m1 + np.arange(m1)
+    outer, hole = np.stack([oc, om], axis=1).reshape(-1, 2), np.stack([hc, hm], axis=1).reshape(-1, 2)
+    id_o = np.stack([np.arange(m0), m0 + m1 + np.arange(m0)], axis=1).ravel()  # coarse, then midpoints
+    id_h = np.stack([m0 + np.arange(m1), 2 * m0 + m1 + np.arange(m1)], axis=1).ravel()
     hole, id_h = np.roll(hole[::-1], 1, axis=0), np.roll(id_h[::-1], 1)  # counter-clockwise
     a = int(np.argmin(np.hypot(*(oc - og.corner_uv[0]).T))) * 2
     b = int(np.argmin(np.hypot(*(hole[0::2] - og.hole_uv[0]).T))) * 2
