@@ -81,6 +81,19 @@ def test_plate_with_a_hole_is_two_ogrid_faces_conforming_with_the_walls(size):
         assert (val[~np.isin(nodes, boundary)] == 4).all()
         longest = np.hypot(*np.diff(m.points[e], axis=1)[:, 0, :2].T).max()
         assert longest <= size * (1 + 1e-9)
+        # The face's sets: its quads' nodes; the hole edge's set: exactly its hole nodes.
+        assert np.array_equal(np.sort(m.point_sets[cap]), nodes)
+        z = m.points[q[0, 0], 2]
+        (hole_set,) = [
+            n
+            for n, ids in m.point_sets.items()
+            if n.startswith("edge_")
+            and np.allclose(m.points[ids, 2], z)
+            and np.hypot(*m.points[ids, :2].T).max() < 3
+        ]
+        assert np.array_equal(np.sort(m.point_sets[hole_set]), np.sort(boundary[on_hole]))
+    # The second-order midpoints of the hole's segments: on the circle too.
+    assert np.abs(np.hypot(*m.cad.curve_points[:, :2].T) - 2.0).max() < 1e-9
 
 
 def test_slot_and_ellipse_holes():
@@ -148,11 +161,22 @@ def test_off_centre_hole_goes_to_the_pieces_with_why():
     assert "at most 2 times" in m.cad.unmapped[0]
 
 
+def test_a_small_hole_is_not_refined_more_than_four_times():
+    # The outer sides (10 long) would put 17 coarse pieces on each quarter of a circle of
+    # radius 1, which its own rules (turn and chord) give 4: 4.25 times finer.
+    m = quiet_mesh(plate(r=1.0), size=0.3)
+    m.validate()
+    assert face_names(m, "ogrid") == [] and len(m.cad.unmapped) == 2
+    assert all("not an O-grid: its hole's arc" in u and "at most 4)" in u for u in m.cad.unmapped)
+
+
 def test_skewed_ogrid_goes_to_the_pieces_with_why():
     m = quiet_mesh(plate(20.0, 8.0, slot=(10.0, 3.0)), size=0.5)
     m.validate()
-    assert face_names(m, "ogrid") == []
-    assert all("scaled Jacobian of" in u and "at least 0.5" in u for u in m.cad.unmapped)
+    assert face_names(m, "ogrid") == [] and len(m.cad.unmapped) == 2
+    assert all(
+        "not an O-grid: its patches' worst quad has a scaled Jacobian of 0.3" in u for u in m.cad.unmapped
+    )
 
 
 def circle_edge(r, k0=0.0):
