@@ -514,7 +514,7 @@ def _mesh_face(
         cuts = np.cumsum([len(g) for g in coarse])[:-1]
         loops2d = [(u, m) for u, (_, m) in zip(np.split(uv, cuts), loops2d, strict=True)]
     elif plan and len(loops) == 2 and (index in plan.ogrids or index in plan.dropped):
-        fm, unmapped = plan.dropped.get(index, None), plan.dropped.get(index, "")
+        unmapped = plan.dropped.get(index, "")
         if index in plan.ogrids:  # its four patches' grids; else the pieces, named with why
             fm, why = _ogrid.mesh_face(plan.ogrids[index], loops2d, size)
             if fm is not None:

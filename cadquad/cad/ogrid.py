@@ -4,15 +4,15 @@ A planar face is an *O-grid face* when its outer loop is mappable (four corners,
 :func:`cadquad.cad.intervals.face_sides` finds them) and it has exactly one inner loop
 that is a smooth closed curve (a circle, an ellipse, a slot of arcs and tangent lines:
 no vertex turning more than :data:`MAX_HOLE_TURN_DEG`), touching the outer loop nowhere.
-:func:`detect` cuts it from each corner ``P_i`` straight to the point ``Q_i`` where the
-ray from the hole's centroid through that corner leaves the hole (snapped to a hole
-vertex within :data:`SNAP` of a quarter of the hole's perimeter): four patches, patch
-``i`` bounded by outer side ``i``, cut ``i + 1``, the hole's arc from ``Q_i`` to
-``Q_{i+1}`` and cut ``i``. A face is refused, with why, when a cut crosses the hole or
-the outer loop, the cuts' ends are not in the corners' order around the hole, one cut is
-more than :data:`MAX_CUT_RATIO` times another (an off-centre hole), or a hole edge with a
-cut end inside it bounds another meshed face too (its nodes are then no longer the
-uniform division that face has).
+:func:`detect` cuts it from each corner ``P_i`` straight to a point ``Q_i`` on the hole:
+where the ray from the hole's centroid through the corner leaves it, unless another hole
+point makes the cut's least angle with the loops larger by more than 5 degrees (put on a
+hole vertex within :data:`SNAP` of a quarter of the hole's perimeter). Patch ``i`` is
+bounded by outer side ``i``, cut ``i + 1``, the hole's arc from ``Q_i`` to ``Q_{i+1}``
+and cut ``i``. Refused, with why: a cut crossing a loop, cut ends out of the corners'
+order, one cut more than :data:`MAX_CUT_RATIO` times another (an off-centre hole), a hole
+edge to be divided at a cut's end that bounds another meshed face too (its nodes must
+stay the uniform division that face has).
 
 In the part-wide interval program (:mod:`cadquad.cad.intervals`) each patch is one more
 four-sided face: outer side ``i`` against the arc, one cut variable against itself (so
@@ -23,11 +23,13 @@ variable; the pieces of an edge with cut ends inside are new ones, their sum tha
 count), each arc's count spread over its pieces of edges in proportion to their length
 (:meth:`OGrid.counted`), each piece divided evenly in arc length. The arcs may be
 divided up to :data:`MAX_HOLE_REFINEMENT` times as finely as their own rules ask (finer
-near the hole is what an O-grid is for), not more. With the counts known,
-:func:`check` meshes the patches on the nodes the edges will have
-(:func:`cadquad.schemes.pieces.submap.submap_face`'s transfinite grid; every quad
-strictly convex, no edge longer than ``size``), so a face refused there is solved out of
-the program again; :func:`mesh_face` makes the same grid on the face's own nodes.
+near the hole is what an O-grid is for), not more. With the counts known, :func:`check`
+meshes the patches on the nodes the edges will have (each
+:func:`cadquad.schemes.pieces.submap.submap_face`'s transfinite grid, the cuts' and
+patches' nodes then smoothed; taken when every quad is strictly convex, no edge is longer
+than ``size`` and the worst scaled Jacobian is at least :data:`MIN_SCALED_JACOBIAN`), so
+a face refused is solved out of the program again; :func:`mesh_face` makes the same grid
+on the face's own nodes.
 """
 
 from __future__ import annotations
