@@ -2,7 +2,7 @@
 
 :func:`cadquad.cad.ogrid.detect` finds the faces and their cuts, the part-wide interval
 program (:func:`cadquad.cad.intervals.assign`) matches each patch's outer side with its
-arc of the hole and the four cuts with each other, and :func:`cadquad.cad.ogrid.mesh_face`
+arc of the hole and the four cuts with each other, and :func:`cadquad.cad.ogrid_mesh.mesh_face`
 meshes them. Checked here on build123d plates: the scheme recorded, conformity with the
 walls, every hole node on the hole, no irregular node inside, the counts' constraints,
 and the faces refused (an off-centre hole, a hole edge another face holds, a skewed

@@ -20,7 +20,7 @@ from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
 from cadquad.cad import crack as _crack
 from cadquad.cad import intervals as _intervals
-from cadquad.cad import ogrid as _ogrid
+from cadquad.cad import ogrid_mesh as _ogrid_mesh
 from cadquad.cad.assemble import area_slack, assemble
 from cadquad.cad.discretization import Discretization
 from cadquad.cad.graded import GradedEdges, face_field
@@ -232,7 +232,7 @@ def mesh_topology(
     todo = meshable
     for attempt in range(RECOVERY_ATTEMPTS + 1):
         if plan:  # the O-grid holes' edges divided at their cuts' ends
-            _ogrid.fill(topo, plan.ogrids, plan.split, samples)
+            _ogrid_mesh.fill(topo, plan.ogrids, plan.split, samples)
         disc = Discretization(topo, counts, samples, divide)
         missed: dict[int, set[int]] = {}
         overlong: dict[int, float] = {}
@@ -516,7 +516,7 @@ def _mesh_face(
     elif plan and len(loops) == 2 and (index in plan.ogrids or index in plan.dropped):
         unmapped = plan.dropped.get(index, "")
         if index in plan.ogrids:  # its four patches' grids; else the pieces, named with why
-            fm, why = _ogrid.mesh_face(plan.ogrids[index], loops2d, size)
+            fm, why = _ogrid_mesh.mesh_face(plan.ogrids[index], loops2d, size)
             if fm is not None:
                 return _FaceResult(fm, frame, loops, tuple(flips), z, o, "ogrid")
             unmapped = f"face_{index}: not an O-grid: {why}"

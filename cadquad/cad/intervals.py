@@ -54,6 +54,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.cad import ogrid as _ogrid
+from cadquad.cad import ogrid_mesh as _ogrid_mesh
 from cadquad.cad.topology import Topology
 from cadquad.cad.turns import CORNER_DEG, STRAIGHT_DEG, cut_needs, face_turns, fine_turns
 from cadquad.cad.turns import directions as _directions
@@ -344,7 +345,7 @@ def _ogrid_checks(
         why = _ogrid.too_fine(og, n, lo)
         if not why:
             og = og.counted(n)
-            why = _ogrid.check(topo, og, {**counts, **n, **og.edge_counts()}, size)  # type: ignore[arg-type]
+            why = _ogrid_mesh.check(topo, og, {**counts, **n, **og.edge_counts()}, size)  # type: ignore[arg-type]
         if why:
             return {next(i for i in group if pseudo.get(i) == f): why}
     return {}

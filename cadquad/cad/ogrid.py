@@ -23,12 +23,12 @@ variable; the pieces of an edge with cut ends inside are new ones, their sum tha
 count), each arc's count spread over its pieces of edges in proportion to their length
 (:meth:`OGrid.counted`), each piece divided evenly in arc length. The arcs may be
 divided up to :data:`MAX_HOLE_REFINEMENT` times as finely as their own rules ask (finer
-near the hole is what an O-grid is for), not more. With the counts known, :func:`check`
+near the hole is what an O-grid is for), not more. With the counts known, :func:`cadquad.cad.ogrid_mesh.check`
 meshes the patches on the nodes the edges will have (each
 :func:`cadquad.schemes.pieces.submap.submap_face`'s transfinite grid, the cuts' and
 patches' nodes then smoothed; taken when every quad is strictly convex, no edge is longer
 than ``size`` and the worst scaled Jacobian is at least :data:`MIN_SCALED_JACOBIAN`), so
-a face refused is solved out of the program again; :func:`mesh_face` makes the same grid
+a face refused is solved out of the program again; :func:`cadquad.cad.ogrid_mesh.mesh_face` makes the same grid
 on the face's own nodes.
 """
 
@@ -48,9 +48,7 @@ from cadquad.cad.turns import STRAIGHT_DEG, end_tangents, least_count
 __all__ = [
     "OGrid",
     "detect",
-    "check",
-    "mesh_face",
-    "fill",
+    "too_fine",
     "MAX_HOLE_TURN_DEG",
     "MAX_CUT_RATIO",
     "MAX_HOLE_REFINEMENT",
@@ -454,146 +452,3 @@ def too_fine(og: OGrid, n: dict[int, int], lo: dict[int, int]) -> str:
                 f"({got / want:.3g} times finer; at most {MAX_HOLE_REFINEMENT:g})"
             )
     return ""
-
-
-def _segment(topo: Topology, og: OGrid, m: int) -> NDArray[np.float64]:
-    """Segment ``m``'s nodes and midpoints (3-D, along the walk, both ends): divided evenly
-    in arc length into twice its count."""
-    var, j, fwd, t0, t1 = og.segs[m]
-    t = np.linspace(t0, t1, 4 * og.counts[var] + 1)  # type: ignore[index]
-    return _points_at(topo.edges[j], t if fwd else 1.0 - t)
-
-
-def _hole_fine(topo: Topology, og: OGrid) -> dict[int, NDArray[np.float64]]:
-    """The split edges' nodes and midpoints (3-D, along each edge's own direction), as
-    :class:`~cadquad.cad.discretization.Discretization` takes an edge's samples."""
-    parts: dict[int, list[NDArray[np.float64]]] = {}
-    for var, j, fwd, t0, t1 in og.segs:  # a loop over the hole's segments
-        if j in og.split:
-            t = np.linspace(t0, t1, 4 * og.counts[var] + 1)  # type: ignore[index]
-            parts.setdefault(j, []).append(t if fwd else 1.0 - t)
-    # Along the edge's own direction, each joint once (the same fractions from both sides).
-    return {j: _points_at(topo.edges[j], np.unique(np.concatenate(ts))) for j, ts in parts.items()}
-
-
-def fill(topo: Topology, ogrids: dict[int, OGrid], split: frozenset[int], samples: dict) -> None:
-    """Put the O-grid faces' split edges' nodes into a :class:`~cadquad.cad.discretization.Discretization`'s
-    ``samples`` (keyed by edge and twice its count), dropping any other division of them
-    (``split``: every candidate's, kept or not)."""
-    for key in [key for key in samples if key[0] in split]:
-        del samples[key]
-    for og in ogrids.values():
-        for j, fine in _hole_fine(topo, og).items():
-            samples[j, (len(fine) - 1) // 2] = fine
-
-
-def _nodes(
-    topo: Topology, og: OGrid, counts: dict[int, int]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The outer loop's fine nodes counter-clockwise from corner 0 and the hole's from
-    ``Q_0``, in the face's frame, as the edges will be divided."""
-    o, frame = _frame(topo, og.face)
-    out = []
-    for j, fwd in og.outer:  # a loop over CAD edges
-        p = topo.edges[j].sample(4 * counts[j])[0::2]  # the nodes, not the curve's midpoints
-        out.append(p[:: 1 if fwd else -1][:-1])
-    for m, (var, j, fwd, *_) in enumerate(og.segs):
-        p = (
-            _segment(topo, og, m)
-            if j in og.split
-            else topo.edges[j].sample(4 * og.counts[var])[:: 1 if fwd else -1]  # type: ignore[index]
-        )
-        out.append(p[0:-1:2])
-    both = (np.concatenate(out) - o) @ frame
-    n_o = 2 * sum(counts[j] for j, _ in og.outer)
-    return both[:n_o], both[n_o:]
-
-
-def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size: float):
-    """The four patches' transfinite grids on the outer loop's fine nodes (counter-clockwise
-    from corner 0) and the hole's (counter-clockwise from ``Q_0``): the points, the quads
-    with the outer loop's nodes numbered ``0 ..``, the hole's on from them, then the cuts'
-    and the patches' own; or ``None`` and why."""
-    from cadquad.schemes.pieces.submap import submap_face
-
-    c2 = 2 * og.counts[og.cut]  # type: ignore[index]
-    arc = [2 * sum(og.counts[og.segs[m][0]] for m in a) for a in og.arcs]  # type: ignore[index]
-    n_o, n_h = len(outer), len(hole)
-    if sum(arc) != n_h or n_o != n_h:
-        return None, f"its outer loop has {n_o} nodes, its hole {n_h}, its arcs {sum(arc)}"
-    at_o = np.concatenate([[0], np.cumsum(arc)])  # outer side i matches arc i
-    span = float(np.ptp(outer, axis=0).max())
-    off = max(
-        float(np.hypot(*(outer[at_o[:4]] - og.corner_uv).T).max()),
-        float(np.hypot(*(hole[at_o[:4]] - og.hole_uv).T).max()),
-    )
-    if off > 1e-6 * span:  # the counts put the cuts' ends elsewhere: not these cuts
-        return None, f"its cuts' ends are {off:.3g} from its nodes"
-    cut_ids = n_o + n_h + np.arange(4 * (c2 - 1)).reshape(4, c2 - 1)  # cut i from its corner inward
-    f = np.linspace(0.0, 1.0, c2 + 1)[1:-1, None]
-    cut_pts = [outer[at_o[c]] + f * (hole[at_o[c]] - outer[at_o[c]]) for c in range(4)]
-    points = [outer, hole, *cut_pts]
-    quads = []
-    first = n_o + n_h + 4 * (c2 - 1)
-    for c in range(4):  # a loop over the four patches
-        d = (c + 1) % 4
-        side = np.arange(at_o[c], at_o[c] + arc[c] + 1) % n_o
-        back = n_o + np.arange(at_o[c] + arc[c], at_o[c] - 1, -1) % n_h  # the hole from Q_{c+1} to Q_c
-        ids = np.concatenate([side, cut_ids[d], back, cut_ids[c][::-1]])
-        xy = np.concatenate([outer[side], cut_pts[d], hole[back - n_o], cut_pts[c][::-1]])
-        corners = np.array([0, arc[c], arc[c] + c2, 2 * arc[c] + c2])
-        fm, why = submap_face(xy[0::2], xy[1::2], corners, size)
-        if fm is None:
-            return None, f"patch {c}: {why}"
-        local = np.concatenate([ids[0::2], ids[1::2], first + np.arange(len(fm.points) - len(xy))])
-        quads.append(local[fm.quads])
-        points.append(fm.points[len(xy) :])
-        first += len(fm.points) - len(xy)
-    from cadquad.kernels.quality import metrics
-    from cadquad.kernels.smoothing import smooth
-
-    q = np.concatenate(quads)  # the cuts' and the patches' nodes smoothed (the loops' stay)
-    pts = np.array(smooth(np.concatenate(points), q, max_edge=size)[0])
-    worst = float(metrics(pts[q])["scaled_jacobian"].min())
-    if worst < MIN_SCALED_JACOBIAN:
-        return (
-            None,
-            f"its patches' worst quad has a scaled Jacobian of {worst:.3g} (at least {MIN_SCALED_JACOBIAN:g})",
-        )
-    return (pts, q), ""
-
-
-def check(topo: Topology, og: OGrid, counts: dict[int, int], size: float) -> str:
-    """Why the patches' grids on these counts are refused (``""`` when taken)."""
-    return _grid(og, *_nodes(topo, og, counts), size)[1]
-
-
-def mesh_face(og: OGrid, loops2d: list, size: float):
-    """The O-grid face's mesh on its loops' nodes (``loops2d`` as
-    :func:`cadquad.cad.faces._mesh_face` has them: the outer loop counter-clockwise, the
-    hole clockwise, each its coarse nodes and midpoints), or ``None`` and why."""
-    from cadquad.schemes.pieces.values import FaceMesh, PlanarPieces
-
-    (oc, om), (hc, hm) = loops2d
-    m0, m1 = len(oc), len(hc)
-    outer, hole = np.stack([oc, om], axis=1).reshape(-1, 2), np.stack([hc, hm], axis=1).reshape(-1, 2)
-    id_o = np.stack([np.arange(m0), m0 + m1 + np.arange(m0)], axis=1).ravel()  # coarse, then midpoints
-    id_h = np.stack([m0 + np.arange(m1), 2 * m0 + m1 + np.arange(m1)], axis=1).ravel()
-    hole, id_h = np.roll(hole[::-1], 1, axis=0), np.roll(id_h[::-1], 1)  # counter-clockwise
-    a = int(np.argmin(np.hypot(*(oc - og.corner_uv[0]).T))) * 2
-    b = int(np.argmin(np.hypot(*(hole[0::2] - og.hole_uv[0]).T))) * 2
-    outer, id_o = np.roll(outer, -a, axis=0), np.roll(id_o, -a)
-    hole, id_h = np.roll(hole, -b, axis=0), np.roll(id_h, -b)
-    grid, why = _grid(og, outer, hole, size)
-    if grid is None:
-        return None, why
-    pts, quads = grid
-    n_b = 2 * (m0 + m1)
-    new = np.empty(len(pts), dtype=np.int64)
-    new[: 2 * m0] = id_o
-    new[2 * m0 : n_b] = id_h
-    new[n_b:] = n_b + np.arange(len(pts) - n_b)
-    points = np.empty_like(pts)
-    points[new] = pts
-    q = new[quads]
-    return FaceMesh(points, q, n_b, PlanarPieces(points, np.zeros((0, 3), dtype=np.int64), q, len(q))), ""
