@@ -5,8 +5,10 @@ mesh without them (``detect`` answering "not one in shape" for every face: the c
 the faces meshed by the pieces, their holes' edges uniformly divided). Per part and size:
 the faces recorded ``"ogrid"``, the worst and mean scaled Jacobian of their quads in both
 meshes, the irregular interior nodes of those faces (not on the face's boundary, not in
-four quads) in both, the faces meshed with and without (none may be lost) and any
-O-grid refusal recorded in ``m.cad.unmapped``. Quality only; no times.
+four quads) in both, the first ring's aspect at the hole (each quad on the hole: its depth
+over its side on the hole; mean and range over the faces) in both, the faces meshed with
+and without (none may be lost) and any O-grid refusal recorded in ``m.cad.unmapped``.
+Quality only; no times.
 
 Run from the repository root::
 
@@ -57,6 +59,30 @@ def _irregular(m: cadquad.QuadMesh, cells: np.ndarray) -> int:
     return int((val[inner] != 4).sum())
 
 
+def first_ring(points: np.ndarray, quads: np.ndarray) -> np.ndarray:
+    """One face's quads on its hole: each one's depth (the mean of its two sides off the hole)
+    over its side on the hole. The hole is the boundary loop of the smaller extent."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    key = np.sort(np.stack([quads, np.roll(quads, -1, axis=1)], axis=-1).reshape(-1, 2), axis=1)
+    edges, inv, n = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    boundary = edges[n == 1]
+    nodes = np.unique(boundary)
+    ends = np.searchsorted(nodes, boundary)
+    graph = coo_matrix((np.ones(len(ends)), (ends[:, 0], ends[:, 1])), shape=(len(nodes),) * 2)
+    k, label = connected_components(graph, directed=False)
+    extent = [np.ptp(points[nodes[label == c]], axis=0).max() for c in range(k)]
+    hole = nodes[label == int(np.argmin(extent))]
+    on = np.isin(quads, hole)
+    side = on & np.roll(on, -1, axis=1) & (n == 1)[inv.ravel()].reshape(-1, 4)  # side k: k -> k + 1
+    qi, k = np.nonzero(side)
+    p = points[quads[qi]]
+    at = lambda s: p[np.arange(len(qi)), (k + s) % 4]  # noqa: E731
+    depth = (np.linalg.norm(at(2) - at(1), axis=1) + np.linalg.norm(at(3) - at(0), axis=1)) / 2
+    return depth / np.linalg.norm(at(1) - at(0), axis=1)
+
+
 def _mesh(shape, size: float, on: bool) -> cadquad.QuadMesh:
     keep = ogrid.detect
     if not on:
@@ -90,12 +116,14 @@ def compare(name: str, shape, size: float, totals: dict) -> None:
     for m in (new, old):
         cells = np.concatenate([m.cell_sets[f] for f in faces])
         sj = quality(m)["scaled_jacobian"][cells]
-        row.append((float(sj.min()), float(sj.mean()), _irregular(m, cells), len(cells)))
+        ring = np.concatenate([first_ring(m.points, m.quads[m.cell_sets[f]]) for f in faces])
+        row.append((float(sj.min()), float(sj.mean()), _irregular(m, cells), len(cells), ring))
         totals.setdefault("sj", []).append(float(sj.min()))
-    (a, b, c, d), (e, f, g, h) = row
+    (a, b, c, d, r), (e, f, g, h, t) = row
     print(
         f"{name:<28} {size:>7.3g} {len(faces):>3}   {a:.3f} / {e:.3f}   {b:.3f} / {f:.3f}   "
-        f"{c:>4} / {g:<5} {d:>6} / {h:<6} {lost:>3}  {'; '.join(refused)}"
+        f"{c:>4} / {g:<5} {d:>6} / {h:<6} {r.mean():.2f} [{r.min():.2f}, {r.max():.2f}] / "
+        f"{t.mean():.2f} [{t.min():.2f}, {t.max():.2f}] {lost:>3}  {'; '.join(refused)}"
     )
 
 
@@ -105,7 +133,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--divisions", type=float, action="append")
     args = p.parse_args(argv)
     print(
-        f"{'part':<28} {'size':>7} {'og':>3}   worst SJ o/p   mean SJ o/p   irregular o/p  quads o/p   lost"
+        f"{'part':<28} {'size':>7} {'og':>3}   worst SJ o/p   mean SJ o/p   irregular o/p  quads o/p"
+        "         first ring o/p                      lost"
     )
     totals = {"faces": 0, "lost": 0, "refused": 0}
     for size in (1.0, 0.5, 0.25, 0.1):

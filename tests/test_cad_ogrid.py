@@ -38,6 +38,19 @@ def plate(w=10.0, h=10.0, r=2.0, at=(0.0, 0.0), slot=None):
     return p.part
 
 
+def bench():
+    """``benchmarks/cad_ogrid.py`` as a module (its first ring's aspect)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "cad_ogrid", Path(__file__).parents[1] / "benchmarks" / "cad_ogrid.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def quiet_mesh(shape, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the hole's wall is not planar: not meshed
@@ -131,7 +144,7 @@ def test_the_counts_match_each_patch_and_the_cuts():
     from cadquad.cad.occ import load_shape
     from cadquad.cad.occ_topology import topology
 
-    topo = topology(load_shape(plate(12.0, 8.0, 2.5)))
+    topo = topology(load_shape(plate(10.0, 9.0, 2.5)))
     planar = [i for i, f in enumerate(topo.faces) if f.planar]
     loops = loops_of(topo)
     counts = {
@@ -177,6 +190,24 @@ def test_skewed_ogrid_goes_to_the_pieces_with_why():
     assert all(
         "not an O-grid: its patches' worst quad has a scaled Jacobian of 0.3" in u for u in m.cad.unmapped
     )
+
+
+def test_an_ogrid_worse_than_its_cut_angles_allow_goes_to_the_pieces():
+    # A 12 x 8 plate: the cuts meet the long sides at 34 degrees at least, the patches'
+    # worst quad about its sine (0.59 against the pieces' 0.74), below 0.65: the pieces.
+    m = quiet_mesh(plate(12.0, 8.0, 2.5), size=0.5)
+    m.validate()
+    assert face_names(m, "ogrid") == [] and len(m.cad.unmapped) == 2
+    for why in m.cad.unmapped:
+        assert "not an O-grid: its patches' worst quad has a scaled Jacobian of 0.5" in why
+        assert "(at least 0.65; its cuts meet its loops at 3" in why
+    assert quality_min(m) > 0.65  # the pieces do better
+
+
+def quality_min(m):
+    from cadquad.quality import quality
+
+    return float(quality(m)["scaled_jacobian"].min())
 
 
 def circle_edge(r, k0=0.0):
@@ -244,3 +275,71 @@ def test_graded_size_meshes_the_faces_by_the_pieces():
     m = quiet_mesh(plate(), size=[0.5, Refine(near=[(2.0, 0.0, 1.0)], size=0.15, growth=1.3)])
     m.validate()
     assert face_names(m, "ogrid") == []
+
+
+@pytest.mark.parametrize(
+    ("n", "first", "growth"),
+    [(5, 0.1, 1.5), (12, 0.02, 1.25), (40, 0.01, 1.2), (9, 0.2, 1.3), (4, 0.1, 1.25)],
+)
+def test_graded_pieces_start_at_the_hole_spacing_and_grow_by_at_most_growth(n, first, growth):
+    s = ogrid.graded(n, first, growth)
+    assert len(s) == n and abs(s.sum() - 1.0) < 1e-12
+    ratio = s[1:] / s[:-1]
+    assert ratio.min() >= 1.0 - 1e-12 and ratio.max() <= growth * (1.0 + 1e-12)
+    if n * first >= 1.0:  # even pieces no longer than the first: even
+        assert np.ptp(s) < 1e-12
+    elif (first * growth ** np.arange(n)).sum() < 1.0:  # too few: growing by growth from more
+        assert s[0] > first and np.allclose(ratio, growth)
+    else:
+        assert abs(s[0] - first) < 1e-12  # the first one as asked
+
+
+def test_graded_need_is_the_fewest_pieces_that_reach_the_outer_spacing():
+    for length, first, last in [(3.0, 0.1, 0.5), (5.07, 0.0625, 0.25), (1.0, 0.3, 0.4), (2.0, 0.5, 0.1)]:
+        n = ogrid.graded_need(length, first, last)
+        s = ogrid.graded(n, first / length) * length
+        assert s.max() <= max(last, first) * (1.0 + 1e-9)
+        if first < last and first < length:
+            assert abs(s[0] - first) < 1e-9
+            # One piece fewer: the rows cannot stay within the outer spacing.
+            assert (ogrid.graded(n - 1, first / length) * length).max() > last * (1.0 + 1e-9)
+
+
+@pytest.mark.parametrize("size", [1.0, 0.4, 0.15])
+@pytest.mark.parametrize("slot", [None, (5.0, 2.0)])
+def test_the_first_ring_at_the_hole_is_about_square(size, slot):
+    # Evenly divided cuts gave quads 2.7 times deeper than their side on the hole.
+    first_ring = bench().first_ring
+
+    m = quiet_mesh(plate(slot=slot), size=size)
+    caps = face_names(m, "ogrid")
+    assert len(caps) == 2
+    for cap in caps:  # a loop over the two O-grid faces
+        ring = first_ring(m.points, m.quads[m.cell_sets[cap]])
+        assert len(ring) > 8 and 0.5 < ring.min() and ring.max() < 2.0
+        assert 0.8 < ring.mean() < 1.3
+
+
+@pytest.mark.parametrize("size", [1.0, 0.4, 0.15])
+def test_the_rows_along_a_cut_grow_by_at_most_growth(size, monkeypatch):
+    from cadquad.cad import ogrid_mesh
+
+    def diagonal(m):  # the top face's cut from (5, 5) to the hole: its nodes by radius
+        p = m.points
+        on = (np.abs(p[:, 2] - p[:, 2].max()) < 1e-9) & (np.abs(p[:, 0] - p[:, 1]) < 1e-9) & (p[:, 0] > 0)
+        return np.diff(np.sort(np.hypot(p[on, 0], p[on, 1])))
+
+    monkeypatch.setattr(ogrid_mesh, "_SMOOTH", None, raising=False)  # the grid as the cuts divide it
+    gaps = diagonal(quiet_mesh(plate(), size=size))
+    assert len(gaps) >= 4 and abs(gaps.sum() - (math.sqrt(50) - 2)) < 1e-9
+    ratio = gaps[1:] / gaps[:-1]
+    assert ratio.min() > 1 - 1e-9 and ratio.max() < ogrid.GROWTH * (1 + 1e-9)
+    assert ratio.max() > 1.1  # graded, not even
+    assert gaps.max() <= size * (1 + 1e-9)
+    # The first row about the hole's spacing there (a quarter of the circle over the
+    # corner's side's pieces).
+    m = quiet_mesh(plate(), size=size)
+    p = m.points
+    top = np.abs(p[:, 2] - p[:, 2].max()) < 1e-9
+    spacing = math.pi * 2.0 * 2.0 / (top & (np.abs(np.hypot(p[:, 0], p[:, 1]) - 2.0) < 1e-9)).sum()
+    assert 0.5 < gaps[0] / spacing < 2.0

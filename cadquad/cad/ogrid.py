@@ -17,18 +17,22 @@ stay the uniform division that face has).
 In the part-wide interval program (:mod:`cadquad.cad.intervals`) each patch is one more
 four-sided face: outer side ``i`` against the arc, one cut variable against itself (so
 all four cuts are equal), the cut covering the longest cut and the farthest an outer
-side is from its arc over ``2 size``. The hole is divided at its vertices and the cut
+side is from its arc over ``2 size``, and as many pieces as it takes to grow by at most
+:data:`GROWTH` from the hole's spacing to the outer sides' (:func:`graded_need`, on the
+least counts). The hole is divided at its vertices and the cut
 ends into *segments*, each one variable (an edge with no cut end inside is its own
 variable; the pieces of an edge with cut ends inside are new ones, their sum that edge's
 count), each arc's count spread over its pieces of edges in proportion to their length
 (:meth:`OGrid.counted`), each piece divided evenly in arc length. The arcs may be
 divided up to :data:`MAX_HOLE_REFINEMENT` times as finely as their own rules ask (finer
-near the hole is what an O-grid is for), not more. With the counts known, :func:`cadquad.cad.ogrid_mesh.check`
-meshes the patches on the nodes the edges will have (each
-:func:`cadquad.schemes.pieces.submap.submap_face`'s transfinite grid, the cuts' and
-patches' nodes then smoothed; taken when every quad is strictly convex, no edge is longer
-than ``size`` and the worst scaled Jacobian is at least :data:`MIN_SCALED_JACOBIAN`), so
-a face refused is solved out of the program again; :func:`cadquad.cad.ogrid_mesh.mesh_face` makes the same grid
+near the hole is what an O-grid is for), not more. With the counts known,
+:func:`cadquad.cad.ogrid_mesh.check` meshes the patches on the nodes the edges will have
+(the cuts graded from the hole, :func:`graded`: the first ring about as deep as the
+hole's spacing; each :func:`cadquad.schemes.pieces.submap.submap_face`'s transfinite
+grid, the cuts' and patches' nodes then smoothed; taken when every quad is strictly
+convex, no edge is longer than ``size`` and the worst scaled Jacobian is at least
+:data:`MIN_SCALED_JACOBIAN`), so a face refused is solved out of the program again;
+:func:`cadquad.cad.ogrid_mesh.mesh_face` makes the same grid
 on the face's own nodes.
 """
 
@@ -49,6 +53,9 @@ __all__ = [
     "OGrid",
     "detect",
     "too_fine",
+    "graded",
+    "graded_need",
+    "GROWTH",
     "MAX_HOLE_TURN_DEG",
     "MAX_CUT_RATIO",
     "MAX_HOLE_REFINEMENT",
@@ -66,10 +73,17 @@ MAX_CUT_RATIO = 2.0
 #: A hole arc's count is at most this many times what its own size, turn and chord rules ask.
 MAX_HOLE_REFINEMENT = 4.0
 
-#: The patches' worst quad has at least this scaled Jacobian (the lower end of its
-#: acceptable range, :data:`cadquad.quality.ACCEPTABLE`): a skewed O-grid is worse than the
-#: pieces, whose worst quads are about 0.7.
-MIN_SCALED_JACOBIAN = 0.5
+#: The patches' worst quad has at least this scaled Jacobian. Their worst is the sine of the
+#: cuts' least angle with the loops (45 degrees on a square plate: 0.707), the pieces' worst
+#: on the same faces 0.69-0.76 (``benchmarks/cad_ogrid.py``): an O-grid within about 0.05
+#: of that is taken for its rows round the hole and no irregular node, a more skewed one
+#: (a 12 x 8 plate's 0.56-0.59, against the pieces' 0.71-0.74) is not.
+MIN_SCALED_JACOBIAN = 0.65
+
+#: Neighbouring rows along a cut grow by at most this from the hole outward: the first
+#: ring about as deep as the hole's spacing (square quads where the stress varies most),
+#: the rows then growing to the outer sides' spacing.
+GROWTH = 1.25
 
 #: A cut end within this fraction of a quarter of the hole's perimeter of a hole vertex is
 #: put on the vertex (no sliver of a segment beside it).
@@ -422,7 +436,16 @@ def detect(
         arc = np.concatenate([hole_uv[c][None], arc, hole_uv[(c + 1) % 4][None]])
         far = max(far, side.hausdorff_distance(shapely.LineString(arc)))
     cut = base
-    lo[cut] = least_count(far, size)
+    # Graded from the hole: as many pieces as growing from the hole's spacing to the outer
+    # sides' takes on the least counts (more counts make both finer alike).
+    sides = [[j for j, _ in outer_ccw[pos[c] : pos[c + 1] if c < 3 else k]] for c in range(4)]
+    if pos[0]:  # the last side wraps round to the loop's start
+        sides[3] += [j for j, _ in outer_ccw[: pos[0]]]
+    arc_lo = [sum(lo.get(segs[m][0], counts[segs[m][1]]) for m in arc) for arc in arcs]
+    fine = 2 * sum(max(sum(counts[j] for j in sd), a) for sd, a in zip(sides, arc_lo, strict=True))
+    o_len = sum(topo.edges[j].length for j, _ in outer)
+    need = graded_need(float(length.max()), perimeter / fine, o_len / fine)
+    lo[cut] = max(least_count(far, size), math.ceil(need / 2))
     free = {v for v, *_ in segs} | {cut}
     return OGrid(
         i,
@@ -452,3 +475,46 @@ def too_fine(og: OGrid, n: dict[int, int], lo: dict[int, int]) -> str:
                 f"({got / want:.3g} times finer; at most {MAX_HOLE_REFINEMENT:g})"
             )
     return ""
+
+
+def graded(n: int, first: float, growth: float | None = None) -> NDArray[np.float64]:
+    """A cut's ``n`` pieces' lengths from the hole outward, as fractions of the cut (sum 1):
+    the first ``first``, each next at most ``growth`` times the one before it, capped where
+    the ``n`` pieces just cover the cut (the rows even from there on); ``growth`` is
+    :data:`GROWTH` unless given.
+
+    Where ``n`` pieces of ``first`` already cover the cut they are even; where ``n`` pieces
+    growing by ``growth`` do not, they grow by ``growth`` from a first piece made larger.
+
+    Examples
+    --------
+    >>> graded(5, 0.1, 1.5).round(4).tolist()
+    [0.1, 0.15, 0.225, 0.2625, 0.2625]
+    """
+    growth = GROWTH if growth is None else growth
+    k = np.arange(n)
+    geo = first * growth**k  # the pieces growing all the way
+    if n * first >= 1.0:
+        return np.full(n, 1.0 / n)
+    if geo.sum() <= 1.0:
+        return geo / geo.sum()
+    # Cap c with K pieces growing and n - K at c: c = (1 - sum of the K) / (n - K), the
+    # one K whose c lies between its last growing piece and the next.
+    below = np.concatenate([[0.0], np.cumsum(geo)[:-1]])  # the first K pieces' sum, K = 0 .. n-1
+    cap = (1.0 - below) / (n - k)
+    ok = (cap >= np.concatenate([[0.0], geo[:-1]]) * (1 - TOL.count)) & (cap <= geo * (1 + TOL.count))
+    K = int(np.flatnonzero(ok)[0])
+    return np.minimum(geo, cap[K])
+
+
+def graded_need(length: float, first: float, last: float, growth: float | None = None) -> int:
+    """The fewest pieces a cut ``length`` long needs to start at ``first`` by the hole and
+    grow by at most ``growth`` (:data:`GROWTH`) to ``last``, then stay at ``last``."""
+    growth = GROWTH if growth is None else growth
+    if first >= last or first >= length:
+        return max(1, math.ceil(length / max(last, TOL.divisor) - TOL.count))
+    k = math.ceil(math.log(last / first) / math.log(growth) - TOL.count)  # the pieces growing
+    geo = np.minimum(first * growth ** np.arange(k), last)
+    if geo.sum() >= length:
+        return int(np.searchsorted(np.cumsum(geo), length * (1 - TOL.count))) + 1
+    return k + math.ceil((length - geo.sum()) / last - TOL.count)

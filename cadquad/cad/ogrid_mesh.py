@@ -11,10 +11,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad.cad.ogrid import MIN_SCALED_JACOBIAN, OGrid, _frame, _points_at
+from cadquad.cad.ogrid import MIN_SCALED_JACOBIAN, OGrid, _frame, _points_at, graded
 from cadquad.cad.topology import Topology
 
 __all__ = ["check", "fill", "mesh_face"]
+
+#: How the cuts' and patches' nodes are smoothed (``None``: not): the condition number's
+#: gradient keeps the graded rows (first ring 1.0-1.25 times its side on the hole on the
+#: benchmark's plates) where the centroids flatten them (1.4-2.0), at the same mean
+#: scaled Jacobian (within 0.01).
+_SMOOTH: str | None = "condition"
 
 
 def _segment(topo: Topology, og: OGrid, m: int) -> NDArray[np.float64]:
@@ -91,7 +97,14 @@ def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size
     if off > 1e-6 * span:  # the counts put the cuts' ends elsewhere: not these cuts
         return None, f"its cuts' ends are {off:.3g} from its nodes"
     cut_ids = n_o + n_h + np.arange(4 * (c2 - 1)).reshape(4, c2 - 1)  # cut i from its corner inward
-    f = np.linspace(0.0, 1.0, c2 + 1)[1:-1, None]
+    # One grading for all four cuts (each is a side of two patches, opposite the other's),
+    # and through the grids across: the first piece at the hole the hole's spacing on
+    # average over the rows from each hole node to its outer node.
+    gap = (
+        np.hypot(*(np.roll(hole, -1, axis=0) - hole).T) + np.hypot(*(np.roll(hole, 1, axis=0) - hole).T)
+    ) / 2
+    first_piece = float(np.mean(gap / np.hypot(*(outer - hole).T)))
+    f = np.cumsum(graded(c2, first_piece)[::-1])[:-1, None]  # from the corner to the hole
     cut_pts = [outer[at_o[c]] + f * (hole[at_o[c]] - outer[at_o[c]]) for c in range(4)]
     points = [outer, hole, *cut_pts]
     quads = []
@@ -110,18 +123,34 @@ def _grid(og: OGrid, outer: NDArray[np.float64], hole: NDArray[np.float64], size
         quads.append(local[fm.quads])
         points.append(fm.points[len(xy) :])
         first += len(fm.points) - len(xy)
+    # The cuts' least angle with the loops, at the corners and at the hole: the quads there
+    # have it (their nodes on the cut stay near it), so the grid's worst scaled Jacobian is
+    # about its sine (so it was on every face benchmarks/cad_ogrid.py meshes).
+    tangent = [outer[(at_o[:4] + 1) % n_o] - outer[at_o[:4]], outer[at_o[:4] - 1] - outer[at_o[:4]]]
+    inward = hole[at_o[:4]] - outer[at_o[:4]]
+    along = [hole[(at_o[:4] + 1) % n_h] - hole[at_o[:4]], hole[at_o[:4] - 1] - hole[at_o[:4]]]
+    cosines = [_cos(inward, t) for t in tangent] + [_cos(-inward, t) for t in along]
+    least = float(np.degrees(np.arccos(np.clip(np.max(cosines), -1.0, 1.0))))
     from cadquad.kernels.quality import metrics
     from cadquad.kernels.smoothing import smooth
 
     q = np.concatenate(quads)  # the cuts' and the patches' nodes smoothed (the loops' stay)
-    pts = np.array(smooth(np.concatenate(points), q, max_edge=size)[0])
+    pts = np.concatenate(points)
+    if _SMOOTH:
+        pts = np.array(smooth(pts, q, max_edge=size, method=_SMOOTH)[0])
     worst = float(metrics(pts[q])["scaled_jacobian"].min())
     if worst < MIN_SCALED_JACOBIAN:
         return (
             None,
-            f"its patches' worst quad has a scaled Jacobian of {worst:.3g} (at least {MIN_SCALED_JACOBIAN:g})",
+            f"its patches' worst quad has a scaled Jacobian of {worst:.3g} (at least {MIN_SCALED_JACOBIAN:g}; "
+            f"its cuts meet its loops at {least:.3g} degrees at least)",
         )
     return (pts, q), ""
+
+
+def _cos(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The cosine of the angle between rows of ``u`` and ``v``."""
+    return (u * v).sum(axis=1) / (np.hypot(*u.T) * np.hypot(*v.T))
 
 
 def check(topo: Topology, og: OGrid, counts: dict[int, int], size: float) -> str:
