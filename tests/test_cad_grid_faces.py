@@ -112,8 +112,12 @@ def test_faces_with_holes_or_curves_stay_pieces():
     m = cadquad.mesh(part, size=0.8)
     m.validate()
     by_face = dict(zip(m.cad.faces, m.cad.face_schemes, strict=True))
-    flat_with_hole = [f for f in m.cad.faces if len(m.cell_sets[f]) and by_face[f] == "ogrid"]
-    assert len(flat_with_hole) == 2  # top and bottom hold the hole: O-grid faces now (docs/mapped.md)
+    flat_with_hole = [f for f in m.cad.faces if len(m.cell_sets[f]) and by_face[f] == "pieces"]
+    assert len(flat_with_hole) == 2  # top and bottom hold the hole: too skewed an O-grid (docs/mapped.md)
+    assert (
+        all("not an O-grid: its patches' worst quad" in u for u in m.cad.unmapped)
+        and len(m.cad.unmapped) == 2
+    )
     assert sum(s == "grid" for s in m.cad.face_schemes) == 4
     tri = cadquad.mesh(bd.Box(10, 3, 1), size=0.7, scheme="triangles")
     assert tri.cad.face_schemes == ("triangles",) * 6  # the scheme asked for: no grid
