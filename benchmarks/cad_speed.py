@@ -226,6 +226,7 @@ class GmshRun:
     generate_s: float
     extract_s: float
     messages: tuple[str, ...]
+    cpu_s: float = math.nan  # this process's CPU time over the timed span
 
     @property
     def total_s(self) -> float:
@@ -254,6 +255,7 @@ class Gmsh:
 
     def __init__(self) -> None:
         self.gmsh, self.version = start_gmsh()
+        self.loaded: Path | None = None  # the file whose planar faces are loaded, if known
         gmsh = self.gmsh
         unit = gmsh.option.getString("Geometry.OCCTargetUnit")
         scaling = gmsh.option.getNumber("Geometry.OCCScaling")
@@ -284,6 +286,7 @@ class Gmsh:
         gmsh = self.gmsh
         m = gmsh.model
         gmsh.clear()
+        self.loaded = None
         t0 = time.perf_counter()
         m.occ.importShapes(str(path))
         m.occ.synchronize()
@@ -322,51 +325,83 @@ class Gmsh:
             cold,
         )
 
-    def run(self, path: Path, method: str, h: float) -> GmshRun:
-        """One end-to-end run: from ``gmsh.clear()`` to the quads in numpy arrays."""
+    def load(self, path: Path) -> None:
+        """Load ``path``'s planar faces for :meth:`run` with ``faces_only`` (untimed)."""
+        self.gmsh.clear()
+        self._load_planar(path)
+        self.loaded = path
+
+    def run(self, path: Path, method: str, h: float, *, faces_only: bool = False) -> GmshRun:
+        """One run. End to end (the default): from ``gmsh.clear()`` to the quads in numpy
+        arrays. ``faces_only``: the planar faces already loaded (:meth:`load`, done here
+        untimed if another file is loaded) and the previous mesh cleared by
+        ``gmsh.model.mesh.clear()`` (untimed), then only ``generate(2)`` and the extraction
+        are timed (``import_s`` is 0). Wall time (``perf_counter``) and this process's CPU
+        time (``process_time``, ``cpu_s``) are taken over the same span."""
         gmsh = self.gmsh
-        opt = gmsh.option
-        gmsh.clear()  # untimed: freeing the previous run's mesh is not this run's work
+        if faces_only:
+            if self.loaded != path:
+                self.load(path)
+            gmsh.model.mesh.clear()  # untimed: freeing the previous run's mesh is not this run's work
+        else:
+            gmsh.clear()  # untimed, as above
+            self.loaded = None
         gmsh.logger.start()
         try:
-            t0 = time.perf_counter()
-            gmsh.clear()
-            self._load_planar(path)
+            t0, c0 = time.perf_counter(), time.process_time()
+            if not faces_only:
+                gmsh.clear()
+                self._load_planar(path)
             t1 = time.perf_counter()
-            opt.setNumber("Mesh.MeshSizeMin", h)
-            opt.setNumber("Mesh.MeshSizeMax", h)
-            if method == "blossom":
-                opt.setNumber("Mesh.Algorithm", 8)  # Frontal-Delaunay for quads
-                opt.setNumber("Mesh.RecombineAll", 1)
-                opt.setNumber("Mesh.RecombinationAlgorithm", 3)  # Blossom full-quad
-                opt.setNumber("Mesh.SubdivisionAlgorithm", 0)
-            elif method == "subdivision":
-                opt.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
-                opt.setNumber("Mesh.RecombineAll", 0)
-                opt.setNumber("Mesh.SubdivisionAlgorithm", 1)  # all quadrangles
-            else:
-                raise ValueError(f"unknown Gmsh method {method!r}")
+            self._set_method(method, h)
             gmsh.model.mesh.generate(2)
             t2 = time.perf_counter()
-            tags, coords, _ = gmsh.model.mesh.getNodes()
-            types = tuple(int(t) for t in gmsh.model.mesh.getElementTypes(2))
-            _, qnodes = gmsh.model.mesh.getElementsByType(3)
-            ntri = len(gmsh.model.mesh.getElementsByType(2)[0]) if 2 in types else 0
-            tags = np.asarray(tags, dtype=np.int64)
-            points = np.asarray(coords, dtype=np.float64).reshape(-1, 3)
-            lookup = np.full(int(tags.max()) + 1 if tags.size else 1, -1, dtype=np.int64)
-            lookup[tags] = np.arange(tags.size, dtype=np.int64)
-            quads = lookup[np.asarray(qnodes, dtype=np.int64)].reshape(-1, 4)
-            t3 = time.perf_counter()
+            points, quads, ntri, types = self._extract()
+            t3, c3 = time.perf_counter(), time.process_time()
             messages = tuple(m for m in gmsh.logger.get() if m.startswith(("Warning", "Error")))
         finally:
             gmsh.logger.stop()
+        if not faces_only:
+            self.loaded = path
         if quads.size and quads.min() < 0:
             raise RuntimeError("a quad refers to a node tag getNodes() did not return")
         other = tuple(t for t in types if t not in (2, 3))
-        return GmshRun(h, points, quads, ntri, other, t1 - t0, t2 - t1, t3 - t2, messages)
+        return GmshRun(h, points, quads, ntri, other, t1 - t0, t2 - t1, t3 - t2, messages, cpu_s=c3 - c0)
 
-    def calibrate(self, path: Path, method: str, target: int, area: float) -> tuple[GmshRun, list[GmshRun]]:
+    def _set_method(self, method: str, h: float) -> None:
+        opt = self.gmsh.option
+        opt.setNumber("Mesh.MeshSizeMin", h)
+        opt.setNumber("Mesh.MeshSizeMax", h)
+        if method == "blossom":
+            opt.setNumber("Mesh.Algorithm", 8)  # Frontal-Delaunay for quads
+            opt.setNumber("Mesh.RecombineAll", 1)
+            opt.setNumber("Mesh.RecombinationAlgorithm", 3)  # Blossom full-quad
+            opt.setNumber("Mesh.SubdivisionAlgorithm", 0)
+        elif method == "subdivision":
+            opt.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
+            opt.setNumber("Mesh.RecombineAll", 0)
+            opt.setNumber("Mesh.SubdivisionAlgorithm", 1)  # all quadrangles
+        else:
+            raise ValueError(f"unknown Gmsh method {method!r}")
+
+    def _extract(self) -> tuple[NDArray[np.float64], NDArray[np.int64], int, tuple[int, ...]]:
+        """The mesh as (N, 3) points and (M, 4) quads (a node-tag lookup array), the count of
+        triangles left and the 2-D element types."""
+        mesh = self.gmsh.model.mesh
+        tags, coords, _ = mesh.getNodes()
+        types = tuple(int(t) for t in mesh.getElementTypes(2))
+        _, qnodes = mesh.getElementsByType(3)
+        ntri = len(mesh.getElementsByType(2)[0]) if 2 in types else 0
+        tags = np.asarray(tags, dtype=np.int64)
+        points = np.asarray(coords, dtype=np.float64).reshape(-1, 3)
+        lookup = np.full(int(tags.max()) + 1 if tags.size else 1, -1, dtype=np.int64)
+        lookup[tags] = np.arange(tags.size, dtype=np.int64)
+        quads = lookup[np.asarray(qnodes, dtype=np.int64)].reshape(-1, 4)
+        return points, quads, ntri, types
+
+    def calibrate(
+        self, path: Path, method: str, target: int, area: float, *, faces_only: bool = False
+    ) -> tuple[GmshRun, list[GmshRun]]:
         """Runs with ``h *= sqrt(count / target)`` (up to :data:`CALIBRATION_RUNS`), from an
         area estimate; then, if still beyond :data:`COUNT_TOLERANCE`, up to as many
         bisections in ``log h`` of the bracket found. A step that leaves the count
@@ -377,7 +412,7 @@ class Gmsh:
         per_triangle = 3.0 if method == "subdivision" else 0.5
         h = math.sqrt(per_triangle * area / (math.sqrt(3.0) / 4.0) / target)
         return calibrate_size(
-            lambda size: self.run(path, method, size),
+            lambda size: self.run(path, method, size, faces_only=faces_only),
             lambda r: len(r.quads),
             lambda r: r.h,
             h,
