@@ -331,13 +331,18 @@ class Gmsh:
         self._load_planar(path)
         self.loaded = path
 
-    def run(self, path: Path, method: str, h: float, *, faces_only: bool = False) -> GmshRun:
+    def run(
+        self, path: Path, method: str, h: float, *, faces_only: bool = False, even_curves: bool = False
+    ) -> GmshRun:
         """One run. End to end (the default): from ``gmsh.clear()`` to the quads in numpy
         arrays. ``faces_only``: the planar faces already loaded (:meth:`load`, done here
         untimed if another file is loaded) and the previous mesh cleared by
         ``gmsh.model.mesh.clear()`` (untimed), then only ``generate(2)`` and the extraction
         are timed (``import_s`` is 0). Wall time (``perf_counter``) and this process's CPU
-        time (``process_time``, ``cpu_s``) are taken over the same span."""
+        time (``process_time``, ``cpu_s``) are taken over the same span. ``even_curves``:
+        every curve gets an even count of segments, ``2 ceil(L / 2 h)`` and at least 2, by
+        ``setTransfiniteCurve`` (timed), as ``cad_corpus.py`` gives Blossom full-quad, which
+        stops ("1D mesh cannot be divided by 2") at a curve with an odd count."""
         gmsh = self.gmsh
         if faces_only:
             if self.loaded != path:
@@ -354,11 +359,19 @@ class Gmsh:
                 self._load_planar(path)
             t1 = time.perf_counter()
             self._set_method(method, h)
+            if even_curves:
+                for _, c in gmsh.model.getEntities(1):  # a loop over CAD edges
+                    length = gmsh.model.occ.getMass(1, c)
+                    gmsh.model.mesh.setTransfiniteCurve(c, max(2, 2 * math.ceil(length / (2.0 * h))) + 1)
             gmsh.model.mesh.generate(2)
             t2 = time.perf_counter()
             points, quads, ntri, types = self._extract()
             t3, c3 = time.perf_counter(), time.process_time()
-            messages = tuple(m for m in gmsh.logger.get() if m.startswith(("Warning", "Error")))
+            messages = tuple(
+                m
+                for m in gmsh.logger.get()
+                if m.startswith(("Warning", "Error")) and "compatible with transfinite" not in m
+            )  # that warning, on every curve, is the even counts set above: they are meshed first
         finally:
             gmsh.logger.stop()
         if not faces_only:
@@ -400,7 +413,14 @@ class Gmsh:
         return points, quads, ntri, types
 
     def calibrate(
-        self, path: Path, method: str, target: int, area: float, *, faces_only: bool = False
+        self,
+        path: Path,
+        method: str,
+        target: int,
+        area: float,
+        *,
+        faces_only: bool = False,
+        even_curves: bool = False,
     ) -> tuple[GmshRun, list[GmshRun]]:
         """Runs with ``h *= sqrt(count / target)`` (up to :data:`CALIBRATION_RUNS`), from an
         area estimate; then, if still beyond :data:`COUNT_TOLERANCE`, up to as many
@@ -412,7 +432,7 @@ class Gmsh:
         per_triangle = 3.0 if method == "subdivision" else 0.5
         h = math.sqrt(per_triangle * area / (math.sqrt(3.0) / 4.0) / target)
         return calibrate_size(
-            lambda size: self.run(path, method, size, faces_only=faces_only),
+            lambda size: self.run(path, method, size, faces_only=faces_only, even_curves=even_curves),
             lambda r: len(r.quads),
             lambda r: r.h,
             h,

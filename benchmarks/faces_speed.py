@@ -21,6 +21,10 @@ default about 5k, 50k and 250k quads):
    ``gmsh.model.mesh.generate(2)`` and the extraction of the quads into numpy arrays.
    Blossom full-quad (``Mesh.Algorithm = 8``, ``Mesh.RecombineAll = 1``,
    ``Mesh.RecombinationAlgorithm = 3``) and, for reference, subdivision (``--method``).
+   Where plain Blossom fails on a part (it stops at a curve with an odd count of
+   segments: "1D mesh cannot be divided by 2"), it is run again with every curve given an
+   even count by ``setTransfiniteCurve`` inside the timed span, as ``cad_corpus.py`` runs
+   it, and the notes say so.
    ``h_gmsh`` is calibrated to within 10 % of cadquad's count (the calibration runs are the
    warm-up), then the best of ``--repeats`` runs.
 3. Both clocks for both meshers over the same spans: wall time (``time.perf_counter``) and
@@ -196,10 +200,21 @@ class Result:
 
 
 def gmsh_side(session: Gmsh, path: Path, method: str, target: int, area: float, repeats: int) -> tuple:
-    best, _ = session.calibrate(path, method, target, area, faces_only=True)
-    runs = [session.run(path, method, best.h, faces_only=True) for _ in range(repeats)]
-    last = runs[-1]
+    """Gmsh calibrated to ``target`` quads, then the best of ``repeats`` runs. Blossom that
+    fails (a curve with an odd count of segments) is run again, calibration and all, with
+    even counts on every curve (``Gmsh.run``'s ``even_curves``), and the table says so."""
     issues = []
+    even = False
+    try:
+        best, _ = session.calibrate(path, method, target, area, faces_only=True)
+    except Exception as exc:
+        if method != "blossom":
+            raise
+        even = True
+        issues.append(f"even curve counts set (plain Blossom failed: {str(exc).splitlines()[0][:80]})")
+        best, _ = session.calibrate(path, method, target, area, faces_only=True, even_curves=True)
+    runs = [session.run(path, method, best.h, faces_only=True, even_curves=even) for _ in range(repeats)]
+    last = runs[-1]
     if abs(len(last.quads) / target - 1.0) > COUNT_TOLERANCE:
         issues.append(f"{len(last.quads):,} quads, beyond 10 % of {target:,}")
     if last.triangles:
