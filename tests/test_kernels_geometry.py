@@ -72,3 +72,32 @@ def test_interior_angles_of_a_square_and_a_triangle():
     assert angles == pytest.approx([90.0] * 4)
     tri = np.array([[0.0, 0], [1, 0], [0.5, np.sqrt(3) / 2]])
     assert g.interior_angles(tri)[0] == pytest.approx([60.0] * 3)
+
+
+@pytest.mark.parametrize("shape", [(4, 2), (3, 2), (7, 2), (200, 4, 2), (50, 3, 2), (5, 6, 4, 2), (0, 4, 2)])
+def test_corner_kernels_bit_for_bit_the_textbook_formulas(shape):
+    # The kernels work coordinate by coordinate (cheaper gathers); the values must be the
+    # textbook arithmetic's to the bit, every mesh's fingerprint rests on them. Oracle:
+    # np.roll's neighbours, one formula per corner, at scales from 1e-8 to 1e8.
+    rng = np.random.default_rng(sum(shape))
+    xy = rng.normal(size=shape) * 10.0 ** rng.integers(-8, 9, size=shape[:-2] + (1, 1))
+    nxt = np.roll(xy, -1, axis=-2) - xy  # L_k = P_{k+1} - P_k
+    prev = np.roll(nxt, 1, axis=-2)  # L_{k-1}
+    cross = prev[..., 0] * nxt[..., 1] - prev[..., 1] * nxt[..., 0]
+    lengths = np.sqrt(nxt[..., 0] * nxt[..., 0] + nxt[..., 1] * nxt[..., 1])
+    assert g.corner_cross(xy).tobytes() == cross.tobytes()
+    assert g.edge_lengths(xy).tobytes() == lengths.tobytes()
+    xyz = np.concatenate([xy, rng.normal(size=shape[:-1] + (1,))], axis=-1)
+    e3 = np.roll(xyz, -1, axis=-2) - xyz
+    want = np.sqrt(e3[..., 0] * e3[..., 0] + e3[..., 1] * e3[..., 1] + e3[..., 2] * e3[..., 2])
+    assert g.edge_lengths(xyz).tobytes() == want.tobytes()
+
+
+def test_corner_quad_areas_is_quad_areas_on_the_corners():
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(60, 2)) * 1e3 + 7.0
+    quads = rng.integers(0, 60, size=(40, 4))
+    rel = pts[quads] - pts[0]
+    assert g.corner_quad_areas(rel).tobytes() == g.quad_areas(pts, quads).tobytes()
+    assert g.corner_quad_areas(SQUARE[None]).tolist() == [1.0]
+    assert g.corner_quad_areas(SQUARE[::-1][None]).tolist() == [-1.0]

@@ -39,7 +39,7 @@ from cadquad.errors import (
     MeshTooLargeError,
     ParameterError,
 )
-from cadquad.kernels.geometry import signed_area
+from cadquad.kernels.geometry import edge_lengths, signed_area
 from cadquad.quadmesh import QuadMesh
 
 #: Largest turn of a curved edge over one coarse segment (two mesh edges), degrees.
@@ -68,18 +68,17 @@ def _face_problems(
     out, not the part. All faces' quads at once (a face's own numpy calls cost more than
     the arithmetic on its quads), each face's coordinates relative to its first node as
     :func:`~cadquad.kernels.geometry.quad_areas` takes them, so the same bits."""
-    from cadquad.kernels.geometry import corner_cross, quad_areas
+    from cadquad.kernels.geometry import corner_cross, corner_quad_areas
+    from cadquad.kernels.rows import row_any
 
     if not faces:
         return {}
     meshes = [results[i].mesh for i in faces]
     sizes = np.array([len(m.quads) for m in meshes], dtype=np.int64)
     rel = np.concatenate([m.points[m.quads] - m.points[0] for m in meshes]).reshape(-1, 4, 2)
-    bad = (corner_cross(rel - rel[:, :1]) <= 0).any(axis=1)
+    bad = row_any(corner_cross(rel - rel[:, :1]) <= 0)
     n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
-    # A first point at the origin: quad_areas' own shift is by zero, exactly.
-    flat = np.concatenate([np.zeros((1, 2)), rel.reshape(-1, 2)])
-    area_of = quad_areas(flat, 1 + np.arange(4 * len(rel), dtype=np.int64).reshape(-1, 4))
+    area_of = corner_quad_areas(rel)  # quad_areas of each face's points and quads
     start = np.concatenate([[0], np.cumsum(sizes)])
     out = {}
     for k, i in enumerate(faces):  # a loop over CAD faces
@@ -304,8 +303,8 @@ def mesh_topology(
         disc = Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
     out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
     out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
-    xyz = out.points[out.quads]  # each quad's sides directly: no global edge table needed
-    longest = float(np.sqrt(((np.roll(xyz, -1, axis=1) - xyz) ** 2).sum(axis=-1)).max())
+    # Each quad's sides directly: no global edge table needed.
+    longest = float(edge_lengths(out.points[out.quads]).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
     # be that much longer than the curve's equal pieces.
     slack = 2.0 * max(topo.faces[i].tolerance for i in planar)

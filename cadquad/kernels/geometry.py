@@ -22,6 +22,7 @@ __all__ = [
     "scaled_jacobian_of",
     "quad_areas",
     "quad_areas_3d",
+    "corner_quad_areas",
     "cross2",
     "norm2",
     "distance_inside",
@@ -80,8 +81,12 @@ def _shift(k: int, by: int) -> NDArray[np.int64]:
 _SHIFTS: dict[tuple[int, int], NDArray[np.int64]] = {}
 
 
-def _edges(xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    return xy[..., _shift(xy.shape[-2], 1), :] - xy  # L_k = P_{k+1} - P_k
+def _edge_components(xy: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """``L_k = P_{k+1} - P_k``, coordinate by coordinate (each (..., k)): gathers on the
+    coordinates' own arrays cost half those on (..., k, 2 | 3) with its short last axis,
+    the same subtractions, so the same bits."""
+    nxt = _shift(xy.shape[-2], 1)
+    return [c[..., nxt] - c for c in (xy[..., i] for i in range(xy.shape[-1]))]
 
 
 def corner_cross(xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -103,9 +108,9 @@ def corner_cross(xy: NDArray[np.float64]) -> NDArray[np.float64]:
     >>> corner_cross(np.array([[0., 0], [1, 0], [1, 1], [0, 1]])).tolist()
     [1.0, 1.0, 1.0, 1.0]
     """
-    e = _edges(xy)
-    prev = e[..., _shift(e.shape[-2], -1), :]
-    return prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]
+    ex, ey = _edge_components(xy)
+    prev = _shift(xy.shape[-2], -1)
+    return ex[..., prev] * ey - ey[..., prev] * ex
 
 
 def edge_lengths(xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -116,10 +121,10 @@ def edge_lengths(xy: NDArray[np.float64]) -> NDArray[np.float64]:
     >>> edge_lengths(np.array([[0.0, 0], [3, 0], [3, 4]])).tolist()
     [3.0, 4.0, 5.0]
     """
-    e = _edges(xy)
-    sq = e[..., 0] * e[..., 0]
-    for i in range(1, e.shape[-1]):  # over the 2 or 3 coordinates
-        sq = sq + e[..., i] * e[..., i]
+    e = _edge_components(xy)
+    sq = e[0] * e[0]
+    for c in e[1:]:  # over the 2 or 3 coordinates
+        sq = sq + c * c
     return np.sqrt(sq)
 
 
@@ -204,8 +209,19 @@ def quad_areas(points: NDArray[np.float64], quads: NDArray[np.int64]) -> NDArray
     [2.0]
     """
     ref = points[0] if len(points) else np.zeros(2)
-    p = points[quads] - ref
-    x, y = p[..., 0], p[..., 1]
+    return corner_quad_areas(points[quads] - ref)
+
+
+def corner_quad_areas(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Signed area of each quad given by its corners (M, 4, 2), positive when counter-clockwise
+    (:func:`quad_areas` on ``points[quads] - points[0]``).
+
+    Examples
+    --------
+    >>> corner_quad_areas(np.array([[[0.0, 0], [2, 0], [2, 1], [0, 1]]])).tolist()
+    [2.0]
+    """
+    x, y = xy[..., 0], xy[..., 1]
     # Shoelace by the diagonals: 2A = (P2 - P0) x (P3 - P1).
     return 0.5 * ((x[:, 2] - x[:, 0]) * (y[:, 3] - y[:, 1]) - (y[:, 2] - y[:, 0]) * (x[:, 3] - x[:, 1]))
 
