@@ -251,6 +251,7 @@ def run_part(
             except Exception as exc:  # one Gmsh failure must not stop the run
                 g[method] = (None, math.nan, math.nan, f"failed: {type(exc).__name__}: {str(exc)[:120]}")
         results.append(Result(path.stem, info.planar, n, h, len(quads), s.area / info.planar_area, c, g))
+        log("  " + report(results[-1:], methods)[2])  # the row at once: a long run may be cut short
         if prof:
             profiles += [f"### {path.stem}, h = {h:g}, {len(quads):,} quads", "", *profile(shape, h), ""]
     return results, profiles, read_s
