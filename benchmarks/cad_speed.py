@@ -376,6 +376,8 @@ class Gmsh:
             gmsh.logger.stop()
         if not faces_only:
             self.loaded = path
+        if even_curves:  # the curves' counts stay set (mesh.clear() keeps them): load afresh next time
+            self.loaded = None
         if quads.size and quads.min() < 0:
             raise RuntimeError("a quad refers to a node tag getNodes() did not return")
         other = tuple(t for t in types if t not in (2, 3))

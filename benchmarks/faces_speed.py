@@ -22,7 +22,8 @@ default about 5k, 50k and 250k quads):
    Blossom full-quad (``Mesh.Algorithm = 8``, ``Mesh.RecombineAll = 1``,
    ``Mesh.RecombinationAlgorithm = 3``) and, for reference, subdivision (``--method``).
    Where plain Blossom fails on a part (it stops at a curve with an odd count of
-   segments: "1D mesh cannot be divided by 2"), it is run again with every curve given an
+   segments: "1D mesh cannot be divided by 2", or leaves surfaces out and misses the count),
+   it is run again with every curve given an
    even count by ``setTransfiniteCurve`` inside the timed span, as ``cad_corpus.py`` runs
    it, and the notes say so.
    ``h_gmsh`` is calibrated to within 10 % of cadquad's count (the calibration runs are the
@@ -207,11 +208,14 @@ def gmsh_side(session: Gmsh, path: Path, method: str, target: int, area: float, 
     even = False
     try:
         best, _ = session.calibrate(path, method, target, area, faces_only=True)
+        failed = "" if matched(best, target) else f"{len(best.quads):,} quads at best, surfaces left out"
     except Exception as exc:
         if method != "blossom":
             raise
+        failed = str(exc).splitlines()[0][:80]
+    if failed and method == "blossom":
         even = True
-        issues.append(f"even curve counts set (plain Blossom failed: {str(exc).splitlines()[0][:80]})")
+        issues.append(f"even curve counts set (plain Blossom failed: {failed})")
         best, _ = session.calibrate(path, method, target, area, faces_only=True, even_curves=True)
     runs = [session.run(path, method, best.h, faces_only=True, even_curves=even) for _ in range(repeats)]
     last = runs[-1]
@@ -227,6 +231,11 @@ def gmsh_side(session: Gmsh, path: Path, method: str, target: int, area: float, 
     wall = min(r.generate_s + r.extract_s for r in runs)
     cpu = min(r.cpu_s for r in runs)
     return last, wall, cpu, "; ".join(issues)
+
+
+def matched(run: GmshRun, target: int) -> bool:
+    """Gmsh's mesh is all quads, its count within :data:`COUNT_TOLERANCE` of ``target``."""
+    return abs(len(run.quads) / target - 1.0) <= COUNT_TOLERANCE and not run.triangles
 
 
 def run_part(
@@ -294,6 +303,8 @@ def report(results: Sequence[Result], methods: Sequence[str]) -> list[str]:
         b = r.gmsh.get("blossom")
         if goal is None or b is None or b[0] is None:
             cells.append("-")
+        elif not matched(b[0], r.quads):
+            cells.append("n/a (Blossom's count not matched)")  # a ratio of unlike meshes judges nothing
         else:
             ratio = b[2] / r.cadquad.cpu
             cells.append(f"{'yes' if ratio >= goal else '**no**'} ({ratio:.1f} x of {goal:g} x)")
