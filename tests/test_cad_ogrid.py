@@ -343,3 +343,99 @@ def test_the_rows_along_a_cut_grow_by_at_most_growth(size, monkeypatch):
     top = np.abs(p[:, 2] - p[:, 2].max()) < 1e-9
     spacing = math.pi * 2.0 * 2.0 / (top & (np.abs(np.hypot(p[:, 0], p[:, 1]) - 2.0) < 1e-9)).sum()
     assert 0.5 < gaps[0] / spacing < 2.0
+
+
+def outlined_part(outline, hole, tilt=None, block=False):
+    """A four-cornered outline (a parallelogram, a trapezoid, or a rectangle whose top side
+    is an arc), 12 x 10 about, with an off-centre circle or ellipse through it, 1.5 thick;
+    with ``block`` a separate box against its bottom side; turned by ``tilt``. Returns the
+    shape and the matrix taking its points back to the sketch's frame."""
+    with bd.BuildPart() as p:
+        with bd.BuildSketch():
+            if outline == "parallelogram":
+                bd.Polygon((-5.5, -5), (4.5, -5), (5.5, 5), (-4.5, 5), align=None)
+            elif outline == "trapezoid":
+                bd.Polygon((-6, -5), (6, -5), (5.2, 5), (-5.6, 5), align=None)
+            else:
+                with bd.BuildLine():
+                    bd.Polyline((-6, 5), (-6, -5), (6, -5), (6, 5))
+                    bd.ThreePointArc((6, 5), (0, 6), (-6, 5))
+                bd.make_face()
+            with bd.Locations(HOLE_AT):
+                if hole == "ellipse":
+                    bd.Ellipse(3.0, 2.2, mode=bd.Mode.SUBTRACT)
+                else:
+                    bd.Circle(2.6, mode=bd.Mode.SUBTRACT)
+        bd.extrude(amount=1.5)
+    shape = p.part
+    if block:
+        box = bd.Box(12, 6, 1.5, align=(bd.Align.CENTER, bd.Align.CENTER, bd.Align.MIN))
+        shape = bd.Compound([shape, bd.Pos(0, -8, 0) * box])
+    back = np.eye(3)
+    if tilt:
+        rot = bd.Rot(*tilt)
+        shape = rot * shape
+        back = np.array([tuple((rot * bd.Pos(*e)).position) for e in np.eye(3)]).T
+    return shape, back
+
+
+HOLE_AT = (0.3, -0.2)
+
+
+def open_edges_by_cad_edge(m):
+    """The CAD edges that hold mesh edges in one quad only, and how many such edges no CAD
+    edge holds (a seam inside a face where two grids fail to conform)."""
+    e, n = edge_use(m.quads)
+    key = e[n == 1] @ np.array([len(m.points), 1])
+    held = np.zeros(len(key), dtype=bool)
+    names = set()
+    for name, pairs in m.edge_sets.items():  # a loop over set names
+        hit = np.isin(key, np.sort(pairs, axis=1) @ np.array([len(m.points), 1]))
+        names |= {name} if hit.any() else set()
+        held |= hit
+    return names, int((~held).sum())
+
+
+@pytest.mark.parametrize(
+    ("outline", "hole", "tilt", "block"),
+    [
+        ("parallelogram", "ellipse", None, False),
+        ("parallelogram", "circle", (30, -20, 50), True),
+        ("trapezoid", "circle", None, False),
+        ("trapezoid", "ellipse", (0, 90, 0), False),
+        ("arc-topped", "circle", None, True),
+        ("arc-topped", "ellipse", (-40, 10, 170), False),
+    ],
+)
+def test_ogrid_faces_on_other_outlines_conform_and_keep_their_promises(
+    outline, hole, tilt, block, monkeypatch
+):
+    # Outlines of the random scan in docs/mapped.md (the O-grid was tuned on rectangles):
+    # the faces are O-grids, conform with their walls and with a touching solid (the same
+    # CAD edges open as with O-grid faces off), their hole nodes on the hole, no edge
+    # longer than the size.
+    size = 0.8
+    shape, back = outlined_part(outline, hole, tilt, block)
+    m = quiet_mesh(shape, size=size, conform=block)
+    m.validate()
+    caps = face_names(m, "ogrid")
+    assert len(caps) == 2 and m.cad.unmapped == () and m.cad.failed == ()
+    e, _ = edge_use(m.quads)
+    assert np.linalg.norm(np.diff(m.points[e], axis=1)[:, 0], axis=1).max() <= size * (1 + 1e-9)
+    monkeypatch.setattr(ogrid, "detect", lambda *a, **k: None)
+    pieces = quiet_mesh(shape, size=size, conform=block)
+    assert face_names(pieces, "ogrid") == []
+    names, loose = open_edges_by_cad_edge(m)
+    assert loose == 0 and names == open_edges_by_cad_edge(pieces)[0]
+    local = m.points @ back - [*HOLE_AT, 0.0]  # in the sketch's frame, from the hole's centre
+    for cap in caps:  # a loop over the two O-grid faces
+        q = m.quads[m.cell_sets[cap]]
+        fe, k = edge_use(q)
+        boundary = np.unique(fe[k == 1])
+        x, y = local[boundary, 0], local[boundary, 1]
+        on = (x / 3.0) ** 2 + (y / 2.2) ** 2 if hole == "ellipse" else (x / 2.6) ** 2 + (y / 2.6) ** 2
+        on_hole = on < 2.0  # the outer loop is farther out than twice the hole's level set
+        assert on_hole.sum() == (~on_hole).sum() > 8
+        assert np.abs(on[on_hole] - 1.0).max() < 1e-7
+        nodes, val = np.unique(q, return_counts=True)
+        assert (val[~np.isin(nodes, boundary)] == 4).all()
