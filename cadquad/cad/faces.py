@@ -126,7 +126,8 @@ def mesh_topology(
     scheme : {"pieces", "triangles"}
         See :func:`cadquad.mesh`.
     smooth : bool or str
-        Smooth each face's interior nodes.
+        Smooth each pieces face's interior nodes. Structured faces are not smoothed, but for
+        an O-grid face, whose nodes are smoothed by the condition number as part of its grid.
     strict : bool
         Refuse non-planar faces instead of skipping them with a warning.
     tolerance : float, optional
