@@ -39,6 +39,7 @@ on the face's own nodes.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -207,6 +208,23 @@ def _frame(topo: Topology, i: int) -> tuple[NDArray[np.float64], NDArray[np.floa
     return face.origin, np.stack([x, y], axis=1)
 
 
+#: Each edge's fine samplings while its topology lives: detection, the checks and the
+#: meshing ask for points on the same hole edges many times, and on a B-spline each
+#: sampling of a thousand points takes milliseconds (nurbs_bracket: 0.5 s of a 0.7 s call).
+_FINE: weakref.WeakKeyDictionary[CadEdge, dict[int, NDArray[np.float64]]] = weakref.WeakKeyDictionary()
+
+
+def _fine(edge: CadEdge, k: int) -> NDArray[np.float64]:
+    """``edge.sample(k)``, or the edge's finest sampling so far if that is finer (an edge is
+    sampled once per size needed, at most)."""
+    per = _FINE.setdefault(edge, {})
+    k = max([k, *per])
+    if k not in per:
+        per[k] = edge.sample(k)
+        per[k].flags.writeable = False
+    return per[k]
+
+
 def _points_at(edge: CadEdge, t: NDArray[np.float64]) -> NDArray[np.float64]:
     """The edge's points at arc-length fractions ``t`` (along its own direction), (n, 3):
     exactly on a circle (its centre and axes from three samples), on any other curve by
@@ -222,8 +240,9 @@ def _points_at(edge: CadEdge, t: NDArray[np.float64]) -> NDArray[np.float64]:
         v /= np.linalg.norm(v)
         ang = t[:, None] * (edge.length / edge.radius)
         return centre + edge.radius * (np.cos(ang) * u + np.sin(ang) * v)
-    k = max(1024, 16 * len(t))
-    q = edge.sample(k)
+    k = 1 << max(10, math.ceil(math.log2(16 * len(t))))  # 1,024 or more, a power of two
+    q = _fine(edge, k)
+    k = len(q) - 1
     # Cubic Lagrange interpolation in arc length on four neighbouring samples (exact at
     # the samples themselves, so at the edge's ends): within about h^4 of the curve.
     x = np.clip(t, 0.0, 1.0) * k
