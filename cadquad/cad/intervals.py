@@ -212,7 +212,8 @@ def assign(
     turns: dict[int, tuple[int, ...]] = {}
     cuts: dict[int, list[tuple[dict[int, float], int]]] = {}  # a submapped face's cuts' least counts
     dropped: dict[int, str] = {}
-    ogrids, pseudo, lo, free = _ogrids(topo, faces, loops, counts, size, cache, dropped)
+    ogrids, lo, free = _ogrids(topo, faces, loops, counts, size, cache, dropped)
+    pseudo: dict[int, int] = {}  # each patch's face
     for og in ogrids.values():  # each patch one more face of four sides
         for k, (sd, need) in og.patches().items():
             sides[k], across[k], pseudo[k] = sd, need, og.face
@@ -304,10 +305,10 @@ def _ogrids(
     size: float | None,
     cache: dict,
     dropped: dict[int, str],
-) -> tuple[dict[int, _ogrid.OGrid], dict[int, int], dict[int, int], set[int]]:
+) -> tuple[dict[int, _ogrid.OGrid], dict[int, int], set[int]]:
     """The O-grid candidates (:func:`cadquad.cad.ogrid.detect`; the refused ones into
-    ``dropped``), an empty map of patches to faces, the least counts with theirs, and the
-    variables whose refinement the program does not bound."""
+    ``dropped``), the least counts with theirs, and the variables whose refinement the
+    program does not bound."""
     ogrids: dict[int, _ogrid.OGrid] = {}
     lo, free = dict(counts), set()
     holders: dict[int, list[int]] = {}
@@ -325,7 +326,7 @@ def _ogrids(
             ogrids[i] = og
             lo.update(og.lo)
             free |= og.free
-    return ogrids, {}, lo, free
+    return ogrids, lo, free
 
 
 def _ogrid_checks(

@@ -83,26 +83,12 @@ def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarP
     # same triangle).
     weight = np.empty(len(sj), dtype=np.int64)
     weight[np.lexsort((-sj, ~first))] = np.arange(len(sj), 0, -1)
-    alive = sj >= params.merge_min_sj
-    free = np.ones(nt, dtype=bool)
-    chosen = np.zeros(len(sj), dtype=bool)
-    while alive.any():
-        idx = np.flatnonzero(alive)
-        best = np.full(nt, -1, dtype=np.int64)
-        np.maximum.at(best, t1[idx], weight[idx])
-        np.maximum.at(best, t2[idx], weight[idx])
-        win = idx[(best[t1[idx]] == weight[idx]) & (best[t2[idx]] == weight[idx])]
-        if not win.size:  # cannot happen: the best live pair is best for both its triangles
-            break
-        chosen[win] = True
-        free[t1[win]] = False
-        free[t2[win]] = False
-        alive &= free[t1] & free[t2]
+    chosen = _dominant(np.stack([t1, t2], axis=1), weight, sj >= params.merge_min_sj, nt)
     if params.augment_min_sj is not None:
         chosen = _augment(pieces, t1, t2, quad, sj, first, chosen, sj >= params.augment_min_sj)
-        free = np.ones(nt, dtype=bool)
-        free[t1[chosen]] = False
-        free[t2[chosen]] = False
+    free = np.ones(nt, dtype=bool)
+    free[t1[chosen]] = False
+    free[t2[chosen]] = False
     return PlanarPieces(pts, tri[free], np.concatenate([pieces.quads, quad[chosen]]), pieces.n_direct)
 
 
@@ -221,6 +207,29 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     return PlanarPieces(pts, tri[keep_t], qd[keep_q], nd, np.concatenate([pieces.pentagons, pent[take]]))
 
 
+def _dominant(
+    members: NDArray[np.int64], weight: NDArray[np.int64], alive: NDArray[np.bool_], n: int
+) -> NDArray[np.bool_]:
+    """A locally dominant matching, (M,) bool: in rounds, each of the ``alive`` candidates
+    (rows of ``members``: the triangles each would take, of ``n``) best by its distinct
+    ``weight`` at all its triangles is taken, and candidates holding a taken triangle
+    die; the same as taking them greedily by weight, in a few vectorized rounds."""
+    take = np.zeros(len(members), dtype=bool)
+    used = np.zeros(n, dtype=bool)
+    alive = alive.copy()
+    while alive.any():
+        idx = np.flatnonzero(alive)
+        best = np.full(n, -1, dtype=np.int64)
+        np.maximum.at(best, members[idx].ravel(), np.repeat(weight[idx], members.shape[1]))
+        win = idx[row_all(best[members[idx]] == weight[idx, None])]
+        if not win.size:  # cannot happen: the best live candidate is best at all its triangles
+            break
+        take[win] = True
+        used[members[win].ravel()] = True
+        alive &= ~row_any(used[members])
+    return take
+
+
 def _augment(
     pieces: PlanarPieces,
     t1: NDArray[np.int64],
@@ -331,17 +340,7 @@ def _augment(
             break
         weight = np.empty(len(paths), dtype=np.int64)
         weight[np.lexsort((new_mean[keep], row_min(sj[new_e])))] = np.arange(1, len(paths) + 1)
-        alive = np.ones(len(paths), dtype=bool)
-        take = np.zeros(len(paths), dtype=bool)
-        used = np.zeros(nt, dtype=bool)
-        while alive.any():  # as the pairs above: the paths best at all their triangles
-            idx = np.flatnonzero(alive)
-            best = np.full(nt, -1, dtype=np.int64)
-            np.maximum.at(best, paths[idx].ravel(), np.repeat(weight[idx], paths.shape[1]))
-            win = idx[row_all(best[paths[idx]] == weight[idx, None])]
-            take[win] = True
-            used[paths[win].ravel()] = True
-            alive &= ~row_any(used[paths])
+        take = _dominant(paths, weight, np.ones(len(paths), dtype=bool), nt)  # as the pairs
         chosen = chosen.copy()
         chosen[old_e[take].ravel()] = False
         chosen[new_e[take].ravel()] = True
