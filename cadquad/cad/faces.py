@@ -229,6 +229,7 @@ def mesh_topology(
             holders.setdefault(j, []).append(i)
     face_meshes: dict[int, _FaceResult] = {}
     samples: dict[tuple[int, int], NDArray[np.float64]] = {}  # an edge's nodes, by edge and count
+    memo: dict = {}  # faces repeated exactly (a package's leads): their pieces made once
     todo = meshable
     for attempt in range(RECOVERY_ATTEMPTS + 1):
         if plan:  # the O-grid holes' edges divided at their cuts' ends
@@ -242,7 +243,7 @@ def mesh_topology(
             face_meshes.pop(i, None)
             try:
                 face_meshes[i] = _mesh_face(
-                    topo.faces[i], i, face_loops[i], disc, size, scheme, smooth, plan, layers
+                    topo.faces[i], i, face_loops[i], disc, size, scheme, smooth, plan, layers, memo
                 )
             except MissingSegments as exc:
                 missed[i] = exc.edges  # type: ignore[attr-defined]
@@ -468,11 +469,12 @@ def _mesh_face(
     smooth: Any,
     plan: _intervals.Assignment | None = None,
     layers: int = 0,
+    memo: dict | None = None,
 ) -> _FaceResult:
     from cadquad.schemes.pieces.grid import grid_face
-    from cadquad.schemes.pieces.loops import mesh_loops
     from cadquad.schemes.pieces.params import DEFAULT
     from cadquad.schemes.pieces.region import mesh_with_rows
+    from cadquad.schemes.pieces.reuse import mesh_loops_once
     from cadquad.schemes.pieces.submap import submap_face
     from cadquad.schemes.pieces.submapped import submapped_face
     from cadquad.schemes.pieces.values import MissingSegments
@@ -549,7 +551,9 @@ def _mesh_face(
         if fm is not None:
             return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped, tuple(notes))
     try:
-        fm = mesh_loops(loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False, shared=shared)
+        fm = mesh_loops_once(
+            memo, loops2d, size, smooth=smooth, merge=scheme == "pieces", improve=False, shared=shared
+        )
     except MissingSegments as exc:
         seg_owner = np.concatenate(seg_edge)
         exc.edges = {int(j) for j in seg_owner[exc.segments]}  # type: ignore[attr-defined]
