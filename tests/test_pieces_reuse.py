@@ -7,7 +7,7 @@ import numpy as np
 
 from cadquad.domains.sizing import Field, cad_size_field
 from cadquad.schemes.pieces.loops import mesh_loops
-from cadquad.schemes.pieces.reuse import mesh_loops_once
+from cadquad.schemes.pieces.reuse import _key, mesh_loops_once, once
 
 
 def _loops() -> list[tuple[np.ndarray, np.ndarray]]:
@@ -73,3 +73,27 @@ def test_a_graded_size_or_no_memo_is_never_kept():
     assert memo == {}
     fm = mesh_loops_once(None, _loops(), 0.35, **OPTIONS)
     assert fm.points.tobytes() == mesh_loops(_loops(), 0.35, **OPTIONS).points.tobytes()
+
+
+def test_once_keeps_any_pure_face_mesher_and_its_none():
+    from cadquad.schemes.pieces.grid import grid_face
+
+    calls = []
+
+    def counted(c, m):  # grid_face, counting the calls that reach it
+        calls.append(1)
+        return grid_face(c, m)
+
+    c = np.array([[0.0, 0], [1, 0], [2, 0], [2, 1], [1, 1], [0, 1]])
+    m = 0.5 * (c + np.roll(c, -1, axis=0))
+    memo: dict = {}
+    a, b = once(memo, counted, c, m), once(memo, counted, c.copy(), m.copy())
+    assert len(calls) == 1 and a.points.tobytes() == b.points.tobytes()
+    assert not np.shares_memory(a.quads, b.quads)
+    tri = c[[0, 2, 3]], m[[0, 2, 3]]  # a triangle: not a grid, and that is kept too
+    assert once(memo, counted, *tri) is None and once(memo, counted, *tri) is None
+    assert len(calls) == 2
+    assert len(memo) == 2
+    # The same bytes in another shape or dtype are another input.
+    keys = {_key(c), _key(c.reshape(3, 4)), _key(c.view(np.int64))}
+    assert len(keys) == 3

@@ -474,7 +474,7 @@ def _mesh_face(
     from cadquad.schemes.pieces.grid import grid_face
     from cadquad.schemes.pieces.params import DEFAULT
     from cadquad.schemes.pieces.region import mesh_with_rows
-    from cadquad.schemes.pieces.reuse import mesh_loops_once
+    from cadquad.schemes.pieces.reuse import mesh_loops_once, once
     from cadquad.schemes.pieces.submap import submap_face
     from cadquad.schemes.pieces.submapped import submapped_face
     from cadquad.schemes.pieces.values import MissingSegments
@@ -524,7 +524,7 @@ def _mesh_face(
             unmapped = f"face_{index}: not an O-grid: {why}"
     elif scheme == "pieces" and len(loops) == 1 and not isinstance(size, Field):  # graded: pieces only
         # A rectangle-like face with matched sides: its grid at once, not a few ms of pieces.
-        fm = None if any(j in disc.curve_mid for j, _ in loops[0]) else grid_face(*loops2d[0])
+        fm = None if any(j in disc.curve_mid for j, _ in loops[0]) else once(memo, grid_face, *loops2d[0])
         if fm is not None:
             return _FaceResult(fm, frame, loops, tuple(flips), z, o, "grid")
         unmapped = plan.dropped.get(index, "") if plan else ""

@@ -1,15 +1,17 @@
-"""One pieces mesh per distinct face: faces given the same loops share the work.
+"""One mesh per distinct face: faces given the same boundary share the work.
 
 A part often repeats a face exactly: the 16 leads of a QFN package, the pockets of a
-block, each face's loops the same coordinates in its own frame, bit for bit. The pieces
-mesher is a pure function of its input (its rounds are seeded), so
-:func:`mesh_loops_once` meshes such a face once and hands each repeat its own copy of
-the result: the same mesh, bit for bit, at the cost of a copy (on qfn16 at 5k quads,
-52 pieces faces are 26 distinct ones).
+block, a heat sink's fins, each face's loops the same coordinates in its own frame, bit
+for bit. The face meshers are pure functions of their input (the pieces' rounds are
+seeded), so :func:`once` meshes such a face once and hands each repeat its own copy of
+the result: the same mesh, bit for bit, at the cost of a copy. At 5k quads, qfn16's 52
+pieces faces are 26 distinct ones and its 98 grid candidates 20; the heat sink's 138
+grid candidates 71.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -20,41 +22,60 @@ from cadquad.domains.sizing import Field
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.values import FaceMesh
 
-__all__ = ["mesh_loops_once"]
+__all__ = ["once", "mesh_loops_once"]
+
+
+def once(memo: dict[Any, Any] | None, fn: Callable[..., Any], *args: Any, **options: Any) -> Any:
+    """``fn(*args, **options)``, run once per distinct input within ``memo`` (a dict the
+    caller keeps for one meshing call; ``None``: run every time).
+
+    The key is ``fn`` and the exact bytes, dtypes and shapes of the array arguments (in
+    tuples and lists too) and the other arguments' values, so a hit is an input ``fn`` has
+    seen bit for bit. ``fn`` must be a pure function returning a :class:`FaceMesh`, a
+    tuple holding one, or values that are not changed in place (``None``, strings); a hit
+    gets a copy of the result (every array its own), so no face's mesh is another's. A
+    call that raises stores nothing.
+    """
+    if memo is None:
+        return fn(*args, **options)
+    key = (fn.__module__, fn.__qualname__, _key(args), _key(tuple(sorted(options.items()))))
+    if key not in memo:
+        out = fn(*args, **options)
+        memo[key] = _copy(out)  # kept apart from the caller's, which it may change
+        return out
+    return _copy(memo[key])
 
 
 def mesh_loops_once(
-    memo: dict[Any, FaceMesh] | None,
+    memo: dict[Any, Any] | None,
     loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
     size: float | Field,
     **options: Any,
 ) -> FaceMesh:
-    """:func:`~cadquad.schemes.pieces.loops.mesh_loops` ``(loops, size, **options)``, run
-    once per distinct input within ``memo`` (a dict the caller keeps for one meshing call).
-
-    The key is the loops' exact bytes and shapes, the size and the options, so a hit is an
-    input the mesher has seen bit for bit; it gets a copy of that result (every array its
-    own), so no face's mesh is another's. A graded size (a :class:`Field`, made per face)
-    or ``memo=None`` meshes every time. A call that raises stores nothing.
-    """
-    if memo is None or isinstance(size, Field):
+    """:func:`~cadquad.schemes.pieces.loops.mesh_loops` ``(loops, size, **options)`` by
+    :func:`once`; a graded size (a :class:`Field`, made per face) is meshed every time."""
+    if isinstance(size, Field):
         return mesh_loops(loops, size, **options)
-    key = (
-        float(size),
-        tuple(sorted(options.items())),
-        tuple((c.dtype.str, c.shape, c.tobytes(), m.dtype.str, m.shape, m.tobytes()) for c, m in loops),
-    )
-    seen = memo.get(key)
-    if seen is None:
-        fm = mesh_loops(loops, size, **options)
-        memo[key] = _copy(fm)  # kept apart from the caller's, which it may change
-        return fm
-    return _copy(seen)
+    return once(memo, mesh_loops, loops, size, **options)
 
 
-def _copy(fm: FaceMesh) -> FaceMesh:
-    """``fm`` with every array copied (the pieces' too)."""
-    p = fm.pieces
+def _key(value: Any) -> Any:
+    """A hashable stand-in for an argument that is equal only for the same bits."""
+    if isinstance(value, np.ndarray):
+        return ("array", value.dtype.str, value.shape, value.tobytes())
+    if isinstance(value, tuple | list):
+        return (type(value).__name__, *(_key(v) for v in value))  # a loop over a few arguments
+    hash(value)  # anything else must be a plain value (a TypeError otherwise)
+    return (type(value).__name__, value)
+
+
+def _copy(value: Any) -> Any:
+    """``value`` with every array of a :class:`FaceMesh` in it copied (the pieces' too)."""
+    if isinstance(value, tuple):
+        return tuple(_copy(v) for v in value)
+    if not isinstance(value, FaceMesh):
+        return value
+    p = value.pieces
     pieces = replace(
         p,
         points=p.points.copy(),
@@ -63,10 +84,10 @@ def _copy(fm: FaceMesh) -> FaceMesh:
         pentagons=p.pentagons.copy(),
     )
     return replace(
-        fm,
-        points=fm.points.copy(),
-        quads=fm.quads.copy(),
+        value,
+        points=value.points.copy(),
+        quads=value.quads.copy(),
         pieces=pieces,
-        band=fm.band.copy(),
-        coarse_node=None if fm.coarse_node is None else fm.coarse_node.copy(),
+        band=value.band.copy(),
+        coarse_node=None if value.coarse_node is None else value.coarse_node.copy(),
     )
