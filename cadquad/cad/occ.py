@@ -8,6 +8,7 @@ edges come in build123d's order (``tests/test_occ_reader.py``).
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 import threading
@@ -32,6 +33,13 @@ def _ocp() -> None:
     from cadquad._base.optional import require
 
     require("OCP", "CAD input (build123d or OCP shapes, STEP and BREP files)")
+
+
+@cache
+def _occ(module: str, name: str) -> Any:
+    """``OCP.<module>.<name>``, imported once: a ``from`` import inside a function run once
+    an edge or a face costs about a microsecond each time (4 ms of the heat sink's 150)."""
+    return getattr(importlib.import_module(f"OCP.{module}"), name)
 
 
 def load_shape(obj: Any) -> Any:
@@ -247,11 +255,9 @@ def _entities(shape: Any, kind: Any) -> list[Any]:
     """The distinct sub-shapes of one kind, as build123d's ``faces()`` / ``edges()`` /
     ``vertices()`` list them: in the order ``TopExp_Explorer`` first meets them, each
     with the orientation it is met with last (build123d keys a dict by ``hash``)."""
-    from OCP.TopExp import TopExp_Explorer
-
     down = _downcast(kind)
     out: dict[int, Any] = {}
-    explorer = TopExp_Explorer(shape, kind)
+    explorer = _occ("TopExp", "TopExp_Explorer")(shape, kind)
     more, current, step = explorer.More, explorer.Current, explorer.Next
     while more():  # a loop over CAD sub-shapes
         item = current()
@@ -283,10 +289,8 @@ def _curve_wires(shape: Any) -> list[Any]:
 
 def _wire_edges(wire: Any) -> list[Any]:
     """A wire's edges in connection order (``BRepTools_WireExplorer``, as build123d's ``Wire.edges()``)."""
-    from OCP.BRepTools import BRepTools_WireExplorer
-
     out = []
-    explorer = BRepTools_WireExplorer(wire)
+    explorer = _occ("BRepTools", "BRepTools_WireExplorer")(wire)
     while explorer.More():  # a loop over CAD edges
         out.append(explorer.Current())
         explorer.Next()
@@ -295,11 +299,8 @@ def _wire_edges(wire: Any) -> list[Any]:
 
 def _length(shape: Any) -> float:
     """The length of an edge or wire (``GProp`` linear properties, as build123d's ``length``)."""
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
-
-    props = GProp_GProps()
-    BRepGProp.LinearProperties_s(shape, props)
+    props = _occ("GProp", "GProp_GProps")()
+    _occ("BRepGProp", "BRepGProp").LinearProperties_s(shape, props)
     return float(props.Mass())
 
 

@@ -22,6 +22,7 @@ from cadquad.cad.occ import (
     _entities,
     _forward,
     _length,
+    _occ,
     _ocp,
     _reversed,
     _wire_edges,
@@ -243,20 +244,17 @@ def _flat_plane(face: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]] | 
 
 def _max_tolerance(face: Any) -> float:
     """The largest tolerance of a face's vertices and edges."""
-    from OCP.BRep import BRep_Tool
-    from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
-
-    return max(BRep_Tool.MaxTolerance_s(face, TopAbs_VERTEX), BRep_Tool.MaxTolerance_s(face, TopAbs_EDGE))
+    tolerance = _occ("BRep", "BRep_Tool").MaxTolerance_s
+    return max(
+        tolerance(face, _occ("TopAbs", "TopAbs_VERTEX")), tolerance(face, _occ("TopAbs", "TopAbs_EDGE"))
+    )
 
 
 def _surface_properties(face: Any) -> Any:
     """The face's ``GProp`` surface properties (its area and centre of area), computed
     once: an integration over the face, a tenth of the topology's time when asked twice."""
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
-
-    props = GProp_GProps()
-    BRepGProp.SurfaceProperties_s(face, props)
+    props = _occ("GProp", "GProp_GProps")()
+    _occ("BRepGProp", "BRepGProp").SurfaceProperties_s(face, props)
     return props
 
 
@@ -269,15 +267,13 @@ def _face_frame(
     decimals, then made an orthonormal right-handed frame by ``gp_Ax3``. ``props``: the
     face's surface properties (:func:`_surface_properties`); ``adaptor``: its unrestricted
     ``BRepAdaptor_Surface``, when made already."""
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.BRepGProp import BRepGProp_Face
-    from OCP.Geom import Geom_BoundedSurface, Geom_Plane, Geom_RectangularTrimmedSurface
-    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
-    from OCP.gp import gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
-    from OCP.TopAbs import TopAbs_REVERSED
-
-    surface = BRep_Tool.Surface_s(face)
+    gp_Ax3, gp_Dir, gp_Pln, gp_Pnt, gp_Vec = (
+        _occ("gp", n) for n in ("gp_Ax3", "gp_Dir", "gp_Pln", "gp_Pnt", "gp_Vec")
+    )
+    Geom_BoundedSurface, Geom_Plane, Geom_RectangularTrimmedSurface = (
+        _occ("Geom", n) for n in ("Geom_BoundedSurface", "Geom_Plane", "Geom_RectangularTrimmedSurface")
+    )
+    surface = _occ("BRep", "BRep_Tool").Surface_s(face)
     origin = props.CentreOfMass()
     if isinstance(surface, Geom_BoundedSurface):  # a trimmed plane: its x at mid-parameters
         x_vec, tangent_v = gp_Vec(), gp_Vec()
@@ -293,13 +289,14 @@ def _face_frame(
     z_vec = gp_Vec()
     if isinstance(basis, Geom_Plane):
         d1u, d1v = gp_Vec(), gp_Vec()
-        (BRepAdaptor_Surface(face, False) if adaptor is None else adaptor).D1(0.0, 0.0, gp_Pnt(), d1u, d1v)
+        surf = _occ("BRepAdaptor", "BRepAdaptor_Surface")(face, False) if adaptor is None else adaptor
+        surf.D1(0.0, 0.0, gp_Pnt(), d1u, d1v)
         z_vec = d1u.Crossed(d1v)
-        if face.Orientation() == TopAbs_REVERSED:
+        if face.Orientation() == _occ("TopAbs", "TopAbs_REVERSED"):
             z_vec.Reverse()
     else:
-        u, v = GeomAPI_ProjectPointOnSurf(gp_Pnt(), surface).LowerDistanceParameters()
-        BRepGProp_Face(face).Normal(u, v, gp_Pnt(), z_vec)
+        u, v = _occ("GeomAPI", "GeomAPI_ProjectPointOnSurf")(gp_Pnt(), surface).LowerDistanceParameters()
+        _occ("BRepGProp", "BRepGProp_Face")(face).Normal(u, v, gp_Pnt(), z_vec)
     x_dir, z_dir = (gp_Vec(round(w.X(), 14), round(w.Y(), 14), round(w.Z(), 14)) for w in (x_vec, z_vec))
     if z_dir.Magnitude() == 0.0 or x_dir.Magnitude() == 0.0:
         raise DegenerateDomainError("a planar face has no normal: its surface is degenerate")
@@ -383,21 +380,19 @@ def _edge_ends(edge: Any, curve: Any = None) -> tuple[NDArray[np.float64], NDArr
     length times a ratio, 1 or the radius), arc length 0 is the first parameter and the
     length ``u0 + length / ratio``, the same operations, so the same bits without its two
     searches (each measures the curve again). Any other curve: its two searches."""
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.GCPnts import GCPnts_AbscissaPoint
-    from OCP.GeomAbs import GeomAbs_CN, GeomAbs_Line
-
+    abscissa = _occ("GCPnts", "GCPnts_AbscissaPoint")
     forward = _forward(edge)
     if curve is not None:
-        length = GCPnts_AbscissaPoint.Length_s(curve)
-        if length >= _confusion() and curve.NbIntervals(GeomAbs_CN) <= 1:  # else it raises, as before
-            ratio = 1.0 if curve.GetType() == GeomAbs_Line else curve.Circle().Radius()
+        length = abscissa.Length_s(curve)
+        cn = _occ("GeomAbs", "GeomAbs_CN")
+        if length >= _confusion() and curve.NbIntervals(cn) <= 1:  # else it raises, as before
+            ratio = 1.0 if curve.GetType() == _occ("GeomAbs", "GeomAbs_Line") else curve.Circle().Radius()
             u0 = curve.FirstParameter()
             u1 = u0 + length / ratio
             first, last = (u0, u1) if forward else (u1, u0)
             return np.array(curve.Value(first).Coord()), np.array(curve.Value(last).Coord())
-    curve = BRepAdaptor_Curve(edge)
-    length = GCPnts_AbscissaPoint.Length_s(curve)  # once for both ends
+    curve = _occ("BRepAdaptor", "BRepAdaptor_Curve")(edge)
+    length = abscissa.Length_s(curve)  # once for both ends
     ends = [0.0, 1.0] if forward else [1.0, 0.0]
     a, b = (np.array(_xyz(curve.Value(_curve_param(curve, t, length)))) for t in ends)
     return a, b
