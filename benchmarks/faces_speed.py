@@ -38,12 +38,18 @@ area (the same faces must be meshed), seconds both sides (wall and CPU), Gmsh / 
 cadquad's call by CPU time (``cProfile`` with ``time.process_time``) per part and size and
 prints the top functions by cumulative and by self time, and the self time split between
 OpenCascade (OCP, build123d), cadquad's Python code and numpy / shapely / scipy.
+``--stages`` prints, per part and size, one call's CPU time by stage, from the reports
+``cadquad.mesh(..., progress=f)`` makes (no profiler): the set-up before the first face
+(reading the faces and edges from OpenCascade, the interval assignment, the edge
+division), the faces' meshing, and the rest (the worst quads raised over all faces, the
+per-face checks, the assembly and the final ``validate()`` check).
 
 Run from the repository root::
 
     python benchmarks/faces_speed.py                       # 7 parts, about 5k, 50k and 250k quads
     python benchmarks/faces_speed.py --quads 5000 --repeats 5 --method blossom
     python benchmarks/faces_speed.py --step models/cad/l_bracket.step --quads 250000 --profile
+    python benchmarks/faces_speed.py --quads 5000 --stages --method blossom
 """
 
 from __future__ import annotations
@@ -172,6 +178,33 @@ def profile(shape: Any, h: float) -> list[str]:
     return out
 
 
+def stages(shape: Any, h: float) -> str:
+    """One call's CPU time by stage, from its progress reports (see the module docstring)."""
+    marks: list[tuple[str, float]] = []
+
+    def mark(stage: str, done: int, total: int) -> None:
+        if stage != "smoothing" and (not marks or marks[-1][0] != stage):  # a stage's first report
+            marks.append((stage, time.process_time()))
+
+    gc.collect()
+    c0 = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cadquad.mesh(shape, size=h, progress=mark)
+    c1 = time.process_time()
+    names = {
+        "meshing faces": "faces meshed",
+        "raising the worst quads": "worst quads, checks, assembly, validate",
+    }
+    cuts = (
+        [("set-up (faces and edges read, intervals, edges divided)", c0)]
+        + [(names.get(n, n), t) for n, t in marks]
+        + [("", c1)]
+    )
+    parts = [f"{name} {1e3 * (b - a):.0f} ms" for (name, a), (_, b) in zip(cuts[:-1], cuts[1:], strict=True)]
+    return f"CPU {1e3 * (c1 - c0):.0f} ms: " + ", ".join(parts)
+
+
 def origin_of(file: str, func: str) -> str:
     """Where a profiled function's self time is spent."""
     text = f"{file} {func}"
@@ -239,7 +272,13 @@ def matched(run: GmshRun, target: int) -> bool:
 
 
 def run_part(
-    session: Gmsh, path: Path, counts: Sequence[int], methods: Sequence[str], repeats: int, prof: bool
+    session: Gmsh,
+    path: Path,
+    counts: Sequence[int],
+    methods: Sequence[str],
+    repeats: int,
+    prof: bool,
+    by_stage: bool = False,
 ):
     info = session.describe(path)
     shape, read_s = read_shape(path)
@@ -263,6 +302,8 @@ def run_part(
         log("  " + report(results[-1:], methods)[2])  # the row at once: a long run may be cut short
         if prof:
             profiles += [f"### {path.stem}, h = {h:g}, {len(quads):,} quads", "", *profile(shape, h), ""]
+        if by_stage:
+            profiles += [f"- {path.stem}, h = {h:g}, {len(quads):,} quads: {stages(shape, h)}"]
     return results, profiles, read_s
 
 
@@ -330,6 +371,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="Gmsh method (repeatable; default both)",
     )
     parser.add_argument("--profile", action="store_true", help="profile cadquad's call per part and size")
+    parser.add_argument("--stages", action="store_true", help="cadquad's CPU time by stage per part and size")
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
@@ -350,7 +392,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for path in steps:
             try:
-                res, prof, read_s = run_part(session, path, counts, methods, args.repeats, args.profile)
+                res, prof, read_s = run_part(
+                    session, path, counts, methods, args.repeats, args.profile, args.stages
+                )
             except Exception as exc:  # one part that fails must not stop the run
                 failed.append(f"- {path.stem}: not run: {type(exc).__name__}: {str(exc)[:160]}")
                 continue
@@ -378,7 +422,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"Total run time {time.perf_counter() - t_start:.0f} s.",
     ]
     if profiles:
-        out += ["", "## Where cadquad's time goes (cProfile, CPU time)", "", *profiles]
+        out += ["", "## Where cadquad's time goes (CPU time)", "", *profiles]
     print("\n".join(out), flush=True)
     return 0
 
