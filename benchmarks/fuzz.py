@@ -1,0 +1,540 @@
+"""Seeded robustness sweep: random inputs nobody tuned on, checked against the project's promises.
+
+Each case is one of four kinds:
+
+- ``polygon``: a random convex or concave polygon (collinear runs, tiny sides, 1e-9 .. 1e9
+  scales, far from the origin, clockwise, duplicate vertices, up to 250 sides, holes), with
+  a random scheme, ``size=`` (number, callable, :class:`cadquad.Refine`), ``divisions=``,
+  ``layers=`` and ``smooth=``;
+- ``cad``: a random build123d part (a box minus cylinders, slots and pockets, fillets,
+  chamfers, extruded random polygons, a bare face), at a random scale and size, sometimes
+  graded or with layers, sometimes through a STEP file;
+- ``write``: a mesh from the first two kinds written to every format with a reader and
+  read back (``cadquad.read``, meshio, trimesh), and ``.inp`` solved by ``ccx``;
+- ``cli``: ``cadquad mesh`` on bad arguments and files.
+
+A case fails when ``mesh()`` raises anything but a :class:`cadquad.CadquadError`, returns
+a mesh ``validate()`` rejects or whose area is not the domain's, a read-back differs, or
+the CLI does not exit 2 with one line on stderr and no output file. ::
+
+    python benchmarks/fuzz.py --seed 1 --count 300 [--kinds polygon,cad,write,cli] [-v]
+
+It prints each failure with the seed that reproduces it (``--case``) and a summary:
+cases per kind and failures by kind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import traceback
+import warnings
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+import cadquad
+from cadquad.errors import CadquadError
+
+SCHEMES = (None, "mapped", "quads", "fan", "pieces", "triangles")
+REFUSED: collections.Counter = collections.Counter()  # clear errors: fine, counted
+VERBOSE = False
+CASE_SECONDS = 120  # a case running longer is reported as a hang (not a test: a sweep)
+
+
+class Failure(Exception):
+    """A broken promise: ``kind`` names it for the summary."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
+class _Hang(Exception):
+    pass
+
+
+def _alarm(signum, frame):  # noqa: ARG001
+    raise _Hang
+
+
+# -- polygons ----------------------------------------------------------------------------
+
+
+def random_ring(rng: np.random.Generator) -> np.ndarray:
+    """A simple ring, unit-sized, with the pathologies drawn at random."""
+    k = int(rng.choice([3, 4, 5, 6, 8, 12, 30, 200, 250], p=[0.15, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.05]))
+    t = np.sort(rng.uniform(0, 2 * np.pi, k))
+    if rng.random() < 0.5:  # near-regular angles
+        t = np.linspace(0, 2 * np.pi, k, endpoint=False) + rng.normal(0, 0.2 / k, k)
+        t = np.sort(t)
+    convex = rng.random() < 0.5
+    r = np.ones(k) if convex else rng.uniform(0.3, 1.0, k)
+    ax = rng.uniform(0.05, 1.0) if rng.random() < 0.3 else 1.0  # thin
+    ring = np.column_stack([r * np.cos(t), ax * r * np.sin(t)])
+    if convex:
+        ring = np.asarray(shapely.convex_hull(shapely.MultiPoint(ring)).exterior.coords)[:-1]
+    if rng.random() < 0.25 and len(ring) >= 3:  # collinear runs: points on a side
+        i = int(rng.integers(len(ring)))
+        a, b = ring[i], ring[(i + 1) % len(ring)]
+        f = np.sort(rng.uniform(0, 1, int(rng.integers(1, 6))))
+        ring = np.insert(ring, i + 1, a + f[:, None] * (b - a), axis=0)
+    if rng.random() < 0.2:  # a tiny side next to long ones
+        i = int(rng.integers(len(ring)))
+        a, b = ring[i], ring[(i + 1) % len(ring)]
+        eps = 10.0 ** rng.uniform(-7, -2)
+        ring = np.insert(ring, i + 1, a + eps * (b - a), axis=0)
+    if rng.random() < 0.15:  # a duplicate vertex
+        i = int(rng.integers(len(ring)))
+        ring = np.insert(ring, i, ring[i], axis=0)
+    if rng.random() < 0.5:  # clockwise
+        ring = ring[::-1]
+    return ring
+
+
+def random_polygon(rng: np.random.Generator):
+    """(domain, shapely polygon of it, note): vertices or a shapely Polygon with holes."""
+    ring = random_ring(rng)
+    scale = 10.0 ** rng.choice([0.0, rng.uniform(-9, 9)])
+    offset = rng.choice([0.0, 1.0]) * rng.uniform(-1, 1, 2) * 10.0 ** rng.uniform(0, 8) * max(scale, 1.0)
+    holes = []
+    outer = shapely.Polygon(ring)
+    if rng.random() < 0.3 and outer.is_valid:
+        for _ in range(int(rng.integers(1, 4))):
+            c = np.asarray(outer.representative_point().coords[0]) + rng.normal(0, 0.2, 2)
+            h = shapely.Point(c).buffer(rng.uniform(0.02, 0.25), quad_segs=int(rng.integers(1, 8)))
+            if outer.buffer(-0.02).contains(h) and all(h.distance(o) > 0.02 for o in holes):
+                holes.append(h)
+    ring = ring * scale + offset
+    holes_xy = [np.asarray(h.exterior.coords)[:-1] * scale + offset for h in holes]
+    poly = shapely.Polygon(ring, holes_xy)
+    domain = poly if holes_xy or rng.random() < 0.2 else [tuple(p) for p in ring]
+    return domain, poly, f"{len(ring)} vertices, {len(holes_xy)} holes, scale {scale:.3g}"
+
+
+def random_options(rng: np.random.Generator, poly: shapely.Polygon) -> dict:
+    opts: dict = {}
+    scheme = SCHEMES[int(rng.integers(len(SCHEMES)))]
+    if scheme is not None:
+        opts["scheme"] = scheme
+    diam = float(np.hypot(*(np.ptp(np.asarray(poly.exterior.coords), axis=0))))
+    u = rng.random()
+    if u < 0.25:
+        opts["divisions"] = int(rng.choice([2, 4, 6, 8, 12]))
+    elif u < 0.65:
+        opts["size"] = diam / float(rng.choice([3, 8, 20, 50]))
+    elif u < 0.8:
+        lo = diam / 40
+
+        def field(xy, lo=lo, c=np.asarray(poly.centroid.coords[0])):
+            return lo + np.hypot(*(np.asarray(xy)[:, :2] - c).T) / 4
+
+        opts["size"] = field
+    elif u < 0.9:
+        near = np.asarray(poly.exterior.coords)[:1]
+        opts["size"] = cadquad.Refine(near=near, size=diam / 60, growth=float(rng.choice([1.1, 1.3, 2.0])))
+    if rng.random() < 0.2:
+        opts["layers"] = int(rng.integers(1, 4))
+    if rng.random() < 0.3:
+        opts["smooth"] = [True, False, "laplace", "centroid", "condition"][int(rng.integers(5))]
+    return opts
+
+
+def check_mesh(m: cadquad.QuadMesh, poly: shapely.Polygon | None) -> None:
+    try:
+        m.validate()
+    except CadquadError as e:
+        raise Failure("invalid mesh", " ".join(str(e).split())[:300]) from None
+    if poly is not None and m.points.shape[1] == 2:
+        p = m.points[m.quads]
+        x, y = p[..., 0] - p[:, :1, 0], p[..., 1] - p[:, :1, 1]
+        area = 0.5 * float(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y))
+        if not math.isclose(area, poly.area, rel_tol=1e-6):
+            raise Failure("wrong area", f"mesh area {area!r}, polygon {poly.area!r}")
+
+
+def run_polygon(rng: np.random.Generator) -> tuple[str, cadquad.QuadMesh | None]:
+    domain, poly, note = random_polygon(rng)
+    opts = random_options(rng, poly)
+    what = f"{note}, {_show(opts)}"
+    m = _mesh(domain, what, **opts)
+    if m is not None:
+        _check(m, poly if poly.is_valid else None, what)
+    return what, m
+
+
+# -- CAD ---------------------------------------------------------------------------------
+
+
+def random_part(rng: np.random.Generator):
+    import build123d as bd
+
+    kind = ["box_holes", "extrusion", "fillet", "chamfer", "face", "pocket"][int(rng.integers(6))]
+    s = 10.0 ** rng.uniform(-3, 3)
+    lx, ly, lz = rng.uniform(0.5, 3, 3) * s
+    if kind == "extrusion" or kind == "face":
+        ring = random_ring(rng)
+        if not shapely.Polygon(ring).is_valid:
+            ring = np.asarray(shapely.convex_hull(shapely.MultiPoint(ring)).exterior.coords)[:-1]
+        pts = [tuple(map(float, p * s)) for p in ring]
+        pts = [p for i, p in enumerate(pts) if p != pts[i - 1]]
+        face = bd.Face(bd.Wire.make_polygon([bd.Vector(*p) for p in pts], close=True))
+        if kind == "face":
+            return face, kind
+        return bd.extrude(face, amount=lz), kind
+    part = bd.Box(lx, ly, lz)
+    for _ in range(int(rng.integers(0, 4))):
+        r = rng.uniform(0.03, 0.2) * min(lx, ly)
+        x, y = rng.uniform(-0.35, 0.35) * lx, rng.uniform(-0.35, 0.35) * ly
+        tool = bd.Pos(x, y, 0) * bd.Cylinder(r, 2 * lz)
+        if rng.random() < 0.3:
+            tool = bd.Pos(x, y, 0) * bd.extrude(bd.SlotOverall(4 * r, 2 * r), amount=lz, both=True)
+        part = part - tool
+    if kind == "pocket":
+        part = part - bd.Pos(0, 0, lz / 2) * bd.Box(lx / 3, ly / 3, lz / 2)
+    try:
+        if kind == "fillet":
+            part = bd.fillet(part.edges().group_by(bd.Axis.Z)[-1], radius=0.1 * min(lx, ly, lz))
+        elif kind == "chamfer":
+            part = bd.chamfer(part.edges().filter_by(bd.Axis.Z), length=0.1 * min(lx, ly))
+    except Exception:  # noqa: BLE001  (OpenCascade refuses some: not cadquad's)
+        pass
+    return part, kind
+
+
+def run_cad(rng: np.random.Generator) -> tuple[str, cadquad.QuadMesh | None]:
+    import build123d as bd
+
+    part, kind = random_part(rng)
+    bb = part.bounding_box()
+    diam = float(bb.diagonal)
+    opts: dict = {"size": diam / float(rng.choice([6, 12, 25, 50]))}
+    if rng.random() < 0.15:
+        opts["size"] = cadquad.Refine(near=part.edges()[:2], size=opts["size"] / 3)
+    if rng.random() < 0.15:
+        opts["layers"] = int(rng.integers(1, 3))
+    what = f"cad {kind} diag {diam:.3g}, {_show(opts)}"
+    domain = part
+    if rng.random() < 0.3:
+        tmp = tempfile.mkdtemp(prefix="fuzz_")
+        path = os.path.join(tmp, "part.step")
+        bd.export_step(part, path)
+        domain = path
+        what += ", via STEP"
+    m = _mesh(domain, what, **opts)
+    if m is not None:
+        _check(m, None, what)
+        if m.cad is not None and getattr(m.cad, "failed", None):
+            if not all(str(f) for f in m.cad.failed):
+                raise Failure("cad failed face without reason", what)
+    return what, m
+
+
+# -- writers -----------------------------------------------------------------------------
+
+READ_BACK = ("inp", "msh", "vtu", "vtk", "xdmf", "med", "bdf", "obj")
+
+
+def _bits_equal(a, b) -> bool:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    return a.shape == b.shape and bool(np.all(a.view(np.uint64) == b.view(np.uint64)))
+
+
+#: Significant digits the text formats promise where the shortest decimal does not fit
+#: their field (docs/formats.md): .inp at least 14, Nastran at least 11 (10 beyond 1e+-100).
+DIGITS = {"inp": 14, "bdf": 10}
+
+
+def _close_as_documented(got, want, ext: str) -> bool:
+    got, want = _lift(got), _lift(want)
+    if got.shape != want.shape:
+        return False
+    if ext not in DIGITS:
+        return _bits_equal(got, want)
+    return bool(np.all(np.abs(got - want) <= 0.5 * 10.0 ** (1 - DIGITS[ext]) * np.abs(want)))
+
+
+def _lift(p):
+    p = np.asarray(p, dtype=np.float64)
+    return np.column_stack([p, np.zeros(len(p))]) if p.shape[1] == 2 else p
+
+
+def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Path) -> None:
+    import meshio
+
+    if rng.random() < 0.3:
+        m = m.second_order(["quad8", "quad9"][int(rng.integers(2))])
+    for ext in READ_BACK:
+        if m.element_type == "quad9" and ext == "med" or m.element_type != "quad" and ext == "obj":
+            continue
+        if m.element_type == "quad9" and ext in ("bdf", "inp"):  # refused by design, with a clear error
+            continue
+        path = tmp / f"m.{ext}"
+        try:
+            m.write(path)
+        except CadquadError as e:
+            raise Failure(f"write {ext} refused", f"{what}: {str(e)[:200]}") from None
+        except Exception as e:  # noqa: BLE001
+            raise Failure(f"write {ext} crash", f"{what}: {type(e).__name__}: {e}"[:400]) from None
+        try:
+            back = cadquad.read(path)
+        except Exception as e:  # noqa: BLE001
+            raise Failure(f"read {ext} crash", f"{what}: {type(e).__name__}: {e}"[:400]) from None
+        if not _close_as_documented(back.points, m.points, ext):
+            bad = np.abs(_lift(back.points) - _lift(m.points)).max() if back.points.shape[0] == len(m.points) else -1
+            raise Failure(f"read {ext} points", f"{what}: max diff {bad!r}")
+        if not np.array_equal(back.cells[1], m.cells[1]):
+            raise Failure(f"read {ext} cells", what)
+        if ext == "inp":
+            for name, nodes in m.point_sets.items():
+                got = back.point_sets.get(name)
+                if got is None or not np.array_equal(np.sort(got), np.sort(np.unique(nodes))):
+                    raise Failure("read inp point set", f"{what}: {name}")
+            for name, cells in m.cell_sets.items():
+                got = back.cell_sets.get(name)
+                if got is None or not np.array_equal(np.sort(got), np.sort(cells)):
+                    raise Failure("read inp cell set", f"{what}: {name}")
+        if ext in ("msh", "vtu", "vtk", "xdmf", "med", "bdf", "obj"):
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    mm = meshio.read(path)
+            except Exception as e:  # noqa: BLE001
+                raise Failure(f"meshio {ext} crash", f"{what}: {type(e).__name__}: {e}"[:400]) from None
+            got = _lift(mm.points)
+            if got.shape != _lift(m.points).shape:
+                raise Failure(f"meshio {ext} points", f"{what}: {got.shape} vs {m.points.shape}")
+            g = np.lexsort(got.T[::-1])
+            w = np.lexsort(_lift(m.points).T[::-1])
+            if not _bits_equal(got[g], _lift(m.points)[w]):
+                raise Failure(f"meshio {ext} points", what)
+            n_el = sum(len(c.data) for c in mm.cells if c.type.startswith(("quad", "triangle")))
+            if n_el != len(m.quads):
+                raise Failure(f"meshio {ext} cells", f"{what}: {n_el} vs {len(m.quads)}")
+    if m.element_type == "quad":
+        import trimesh
+
+        for ext in ("ply", "stl", "obj"):
+            path = tmp / f"t.{ext}"
+            m.write(path)
+            tm = trimesh.load(path, process=False, force="mesh")
+            ok = ext == "stl" or len(tm.vertices) == len(m.points)  # STL has no shared vertices
+            if not ok or len(tm.faces) != 2 * len(m.quads):
+                raise Failure(f"trimesh {ext}", f"{what}: {len(tm.vertices)} v, {len(tm.faces)} f")
+    if rng.random() < 0.3 and m.element_type in ("quad", "quad8") and len(m.quads) < 20000:
+        _ccx(m, what, tmp)
+
+
+def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
+    """A tiny static step on the deck, held on its first point set: ccx must run it."""
+    if not m.point_sets:
+        return
+    name = next(iter(m.point_sets))
+    deck = tmp / "job.inp"
+    m.write(deck)
+    text = deck.read_text()
+    if "*ELEMENT" not in text.upper():
+        raise Failure("inp no elements", what)
+    t = max(float(np.ptp(m.points, axis=0).max()), 1e-300) / 50
+    text += (
+        "*MATERIAL, NAME=STEEL\n*ELASTIC\n210000., 0.3\n"
+        + (f"*SHELL SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n" if " S4" in text or "S8" in text else
+           f"*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n")
+        + f"*STEP\n*STATIC\n*BOUNDARY\nN_{name}, 1, 6\n*END STEP\n"
+    )
+    deck.write_text(text)
+    r = subprocess.run(["ccx", "-i", "job"], cwd=tmp, capture_output=True, text=True, timeout=600)
+    if r.returncode != 0 or "ERROR" in r.stdout:
+        line = next((ln for ln in r.stdout.splitlines() if "ERROR" in ln), r.stdout[-200:])
+        raise Failure("ccx", f"{what}: {line.strip()[:300]}")
+
+
+# -- CLI ---------------------------------------------------------------------------------
+
+CLI_BAD = [
+    ["six_sided", "--size", "-1"],
+    ["six_sided", "--size", "nan"],
+    ["six_sided", "--size", "0"],
+    ["six_sided", "--size", "inf"],
+    ["six_sided", "--size", "1e-300"],
+    ["six_sided", "--divisions", "3"],
+    ["six_sided", "--divisions", "0"],
+    ["six_sided", "--divisions", "-2"],
+    ["six_sided", "--divisions", "x"],
+    ["six_sided", "--divisions", "4", "--size", "0.1"],
+    ["six_sided", "--scheme", "quad"],
+    ["six_sided", "--interior-point", "5,5"],
+    ["six_sided", "--interior-point", "nan,0"],
+    ["six_sided", "--interior-point", "1"],
+    ["six_sided", "--layers", "-1"],
+    ["six_sided", "--layers", "x"],
+    ["six_sided", "--tolerance", "0.1"],
+    ["six_sided", "--element", "C3D8"],
+    ["six_sided", "--element", "CPS4", "--second-order", "quad8"],
+    ["six_sided", "--dialect", "nastran"],
+    ["six_sided", "--refine-size", "0.1"],
+    ["six_sided", "--refine-near", "0,0", "--refine-size", "-1"],
+    ["six_sided", "--refine-near", "a,b", "--refine-size", "0.1"],
+    ["six_sided", "--refine-near", "0,0,0,0,0", "--refine-size", "0.1"],
+    ["six_sided", "--growth", "0.5", "--refine-near", "0,0", "--refine-size", "0.1"],
+    ["six_sided", "--refine-near-edges", "1", "--refine-size", "0.1"],
+    ["six_sided", "--conform"],
+    ["six_sided", "--strict"],
+    ["six_sided", "--second-order", "quad8", "--picture", "x.png"],
+    ["nosuchmodel"],
+    ["missing.step"],
+    ["missing.json"],
+    ["@empty.step"],
+    ["@garbage.step"],
+    ["@garbage.json"],
+    ["@bad_coords.json"],
+    ["@selfx.json"],
+    ["@empty.json"],
+    ["@dir"],
+]
+CLI_OUT = ["m.obj", "m.inp", "m.msh", "m.vtu", "m.xyz", "m.step", "m.ply"]
+
+
+def run_cli(rng: np.random.Generator, tmp: Path) -> str:
+    args = list(CLI_BAD[int(rng.integers(len(CLI_BAD)))])
+    files = {
+        "empty.step": "",
+        "garbage.step": "ISO-10303-21;\nHEADER;\nnot a step\n",
+        "garbage.json": "{not json",
+        "bad_coords.json": '{"vertices": [[0, 0], [1, "x"], [1, 1]]}',
+        "selfx.json": '{"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}',
+        "empty.json": '{"vertices": []}',
+    }
+    if args[0].startswith("@"):
+        name = args[0][1:]
+        if name == "dir":
+            (tmp / "d.step").mkdir(exist_ok=True)
+            args[0] = str(tmp / "d.step")
+        else:
+            (tmp / name).write_text(files[name])
+            args[0] = str(tmp / name)
+    out = tmp / CLI_OUT[int(rng.integers(len(CLI_OUT)))]
+    cmd = [sys.executable, "-m", "cadquad", "mesh", *args, "-o", str(out), "--no-picture"]
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp, env=env, timeout=300)
+    what = "cadquad mesh " + " ".join(args) + f" -o {out.name}"
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    if r.returncode != 2:
+        raise Failure("cli exit", f"{what}: exit {r.returncode}, stderr {r.stderr[-300:]!r}")
+    if len(lines) != 1:
+        raise Failure("cli stderr", f"{what}: {len(lines)} lines: {r.stderr[-300:]!r}")
+    left = [p.name for p in tmp.iterdir() if p.name.startswith(("m.", ".m.", "x.")) or ".tmp" in p.name]
+    if left:
+        raise Failure("cli partial output", f"{what}: left {left}")
+    return what
+
+
+# -- driver ------------------------------------------------------------------------------
+
+
+def _show(opts: dict) -> str:
+    def one(v):
+        if callable(v) and not isinstance(v, cadquad.Refine):
+            return "<field>"
+        return f"{v:.4g}" if isinstance(v, float) else repr(v)
+
+    return ", ".join(f"{k}={one(v)}" for k, v in opts.items())
+
+
+def _mesh(domain, what: str, **opts) -> cadquad.QuadMesh | None:
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return cadquad.mesh(domain, **opts)
+    except cadquad.errors.InvalidMeshError as e:  # the mesher's own check failed: a bug, not bad input
+        raise Failure("mesher invalid", f"{what}: {' '.join(str(e).split())[:300]}") from None
+    except CadquadError as e:
+        msg = str(e)
+        if not msg or "\n" in msg.strip():
+            raise Failure("error message shape", f"{what}: {type(e).__name__}: {msg[:300]!r}") from None
+        REFUSED[type(e).__name__] += 1
+        if VERBOSE:
+            print(f"     refused: {type(e).__name__}: {msg[:160]}")
+        return None
+    except _Hang:
+        raise
+    except Exception as e:  # noqa: BLE001
+        tb = traceback.extract_tb(e.__traceback__)[-1]
+        where = f"{Path(tb.filename).name}:{tb.lineno}"
+        raise Failure(f"crash {type(e).__name__}", f"{what}: {e} at {where}"[:500]) from None
+
+
+def _check(m, poly, what) -> None:
+    try:
+        check_mesh(m, poly)
+    except Failure as f:
+        raise Failure(f.kind, f"{what}: {f}") from None
+
+
+def run_case(kind: str, seed: int, tmp: Path) -> str:
+    rng = np.random.default_rng(seed)
+    if kind == "polygon":
+        return run_polygon(rng)[0]
+    if kind == "cad":
+        return run_cad(rng)[0]
+    if kind == "write":
+        make = run_cad if rng.random() < 0.3 else run_polygon
+        what, m = make(rng)
+        if m is not None and len(m.quads) < 200_000:
+            run_write(m, what, rng, tmp)
+        return what
+    return run_cli(rng, tmp)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--count", type=int, default=200, help="cases per kind")
+    ap.add_argument("--kinds", default="polygon,cad,write,cli")
+    ap.add_argument("--case", type=int, default=None, help="run only this case seed (from a failure line)")
+    ap.add_argument("-v", action="store_true", help="print every case")
+    a = ap.parse_args(argv)
+    kinds = a.kinds.split(",")
+    global VERBOSE
+    VERBOSE = a.v
+    tried: collections.Counter = collections.Counter()
+    failed: collections.Counter = collections.Counter()
+    signal.signal(signal.SIGALRM, _alarm)
+    for i in range(a.count):
+        for kind in kinds:
+            seed = a.case if a.case is not None else a.seed * 1_000_003 + i * 7919 + kinds.index(kind)
+            tried[kind] += 1
+            with tempfile.TemporaryDirectory(prefix="fuzz_") as tmp:
+                signal.alarm(CASE_SECONDS)
+                try:
+                    what = run_case(kind, seed, Path(tmp))
+                    if a.v:
+                        print(f"ok   {kind:8s} case {seed}: {what}", flush=True)
+                except Failure as f:
+                    failed[(kind, f.kind)] += 1
+                    print(f"FAIL {kind:8s} case {seed} [{f.kind}]: {f}", flush=True)
+                except _Hang:
+                    failed[(kind, "hang")] += 1
+                    print(f"FAIL {kind:8s} case {seed} [hang > {CASE_SECONDS} s]", flush=True)
+                finally:
+                    signal.alarm(0)
+        if a.case is not None:
+            break
+    print("\nsummary")
+    for kind in kinds:
+        bad = {k: v for (kk, k), v in failed.items() if kk == kind}
+        print(f"  {kind:8s} {tried[kind]:5d} cases, {sum(bad.values()):4d} failures  {dict(bad) or ''}")
+    print(f"  refused with a CadquadError (not failures): {dict(REFUSED)}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
