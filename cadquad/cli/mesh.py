@@ -257,9 +257,8 @@ def run(args: argparse.Namespace) -> int:
 
     size = _graded_size(args, domain, is_cad(source))
     t0 = time.perf_counter()
-    extra = {}
-    if is_cad(source):
-        extra = {"strict": args.strict, "tolerance": args.tolerance}
+    # Given for a polygon too, so that the API refuses them rather than the CLI dropping them.
+    extra = {"strict": args.strict, "tolerance": args.tolerance}
     import warnings
 
     with warnings.catch_warnings(record=True) as caught:
