@@ -156,7 +156,11 @@ def check_mesh(m: cadquad.QuadMesh, poly: shapely.Polygon | None) -> None:
         p = m.points[m.quads]
         x, y = p[..., 0] - p[:, :1, 0], p[..., 1] - p[:, :1, 1]
         area = 0.5 * float(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y))
-        if not math.isclose(area, poly.area, rel_tol=1e-6):
+        # float64 holds a node on a slanted side only to its coordinates' rounding: far from
+        # the origin that is a visible fraction of a tiny polygon's area.
+        reach = float(np.abs(m.points).max())
+        slack = 1e-6 * poly.area + poly.length * 8 * np.finfo(float).eps * reach
+        if abs(area - poly.area) > slack:
             raise Failure("wrong area", f"mesh area {area!r}, polygon {poly.area!r}")
 
 
@@ -314,7 +318,7 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
                 raise Failure(f"meshio {ext} points", f"{what}: {got.shape} vs {m.points.shape}")
             g = np.lexsort(got.T[::-1])
             w = np.lexsort(_lift(m.points).T[::-1])
-            if not _bits_equal(got[g], _lift(m.points)[w]):
+            if not _close_as_documented(got[g], _lift(m.points)[w], ext):
                 raise Failure(f"meshio {ext} points", what)
             n_el = sum(len(c.data) for c in mm.cells if c.type.startswith(("quad", "triangle")))
             if n_el != len(m.quads):

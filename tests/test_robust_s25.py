@@ -7,8 +7,12 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 
+import numpy as np
 import pytest
+
+import cadquad
 
 
 @pytest.mark.parametrize("flag", [["--tolerance", "0.1"], ["--strict"]])
@@ -26,3 +30,27 @@ def test_cli_refuses_cad_options_on_a_polygon(tmp_path, flag):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and flag[0].lstrip("-") in lines[0], r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("scheme", [None, "quads", "fan", "pieces", "mapped"])
+def test_a_polygon_far_from_the_origin_meshes_valid(scheme):
+    """A unit triangle 1e8 from the origin: float64 puts a node on a slanted side only to
+    within an ulp of 1e8 (1.5e-8), past validate's 1e-9-of-the-size tolerance, so every
+    scheme's mesh was refused (mesh() raised InvalidMeshError, or the pieces fell back and
+    failed). The check now allows the coordinates' rounding, and no more."""
+    tri = np.array([(0.0, 0.0), (1.0, 0.1), (0.3, 0.9)]) + (1e8, -7e7)
+    m = cadquad.mesh(tri, size=0.05, scheme=scheme).validate()
+    assert m.info.scheme in ("pieces", "mapped", "quads", "fan")
+    assert not m.info.fallbacks or scheme is None  # the default's too-fine note only
+
+
+def test_far_off_check_still_catches_a_node_off_the_side():
+    """The rounding allowance is ulps of the coordinates, not a looser tolerance: a boundary
+    node moved 1e-6 off its side of the far-off triangle is still refused."""
+    tri = np.array([(0.0, 0.0), (1.0, 0.1), (0.3, 0.9)]) + (1e8, -7e7)
+    m = cadquad.mesh(tri, size=0.05, scheme="quads")
+    side = m.point_sets["side_0"]
+    p = np.array(m.points)
+    p[side[len(side) // 2], 1] -= 1e-6  # outward, below the side y = 0.1 x
+    with pytest.raises(cadquad.errors.InvalidMeshError, match="off the boundary"):
+        replace(m, points=p).validate()

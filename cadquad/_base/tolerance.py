@@ -42,6 +42,10 @@ class Tolerances:
     sin_collinear: float = 1e-9
     #: Relative tolerance of :meth:`QuadMesh.validate`'s area check.
     area_check: float = 1e-10
+    #: Units in the last place of a mesh's largest coordinate that a node on a slanted side
+    #: may be off it by rounding alone: far from the origin (1e8 away, 1 across) float64
+    #: cannot put it nearer, and :meth:`QuadMesh.validate` must not ask it to.
+    rounding_ulps: float = 4.0
     #: An edge meets the size asked for when no longer than ``size * (1 + size)``
     #: (rounding of the constructions, not a looser size).
     size: float = 1e-9

@@ -152,14 +152,20 @@ def _cover_problems(
     what: str,
     scale: float,
 ) -> list[str]:
-    """The quads' areas add up to the domain's, and every boundary node is on its boundary."""
+    """The quads' areas add up to the domain's, and every boundary node is on its boundary,
+    each to what float64 can hold: a node on a slanted side is off it by the rounding of its
+    coordinates, which far from the origin exceeds the tolerances relative to the size."""
     out = []
+    reach = max(float(np.abs(p).max(initial=0.0)), *(float(np.abs(r).max(initial=0.0)) for r in rings))
+    rounding = TOL.rounding_ulps * np.finfo(np.float64).eps * reach
+    ends = p[boundary]
+    perimeter = float(np.hypot(*(ends[:, 1] - ends[:, 0]).T).sum()) if len(boundary) else 0.0
     got = float(quad_areas(p, q).sum())
-    if abs(got - want) > TOL.area_check * abs(want):
+    if abs(got - want) > TOL.area_check * abs(want) + perimeter * rounding:
         out.append(f"quad areas sum to {got:.17g}, the {what}'s area is {want:.17g}")
     bnodes = topology.distinct(boundary)
     d = distance_to_boundary(p[bnodes], rings)
-    far = d > TOL.length * scale * 10
+    far = d > max(TOL.length * scale * 10, rounding)
     if far.any():
         i = int(bnodes[np.argmax(d)])
         out.append(
