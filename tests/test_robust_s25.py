@@ -54,3 +54,19 @@ def test_far_off_check_still_catches_a_node_off_the_side():
     p[side[len(side) // 2], 1] -= 1e-6  # outward, below the side y = 0.1 x
     with pytest.raises(cadquad.errors.InvalidMeshError, match="off the boundary"):
         replace(m, points=p).validate()
+
+
+def test_a_side_of_a_few_ulps_far_off_is_refused_not_meshed_inverted():
+    """A 3e-9 pentagon 245 from the origin with a side of 6 ulps (1.3e-15): above the
+    tolerance relative to its size (4.6e-19), so accepted, and the fan's quads at that side,
+    rounded to the coordinates, came out inverted (validate refused mesh()'s result). The
+    side is now two coinciding vertices, named with the rounding."""
+    v = [
+        (-1.1871636043086085, 245.48665018047265),
+        (-1.1871636075447443, 245.48665018377287),
+        (-1.187163610600121, 245.48665018058895),
+        (-1.1871636075671288, 245.4866501774808),
+        (-1.1871636075671275, 245.4866501774808),
+    ]
+    with pytest.raises(cadquad.errors.DegenerateDomainError, match=r"vertices 3 and 4 coincide.*rounding"):
+        cadquad.mesh(v, scheme="fan", size=1.1122407417629616e-09)

@@ -178,12 +178,20 @@ def _validate(raw: Any, *, name: str | None, metadata: dict[str, Any]) -> Domain
     scale = model_scale(w)
     step = np.roll(w, -1, axis=0) - w
     length = np.hypot(step[:, 0], step[:, 1])
-    short = np.flatnonzero(length <= TOL.length * scale)
+    # Far from the origin float64 resolves less than the tolerance relative to the size: a
+    # side of a few ulps of the coordinates is two vertices rounding could swap or merge.
+    rounding = TOL.rounding_ulps * np.finfo(np.float64).eps * float(np.abs(w).max())
+    short = np.flatnonzero(length <= max(TOL.length * scale, rounding))
     if short.size:
         i = int(short[0])
         raise DegenerateDomainError(
             f"vertices {i} and {(i + 1) % k} coincide at (x={v[i, 0]:.6g}, y={v[i, 1]:.6g}): "
             f"side {i} has length {np.ldexp(length[i], -e):.3g}"
+            + (
+                f", below float64's rounding of coordinates this far from the origin ({np.ldexp(rounding, -e):.3g})"
+                if rounding > TOL.length * scale
+                else ""
+            )
         )
     # All vertices on one line: the smallest singular value of the centred vertices vanishes.
     spread = np.linalg.svd(w - w.mean(axis=0), compute_uv=False)
