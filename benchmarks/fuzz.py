@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import math
 import os
 import signal
 import subprocess
@@ -131,9 +130,9 @@ def random_options(rng: np.random.Generator, poly: shapely.Polygon) -> dict:
     elif u < 0.65:
         opts["size"] = diam / float(rng.choice([3, 8, 20, 50]))
     elif u < 0.8:
-        lo = diam / 40
+        lo, c = diam / 40, np.asarray(poly.centroid.coords[0])
 
-        def field(xy, lo=lo, c=np.asarray(poly.centroid.coords[0])):
+        def field(xy, lo=lo, c=c):
             return lo + np.hypot(*(np.asarray(xy)[:, :2] - c).T) / 4
 
         opts["size"] = field
@@ -293,7 +292,11 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
         except Exception as e:  # noqa: BLE001
             raise Failure(f"read {ext} crash", f"{what}: {type(e).__name__}: {e}"[:400]) from None
         if not _close_as_documented(back.points, m.points, ext):
-            bad = np.abs(_lift(back.points) - _lift(m.points)).max() if back.points.shape[0] == len(m.points) else -1
+            bad = (
+                np.abs(_lift(back.points) - _lift(m.points)).max()
+                if back.points.shape[0] == len(m.points)
+                else -1
+            )
             raise Failure(f"read {ext} points", f"{what}: max diff {bad!r}")
         if not np.array_equal(back.cells[1], m.cells[1]):
             raise Failure(f"read {ext} cells", what)
@@ -350,8 +353,11 @@ def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
     t = max(float(np.ptp(m.points, axis=0).max()), 1e-300) / 50
     text += (
         "*MATERIAL, NAME=STEEL\n*ELASTIC\n210000., 0.3\n"
-        + (f"*SHELL SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n" if " S4" in text or "S8" in text else
-           f"*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n")
+        + (
+            f"*SHELL SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n"
+            if " S4" in text or "S8" in text
+            else f"*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n"
+        )
         + f"*STEP\n*STATIC\n*BOUNDARY\nN_{name}, 1, 6\n*END STEP\n"
     )
     deck.write_text(text)
