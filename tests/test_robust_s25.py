@@ -70,3 +70,21 @@ def test_a_side_of_a_few_ulps_far_off_is_refused_not_meshed_inverted():
     ]
     with pytest.raises(cadquad.errors.DegenerateDomainError, match=r"vertices 3 and 4 coincide.*rounding"):
         cadquad.mesh(v, scheme="fan", size=1.1122407417629616e-09)
+
+
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+def test_graded_pieces_leave_no_node_out_at_a_tiny_side(scheme):
+    """A pentagon with a 1.2e-7 side and a size graded from a far corner: the graded
+    lattice put a cluster of interior nodes at the tiny side that no triangle took
+    (mesh() raised InvalidMeshError, '9 unused node(s)'). They are dropped before the
+    pieces are made."""
+    ring = [
+        (-0.5300919329872952, 0.8479401762988902),
+        (-0.3150049735053409, 0.9490900203178303),
+        (-0.3150048547897297, 0.9490900586933272),
+        (-0.3001452787643519, 0.9538935012020312),
+        (0.31753313075621453, -0.9482471781514337),
+    ]
+    size = cadquad.Refine(near=[(0.0769345115110831, -0.9970361482607093)], size=0.0467521, growth=2.0)
+    m = cadquad.mesh(ring, scheme=scheme, size=size).validate()
+    assert np.bincount(m.quads.ravel(), minlength=len(m.points)).min() > 0

@@ -84,6 +84,15 @@ def triangulate(
             state = drop_nodes(state, far)
         if missing.size:
             raise MissingSegments(missing)
+        used = np.zeros(nb + len(state.inner), dtype=bool)
+        used[tri.ravel()] = True
+        used[nb + state.direct.ravel()] = True
+        if not used[nb:].all():
+            # Interior nodes in no piece (Qhull left them out, or only triangles outside
+            # the domain held them: a cluster at a side of a few 1e-7) would be nodes of
+            # no quad: they go, and the rest is triangulated again.
+            state = drop_nodes(state, used[nb:])
+            continue
         pts = np.vstack([coarse, state.inner])
         direct_quads = nb + state.direct
         if not len(direct_quads) or _staircase_recovered(tri, nb + state.outer, len(pts)):
