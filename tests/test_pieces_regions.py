@@ -271,10 +271,11 @@ def test_nodes_are_paired_across_a_sliver():
     assert m.area == pytest.approx(region.area, rel=1e-10)
 
 
-def test_a_sharp_corner_that_cannot_be_meshed_is_named():
+def test_a_squashed_star_with_a_sharp_hole_corner_meshes():
     # Found by the property run: a star squashed 1e3 times with two small squashed holes;
-    # hole 1's sides meet at 0.115 deg. No division recovers its boundary at this size;
-    # the error names the corner (a 64-times message before, then an IndexError).
+    # hole 1's sides meet at 0.115 deg. It was refused, naming that corner (a 64-times
+    # message before, then an IndexError), because the tries that recovered its boundary
+    # left interior nodes in no piece; with those dropped (band.triangulate) it meshes.
     region = shapely.from_wkt(
         "POLYGON ((0.9998476951563913 1.7452406437284153e-5, 0.8359829098123113 -0.0005487554778786, 0.72"
         "89046223050655 -0.00068461525807, 0.1399089165667093 -0.0009901643778005, -0.013991071018449 -0."
@@ -289,8 +290,5 @@ def test_a_sharp_corner_that_cannot_be_meshed_is_named():
         " 0.0003594330048147, -0.332603312648444 0.0004703234585433, -0.4434937663770283 0.00035549303219"
         "73, -0.3286633400310887 0.0002446025784688, -0.2177728863025044 0.0003594330048147))"
     )
-    with pytest.raises(
-        errors.DomainError,
-        match=r"sharp corner at vertex 0 of hole 1 \(x=-0.217773, y=0.000359433\), where its sides meet at 0.115 deg",
-    ):
-        cadquad.mesh(region)
+    m = cadquad.mesh(region).validate()
+    assert m.area == pytest.approx(region.area, rel=1e-10)
