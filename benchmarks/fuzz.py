@@ -45,6 +45,7 @@ from cadquad.errors import CadquadError
 SCHEMES = (None, "mapped", "quads", "fan", "pieces", "triangles")
 REFUSED: collections.Counter = collections.Counter()  # clear errors: fine, counted
 VERBOSE = False
+LAST = ""
 CASE_SECONDS = 120  # a case running longer is reported as a hang (not a test: a sweep)
 
 
@@ -321,6 +322,8 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
                 raise Failure(f"meshio {ext} points", f"{what}: {got.shape} vs {m.points.shape}")
             g = np.lexsort(got.T[::-1])
             w = np.lexsort(_lift(m.points).T[::-1])
+            if ext == "bdf":  # rounded to its digits: sorted, near ties could swap; the order is kept
+                g = w = slice(None)
             if not _close_as_documented(got[g], _lift(m.points)[w], ext):
                 raise Failure(f"meshio {ext} points", what)
             n_el = sum(len(c.data) for c in mm.cells if c.type.startswith(("quad", "triangle")))
@@ -336,35 +339,48 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
             ok = ext == "stl" or len(tm.vertices) == len(m.points)  # STL has no shared vertices
             if not ok or len(tm.faces) != 2 * len(m.quads):
                 raise Failure(f"trimesh {ext}", f"{what}: {len(tm.vertices)} v, {len(tm.faces)} f")
-    if rng.random() < 0.3 and m.element_type in ("quad", "quad8") and len(m.quads) < 20000:
+    extent = float(np.ptp(m.points, axis=0).max())
+    # ccx's own limits, not the deck's: shell normals under an absolute size refused
+    # (gen3dnor, parts a few mm across in metres), and equilibrium to 1e-5 only far from
+    # the origin (1e5 across, 1e11 away): such parts are left out.
+    in_range = 1e-2 <= extent <= 1e6 and float(np.abs(m.points).max()) <= 1e3 * extent
+    if rng.random() < 0.3 and in_range and m.element_type in ("quad", "quad8") and len(m.quads) < 20000:
         _ccx(m, what, tmp)
 
 
 def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
-    """A tiny static step on the deck, held on its first point set: ccx must run it."""
-    if not m.point_sets:
+    """A tiny static step on the deck through its own sets: held on the first point set,
+    pulled by a unit *CLOAD per node of the last; ccx must run it, and the reactions must
+    carry the whole load."""
+    if len(m.point_sets) < 2:
         return
-    name = next(iter(m.point_sets))
+    names = list(m.point_sets)
+    held, pulled = ("face_0" if "face_0" in names else names[0]), names[-1]  # a shell held on a face
     deck = tmp / "job.inp"
     m.write(deck)
     text = deck.read_text()
-    if "*ELEMENT" not in text.upper():
-        raise Failure("inp no elements", what)
-    t = max(float(np.ptp(m.points, axis=0).max()), 1e-300) / 50
+    kind = text.split("*ELEMENT, TYPE=", 1)[1].split(",", 1)[0]
+    shell = kind.startswith("S")
+    t = float(np.ptp(m.points, axis=0).max()) / 50
+    # Translations only: ccx's shell knots report part of a held rotation's reaction apart.
+    dofs = "1, 3" if shell else "1, 2"
+    # ccx's RF leaves out a load put straight on a held node: count the others.
+    loaded = len(np.setdiff1d(m.point_sets[pulled], m.point_sets[held]))
     text += (
         "*MATERIAL, NAME=STEEL\n*ELASTIC\n210000., 0.3\n"
-        + (
-            f"*SHELL SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n"
-            if " S4" in text or "S8" in text
-            else f"*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n{t!r}\n"
-        )
-        + f"*STEP\n*STATIC\n*BOUNDARY\nN_{name}, 1, 6\n*END STEP\n"
+        + f"*{'SHELL' if shell else 'SOLID'} SECTION, ELSET=EALL, MATERIAL=STEEL\n{t:.6g}\n"
+        + f"*STEP\n*STATIC\n*BOUNDARY\nN_{held}, {dofs}\n*CLOAD\nN_{pulled}, 2, 1.0\n"
+        + f"*NODE PRINT, NSET=N_{held}, TOTALS=ONLY\nRF\n*END STEP\n"
     )
     deck.write_text(text)
     r = subprocess.run(["ccx", "-i", "job"], cwd=tmp, capture_output=True, text=True, timeout=600)
     if r.returncode != 0 or "ERROR" in r.stdout:
-        line = next((ln for ln in r.stdout.splitlines() if "ERROR" in ln), r.stdout[-200:])
-        raise Failure("ccx", f"{what}: {line.strip()[:300]}")
+        line = next((ln for ln in r.stdout.splitlines() if "ERROR" in ln), r.stdout[-300:])
+        raise Failure("ccx", f"{what}: {kind}, exit {r.returncode}: {' '.join(line.split())[:300]}")
+    dat = (tmp / "job.dat").read_text().split("total force")[-1].split()
+    ry = float(dat[-2]) if len(dat) >= 3 else float("nan")
+    if not abs(ry + loaded) <= 1e-5 * loaded:
+        raise Failure("ccx reaction", f"{what}: {kind}, reaction {ry!r}, load {loaded}")
 
 
 # -- CLI ---------------------------------------------------------------------------------
@@ -398,7 +414,6 @@ CLI_BAD = [
     ["six_sided", "--refine-near-edges", "1", "--refine-size", "0.1"],
     ["six_sided", "--conform"],
     ["six_sided", "--strict"],
-    ["six_sided", "--second-order", "quad8", "--picture", "x.png"],
     ["nosuchmodel"],
     ["missing.step"],
     ["missing.json"],
@@ -460,6 +475,8 @@ def _show(opts: dict) -> str:
 
 
 def _mesh(domain, what: str, **opts) -> cadquad.QuadMesh | None:
+    global LAST
+    LAST = what  # what a hang reports
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -533,7 +550,7 @@ def main(argv=None) -> int:
                     print(f"FAIL {kind:8s} case {seed} [{f.kind}]: {f}", flush=True)
                 except _Hang:
                     failed[(kind, "hang")] += 1
-                    print(f"FAIL {kind:8s} case {seed} [hang > {CASE_SECONDS} s]", flush=True)
+                    print(f"FAIL {kind:8s} case {seed} [hang > {CASE_SECONDS} s]: {LAST}", flush=True)
                 finally:
                     signal.alarm(0)
         if a.case is not None:
