@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import corner_cross, scaled_jacobian
 from cadquad.schemes.mapped.layouts import Layout, layouts, with_divisions
+from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
 __all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
 
@@ -45,6 +46,11 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
     return np.vstack(pts)
 
 
+#: Transition patches only in a layout whose tied counts are over the caller's cap (True),
+#: or wherever they need fewer quads (False).
+RESCUE_ONLY = True
+
+
 class LayoutTooFine(Exception):
     """Every mapped layout needs more quads than the caller allows (or the ones under the
     cap fold at this size); ``args[0]``: the fewest quads of a layout over the cap."""
@@ -54,8 +60,16 @@ def layout_counts(lay: Layout) -> tuple[int, int]:
     """The nodes and quads :func:`refine_layout` makes of ``lay`` (without making them)."""
     unique = [(a, b) for (a, b) in lay.sides if a < b]
     n_side = sum(lay.count[key] - 1 for key in unique)
-    n_inner = sum((lay.divisions(a, b) - 1) * (lay.divisions(b, c) - 1) for a, b, c, _ in lay.patches)
-    n_quads = sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
+    n_inner = n_quads = 0
+    for i, (a, b, c, d) in enumerate(lay.patches):  # a loop over patches
+        mu, mv, top, left = lay.divisions(a, b), lay.divisions(b, c), lay.divisions(d, c), lay.divisions(a, d)
+        if mu == top and mv == left:
+            n_inner += (mu - 1) * (mv - 1)
+            n_quads += mu * mv
+        else:  # unequal opposite counts (sized): a transition patch
+            inner, quads = patch_counts((mu, mv, top, left), lay.thresholds[i])
+            n_inner += inner
+            n_quads += quads
     return len(lay.corners) + n_side + n_inner, n_quads
 
 
@@ -83,31 +97,19 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
             + [ids[(chain[i], chain[i + 1])][1:] for i in range(1, len(chain) - 1)]
         )
     q_at = 0
-    for a, b, c, d in lay.patches:
-        mu, mv = lay.divisions(a, b), lay.divisions(b, c)
+    for i, (a, b, c, d) in enumerate(lay.patches):
         bottom, right = ids[(a, b)], ids[(b, c)]
         top, left = ids[(d, c)], ids[(a, d)]
         xb, xt, xl, xr = coords[bottom], coords[top], coords[left], coords[right]
-        r = (np.arange(1, mu) / mu)[None, :, None]  # u along bottom / top (by index)
-        s = (np.arange(1, mv) / mv)[:, None, None]  # v along left / right
-        count = (mu - 1) * (mv - 1)
-        coords[nxt : nxt + count] = (
-            (1 - s) * xb[None, 1:-1]
-            + s * xt[None, 1:-1]
-            + (1 - r) * xl[1:-1, None]
-            + r * xr[1:-1, None]
-            - ((1 - r) * (1 - s) * xb[0] + r * (1 - s) * xb[-1] + r * s * xt[-1] + (1 - r) * s * xt[0])
-        ).reshape(-1, 2)
-        grid = np.empty((mv + 1, mu + 1), dtype=np.int64)
-        grid[0, :], grid[mv, :], grid[:, 0], grid[:, mu] = bottom, top, left, right
-        grid[1:mv, 1:mu] = np.arange(nxt, nxt + count).reshape(mv - 1, mu - 1)
-        nxt += count
-        block = quads[q_at : q_at + mu * mv]
-        block[:, 0] = grid[:-1, :-1].ravel()
-        block[:, 1] = grid[:-1, 1:].ravel()
-        block[:, 2] = grid[1:, 1:].ravel()
-        block[:, 3] = grid[1:, :-1].ravel()
-        q_at += mu * mv
+        if len(bottom) == len(top) and len(left) == len(right):
+            inner = tfi(xb, xt, xl, xr)
+            block = grid_quads(bottom, top, left, right, nxt)
+        else:  # unequal opposite counts (sized): the transition templates' grid
+            inner, block = patch_grid((bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i])
+        coords[nxt : nxt + len(inner)] = inner
+        nxt += len(inner)
+        quads[q_at : q_at + len(block)] = block
+        q_at += len(block)
     return coords, quads
 
 
@@ -167,6 +169,14 @@ def mapped_mesh(
             fine = only
     if n is None and fine is None:
         fine = build(h, None)
+    # Transition patches only where the tied counts are over the cap: a layout under it
+    # keeps its tied grid (no templates' skewed quads, the mesh as before them).
+    tied = set()
+    for i, lay in enumerate(fine or []):
+        if lay is not None and lay.thresholds and RESCUE_ONLY:
+            if max_quads is None or layout_counts(lay.untransitioned())[1] <= max_quads:
+                fine[i] = lay.untransitioned()
+                tied.add(i)
     over = [False] * (len(fine) if fine is not None else 64)
     if fine is not None and max_quads is not None:
         over = [lay is None or layout_counts(lay)[1] > max_quads for lay in fine]
@@ -182,6 +192,8 @@ def mapped_mesh(
     for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
         if lay is None:
             continue
+        if i in tied or (RESCUE_ONLY and fine is not None and fine[i] is not None and not fine[i].thresholds):
+            lay = lay.untransitioned()
         if over[i] or (max_quads is not None and layout_counts(lay)[1] > max_quads):
             too_fine += 1  # too many quads at h (or even coarse)
             least = least or layout_counts(lay)[1]

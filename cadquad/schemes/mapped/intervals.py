@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 
-__all__ = ["needed", "assign", "Constraint"]
+__all__ = ["needed", "assign", "relaxed", "Constraint"]
 
 #: One mappability constraint: the sides of the left sum equal those of the right.
 Constraint = tuple[list[tuple[int, int]], list[tuple[int, int]]]
@@ -139,3 +139,80 @@ def _milp(constraints, var, lo, ideal, nvar) -> NDArray[np.int64]:  # noqa: ANN0
     if np.any(rows @ n != 0) or np.any(n < lo):
         raise RuntimeError("interval assignment's integer solution does not meet its constraints")
     return n
+
+
+def relaxed(
+    sides: dict[tuple[int, int], NDArray[np.float64]],
+    constraints: list[Constraint],
+    h: float,
+    minimum: dict[tuple[int, int], int] | None = None,
+) -> dict[tuple[int, int], int]:
+    """Counts as :func:`assign`'s, but each constraint's two sums may differ by an even
+    number, the larger at most ``3 x smaller - 2`` (a transition patch,
+    :mod:`~cadquad.schemes.mapped.transition`, joins them).
+
+    The least such counts: every side starts at its need (and ``minimum``), and a
+    constraint whose sums break the rule raises its smaller sum (its longest part) just
+    enough, until none does. A raise never takes the smaller above the larger, so the
+    largest count never grows and the rounds end; the counts only rise, so the first
+    counts meeting every rule are the least (the integer program with these rules took
+    HiGHS about a second per layout).
+
+    Examples
+    --------
+    A trapezoid, bottom 3, top 1, height 1, ``h = 0.5``: the top takes four pieces
+    against the bottom's six (one 3-to-1 template), not six.
+
+    >>> c = {(0, 1): [[0, 0], [3, 0]], (1, 2): [[3, 0], [2, 1]], (3, 2): [[1, 1], [2, 1]], (0, 3): [[0, 0], [1, 1]]}
+    >>> c = {k: np.array(p, dtype=float) for k, p in c.items()}
+    >>> n = relaxed(c, [([(0, 1)], [(3, 2)]), ([(1, 2)], [(0, 3)])], 0.5)
+    >>> n[(0, 1)], n[(2, 3)], n[(1, 2)], n[(0, 3)]
+    (6, 4, 3, 3)
+    """
+    keys = sorted({(min(a, b), max(a, b)) for a, b in sides})
+    index = {k: i for i, k in enumerate(keys)}
+    poly = [sides[k] if k in sides else sides[k[::-1]] for k in keys]
+    n = np.array([needed(q, h) for q in poly], dtype=np.int64)
+    length = np.array([_length(q) for q in poly])
+    for (a, b), m in (minimum or {}).items():
+        i = index[(min(a, b), max(a, b))]
+        n[i] = max(n[i], int(m))
+    ties = [([index[(min(k), max(k))] for k in left], [index[(min(k), max(k))] for k in right]) for left, right in constraints]
+    # Parity first: sides tied one to one form classes of one parity (a ring of patches
+    # can hold both an odd and an even side, which raising only the smaller of each pair
+    # would settle by raising every count to the largest); each class takes the parity
+    # whose raises by one cost the least (a raise weighs its count: a larger side is more
+    # likely the one a patch's grid carries, whose raise adds a row).
+    parent = np.arange(len(keys))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = int(parent[i])
+        return i
+
+    for left, right in ties:
+        if len(left) == 1 and len(right) == 1:
+            parent[root(left[0])] = root(right[0])
+    roots = np.array([root(i) for i in range(len(keys))])
+    odd = np.zeros(len(keys))
+    np.add.at(odd, roots, np.where(n % 2 == 0, n, 0))  # the cost of making the class odd
+    even = np.zeros(len(keys))
+    np.add.at(even, roots, np.where(n % 2 == 1, n, 0))
+    want_odd = odd[roots] < even[roots]
+    n += (n % 2 == 1) != want_odd
+    changed = True
+    while changed:
+        changed = False
+        for left, right in ties:  # a loop over patch sides' constraints
+            lo_side, hi_side = (left, right) if n[left].sum() < n[right].sum() else (right, left)
+            small, big = int(n[lo_side].sum()), int(n[hi_side].sum())
+            want = max(small + (big - small) % 2, -(-(big + 2) // 3))
+            want += (big - want) % 2  # the same parity as the larger
+            if want > small:
+                n[lo_side[int(np.argmax(length[lo_side]))]] += want - small
+                changed = True
+    out: dict[tuple[int, int], int] = {}
+    for k, c in zip(keys, n, strict=True):
+        out[k] = out[k[::-1]] = int(c)
+    return out

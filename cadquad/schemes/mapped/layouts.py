@@ -26,7 +26,7 @@ one whose quads are best (after smoothing) is kept:
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
@@ -34,8 +34,9 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import interior_angles, scaled_jacobian
-from cadquad.schemes.mapped.intervals import assign
+from cadquad.schemes.mapped.intervals import assign, needed, relaxed
 from cadquad.schemes.mapped.kites import Chains, KiteCounts, kite_counts, widest
+from cadquad.schemes.mapped.transition import CARRY_SMALLER, patch_counts
 
 __all__ = ["Layout", "layouts", "with_divisions", "FLAT_ANGLE"]
 
@@ -60,6 +61,17 @@ class Layout:
     composite: dict[tuple[int, int], list[int]] = field(default_factory=dict)
     #: The element size the counts were made for (None: fixed divisions).
     h: float | None = None
+    #: Per patch, the least count its grid may carry across each pair of opposite sides
+    #: (bottom / top, right / left; :meth:`relax`; empty: no transition patches).
+    thresholds: list[tuple[int, int]] = field(default_factory=list)
+    #: With transition patches, the counts with every patch's opposite counts tied.
+    tied: dict[tuple[int, int], int] = field(default_factory=dict)
+
+    def untransitioned(self) -> Layout:
+        """This layout with its tied counts (no transition patches)."""
+        if not self.thresholds:
+            return self
+        return replace(self, name=self.name.removesuffix("+transitions"), count=self.tied, thresholds=[], tied={})
 
     def join(self, chain: list[int]) -> None:
         """Declare the patch side ``chain[0] -> chain[-1]`` made of the sides between them."""
@@ -114,6 +126,40 @@ class Layout:
             m = int(np.ceil((_widest(*across) if w is None else float(w[i])) / h - TOL.count))
             minimum[key] = max(minimum.get(key, 1), m)
         self.count = assign(self.sides, self.constraints(), h, minimum)
+
+    def relax(self, h: float, dense: bool) -> None:
+        """The counts with transition patches allowed (opposite sides' counts may differ,
+        :func:`~cadquad.schemes.mapped.intervals.relaxed`), and each patch's
+        :attr:`thresholds`.
+
+        A pair's threshold ``T`` is the least count a grid may carry across it: its
+        width across and either side's length over ``h``. A width bounds the pair's
+        longer side; ``dense``: where a side needs more than ``T`` (polygon vertices
+        closer than ``h``), both sides at least ``T``, so the patch's grid can carry the
+        smaller count and its template row sit along the dense side."""
+        pairs, where = [], []
+        for a, b, c, d in self.patches:
+            pairs.append((self.polyline(a, d), self.polyline(b, c)))
+            where.append(((a, b), (d, c)))
+            pairs.append((self.polyline(a, b), self.polyline(d, c)))
+            where.append(((b, c), (a, d)))
+        w = widest(pairs)
+        minimum: dict[tuple[int, int], int] = {}
+        thresholds: list[int] = []
+        for i, (sides, across) in enumerate(zip(where, pairs, strict=True)):
+            width = int(np.ceil((_widest(*across) if w is None else float(w[i])) / h - TOL.count))
+            lines = [self.polyline(*key) for key in sides]
+            ln = [float(np.hypot(*np.diff(q, axis=0).T).sum()) for q in lines]
+            t = max(width, 1, *(int(np.ceil(x / h - TOL.count)) for x in ln))
+            thresholds.append(t)
+            plain = [k for k in sorted(sides, key=lambda k: -ln[sides.index(k)]) if k not in self.composite]
+            if plain:  # the width: on the longer side (a composite's parts have their own needs)
+                minimum[plain[0]] = max(minimum.get(plain[0], 1), width)
+            if dense and max(needed(q, h) for q in lines) > t:
+                for key in plain:
+                    minimum[key] = max(minimum.get(key, 1), t)
+        self.count = relaxed(self.sides, self.constraints(), h, minimum)
+        self.thresholds = [(thresholds[2 * j], thresholds[2 * j + 1]) for j in range(len(self.patches))]
 
     def polyline(self, a: int, b: int) -> NDArray[np.float64]:
         """The patch side ``a -> b`` as one polyline (a composite one's parts joined)."""
@@ -351,7 +397,12 @@ def _patch_shape(lay: Layout) -> float:
 
 
 def _quads(lay: Layout) -> int:
-    return sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
+    """The layout's quads (a transition patch's as :func:`~cadquad.schemes.mapped.transition.patch_counts` counts them)."""
+    total = 0
+    for i, (a, b, c, d) in enumerate(lay.patches):  # a loop over patches
+        n = (lay.divisions(a, b), lay.divisions(b, c), lay.divisions(d, c), lay.divisions(a, d))
+        total += n[0] * n[1] if n[0] == n[2] and n[1] == n[3] else patch_counts(n, lay.thresholds[i])[1]
+    return total
 
 
 def _tips(angles: NDArray[np.float64]) -> tuple[int, int, list[int], list[int]] | None:
@@ -492,7 +543,32 @@ def layouts(
     for lay in out:
         if lay is not None:
             lay.h = h
+            if sized and TRANSITIONS:
+                _relax(lay, h)
     return out
+
+
+#: With ``size``, patches may have unequal opposite counts (transition templates,
+#: :mod:`~cadquad.schemes.mapped.transition`) where that saves quads. False: every
+#: patch's opposite counts equal, as before the templates (for comparisons).
+TRANSITIONS = True
+
+
+def _relax(lay: Layout, h: float) -> None:
+    """The layout's counts assigned again with transition patches allowed (both ways:
+    carrying the larger counts, and with dense sides' opposites raised so the smaller
+    can be carried), the fewest quads kept (the tied counts when none needs fewer)."""
+    tied = dict(lay.count)
+    best, best_q = (tied, []), _quads(lay)
+    for dense in (False,) if CARRY_SMALLER == np.inf else (False, True):
+        lay.relax(h, dense)
+        q = _quads(lay)
+        if q < best_q:
+            best, best_q = (lay.count, lay.thresholds), q
+    lay.count, lay.thresholds = best[0], best[1]
+    if best[1]:
+        lay.name += "+transitions"
+        lay.tied = tied
 
 
 def with_divisions(lay: Layout, n: int) -> Layout | None:

@@ -1,0 +1,220 @@
+"""Transition patches of the sized mapped scheme: 3-to-1 template rows and columns
+(``cadquad/schemes/mapped/transition.py``), the relaxed interval assignment that allows
+them (``intervals.relaxed``) and the meshes made with them."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+import cadquad
+from cadquad._base.tolerance import TOL
+from cadquad.api import MAPPED_BLOWUP
+from cadquad.schemes.mapped import grid, layouts
+from cadquad.schemes.mapped.intervals import needed, relaxed
+from cadquad.schemes.mapped.transition import patch_counts, patch_grid, templates
+
+from helpers import check_mesh
+
+
+def _rule(p: int, q: int) -> bool:
+    """Opposite counts a transition patch joins (equal, or of one parity, the larger at most 3 x the smaller - 2)."""
+    return p == q or ((p - q) % 2 == 0 and max(p, q) <= 3 * min(p, q) - 2)
+
+
+# Every patch of up to 8 pieces a side with unequal opposite counts the rule allows.
+COUNTS = [
+    n
+    for n in itertools.product(range(1, 9), repeat=4)
+    if (n[0] != n[2] or n[1] != n[3]) and _rule(n[0], n[2]) and _rule(n[1], n[3])
+]
+
+
+def _patch(n, corners):
+    """The patch with side counts ``n`` (bottom, right, top, left) on a quadrilateral:
+    its sides' ids (shared corners), their points, and the boundary's directed edges."""
+    c = np.asarray(corners, dtype=float)
+    ends = [(0, 1), (1, 2), (3, 2), (0, 3)]
+    pts = [c[i] for i in range(4)]
+    ids = []
+    for (i, j), k in zip(ends, n, strict=True):
+        inner = list(range(len(pts), len(pts) + k - 1))
+        pts += [c[i] + (c[j] - c[i]) * t / k for t in range(1, k)]
+        ids.append(np.array([i, *inner, j]))
+    xy = tuple(np.array(pts)[i] for i in ids)
+    ring = np.concatenate([ids[0][:-1], ids[1][:-1], ids[2][::-1][:-1], ids[3][::-1][:-1]])
+    return tuple(ids), xy, np.array(pts), np.stack([ring, np.roll(ring, -1)], axis=1)
+
+
+@pytest.mark.parametrize("thresholds", [(1, 1), (99, 99)])
+def test_every_transition_patch_is_conforming_convex_and_counted(thresholds):
+    corners = [(0.0, 0.0), (3.0, 0.2), (2.6, 2.1), (0.3, 2.4)]
+    area = shapely.Polygon(corners).area
+    for n in COUNTS:
+        ids, xy, pts, boundary = _patch(n, corners)
+        new, quads = patch_grid(ids, xy, len(pts), thresholds)
+        inner, count = patch_counts(n, thresholds)
+        assert (len(new), len(quads)) == (inner, count), n
+        p = np.vstack([pts, new])
+        assert set(np.unique(quads)) == set(range(len(p))), n  # every node used, no other
+        q = p[quads] - p[quads[:, :1]]
+        e = np.roll(q, -1, axis=1) - q
+        cross = np.roll(e, 1, axis=1)[..., 0] * e[..., 1] - np.roll(e, 1, axis=1)[..., 1] * e[..., 0]
+        assert np.all(cross > 0), n  # strictly convex, counter-clockwise
+        directed = quads[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2)
+        assert len(np.unique(directed, axis=0)) == len(directed), n
+        und, cnt = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
+        assert set(cnt.tolist()) <= {1, 2}, n
+        # Its boundary is exactly the sides' pieces, directed as the patch runs (CCW).
+        outer = {tuple(d) for d in directed.tolist()} - {tuple(d[::-1]) for d in directed.tolist()}
+        assert outer == {tuple(d) for d in boundary.tolist()}, n
+        d1, d2 = q[:, 2] - q[:, 0], q[:, 3] - q[:, 1]
+        assert 0.5 * float(np.sum(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])) == pytest.approx(area, rel=1e-12)
+
+
+def test_the_templates_are_spread_evenly():
+    for c in range(1, 40):
+        for t in range(c + 1):
+            mark = templates(c + 2 * t, c)
+            assert mark.sum() == t
+            if 2 * t <= c:  # never two side by side
+                assert not np.any(mark[1:] & mark[:-1]), (c, t)
+
+
+def test_a_template_row_joins_three_pieces_to_one_with_two_nodes_half_way():
+    # A 5 x 1 strip, bottom 5 pieces, top 3, sides 1: the middle top piece is a template
+    # (over bottom pieces 1..4), the others plain quads: 2 + 4 quads, two new nodes.
+    ids, xy, pts, _ = _patch((5, 1, 3, 1), [(0, 0), (5, 0), (5, 1), (0, 1)])
+    new, quads = patch_grid(ids, xy, len(pts), (1, 1))
+    assert len(quads) == 6
+    t1, t2 = 5 / 3, 10 / 3  # the template's top corners' x
+    # Half-way up, between the 2nd and 3rd fine nodes (x = 2, 3) and the top's thirds.
+    np.testing.assert_allclose(new, [[0.5 * (2 + (2 * t1 + t2) / 3), 0.5], [0.5 * (3 + (t1 + 2 * t2) / 3), 0.5]])
+
+
+def _polygon(family: str, rng: np.random.Generator) -> np.ndarray:
+    """Random convex polygons of the six families of ``benchmarks/mapped_vs_blossom.py``."""
+
+    def ellipse(k: int, aspect: float) -> np.ndarray:
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        return np.c_[np.cos(ang), aspect * np.sin(ang)]
+
+    def hull(xy: np.ndarray) -> np.ndarray:
+        return np.asarray(shapely.MultiPoint(xy).convex_hull.exterior.coords)[:-1][::-1]
+
+    if family == "round":
+        return hull(ellipse(int(rng.integers(5, 17)), 1.0))
+    if family == "thin":
+        return hull(ellipse(int(rng.integers(4, 13)), float(np.exp(rng.uniform(np.log(0.1), np.log(0.5))))))
+    if family == "many":
+        return hull(ellipse(int(rng.integers(20, 65)), float(rng.uniform(0.33, 1.0))))
+    if family == "near-triangle":
+        tri = ellipse(3, 1.0)
+        cut = [tri[i] + t * (tri[(i + 1) % 3] - tri[i]) for i in range(3) for t in (0.1, 0.9)]
+        return hull(np.vstack([tri[[0]], np.array(cut)[rng.random(6) < 0.3], tri[1:]]))
+    if family == "collinear":
+        base = hull(ellipse(int(rng.integers(3, 9)), float(rng.uniform(0.3, 1.0))))
+        out = []
+        for i in range(len(base)):  # a loop over polygon sides
+            out.append(base[i])
+            if rng.random() < 0.6:
+                out.append(base[i] + 0.5 * (base[(i + 1) % len(base)] - base[i]))
+        return np.array(out)
+    xy = rng.uniform(0, 1, (int(rng.integers(6, 41)), 2)) * [1.0, float(rng.uniform(0.25, 1.0))]
+    return hull(xy)
+
+
+FAMILIES = ("round", "thin", "many", "near-triangle", "collinear", "hull")
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_sized_meshes_with_transitions_keep_every_invariant(family, monkeypatch):
+    # Transitions wherever they need fewer quads (not only where the tied counts are over
+    # the cap), so most of these meshes have template rows.
+    monkeypatch.setattr(grid, "RESCUE_ONLY", False)
+    rng = np.random.default_rng(13 + FAMILIES.index(family))
+    changed = 0
+    for _ in range(8):
+        v = _polygon(family, rng)
+        area = shapely.Polygon(v).area
+        h = math.sqrt(area / float(np.exp(rng.uniform(np.log(30), np.log(1500)))))
+        m = cadquad.mesh(v, size=h)
+        m.validate()
+        check_mesh(m, v)
+        ends = m.points[m.edges]
+        assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
+        if m.scheme == "mapped" and not m.info.fallbacks:
+            assert len(m.quads) <= MAPPED_BLOWUP * area / h**2 + 1e-9
+            monkeypatch.setattr(layouts, "TRANSITIONS", False)
+            tied = cadquad.mesh(v, size=h)
+            monkeypatch.setattr(layouts, "TRANSITIONS", True)
+            changed += len(tied.quads) != len(m.quads)
+    if family in ("round", "thin", "hull", "near-triangle"):
+        assert changed, "no mesh of the family used a transition patch"
+
+
+def test_relaxed_counts_meet_the_rules_and_the_size():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        v = _polygon(str(rng.choice(FAMILIES)), rng)
+        area = shapely.Polygon(v).area
+        h = math.sqrt(area / 300)
+        for lay in layouts.layouts(v, [v.mean(axis=0)], h, sized=True):
+            if lay is None:
+                continue
+            lay.relax(h, dense=False)
+            for left, right in lay.constraints():
+                assert _rule(sum(lay.count[k] for k in left), sum(lay.count[k] for k in right)), lay.name
+            for key, poly in lay.sides.items():
+                assert lay.count[key] >= needed(poly, h), (lay.name, key)
+
+
+def test_relaxed_keeps_a_short_side_coarse():
+    # A trapezoid, bottom 3 and top 1 long: tied, the top takes the bottom's six pieces;
+    # relaxed, four (one template), never fewer than its own need.
+    c = {(0, 1): [[0, 0], [3, 0]], (1, 2): [[3, 0], [2, 1]], (3, 2): [[1, 1], [2, 1]], (0, 3): [[0, 0], [1, 1]]}
+    c = {k: np.array(p, dtype=float) for k, p in c.items()}
+    n = relaxed(c, [([(0, 1)], [(3, 2)]), ([(1, 2)], [(0, 3)])], 0.5)
+    assert (n[(0, 1)], n[(3, 2)]) == (6, 4)
+
+
+# A round polygon (an ellipse's 8 vertices) that ended "pieces" (too-fine: every tied
+# layout over 2 x area / h^2) before transition patches.
+ROUND = [
+    [-0.999843, 0.01772],
+    [-0.979294, -0.202444],
+    [-0.943585, -0.33113],
+    [-0.475466, -0.879734],
+    [-0.429576, -0.903031],
+    [-0.200694, -0.979654],
+    [0.91538, -0.402591],
+    [0.985398, 0.170268],
+]
+
+
+def test_a_polygon_too_fine_for_tied_counts_is_mapped_with_transitions(monkeypatch):
+    h = 0.03968455627235439
+    area = shapely.Polygon(ROUND).area
+    monkeypatch.setattr(layouts, "TRANSITIONS", False)
+    before = cadquad.mesh(ROUND, size=h)
+    assert before.scheme == "pieces" and "too-fine" in before.info.fallbacks[0].why
+    monkeypatch.setattr(layouts, "TRANSITIONS", True)
+    m = cadquad.mesh(ROUND, size=h)
+    assert m.scheme == "mapped" and m.info.fallbacks == ()
+    m.validate()
+    check_mesh(m, ROUND)
+    assert len(m.quads) <= MAPPED_BLOWUP * area / h**2
+    ends = m.points[m.edges]
+    assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
+
+
+@pytest.mark.parametrize("name", ["six_sided", "eight_sided", "moin", "triangle", "equilateral_triangle"])
+def test_divisions_meshes_do_not_change(name, monkeypatch):
+    m = cadquad.mesh(name, scheme="mapped", divisions=6)
+    monkeypatch.setattr(layouts, "TRANSITIONS", False)
+    tied = cadquad.mesh(name, scheme="mapped", divisions=6)
+    assert np.array_equal(m.points, tied.points) and np.array_equal(m.quads, tied.quads)
