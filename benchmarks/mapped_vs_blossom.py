@@ -27,6 +27,8 @@ Run from the repository root (the machine may be shared: times are noisy, read r
     python benchmarks/mapped_vs_blossom.py --random 40 --gmsh --list
     python benchmarks/mapped_vs_blossom.py --smoothing        # what smoothing buys, its cost
     python benchmarks/mapped_vs_blossom.py --random 0 --layouts   # the layout search's CPU time
+    python benchmarks/mapped_vs_blossom.py --no-transitions   # before transition patches
+    python benchmarks/mapped_vs_blossom.py --gmsh --limit-gmsh 60   # Blossom on 60 random polygons
 """
 
 from __future__ import annotations
@@ -284,6 +286,11 @@ def summary(results: list[Result], label: str) -> list[str]:
         lines.append(f"  error {r.domain.name}: {r.error}")
     cr = [r.count_ratio for r in mapped]
     lines.append(f"mapped count / (area/h^2): {quantiles(cr)}")
+    if mapped:
+        lines.append(
+            f"mapped worst / mean SJ (averages): {np.mean([r.sj_min for r in mapped]):.4f} / "
+            f"{np.mean([r.sj_mean for r in mapped]):.4f}"
+        )
     lines.append(f"mapped longest edge / h:   {quantiles([r.edge_ratio for r in mapped])}")
     allcr = [r.count_ratio for r in results if r.quads]
     lines.append(f"all count / (area/h^2):    {quantiles(allcr)}")
@@ -436,9 +443,24 @@ def main(argv: list[str] | None = None) -> int:
         "--smoothing", action="store_true", help="what smoothing buys the mapped meshes, and its cost"
     )
     ap.add_argument("--layouts", action="store_true", help="CPU time of the layout search at 3k quads")
+    ap.add_argument(
+        "--no-transitions",
+        action="store_true",
+        help="no transition patches (opposite counts tied, as before)",
+    )
+    ap.add_argument(
+        "--limit-gmsh", type=int, default=None, help="only the first N random polygons (with --gmsh)"
+    )
     ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
     args = ap.parse_args(argv)
+    if args.no_transitions:  # the counts as before transition patches: every patch's opposite counts tied
+        from cadquad.schemes.mapped import layouts as mapped_layouts
+
+        mapped_layouts.TRANSITIONS = False
     ds = domains(args.random, args.seed)
+    if args.limit_gmsh is not None:  # Blossom on the models and the first N random polygons only
+        keep = [d for d in ds if "@" in d.name]
+        ds = keep + [d for d in ds if "@" not in d.name][: args.limit_gmsh]
     b = Blossom() if args.gmsh or args.speed else None
     results = []
     for d in ds:

@@ -73,7 +73,9 @@ def test_every_transition_patch_is_conforming_convex_and_counted(thresholds):
         outer = {tuple(d) for d in directed.tolist()} - {tuple(d[::-1]) for d in directed.tolist()}
         assert outer == {tuple(d) for d in boundary.tolist()}, n
         d1, d2 = q[:, 2] - q[:, 0], q[:, 3] - q[:, 1]
-        assert 0.5 * float(np.sum(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])) == pytest.approx(area, rel=1e-12)
+        assert 0.5 * float(np.sum(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])) == pytest.approx(
+            area, rel=1e-12
+        )
 
 
 def test_the_templates_are_spread_evenly():
@@ -93,7 +95,9 @@ def test_a_template_row_joins_three_pieces_to_one_with_two_nodes_half_way():
     assert len(quads) == 6
     t1, t2 = 5 / 3, 10 / 3  # the template's top corners' x
     # Half-way up, between the 2nd and 3rd fine nodes (x = 2, 3) and the top's thirds.
-    np.testing.assert_allclose(new, [[0.5 * (2 + (2 * t1 + t2) / 3), 0.5], [0.5 * (3 + (t1 + 2 * t2) / 3), 0.5]])
+    np.testing.assert_allclose(
+        new, [[0.5 * (2 + (2 * t1 + t2) / 3), 0.5], [0.5 * (3 + (t1 + 2 * t2) / 3), 0.5]]
+    )
 
 
 def _polygon(family: str, rng: np.random.Generator) -> np.ndarray:
@@ -176,7 +180,12 @@ def test_relaxed_counts_meet_the_rules_and_the_size():
 def test_relaxed_keeps_a_short_side_coarse():
     # A trapezoid, bottom 3 and top 1 long: tied, the top takes the bottom's six pieces;
     # relaxed, four (one template), never fewer than its own need.
-    c = {(0, 1): [[0, 0], [3, 0]], (1, 2): [[3, 0], [2, 1]], (3, 2): [[1, 1], [2, 1]], (0, 3): [[0, 0], [1, 1]]}
+    c = {
+        (0, 1): [[0, 0], [3, 0]],
+        (1, 2): [[3, 0], [2, 1]],
+        (3, 2): [[1, 1], [2, 1]],
+        (0, 3): [[0, 0], [1, 1]],
+    }
     c = {k: np.array(p, dtype=float) for k, p in c.items()}
     n = relaxed(c, [([(0, 1)], [(3, 2)]), ([(1, 2)], [(0, 3)])], 0.5)
     assert (n[(0, 1)], n[(3, 2)]) == (6, 4)

@@ -177,7 +177,10 @@ def relaxed(
     for (a, b), m in (minimum or {}).items():
         i = index[(min(a, b), max(a, b))]
         n[i] = max(n[i], int(m))
-    ties = [([index[(min(k), max(k))] for k in left], [index[(min(k), max(k))] for k in right]) for left, right in constraints]
+    ties = [
+        ([index[(min(k), max(k))] for k in left], [index[(min(k), max(k))] for k in right])
+        for left, right in constraints
+    ]
     # Parity first: sides tied one to one form classes of one parity (a ring of patches
     # can hold both an odd and an even side, which raising only the smaller of each pair
     # would settle by raising every count to the largest); each class takes the parity

@@ -71,7 +71,9 @@ class Layout:
         """This layout with its tied counts (no transition patches)."""
         if not self.thresholds:
             return self
-        return replace(self, name=self.name.removesuffix("+transitions"), count=self.tied, thresholds=[], tied={})
+        return replace(
+            self, name=self.name.removesuffix("+transitions"), count=self.tied, thresholds=[], tied={}
+        )
 
     def join(self, chain: list[int]) -> None:
         """Declare the patch side ``chain[0] -> chain[-1]`` made of the sides between them."""

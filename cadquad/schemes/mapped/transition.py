@@ -61,7 +61,11 @@ def tfi(
 
 
 def grid_quads(
-    bottom: NDArray[np.int64], top: NDArray[np.int64], left: NDArray[np.int64], right: NDArray[np.int64], first: int
+    bottom: NDArray[np.int64],
+    top: NDArray[np.int64],
+    left: NDArray[np.int64],
+    right: NDArray[np.int64],
+    first: int,
 ) -> NDArray[np.int64]:
     """The quads (counter-clockwise) of a structured grid on four sides' node ids, its
     interior nodes numbered from ``first`` row by row (as :func:`tfi` makes them)."""
@@ -120,7 +124,9 @@ def _check(a: int, b: int, c: int, d: int) -> None:
     coarse count; the column, inside the row, one piece fewer on each side)."""
     for p, q in ((a, c), (b, d)):
         if p != q and ((p - q) % 2 or max(p, q) > 3 * min(p, q) - 2):
-            raise ValueError(f"a transition patch joins opposite counts p and p + 2t, t <= p - 1: got {p} and {q}")
+            raise ValueError(
+                f"a transition patch joins opposite counts p and p + 2t, t <= p - 1: got {p} and {q}"
+            )
 
 
 def _row_quads(p: int, q: int) -> int:
@@ -265,7 +271,10 @@ def patch_grid(
         if d != b:  # the column along the right side, its line from bottom a-1 up to the row's a-1
             t = _aligned(np.arange(b) / (b - 1), d - 1, reverse=d > b)[1:-1]
             inner = add(offset(xr[:b], t, xb[a - 1] - xb[a], fine[1][a - 1] - fine[1][a]))
-            col = (np.concatenate([[ib[a - 1]], inner, [fine[0][a - 1]]]), np.vstack([xb[a - 1], new[-1], fine[1][a - 1]]))
+            col = (
+                np.concatenate([[ib[a - 1]], inner, [fine[0][a - 1]]]),
+                np.vstack([xb[a - 1], new[-1], fine[1][a - 1]]),
+            )
             if d > b:
                 xy, q = _row((col[0][::-1], col[1][::-1]), (ir[:b][::-1], xr[:b][::-1]), nxt)
             else:  # the right side is the finer
