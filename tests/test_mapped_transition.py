@@ -191,34 +191,67 @@ def test_relaxed_keeps_a_short_side_coarse():
     assert (n[(0, 1)], n[(3, 2)]) == (6, 4)
 
 
-# A round polygon (an ellipse's 8 vertices) that ended "pieces" (too-fine: every tied
-# layout over 2 x area / h^2) before transition patches.
-ROUND = [
-    [-0.999843, 0.01772],
-    [-0.979294, -0.202444],
-    [-0.943585, -0.33113],
-    [-0.475466, -0.879734],
-    [-0.429576, -0.903031],
-    [-0.200694, -0.979654],
-    [0.91538, -0.402591],
-    [0.985398, 0.170268],
+# A thin polygon (an ellipse's 9 vertices, about 2:1) that ended "pieces" (too-fine:
+# every tied layout over 2 x area / h^2) before transition patches.
+THIN = [
+    [0.556159, 0.475682],
+    [-0.359583, 0.296242],
+    [-0.727753, 0.093298],
+    [-0.748699, 0.077465],
+    [-0.880164, -0.046308],
+    [-0.946387, -0.151124],
+    [-0.750614, -0.445361],
+    [0.031001, -0.406711],
+    [0.659316, -0.140574],
 ]
 
 
 def test_a_polygon_too_fine_for_tied_counts_is_mapped_with_transitions(monkeypatch):
-    h = 0.03968455627235439
-    area = shapely.Polygon(ROUND).area
+    h = 0.15929870958291226
+    area = shapely.Polygon(THIN).area
     monkeypatch.setattr(layouts, "TRANSITIONS", False)
-    before = cadquad.mesh(ROUND, size=h)
+    before = cadquad.mesh(THIN, size=h)
     assert before.scheme == "pieces" and "too-fine" in before.info.fallbacks[0].why
     monkeypatch.setattr(layouts, "TRANSITIONS", True)
-    m = cadquad.mesh(ROUND, size=h)
+    m = cadquad.mesh(THIN, size=h)
     assert m.scheme == "mapped" and m.info.fallbacks == ()
     m.validate()
-    check_mesh(m, ROUND)
+    check_mesh(m, THIN)
     assert len(m.quads) <= MAPPED_BLOWUP * area / h**2
     ends = m.points[m.edges]
     assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
+
+
+def test_a_sized_mesh_mapped_with_tied_counts_keeps_them(monkeypatch):
+    # moin at area / h^2 = 3000: the size loop's second grid (h 3 % tighter) found its
+    # tied layout over the cap; a layout with templates (0.50 worst) must not replace the
+    # tied layout chosen afresh (0.71 worst), as it did before the rescue-only rule.
+    v = np.asarray(cadquad.models.load("moin").vertices, dtype=float)
+    h = math.sqrt(shapely.Polygon(v).area / 3000)
+    m = cadquad.mesh("moin", size=h)
+    monkeypatch.setattr(layouts, "TRANSITIONS", False)
+    tied = cadquad.mesh("moin", size=h)
+    assert np.array_equal(m.points, tied.points) and np.array_equal(m.quads, tied.quads)
+
+
+def test_a_rescue_below_the_quality_floor_falls_back(monkeypatch):
+    # An ellipse's 8 vertices: with templates a layout fits under the cap, but its worst
+    # quad (0.36 coarse) is below TRANSITION_MIN_SJ: the pieces, as before.
+    v = [
+        [-0.999843, 0.01772],
+        [-0.979294, -0.202444],
+        [-0.943585, -0.33113],
+        [-0.475466, -0.879734],
+        [-0.429576, -0.903031],
+        [-0.200694, -0.979654],
+        [0.91538, -0.402591],
+        [0.985398, 0.170268],
+    ]
+    h = 0.03968455627235439
+    m = cadquad.mesh(v, size=h)
+    assert m.scheme == "pieces" and "too-fine" in m.info.fallbacks[0].why
+    monkeypatch.setattr(grid, "TRANSITION_MIN_SJ", 0.0)
+    assert cadquad.mesh(v, size=h).scheme == "mapped"  # the floor, not the cap, refused it
 
 
 @pytest.mark.parametrize("name", ["six_sided", "eight_sided", "moin", "triangle", "equilateral_triangle"])

@@ -47,8 +47,14 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
 
 
 #: Transition patches only in a layout whose tied counts are over the caller's cap (True),
-#: or wherever they need fewer quads (False).
+#: and only when no tied layout is a candidate; or wherever they need fewer quads (False).
 RESCUE_ONLY = True
+
+#: The least worst scaled Jacobian (on the coarse grid) of a layout with transition
+#: patches: on the random polygons of ``benchmarks/mapped_vs_blossom.py`` the rescued
+#: meshes below it were worse than the pieces' meshes they replaced (worst 0.04 to 0.43
+#: against 0.56 to 0.68, with 30 to 50 % more quads).
+TRANSITION_MIN_SJ = 0.5
 
 
 class LayoutTooFine(Exception):
@@ -165,6 +171,8 @@ def mapped_mesh(
         # the cap (else every layout, as on the first call).
         only = layouts(v, points, h, sized=True, only=choice["layout"])
         lay = only[choice["layout"]]
+        if lay is not None and RESCUE_ONLY and not choice.get("transitions"):
+            lay = only[choice["layout"]] = lay.untransitioned()  # chosen tied: stays tied
         if lay is not None and (max_quads is None or layout_counts(lay)[1] <= max_quads):
             fine = only
     if n is None and fine is None:
@@ -181,7 +189,10 @@ def mapped_mesh(
     if fine is not None and max_quads is not None:
         over = [lay is None or layout_counts(lay)[1] > max_quads for lay in fine]
     scored: list[tuple[tuple[float, float, int], int]] = []
-    if choice is not None and "layout" in choice and not over[choice["layout"]]:
+    kept = choice is not None and "layout" in choice and not over[choice["layout"]]
+    if kept and RESCUE_ONLY and fine is not None:  # chosen tied, it cannot come back with templates
+        kept = bool(fine[choice["layout"]].thresholds) <= bool(choice.get("transitions"))
+    if kept:
         scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     too_fine = 0
     # The fewest quads of a layout over the cap (what the caller's fallback message names).
@@ -189,6 +200,7 @@ def mapped_mesh(
         (layout_counts(lay)[1] for lay, o in zip(fine or [], over, strict=False) if o and lay is not None),
         default=0,
     )
+    remembered = bool(scored)
     for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
         if lay is None:
             continue
@@ -205,6 +217,14 @@ def mapped_mesh(
         sj = scaled_jacobian(xy)
         # Best worst element, then best mean, then fewest quads (ties within 1e-9).
         scored.append(((round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads)), i))
+    if RESCUE_ONLY and fine is not None and not remembered:
+        # Transition patches only rescue: candidates with them count when no tied layout is
+        # one (a polygon meshed mapped before keeps its mesh), and only with a worst quad
+        # of at least TRANSITION_MIN_SJ on the coarse grid (else the pieces do better).
+        plain = [c for c in scored if fine[c[1]] is None or not fine[c[1]].thresholds]
+        rescue = [c for c in scored if c not in plain and c[0][0] >= TRANSITION_MIN_SJ]
+        too_fine += len(scored) - len(plain) - len(rescue) if not plain else 0
+        scored = plain or rescue
     if not scored:
         if too_fine:
             raise LayoutTooFine(least)  # every layout needs more than max_quads
@@ -229,5 +249,6 @@ def mapped_mesh(
         return None
     if choice is not None:
         choice["layout"] = i
+        choice["transitions"] = int(bool(chosen.thresholds))
     patches = tuple(np.array([chosen.corners[i] for i in patch]) for patch in chosen.patches)
     return pts, quads, chosen.name, patches
