@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import corner_cross, scaled_jacobian
-from cadquad.schemes.mapped.layouts import Layout, layouts, with_divisions
+from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
 from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
 __all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
@@ -157,8 +157,12 @@ def mapped_mesh(
     area = 0.5 * abs(float(np.dot(v[:, 0], np.roll(v[:, 1], -1)) - np.dot(np.roll(v[:, 0], -1), v[:, 1])))
     coarse = max(h, float(np.sqrt(area / 600.0)))
 
-    def build(size: float, divisions: int | None) -> list[Layout | None]:
-        lays: list[Layout | None] = list(layouts(v, points, size, sized=divisions is None))
+    # Sized, the layouts over the cap get transition patches (all that save quads, without
+    # the rescue-only rule); the coarse ones only where their fine one has them.
+    relax_over = (np.inf if max_quads is None else max_quads) if RESCUE_ONLY else 0.0
+
+    def build(size: float, divisions: int | None, relax: float | None = None) -> list[Layout | None]:
+        lays: list[Layout | None] = list(layouts(v, points, size, sized=divisions is None, relax_over=relax))
         if divisions is not None:
             lays = [None if lay is None else with_divisions(lay, divisions) for lay in lays]
         return lays
@@ -169,22 +173,14 @@ def mapped_mesh(
     if n is None and choice is not None and "layout" in choice:
         # The size loop's later calls: the layout chosen before, alone, when still under
         # the cap (else every layout, as on the first call).
-        only = layouts(v, points, h, sized=True, only=choice["layout"])
+        only = layouts(v, points, h, sized=True, only=choice["layout"], relax_over=relax_over)
         lay = only[choice["layout"]]
         if lay is not None and RESCUE_ONLY and not choice.get("transitions"):
             lay = only[choice["layout"]] = lay.untransitioned()  # chosen tied: stays tied
         if lay is not None and (max_quads is None or layout_counts(lay)[1] <= max_quads):
             fine = only
     if n is None and fine is None:
-        fine = build(h, None)
-    # Transition patches only where the tied counts are over the cap: a layout under it
-    # keeps its tied grid (no templates' skewed quads, the mesh as before them).
-    tied = set()
-    for i, lay in enumerate(fine or []):
-        if lay is not None and lay.thresholds and RESCUE_ONLY:
-            if max_quads is None or layout_counts(lay.untransitioned())[1] <= max_quads:
-                fine[i] = lay.untransitioned()
-                tied.add(i)
+        fine = build(h, None, relax_over)
     over = [False] * (len(fine) if fine is not None else 64)
     if fine is not None and max_quads is not None:
         over = [lay is None or layout_counts(lay)[1] > max_quads for lay in fine]
@@ -204,7 +200,9 @@ def mapped_mesh(
     for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
         if lay is None:
             continue
-        if i in tied or (RESCUE_ONLY and fine is not None and fine[i] is not None and not fine[i].thresholds):
+        if fine is not None and fine[i] is not None and fine[i].thresholds:
+            relax_layout(lay, coarse)  # judged as it will be built
+        else:
             lay = lay.untransitioned()
         if over[i] or (max_quads is not None and layout_counts(lay)[1] > max_quads):
             too_fine += 1  # too many quads at h (or even coarse)

@@ -38,7 +38,7 @@ from cadquad.schemes.mapped.intervals import assign, needed, relaxed
 from cadquad.schemes.mapped.kites import Chains, KiteCounts, kite_counts, widest
 from cadquad.schemes.mapped.transition import CARRY_SMALLER, patch_counts
 
-__all__ = ["Layout", "layouts", "with_divisions", "FLAT_ANGLE"]
+__all__ = ["Layout", "layouts", "with_divisions", "relax_layout", "FLAT_ANGLE"]
 
 FLAT_ANGLE = 150.0  # degrees: vertices at least this flat sit inside a chain
 
@@ -511,6 +511,7 @@ def layouts(
     h: float,
     sized: bool = False,
     only: int | None = None,
+    relax_over: float | None = None,
 ) -> list[Layout | None]:
     """Every applicable layout of the convex CCW polygon ``v`` for element size ``h``:
     kites around each candidate interior point with three flatness thresholds and two
@@ -518,6 +519,8 @@ def layouts(
 
     ``sized``: the counts will be used as assigned (not replaced by
     :func:`with_divisions`), so the kites' split points may move to suit them.
+    ``relax_over``: a sized layout needing more quads than that gets its counts again with
+    transition patches allowed (:func:`relax_layout`; None: never).
     ``only``: build that one of the list alone (the others None; the list is the same
     length, which layouts apply is known before any is built)."""
     angles, _ = interior_angles(v)
@@ -545,8 +548,8 @@ def layouts(
     for lay in out:
         if lay is not None:
             lay.h = h
-            if sized and TRANSITIONS:
-                _relax(lay, h)
+            if sized and TRANSITIONS and relax_over is not None and _quads(lay) > relax_over:
+                relax_layout(lay, h)
     return out
 
 
@@ -556,7 +559,7 @@ def layouts(
 TRANSITIONS = True
 
 
-def _relax(lay: Layout, h: float) -> None:
+def relax_layout(lay: Layout, h: float) -> None:
     """The layout's counts assigned again with transition patches allowed (both ways:
     carrying the larger counts, and with dense sides' opposites raised so the smaller
     can be carried), the fewest quads kept (the tied counts when none needs fewer)."""
