@@ -15,7 +15,8 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import corner_cross, scaled_jacobian
-from cadquad.schemes.mapped.layouts import Layout, layouts, with_divisions
+from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
+from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
 __all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
 
@@ -45,6 +46,17 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
     return np.vstack(pts)
 
 
+#: Transition patches only in a layout whose tied counts are over the caller's cap (True),
+#: and only when no tied layout is a candidate; or wherever they need fewer quads (False).
+RESCUE_ONLY = True
+
+#: The least worst scaled Jacobian (on the coarse grid) of a layout with transition
+#: patches: on the random polygons of ``benchmarks/mapped_vs_blossom.py`` the rescued
+#: meshes below it were worse than the pieces' meshes they replaced (worst 0.04 to 0.43
+#: against 0.56 to 0.68, with 30 to 50 % more quads).
+TRANSITION_MIN_SJ = 0.5
+
+
 class LayoutTooFine(Exception):
     """Every mapped layout needs more quads than the caller allows (or the ones under the
     cap fold at this size); ``args[0]``: the fewest quads of a layout over the cap."""
@@ -54,8 +66,16 @@ def layout_counts(lay: Layout) -> tuple[int, int]:
     """The nodes and quads :func:`refine_layout` makes of ``lay`` (without making them)."""
     unique = [(a, b) for (a, b) in lay.sides if a < b]
     n_side = sum(lay.count[key] - 1 for key in unique)
-    n_inner = sum((lay.divisions(a, b) - 1) * (lay.divisions(b, c) - 1) for a, b, c, _ in lay.patches)
-    n_quads = sum(lay.divisions(a, b) * lay.divisions(b, c) for a, b, c, _ in lay.patches)
+    n_inner = n_quads = 0
+    for i, (a, b, c, d) in enumerate(lay.patches):  # a loop over patches
+        mu, mv, top, left = lay.divisions(a, b), lay.divisions(b, c), lay.divisions(d, c), lay.divisions(a, d)
+        if mu == top and mv == left:
+            n_inner += (mu - 1) * (mv - 1)
+            n_quads += mu * mv
+        else:  # unequal opposite counts (sized): a transition patch
+            inner, quads = patch_counts((mu, mv, top, left), lay.thresholds[i])
+            n_inner += inner
+            n_quads += quads
     return len(lay.corners) + n_side + n_inner, n_quads
 
 
@@ -83,31 +103,19 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
             + [ids[(chain[i], chain[i + 1])][1:] for i in range(1, len(chain) - 1)]
         )
     q_at = 0
-    for a, b, c, d in lay.patches:
-        mu, mv = lay.divisions(a, b), lay.divisions(b, c)
+    for i, (a, b, c, d) in enumerate(lay.patches):
         bottom, right = ids[(a, b)], ids[(b, c)]
         top, left = ids[(d, c)], ids[(a, d)]
         xb, xt, xl, xr = coords[bottom], coords[top], coords[left], coords[right]
-        r = (np.arange(1, mu) / mu)[None, :, None]  # u along bottom / top (by index)
-        s = (np.arange(1, mv) / mv)[:, None, None]  # v along left / right
-        count = (mu - 1) * (mv - 1)
-        coords[nxt : nxt + count] = (
-            (1 - s) * xb[None, 1:-1]
-            + s * xt[None, 1:-1]
-            + (1 - r) * xl[1:-1, None]
-            + r * xr[1:-1, None]
-            - ((1 - r) * (1 - s) * xb[0] + r * (1 - s) * xb[-1] + r * s * xt[-1] + (1 - r) * s * xt[0])
-        ).reshape(-1, 2)
-        grid = np.empty((mv + 1, mu + 1), dtype=np.int64)
-        grid[0, :], grid[mv, :], grid[:, 0], grid[:, mu] = bottom, top, left, right
-        grid[1:mv, 1:mu] = np.arange(nxt, nxt + count).reshape(mv - 1, mu - 1)
-        nxt += count
-        block = quads[q_at : q_at + mu * mv]
-        block[:, 0] = grid[:-1, :-1].ravel()
-        block[:, 1] = grid[:-1, 1:].ravel()
-        block[:, 2] = grid[1:, 1:].ravel()
-        block[:, 3] = grid[1:, :-1].ravel()
-        q_at += mu * mv
+        if len(bottom) == len(top) and len(left) == len(right):
+            inner = tfi(xb, xt, xl, xr)
+            block = grid_quads(bottom, top, left, right, nxt)
+        else:  # unequal opposite counts (sized): the transition templates' grid
+            inner, block = patch_grid((bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i])
+        coords[nxt : nxt + len(inner)] = inner
+        nxt += len(inner)
+        quads[q_at : q_at + len(block)] = block
+        q_at += len(block)
     return coords, quads
 
 
@@ -149,8 +157,12 @@ def mapped_mesh(
     area = 0.5 * abs(float(np.dot(v[:, 0], np.roll(v[:, 1], -1)) - np.dot(np.roll(v[:, 0], -1), v[:, 1])))
     coarse = max(h, float(np.sqrt(area / 600.0)))
 
-    def build(size: float, divisions: int | None) -> list[Layout | None]:
-        lays: list[Layout | None] = list(layouts(v, points, size, sized=divisions is None))
+    # Sized, the layouts over the cap get transition patches (all that save quads, without
+    # the rescue-only rule); the coarse ones only where their fine one has them.
+    relax_over = (np.inf if max_quads is None else max_quads) if RESCUE_ONLY else 0.0
+
+    def build(size: float, divisions: int | None, relax: float | None = None) -> list[Layout | None]:
+        lays: list[Layout | None] = list(layouts(v, points, size, sized=divisions is None, relax_over=relax))
         if divisions is not None:
             lays = [None if lay is None else with_divisions(lay, divisions) for lay in lays]
         return lays
@@ -161,17 +173,22 @@ def mapped_mesh(
     if n is None and choice is not None and "layout" in choice:
         # The size loop's later calls: the layout chosen before, alone, when still under
         # the cap (else every layout, as on the first call).
-        only = layouts(v, points, h, sized=True, only=choice["layout"])
+        only = layouts(v, points, h, sized=True, only=choice["layout"], relax_over=relax_over)
         lay = only[choice["layout"]]
+        if lay is not None and RESCUE_ONLY and not choice.get("transitions"):
+            lay = only[choice["layout"]] = lay.untransitioned()  # chosen tied: stays tied
         if lay is not None and (max_quads is None or layout_counts(lay)[1] <= max_quads):
             fine = only
     if n is None and fine is None:
-        fine = build(h, None)
+        fine = build(h, None, relax_over)
     over = [False] * (len(fine) if fine is not None else 64)
     if fine is not None and max_quads is not None:
         over = [lay is None or layout_counts(lay)[1] > max_quads for lay in fine]
     scored: list[tuple[tuple[float, float, int], int]] = []
-    if choice is not None and "layout" in choice and not over[choice["layout"]]:
+    kept = choice is not None and "layout" in choice and not over[choice["layout"]]
+    if kept and RESCUE_ONLY and fine is not None:  # chosen tied, it cannot come back with templates
+        kept = bool(fine[choice["layout"]].thresholds) <= bool(choice.get("transitions"))
+    if kept:
         scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     too_fine = 0
     # The fewest quads of a layout over the cap (what the caller's fallback message names).
@@ -179,9 +196,14 @@ def mapped_mesh(
         (layout_counts(lay)[1] for lay, o in zip(fine or [], over, strict=False) if o and lay is not None),
         default=0,
     )
+    remembered = bool(scored)
     for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
         if lay is None:
             continue
+        if fine is not None and fine[i] is not None and fine[i].thresholds:
+            relax_layout(lay, coarse)  # judged as it will be built
+        else:
+            lay = lay.untransitioned()
         if over[i] or (max_quads is not None and layout_counts(lay)[1] > max_quads):
             too_fine += 1  # too many quads at h (or even coarse)
             least = least or layout_counts(lay)[1]
@@ -193,6 +215,14 @@ def mapped_mesh(
         sj = scaled_jacobian(xy)
         # Best worst element, then best mean, then fewest quads (ties within 1e-9).
         scored.append(((round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads)), i))
+    if RESCUE_ONLY and fine is not None and not remembered:
+        # Transition patches only rescue: candidates with them count when no tied layout is
+        # one (a polygon meshed mapped before keeps its mesh), and only with a worst quad
+        # of at least TRANSITION_MIN_SJ on the coarse grid (else the pieces do better).
+        plain = [c for c in scored if fine[c[1]] is None or not fine[c[1]].thresholds]
+        rescue = [c for c in scored if c not in plain and c[0][0] >= TRANSITION_MIN_SJ]
+        too_fine += len(scored) - len(plain) - len(rescue) if not plain else 0
+        scored = plain or rescue
     if not scored:
         if too_fine:
             raise LayoutTooFine(least)  # every layout needs more than max_quads
@@ -217,5 +247,6 @@ def mapped_mesh(
         return None
     if choice is not None:
         choice["layout"] = i
+        choice["transitions"] = int(bool(chosen.thresholds))
     patches = tuple(np.array([chosen.corners[i] for i in patch]) for patch in chosen.patches)
     return pts, quads, chosen.name, patches
