@@ -25,7 +25,7 @@ making ``layers=1`` the default would do; it changes nothing.
    ``layers_quality.py``. Each meshed with ``layers`` 0, 1, 2: the same metrics (the
    straight-side share by ``layers_quality.measure``), any exception, ``validate()``.
 3. **Gmsh Blossom** (``--gmsh K``, default 30: the first K regions): Gmsh 4.15's
-   Frontal-Delaunay for quads with Blossom full-quad (``layers_quality.calibrated_gmsh``: its
+   Frontal-Delaunay for quads with Blossom full-quad (:func:`calibrated_gmsh`, as ``layers_quality.calibrated_gmsh``: its
    circles true circles, a uniform size calibrated to within 10 % of cadquad's ``layers=1``
    count).
 
@@ -53,6 +53,7 @@ from cadquad.quadmesh import QuadMesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import layers_quality as lq  # noqa: E402
+from _gmsh_common import blossom_quads, start_gmsh  # noqa: E402
 from cad_corpus import corpus_files, describe, first_line, nice, scaled_jacobian  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,6 +62,7 @@ QUICK_PARTS = ("perforated_blank", "horn_plate", "tangent_holes", "fillet_bracke
 GOAL_SHARE = 0.95  # issue 14: straight-side quads at 90 +- 20
 ANGLE_OK = 20.0  # degrees off 90
 WORSE = 0.02  # a worst / mean scaled Jacobian lower by more than this counts as worse
+NEAR_DEGENERATE = 0.1  # a quad this bad is nearly a triangle (a corner near 180 degrees)
 
 
 # --------------------------------------------------------------------------- CAD metrics
@@ -283,6 +285,10 @@ def cad_summary(d: float, rows: list[tuple[str, dict[int, CadRun]]]) -> None:
         f"| mean of mean SJ | {np.mean([r[0].r.mean_sj for _, r in ok]):.4f} | {np.mean([r[1].r.mean_sj for _, r in ok]):.4f} | |"
     )
     print(
+        f"| parts with a quad under SJ {NEAR_DEGENERATE} | {sum(r[0].r.min_sj < NEAR_DEGENERATE for _, r in ok)} | "
+        f"{sum(r[1].r.min_sj < NEAR_DEGENERATE for _, r in ok)} | |"
+    )
+    print(
         f"| flat faces lost (sum) | {sum(r[0].lost for _, r in rows)} | {sum(r[1].lost for _, r in rows)} | |"
     )
     print(
@@ -324,6 +330,7 @@ class Case:
     spec: tuple  # (outer, discs, boxes, size): layers_quality's region spec
     region: shapely.Polygon
     segs: list[int]
+    gap: float = math.inf  # the least distance between two of its loops, in sizes
 
 
 def region_of_segs(outer, discs, boxes, segs) -> shapely.Polygon:
@@ -404,7 +411,11 @@ def random_case(rng: np.random.Generator, i: int) -> Case | None:
     region = region_of_segs(outer, discs, boxes, segs)
     if not isinstance(region, shapely.Polygon) or not region.is_valid:
         return None
-    return Case(f"{kind} {i}", (outer, discs, boxes, h), region, segs)
+    rings = [region.exterior, *region.interiors]
+    gaps = [
+        rings[a].distance(rings[b]) for a in range(len(rings)) for b in range(a)
+    ]  # a loop over loop pairs
+    return Case(f"{kind} {i}", (outer, discs, boxes, h), region, segs, min(gaps, default=math.inf) / h)
 
 
 @dataclass
@@ -414,7 +425,57 @@ class RegionRun:
     valid: bool = True
     r: Any = None
     worst_depth: float = math.nan  # the worst quad's centre's distance to the boundary, in sizes
+    attainable: float = math.nan  # the straight-side share without the quads at corners none can meet
+    attainable_of: int = 0
     notes: list[str] = field(default_factory=list)
+
+
+def unattainable_corners(region: shapely.Polygon) -> np.ndarray:
+    """The region's vertices no quad (nor 2 or 3 quads) can meet at 90 +- 20 degrees: interior
+    angles below 70 or between 110 and 140 degrees, (C, 2)."""
+    region = shapely.orient_polygons(region)  # the region on each ring's left
+    out = []
+    for ring in [region.exterior, *region.interiors]:  # a loop over the loops
+        c = np.asarray(ring.coords)[:-1]
+        e_next, e_prev = np.roll(c, -1, axis=0) - c, np.roll(c, 1, axis=0) - c
+        cross = e_next[:, 0] * e_prev[:, 1] - e_next[:, 1] * e_prev[:, 0]
+        ang = np.degrees(np.arctan2(cross, (e_next * e_prev).sum(axis=1))) % 360.0
+        out.append(c[(ang < 90 - ANGLE_OK) | ((ang > 90 + ANGLE_OK) & (ang < 2 * (90 - ANGLE_OK)))])
+    return np.concatenate(out)
+
+
+def attainable_share(m: QuadMesh, region: shapely.Polygon) -> tuple[float, int]:
+    """``layers_quality.measure``'s share, without the quads at an :func:`unattainable_corners`
+    corner: ``(share, quads counted)``."""
+    p, q = m.points, m.quads
+    sides = np.stack([q, np.roll(q, -1, axis=1)], axis=-1).reshape(-1, 2)
+    _, inv, counts = np.unique(np.sort(sides, axis=1), axis=0, return_inverse=True, return_counts=True)
+    on_boundary = counts[inv.ravel()] == 1
+    scale = float(np.ptp(np.asarray(region.bounds).reshape(2, 2), axis=0).max())
+    a, b = p[sides[:, 0]], p[sides[:, 1]]
+    straight = np.zeros(len(sides), dtype=bool)
+    for s0, s1 in lq.straight_sides(region):  # a loop over the polygon's sides
+        d = s1 - s0
+        length2 = float(d @ d)
+        n = np.array([-d[1], d[0]]) / math.sqrt(length2)
+        t_a, t_b = (a - s0) @ d / length2, (b - s0) @ d / length2
+        on = (np.abs((a - s0) @ n) < 1e-9 * scale) & (np.abs((b - s0) @ n) < 1e-9 * scale)
+        straight |= on & (t_a > -1e-9) & (t_a < 1 + 1e-9) & (t_b > -1e-9) & (t_b < 1 + 1e-9)
+    hit = np.flatnonzero(on_boundary & straight)
+    quad_of, corner = hit // 4, hit % 4
+    ang = angles_3d(p[q])
+    good = (np.abs(ang[quad_of, corner] - 90) <= ANGLE_OK) & (
+        np.abs(ang[quad_of, (corner + 1) % 4] - 90) <= ANGLE_OK
+    )
+    corners = unattainable_corners(region)
+    at_corner = np.zeros(len(p), dtype=bool)
+    if len(corners):
+        near = np.linalg.norm(p[:, None, :] - corners[None, :, :], axis=2).min(axis=1)
+        at_corner = near < 1e-9 * scale
+    excluded = np.flatnonzero(at_corner[q].any(axis=1))
+    touching = np.setdiff1d(np.unique(quad_of), excluded)
+    ok = np.setdiff1d(np.setdiff1d(np.unique(quad_of[good]), np.unique(quad_of[~good])), excluded)
+    return (len(ok) / len(touching) if len(touching) else math.nan), len(touching)
 
 
 def region_run(case: Case, layers: int) -> RegionRun:
@@ -435,6 +496,7 @@ def region_run(case: Case, layers: int) -> RegionRun:
         run.valid = False
         run.notes.append(first_line(exc))
     run.r = lq.measure(m, case.region)
+    run.attainable, run.attainable_of = attainable_share(m, case.region)
     sj = cadquad.quality(m).scaled_jacobian
     centre = m.points[m.quads[int(np.argmin(sj))]].mean(axis=0)
     run.worst_depth = float(case.region.exterior.distance(shapely.Point(*centre)))
@@ -463,10 +525,13 @@ def regions_section(n: int, seed: int, rows: list[int], gmsh_k: int) -> None:
     by_kind = {"all": list(range(len(cases)))}
     for kind in ("plate", "notched", "concave"):
         by_kind[kind] = [j for j, c in enumerate(cases) if c.name.startswith(kind)]
+    # Rows need about three sizes between two loops (a row each and one size between).
+    by_kind["loops >= 3 h apart"] = [j for j, c in enumerate(cases) if c.gap >= 3.0]
+    by_kind["loops < 3 h apart"] = [j for j, c in enumerate(cases) if c.gap < 3.0]
     print(
-        "| regions | layers | quads (sum) | straight quads at 90+-20 % | regions at 95 % | mean worst SJ | mean mean SJ | irregular interior (sum) | CPU s (sum) | errors | invalid | loops cut |"
+        "| regions | layers | quads (sum) | straight quads at 90+-20 % | regions at 95 % | the same, corners none can meet left out | mean worst SJ | mean mean SJ | irregular interior (sum) | CPU s (sum) | errors | invalid | worst SJ < 0.1 | loops cut |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for kind, idx in by_kind.items():
         both = [j for j in idx if all(results[j][k].r is not None for k in layers)]
         for k in layers:
@@ -475,11 +540,16 @@ def regions_section(n: int, seed: int, rows: list[int], gmsh_k: int) -> None:
             good = sum(r.r.square_share * r.r.touching for r in rs)
             at_goal = sum(r.r.square_share >= GOAL_SHARE for r in rs if r.r.touching)
             with_t = sum(1 for r in rs if r.r.touching)
+            t_att = sum(r.attainable_of for r in rs)
+            g_att = sum(r.attainable * r.attainable_of for r in rs if r.attainable_of)
+            n_att = sum(r.attainable >= GOAL_SHARE for r in rs if r.attainable_of)
+            w_att = sum(1 for r in rs if r.attainable_of)
             print(
                 f"| {kind} ({len(idx)}) | {k} | {sum(r.r.quads for r in rs)} | {pct(good / max(touch, 1))} of {touch} | "
-                f"{at_goal} / {with_t} | {np.mean([r.r.min_sj for r in rs]):.3f} | {np.mean([r.r.mean_sj for r in rs]):.4f} | "
+                f"{at_goal} / {with_t} | {pct(g_att / max(t_att, 1))} % of {t_att}, {n_att} / {w_att} at 95 % | {np.mean([r.r.min_sj for r in rs]):.3f} | {np.mean([r.r.mean_sj for r in rs]):.4f} | "
                 f"{sum(r.r.irregular for r in rs)} | {sum(results[j][k].time_s for j in idx):.2f} | "
                 f"{sum(bool(results[j][k].error) for j in idx)} | {sum(not results[j][k].valid for j in idx)} | "
+                f"{sum(r.r.min_sj < NEAR_DEGENERATE for r in rs)} | "
                 f"{sum(r.r.cut for r in rs)} ({sum(r.r.part_way for r in rs)} part-way) |"
             )
     for k in rows:
@@ -501,12 +571,14 @@ def regions_section(n: int, seed: int, rows: list[int], gmsh_k: int) -> None:
         deep = sum(1 for j in bad if results[j][k].worst_depth < 1.0)
         print(
             f"  of the {len(bad)} worse: the worst quad within one size of the boundary on {deep}; rows cut on "
-            f"{sum(1 for j in bad if results[j][k].r.cut)}"
+            f"{sum(1 for j in bad if results[j][k].r.cut)}; two loops under 3 h apart on "
+            f"{sum(1 for j in bad if cases[j].gap < 3.0)}"
         )
         for j in sorted(bad, key=lambda j: results[j][k].r.min_sj - results[j][0].r.min_sj)[:12]:
             a, b = results[j][0], results[j][k]
             print(
-                f"  - {cases[j].name} (h {cases[j].spec[3]:g}, {len(cases[j].spec[1])} arcs, {len(cases[j].spec[2])} boxes): "
+                f"  - {cases[j].name} (h {cases[j].spec[3]:g}, {len(cases[j].spec[1])} arcs, {len(cases[j].spec[2])} boxes, "
+                f"loops {cases[j].gap:.2f} h apart): "
                 f"worst {a.r.min_sj:.3f} -> {b.r.min_sj:.3f}, at {b.worst_depth:.2f} h from the boundary "
                 f"(was {a.worst_depth:.2f} h); {'; '.join(b.notes)[:160] or 'no rows cut'}"
             )
@@ -516,6 +588,60 @@ def regions_section(n: int, seed: int, rows: list[int], gmsh_k: int) -> None:
                 print(f"- {c.name} layers={k}: {results[j][k].error or results[j][k].notes[0]}")
     if gmsh_k:
         gmsh_section(cases[:gmsh_k], results[:gmsh_k], layers)
+
+
+def gmsh_blossom(spec: tuple, h: float, even: bool = False) -> QuadMesh:
+    """Gmsh's Blossom full-quad mesh of a region spec at the uniform size ``h`` (as
+    ``layers_quality.gmsh_blossom``, its circles true circles; no cut without holes or notches).
+    ``even``: every curve gets ``2 ceil(L / 2 h)`` segments, at least 2, as
+    ``cad_corpus.py`` gives them (Blossom full-quad stops at a curve with an odd count)."""
+    outer, discs, boxes, _size = spec
+    gmsh, _ = start_gmsh()  # quiet, one thread
+    try:
+        gmsh.model.add("r")
+        occ = gmsh.model.occ
+        pts = [occ.addPoint(float(x), float(y), 0.0) for x, y in outer]
+        lines = [occ.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+        face = occ.addPlaneSurface([occ.addCurveLoop(lines)])
+        tools = [(2, occ.addDisk(x, y, 0, r, r)) for x, y, r in discs]
+        tools += [(2, occ.addRectangle(x0, y0, 0, x1 - x0, y1 - y0)) for x0, y0, x1, y1 in boxes]
+        if tools:
+            occ.cut([(2, face)], tools)
+        occ.synchronize()
+        if even:
+            for _, c in gmsh.model.getEntities(1):  # a loop over the curves
+                n = max(2, 2 * math.ceil(occ.getMass(1, c) / (2.0 * h)))
+                gmsh.model.mesh.setTransfiniteCurve(c, n + 1)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", h)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+        points, q = blossom_quads(gmsh)
+    finally:
+        gmsh.finalize()
+    return QuadMesh(points=points, quads=q)
+
+
+def calibrated_gmsh(spec: tuple, target: int, h: float) -> tuple[QuadMesh, int]:
+    """Blossom within 10 % of ``target`` quads (up to 12 runs, the closest kept); a run that
+    fails (an odd curve count, triangles left) is retried a hair finer. Returns the mesh and
+    the failed runs. After a "cannot be divided by 2" the curves get even counts
+    (``gmsh_blossom(even=True)``)."""
+    best, failed, last, even = None, 0, "", False
+    for _ in range(12):
+        try:
+            m = gmsh_blossom(spec, h, even)
+        except Exception as exc:  # Gmsh's failures are its own: retried, counted
+            failed, last = failed + 1, first_line(exc)
+            even = even or "divided by 2" in last  # then even counts on every curve
+            h *= 0.97
+            continue
+        if best is None or abs(len(m.quads) - target) < abs(len(best.quads) - target):
+            best = m
+        if abs(len(m.quads) / target - 1) <= 0.1:
+            break
+        h *= float(np.sqrt(len(m.quads) / target))
+    if best is None:
+        raise RuntimeError(f"{failed} runs failed, the last: {last}")
+    return best, failed
 
 
 def gmsh_section(cases: list[Case], results: list[dict[int, RegionRun]], layers: list[int]) -> None:
@@ -532,7 +658,8 @@ def gmsh_section(cases: list[Case], results: list[dict[int, RegionRun]], layers:
         if a is None or b is None:
             continue
         try:
-            g = lq.measure(lq.calibrated_gmsh(c.spec, b.quads, c.spec[3]), c.region)
+            gm, _failed = calibrated_gmsh(c.spec, b.quads, c.spec[3])
+            g = lq.measure(gm, c.region)
         except Exception as exc:  # Gmsh's failure costs this region's row, not the run
             print(f"| {c.name} | Gmsh: {first_line(exc)} | | | | |")
             continue
