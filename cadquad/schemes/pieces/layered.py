@@ -9,6 +9,11 @@ puts on every boundary piece side (so the pieces conform to the rows exactly). T
 and the pieces' band are then smoothed together and their worst quads raised; the
 face's own boundary nodes stay where the caller put them, numbered first as
 :class:`~cadquad.schemes.pieces.values.FaceMesh` says.
+
+Where a row that ends part-way leaves a quad at its step worse than
+:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_min_sj` (the pieces can give the
+old node after the step's one quad: its corner there the old ring's, 180 degrees on a
+straight facet), the rows are made again with that end moved to another node.
 """
 
 from __future__ import annotations
@@ -22,7 +27,9 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import EDGE_SLACK, Field
+from cadquad.errors import DomainError
 from cadquad.kernels import smoothing
+from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.schemes.pieces.improve import improve_faces
 from cadquad.schemes.pieces.layers import coarse_first, grow_rows
 from cadquad.schemes.pieces.loops import band_edge_caps, mesh_loops
@@ -30,6 +37,10 @@ from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import FaceMesh
 
 __all__ = ["mesh_layered"]
+
+#: Times the rows are made again with a part-way row's bad ends moved (each time the
+#: ends that left a bad quad are avoided, with those of the times before).
+_END_RETRIES = 3
 
 
 def _interleave(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
@@ -58,6 +69,58 @@ def mesh_layered(
     inside the rows (:class:`~cadquad.schemes.pieces.values.MissingSegments`: the caller
     meshes the face without rows).
     """
+
+    def attempt(avoid: dict[tuple[int, int], frozenset[int]]) -> Any:
+        try:
+            made = _layered(loops, size, rows, smooth, merge, params, closure, avoid)
+        except DomainError:  # (the region inside those rows cannot be meshed)
+            return None
+        return made if made[0] is not None else None
+
+    avoid: dict[tuple[int, int], frozenset[int]] = {}
+    said: list[str] = []
+    out, notes, steps = _layered(loops, size, rows, smooth, merge, params, closure, avoid)
+    for _try in range(_END_RETRIES):  # a loop over the ends a part-way row may take
+        if out is None:
+            break
+        sj = scaled_jacobian(out.points[out.quads])
+        bad = np.zeros(len(out.points), dtype=bool)
+        bad[out.quads[sj < params.layer_min_sj].ravel()] = True
+        worse = {key: (frozenset(old[bad[at]].tolist()), n) for key, old, at, n in steps if bad[at].any()}
+        if not worse:
+            break
+        # Those ends moved; where that cannot be meshed, those rows not part-way at all.
+        moved = avoid | {key: avoid.get(key, frozenset()) | ends for key, (ends, _) in worse.items()}
+        whole = avoid | {key: frozenset(range(n)) for key, (_, n) in worse.items()}
+        for trial in (moved, whole):  # a loop over two ways of avoiding them
+            again = attempt(trial)
+            if again is not None:
+                break
+        if again is None:
+            break
+        avoid = trial
+        out, notes, steps = again
+        for r, k in worse:  # a loop over the rows whose ends left a bad quad
+            name = "the outer loop" if r == 0 else f"hole {r - 1}"
+            how = "ends elsewhere" if trial is moved else "is not made part-way"
+            said.append(f"{name}: row {k + 1} {how} (an end left a quad under SJ {params.layer_min_sj:g})")
+    return out, [*notes, *dict.fromkeys(said)]
+
+
+def _layered(
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    size: float | Field,
+    rows: int,
+    smooth: bool | str,
+    merge: bool,
+    params: PiecesParams,
+    closure: bool,
+    avoid: dict[tuple[int, int], frozenset[int]],
+) -> tuple[FaceMesh | None, list[str], list[Any]]:
+    """:func:`mesh_layered` once, its part-way rows not ending at the old nodes ``avoid``
+    (as :func:`~cadquad.schemes.pieces.layers.grow_rows` takes it); also each part-way
+    row's (loop, row number), its ends' old ring nodes, their nodes in the mesh and the
+    old ring's node count."""
     graded = isinstance(size, Field)
 
     def sizes(p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -70,16 +133,18 @@ def mesh_layered(
     ring_ids = [
         _interleave(s + np.arange(k), nb + s + np.arange(k)) for s, k in zip(first, counts, strict=True)
     ]
-    made, notes = grow_rows(rings, rows, sizes, params, 1.0, EDGE_SLACK if graded else 1.0, closure)
+    made, notes = grow_rows(rings, rows, sizes, params, 1.0, EDGE_SLACK if graded else 1.0, closure, avoid)
     if not any(made):
-        return None, notes
+        return None, notes, []
     points = [np.concatenate([c for c, _ in loops]), np.concatenate([m for _, m in loops])]
     quads = []
     next_id = 2 * nb
-    inner_ids, inner_loops = [], []
-    for ids, ring, row_list in zip(ring_ids, rings, made, strict=True):  # a loop over loops
+    inner_ids, inner_loops, steps = [], [], []
+    for r, (ids, ring, row_list) in enumerate(zip(ring_ids, rings, made, strict=True)):  # a loop over loops
         xy = ring
-        for row in row_list:  # a loop over its rows
+        for k, row in enumerate(row_list):  # a loop over its rows
+            if row.share < 1.0:
+                steps.append(((r, k), row.ends.ravel(), ids[row.ends.ravel()], len(ids)))
             both = np.concatenate([ids, next_id + np.arange(len(row.points))])
             points.append(row.points)
             quads.append(both[row.quads])
@@ -96,10 +161,18 @@ def mesh_layered(
     centres = np.concatenate([c + 0.5 * (np.roll(c, -1, axis=0) - c) for c, _ in inner_loops])
     over = float((np.hypot(*chords.T) / (2.0 * sizes(centres))).max())
     if over > 1.0 + TOL.size:
-        return None, [*notes, f"no rows: a segment of the region inside is {over:.2f} times twice the size"]
+        return (
+            None,
+            [*notes, f"no rows: a segment of the region inside is {over:.2f} times twice the size"],
+            [],
+        )
     inside = shapely.Polygon(inner_loops[0][0], [c for c, _ in inner_loops[1:]])
     if not inside.is_valid:
-        return None, [*notes, f"the region inside the rows is not valid ({shapely.is_valid_reason(inside)})"]
+        return (
+            None,
+            [*notes, f"the region inside the rows is not valid ({shapely.is_valid_reason(inside)})"],
+            [],
+        )
     fm = mesh_loops(inner_loops, size, smooth=smooth, merge=merge, improve=False, params=params)
     coarse_ids = np.concatenate([ids[0::2] for ids in inner_ids])
     mid_ids = np.concatenate([ids[1::2] for ids in inner_ids])
@@ -124,4 +197,4 @@ def mesh_layered(
         out = replace(out, points=all_points)
     caps = band_edge_caps(out, size) if graded else float(size)  # type: ignore[arg-type]
     out = replace(out, points=improve_faces([out], caps)[0])
-    return out, notes
+    return out, notes, steps

@@ -34,7 +34,7 @@ the rest and puts the two together.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -70,6 +70,8 @@ class Row:
     #: the old ring where it is not).
     ring: NDArray[np.int64]
     share: float = 1.0  # the share of the old ring's length the row runs along
+    #: A row that ends part-way: the old ring's nodes its runs start and end at, (r, 2).
+    ends: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
 
 @dataclass(frozen=True)
@@ -332,15 +334,21 @@ def coarse_first(ring: NDArray[np.float64]) -> int:
 
 
 def _partial(
-    ring: NDArray[np.float64], draft: _Draft, bad: NDArray[np.bool_], params: PiecesParams
+    ring: NDArray[np.float64],
+    draft: _Draft,
+    bad: NDArray[np.bool_],
+    params: PiecesParams,
+    avoid: frozenset[int] = frozenset(),
 ) -> tuple[Row, NDArray[np.int64]] | None:
     """The row of ``draft`` kept only where none of its ``bad`` quads are, ending at
     plain nodes of the old ``ring``: at each end the last quad's side across the row
     joins the new ring back to the old one (a step the pieces inside mesh), so the mesh
     stays conforming and the next ring's count even. Runs shorter than ``_MIN_RUN`` ring
     edges, and gaps narrower than ``_MIN_GAP``, are not kept (steps so close together
-    leave the pieces a notch too narrow to mesh well). The row and which of the draft's
-    new nodes it keeps; ``None`` where nothing is left."""
+    leave the pieces a notch too narrow to mesh well); nor ends at the old nodes ``avoid``
+    (where an end left the pieces a bad quad, see
+    :func:`~cadquad.schemes.pieces.layered.mesh_layered`). The row and which of the
+    draft's new nodes it keeps; ``None`` where nothing is left."""
     n, pts = len(ring), draft.row.points
     e1 = np.where(draft.lo != draft.hi, draft.lo, (draft.lo - 1) % n)
     e2 = np.where(draft.lo != draft.hi, (draft.hi - 1) % n, draft.lo)
@@ -363,6 +371,7 @@ def _partial(
     # and the rows stop for the whole loop instead.)
     idx = np.arange(n)
     cut = draft.cut & ((draft.start - coarse_first(pts)) % 2 == 0)
+    cut[sorted(avoid)] = False
     old_mid = (idx - coarse_first(ring)) % 2 == 1
     cut = np.roll(cut & old_mid if (cut & old_mid).any() else cut & ~old_mid, -r0)
     runs: list[tuple[int, int]] = []
@@ -400,7 +409,7 @@ def _partial(
     share = float(lengths[kept].sum() / lengths.sum())
     ends = (np.array(runs, dtype=np.int64).reshape(-1, 2) + r0) % n
     new_pts = _lean_ends(ring, pts[used], quads, ends, where[draft.start[ends]], params)
-    return Row(new_pts, quads, draft.row.depth[used], ring_ids.astype(np.int64), share), used
+    return Row(new_pts, quads, draft.row.depth[used], ring_ids.astype(np.int64), share, ends), used
 
 
 def _lean_ends(
@@ -439,19 +448,22 @@ def grow_rows(
     limit: float = 1.0,
     slack: float = 1.0,
     closure: bool = True,
+    avoid: dict[tuple[int, int], frozenset[int]] | None = None,
 ) -> tuple[list[list[Row]], list[str]]:
     """Up to ``rows`` rows along each of the closed ``rings`` (the outer first), all
     loops in step: each loop's rows, and a note for each loop that got fewer (which, how
     many, why). A row that would be bad somewhere, or come too close to another ring
     there, is kept where it is not and ends part-way (:func:`_partial`); it is then that
     loop's last row; ``closure=False``: the whole loop's row stops there instead.
-    ``limit``, ``slack``: as :func:`offset_row` takes them."""
+    ``limit``, ``slack``: as :func:`offset_row` takes them. ``avoid``: for (loop, row
+    number), old ring nodes that row may not end at."""
     made: list[list[Row]] = [[] for _ in rings]
     why = [""] * len(rings)
     current = [r.copy() for r in rings]
     depths: list[NDArray[np.float64] | None] = [None] * len(rings)
     active = np.ones(len(rings), dtype=bool)
     closed = "another boundary or a part of its own too close"
+    avoid = avoid or {}
     for _row in range(rows):  # a loop over rows; each row's nodes are vectorized
         proposed: dict[int, Row] = {}
         drafts: dict[int, tuple[_Draft, NDArray[np.bool_], NDArray[np.int64]]] = {}
@@ -459,7 +471,7 @@ def grow_rows(
             row, reason, draft = offset_row(current[r], sizes, params, limit, slack, depths[r])
             used = None if draft is None else np.arange(len(draft.row.points))
             if row is None and draft is not None and closure:
-                part = _partial(current[r], draft, draft.bad, params)
+                part = _partial(current[r], draft, draft.bad, params, avoid.get((r, _row), frozenset()))
                 row, used = part if part is not None else (None, None)
             if row is None or draft is None or used is None:
                 active[r], why[r] = False, reason
@@ -485,7 +497,8 @@ def grow_rows(
                 on = np.zeros(n + len(draft.row.points), dtype=bool)
                 on[n + used[proposed[r].ring[near & fresh[r]] - n]] = True
                 bad = bad | on[draft.row.quads].any(axis=1)
-                part = _partial(current[r], draft, bad, params) if closure else None
+                no = avoid.get((r, _row), frozenset())
+                part = _partial(current[r], draft, bad, params, no) if closure else None
                 if part is None:
                     del proposed[r]
                     active[r], why[r] = False, closed
