@@ -40,6 +40,10 @@ class Tolerances:
     #: turn is within this of a straight line is collinear (180 deg) and accepted; a
     #: right turn beyond it makes the polygon non-convex (and a layer node's corner reflex).
     sin_collinear: float = 1e-9
+    #: A quad corner whose sine (its cross product over its two edges' lengths, the
+    #: scaled Jacobian there) is below this is collinear: :meth:`QuadMesh.validate`
+    #: rejects the quad (a triangle in disguise, convex by rounding only).
+    corner_sine: float = 1e-6
     #: Relative tolerance of :meth:`QuadMesh.validate`'s area check.
     area_check: float = 1e-10
     #: An edge meets the size asked for when no longer than ``size * (1 + size)``

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.kernels import topology
-from cadquad.kernels.geometry import corner_cross, quad_areas, quad_areas_3d, signed_area
+from cadquad.kernels.geometry import corner_cross, edge_lengths, quad_areas, quad_areas_3d, signed_area
 from cadquad.kernels.rows import row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 
@@ -117,6 +117,9 @@ def problems(
             f"{bad.size} quad(s) not strictly convex and counter-clockwise, worst quad {w} "
             f"(corner cross products {np.array2string(cross[w], precision=3)})"
         )
+    # (A quad convex by the signs alone, a corner's cross product positive by rounding.)
+    ok = np.flatnonzero(~row_any(cross <= 0))
+    out += _flat_corners(cross[ok], edge_lengths(p[q[ok]]), ok)
     if (counts > 2).any():
         out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
     if not topology.directed_once(q, n):
@@ -141,6 +144,22 @@ def problems(
         poly = np.asarray(polygon)
         out += _cover_problems(p, q, boundary, signed_area(poly), [poly], "polygon", scale)
     return out
+
+
+def _flat_corners(
+    cross: NDArray[np.float64], lengths: NDArray[np.float64], ids: NDArray[np.int64], what: str = ""
+) -> list[str]:
+    """The quads (numbered ``ids``) with a corner whose sine, ``|cross|`` over its two
+    edges' ``lengths``, is below ``TOL.corner_sine``: collinear, a triangle in disguise."""
+    sine = np.abs(cross) / np.maximum(lengths[:, _PREV] * lengths, TOL.divisor)
+    flat = np.flatnonzero(row_any(sine < TOL.corner_sine))
+    if not flat.size:
+        return []
+    w = int(flat[np.argmin(sine[flat].min(axis=1))])
+    return [
+        f"{what}{flat.size} quad(s) with a collinear corner (sine below {TOL.corner_sine:g}), worst quad "
+        f"{int(ids[w])}, corner {int(np.argmin(sine[w]))} (sine {float(sine[w].min()):.3g})"
+    ]
 
 
 def _cover_problems(
@@ -267,6 +286,8 @@ def _problems_3d(
         # A quad two solids share belongs to a face of each, their normals opposite.
         bad = ~ccw & ~(shared[cells] & row_all(cross < 0))
         ccw_once[cells[ccw]] = True
+        fine = np.flatnonzero(~bad)
+        out += _flat_corners(cross[fine], edge_lengths(p[qc[fine]]), cells[fine])
         in_face[cells] = True
         start = np.concatenate([[0], np.cumsum(sizes)])
         n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
