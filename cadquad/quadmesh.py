@@ -427,7 +427,9 @@ class QuadMesh:
 
         Checked: index ranges; finite coordinates; no unused and no coincident
         nodes; every quad strictly convex and counter-clockwise (all four corner
-        cross products positive); every edge in one or two quads, and no edge twice
+        cross products positive) with no corner collinear (its sine, the scaled
+        Jacobian there, at least ``TOL.corner_sine``, 1e-6: not a triangle convex by
+        rounding only); every edge in one or two quads, and no edge twice
         in the same direction; the quads' areas sum to the polygon's; Euler
         characteristic ``V - E + F = 1`` (for a region: its parts, less its holes,
         less ``k - 1`` for each point where ``k`` parts touch); every boundary node on
