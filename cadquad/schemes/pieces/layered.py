@@ -92,10 +92,12 @@ def mesh_layered(
         # Those ends moved; where that cannot be meshed, those rows not part-way at all.
         moved = avoid | {key: avoid.get(key, frozenset()) | ends for key, (ends, _) in worse.items()}
         whole = avoid | {key: frozenset(range(n)) for key, (_, n) in worse.items()}
+        # (Kept only where its worst quad is better: never worse than the rows as first made.)
         for trial in (moved, whole):  # a loop over two ways of avoiding them
             again = attempt(trial)
-            if again is not None:
+            if again is not None and scaled_jacobian(again[0].points[again[0].quads]).min() > sj.min():
                 break
+            again = None
         if again is None:
             break
         avoid = trial
