@@ -13,7 +13,9 @@ face's own boundary nodes stay where the caller put them, numbered first as
 Where a row that ends part-way leaves a quad at its step worse than
 :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_min_sj` (the pieces can give the
 old node after the step's one quad: its corner there the old ring's, 180 degrees on a
-straight facet), the rows are made again with that end moved to another node.
+straight facet), the rows are made again with that end moved to another node; where it
+leaves one in a gap (an old corner there a midpoint of the pieces), with that loop's row
+not part-way. A result made again is kept only where its worst quad is better.
 """
 
 from __future__ import annotations
@@ -86,12 +88,21 @@ def mesh_layered(
         sj = scaled_jacobian(out.points[out.quads])
         bad = np.zeros(len(out.points), dtype=bool)
         bad[out.quads[sj < params.layer_min_sj].ravel()] = True
-        worse = {key: (frozenset(old[bad[at]].tolist()), n) for key, old, at, n in steps if bad[at].any()}
+        # A bad quad at a step's old node: that end moved; at an old node in a gap (its
+        # parity flipped there, a corner of the old ring a midpoint of the pieces): that
+        # row not part-way at all.
+        worse = {
+            key: (frozenset(old[bad[at]].tolist()), n)
+            for key, old, at, n, gap in steps
+            if bad[at].any() or bad[gap].any()
+        }
         if not worse:
             break
-        # Those ends moved; where that cannot be meshed, those rows not part-way at all.
-        moved = avoid | {key: avoid.get(key, frozenset()) | ends for key, (ends, _) in worse.items()}
-        whole = avoid | {key: frozenset(range(n)) for key, (_, n) in worse.items()}
+        full = {key: frozenset(range(n)) for key, (_, n) in worse.items()}
+        moved = avoid | {
+            key: avoid.get(key, frozenset()) | ends if ends else full[key] for key, (ends, _) in worse.items()
+        }
+        whole = avoid | full
         # (Kept only where its worst quad is better: never worse than the rows as first made.)
         for trial in (moved, whole):  # a loop over two ways of avoiding them
             again = attempt(trial)
@@ -104,8 +115,8 @@ def mesh_layered(
         out, notes, steps = again
         for r, k in worse:  # a loop over the rows whose ends left a bad quad
             name = "the outer loop" if r == 0 else f"hole {r - 1}"
-            how = "ends elsewhere" if trial is moved else "is not made part-way"
-            said.append(f"{name}: row {k + 1} {how} (an end left a quad under SJ {params.layer_min_sj:g})")
+            how = "is not made part-way" if len(trial[r, k]) == worse[r, k][1] else "ends elsewhere"
+            said.append(f"{name}: row {k + 1} {how} (a quad at an end or in a gap under SJ {params.layer_min_sj:g})")
     return out, [*notes, *dict.fromkeys(said)]
 
 
@@ -121,8 +132,8 @@ def _layered(
 ) -> tuple[FaceMesh | None, list[str], list[Any]]:
     """:func:`mesh_layered` once, its part-way rows not ending at the old nodes ``avoid``
     (as :func:`~cadquad.schemes.pieces.layers.grow_rows` takes it); also each part-way
-    row's (loop, row number), its ends' old ring nodes, their nodes in the mesh and the
-    old ring's node count."""
+    row's (loop, row number), its ends' old ring nodes, their nodes in the mesh, the old
+    ring's node count and the mesh nodes of the old ring its next ring keeps (the gaps)."""
     graded = isinstance(size, Field)
 
     def sizes(p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -146,7 +157,8 @@ def _layered(
         xy = ring
         for k, row in enumerate(row_list):  # a loop over its rows
             if row.share < 1.0:
-                steps.append(((r, k), row.ends.ravel(), ids[row.ends.ravel()], len(ids)))
+                gap = ids[row.ring[row.ring < len(ids)]]
+                steps.append(((r, k), row.ends.ravel(), ids[row.ends.ravel()], len(ids), gap))
             both = np.concatenate([ids, next_id + np.arange(len(row.points))])
             points.append(row.points)
             quads.append(both[row.quads])
