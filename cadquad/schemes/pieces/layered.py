@@ -116,7 +116,9 @@ def mesh_layered(
         for r, k in worse:  # a loop over the rows whose ends left a bad quad
             name = "the outer loop" if r == 0 else f"hole {r - 1}"
             how = "is not made part-way" if len(trial[r, k]) == worse[r, k][1] else "ends elsewhere"
-            said.append(f"{name}: row {k + 1} {how} (a quad at an end or in a gap under SJ {params.layer_min_sj:g})")
+            said.append(
+                f"{name}: row {k + 1} {how} (a quad at an end or in a gap under SJ {params.layer_min_sj:g})"
+            )
     return out, [*notes, *dict.fromkeys(said)]
 
 
