@@ -56,6 +56,51 @@ def test_no_triangle_in_disguise_at_a_rows_end(layers):
     assert any("layers-cut" in f.why for f in m.info.fallbacks)
 
 
+# Two more regions of that benchmark's seeds that had a triangle in disguise.
+# layers_default.random_case(np.random.default_rng(6), 11): a star polygon with a hole;
+# the outer loop's part-way row left a polygon corner in its gap, a midpoint of the
+# pieces there, and the pieces gave the midpoint beside it one quad (SJ 2e-15).
+STAR = [
+    (3.803236398900518, 3.369819565978568),
+    (1.1283214209772077, 5.464797404710213),
+    (-1.6054029885314387, 6.806021807207245),
+    (-2.6346100133388584, -2.2911606720268183),
+    (-1.740369286991899, -2.6042035859678467),
+    (1.3727149250032469, -3.138173318573291),
+    (2.5790744314719407, -2.43420533232194),
+    (4.622370062312339, -2.104496342174406),
+    (4.254587030778961, -1.7142760898843818),
+]
+STAR_HOLE = (0.6917110077644907, 1.2110702472626647, 0.5236501253289709)
+# ... and (seed 46, region 3) a plate with one slot, size 0.649: bad with layers=2.
+SLOT_PLATE = shapely.box(0.0, 0.0, 10.255046760529396, 4.897380234237401).difference(
+    shapely.union_all(
+        [
+            shapely.Point(x, 2.341976546433926).buffer(0.38505863894246656, quad_segs=3)
+            for x in (3.980014943296678, 6.479146926147947)
+        ]
+        + [shapely.box(3.980014943296678, 1.9569179074914593, 6.479146926147947, 2.7270351853763923)]
+    )
+)
+
+
+@pytest.mark.parametrize(
+    ("region", "size", "layers"),
+    [
+        (
+            shapely.Polygon(STAR).difference(shapely.Point(*STAR_HOLE[:2]).buffer(STAR_HOLE[2], quad_segs=3)),
+            0.625,
+            1,
+        ),
+        (SLOT_PLATE, 0.649, 2),
+    ],
+)
+def test_no_triangle_in_disguise_in_a_gap_or_deeper(region, size, layers):
+    m = cadquad.mesh(region, size=size, layers=layers)
+    sj = cadquad.quality(m).scaled_jacobian
+    assert sj.min() > 0.05, f"quad {int(np.argmin(sj))} has a scaled Jacobian of {sj.min():.3g}"
+
+
 def test_validate_rejects_a_collinear_corner():
     # A triangle with a node a last bit inside one side's midpoint: every corner's cross
     # product positive by rounding only, so the sign check alone passed it.
