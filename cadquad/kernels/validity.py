@@ -109,8 +109,10 @@ def problems(
     out: list[str] = []
     out += _node_problems(p, used, cracks=cracks)
     scale = model_scale(p) if n else 1.0
-    cross = corner_cross(p[q] - p[q[:, :1]])
-    bad = np.flatnonzero(row_any(cross <= 0))
+    xy = p[q]
+    cross = corner_cross(xy - xy[:, :1])
+    folded = row_any(cross <= 0)
+    bad = np.flatnonzero(folded)
     if bad.size:
         w = int(bad[np.argmin(cross[bad].min(axis=1))])
         out.append(
@@ -118,8 +120,7 @@ def problems(
             f"(corner cross products {np.array2string(cross[w], precision=3)})"
         )
     # (A quad convex by the signs alone, a corner's cross product positive by rounding.)
-    ok = np.flatnonzero(~row_any(cross <= 0))
-    out += _flat_corners(cross[ok], edge_lengths(p[q[ok]]), ok)
+    out += _flat_corners(cross, edge_lengths(xy), ~folded, np.arange(len(q)))
     if (counts > 2).any():
         out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
     if not topology.directed_once(q, n):
@@ -147,17 +148,18 @@ def problems(
 
 
 def _flat_corners(
-    cross: NDArray[np.float64], lengths: NDArray[np.float64], ids: NDArray[np.int64], what: str = ""
+    cross: NDArray[np.float64], lengths: NDArray[np.float64], check: NDArray[np.bool_], ids: NDArray[np.int64]
 ) -> list[str]:
-    """The quads (numbered ``ids``) with a corner whose sine, ``|cross|`` over its two
-    edges' ``lengths``, is below ``TOL.corner_sine``: collinear, a triangle in disguise."""
+    """Of the quads ``check`` (numbered ``ids``), those with a corner whose sine, ``|cross|``
+    over its two edges' ``lengths``, is below ``TOL.corner_sine``: collinear, a triangle
+    in disguise (the others are reported as not convex)."""
     sine = np.abs(cross) / np.maximum(lengths[:, _PREV] * lengths, TOL.divisor)
-    flat = np.flatnonzero(row_any(sine < TOL.corner_sine))
+    flat = np.flatnonzero(row_any(sine < TOL.corner_sine) & check)
     if not flat.size:
         return []
     w = int(flat[np.argmin(sine[flat].min(axis=1))])
     return [
-        f"{what}{flat.size} quad(s) with a collinear corner (sine below {TOL.corner_sine:g}), worst quad "
+        f"{flat.size} quad(s) with a collinear corner (sine below {TOL.corner_sine:g}), worst quad "
         f"{int(ids[w])}, corner {int(np.argmin(sine[w]))} (sine {float(sine[w].min()):.3g})"
     ]
 
@@ -286,8 +288,7 @@ def _problems_3d(
         # A quad two solids share belongs to a face of each, their normals opposite.
         bad = ~ccw & ~(shared[cells] & row_all(cross < 0))
         ccw_once[cells[ccw]] = True
-        fine = np.flatnonzero(~bad)
-        out += _flat_corners(cross[fine], edge_lengths(p[qc[fine]]), cells[fine])
+        out += _flat_corners(cross, edge_lengths(p[qc]), ~bad, cells)
         in_face[cells] = True
         start = np.concatenate([[0], np.cumsum(sizes)])
         n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
