@@ -40,7 +40,6 @@ from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
-import numpy as np
 import shapely
 
 from cadquad._base import progress as _progress
@@ -67,8 +66,8 @@ from cadquad.errors import (
     NonConvexError,
     ParameterError,
 )
-from cadquad.kernels.geometry import corner_cross
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
+from cadquad.kernels.validity import strictly_convex
 from cadquad.quadmesh import Fallback, QuadMesh
 from cadquad.schemes import DEFAULT_SMOOTH, GENERAL_SCHEMES, REGISTRY, SCHEMES
 from cadquad.schemes import scheme as get_scheme
@@ -496,7 +495,7 @@ def _mesh_convex(
     if scheme == "mapped" and not _strictly_convex(out):
         # Last safety net for extreme slivers (angles of a tenth of a degree), where
         # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.
-        rec.fallback("flipped", f"a corner of the smoothed {out.scheme} mesh turned")
+        rec.fallback("flipped", f"a corner of the smoothed {out.scheme} mesh turned or went flat")
         out = paper(
             dom, divisions=divisions if size is None else None, size=size, interior_point=interior_point
         )
@@ -504,5 +503,4 @@ def _mesh_convex(
 
 
 def _strictly_convex(m: QuadMesh) -> bool:
-    xy = m.points[m.quads]
-    return bool(np.all(corner_cross(xy - xy[:, :1]) > 0))
+    return strictly_convex(m.points[m.quads])  # (as validate() takes it: no collinear corner either)

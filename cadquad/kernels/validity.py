@@ -19,7 +19,14 @@ from cadquad.kernels.geometry import corner_cross, edge_lengths, quad_areas, qua
 from cadquad.kernels.rows import row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 
-__all__ = ["problems", "repeated_members", "coincident_pair", "distance_to_boundary", "region_euler"]
+__all__ = [
+    "problems",
+    "strictly_convex",
+    "repeated_members",
+    "coincident_pair",
+    "distance_to_boundary",
+    "region_euler",
+]
 
 
 def problems(
@@ -145,6 +152,22 @@ def problems(
         poly = np.asarray(polygon)
         out += _cover_problems(p, q, boundary, signed_area(poly), [poly], "polygon", scale)
     return out
+
+
+def strictly_convex(xy: NDArray[np.float64]) -> bool:
+    """Whether every 2-D quad of ``xy`` (M, 4, 2) passes :func:`problems`' corner checks:
+    each corner's cross product positive and its sine at least ``TOL.corner_sine``.
+
+    Examples
+    --------
+    >>> strictly_convex(np.array([[[0.0, 0], [1, 0], [2, 0], [0, 1]]]))  # a triangle
+    False
+    """
+    cross = corner_cross(xy - xy[:, :1])
+    return not (
+        row_any(cross <= 0).any()
+        or _flat_corners(cross, edge_lengths(xy), np.ones(len(xy), bool), np.arange(len(xy)))
+    )
 
 
 def _flat_corners(
