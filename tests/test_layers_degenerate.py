@@ -115,3 +115,33 @@ def test_validate_keeps_a_sliver_above_the_threshold():
     # A thin but proper quad (its corner sine 1e-4, well above the threshold) passes.
     p = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1e-4], [0.0, 1.0]])
     cadquad.QuadMesh(p, np.array([[0, 1, 2, 3]])).validate()
+
+
+# A convex 14-gon from tests/test_paper_properties.py's strategy (one of 3 in 1500 random
+# draws): its smoothed mapped mesh had a quad with a collinear corner (SJ 5e-17) that the
+# sign check passed, and mesh() returned it. Now the mapped scheme's last safety net
+# takes quads as validate() does and the paper's scheme takes over.
+FOURTEEN = [
+    [0.001533121793627741, -0.001546038505718942],
+    [0.0008225583115972897, -0.0016841313160431363],
+    [0.00026190430942521926, -0.001374696043826357],
+    [0.00010139391240327898, -0.0011387563097370954],
+    [3.414217603287808e-05, -0.000959072699992678],
+    [6.478916388774278e-05, -0.0003459086388822613],
+    [0.00039208776701104165, 9.400422982650328e-05],
+    [0.0008468044393839274, 0.0002881958916163978],
+    [0.0010708862800437122, 0.00029748440353800237],
+    [0.0016198787838245013, 8.469758083242318e-05],
+    [0.0019009601543008023, -0.0002660981673670014],
+    [0.0019846708051710635, -0.0005255769354592973],
+    [0.0018543019403475156, -0.001219777062516681],
+    [0.0017516758451802824, -0.0013595327313882977],
+]
+
+
+def test_mesh_never_returns_a_collinear_corner_from_the_mapped_scheme():
+    poly = np.array(FOURTEEN)
+    scale = float(np.hypot(*(poly.max(0) - poly.min(0))))
+    m = cadquad.mesh(poly, size=0.16756058813856867 * scale / 4)
+    m.validate()
+    assert cadquad.quality(m).scaled_jacobian.min() > 0.05
