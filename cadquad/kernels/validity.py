@@ -15,11 +15,18 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.kernels import topology
-from cadquad.kernels.geometry import corner_cross, quad_areas, quad_areas_3d, signed_area
+from cadquad.kernels.geometry import corner_cross, edge_lengths, quad_areas, quad_areas_3d, signed_area
 from cadquad.kernels.rows import row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 
-__all__ = ["problems", "repeated_members", "coincident_pair", "distance_to_boundary", "region_euler"]
+__all__ = [
+    "problems",
+    "strictly_convex",
+    "repeated_members",
+    "coincident_pair",
+    "distance_to_boundary",
+    "region_euler",
+]
 
 
 def problems(
@@ -109,14 +116,18 @@ def problems(
     out: list[str] = []
     out += _node_problems(p, used, cracks=cracks)
     scale = model_scale(p) if n else 1.0
-    cross = corner_cross(p[q] - p[q[:, :1]])
-    bad = np.flatnonzero(row_any(cross <= 0))
+    xy = p[q]
+    cross = corner_cross(xy - xy[:, :1])
+    folded = row_any(cross <= 0)
+    bad = np.flatnonzero(folded)
     if bad.size:
         w = int(bad[np.argmin(cross[bad].min(axis=1))])
         out.append(
             f"{bad.size} quad(s) not strictly convex and counter-clockwise, worst quad {w} "
             f"(corner cross products {np.array2string(cross[w], precision=3)})"
         )
+    # (A quad convex by the signs alone, a corner's cross product positive by rounding.)
+    out += _flat_corners(cross, edge_lengths(xy), ~folded, np.arange(len(q)))
     if (counts > 2).any():
         out.append(f"{int((counts > 2).sum())} edge(s) shared by more than two quads")
     if not topology.directed_once(q, n):
@@ -141,6 +152,39 @@ def problems(
         poly = np.asarray(polygon)
         out += _cover_problems(p, q, boundary, signed_area(poly), [poly], "polygon", scale)
     return out
+
+
+def strictly_convex(xy: NDArray[np.float64]) -> bool:
+    """Whether every 2-D quad of ``xy`` (M, 4, 2) passes :func:`problems`' corner checks:
+    each corner's cross product positive and its sine at least ``TOL.corner_sine``.
+
+    Examples
+    --------
+    >>> strictly_convex(np.array([[[0.0, 0], [1, 0], [2, 0], [0, 1]]]))  # a triangle
+    False
+    """
+    cross = corner_cross(xy - xy[:, :1])
+    return not (
+        row_any(cross <= 0).any()
+        or _flat_corners(cross, edge_lengths(xy), np.ones(len(xy), bool), np.arange(len(xy)))
+    )
+
+
+def _flat_corners(
+    cross: NDArray[np.float64], lengths: NDArray[np.float64], check: NDArray[np.bool_], ids: NDArray[np.int64]
+) -> list[str]:
+    """Of the quads ``check`` (numbered ``ids``), those with a corner whose sine, ``|cross|``
+    over its two edges' ``lengths``, is below ``TOL.corner_sine``: collinear, a triangle
+    in disguise (the others are reported as not convex)."""
+    sine = np.abs(cross) / np.maximum(lengths[:, _PREV] * lengths, TOL.divisor)
+    flat = np.flatnonzero(row_any(sine < TOL.corner_sine) & check)
+    if not flat.size:
+        return []
+    w = int(flat[np.argmin(sine[flat].min(axis=1))])
+    return [
+        f"{flat.size} quad(s) with a collinear corner (sine below {TOL.corner_sine:g}), worst quad "
+        f"{int(ids[w])}, corner {int(np.argmin(sine[w]))} (sine {float(sine[w].min()):.3g})"
+    ]
 
 
 def _cover_problems(
@@ -273,6 +317,7 @@ def _problems_3d(
         # A quad two solids share belongs to a face of each, their normals opposite.
         bad = ~ccw & ~(shared[cells] & row_all(cross < 0))
         ccw_once[cells[ccw]] = True
+        out += _flat_corners(cross, edge_lengths(p[qc]), ~bad, cells)
         in_face[cells] = True
         start = np.concatenate([[0], np.cumsum(sizes)])
         n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
