@@ -88,3 +88,31 @@ def test_graded_pieces_leave_no_node_out_at_a_tiny_side(scheme):
     size = cadquad.Refine(near=[(0.0769345115110831, -0.9970361482607093)], size=0.0467521, growth=2.0)
     m = cadquad.mesh(ring, scheme=scheme, size=size).validate()
     assert np.bincount(m.quads.ravel(), minlength=len(m.points)).min() > 0
+
+
+def _square_with_a_short_side(length):
+    """The unit square with a vertex ``length`` from its corner (0, 1): a top side that short."""
+    return [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (length, 1.0), (0.0, 1.0)]
+
+
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+@pytest.mark.parametrize("graded", [False, True])
+def test_a_side_too_short_to_halve_is_refused_by_name(scheme, graded):
+    """A side of 2.5e-10 on the unit square: above the tolerance for coinciding vertices
+    (1.4e-10), so accepted, but the pieces put a node at its midpoint, 1.25e-10 from each
+    end, and validate took them for one node (mesh() raised InvalidMeshError, 'nodes 16
+    and 36 coincide'; the sweep's 201-gon, polygon case 6480868, had a 6.2e-10 side). The
+    side is now refused, named with its length and the least that can be halved."""
+    size = (lambda xy: 0.05 + 0.1 * np.asarray(xy)[:, 0]) if graded else 0.1
+    with pytest.raises(
+        cadquad.errors.DegenerateDomainError, match=r"side 3 .* 2\.5e-10 long, too short to halve"
+    ):
+        cadquad.mesh(_square_with_a_short_side(2.5e-10), scheme=scheme, size=size)
+
+
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+def test_a_side_just_long_enough_to_halve_still_meshes(scheme):
+    """The refusal is no wider than the check it spares: a 3.2e-10 side (halves of 1.6e-10,
+    past the 1.41e-10 tolerance) meshes, and validly."""
+    m = cadquad.mesh(_square_with_a_short_side(3.2e-10), scheme=scheme, size=0.1).validate()
+    assert len(m.point_sets["side_3"]) == 3  # its ends and its midpoint, distinct

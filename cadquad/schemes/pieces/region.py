@@ -22,7 +22,13 @@ from cadquad._base import memory
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import EDGE_SLACK, Field, is_graded, size_field
-from cadquad.errors import DomainError, InvalidMeshError, MeshTooLargeError, ParameterError
+from cadquad.errors import (
+    DegenerateDomainError,
+    DomainError,
+    InvalidMeshError,
+    MeshTooLargeError,
+    ParameterError,
+)
 from cadquad.kernels import validity
 from cadquad.quadmesh import Fallback, MeshInfo, QuadMesh
 from cadquad.schemes.pieces.boundary import (
@@ -82,6 +88,7 @@ def mesh_pieces(
         raise ParameterError(
             f"numbering='paper' is the paper's numbering of a quadrilateral; not for {scheme!r}"
         )
+    _check_halvable(region)
     if size is None:
         size = size_for_divisions(region, divisions) if divisions is not None else default_size(region)
     if is_graded(size):
@@ -101,6 +108,28 @@ def mesh_pieces(
             + "; ".join(problems)
         )
     return out
+
+
+def _check_halvable(region: shapely.Polygon | shapely.MultiPolygon) -> None:
+    """Refuse a side too short to halve: every coarse segment of the pieces gets a node at
+    its midpoint, and :meth:`QuadMesh.validate` takes nodes closer than ``TOL.length`` times
+    the model's size in both coordinates for one node. A side under twice that (in x and in
+    y) is accepted as a side, but its midpoint would coincide with its ends."""
+    eps = TOL.length * model_scale(shapely.get_coordinates(region))
+    rings = ring_arrays(region)
+    for p, part in enumerate(rings):  # a loop over rings: their sides are vectorized
+        for r, ring in enumerate(part):
+            extent = np.abs(np.diff(ring, axis=0)).max(axis=1)
+            short = np.flatnonzero(extent < 2.0 * eps)
+            if short.size:
+                i = int(short[0])
+                x, y = ring[i]
+                raise DegenerateDomainError(
+                    f"{ring_name(p, r, len(rings))}: side {i} from (x={x:.6g}, y={y:.6g}) is "
+                    f"{float(np.hypot(*(ring[i + 1] - ring[i]))):.3g} long, too short to halve: its "
+                    f"midpoint node would coincide with its ends (nodes closer than {eps:.3g} are one); "
+                    f"make it at least {2.0 * eps:.3g} long in x or y, or remove a vertex"
+                )
 
 
 def _mesh_graded(
