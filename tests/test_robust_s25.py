@@ -116,3 +116,29 @@ def test_a_side_just_long_enough_to_halve_still_meshes(scheme):
     past the 1.41e-10 tolerance) meshes, and validly."""
     m = cadquad.mesh(_square_with_a_short_side(3.2e-10), scheme=scheme, size=0.1).validate()
     assert len(m.point_sets["side_3"]) == 3  # its ends and its midpoint, distinct
+
+
+def test_close_hits_among_flagged_segments_are_the_full_pairs_with_one_flagged():
+    """The rows' closeness check asks only about the new row's segments (asking about all,
+    on a 203-gon divided 64 times finer with rows=2, took 98 % of 59 s, polygon case 6451401,
+    and then the rows were not made): the pairs it finds are exactly the full query's
+    pairs with a flagged segment, each once, none lost or doubled."""
+    from cadquad.schemes.pieces.closeness import close_hits
+
+    # A thin slot (its two long sides close) and a hole near one of them, finely divided.
+    t = np.linspace(0.0, 1.0, 120, endpoint=False)
+    slot = np.vstack(
+        [np.column_stack([4 * t, 0 * t]), [(4.0, 0.2)], np.column_stack([4 - 4 * t, 0.2 + 0 * t])]
+    )
+    hole = np.array([(1.0, 0.3), (1.0, 0.5), (1.4, 0.5), (1.4, 0.3)])
+    rings = [slot, hole]
+    sizes = lambda xy: np.full(len(xy), 0.3)  # noqa: E731
+    a, b, which = close_hits(rings, sizes, 1.0)
+    assert len(a) > 1000 and (which[a] != which[b]).any() and (which[a] == which[b]).any()
+    rng = np.random.default_rng(4)
+    for among in (rng.random(len(which)) < 0.3, np.ones(len(which), bool), np.zeros(len(which), bool)):
+        fa, fb, _ = close_hits(rings, sizes, 1.0, among=among)
+        want = {(x, y) for x, y in zip(a.tolist(), b.tolist(), strict=True) if among[x] or among[y]}
+        got = list(zip(fa.tolist(), fb.tolist(), strict=True))
+        assert len(got) == len(set(got)) and set(got) == want
+        assert all(x < y for x, y in got)

@@ -22,13 +22,16 @@ Sizes = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 
 def close_hits(
-    rings: list[NDArray[np.float64]], sizes: Sizes, gap: float
+    rings: list[NDArray[np.float64]],
+    sizes: Sizes,
+    gap: float,
+    among: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
     """The pairs of segments of the rings (segment ``k`` of a ring from its node ``k``;
     ids over all rings in order) that come within ``gap`` times the size of each other,
     each pair once, the lower id first; a segment within that of a part of its own ring
     more than twice that far along it (the two sides of a slot) too; and each segment's
-    ring."""
+    ring. With ``among`` (a flag per segment id), only the pairs with a flagged segment."""
     seg_a = np.concatenate(rings)
     seg_b = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
     which = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
@@ -38,9 +41,17 @@ def close_hits(
     total = np.bincount(which, weights=step)[which]
     lines = shapely.linestrings(np.stack([seg_a, seg_b], axis=1))
     cap = gap * sizes(0.5 * (seg_a + seg_b))
-    a, b = shapely.STRtree(lines).query(lines, predicate="dwithin", distance=float(cap.max()))
-    keep = a < b
-    a, b = a[keep], b[keep]
+    if among is None:
+        a, b = shapely.STRtree(lines).query(lines, predicate="dwithin", distance=float(cap.max()))
+        keep = a < b
+    else:
+        # Only the flagged segments asked about: on a fine ring next to little room, every
+        # segment is near hundreds of others, and asking for all of them costs their square.
+        ask = np.flatnonzero(among)
+        a, b = shapely.STRtree(lines).query(lines[ask], predicate="dwithin", distance=float(cap.max()))
+        a = ask[a]
+        keep = (a < b) | ~among[b]  # a pair of two flagged segments is found from both: once
+    a, b = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
     along = np.abs(arc[a] - arc[b])
     along = np.minimum(along, total[a] - along) - np.maximum(step[a], step[b])
     limit = np.minimum(cap[a], cap[b])
@@ -62,8 +73,10 @@ def too_close(
     their own: for each ring that must give way there, its trial nodes to cut. A new
     segment near an old one (or its own ring) gives way; of two new ones, the ring that
     :func:`take_back` picks (a hole near the outer loop keeps its row there)."""
-    a, b, which = close_hits(trial, sizes, gap)
+    if not proposed:  # no new row: nothing to cut (and the rings' closeness costs its square)
+        return {}
     f = np.concatenate([m & np.roll(m, -1) for m in fresh])  # a segment along the new row
+    a, b, which = close_hits(trial, sizes, gap, among=f)
     fa, fb = f[a], f[b]
     keep = fa | fb
     a, b, fa, fb = a[keep], b[keep], fa[keep], fb[keep]
