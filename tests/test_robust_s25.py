@@ -88,3 +88,57 @@ def test_graded_pieces_leave_no_node_out_at_a_tiny_side(scheme):
     size = cadquad.Refine(near=[(0.0769345115110831, -0.9970361482607093)], size=0.0467521, growth=2.0)
     m = cadquad.mesh(ring, scheme=scheme, size=size).validate()
     assert np.bincount(m.quads.ravel(), minlength=len(m.points)).min() > 0
+
+
+def _square_with_a_short_side(length):
+    """The unit square with a vertex ``length`` from its corner (0, 1): a top side that short."""
+    return [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (length, 1.0), (0.0, 1.0)]
+
+
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+@pytest.mark.parametrize("graded", [False, True])
+def test_a_side_too_short_to_halve_is_refused_by_name(scheme, graded):
+    """A side of 2.5e-10 on the unit square: above the tolerance for coinciding vertices
+    (1.4e-10), so accepted, but the pieces put a node at its midpoint, 1.25e-10 from each
+    end, and validate took them for one node (mesh() raised InvalidMeshError, 'nodes 16
+    and 36 coincide'; the sweep's 201-gon, polygon case 6480868, had a 6.2e-10 side). The
+    side is now refused, named with its length and the least that can be halved."""
+    size = (lambda xy: 0.05 + 0.1 * np.asarray(xy)[:, 0]) if graded else 0.1
+    with pytest.raises(
+        cadquad.errors.DegenerateDomainError, match=r"side 3 .* 2\.5e-10 long, too short to halve"
+    ):
+        cadquad.mesh(_square_with_a_short_side(2.5e-10), scheme=scheme, size=size)
+
+
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+def test_a_side_just_long_enough_to_halve_still_meshes(scheme):
+    """The refusal is no wider than the check it spares: a 3.2e-10 side (halves of 1.6e-10,
+    past the 1.41e-10 tolerance) meshes, and validly."""
+    m = cadquad.mesh(_square_with_a_short_side(3.2e-10), scheme=scheme, size=0.1).validate()
+    assert len(m.point_sets["side_3"]) == 3  # its ends and its midpoint, distinct
+
+
+def test_close_hits_among_flagged_segments_are_the_full_pairs_with_one_flagged():
+    """The rows' closeness check asks only about the new row's segments (asking about all,
+    on a 203-gon divided 64 times finer with rows=2, took 98 % of 59 s, polygon case 6451401,
+    and then the rows were not made): the pairs it finds are exactly the full query's
+    pairs with a flagged segment, each once, none lost or doubled."""
+    from cadquad.schemes.pieces.closeness import close_hits
+
+    # A thin slot (its two long sides close) and a hole near one of them, finely divided.
+    t = np.linspace(0.0, 1.0, 120, endpoint=False)
+    slot = np.vstack(
+        [np.column_stack([4 * t, 0 * t]), [(4.0, 0.2)], np.column_stack([4 - 4 * t, 0.2 + 0 * t])]
+    )
+    hole = np.array([(1.0, 0.3), (1.0, 0.5), (1.4, 0.5), (1.4, 0.3)])
+    rings = [slot, hole]
+    sizes = lambda xy: np.full(len(xy), 0.3)  # noqa: E731
+    a, b, which = close_hits(rings, sizes, 1.0)
+    assert len(a) > 1000 and (which[a] != which[b]).any() and (which[a] == which[b]).any()
+    rng = np.random.default_rng(4)
+    for among in (rng.random(len(which)) < 0.3, np.ones(len(which), bool), np.zeros(len(which), bool)):
+        fa, fb, _ = close_hits(rings, sizes, 1.0, among=among)
+        want = {(x, y) for x, y in zip(a.tolist(), b.tolist(), strict=True) if among[x] or among[y]}
+        got = list(zip(fa.tolist(), fb.tolist(), strict=True))
+        assert len(got) == len(set(got)) and set(got) == want
+        assert all(x < y for x, y in got)
