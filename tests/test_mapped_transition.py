@@ -157,7 +157,9 @@ def test_sized_meshes_with_transitions_keep_every_invariant(family, monkeypatch)
             tied = cadquad.mesh(v, size=h)
             monkeypatch.setattr(layouts, "TRANSITIONS", True)
             changed += len(tied.quads) != len(m.quads)
-    if family in ("round", "thin", "hull", "near-triangle"):
+    # The round, thin and near-triangle draws' template layouts fall under TRANSITION_MIN_SJ
+    # once refined (0.34-0.35, or a collinear corner) and give way; these families keep some.
+    if family in ("collinear", "hull"):
         assert changed, "no mesh of the family used a transition patch"
 
 

@@ -237,7 +237,11 @@ def mapped_mesh(
         if budget is not None:
             budget(*layout_counts(chosen))
         pts, quads = refine_layout(chosen)
-        if _valid(pts[quads], area):
+        # Templates are held to TRANSITION_MIN_SJ refined too: a thin row can flatten a
+        # template quad to a collinear corner that the coarse grid did not show.
+        if _valid(pts[quads], area) and (
+            not chosen.thresholds or float(scaled_jacobian(pts[quads]).min()) >= TRANSITION_MIN_SJ
+        ):
             break
     else:  # every candidate under the cap folds refined: the cap's fallback, if it refused any
         if choice is not None and choice.pop("layout", None) is not None:  # remembered: choose afresh
