@@ -53,7 +53,6 @@ from cadquad.quadmesh import QuadMesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import layers_quality as lq  # noqa: E402
-from _gmsh_common import blossom_quads, start_gmsh  # noqa: E402
 from cad_corpus import corpus_files, describe, first_line, nice, scaled_jacobian  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -590,45 +589,15 @@ def regions_section(n: int, seed: int, rows: list[int], gmsh_k: int) -> None:
         gmsh_section(cases[:gmsh_k], results[:gmsh_k], layers)
 
 
-def gmsh_blossom(spec: tuple, h: float, even: bool = False) -> QuadMesh:
-    """Gmsh's Blossom full-quad mesh of a region spec at the uniform size ``h`` (as
-    ``layers_quality.gmsh_blossom``, its circles true circles; no cut without holes or notches).
-    ``even``: every curve gets ``2 ceil(L / 2 h)`` segments, at least 2, as
-    ``cad_corpus.py`` gives them (Blossom full-quad stops at a curve with an odd count)."""
-    outer, discs, boxes, _size = spec
-    gmsh, _ = start_gmsh()  # quiet, one thread
-    try:
-        gmsh.model.add("r")
-        occ = gmsh.model.occ
-        pts = [occ.addPoint(float(x), float(y), 0.0) for x, y in outer]
-        lines = [occ.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
-        face = occ.addPlaneSurface([occ.addCurveLoop(lines)])
-        tools = [(2, occ.addDisk(x, y, 0, r, r)) for x, y, r in discs]
-        tools += [(2, occ.addRectangle(x0, y0, 0, x1 - x0, y1 - y0)) for x0, y0, x1, y1 in boxes]
-        if tools:
-            occ.cut([(2, face)], tools)
-        occ.synchronize()
-        if even:
-            for _, c in gmsh.model.getEntities(1):  # a loop over the curves
-                n = max(2, 2 * math.ceil(occ.getMass(1, c) / (2.0 * h)))
-                gmsh.model.mesh.setTransfiniteCurve(c, n + 1)
-        gmsh.option.setNumber("Mesh.MeshSizeMin", h)
-        gmsh.option.setNumber("Mesh.MeshSizeMax", h)
-        points, q = blossom_quads(gmsh)
-    finally:
-        gmsh.finalize()
-    return QuadMesh(points=points, quads=q)
-
-
 def calibrated_gmsh(spec: tuple, target: int, h: float) -> tuple[QuadMesh, int]:
     """Blossom within 10 % of ``target`` quads (up to 12 runs, the closest kept); a run that
     fails (an odd curve count, triangles left) is retried a hair finer. Returns the mesh and
     the failed runs. After a "cannot be divided by 2" the curves get even counts
-    (``gmsh_blossom(even=True)``)."""
+    (``layers_quality.gmsh_blossom(even=True)``)."""
     best, failed, last, even = None, 0, "", False
     for _ in range(12):
         try:
-            m = gmsh_blossom(spec, h, even)
+            m = lq.gmsh_blossom(spec, h, even)
         except Exception as exc:  # Gmsh's failures are its own: retried, counted
             failed, last = failed + 1, first_line(exc)
             even = even or "divided by 2" in last  # then even counts on every curve

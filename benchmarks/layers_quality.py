@@ -22,6 +22,7 @@ Run: ``python benchmarks/layers_quality.py [--rows 1 2 3] [--picture docs/layers
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,7 +142,11 @@ def measure(m: QuadMesh, region: shapely.Polygon) -> Measured:
     )
 
 
-def gmsh_blossom(spec, h: float) -> QuadMesh:
+def gmsh_blossom(spec: tuple, h: float, even: bool = False) -> QuadMesh:
+    """Gmsh's Blossom full-quad mesh of a region spec at the uniform size ``h`` (its circles true circles; no cut
+    without holes or notches).
+    ``even``: every curve gets ``2 ceil(L / 2 h)`` segments, at least 2, as
+    ``cad_corpus.py`` gives them (Blossom full-quad stops at a curve with an odd count)."""
     outer, discs, boxes, _size = spec
     gmsh, _ = start_gmsh()  # quiet, one thread
     try:
@@ -152,11 +157,15 @@ def gmsh_blossom(spec, h: float) -> QuadMesh:
         face = occ.addPlaneSurface([occ.addCurveLoop(lines)])
         tools = [(2, occ.addDisk(x, y, 0, r, r)) for x, y, r in discs]
         tools += [(2, occ.addRectangle(x0, y0, 0, x1 - x0, y1 - y0)) for x0, y0, x1, y1 in boxes]
-        occ.cut([(2, face)], tools)
+        if tools:
+            occ.cut([(2, face)], tools)
         occ.synchronize()
-        opt = gmsh.option
-        opt.setNumber("Mesh.MeshSizeMin", h)
-        opt.setNumber("Mesh.MeshSizeMax", h)
+        if even:
+            for _, c in gmsh.model.getEntities(1):  # a loop over the curves
+                n = max(2, 2 * math.ceil(occ.getMass(1, c) / (2.0 * h)))
+                gmsh.model.mesh.setTransfiniteCurve(c, n + 1)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", h)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", h)
         points, q = blossom_quads(gmsh)
     finally:
         gmsh.finalize()
