@@ -119,8 +119,9 @@ def test_validate_keeps_a_sliver_above_the_threshold():
 
 # A convex 14-gon from tests/test_paper_properties.py's strategy (one of 3 in 1500 random
 # draws): its smoothed mapped mesh had a quad with a collinear corner (SJ 5e-17) that the
-# sign check passed, and mesh() returned it. Now the mapped scheme's last safety net
-# takes quads as validate() does and the paper's scheme takes over.
+# sign check passed, and mesh() returned it. The mapped grid's own validity test now takes
+# quads as validate() does, so that layout is no candidate (the pieces mesh it, too-fine);
+# the last safety net after smoothing applies the same test.
 FOURTEEN = [
     [0.001533121793627741, -0.001546038505718942],
     [0.0008225583115972897, -0.0016841313160431363],

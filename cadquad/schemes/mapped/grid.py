@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.geometry import corner_cross, scaled_jacobian
+from cadquad.kernels.geometry import scaled_jacobian
+from cadquad.kernels.validity import strictly_convex
 from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
 from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
@@ -120,10 +121,10 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
 
 
 def _valid(xy: NDArray[np.float64], area: float) -> bool:
-    """Every quad strictly convex and counter-clockwise with no near-zero edge, and
+    """Every quad strictly convex (no collinear corner either) and counter-clockwise with no near-zero edge, and
     together they cover the polygon once: their areas sum to its area (a fold-over
     would count twice)."""
-    if np.any(corner_cross(xy - xy[:, :1]) <= 0):
+    if not strictly_convex(xy):  # as validate() takes it: a collinear corner is no corner
         return False
     e = np.roll(xy, -1, axis=1) - xy
     ln = np.sqrt((e * e).sum(axis=-1))
