@@ -33,17 +33,24 @@ from cadquad.cad import ogrid  # noqa: E402
 from cadquad.quality import quality  # noqa: E402
 
 
-def plate(w: float = 10.0, h: float = 10.0, r: float = 2.0, slot: tuple[float, float] | None = None):
-    """A plate ``w`` by ``h``, 1 thick, with a centred hole of radius ``r`` or a slot."""
+def plate(
+    w: float = 10.0,
+    h: float = 10.0,
+    r: float = 2.0,
+    at: tuple[float, float] = (0.0, 0.0),
+    slot: tuple[float, float] | None = None,
+):
+    """A plate ``w`` by ``h``, 1 thick, with a hole of radius ``r`` or a slot, centred at ``at``."""
     import build123d as bd
 
     with bd.BuildPart() as p:
         with bd.BuildSketch():
             bd.Rectangle(w, h)
-            if slot:
-                bd.SlotOverall(*slot, mode=bd.Mode.SUBTRACT)
-            else:
-                bd.Circle(r, mode=bd.Mode.SUBTRACT)
+            with bd.Locations(at):
+                if slot:
+                    bd.SlotOverall(*slot, mode=bd.Mode.SUBTRACT)
+                else:
+                    bd.Circle(r, mode=bd.Mode.SUBTRACT)
         bd.extrude(amount=1)
     return p.part
 

@@ -25,7 +25,7 @@ making ``layers=1`` the default would do; it changes nothing.
    ``layers_quality.py``. Each meshed with ``layers`` 0, 1, 2: the same metrics (the
    straight-side share by ``layers_quality.measure``), any exception, ``validate()``.
 3. **Gmsh Blossom** (``--gmsh K``, default 30: the first K regions): Gmsh 4.15's
-   Frontal-Delaunay for quads with Blossom full-quad (:func:`calibrated_gmsh`, as ``layers_quality.calibrated_gmsh``: its
+   Frontal-Delaunay for quads with Blossom full-quad (``layers_quality.calibrated_gmsh``: its
    circles true circles, a uniform size calibrated to within 10 % of cadquad's ``layers=1``
    count).
 
@@ -589,30 +589,6 @@ def regions_section(n: int, seed: int, rows: list[int], gmsh_k: int) -> None:
         gmsh_section(cases[:gmsh_k], results[:gmsh_k], layers)
 
 
-def calibrated_gmsh(spec: tuple, target: int, h: float) -> tuple[QuadMesh, int]:
-    """Blossom within 10 % of ``target`` quads (up to 12 runs, the closest kept); a run that
-    fails (an odd curve count, triangles left) is retried a hair finer. Returns the mesh and
-    the failed runs. After a "cannot be divided by 2" the curves get even counts
-    (``layers_quality.gmsh_blossom(even=True)``)."""
-    best, failed, last, even = None, 0, "", False
-    for _ in range(12):
-        try:
-            m = lq.gmsh_blossom(spec, h, even)
-        except Exception as exc:  # Gmsh's failures are its own: retried, counted
-            failed, last = failed + 1, first_line(exc)
-            even = even or "divided by 2" in last  # then even counts on every curve
-            h *= 0.97
-            continue
-        if best is None or abs(len(m.quads) - target) < abs(len(best.quads) - target):
-            best = m
-        if abs(len(m.quads) / target - 1) <= 0.1:
-            break
-        h *= float(np.sqrt(len(m.quads) / target))
-    if best is None:
-        raise RuntimeError(f"{failed} runs failed, the last: {last}")
-    return best, failed
-
-
 def gmsh_section(cases: list[Case], results: list[dict[int, RegionRun]], layers: list[int]) -> None:
     print(f"\n## Gmsh Blossom at layers=1's count: the first {len(cases)} regions\n")
     print(
@@ -627,7 +603,7 @@ def gmsh_section(cases: list[Case], results: list[dict[int, RegionRun]], layers:
         if a is None or b is None:
             continue
         try:
-            gm, _failed = calibrated_gmsh(c.spec, b.quads, c.spec[3])
+            gm, _failed = lq.calibrated_gmsh(c.spec, b.quads, c.spec[3])
             g = lq.measure(gm, c.region)
         except Exception as exc:  # Gmsh's failure costs this region's row, not the run
             print(f"| {c.name} | Gmsh: {first_line(exc)} | | | | |")

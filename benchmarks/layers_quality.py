@@ -172,22 +172,28 @@ def gmsh_blossom(spec: tuple, h: float, even: bool = False) -> QuadMesh:
     return QuadMesh(points=points, quads=q)
 
 
-def calibrated_gmsh(spec, target: int, h: float) -> QuadMesh:
-    best = None
+def calibrated_gmsh(spec: tuple, target: int, h: float) -> tuple[QuadMesh, int]:
+    """Blossom within 10 % of ``target`` quads (up to 12 runs, the closest kept); a run that
+    fails (an odd curve count, triangles left) is retried a hair finer. Returns the mesh and
+    the failed runs. After a "cannot be divided by 2" the curves get even counts
+    (``gmsh_blossom(even=True)``)."""
+    best, failed, last, even = None, 0, "", False
     for _ in range(12):
         try:
-            m = gmsh_blossom(spec, h)
-        except Exception as exc:  # Blossom needs an even boundary count: a hair smaller
-            if "divided by 2" not in str(exc):
-                raise
-            h *= 0.98
+            m = gmsh_blossom(spec, h, even)
+        except Exception as exc:  # Gmsh's failures are its own: retried, counted
+            failed, last = failed + 1, (str(exc).splitlines() or [""])[0]
+            even = even or "divided by 2" in last  # then even counts on every curve
+            h *= 0.97
             continue
         if best is None or abs(len(m.quads) - target) < abs(len(best.quads) - target):
             best = m
         if abs(len(m.quads) / target - 1) <= 0.1:
             break
         h *= float(np.sqrt(len(m.quads) / target))
-    return best
+    if best is None:
+        raise RuntimeError(f"{failed} runs failed, the last: {last}")
+    return best, failed
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -205,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
         base = cadquad.mesh(region, size=size)
         runs = [("cadquad layers=0", base)]
         runs += [(f"cadquad layers={k}", cadquad.mesh(region, size=size, layers=k)) for k in args.rows]
-        runs.append(("Gmsh Blossom", calibrated_gmsh(spec, len(base.quads), size)))
+        runs.append(("Gmsh Blossom", calibrated_gmsh(spec, len(base.quads), size)[0]))
         for label, m in runs:  # a loop over the meshers
             if label.startswith("cadquad"):
                 m.validate()

@@ -25,19 +25,6 @@ from cadquad.domains.sizing import Refine
 bd = pytest.importorskip("build123d")
 
 
-def plate(w=10.0, h=10.0, r=2.0, at=(0.0, 0.0), slot=None):
-    with bd.BuildPart() as p:
-        with bd.BuildSketch():
-            bd.Rectangle(w, h)
-            with bd.Locations(at):
-                if slot:
-                    bd.SlotOverall(*slot, mode=bd.Mode.SUBTRACT)
-                else:
-                    bd.Circle(r, mode=bd.Mode.SUBTRACT)
-        bd.extrude(amount=1)
-    return p.part
-
-
 def bench():
     """``benchmarks/cad_ogrid.py`` as a module (its first ring's aspect)."""
     import importlib.util
@@ -49,6 +36,11 @@ def bench():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def plate(*args, **kwargs):
+    """The benchmark's plate with a hole or a slot (``benchmarks/cad_ogrid.py::plate``)."""
+    return bench().plate(*args, **kwargs)
 
 
 def quiet_mesh(shape, **kw):
