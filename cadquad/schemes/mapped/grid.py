@@ -51,8 +51,8 @@ def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -
 #: and only when no tied layout is a candidate; or wherever they need fewer quads (False).
 RESCUE_ONLY = True
 
-#: The least worst scaled Jacobian (on the coarse grid) of a layout with transition
-#: patches: on the random polygons of ``benchmarks/mapped_vs_blossom.py`` the rescued
+#: The least worst scaled Jacobian of a layout with transition patches, on the coarse
+#: grid and again refined: on the random polygons of ``benchmarks/mapped_vs_blossom.py`` the rescued
 #: meshes below it were worse than the pieces' meshes they replaced (worst 0.04 to 0.43
 #: against 0.56 to 0.68, with 30 to 50 % more quads).
 TRANSITION_MIN_SJ = 0.5
@@ -121,9 +121,9 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
 
 
 def _valid(xy: NDArray[np.float64], area: float) -> bool:
-    """Every quad strictly convex (no collinear corner either) and counter-clockwise with no near-zero edge, and
-    together they cover the polygon once: their areas sum to its area (a fold-over
-    would count twice)."""
+    """Every quad strictly convex (no collinear corner either) and counter-clockwise with
+    no near-zero edge, and together they cover the polygon once: their areas sum to its
+    area (a fold-over would count twice)."""
     if not strictly_convex(xy):  # as validate() takes it: a collinear corner is no corner
         return False
     e = np.roll(xy, -1, axis=1) - xy
