@@ -95,6 +95,10 @@ class MeshInfo:
     subregions : tuple of (s, 2) float64 arrays
         Corners of the paper's subregions (quadrilaterals and triangles), or of the
         mapped scheme's patches.
+    layout : str, optional
+        The mapped scheme's layout: ``"kites"``, ``"caps"``, ``"block"`` or
+        ``"ogrid"``, with ``"+transitions"`` when a patch's opposite sides have unequal
+        counts (transition templates); None for other schemes.
     smoothing : SmoothReport, optional
         What smoothing did, on a smoothed mesh.
     timings : tuple of (str, float)
@@ -111,6 +115,7 @@ class MeshInfo:
     numbering: str = "default"
     interior_point: NDArray[np.float64] | None = None
     subregions: tuple[NDArray[np.float64], ...] = ()
+    layout: str | None = None
     smoothing: Any = None
     timings: tuple[tuple[str, float], ...] = ()
     cracks: tuple[str, ...] = ()

@@ -9,6 +9,7 @@ user gave them.
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -105,7 +106,7 @@ def mesh_mapped(
         raise MappedTooFine(exc.args[0] or max_quads) from None
     if made is None:  # no structured layout is valid: the caller's fallback decides
         raise NoMappedLayout(f"no mapped layout of the {len(v)}-gon gives strictly convex quads")
-    pts, quads, _layout, patches = made
+    pts, quads, layout, patches = made
     pts = pts + origin
     # Sides: the boundary in order, by topology (each boundary edge, directed as its
     # counter-clockwise quad holds it, gives the next node), cut at the polygon's vertices
@@ -137,5 +138,13 @@ def mesh_mapped(
             divisions=None if size is not None else int(n),
             interior_point=ip,
             subregions=tuple(c + origin for c in patches),
+            layout=_family(layout),
         ),
     )
+
+
+def _family(name: str) -> str:
+    """A layout's public name: its family (``"kites<125 foot"`` is ``"kites"``,
+    ``"ogrid0.7"`` ``"ogrid"``), ``"+transitions"`` kept."""
+    family = re.match(r"[a-z]+", name)
+    return (family.group() if family else name) + ("+transitions" if name.endswith("+transitions") else "")
