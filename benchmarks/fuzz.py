@@ -40,9 +40,11 @@ import numpy as np
 import shapely
 
 import cadquad
+from cadquad.domains import sizing
 from cadquad.errors import CadquadError
 
 SCHEMES = (None, "mapped", "quads", "fan", "pieces", "triangles")
+KINDS = ("polygon", "cad", "write", "cli")
 REFUSED: collections.Counter = collections.Counter()  # clear errors: fine, counted
 VERBOSE = False
 LAST = ""
@@ -171,7 +173,36 @@ def run_polygon(rng: np.random.Generator) -> tuple[str, cadquad.QuadMesh | None]
     m = _mesh(domain, what, **opts)
     if m is not None:
         _check(m, poly if poly.is_valid else None, what)
+        _check_promises(m, opts, poly, what)
     return what, m
+
+
+def _check_promises(m: cadquad.QuadMesh, opts: dict, poly: shapely.Polygon, what: str) -> None:
+    """What ``size=`` and ``scheme=`` promise: no edge over a number size (over
+    ``EDGE_SLACK`` times a graded size at its midpoint), and a scheme other than the one
+    asked for only with the fallback recorded."""
+    asked = opts.get("scheme")
+    if asked is not None and m.scheme != asked and not m.info.fallbacks:
+        raise Failure("silent fallback", f"{what}: asked {asked!r}, got {m.scheme!r}, no fallback recorded")
+    size = opts.get("size")
+    if size is None or m.points.shape[1] != 2:
+        return
+    ends = m.points[m.quads][:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2, 2)  # (4 M, end, xy)
+    a, b = ends[:, 0], ends[:, 1]
+    length = np.hypot(*(b - a).T)
+    if isinstance(size, (int, float)):
+        limit = np.full(len(length), float(size))
+        slack = 1.0 + 1e-9
+    else:
+        limit = sizing.size_field(size, poly.bounds)((a + b) / 2)
+        slack = sizing.EDGE_SLACK * (1.0 + 1e-9)
+    over = length / limit
+    if over.max() > slack:
+        i = int(np.argmax(over))
+        raise Failure(
+            "edge over size",
+            f"{what}: scheme {m.scheme}: an edge {length[i]:.6g} long, {over[i]:.4f} x the size {limit[i]:.6g}",
+        )
 
 
 # -- CAD ---------------------------------------------------------------------------------
@@ -525,11 +556,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--count", type=int, default=200, help="cases per kind")
-    ap.add_argument("--kinds", default="polygon,cad,write,cli")
+    ap.add_argument("--kinds", default=",".join(KINDS))
     ap.add_argument("--case", type=int, default=None, help="run only this case seed (from a failure line)")
     ap.add_argument("-v", action="store_true", help="print every case")
     a = ap.parse_args(argv)
     kinds = a.kinds.split(",")
+    unknown = sorted(set(kinds) - set(KINDS))
+    if unknown:  # else an unknown kind ran as the last one (cli), under the wrong name
+        ap.error(f"unknown kind(s) {', '.join(unknown)}; choose from {','.join(KINDS)}")
     global VERBOSE
     VERBOSE = a.v
     tried: collections.Counter = collections.Counter()
