@@ -101,6 +101,23 @@ class Tolerances:
 TOL = Tolerances()
 
 
+def size_met(longest: float, size: float, reach: float) -> bool:
+    """Whether an edge ``longest`` long meets ``size`` in a mesh whose largest coordinate
+    is ``reach``: within ``size * (1 + TOL.size)``, plus the rounding of the nodes' own
+    coordinates (``TOL.rounding_ulps`` of ``reach``), which far from the origin is more
+    than ``TOL.size`` of a small size (1.6 mm edges 13 m away: 4e-9 of the size).
+
+    Examples
+    --------
+    >>> size_met(1.0 + 1e-10, 1.0, 1.0), size_met(1.0 + 1e-8, 1.0, 1.0)
+    (True, False)
+    >>> size_met(4.4e-4 * (1 + 4e-9), 4.4e-4, 13425.5)
+    True
+    """
+    rounding = TOL.rounding_ulps * float(np.finfo(np.float64).eps) * abs(float(reach))
+    return float(longest) <= float(size) * (1.0 + TOL.size) + rounding
+
+
 def model_scale(points: ArrayLike) -> float:
     """Return the diagonal of the bounding box of ``points`` (at least tiny).
 

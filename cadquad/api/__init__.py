@@ -28,6 +28,9 @@ size-unmet     mapped  quads   a size given: the mapped grid's longest edge stay
                                after 12 ever tighter grids; the paper's scheme meets any size
 flipped        mapped  quads   after smoothing, rounding flipped a corner of the mapped mesh
                                (angles of a tenth of a degree): the paper's quads, unsmoothed
+sliver         quads   pieces  no scheme asked, after no-layout, size-unmet or flipped: a
+                               subregion of the paper's scheme is a sliver (a side far
+                               shorter than the polygon); asked for, it is an error
 =============  ======  ======  ===============================================================
 """
 
@@ -43,7 +46,7 @@ from typing import Any
 import shapely
 
 from cadquad._base import progress as _progress
-from cadquad._base.tolerance import TOL
+from cadquad._base.tolerance import size_met
 from cadquad.api.options import (
     NUMBERINGS,
     check_cad_options,
@@ -61,6 +64,7 @@ from cadquad.domains.polygon import DEFAULT_INTERIOR_POINT, Domain, resolve_inte
 from cadquad.domains.sizing import Field, check_graded_options, graded_region, is_graded, size_field
 from cadquad.errors import (
     CadquadError,
+    DegenerateDomainError,
     FallbackWarning,
     MeshTooLargeError,
     NonConvexError,
@@ -129,6 +133,7 @@ FALLBACKS: dict[str, FallbackRule] = {
         FallbackRule("no-layout", "mapped", "quads", "no mapped layout gives strictly convex quads"),
         FallbackRule("size-unmet", "mapped", "quads", "the mapped grid cannot meet the size"),
         FallbackRule("flipped", "mapped", "quads", "smoothing flipped a corner of the mapped mesh"),
+        FallbackRule("sliver", "quads", "pieces", "a subregion of the paper's scheme is a sliver"),
     )
 }
 
@@ -434,7 +439,23 @@ def _mesh_convex(
     # (Not when an interior point was asked for: the pieces have none; the mapped mesh keeps it.)
     blowup = given is None and interior_point is None and size is not None and scheme == "mapped"
     cap = MAPPED_BLOWUP * (dom.area / float(size)) / float(size) if blowup else None  # inf, not 0-division
-    paper = REGISTRY["quads"].mesh
+
+    def paper(dom: Any, **kw: Any) -> QuadMesh:
+        try:
+            return REGISTRY["quads"].mesh(dom, **kw)
+        except DegenerateDomainError as exc:
+            if given is not None:  # a scheme asked for: its refusal stands
+                raise
+            # The default scheme: the pieces take a sliver subregion's polygon (a side
+            # far shorter than the rest), as they take any polygon.
+            rec.fallback("sliver", str(exc))
+            general = REGISTRY[DEFAULT_GENERAL_SCHEME]
+            return general.mesh(
+                shapely.Polygon(dom.vertices),
+                divisions=kw.get("divisions"),
+                size=kw.get("size"),
+                smooth=False,
+            )
 
     def generate(shrink: float) -> QuadMesh:
         h = None if size is None else float(size) * shrink
@@ -461,7 +482,7 @@ def _mesh_convex(
             shrink = 1.0
             for _ in range(12):
                 longest = longest_edge(out)
-                if longest <= size * (1 + TOL.size):
+                if size_met(longest, size, float(abs(out.points).max())):
                     break
                 shrink *= min(0.97, 0.99 * size / longest)  # at least 3% tighter each time
                 out = generate(shrink)

@@ -16,7 +16,8 @@ import numpy as np
 from cadquad._base import memory
 from cadquad._base.tolerance import TOL
 from cadquad.domains.polygon import DEFAULT_INTERIOR_POINT, Domain, resolve_interior_point
-from cadquad.errors import MeshTooLargeError, ParameterError
+from cadquad.errors import DegenerateDomainError, MeshTooLargeError, ParameterError
+from cadquad.kernels.geometry import corner_cross, edge_lengths
 from cadquad.quadmesh import MeshInfo, QuadMesh
 from cadquad.schemes.paper.decompose import decompose
 from cadquad.schemes.paper.refine import plan_counts, refine, refine_paper_quad
@@ -83,6 +84,7 @@ def mesh_paper(
             divisions_for_size(plan.corners, tris_for_size, size) if size is not None else DEFAULT_DIVISIONS
         )
     )
+    _refuse_flat(plan.corners, tris_for_size, dom, scheme)
     n = int(n)
     n_nodes, n_quads, n_t6 = plan_counts(len(plan.corners), tris_for_size, n)
     if numbering == "paper":
@@ -148,3 +150,33 @@ def estimate_bytes(n_nodes: int, n_quads: int, n_t6: int, n: int) -> int:
     outputs = 16 * n_nodes + 32 * n_quads + 56 * n_t6
     template = 120 * (n + 1) ** 2  # rr lookup, index templates and their temporaries
     return outputs + template
+
+
+def _refuse_flat(corners: np.ndarray, triangles: np.ndarray, dom: Domain, scheme: str) -> None:
+    """Refuse a decomposition whose quads would have a flat corner, before refining.
+
+    Every six-node triangle of a subregion triangle is a similar copy of it, split the
+    same way into three quads (corner, two mid-edge nodes, centroid), so the quads of the
+    refined mesh have the corner angles of the three quads of each subregion triangle:
+    one with a corner whose sine is under ``TOL.corner_sine`` (a sliver triangle, from a
+    side far shorter than the polygon) would give a mesh that ``validate()`` refuses.
+    """
+    t = corners[triangles]  # (T, 3, 2): A, B, C
+    mid = 0.5 * (t + np.roll(t, -1, axis=1))  # AB, BC, CA
+    g = np.broadcast_to(t.mean(axis=1, keepdims=True), t.shape)
+    xy = np.stack([t, mid, g, np.roll(mid, 1, axis=1)], axis=2).reshape(-1, 4, 2)
+    cross = corner_cross(xy - xy[:, :1])
+    lengths = edge_lengths(xy)
+    sine = np.abs(cross) / np.maximum(np.roll(lengths, 1, axis=1) * lengths, TOL.divisor)
+    worst = float(np.where(cross > 0, sine, -1.0).min())
+    if worst >= TOL.corner_sine:
+        return
+    side = np.hypot(*(np.roll(dom.vertices, -1, axis=0) - dom.vertices).T)
+    i = int(np.argmin(side))
+    across = float(np.hypot(*np.ptp(dom.vertices, axis=0)))
+    raise DegenerateDomainError(
+        f"scheme {scheme!r} cannot mesh this polygon: a subregion triangle is a sliver, its quads "
+        f"would have a corner of sine {max(worst, 0.0):.3g} (under {TOL.corner_sine:g}); the shortest "
+        f"side, {dom.side_names[i]}, is {side[i]:.3g} long, {side[i] / across:.3g} of the polygon's "
+        f"{across:.3g} across (drop a near-duplicate vertex, or use scheme='mapped' or 'pieces')"
+    )

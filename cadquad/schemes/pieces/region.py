@@ -19,7 +19,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cadquad._base import memory
-from cadquad._base.tolerance import TOL, model_scale
+from cadquad._base.tolerance import TOL, model_scale, size_met
 from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import EDGE_SLACK, Field, is_graded, size_field
 from cadquad.errors import (
@@ -99,8 +99,8 @@ def mesh_pieces(
     )
     out = mesh_region(region, float(size), scheme, smooth, params)
     longest = longest_edge(out)
-    if longest > float(size) * (1 + TOL.size):
-        raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
+    if not size_met(longest, float(size), float(np.abs(out.points).max(initial=0.0))):
+        raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest!r}")
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         raise InvalidMeshError(

@@ -1,0 +1,85 @@
+"""Session 26's sweep (``benchmarks/fuzz.py``): what it found, each fixed, each tested."""
+
+import numpy as np
+import pytest
+
+import cadquad
+from cadquad.errors import CadquadError, DegenerateDomainError
+
+# fuzz.py --seed 2612 case 2612490895: a pentagon 1.6 across, far from the origin, two
+# vertices 2.7e-7 apart. The paper's subregion triangle on that side is a sliver: the
+# quads of `scheme="quads"` had corners of sine 4e-7 and validate() refused the mesh
+# mesh() had returned.
+NEAR_DUPLICATE = [
+    (-15038.99879678002, 16762.3449148259),
+    (-15039.504349020892, 16763.16920610734),
+    (-15040.048863525448, 16762.359385931406),
+    (-15040.0488633254, 16762.359385752312),
+    (-15039.563464775534, 16761.924831253247),
+]
+
+
+@pytest.mark.parametrize("scheme", ["quads", "fan"])
+@pytest.mark.parametrize("opts", [{"divisions": 2}, {"divisions": 12}, {"size": 0.1}])
+def test_paper_schemes_refuse_a_sliver_subregion(scheme, opts):
+    with pytest.raises(DegenerateDomainError, match=r"sine 4\.\d+e-07.*side_2, is 2\.69e-07 long"):
+        cadquad.mesh(NEAR_DUPLICATE, scheme=scheme, **opts)
+
+
+@pytest.mark.parametrize(
+    "opts", [{"scheme": "mapped", "divisions": 4}, {"size": 0.1}, {"scheme": "pieces", "size": 0.1}]
+)
+def test_other_schemes_mesh_the_near_duplicate_soundly(opts):
+    cadquad.mesh(NEAR_DUPLICATE, **opts).validate()
+
+
+def _near_duplicate_polygon(rng):
+    k = int(rng.integers(4, 12))
+    t = np.sort(rng.uniform(0, 2 * np.pi, k))
+    v = np.c_[np.cos(t), rng.uniform(0.3, 1) * np.sin(t)]
+    i = int(rng.integers(k))
+    gap = 10.0 ** rng.uniform(-9, -3)
+    d = v[(i + 1) % k] - v[i]
+    w = np.insert(v, i + 1, v[i] + gap * d / np.hypot(*d), axis=0)
+    return w * 10.0 ** rng.uniform(-3, 3) + rng.uniform(-1, 1, 2) * 10.0 ** rng.uniform(0, 5)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_near_duplicate_vertices_never_give_an_invalid_mesh(seed):
+    """Every scheme either refuses such a polygon with a clear error or meshes it soundly."""
+    rng = np.random.default_rng(seed)
+    v = _near_duplicate_polygon(rng)
+    for scheme in ("quads", "fan", "mapped", None):
+        try:
+            m = cadquad.mesh(v, scheme=scheme, divisions=int(rng.choice([2, 4, 8])))
+        except CadquadError as e:
+            assert str(e) and "\n" not in str(e)
+            continue
+        m.validate()
+
+
+def test_default_scheme_takes_the_pieces_for_a_sliver_subregion():
+    """No scheme asked: where no mapped layout is valid and the paper's scheme refuses a
+    sliver, the pieces mesh the polygon, and both fallbacks are recorded."""
+    v = _near_duplicate_polygon(np.random.default_rng(5))
+    m = cadquad.mesh(v, divisions=4)
+    m.validate()
+    assert m.scheme == "pieces"
+    assert [(f.from_scheme, f.to_scheme) for f in m.info.fallbacks] == [
+        ("mapped", "quads"),
+        ("quads", "pieces"),
+    ]
+    assert "sliver" in m.info.fallbacks[-1].why
+    with pytest.raises(DegenerateDomainError, match="sliver"):  # asked for, the refusal stands
+        cadquad.mesh(v, scheme="quads", divisions=4)
+
+
+def test_size_met_far_from_the_origin():
+    """A pieces mesh 13 km from the origin with 0.44 mm edges: its longest edge was 3.4e-9
+    of the size over it by the coordinates' own rounding, and mesh() raised
+    MeshTooLargeError ("could not meet size") though the user asked only divisions=4."""
+    v = _near_duplicate_polygon(np.random.default_rng(0))
+    assert np.abs(v).max() > 1e4
+    m = cadquad.mesh(v, divisions=4)
+    m.validate()
+    assert m.scheme == "pieces"
