@@ -40,6 +40,7 @@ import numpy as np
 import shapely
 
 import cadquad
+from cadquad._base.tolerance import size_met
 from cadquad.domains import sizing
 from cadquad.errors import CadquadError
 
@@ -91,7 +92,7 @@ def random_ring(rng: np.random.Generator) -> np.ndarray:
     if rng.random() < 0.2:  # a tiny side next to long ones
         i = int(rng.integers(len(ring)))
         a, b = ring[i], ring[(i + 1) % len(ring)]
-        eps = 10.0 ** rng.uniform(-7, -2)
+        eps = 10.0 ** rng.uniform(-10, -2)
         ring = np.insert(ring, i + 1, a + eps * (b - a), axis=0)
     if rng.random() < 0.15:  # a duplicate vertex
         i = int(rng.integers(len(ring)))
@@ -192,13 +193,12 @@ def _check_promises(m: cadquad.QuadMesh, opts: dict, poly: shapely.Polygon, what
     length = np.hypot(*(b - a).T)
     if isinstance(size, (int, float)):
         limit = np.full(len(length), float(size))
-        slack = 1.0 + 1e-9
     else:
-        limit = sizing.size_field(size, poly.bounds)((a + b) / 2)
-        slack = sizing.EDGE_SLACK * (1.0 + 1e-9)
+        limit = sizing.EDGE_SLACK * sizing.size_field(size, poly.bounds)((a + b) / 2)
     over = length / limit
-    if over.max() > slack:
-        i = int(np.argmax(over))
+    reach = float(np.abs(m.points).max())
+    i = int(np.argmax(over))
+    if not size_met(length[i], limit[i], reach):  # the documented rounding allowance
         raise Failure(
             "edge over size",
             f"{what}: scheme {m.scheme}: an edge {length[i]:.6g} long, {over[i]:.4f} x the size {limit[i]:.6g}",

@@ -83,3 +83,28 @@ def test_size_met_far_from_the_origin():
     m = cadquad.mesh(v, divisions=4)
     m.validate()
     assert m.scheme == "pieces"
+
+
+@pytest.mark.parametrize(
+    "opts", [{"divisions": 4}, {"size": cadquad.Refine(near=[(0.0, 0.0)], size=0.05, growth=1.3)}]
+)
+def test_pieces_name_a_tiny_side_they_cannot_mesh(opts):
+    """Two vertices 1.2e-8 of the polygon apart on a thin pentagon: the pieces' quads there
+    had corners of sine 2.5e-8 and the error said "please report it"; now it names the side."""
+    v = _near_duplicate_polygon(np.random.default_rng(23))
+    v = (v - v.mean(axis=0)) / np.ptp(v[:, 0])  # about the origin, 1 across
+    with pytest.raises(
+        DegenerateDomainError, match=r"side \d+ from .* long, [\d.e-]+ of the size.*remove one"
+    ):
+        cadquad.mesh(v, scheme="pieces", **opts)
+
+
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+def test_a_side_of_a_few_ulps_far_out_is_refused(scheme):
+    """A square 1e-9 across 9e4 from the origin (ulp 1.5e-11) with a vertex 3 ulps from a
+    corner: the pieces made quads with coinciding nodes ("please report it")."""
+    base = np.array([69164.7, -59325.3])
+    ulp = np.spacing(np.abs(base).max())
+    v = base + np.array([[0, 0], [3 * ulp, 0], [1e-9, 0], [1e-9, 1e-9], [0, 1e-9]])
+    with pytest.raises(DegenerateDomainError, match="too short to halve.*float64's rounding"):
+        cadquad.mesh(v, scheme=scheme, size=2e-10)

@@ -44,6 +44,10 @@ class Tolerances:
     #: scaled Jacobian there) is below this is collinear: :meth:`QuadMesh.validate`
     #: rejects the quad (a triangle in disguise, convex by rounding only).
     corner_sine: float = 1e-6
+    #: A side shorter than this times the size is named as the cause when the pieces'
+    #: mesh fails validation (two vertices all but coinciding: the quads at them get a
+    #: flat corner), instead of an unknown failure.
+    tiny_side: float = 1e-5
     #: Relative tolerance of :meth:`QuadMesh.validate`'s area check.
     area_check: float = 1e-10
     #: Units in the last place of a mesh's largest coordinate that a node on a slanted side

@@ -23,7 +23,6 @@ from cadquad._base.tolerance import TOL, model_scale, size_met
 from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import EDGE_SLACK, Field, is_graded, size_field
 from cadquad.errors import (
-    DegenerateDomainError,
     DomainError,
     InvalidMeshError,
     MeshTooLargeError,
@@ -41,6 +40,7 @@ from cadquad.schemes.pieces.boundary import (
 from cadquad.schemes.pieces.layered import mesh_layered
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
+from cadquad.schemes.pieces.sides import check_halvable, refuse_tiny_side
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
@@ -88,7 +88,7 @@ def mesh_pieces(
         raise ParameterError(
             f"numbering='paper' is the paper's numbering of a quadrilateral; not for {scheme!r}"
         )
-    _check_halvable(region)
+    check_halvable(region)
     if size is None:
         size = size_for_divisions(region, divisions) if divisions is not None else default_size(region)
     if is_graded(size):
@@ -103,33 +103,12 @@ def mesh_pieces(
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest!r}")
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
+        refuse_tiny_side(region, float(size), problems)
         raise InvalidMeshError(
             f"cadquad could not mesh this region validly at size={float(size):g} (please report it); "
             + "; ".join(problems)
         )
     return out
-
-
-def _check_halvable(region: shapely.Polygon | shapely.MultiPolygon) -> None:
-    """Refuse a side too short to halve: every coarse segment of the pieces gets a node at
-    its midpoint, and :meth:`QuadMesh.validate` takes nodes closer than ``TOL.length`` times
-    the model's size in both coordinates for one node. A side under twice that (in x and in
-    y) is accepted as a side, but its midpoint would coincide with its ends."""
-    eps = TOL.length * model_scale(shapely.get_coordinates(region))
-    rings = ring_arrays(region)
-    for p, part in enumerate(rings):  # a loop over rings: their sides are vectorized
-        for r, ring in enumerate(part):
-            extent = np.abs(np.diff(ring, axis=0)).max(axis=1)
-            short = np.flatnonzero(extent < 2.0 * eps)
-            if short.size:
-                i = int(short[0])
-                x, y = ring[i]
-                raise DegenerateDomainError(
-                    f"{ring_name(p, r, len(rings))}: side {i} from (x={x:.6g}, y={y:.6g}) is "
-                    f"{float(np.hypot(*(ring[i + 1] - ring[i]))):.3g} long, too short to halve: its "
-                    f"midpoint node would coincide with its ends (nodes closer than {eps:.3g} are one); "
-                    f"make it at least {2.0 * eps:.3g} long in x or y, or remove a vertex"
-                )
 
 
 def _mesh_graded(
@@ -162,6 +141,7 @@ def _mesh_graded(
         )
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
+        refuse_tiny_side(region, size, problems)
         raise InvalidMeshError(
             "cadquad could not mesh this region validly with the size field (please report it); "
             + "; ".join(problems)
