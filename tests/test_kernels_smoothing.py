@@ -128,3 +128,31 @@ def test_corner_by_corner_helpers_equal_the_geometry_kernels_to_the_bit():
     convex = sm._convex(xy)
     assert np.array_equal(convex, corner_cross(xy - xy[:, :1]).min(axis=1) > 0)
     assert 0 < convex.sum() < len(xy)  # both kinds are there
+
+
+def _jittered_patch(seed, jitter, offset):
+    """A 5 x 5 node grid (16 quads) with its interior nodes moved at random (all convex)."""
+    rng = np.random.default_rng(seed)
+    ij = np.stack(np.meshgrid(np.arange(5.0), np.arange(5.0)), axis=-1).reshape(-1, 2)
+    inside = (ij > 0).all(axis=1) & (ij < 4).all(axis=1)
+    ij[inside] += rng.uniform(-jitter, jitter, (int(inside.sum()), 2))
+    k = np.arange(25).reshape(5, 5)[:4, :4].ravel()
+    return ij + [offset, 0.0], np.column_stack([k, k + 1, k + 6, k + 5]), ~inside
+
+
+def test_improve_worst_groups_need_not_be_contiguous():
+    # Two faces' patches in one call, one much worse than the other: each group's worst
+    # is its own whatever the order of the quads (a face's quads may come interleaved).
+    pa, qa, fa = _jittered_patch(1, 0.45, 0.0)
+    pb, qb, fb = _jittered_patch(3, 0.45, 10.0)
+    points, fixed = np.vstack([pa, pb]), np.concatenate([fa, fb])
+    quads = np.vstack([qa, qb + 25])
+    group = np.repeat([0, 1], 16)
+    sj0 = scaled_jacobian(points[quads])
+    assert sj0[:16].min() < 0.4 < sj0[16:].min() < 0.75  # both have work, at different levels
+    p = improve_worst(points, quads, ~fixed, group=group)
+    perm = np.column_stack([np.arange(16), np.arange(16, 32)]).ravel()  # a, b, a, b, ...
+    p_mixed = improve_worst(points, quads[perm], ~fixed, group=group[perm])
+    assert np.array_equal(p_mixed, p)
+    sj = scaled_jacobian(p[quads])
+    assert sj[:16].min() > sj0[:16].min() and sj[16:].min() > sj0[16:].min()

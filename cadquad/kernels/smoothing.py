@@ -381,9 +381,9 @@ def improve_worst(
 
     Only the quads within :data:`WORST_RINGS` rings of those below ``below`` take part
     (a node that is also in a quad outside them stays), so the rounds cost what the bad
-    region holds, not the whole mesh. ``group`` (one label per quad, non-decreasing:
-    say the faces of a part, meshed one after another) makes "the worst" each group's
-    own, so one call serves many faces at once.
+    region holds, not the whole mesh. ``group`` (one label per quad, in any order:
+    say the face each quad belongs to) makes "the worst" each group's own, so one call
+    serves many faces at once.
     Vectorized over the nodes of a round; the loop is over rounds.
     """
     p = np.array(points, dtype=np.float64)
@@ -437,6 +437,7 @@ def _improve_region(
     ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
     angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+    dir_x, dir_y = dirs[:, 0, None], dirs[:, 1, None]  # (8, 1): once, not per round
     scale = np.full(n, 0.2)
     rng = np.random.default_rng(0)
     # No side may end shorter than a quarter of the node's shortest side at the start
@@ -451,7 +452,9 @@ def _improve_region(
     pri = np.full(n, -1.0)
     mark = np.zeros(n, dtype=bool)
     idle = 0
-    gid = np.zeros(len(quads), dtype=np.int64) if group is None else group
+    # Each quad's group as 0, 1, ... (one group: no per-group minimum to take).
+    gid = np.zeros(len(quads), dtype=np.int64) if group is None else np.unique(group, return_inverse=True)[1]
+    n_groups = int(gid.max(initial=0)) + 1
     # The longest side allowed, once (max_edge: a number, or one per quad).
     limit = per_quad = None
     if max_edge is not None:
@@ -467,11 +470,13 @@ def _improve_region(
         if not len(cand):
             break
         # The worst first: quads within a band above the current minimum (each group's).
-        g = gid[cand]
-        new_g = np.empty(len(g), dtype=bool)
-        new_g[:1] = True
-        np.not_equal(g[1:], g[:-1], out=new_g[1:])
-        worst = np.minimum.reduceat(low_c, np.flatnonzero(new_g))[np.cumsum(new_g) - 1]
+        if n_groups == 1:
+            worst = low_c.min()
+        else:  # a scatter of minima: fewer calls than finding runs, and any order works
+            g = gid[cand]
+            group_worst = np.full(n_groups, np.inf)
+            np.minimum.at(group_worst, g, low_c)
+            worst = group_worst[g]
         bad = cand[low_c < worst + WORST_BAND]
         mark[quads[bad]] = True
         nodes = np.flatnonzero(mark)  # the bad quads' nodes, once each (sorted)
@@ -510,7 +515,7 @@ def _improve_region(
         # The eight trial positions of a at once, (8, S); only the three corners next
         # to a and its two sides change (the scaled Jacobian, corner by corner).
         st = step[owner]
-        atx, aty = ax + st * dirs[:, 0, None], ay + st * dirs[:, 1, None]
+        atx, aty = ax + st * dir_x, ay + st * dir_y
         dax, day, abx, aby = atx - dx, aty - dy, bx - atx, by - aty
         l_da, l_ab = np.sqrt(dax * dax + day * day), np.sqrt(abx * abx + aby * aby)
         # The trial quads' scaled Jacobians, corners a, b, c, d between edges da, ab, bc, cd.
