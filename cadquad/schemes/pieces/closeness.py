@@ -41,14 +41,17 @@ def close_hits(
     total = np.bincount(which, weights=step)[which]
     lines = shapely.linestrings(np.stack([seg_a, seg_b], axis=1))
     cap = gap * sizes(0.5 * (seg_a + seg_b))
+    # Each segment asks within its own cap (a pair counts within the smaller of its two):
+    # one distance for all, the largest cap, had a graded ring's fine segments ask as far as
+    # its coarsest ones, about every fine segment (a 200-gon refined at growth 2: 250 s).
     if among is None:
-        a, b = shapely.STRtree(lines).query(lines, predicate="dwithin", distance=float(cap.max()))
+        a, b = shapely.STRtree(lines).query(lines, predicate="dwithin", distance=cap)
         keep = a < b
     else:
         # Only the flagged segments asked about: on a fine ring next to little room, every
         # segment is near hundreds of others, and asking for all of them costs their square.
         ask = np.flatnonzero(among)
-        a, b = shapely.STRtree(lines).query(lines[ask], predicate="dwithin", distance=float(cap.max()))
+        a, b = shapely.STRtree(lines).query(lines[ask], predicate="dwithin", distance=cap[ask])
         a = ask[a]
         keep = (a < b) | ~among[b]  # a pair of two flagged segments is found from both: once
     a, b = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
