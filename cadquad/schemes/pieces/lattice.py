@@ -185,9 +185,14 @@ def interior(
     # (A graded size refines anywhere: every cell is looked at.)
     near = (d0 < params.far * step).ravel() | (sizes is not None)
     flagged0 = np.zeros(mx * my, dtype=bool)
-    flagged0[near] = field.at(centre[near]) < params.split_below * step
+    f0 = field.at(centre[near])
+    flagged0[near] = f0 < params.split_below * step
     flagged0 = flagged0.reshape(mx, my)
-    nodes, level_of = _refined_nodes(grid, cells[flagged0.ravel()], field, step, max(lx, ly), params)
+    # (A graded size's half levels need the field at the flagged cells' centres.)
+    at_flagged = f0[f0 < params.split_below * step] if sizes is not None and params.half_levels else None
+    nodes, level_of = _refined_nodes(
+        grid, cells[flagged0.ravel()], field, step, max(lx, ly), params, at_flagged
+    )
     # Level-0 nodes: safe (no test needed) when every cell around is inside and far.
     pad_d = np.full((mx + 2, my + 2), -np.inf)  # np.pad's result, without its overhead
     pad_d[1:-1, 1:-1] = d0
@@ -244,20 +249,37 @@ def _refined_nodes(
     step: float,
     longer: float,
     params: PiecesParams,
+    at_cells: NDArray[np.float64] | None = None,
 ) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
     """The nodes the quadtree adds (in level-0 cells) and their levels: each flagged cell
     split in four, its children flagged again while the size field at their centre stays
-    below ``split_below`` of their side (a loop over levels, at most 39)."""
+    below ``split_below`` of their side (a loop over levels, at most 39).
+
+    ``at_cells``: the size field at the flagged cells' centres, given for half levels (a
+    graded size): a flagged cell whose field is at least ``split_below`` of its side over
+    ``sqrt 2`` gets its centre node only, which with its corners is a lattice turned 45
+    degrees, ``sqrt 2`` finer; the levels then step by ``sqrt 2``, not 2, and the cells
+    keep nearer the size (every graded node is triangulated: the band pairs the turned
+    lattice's triangles into squares as it does the upright one's).
+    """
     nodes, level_of = [], []
+    half = at_cells is not None
     for level in range(1, 40):
         if not len(cells) or step / 2**level < TOL.finest * longer:
             break
+        if half:
+            only = at_cells >= params.split_below * step / 2 ** (level - 1) / math.sqrt(2.0)
+            nodes.append((2 * cells[only] + 1).astype(np.float64) / 2**level)
+            level_of.append(np.full(int(only.sum()), level - 0.5))
+            cells = cells[~only]
         kids = (2 * cells[:, None, :] + np.array([[1, 0], [0, 1], [1, 1], [2, 1], [1, 2]])).reshape(-1, 2)
         kids = unique_pairs(kids)
         nodes.append(kids.astype(np.float64) / 2**level)
         level_of.append(np.full(len(kids), float(level)))
         cells = (2 * cells[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])).reshape(-1, 2)
-        cells = cells[field.at(grid.xy(cells + 0.5, 2**level)) < params.split_below * step / 2**level]
+        f = field.at(grid.xy(cells + 0.5, 2**level))
+        split = f < params.split_below * step / 2**level
+        cells, at_cells = cells[split], (f[split] if half else None)
     return nodes, level_of
 
 

@@ -204,13 +204,13 @@ def _layered(
         # The rows and the pieces' band together: the interface between them moves too.
         nodes, local = np.unique(all_quads[band], return_inverse=True)
         method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
-        cap = band_edge_caps(out, size) if graded else float(size)  # type: ignore[arg-type]
+        cap = band_edge_caps(out, size, params) if graded else float(size)  # type: ignore[arg-type]
         moved, _report = smoothing.smooth(
             all_points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
         )
         all_points = all_points.copy()
         all_points[nodes] = moved
         out = replace(out, points=all_points)
-    caps = band_edge_caps(out, size) if graded else float(size)  # type: ignore[arg-type]
+    caps = band_edge_caps(out, size, params) if graded else float(size)  # type: ignore[arg-type]
     out = replace(out, points=improve_faces([out], caps)[0])
     return out, notes, steps

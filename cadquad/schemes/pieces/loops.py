@@ -115,16 +115,25 @@ def mesh_loops(
     fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band, node)
     if improve and len(fm.band):
         fm = replace(
-            fm, points=improve_faces([fm], band_edge_caps(fm, size) if isinstance(size, Field) else size)[0]
+            fm,
+            points=improve_faces([fm], band_edge_caps(fm, size, params) if isinstance(size, Field) else size)[
+                0
+            ],
         )
     return fm
 
 
-def band_edge_caps(fm: FaceMesh, size: Field) -> NDArray[np.float64]:
+def band_edge_caps(fm: FaceMesh, size: Field, params: PiecesParams = DEFAULT) -> NDArray[np.float64]:
     """For a graded size: the longest edge each of the face's band quads may have while its
     worst quads are raised (:func:`~cadquad.schemes.pieces.improve.improve_faces`), the
-    size at its edges' midpoints, the smallest."""
-    return _quad_caps(fm.points, fm.quads[fm.band], size)
+    size at its edges' midpoints, the smallest, times
+    :attr:`~cadquad.schemes.pieces.params.PiecesParams.graded_cell` (the lattice's cells
+    and the split's quads are allowed that much: a cap at the size itself held the nodes
+    of edges near it still, and the worst quads with them)."""
+    caps = _quad_caps(fm.points, fm.quads[fm.band], size)
+    if not len(caps):
+        return caps
+    return _varying(float(caps.max()), float(caps.min()), params).graded_cell * caps
 
 
 def _quad_caps(points: NDArray[np.float64], quads: NDArray[np.int64], size: Field) -> NDArray[np.float64]:
@@ -146,13 +155,24 @@ def _shared_nodes(coarse: NDArray[np.float64]) -> NDArray[np.int64] | None:
     return (np.cumsum(keep) - 1)[first[inv.ravel()]]
 
 
-def _largest(size: Field, coarse: NDArray[np.float64]) -> float:
+def _largest(size: Field, coarse: NDArray[np.float64]) -> tuple[float, float]:
     """A graded size's largest value over the face (the lattice's coarsest spacing is
-    twice that): at the boundary nodes and on a 33 x 33 grid over their box."""
+    twice that) and its smallest: at the boundary nodes and on a 33 x 33 grid over their
+    box."""
     lo, hi = coarse.min(axis=0), coarse.max(axis=0)
     t = np.linspace(0.0, 1.0, 33)
     gx, gy = np.meshgrid(lo[0] + t * (hi[0] - lo[0]), lo[1] + t * (hi[1] - lo[1]), indexing="ij")
-    return float(size(np.vstack([coarse, np.column_stack([gx.ravel(), gy.ravel()])])).max())
+    v = size(np.vstack([coarse, np.column_stack([gx.ravel(), gy.ravel()])]))
+    return float(v.max()), float(v.min())
+
+
+def _varying(largest: float, smallest: float, params: PiecesParams) -> PiecesParams:
+    """``params`` for a size that varies; for one that does not (a constant callable, meshed
+    as its number is) without the graded steps: no :attr:`PiecesParams.graded_cell`
+    allowance, no half levels."""
+    if largest > smallest * (1 + TOL.size):
+        return params
+    return replace(params, graded_cell=1.0, half_levels=False)
 
 
 def _mesh_unit_loops(
@@ -186,8 +206,11 @@ def _mesh_unit_loops(
     nb = len(coarse)
     split: tuple[PlanarPieces, tuple[Any, Any, Any]] | None = None
     graded = isinstance(size, Field)
-    top = _largest(size, coarse) if graded else size  # type: ignore[arg-type]
-    twice = _scaled(size, 2.0)
+    top, least = _largest(size, coarse) if graded else (size, size)  # type: ignore[assignment]
+    if graded:
+        params = _varying(top, least, params)  # type: ignore[arg-type]
+    cell = params.graded_cell if graded else 1.0
+    twice = _scaled(size, 2.0 * cell)
     for attempt in range(6):
         spacing = 2.0 * top * 0.85**attempt
         # A graded lattice: cells split while above twice the size (the quadtree splits
@@ -195,7 +218,9 @@ def _mesh_unit_loops(
         # constant one.
         # (A cell exactly twice the size stays whole, not split by rounding.)
         lattice_size = (
-            _scaled(size, params.split_below * 2.0 * 0.85**attempt * (1 + TOL.size)) if graded else None
+            _scaled(size, params.split_below * 2.0 * cell * 0.85**attempt * (1 + TOL.size))
+            if graded
+            else None
         )
         state, add = None, None
         # The count of each kind of added node the round before: the rounds stop when
@@ -259,7 +284,7 @@ def _mesh_unit_loops(
     points, quads = points[order], rank[quads]
     cusp = cusp_starts(coarse, segments, loop, params.cusp_corner)[0]
     if cusp.any():  # a zero-degree corner: its quads placed anew (the split's are not convex)
-        caps = _quad_caps(points, quads, size) if graded else np.full(len(quads), float(size))  # type: ignore[arg-type]
+        caps = cell * _quad_caps(points, quads, size) if graded else np.full(len(quads), float(size))  # type: ignore[arg-type]
         points = open_cusps(points, quads, nb + len(mids), segments[cusp, 0], caps)
     band = np.zeros(0, dtype=np.int64)
     if smooth:
@@ -271,7 +296,7 @@ def _mesh_unit_loops(
             sub = quads[band]
             nodes, local = np.unique(sub, return_inverse=True)
             method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
-            cap = _quad_caps(points, sub, size) if graded else size
+            cap = cell * _quad_caps(points, sub, size) if graded else size
             moved, _report = smoothing.smooth(
                 points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
             )
@@ -285,7 +310,7 @@ def _mesh_unit_loops(
                     quads,
                     band,
                     nb + len(mids),
-                    _quad_caps(points, quads[band], size) if graded else size,
+                    cell * _quad_caps(points, quads[band], size) if graded else size,
                     min_sj=params.cleanup_min_sj,
                     rounds=params.cleanup_rounds,
                     swaps=params.cleanup_swaps,

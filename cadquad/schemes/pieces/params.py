@@ -46,6 +46,18 @@ class PiecesParams:
     #: A lattice cell is split in four while the size field at its centre is below
     #: this fraction of its side (so spacings halve towards fine boundary segments).
     split_below: float = 0.8
+    #: With a graded size, a lattice cell stays whole while its side is at most twice this
+    #: many sizes at its centre (its quads' edges: half the side), a piece edge has no
+    #: midpoint added below twice it, and smoothing and the worst-quad search may stretch
+    #: an edge to it times the size: the split's own allowance
+    #: (:data:`~cadquad.schemes.pieces.split.GRADED_SLACK`), under the promise's 1.25.
+    #: 1.0 (the size itself) is the old behaviour: 8 % more quads on
+    #: ``benchmarks/graded_count.py``'s regions, the caps holding the worst quads down.
+    graded_cell: float = 1.1
+    #: With a graded size, the quadtree steps by ``sqrt 2`` as well as by 2: a cell that
+    #: a turned lattice ``sqrt 2`` finer would fit gets its centre node only
+    #: (:func:`~cadquad.schemes.pieces.lattice.interior`), so cells sit nearer the size.
+    half_levels: bool = True
     #: Cells whose centre is this many spacings from the boundary need no refinement and
     #: no clearance tests for their corners (nor a test against the boundary layer).
     far: float = 3.2
