@@ -57,3 +57,53 @@ def test_count_grows_as_the_far_size_falls():
     # Quads per unit of the integral stay within a band, not 2.4 at one size and 1.4 at
     # the next.
     assert max(ratios) / min(ratios) <= 1.3, ratios
+
+
+def _holed_plate(seed: int) -> tuple[shapely.Polygon, list | object]:
+    """A seeded rectangle with one or two round holes, each faceted at about twice the size
+    asked for there, sized by ``Refine`` near the first hole (even seeds) or by a callable
+    rising across the plate (odd seeds)."""
+    rng = np.random.default_rng(seed)
+    w, hgt = rng.uniform(6.0, 10.0), rng.uniform(4.0, 7.0)
+    h = float(rng.uniform(0.3, 0.5))
+    holes = []
+    for j in range(1 + seed % 2):
+        r = rng.uniform(0.4, 0.9)
+        c = (rng.uniform(r + 0.6, w - r - 0.6), rng.uniform(r + 0.6, hgt - r - 0.6))
+        local = h / 8.0 if seed % 2 == 0 and j == 0 else h * (0.3 + 0.7 * (c[0] - r) / w)
+        t = np.linspace(0.0, 2.0 * np.pi, max(6, int(np.ceil(np.pi * r / local))), endpoint=False)
+        hole = shapely.Polygon(np.column_stack([c[0] + r * np.cos(t), c[1] + r * np.sin(t)]))
+        if all(hole.distance(o) > 0.3 for o in holes):
+            holes.append(hole)
+    region = shapely.box(0.0, 0.0, w, hgt).difference(shapely.union_all(holes))
+    if seed % 2 == 0:
+        return region, [h, Refine(near=holes[0].exterior, size=h / 8.0, growth=1.2)]
+    return region, lambda p: h * (0.3 + 0.7 * np.clip(p[:, 0] / w, 0.0, 1.0))
+
+
+def test_half_levels_and_the_cell_allowance_lower_the_count():
+    """The quadtree's sqrt 2 steps and cells up to ``graded_cell`` sizes (issue 14): fewer
+    quads than the old quadtree (steps of 2, cells up to the size itself, the same
+    parameters otherwise) on every plate, by 8 % or more on average, and every edge still
+    within the promise."""
+    from dataclasses import replace
+
+    from cadquad.domains.region import as_region
+    from cadquad.schemes.pieces.params import DEFAULT
+    from cadquad.schemes.pieces.region import mesh_pieces
+
+    old = replace(DEFAULT, graded_cell=1.0, half_levels=False)
+    falls = []
+    for seed in range(6):
+        region, size = _holed_plate(seed)
+        field = size_field(size, region.bounds)
+        counts = []
+        for params in (old, DEFAULT):
+            m = mesh_pieces(as_region(region), size=size, params=params)
+            m.validate()
+            ratio = edge_size_ratio(m.points, m.edges, field)
+            assert ratio.max() <= EDGE_SLACK, (seed, float(ratio.max()))
+            counts.append(len(m.quads) / graded_count(region, field))
+        assert counts[1] < counts[0], (seed, counts)
+        falls.append(counts[1] / counts[0])
+    assert float(np.mean(falls)) <= 0.92, falls
