@@ -329,7 +329,7 @@ def test_gui_command_under_xvfb(freecad_env, tmp_path):
     assert r["refine_panel_near"] == [r["refine_edge"], r["refine_bore"]] == r["refine_near"]
     assert sorted(r["refine_panel_faces"]) == sorted(r["top"]) == sorted(r["refine_faces"])
     assert r["refine_size"] == 0.6 and r["refine_growth"] == 1.25
-    # Refined: clearly finer (3379 against 1752 with the graded quadtree's sqrt 2 levels,
+    # Refined: clearly finer (3557 against 1752 with the graded quadtree's sqrt 2 levels,
     # which made the refined mesh less over-fine than the 2x this asked before).
     assert r["refine_quads"] > 1.5 * r["quads"]
     assert shot.stat().st_size > 10_000 and shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -92,7 +92,7 @@ def test_half_levels_and_the_cell_allowance_lower_the_count():
     from cadquad.schemes.pieces.params import DEFAULT
     from cadquad.schemes.pieces.region import mesh_pieces
 
-    old = replace(DEFAULT, graded_cell=1.0, half_levels=False)
+    old = replace(DEFAULT, graded_cell=1.0, graded_stretch=1.0, half_levels=False)
     falls = []
     for seed in range(6):
         region, size = _holed_plate(seed)

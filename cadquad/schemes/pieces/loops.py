@@ -127,13 +127,13 @@ def band_edge_caps(fm: FaceMesh, size: Field, params: PiecesParams = DEFAULT) ->
     """For a graded size: the longest edge each of the face's band quads may have while its
     worst quads are raised (:func:`~cadquad.schemes.pieces.improve.improve_faces`), the
     size at its edges' midpoints, the smallest, times
-    :attr:`~cadquad.schemes.pieces.params.PiecesParams.graded_cell` (the lattice's cells
-    and the split's quads are allowed that much: a cap at the size itself held the nodes
-    of edges near it still, and the worst quads with them)."""
+    :attr:`~cadquad.schemes.pieces.params.PiecesParams.graded_stretch` (the split's quads
+    are allowed that much: a cap at the size itself held the nodes of edges near it
+    still, and the worst quads with them)."""
     caps = _quad_caps(fm.points, fm.quads[fm.band], size)
     if not len(caps):
         return caps
-    return _varying(float(caps.max()), float(caps.min()), params).graded_cell * caps
+    return _varying(float(caps.max()), float(caps.min()), params).graded_stretch * caps
 
 
 def _quad_caps(points: NDArray[np.float64], quads: NDArray[np.int64], size: Field) -> NDArray[np.float64]:
@@ -168,11 +168,11 @@ def _largest(size: Field, coarse: NDArray[np.float64]) -> tuple[float, float]:
 
 def _varying(largest: float, smallest: float, params: PiecesParams) -> PiecesParams:
     """``params`` for a size that varies; for one that does not (a constant callable, meshed
-    as its number is) without the graded steps: no :attr:`PiecesParams.graded_cell`
-    allowance, no half levels."""
+    as its number is) without the graded steps: no :attr:`PiecesParams.graded_cell` or
+    :attr:`PiecesParams.graded_stretch` allowance, no half levels."""
     if largest > smallest * (1 + TOL.size):
         return params
-    return replace(params, graded_cell=1.0, half_levels=False)
+    return replace(params, graded_cell=1.0, graded_stretch=1.0, half_levels=False)
 
 
 def _mesh_unit_loops(
@@ -284,7 +284,11 @@ def _mesh_unit_loops(
     points, quads = points[order], rank[quads]
     cusp = cusp_starts(coarse, segments, loop, params.cusp_corner)[0]
     if cusp.any():  # a zero-degree corner: its quads placed anew (the split's are not convex)
-        caps = cell * _quad_caps(points, quads, size) if graded else np.full(len(quads), float(size))  # type: ignore[arg-type]
+        caps = (
+            params.graded_stretch * _quad_caps(points, quads, size)
+            if graded
+            else np.full(len(quads), float(size))
+        )  # type: ignore[arg-type]
         points = open_cusps(points, quads, nb + len(mids), segments[cusp, 0], caps)
     band = np.zeros(0, dtype=np.int64)
     if smooth:
@@ -296,7 +300,7 @@ def _mesh_unit_loops(
             sub = quads[band]
             nodes, local = np.unique(sub, return_inverse=True)
             method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
-            cap = cell * _quad_caps(points, sub, size) if graded else size
+            cap = params.graded_stretch * _quad_caps(points, sub, size) if graded else size
             moved, _report = smoothing.smooth(
                 points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
             )
@@ -310,7 +314,7 @@ def _mesh_unit_loops(
                     quads,
                     band,
                     nb + len(mids),
-                    cell * _quad_caps(points, quads[band], size) if graded else size,
+                    params.graded_stretch * _quad_caps(points, quads[band], size) if graded else size,
                     min_sj=params.cleanup_min_sj,
                     rounds=params.cleanup_rounds,
                     swaps=params.cleanup_swaps,

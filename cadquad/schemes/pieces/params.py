@@ -47,13 +47,18 @@ class PiecesParams:
     #: this fraction of its side (so spacings halve towards fine boundary segments).
     split_below: float = 0.8
     #: With a graded size, a lattice cell stays whole while its side is at most twice this
-    #: many sizes at its centre (its quads' edges: half the side), a piece edge has no
-    #: midpoint added below twice it, and smoothing and the worst-quad search may stretch
-    #: an edge to it times the size: the split's own allowance
-    #: (:data:`~cadquad.schemes.pieces.split.GRADED_SLACK`), under the promise's 1.25.
-    #: 1.0 (the size itself) is the old behaviour: 8 % more quads on
-    #: ``benchmarks/graded_count.py``'s regions, the caps holding the worst quads down.
-    graded_cell: float = 1.1
+    #: many sizes at its centre (its quads' edges: half the side), and a piece edge has no
+    #: midpoint added below twice it. 1.0 (the size itself) is the old behaviour; 1.1 (the
+    #: split's own allowance) made under 1 % fewer quads on ``benchmarks/graded_count.py``'s
+    #: regions but left a centre node in the corner piece at the quarter plate's hole
+    #: (h = 0.8, ``tests/test_pieces_corners.py``), splitting its right angle.
+    graded_cell: float = 1.05
+    #: With a graded size, smoothing and the worst-quad search may stretch an edge to this
+    #: many sizes at its midpoint: the split's own allowance
+    #: (:data:`~cadquad.schemes.pieces.split.GRADED_SLACK`), under the promise's 1.25. At
+    #: 1.0 (before) the caps held still the nodes of edges near the size, and the worst
+    #: quads with them (docs/graded.md).
+    graded_stretch: float = 1.1
     #: With a graded size, the quadtree steps by ``sqrt 2`` as well as by 2: a cell that
     #: a turned lattice ``sqrt 2`` finer would fit gets its centre node only
     #: (:func:`~cadquad.schemes.pieces.lattice.interior`), so cells sit nearer the size.
