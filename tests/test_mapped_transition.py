@@ -14,7 +14,8 @@ import shapely
 import cadquad
 from cadquad._base.tolerance import TOL
 from cadquad.api import MAPPED_BLOWUP
-from cadquad.schemes.mapped import grid, layouts
+from cadquad.kernels.validity import strictly_convex
+from cadquad.schemes.mapped import graded, grid, layouts, transition
 from cadquad.schemes.mapped.intervals import needed, relaxed
 from cadquad.schemes.mapped.transition import patch_counts, patch_grid, templates
 
@@ -50,8 +51,10 @@ def _patch(n, corners):
     return tuple(ids), xy, np.array(pts), np.stack([ring, np.roll(ring, -1)], axis=1)
 
 
+@pytest.mark.parametrize("graded", [False, True])
 @pytest.mark.parametrize("thresholds", [(1, 1), (99, 99)])
-def test_every_transition_patch_is_conforming_convex_and_counted(thresholds):
+def test_every_transition_patch_is_conforming_convex_and_counted(thresholds, graded, monkeypatch):
+    monkeypatch.setattr(transition, "GRADED", graded)  # graded: stacked sub-patches where they save quads
     corners = [(0.0, 0.0), (3.0, 0.2), (2.6, 2.1), (0.3, 2.4)]
     area = shapely.Polygon(corners).area
     for n in COUNTS:
@@ -262,3 +265,67 @@ def test_divisions_meshes_do_not_change(name, monkeypatch):
     monkeypatch.setattr(layouts, "TRANSITIONS", False)
     tied = cadquad.mesh(name, scheme="mapped", divisions=6)
     assert np.array_equal(m.points, tied.points) and np.array_equal(m.quads, tied.quads)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_sized_meshes_with_graded_transitions_keep_every_invariant(family, monkeypatch):
+    # Graded transition patches (stacked sub-patches), wherever they need fewer quads.
+    monkeypatch.setattr(grid, "RESCUE_ONLY", False)
+    monkeypatch.setattr(transition, "GRADED", True)
+    rng = np.random.default_rng(29 + FAMILIES.index(family))
+    split = 0
+    for _ in range(6):
+        v = _polygon(family, rng)
+        area = shapely.Polygon(v).area
+        h = math.sqrt(area / float(np.exp(rng.uniform(np.log(30), np.log(1500)))))
+        m = cadquad.mesh(v, size=h)
+        m.validate()
+        check_mesh(m, v)  # conforming, strictly convex, the polygon covered once
+        ends = m.points[m.edges]
+        assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
+        if m.scheme == "mapped" and not m.info.fallbacks:
+            assert len(m.quads) <= MAPPED_BLOWUP * area / h**2 + 1e-9
+        # Every layout with graded patches at h, built (not only the chosen one): conforming
+        # and counted as its counts said, whether or not its quads are good enough to be taken.
+        for lay in layouts.layouts(v - v.mean(axis=0), [np.zeros(2)], h, sized=True, relax_over=0.0):
+            if lay is None or not lay.thresholds:
+                continue
+            nodes, quads = grid.layout_counts(lay)
+            pts, q = grid.refine_layout(lay)
+            assert (len(pts), len(q)) == (nodes, quads)
+            assert set(np.unique(q)) == set(range(len(pts)))
+            und, cnt = np.unique(
+                np.sort(q[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1), axis=0, return_counts=True
+            )
+            assert set(cnt.tolist()) <= {1, 2}
+            split += any(
+                graded.plan(*transition._framed(n, *transition._plan(n, t)), None) is not None
+                for n, t in (
+                    ((lay.divisions(a, b), lay.divisions(b, c), lay.divisions(d, c), lay.divisions(a, d)), th)
+                    for (a, b, c, d), th in zip(lay.patches, lay.thresholds, strict=True)
+                )
+                if n[0] != n[2] or n[1] != n[3]
+            )
+    assert split, "no layout of the family had a graded patch"
+
+
+def test_graded_patches_give_an_equilateral_triangle_fewer_quads(monkeypatch):
+    # The kites of an equilateral triangle: half-sides 0.5 L against spokes 0.29 L. One
+    # template row per patch carries the half-side's count across (no fewer quads than
+    # tied); stacked sub-patches step the counts down through the depth.
+    v = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, math.sqrt(3) / 2]])
+    v -= v.mean(axis=0)
+    h = 0.02
+    counts = {}
+    for on in (False, True):
+        monkeypatch.setattr(transition, "GRADED", on)
+        lay = layouts.layouts(v, [np.zeros(2)], h, sized=True, relax_over=0.0)[0]
+        # (one row saves nothing here: the layout keeps its tied counts)
+        assert lay.name.startswith("kites") and bool(lay.thresholds) == on
+        pts, quads = grid.refine_layout(lay)
+        xy = pts[quads]
+        assert strictly_convex(xy)
+        ends = xy - np.roll(xy, 1, axis=1)
+        assert np.hypot(ends[..., 0], ends[..., 1]).max() <= 1.1 * h  # (the size loop takes the rest)
+        counts[on] = len(quads)
+    assert counts[True] < 0.9 * counts[False]

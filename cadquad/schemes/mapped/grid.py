@@ -74,7 +74,7 @@ def layout_counts(lay: Layout) -> tuple[int, int]:
             n_inner += (mu - 1) * (mv - 1)
             n_quads += mu * mv
         else:  # unequal opposite counts (sized): a transition patch
-            inner, quads = patch_counts((mu, mv, top, left), lay.thresholds[i])
+            inner, quads = patch_counts((mu, mv, top, left), lay.thresholds[i], lay.geometry(i))
             n_inner += inner
             n_quads += quads
     return len(lay.corners) + n_side + n_inner, n_quads
@@ -112,7 +112,9 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
             inner = tfi(xb, xt, xl, xr)
             block = grid_quads(bottom, top, left, right, nxt)
         else:  # unequal opposite counts (sized): the transition templates' grid
-            inner, block = patch_grid((bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i])
+            inner, block = patch_grid(
+                (bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i], lay.geometry(i)
+            )
         coords[nxt : nxt + len(inner)] = inner
         nxt += len(inner)
         quads[q_at : q_at + len(block)] = block

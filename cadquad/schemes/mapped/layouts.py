@@ -163,6 +163,14 @@ class Layout:
         self.count = relaxed(self.sides, self.constraints(), h, minimum)
         self.thresholds = [(thresholds[2 * j], thresholds[2 * j + 1]) for j in range(len(self.patches))]
 
+    def geometry(self, i: int) -> tuple | None:
+        """Patch ``i``'s sides as polylines (bottom, right, top, left) and the size
+        (for graded transition rows; None without a size)."""
+        if self.h is None:
+            return None
+        a, b, c, d = self.patches[i]
+        return (self.polyline(a, b), self.polyline(b, c), self.polyline(d, c), self.polyline(a, d), self.h)
+
     def polyline(self, a: int, b: int) -> NDArray[np.float64]:
         """The patch side ``a -> b`` as one polyline (a composite one's parts joined)."""
         c = self.composite.get((a, b))
@@ -403,7 +411,8 @@ def _quads(lay: Layout) -> int:
     total = 0
     for i, (a, b, c, d) in enumerate(lay.patches):  # a loop over patches
         n = (lay.divisions(a, b), lay.divisions(b, c), lay.divisions(d, c), lay.divisions(a, d))
-        total += n[0] * n[1] if n[0] == n[2] and n[1] == n[3] else patch_counts(n, lay.thresholds[i])[1]
+        same = n[0] == n[2] and n[1] == n[3]
+        total += n[0] * n[1] if same else patch_counts(n, lay.thresholds[i], lay.geometry(i))[1]
     return total
 
 

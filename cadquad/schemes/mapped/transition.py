@@ -30,6 +30,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from cadquad.schemes.mapped.graded import graded_grid, plan_quads
+
 __all__ = ["patch_counts", "patch_grid", "tfi", "grid_quads", "templates"]
 
 #: A pair's smaller count is carried across the patch (its template row along the side
@@ -37,6 +39,13 @@ __all__ = ["patch_counts", "patch_grid", "tfi", "grid_quads", "templates"]
 #: measured (a template's coarse piece spans three of the finer side's, up to 2.8 x the
 #: size on the random polygons where that side's pieces are not much below it).
 CARRY_SMALLER = np.inf
+
+#: Template rows spread through the patch's depth (:mod:`~cadquad.schemes.mapped.graded`:
+#: stacked sub-patches, each with its own row) where that needs fewer quads; off, as
+#: measured: the kites of an equilateral triangle take 14 % fewer quads but their worst
+#: scaled Jacobian falls to 0.41 (under TRANSITION_MIN_SJ), and on the random polygons of
+#: ``benchmarks/mapped_vs_blossom.py`` no polygon more is mapped (one fewer, docs/mapped.md).
+GRADED = False
 
 # One polyline: its node ids and its points.
 _Side = tuple[NDArray[np.int64], NDArray[np.float64]]
@@ -133,11 +142,39 @@ def _row_quads(p: int, q: int) -> int:
     return (3 * max(p, q) - min(p, q)) // 2  # the coarse count + 3 per template
 
 
-def patch_counts(n: tuple[int, int, int, int], thresholds: tuple[int, int]) -> tuple[int, int]:
+def _turned(sides: list, turn: int, mirror: bool) -> list:
+    """Four sides (bottom, right, top, left; each an array or a tuple of arrays, bottom
+    and top from left to right, left and right from bottom up) in the normal frame."""
+
+    def rev(x):  # noqa: ANN001, ANN202
+        return tuple(y[::-1] for y in x) if isinstance(x, tuple) else x[::-1]
+
+    for _ in range(turn):  # a quarter turn: the right side becomes the bottom
+        bt, rt, tp, lf = sides
+        sides = [rt, rev(tp), lf, rev(bt)]
+    if mirror:  # u -> 1 - u: left and right swap, bottom and top reverse (quads turn clockwise)
+        bt, rt, tp, lf = sides
+        sides = [rev(bt), lf, rev(tp), rt]
+    return sides
+
+
+def patch_counts(
+    n: tuple[int, int, int, int],
+    thresholds: tuple[int, int],
+    geometry: tuple | None = None,
+    graded: bool = True,
+) -> tuple[int, int]:
     """The interior nodes and the quads of the patch with side counts ``n`` (bottom,
     right, top, left; opposite counts unequal somewhere, checked) and the pairs'
-    ``thresholds`` (:attr:`~cadquad.schemes.mapped.layouts.Layout.thresholds`)."""
-    a, b, c, d = _framed(tuple(n), *_plan(tuple(n), thresholds))
+    ``thresholds`` (:attr:`~cadquad.schemes.mapped.layouts.Layout.thresholds`).
+    ``geometry``: the sides' polylines (bottom, right, top, left) and the size, which
+    graded rows follow (:mod:`~cadquad.schemes.mapped.graded`; None: the counts' blend)."""
+    turn, mirror = _plan(tuple(n), thresholds)
+    a, b, c, d = _framed(tuple(n), turn, mirror)
+    sides = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
+    stacked = plan_quads(a, b, c, d, sides, geometry[4] if geometry else 1.0) if GRADED and graded else None
+    if stacked is not None:
+        return 1 + stacked - (a + b + c + d) // 2, stacked
     _check(a, b, c, d)
     quads = _row_quads(a, c)
     if d != b:
@@ -209,6 +246,8 @@ def patch_grid(
     xy: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
     first: int,
     thresholds: tuple[int, int],
+    geometry: tuple | None = None,
+    graded: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """The transition grid of one patch: its new (interior) nodes' points, numbered from
     ``first``, and its quads (counter-clockwise, as the patch).
@@ -224,18 +263,22 @@ def patch_grid(
         The id of the first new node.
     thresholds : (int, int)
         The pairs' thresholds (which count the grid carries, :func:`_plan`).
+    geometry : tuple, optional
+        As :func:`patch_counts` was given it.
+    graded : bool
+        False: one template row (and column), never split (:data:`GRADED` off for this patch).
     """
     counts = tuple(len(i) - 1 for i in ids)
     turn, mirror = _plan(counts, thresholds)
-    sides = list(zip(ids, xy, strict=True))
-    for _ in range(turn):  # a quarter turn: the right side becomes the bottom
-        bt, rt, tp, lf = sides
-        sides = [rt, (tp[0][::-1], tp[1][::-1]), lf, (bt[0][::-1], bt[1][::-1])]
-    if mirror:  # u -> 1 - u: left and right swap, bottom and top reverse (quads turn clockwise)
-        bt, rt, tp, lf = sides
-        sides = [(bt[0][::-1], bt[1][::-1]), lf, (tp[0][::-1], tp[1][::-1]), rt]
+    sides = _turned(list(zip(ids, xy, strict=True)), turn, mirror)
     (ib, xb), (ir, xr), (it, xt), (il, xl) = sides
     a, b, c, d = len(ib) - 1, len(ir) - 1, len(it) - 1, len(il) - 1
+    poly = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
+    made = None
+    if GRADED and graded:
+        made = graded_grid((ib, ir, it, il), (xb, xr, xt, xl), first, poly, geometry[4] if geometry else 1.0)
+    if made is not None:
+        return made[0], made[1][:, ::-1] if mirror else made[1]
     _check(a, b, c, d)
     new: list[NDArray[np.float64]] = []  # the new nodes' points, in id order
     quads: list[NDArray[np.int64]] = []
