@@ -14,6 +14,7 @@ import shapely
 import cadquad
 from cadquad._base.tolerance import TOL
 from cadquad.api import MAPPED_BLOWUP
+from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.kernels.validity import strictly_convex
 from cadquad.schemes.mapped import graded, grid, layouts, transition
 from cadquad.schemes.mapped.intervals import needed, relaxed
@@ -55,6 +56,7 @@ def _patch(n, corners):
 @pytest.mark.parametrize("thresholds", [(1, 1), (99, 99)])
 def test_every_transition_patch_is_conforming_convex_and_counted(thresholds, graded, monkeypatch):
     monkeypatch.setattr(transition, "GRADED", graded)  # graded: stacked sub-patches where they save quads
+    monkeypatch.setattr(transition, "PLACE_TEMPLATES", graded)  # (and the templates' nodes placed)
     corners = [(0.0, 0.0), (3.0, 0.2), (2.6, 2.1), (0.3, 2.4)]
     area = shapely.Polygon(corners).area
     for n in COUNTS:
@@ -329,3 +331,22 @@ def test_graded_patches_give_an_equilateral_triangle_fewer_quads(monkeypatch):
         assert np.hypot(ends[..., 0], ends[..., 1]).max() <= 1.1 * h  # (the size loop takes the rest)
         counts[on] = len(quads)
     assert counts[True] < 0.9 * counts[False]
+
+
+def test_placed_template_nodes_never_lower_a_patch_worst_quad(monkeypatch):
+    # Each template's inner nodes are the best of candidates that include the half-way
+    # points, and the other quads do not move: a patch's worst quad is never lower, and
+    # on skewed patches it is higher somewhere.
+    rng = np.random.default_rng(3)
+    raised = 0
+    for n in COUNTS[::7]:
+        corners = np.array([(0.0, 0.0), (3.0, 0.0), (3.0, 2.0), (0.0, 2.0)]) + rng.uniform(-0.5, 0.5, (4, 2))
+        ids, xy, pts, _ = _patch(n, corners)
+        worst = []
+        for place in (False, True):
+            monkeypatch.setattr(transition, "PLACE_TEMPLATES", place)
+            new, quads = patch_grid(ids, xy, len(pts), (1, 1))
+            worst.append(float(scaled_jacobian(np.vstack([pts, new])[quads]).min()))
+        assert worst[1] >= worst[0] - 1e-12, n
+        raised += worst[1] > worst[0] + 1e-6
+    assert raised

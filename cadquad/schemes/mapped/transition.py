@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.schemes.mapped.graded import graded_grid, plan_quads
 
 __all__ = ["patch_counts", "patch_grid", "tfi", "grid_quads", "templates"]
@@ -185,6 +186,59 @@ def patch_counts(
     return 1 + quads - (a + b + c + d) // 2, quads
 
 
+#: A template's two inner nodes placed where its four quads' worst scaled Jacobian is
+#: best, of a few mirror-symmetric points of the cell's bilinear map (and the half-way
+#: points, so never worse unsmoothed): in a square cell 0.707 against their 0.555, in a
+#: cell half as wide as tall 0.63 against 0.32. Off, as measured on the random polygons
+#: of ``benchmarks/mapped_vs_blossom.py``: the smoothed mesh is worse where it changes
+#: (``thin-163`` 0.728 -> 0.652: smoothing lifts the half-way points further), and the
+#: one polygon it adds (``hull-191``, worst 0.511, 2,174 quads) replaces a better pieces
+#: mesh (0.684, 1,439 quads). False: the half-way points.
+PLACE_TEMPLATES = False
+
+# The candidate points (x across the cell from its left, y up), the mirror one at 1 - x.
+_X, _Y = (g.ravel() for g in np.meshgrid(np.linspace(0.30, 0.49, 8), np.linspace(0.25, 0.75, 11)))
+
+
+def _placed(f0, f1, f2, f3, t0, t1, c1, c2):  # noqa: ANN001, ANN202
+    """The best of the candidate inner nodes per template (all templates at once): the
+    cell's fine nodes ``f0 .. f3``, coarse ``t0``, ``t1`` and the half-way points."""
+    x, y = _X[None, :, None], _Y[None, :, None]
+
+    def bil(x, y):  # noqa: ANN001, ANN202
+        return (
+            (1 - x) * (1 - y) * f0[:, None]
+            + x * (1 - y) * f3[:, None]
+            + x * y * t1[:, None]
+            + (1 - x) * y * t0[:, None]
+        )
+
+    p1 = np.concatenate([c1[:, None], bil(x, y)], axis=1)  # (templates, candidates, 2)
+    p2 = np.concatenate([c2[:, None], bil(1 - x, y)], axis=1)
+    m = p1.shape[1]
+
+    def rep(a):  # noqa: ANN001, ANN202
+        return np.broadcast_to(a[:, None], p1.shape)
+
+    quads = np.stack(
+        [
+            np.stack([rep(f0), rep(f1), p1, rep(t0)], axis=2),
+            np.stack([rep(f1), rep(f2), p2, p1], axis=2),
+            np.stack([rep(f2), rep(f3), rep(t1), p2], axis=2),
+            np.stack([p1, p2, rep(t1), rep(t0)], axis=2),
+        ],
+        axis=2,
+    )  # (templates, candidates, 4 quads, 4 corners, 2)
+    # In a mirrored frame the row's quads run clockwise until the patch turns them back.
+    d1, d2 = t1 - f0, t0 - f3
+    cw = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0] < 0
+    quads[cw] = quads[cw][..., ::-1, :]
+    worst = scaled_jacobian(quads.reshape(-1, 4, 2)).reshape(len(f0), m, 4).min(axis=2)
+    best = np.argmax(worst, axis=1)  # the first (half-way) on ties
+    k = np.arange(len(f0))
+    return p1[k, best], p2[k, best]
+
+
 def _row(fine: _Side, coarse: _Side, first: int) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """A template row between a fine polyline and a coarse one (same direction, the coarse
     on the left of it), each as node ids and points: the new nodes' points (two per
@@ -204,6 +258,8 @@ def _row(fine: _Side, coarse: _Side, first: int) -> tuple[NDArray[np.float64], N
     c2 = c1 + 1
     uv1 = 0.5 * (fuv[st + 1] + (2.0 * tuv[kt] + tuv[kt + 1]) / 3.0)
     uv2 = 0.5 * (fuv[st + 2] + (tuv[kt] + 2.0 * tuv[kt + 1]) / 3.0)
+    if PLACE_TEMPLATES and len(kt):
+        uv1, uv2 = _placed(fuv[st], fuv[st + 1], fuv[st + 2], fuv[st + 3], tuv[kt], tuv[kt + 1], uv1, uv2)
     uv = np.empty((2 * len(kt), 2))
     uv[0::2], uv[1::2] = uv1, uv2
     tq = np.stack(
