@@ -172,8 +172,10 @@ def patch_counts(
     graded rows follow (:mod:`~cadquad.schemes.mapped.graded`; None: the counts' blend)."""
     turn, mirror = _plan(tuple(n), thresholds)
     a, b, c, d = _framed(tuple(n), turn, mirror)
-    sides = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
-    stacked = plan_quads(a, b, c, d, sides, geometry[4] if geometry else 1.0) if GRADED and graded else None
+    stacked = None
+    if GRADED and graded:  # (the sides turned only then: the layout search counts often)
+        sides = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
+        stacked = plan_quads(a, b, c, d, sides, geometry[4] if geometry else 1.0)
     if stacked is not None:
         return 1 + stacked - (a + b + c + d) // 2, stacked
     _check(a, b, c, d)
@@ -329,9 +331,9 @@ def patch_grid(
     sides = _turned(list(zip(ids, xy, strict=True)), turn, mirror)
     (ib, xb), (ir, xr), (it, xt), (il, xl) = sides
     a, b, c, d = len(ib) - 1, len(ir) - 1, len(it) - 1, len(il) - 1
-    poly = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
     made = None
     if GRADED and graded:
+        poly = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
         made = graded_grid((ib, ir, it, il), (xb, xr, xt, xl), first, poly, geometry[4] if geometry else 1.0)
     if made is not None:
         return made[0], made[1][:, ::-1] if mirror else made[1]
