@@ -30,6 +30,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from cadquad.kernels.geometry import scaled_jacobian
+from cadquad.schemes.mapped.graded import graded_grid, plan_quads
+
 __all__ = ["patch_counts", "patch_grid", "tfi", "grid_quads", "templates"]
 
 #: A pair's smaller count is carried across the patch (its template row along the side
@@ -37,6 +40,13 @@ __all__ = ["patch_counts", "patch_grid", "tfi", "grid_quads", "templates"]
 #: measured (a template's coarse piece spans three of the finer side's, up to 2.8 x the
 #: size on the random polygons where that side's pieces are not much below it).
 CARRY_SMALLER = np.inf
+
+#: Template rows spread through the patch's depth (:mod:`~cadquad.schemes.mapped.graded`:
+#: stacked sub-patches, each with its own row) where that needs fewer quads; off, as
+#: measured: the kites of an equilateral triangle take 14 % fewer quads but their worst
+#: scaled Jacobian falls to 0.41 (under TRANSITION_MIN_SJ), and on the random polygons of
+#: ``benchmarks/mapped_vs_blossom.py`` no polygon more is mapped (one fewer, docs/mapped.md).
+GRADED = False
 
 # One polyline: its node ids and its points.
 _Side = tuple[NDArray[np.int64], NDArray[np.float64]]
@@ -133,11 +143,41 @@ def _row_quads(p: int, q: int) -> int:
     return (3 * max(p, q) - min(p, q)) // 2  # the coarse count + 3 per template
 
 
-def patch_counts(n: tuple[int, int, int, int], thresholds: tuple[int, int]) -> tuple[int, int]:
+def _turned(sides: list, turn: int, mirror: bool) -> list:
+    """Four sides (bottom, right, top, left; each an array or a tuple of arrays, bottom
+    and top from left to right, left and right from bottom up) in the normal frame."""
+
+    def rev(x):  # noqa: ANN001, ANN202
+        return tuple(y[::-1] for y in x) if isinstance(x, tuple) else x[::-1]
+
+    for _ in range(turn):  # a quarter turn: the right side becomes the bottom
+        bt, rt, tp, lf = sides
+        sides = [rt, rev(tp), lf, rev(bt)]
+    if mirror:  # u -> 1 - u: left and right swap, bottom and top reverse (quads turn clockwise)
+        bt, rt, tp, lf = sides
+        sides = [rev(bt), lf, rev(tp), rt]
+    return sides
+
+
+def patch_counts(
+    n: tuple[int, int, int, int],
+    thresholds: tuple[int, int],
+    geometry: tuple | None = None,
+    graded: bool = True,
+) -> tuple[int, int]:
     """The interior nodes and the quads of the patch with side counts ``n`` (bottom,
     right, top, left; opposite counts unequal somewhere, checked) and the pairs'
-    ``thresholds`` (:attr:`~cadquad.schemes.mapped.layouts.Layout.thresholds`)."""
-    a, b, c, d = _framed(tuple(n), *_plan(tuple(n), thresholds))
+    ``thresholds`` (:attr:`~cadquad.schemes.mapped.layouts.Layout.thresholds`).
+    ``geometry``: the sides' polylines (bottom, right, top, left) and the size, which
+    graded rows follow (:mod:`~cadquad.schemes.mapped.graded`; None: the counts' blend)."""
+    turn, mirror = _plan(tuple(n), thresholds)
+    a, b, c, d = _framed(tuple(n), turn, mirror)
+    stacked = None
+    if GRADED and graded:  # (the sides turned only then: the layout search counts often)
+        sides = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
+        stacked = plan_quads(a, b, c, d, sides, geometry[4] if geometry else 1.0)
+    if stacked is not None:
+        return 1 + stacked - (a + b + c + d) // 2, stacked
     _check(a, b, c, d)
     quads = _row_quads(a, c)
     if d != b:
@@ -146,6 +186,59 @@ def patch_counts(n: tuple[int, int, int, int], thresholds: tuple[int, int]) -> t
         quads += a * (d - 1)
     # A disc of quads: nodes = 1 + quads + boundary / 2 (Euler), the interior the rest.
     return 1 + quads - (a + b + c + d) // 2, quads
+
+
+#: A template's two inner nodes placed where its four quads' worst scaled Jacobian is
+#: best, of a few mirror-symmetric points of the cell's bilinear map (and the half-way
+#: points, so never worse unsmoothed): in a square cell 0.707 against their 0.555, in a
+#: cell half as wide as tall 0.63 against 0.32. Off, as measured on the random polygons
+#: of ``benchmarks/mapped_vs_blossom.py``: the smoothed mesh is worse where it changes
+#: (``thin-163`` 0.728 -> 0.652: smoothing lifts the half-way points further), and the
+#: one polygon it adds (``hull-191``, worst 0.511, 2,174 quads) replaces a better pieces
+#: mesh (0.684, 1,439 quads). False: the half-way points.
+PLACE_TEMPLATES = False
+
+# The candidate points (x across the cell from its left, y up), the mirror one at 1 - x.
+_X, _Y = (g.ravel() for g in np.meshgrid(np.linspace(0.30, 0.49, 8), np.linspace(0.25, 0.75, 11)))
+
+
+def _placed(f0, f1, f2, f3, t0, t1, c1, c2):  # noqa: ANN001, ANN202
+    """The best of the candidate inner nodes per template (all templates at once): the
+    cell's fine nodes ``f0 .. f3``, coarse ``t0``, ``t1`` and the half-way points."""
+    x, y = _X[None, :, None], _Y[None, :, None]
+
+    def bil(x, y):  # noqa: ANN001, ANN202
+        return (
+            (1 - x) * (1 - y) * f0[:, None]
+            + x * (1 - y) * f3[:, None]
+            + x * y * t1[:, None]
+            + (1 - x) * y * t0[:, None]
+        )
+
+    p1 = np.concatenate([c1[:, None], bil(x, y)], axis=1)  # (templates, candidates, 2)
+    p2 = np.concatenate([c2[:, None], bil(1 - x, y)], axis=1)
+    m = p1.shape[1]
+
+    def rep(a):  # noqa: ANN001, ANN202
+        return np.broadcast_to(a[:, None], p1.shape)
+
+    quads = np.stack(
+        [
+            np.stack([rep(f0), rep(f1), p1, rep(t0)], axis=2),
+            np.stack([rep(f1), rep(f2), p2, p1], axis=2),
+            np.stack([rep(f2), rep(f3), rep(t1), p2], axis=2),
+            np.stack([p1, p2, rep(t1), rep(t0)], axis=2),
+        ],
+        axis=2,
+    )  # (templates, candidates, 4 quads, 4 corners, 2)
+    # In a mirrored frame the row's quads run clockwise until the patch turns them back.
+    d1, d2 = t1 - f0, t0 - f3
+    cw = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0] < 0
+    quads[cw] = quads[cw][..., ::-1, :]
+    worst = scaled_jacobian(quads.reshape(-1, 4, 2)).reshape(len(f0), m, 4).min(axis=2)
+    best = np.argmax(worst, axis=1)  # the first (half-way) on ties
+    k = np.arange(len(f0))
+    return p1[k, best], p2[k, best]
 
 
 def _row(fine: _Side, coarse: _Side, first: int) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -167,6 +260,8 @@ def _row(fine: _Side, coarse: _Side, first: int) -> tuple[NDArray[np.float64], N
     c2 = c1 + 1
     uv1 = 0.5 * (fuv[st + 1] + (2.0 * tuv[kt] + tuv[kt + 1]) / 3.0)
     uv2 = 0.5 * (fuv[st + 2] + (tuv[kt] + 2.0 * tuv[kt + 1]) / 3.0)
+    if PLACE_TEMPLATES and len(kt):
+        uv1, uv2 = _placed(fuv[st], fuv[st + 1], fuv[st + 2], fuv[st + 3], tuv[kt], tuv[kt + 1], uv1, uv2)
     uv = np.empty((2 * len(kt), 2))
     uv[0::2], uv[1::2] = uv1, uv2
     tq = np.stack(
@@ -209,6 +304,8 @@ def patch_grid(
     xy: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
     first: int,
     thresholds: tuple[int, int],
+    geometry: tuple | None = None,
+    graded: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """The transition grid of one patch: its new (interior) nodes' points, numbered from
     ``first``, and its quads (counter-clockwise, as the patch).
@@ -224,18 +321,22 @@ def patch_grid(
         The id of the first new node.
     thresholds : (int, int)
         The pairs' thresholds (which count the grid carries, :func:`_plan`).
+    geometry : tuple, optional
+        As :func:`patch_counts` was given it.
+    graded : bool
+        False: one template row (and column), never split (:data:`GRADED` off for this patch).
     """
     counts = tuple(len(i) - 1 for i in ids)
     turn, mirror = _plan(counts, thresholds)
-    sides = list(zip(ids, xy, strict=True))
-    for _ in range(turn):  # a quarter turn: the right side becomes the bottom
-        bt, rt, tp, lf = sides
-        sides = [rt, (tp[0][::-1], tp[1][::-1]), lf, (bt[0][::-1], bt[1][::-1])]
-    if mirror:  # u -> 1 - u: left and right swap, bottom and top reverse (quads turn clockwise)
-        bt, rt, tp, lf = sides
-        sides = [(bt[0][::-1], bt[1][::-1]), lf, (tp[0][::-1], tp[1][::-1]), rt]
+    sides = _turned(list(zip(ids, xy, strict=True)), turn, mirror)
     (ib, xb), (ir, xr), (it, xt), (il, xl) = sides
     a, b, c, d = len(ib) - 1, len(ir) - 1, len(it) - 1, len(il) - 1
+    made = None
+    if GRADED and graded:
+        poly = None if geometry is None else tuple(_turned(list(geometry[:4]), turn, mirror))
+        made = graded_grid((ib, ir, it, il), (xb, xr, xt, xl), first, poly, geometry[4] if geometry else 1.0)
+    if made is not None:
+        return made[0], made[1][:, ::-1] if mirror else made[1]
     _check(a, b, c, d)
     new: list[NDArray[np.float64]] = []  # the new nodes' points, in id order
     quads: list[NDArray[np.int64]] = []
