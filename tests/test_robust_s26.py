@@ -108,3 +108,20 @@ def test_a_side_of_a_few_ulps_far_out_is_refused(scheme):
     v = base + np.array([[0, 0], [3 * ulp, 0], [1e-9, 0], [1e-9, 1e-9], [0, 1e-9]])
     with pytest.raises(DegenerateDomainError, match="too short to halve.*float64's rounding"):
         cadquad.mesh(v, scheme=scheme, size=2e-10)
+
+
+def test_rows_are_not_tried_in_a_part_thinner_than_a_row():
+    """A sliver 6e-5 wide with sizes up to 1e-3 has room for no row anywhere, and the rows'
+    closeness tests paired every segment with thousands (fuzz case 2616755735: minutes).
+    Now the part is meshed without rows at once, and the note says why."""
+    t = np.linspace(0, np.pi, 120)
+    outer = np.c_[np.cos(t), np.sin(t)] * 0.02
+    inner = np.c_[np.cos(t[::-1]), np.sin(t[::-1])] * 0.01994
+    v = np.vstack([outer, inner])
+    size = cadquad.Refine(near=[(0.02, 0.0)], size=1.5e-4, growth=2.0)
+    m = cadquad.mesh(v, size=size, layers=2)
+    m.validate()
+    notes = [f.why for f in m.info.fallbacks]
+    assert any("no rows: the part is" in n and "wide on average" in n for n in notes), notes
+    plain = cadquad.mesh(v, size=size)
+    assert np.array_equal(m.points, plain.points) and np.array_equal(m.quads, plain.quads)

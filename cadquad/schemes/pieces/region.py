@@ -476,6 +476,17 @@ def mesh_with_rows(
     if shared:
         notes.append("no rows: the part's boundary loops touch")
         return None
+    # A part narrower on average than a row is deep has room for none anywhere (and its
+    # closeness tests would pair every segment with thousands: a 6e-5 wide sliver under
+    # sizes of 1e-3 spent minutes finding that out).
+    xy = np.concatenate(rings)
+    part = shapely.Polygon(rings[0], rings[1:])
+    width, deep = 2.0 * part.area / max(part.length, TOL.divisor), float(np.median(_sizes_at(size, xy)))
+    if width < deep:
+        notes.append(
+            f"no rows: the part is {width:.3g} wide on average (2 area / perimeter), a row {deep:.3g} deep"
+        )
+        return None
     # Rows that end part-way first; where the region inside their steps cannot be meshed
     # or the mesh is not valid, rows that stop for the whole loop, as before closure.
     for closure in (True, False):  # a loop over two ways of cutting rows
@@ -557,3 +568,8 @@ def default_size(region: shapely.Polygon | shapely.MultiPolygon) -> float:
     """Size used when none is given: a twentieth of the bounding box's diagonal."""
     x0, y0, x1, y1 = region.bounds
     return math.hypot(x1 - x0, y1 - y0) / 20.0
+
+
+def _sizes_at(size: float | Field, xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The size at points ``xy``: a constant or the field's values."""
+    return size(xy) if isinstance(size, Field) else np.full(len(xy), float(size))
