@@ -37,6 +37,8 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse
+import scipy.sparse.csgraph
 import shapely
 
 import cadquad
@@ -386,7 +388,18 @@ def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
     if len(m.point_sets) < 2:
         return
     names = list(m.point_sets)
-    held, pulled = ("face_0" if "face_0" in names else names[0]), names[-1]  # a shell held on a face
+    held = "face_0" if "face_0" in names else names[0]  # a shell held on a face
+    # Pulled: the last set on the held set's piece of mesh (a part whose curved faces were
+    # skipped falls into pieces; a load on another one reaches no support).
+    q = m.quads
+    edges = np.concatenate([q[:, [0, 1]], q[:, [1, 2]], q[:, [2, 3]], q[:, [3, 0]]])
+    graph = scipy.sparse.coo_matrix((np.ones(len(edges)), edges.T), shape=(len(m.points),) * 2)
+    piece = scipy.sparse.csgraph.connected_components(graph, directed=False)[1]
+    home = piece[m.point_sets[held]]
+    same = [n for n in names if n != held and np.isin(piece[m.point_sets[n]], home).all()]
+    if not same:
+        return
+    pulled = same[-1]
     deck = tmp / "job.inp"
     m.write(deck)
     text = deck.read_text()
