@@ -57,6 +57,7 @@ from cadquad.cad import ogrid as _ogrid
 from cadquad.cad import ogrid_mesh as _ogrid_mesh
 from cadquad.cad.topology import Topology
 from cadquad.cad.turns import CORNER_DEG, STRAIGHT_DEG, cut_needs, face_turns, fine_turns
+from cadquad.cad.turns import all_loop_turns as _all_turns
 from cadquad.cad.turns import directions as _directions
 from cadquad.cad.turns import edge_uv as _edge_uv
 from cadquad.cad.turns import least_count as _least
@@ -217,6 +218,7 @@ def assign(
     for og in ogrids.values():  # each patch one more face of four sides
         for k, (sd, need) in og.patches().items():
             sides[k], across[k], pseudo[k] = sd, need, og.face
+    _all_turns(topo, [(i, loops[i][0]) for i in faces if len(loops[i]) == 1], cache)
     for i in faces:  # a loop over CAD faces
         if len(loops[i]) != 1:
             continue

@@ -7,7 +7,7 @@ them for the same shape, bit for bit; edges are sampled on the true curve.
 from __future__ import annotations
 
 import math
-from functools import cache
+from functools import cache, lru_cache
 from typing import Any
 
 import numpy as np
@@ -410,7 +410,7 @@ def _edge_points(
     """``k + 1`` points at equal arc length along the edge, in its own direction
     (``ends``: :func:`_edge_ends`, ``circle``: :func:`_circle_geometry`, when known)."""
     a, b = _edge_ends(edge) if ends is None else ends
-    t = np.linspace(0.0, 1.0, k + 1)
+    t = _fractions(k)
     if kind == "LINE":
         return a + t[:, None] * (b - a)
     if kind == "CIRCLE":
@@ -418,6 +418,15 @@ def _edge_points(
         if pts is not None and np.linalg.norm(pts[0] - a) <= TOL.circle_start * max(1.0, radius):
             return pts
     return _abscissa_points(edge, length, k)
+
+
+@lru_cache(maxsize=256)
+def _fractions(k: int) -> NDArray[np.float64]:
+    """``np.linspace(0, 1, k + 1)``, read-only, once per count: a part's edges share a few
+    counts, and the call's set-up cost more than the arithmetic on the qfn16's 426 edges."""
+    t = np.linspace(0.0, 1.0, k + 1)
+    t.flags.writeable = False
+    return t
 
 
 def _abscissa_points(edge: Any, length: float, k: int) -> NDArray[np.float64]:

@@ -29,6 +29,7 @@ __all__ = [
     "edge_points",
     "end_tangents",
     "loop_turns",
+    "all_loop_turns",
     "face_turns",
     "directions",
     "fine_turns",
@@ -108,7 +109,98 @@ def loop_turns(
 ) -> NDArray[np.float64] | None:
     """How far the loop turns at each vertex (degrees, counter-clockwise positive; vertex
     ``k`` starts ``chain[k]``), or ``None`` for a loop of fewer than four edges, one
-    walking an edge twice (a slit) or one with a degenerate edge."""
+    walking an edge twice (a slit) or one with a degenerate edge. Once per face and loop
+    (``cache``): a face that is not mappable is asked again whether it is submappable."""
+    key = ("turns", i, tuple(chain))
+    if key not in cache:
+        cache[key] = _loop_turns(topo, i, chain, cache)
+    return cache[key]
+
+
+def all_loop_turns(
+    topo: Topology, walks: Sequence[tuple[int, Sequence[tuple[int, bool]]]], cache: dict
+) -> None:
+    """:func:`loop_turns` of many faces' loops (``walks``: (face, chain) pairs) at once, into
+    ``cache``: the same steps on all their vertices together (a few numpy calls for the
+    part instead of a few dozen per face: a tenth of the qfn16's set-up). The turns may
+    differ from one loop's in the last bits (the products summed in another order), which
+    only their classes read, at whole degrees from any bound."""
+    todo = []
+    for i, chain in walks:  # a loop over CAD faces: the loops left, as _loop_turns refuses them
+        key = ("turns", i, tuple(chain))
+        if key in cache:
+            continue
+        if len(chain) < 4 or len({j for j, _ in chain}) < len(chain):
+            cache[key] = None
+        else:
+            todo.append((key, i, chain))
+    if not todo:
+        return
+    along, against, filled, vertex = _tangents(topo, cache)
+    idx = np.array([j for _, _, chain in todo for j, _ in chain], dtype=np.int64)
+    fwd = np.array([f for _, _, chain in todo for _, f in chain], dtype=bool)
+    size = np.array([len(chain) for _, _, chain in todo], dtype=np.int64)
+    start = np.cumsum(size) - size
+    row = np.repeat(np.arange(len(todo)), size)  # each walked edge's loop
+    for j in np.unique(idx[~filled[idx]]).tolist():  # a loop over the curved CAD edges not walked before
+        p = edge_points(topo, j, cache)
+        along[j], against[j] = end_tangents(p), end_tangents(p[::-1])
+        filled[j] = True
+    x = np.array([topo.faces[i].x_dir for _, i, _ in todo], dtype=np.float64).reshape(-1, 3)
+    z = np.array([topo.faces[i].normal for _, i, _ in todo], dtype=np.float64).reshape(-1, 3)
+    y = np.stack(
+        [
+            z[:, 1] * x[:, 2] - z[:, 2] * x[:, 1],
+            z[:, 2] * x[:, 0] - z[:, 0] * x[:, 2],
+            z[:, 0] * x[:, 1] - z[:, 1] * x[:, 0],
+        ],
+        axis=1,
+    )
+    frame = np.stack([x, y], axis=2)  # (L, 3, 2), as _frame's
+    ends = np.einsum("nij,njk->nik", np.where(fwd[:, None, None], along[idx], against[idx]), frame[row])
+    prev = np.arange(len(idx)) - 1
+    prev[start] = start + size - 1  # each loop's first vertex: its last edge's end
+    t_in, t_out = ends[prev, 1], ends[:, 0]
+    sound = (np.hypot(*t_in.T) > 0) & (np.hypot(*t_out.T) > 0)
+    turn = np.degrees(
+        np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(axis=1))
+    )
+    # Each loop's sense from its polygon: each edge's points but its last in the walk (a
+    # line's first vertex; a curve's samples, as _loop_turns takes them).
+    curved = np.array([topo.edges[j].kind != "LINE" for j in idx.tolist()], dtype=bool).reshape(-1)
+    pts = [
+        edge_points(topo, j, cache)[:: 1 if f else -1][:-1]
+        for j, f in zip(idx[curved].tolist(), fwd[curved].tolist(), strict=True)
+    ]
+    many = np.ones(len(idx), dtype=np.int64)
+    many[curved] = [len(q) for q in pts]
+    at = np.cumsum(many) - many
+    ring = np.empty((int(many.sum()), 3))
+    ring[at[~curved]] = topo.vertices[np.where(fwd, vertex[idx, 0], vertex[idx, 1])[~curved]]
+    for a, q in zip(at[curved].tolist(), pts, strict=True):  # a loop over the loops' curved CAD edges
+        ring[a : a + len(q)] = q
+    owner = np.repeat(row, many)
+    origin = np.array([topo.faces[i].origin for _, i, _ in todo], dtype=np.float64).reshape(-1, 3)
+    uv = np.einsum("nj,njk->nk", ring - origin[owner], frame[owner])
+    points = np.bincount(owner, minlength=len(todo))  # each loop's ring
+    lo = np.cumsum(points) - points
+    nxt = np.arange(1, len(uv) + 1)
+    nxt[lo + points - 1] = lo  # each loop closed on itself
+    area = np.bincount(owner, uv[:, 0] * uv[nxt, 1] - uv[nxt, 0] * uv[:, 1], minlength=len(todo))
+    ok = np.logical_and.reduceat(sound, start)
+    sign = np.where(area < 0, -1.0, 1.0)
+    for k, (key, _, _) in enumerate(todo):  # a loop over CAD faces: each loop's turns kept
+        out = None
+        if ok[k]:
+            out = turn[start[k] : start[k] + size[k]] * sign[k]
+            out.flags.writeable = False
+        cache[key] = out
+
+
+def _loop_turns(
+    topo: Topology, i: int, chain: Sequence[tuple[int, bool]], cache: dict
+) -> NDArray[np.float64] | None:
+    """:func:`loop_turns`, computed."""
     edges = [j for j, _ in chain]
     if len(edges) < 4 or len(set(edges)) < len(edges):
         return None  # fewer than four vertices, or an edge walked twice (a slit)
@@ -140,7 +232,9 @@ def loop_turns(
     uv = (ring - face.origin) @ frame
     nxt = np.arange(1, len(uv) + 1) % len(uv)
     area = float((uv[:, 0] * uv[nxt, 1] - uv[nxt, 0] * uv[:, 1]).sum())
-    return -turn if area < 0 else turn
+    out = -turn if area < 0 else turn
+    out.flags.writeable = False  # shared through the cache
+    return out
 
 
 def edge_uv(
