@@ -3,7 +3,8 @@
 Each shortcut is checked against the computation it stands for, on corpus parts whose
 edges exercise it: a line's or circle's ends in closed form against OpenCascade's
 arc-length search at each end, the vertices by ``MapShapes`` against the explorer's
-listing, the turns of a loop from one tangent table against the per-edge way, every
+listing, the turns of a loop from one tangent table against the per-edge way (and all
+the part's loops in one pass against one at a time), every
 edge's cells by one sort against one ``np.unique`` per edge, and the topology without
 the curved faces' areas against the full one.
 """
@@ -140,3 +141,52 @@ def test_edge_cells_by_one_sort_are_each_edges_unique_cells(shapes) -> None:
         assert np.array_equal(got[name], want), name
         assert got[name].dtype == want.dtype
     assert len(got) == len(edge_sets) > 20
+
+
+def test_all_loop_turns_at_once_class_every_vertex_as_one_loop_at_a_time(shapes) -> None:
+    """The part's loops' turns in one pass: within rounding of each loop's own, the same
+    vertex classes, ``None`` for the same loops (slits and short loops included)."""
+    seen = {"none": 0, "with curves": 0, "lines only": 0}
+    for shape in shapes.values():
+        topo = occ_topology.topology(shape)
+        walks = [
+            (i, _chain(loop, topo.edges, i))
+            for i, face in enumerate(topo.faces)  # a loop over CAD faces
+            if face.planar
+            for loop in face.loops
+        ]
+        batch: dict = {}
+        turns.all_loop_turns(topo, walks, batch)
+        for i, chain in walks:
+            got, want = batch[("turns", i, tuple(chain))], turns._loop_turns(topo, i, chain, {})
+            assert (got is None) == (want is None)
+            if got is None:
+                seen["none"] += 1
+                continue
+            assert np.allclose(got, want, rtol=0.0, atol=1e-9)
+            for bound in (turns.CORNER_DEG, turns.STRAIGHT_DEG):
+                for centre in (-90.0, 0.0, 90.0):
+                    assert np.array_equal(np.abs(got - centre) <= bound, np.abs(want - centre) <= bound)
+            curved = any(topo.edges[j].kind != "LINE" for j, _ in chain)
+            seen["with curves" if curved else "lines only"] += 1
+            # loop_turns then reads the pass's result, not its own
+            assert turns.loop_turns(topo, i, chain, batch) is got
+    assert min(seen.values()) > 3, seen
+
+
+def test_loop_turns_once_per_face_and_loop(shapes) -> None:
+    topo = occ_topology.topology(shapes["fillet_bracket.step"])
+    i = next(i for i, f in enumerate(topo.faces) if f.planar and len(f.loops[0]) >= 4)
+    chain = _chain(topo.faces[i].loops[0], topo.edges, i)
+    cache: dict = {}
+    first = turns.loop_turns(topo, i, chain, cache)
+    assert first is not None and not first.flags.writeable  # shared: nobody may change it
+    assert turns.loop_turns(topo, i, chain, cache) is first
+    assert np.array_equal(first, turns._loop_turns(topo, i, chain, {}))
+
+
+def test_shared_edge_fractions_are_linspace() -> None:
+    for k in (1, 2, 7, 400):
+        t = occ_topology._fractions(k)
+        assert np.array_equal(t, np.linspace(0.0, 1.0, k + 1)) and not t.flags.writeable
+    assert occ_topology._fractions(7) is occ_topology._fractions(7)
