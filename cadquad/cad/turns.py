@@ -334,33 +334,42 @@ def cut_needs(
     span = float(np.ptp(ring, axis=0).max())
     boundary = shapely.LinearRing(ring)
     out: list[tuple[dict[int, float], int]] = []
+    rays = []  # (corner, direction, start, far end): every corner's two cuts
     for v in (v for v in range(k) if turns[v] < 0):  # a loop over the corners
         p0 = uv[v][0]
         back, ahead = uv[v - 1][-1] - uv[v - 1][-2], uv[v][0] - uv[v][1]
         for dc, ray in ((int(d[v - 1]), back), ((int(d[v]) + 2) % 4, ahead)):
-            far = p0 + ray / max(float(np.hypot(*ray)), TOL.divisor) * 4.0 * span
-            hits = shapely.get_coordinates(boundary.intersection(shapely.LineString([p0, far])))
-            dist = np.hypot(*(hits - p0).T)
-            dist = dist[dist > TOL.merge_nodes * span]  # not the corner itself
-            if len(dist) == 0:
-                continue
-            reach = float(dist.min())
-            hit = p0 + (far - p0) * (reach / (4.0 * span))
-            # The segments through the hit (two at a vertex): the edge across the cut.
-            ab = b - a
-            f = np.clip(((hit - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), TOL.divisor), 0, 1)
-            gap = np.hypot(*(a + f[:, None] * ab - hit).T)
-            near = owner[gap <= gap.min() + TOL.merge_nodes * span]
-            across = [int(e) for e in near if d[e] % 2 != dc % 2]
-            if not across:
-                continue
-            axis, sign = dc % 2, 1.0 if dc < 2 else -1.0
-            coef: dict[int, float] = {}
-            for p in range(v, v + (across[0] - v) % k):  # the edges from the corner to it
-                step = 1.0 if d[p % k] == axis else -1.0 if d[p % k] == axis + 2 else 0.0
-                if step:
-                    j = chain[p % k][0]
-                    coef[j] = coef.get(j, 0.0) + sign * step
-            if any(coef.values()):
-                out.append((coef, least_count(reach, size)))
+            rays.append((v, dc, p0, p0 + ray / max(float(np.hypot(*ray)), TOL.divisor) * 4.0 * span))
+    if not rays:
+        return out
+    # Every cut against the boundary in one vectorized call (the same GEOS intersection
+    # of each pair: a third of the qfn16's submapped faces' set-up was shapely's per call).
+    crossing = shapely.intersection(boundary, shapely.linestrings([[p0, far] for _, _, p0, far in rays]))
+    found, which = shapely.get_coordinates(crossing, return_index=True)
+    ab = b - a
+    ab2 = np.maximum((ab * ab).sum(axis=1), TOL.divisor)
+    for r, (v, dc, p0, far) in enumerate(rays):  # a loop over the cuts
+        hits = found[which == r]
+        dist = np.hypot(*(hits - p0).T)
+        dist = dist[dist > TOL.merge_nodes * span]  # not the corner itself
+        if len(dist) == 0:
+            continue
+        reach = float(dist.min())
+        hit = p0 + (far - p0) * (reach / (4.0 * span))
+        # The segments through the hit (two at a vertex): the edge across the cut.
+        f = np.clip(((hit - a) * ab).sum(axis=1) / ab2, 0, 1)
+        gap = np.hypot(*(a + f[:, None] * ab - hit).T)
+        near = owner[gap <= gap.min() + TOL.merge_nodes * span]
+        across = [int(e) for e in near if d[e] % 2 != dc % 2]
+        if not across:
+            continue
+        axis, sign = dc % 2, 1.0 if dc < 2 else -1.0
+        coef: dict[int, float] = {}
+        for p in range(v, v + (across[0] - v) % k):  # the edges from the corner to it
+            step = 1.0 if d[p % k] == axis else -1.0 if d[p % k] == axis + 2 else 0.0
+            if step:
+                j = chain[p % k][0]
+                coef[j] = coef.get(j, 0.0) + sign * step
+        if any(coef.values()):
+            out.append((coef, least_count(reach, size)))
     return out
