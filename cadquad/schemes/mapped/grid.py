@@ -57,6 +57,26 @@ RESCUE_ONLY = True
 #: against 0.56 to 0.68, with 30 to 50 % more quads).
 TRANSITION_MIN_SJ = 0.5
 
+#: The least worst and mean scaled Jacobian of the ``block@vertices`` layout
+#: (:mod:`~.corners`), a rescue as templates are. Its worst quad is at its flattest corner
+#: (the sine of that vertex's angle, which smoothing cannot change), and the pieces' worst
+#: on the polygons it could rescue was mostly 0.65 to 0.71 (``benchmarks/mapped_vs_blossom.py``):
+#: at 0.6, 4 of the 8 rescued meshes were worse than the pieces' they replaced.
+VERTEX_BLOCK_MIN_SJ = (0.65, 0.9)
+
+
+def _floor(lay: Layout) -> tuple[float, float]:
+    """The least worst and mean scaled Jacobian ``lay`` may have: none unless a rescue."""
+    if lay.name.startswith("block@vertices"):  # with templates too: the stricter floor
+        return VERTEX_BLOCK_MIN_SJ
+    return (TRANSITION_MIN_SJ, 0.0) if lay.thresholds else (0.0, 0.0)
+
+
+def _meets(lay: Layout, worst: float, mean: float) -> bool:
+    """Whether a grid of ``lay`` with that worst and mean scaled Jacobian is on its floor."""
+    least, least_mean = _floor(lay)
+    return worst >= least and mean >= least_mean
+
 
 class LayoutTooFine(Exception):
     """Every mapped layout needs more quads than the caller allows (or the ones under the
@@ -219,11 +239,11 @@ def mapped_mesh(
         # Best worst element, then best mean, then fewest quads (ties within 1e-9).
         scored.append(((round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads)), i))
     if RESCUE_ONLY and fine is not None and not remembered:
-        # Transition patches only rescue: candidates with them count when no tied layout is
-        # one (a polygon meshed mapped before keeps its mesh), and only with a worst quad
-        # of at least TRANSITION_MIN_SJ on the coarse grid (else the pieces do better).
-        plain = [c for c in scored if fine[c[1]] is None or not fine[c[1]].thresholds]
-        rescue = [c for c in scored if c not in plain and c[0][0] >= TRANSITION_MIN_SJ]
+        # Transition patches and the block at vertices only rescue: candidates with them count
+        # when no tied layout is one (a polygon meshed mapped before keeps its mesh), and only
+        # on their floor (TRANSITION_MIN_SJ, VERTEX_BLOCK_MIN_SJ) coarse: else the pieces do better.
+        plain = [c for c in scored if fine[c[1]] is None or not any(_floor(fine[c[1]]))]
+        rescue = [c for c in scored if c not in plain and _meets(fine[c[1]], c[0][0], c[0][1])]
         too_fine += len(scored) - len(plain) - len(rescue) if not plain else 0
         scored = plain or rescue
     if not scored:
@@ -240,10 +260,11 @@ def mapped_mesh(
         if budget is not None:
             budget(*layout_counts(chosen))
         pts, quads = refine_layout(chosen)
-        # Templates are held to TRANSITION_MIN_SJ refined too: a thin row can flatten a
-        # template quad to a collinear corner that the coarse grid did not show.
+        # Rescues are held to their floor refined too: a thin row can flatten a template
+        # quad to a collinear corner that the coarse grid did not show.
         if _valid(pts[quads], area) and (
-            not chosen.thresholds or float(scaled_jacobian(pts[quads]).min()) >= TRANSITION_MIN_SJ
+            not any(_floor(chosen))
+            or _meets(chosen, *(f(scaled_jacobian(pts[quads])) for f in (np.min, np.mean)))
         ):
             break
     else:  # every candidate under the cap folds refined: the cap's fallback, if it refused any

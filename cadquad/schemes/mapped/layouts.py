@@ -13,14 +13,13 @@ one whose quads are best (after smoothing) is kept:
     quadrilateral subregions, cut at side midpoints so every corner is a polygon
     vertex, the interior point or a midpoint.
 ``block``
-    one structured grid, its four corners at the four sharpest vertices (thin and
-    four-sided shapes).
+    one structured grid, its corners at the four sharpest vertices (thin, four-sided
+    shapes); sized, ``block@vertices`` too (:mod:`~.corners`: a rescue).
 ``ogrid``
     an inner quadrilateral around ``P`` and four ring patches out to four boundary
     points spaced by arc length: round, many-sided polygons.
 
-:mod:`~cadquad.schemes.mapped.grid` meshes a layout's patches and picks the best;
-:mod:`~cadquad.schemes.mapped.assemble` makes the mesh of the polygon.
+:mod:`~.grid` meshes a layout's patches and picks the best; :mod:`~.assemble` makes the polygon's mesh.
 """
 
 from __future__ import annotations
@@ -34,6 +33,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import interior_angles, scaled_jacobian
+from cadquad.schemes.mapped.corners import CLEARLY_SHARP, vertex_corners
 from cadquad.schemes.mapped.intervals import assign, needed, relaxed
 from cadquad.schemes.mapped.kites import Chains, KiteCounts, kite_counts, widest
 from cadquad.schemes.mapped.transition import CARRY_SMALLER, patch_counts
@@ -476,7 +476,7 @@ def _four_corners(v: NDArray[np.float64], angles: NDArray[np.float64]) -> NDArra
     they are clearly sharper than the rest, else four points a quarter apart."""
     cum = _arc(v)
     order = np.argsort(angles)
-    if len(v) == 4 or (len(v) > 4 and angles[order[3]] < 135.0):
+    if len(v) == 4 or (len(v) > 4 and angles[order[3]] < CLEARLY_SHARP):
         return np.sort(cum[np.sort(order[:4])])
     s0 = cum[int(order[0])]
     return (s0 + cum[-1] * np.arange(4) / 4) % cum[-1]
@@ -489,10 +489,11 @@ def _block_or_ogrid(
     h: float,
     ogrid: bool,
     inner: float = 0.45,
+    at: NDArray[np.float64] | None = None,
 ) -> Layout:
     cum = _arc(v)
-    s = np.sort(_four_corners(v, angles))
-    lay = Layout("ogrid" if ogrid else "block")
+    s = np.sort(_four_corners(v, angles) if at is None else at)
+    lay = Layout("ogrid" if ogrid else "block" if at is None else "block@vertices")
     c = [lay.corner(_at(v, cum, si)) for si in s]
     rows, size = Chains(v).walks(s, np.roll(s, -1))
     for j in range(4):
@@ -553,6 +554,8 @@ def layouts(
         makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=True))
         if sized:  # the inner block's sides take the ring's counts: larger, it is less over-refined
             makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=True, inner=0.7))
+    if sized and (at := vertex_corners(v, angles)) is not None:  # last: the others keep their index
+        makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=False, at=at))
     out = [make() if only is None or i == only else None for i, make in enumerate(makers)]
     for lay in out:
         if lay is not None:
