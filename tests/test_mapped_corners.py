@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from test_mapped_transition import FAMILIES, _polygon
+from test_mapped_transition import FAMILIES, _polygon, sized_checked
 
 import cadquad
 from cadquad._base.tolerance import TOL
@@ -102,16 +102,7 @@ def test_sized_meshes_with_the_vertex_block_keep_every_invariant(family, monkeyp
     monkeypatch.setattr(grid, "VERTEX_BLOCK_MIN_SJ", (0.0, 0.0))
     rng = np.random.default_rng(29 + FAMILIES.index(family))
     for _ in range(6):
-        v = _polygon(family, rng)
-        area = shapely.Polygon(v).area
-        h = math.sqrt(area / float(np.exp(rng.uniform(np.log(30), np.log(1500)))))
-        m = cadquad.mesh(v, size=h)
-        m.validate()
-        check_mesh(m, v)
-        ends = m.points[m.edges]
-        assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
-        if m.scheme == "mapped" and not m.info.fallbacks:
-            assert len(m.quads) <= MAPPED_BLOWUP * area / h**2 + 1e-9
+        sized_checked(_polygon(family, rng), rng)
 
 
 def test_without_its_floor_the_vertex_block_maps_polygons_the_pieces_had(monkeypatch):

@@ -140,6 +140,22 @@ def _polygon(family: str, rng: np.random.Generator) -> np.ndarray:
 FAMILIES = ("round", "thin", "many", "near-triangle", "collinear", "hull")
 
 
+def sized_checked(v: np.ndarray, rng: np.random.Generator) -> tuple[cadquad.QuadMesh, float]:
+    """``cadquad.mesh(v, size=h)`` at a random ``area / h^2`` in 30..1500, and ``h``: the mesh
+    valid, conforming, strictly convex, covering ``v`` once, no edge over ``h``, and a
+    mapped mesh without fallback within the count cap."""
+    area = shapely.Polygon(v).area
+    h = math.sqrt(area / float(np.exp(rng.uniform(np.log(30), np.log(1500)))))
+    m = cadquad.mesh(v, size=h)
+    m.validate()
+    check_mesh(m, v)
+    ends = m.points[m.edges]
+    assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
+    if m.scheme == "mapped" and not m.info.fallbacks:
+        assert len(m.quads) <= MAPPED_BLOWUP * area / h**2 + 1e-9
+    return m, h
+
+
 @pytest.mark.parametrize("family", FAMILIES)
 def test_sized_meshes_with_transitions_keep_every_invariant(family, monkeypatch):
     # Transitions wherever they need fewer quads (not only where the tied counts are over
@@ -149,15 +165,8 @@ def test_sized_meshes_with_transitions_keep_every_invariant(family, monkeypatch)
     changed = 0
     for _ in range(8):
         v = _polygon(family, rng)
-        area = shapely.Polygon(v).area
-        h = math.sqrt(area / float(np.exp(rng.uniform(np.log(30), np.log(1500)))))
-        m = cadquad.mesh(v, size=h)
-        m.validate()
-        check_mesh(m, v)
-        ends = m.points[m.edges]
-        assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
+        m, h = sized_checked(v, rng)
         if m.scheme == "mapped" and not m.info.fallbacks:
-            assert len(m.quads) <= MAPPED_BLOWUP * area / h**2 + 1e-9
             monkeypatch.setattr(layouts, "TRANSITIONS", False)
             tied = cadquad.mesh(v, size=h)
             monkeypatch.setattr(layouts, "TRANSITIONS", True)
@@ -278,15 +287,7 @@ def test_sized_meshes_with_graded_transitions_keep_every_invariant(family, monke
     split = 0
     for _ in range(6):
         v = _polygon(family, rng)
-        area = shapely.Polygon(v).area
-        h = math.sqrt(area / float(np.exp(rng.uniform(np.log(30), np.log(1500)))))
-        m = cadquad.mesh(v, size=h)
-        m.validate()
-        check_mesh(m, v)  # conforming, strictly convex, the polygon covered once
-        ends = m.points[m.edges]
-        assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
-        if m.scheme == "mapped" and not m.info.fallbacks:
-            assert len(m.quads) <= MAPPED_BLOWUP * area / h**2 + 1e-9
+        m, h = sized_checked(v, rng)
         # Every layout with graded patches at h, built (not only the chosen one): conforming
         # and counted as its counts said, whether or not its quads are good enough to be taken.
         for lay in layouts.layouts(v - v.mean(axis=0), [np.zeros(2)], h, sized=True, relax_over=0.0):
