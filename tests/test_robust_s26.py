@@ -125,3 +125,27 @@ def test_rows_are_not_tried_in_a_part_thinner_than_a_row():
     assert any("no rows: the part is" in n and "wide on average" in n for n in notes), notes
     plain = cadquad.mesh(v, size=size)
     assert np.array_equal(m.points, plain.points) and np.array_equal(m.quads, plain.quads)
+
+
+def test_a_cad_face_with_an_edge_too_short_is_left_out_not_the_part():
+    """fuzz case 2618324614: a pentagon 2,350 across with an edge 3.7e-7 long, extruded.
+    The faces at that edge had nodes closer than validate()'s 1e-10 of the part, each face
+    alone passed its checks, and the whole part raised "please report the part". Now those
+    faces are left out with why (warned, in m.cad.failed) and the rest is meshed."""
+    import build123d as bd
+
+    from cadquad.cad.topology import FaceNotMeshedWarning
+
+    v = [
+        (730.1244, -17.7106),
+        (730.1244 - 2.6e-7, -17.7106 + 2.6e-7),
+        (-400.0, 800.0),
+        (-900.0, -300.0),
+        (0.0, -700.0),
+    ]
+    part = bd.extrude(bd.Polygon(*v, align=None), 1121.96)
+    with pytest.warns(FaceNotMeshedWarning, match="closer than"):
+        m = cadquad.mesh(part, size=94.0)
+    m.validate()
+    assert m.cad.failed and all("closer than" in f for f in m.cad.failed)
+    assert len(m.cad.failed) < len(part.faces())

@@ -64,13 +64,14 @@ def _face_problems(
     topo: Topology, faces: Sequence[int], results: dict[int, _FaceResult], chord: float
 ) -> dict[int, str]:
     """What :meth:`QuadMesh.validate` would reject in each face's mesh, in its own plane
-    (quads strictly convex and counter-clockwise, their areas adding up to the face's), by
+    (nodes apart, quads strictly convex and counter-clockwise, areas adding up to the face's), by
     face (the faces with none left out): checked per face so that one bad face is left
     out, not the part. All faces' quads at once (a face's own numpy calls cost more than
     the arithmetic on its quads), each face's coordinates relative to its first node as
     :func:`~cadquad.kernels.geometry.quad_areas` takes them, so the same bits."""
     from cadquad.kernels.geometry import corner_cross, corner_quad_areas
     from cadquad.kernels.rows import row_any
+    from cadquad.kernels.validity import coincident_sets
 
     if not faces:
         return {}
@@ -81,8 +82,12 @@ def _face_problems(
     n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
     area_of = corner_quad_areas(rel)  # quad_areas of each face's points and quads
     start = np.concatenate([[0], np.cumsum(sizes)])
-    out = {}
+    eps, plain = TOL.length * topo.diagonal, [k for k, i in enumerate(faces) if not results[i].cracks]
+    close = [faces[plain[j]] for j in coincident_sets([meshes[k] for k in plain], eps)]  # (slits: doubled)
+    out = dict.fromkeys(close, f"nodes closer than {eps:.3g}, one node to validate() (an edge that short?)")
     for k, i in enumerate(faces):  # a loop over CAD faces
+        if i in out:
+            continue
         if n_bad[k]:
             out[i] = f"{int(n_bad[k])} of its {int(sizes[k])} quads are not strictly convex"
             continue

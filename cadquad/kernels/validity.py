@@ -24,6 +24,7 @@ __all__ = [
     "strictly_convex",
     "repeated_members",
     "coincident_pair",
+    "coincident_sets",
     "distance_to_boundary",
     "region_euler",
 ]
@@ -545,3 +546,29 @@ def region_euler(region: Any) -> tuple[int, str]:
     if shared:
         what += f" - {shared} for the points where parts touch"
     return len(parts) - holes - shared, what
+
+
+def coincident_sets(meshes: Sequence[Any], eps: float) -> list[int]:
+    """The indices of the meshes (each with ``points`` (n, d)) holding two nodes closer
+    than ``eps`` in every coordinate, all at once: each mesh's points get one more
+    coordinate, ``4 eps`` apart per mesh, so no pair spans two meshes.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as M
+    >>> coincident_sets([M(points=np.eye(2)), M(points=np.zeros((2, 2)))], 1e-9)
+    [1]
+    """
+    if not meshes:
+        return []
+    flat = np.concatenate(
+        [np.c_[m.points, np.full(len(m.points), 4.0 * eps * k)] for k, m in enumerate(meshes)]
+    )
+    ends = np.cumsum([len(m.points) for m in meshes])
+    left = np.ones(len(flat), dtype=bool)
+    found: list[int] = []
+    while (pair := coincident_pair(flat[left], eps)) is not None:  # a loop over meshes with such a pair
+        k = int(np.searchsorted(ends, np.flatnonzero(left)[pair[0]], side="right"))
+        found.append(k)
+        left[ends[k] - len(meshes[k].points) : ends[k]] = False
+    return sorted(found)
