@@ -22,6 +22,25 @@ def test_main_job_meshes_the_default_model(tmp_path, monkeypatch, capsys):
     ]
 
 
+@pytest.mark.parametrize(
+    "args, want",
+    [
+        (["six_sided", "--size", "0.05"], "layout block, 1 patch,"),
+        (["six_sided", "--divisions", "4", "--scheme", "quads"], "3 subregions,"),
+    ],
+)
+def test_summary_names_the_mapped_layout(tmp_path, capsys, args, want):
+    """A mapped mesh's summary names its layout and counts patches (m.info.layout), the
+    paper's its subregions."""
+    assert main(["mesh", *args, "-o", str(tmp_path / "m.obj")]) == 0
+    out = capsys.readouterr().out
+    assert want in out
+    m = cadquad.mesh(
+        "six_sided", **({"size": 0.05} if "--size" in args else {"divisions": 4, "scheme": "quads"})
+    )
+    assert (m.info.layout is not None) == ("layout" in out)
+
+
 def test_polygon_file_with_options(tmp_path, capsys):
     poly = tmp_path / "hexagon.geojson"
     poly.write_text(

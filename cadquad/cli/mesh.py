@@ -319,8 +319,11 @@ def run(args: argparse.Namespace) -> int:
             how.append(f"n = {m.divisions}")
         if args.size:
             how.append(f"size {args.size:g}")
-        if m.subregions:
-            how.append(f"{len(m.subregions)} subregion{'s' if len(m.subregions) != 1 else ''}")
+        k = len(m.subregions)
+        if m.info.layout:  # the mapped scheme's patches, and which layout
+            how.append(f"layout {m.info.layout}, {k} patch{'es' if k != 1 else ''}")
+        elif k:
+            how.append(f"{k} subregion{'s' if k != 1 else ''}")
         if m.smoothing is not None:
             how.append(f"smoothed: min scaled Jacobian {m.smoothing.min_sj_after:.3f}")
         print(
