@@ -299,6 +299,21 @@ def _close_as_documented(got, want, ext: str) -> bool:
     return bool(np.all(np.abs(got - want) <= 0.5 * 10.0 ** (1 - DIGITS[ext]) * np.abs(want)))
 
 
+#: The node order of an element written mirrored (plane elements clockwise in x-y).
+MIRROR = {"quad": [0, 3, 2, 1], "quad8": [0, 3, 2, 1, 7, 6, 5, 4]}
+
+
+def _mirrored_as_documented(back, m, path: Path, ext: str) -> bool:
+    """A deck's plane elements from a face whose normal is -z are written mirrored, as
+    its header says (docs/formats.md): each read-back element is the mesh's or its mirror."""
+    if ext != "inp" or m.element_type not in MIRROR or "clockwise in x-y" not in path.read_text()[:2000]:
+        return False
+    a, b = m.cells[1], back.cells[1]
+    return a.shape == b.shape and bool(
+        ((b == a).all(axis=1) | (b == a[:, MIRROR[m.element_type]]).all(axis=1)).all()
+    )
+
+
 def _lift(p):
     p = np.asarray(p, dtype=np.float64)
     return np.column_stack([p, np.zeros(len(p))]) if p.shape[1] == 2 else p
@@ -332,7 +347,7 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
                 else -1
             )
             raise Failure(f"read {ext} points", f"{what}: max diff {bad!r}")
-        if not np.array_equal(back.cells[1], m.cells[1]):
+        if not np.array_equal(back.cells[1], m.cells[1]) and not _mirrored_as_documented(back, m, path, ext):
             raise Failure(f"read {ext} cells", what)
         if ext == "inp":
             for name, nodes in m.point_sets.items():
