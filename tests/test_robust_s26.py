@@ -149,3 +149,21 @@ def test_a_cad_face_with_an_edge_too_short_is_left_out_not_the_part():
     m.validate()
     assert m.cad.failed and all("closer than" in f for f in m.cad.failed)
     assert len(m.cad.failed) < len(part.faces())
+
+
+def test_a_cad_face_whose_mesh_has_a_collinear_corner_is_named_not_reported():
+    """fuzz case 2621007863: a triangle-like face 132 across with an edge 5.9e-7 long. Its
+    pieces had quads with a corner of sine 1.5e-7, which the face's own checks (folds only)
+    let through, and the part raised "please report the part". The face's checks now take
+    corners as validate() does: the face is named with why."""
+    import build123d as bd
+
+    v = [(25.167261327, -2.071068849), (-30.913395595, 65.492016044), (-20.169494144, -54.03794045)]
+    v.append((-20.169493758, -54.037940008))
+    face = bd.Face(bd.Wire.make_polygon([bd.Vector(x, y, 0) for x, y in v], close=True))
+    try:
+        m = cadquad.mesh(face, size=5.28128)
+    except cadquad.errors.DomainError as e:
+        assert "face_0" in str(e) and "not strictly convex" in str(e)
+    else:
+        m.validate()

@@ -69,16 +69,15 @@ def _face_problems(
     out, not the part. All faces' quads at once (a face's own numpy calls cost more than
     the arithmetic on its quads), each face's coordinates relative to its first node as
     :func:`~cadquad.kernels.geometry.quad_areas` takes them, so the same bits."""
-    from cadquad.kernels.geometry import corner_cross, corner_quad_areas
-    from cadquad.kernels.rows import row_any
-    from cadquad.kernels.validity import coincident_sets
+    from cadquad.kernels.geometry import corner_quad_areas
+    from cadquad.kernels.validity import coincident_sets, not_strictly_convex
 
     if not faces:
         return {}
     meshes = [results[i].mesh for i in faces]
     sizes = np.array([len(m.quads) for m in meshes], dtype=np.int64)
     rel = np.concatenate([m.points[m.quads] - m.points[0] for m in meshes]).reshape(-1, 4, 2)
-    bad = row_any(corner_cross(rel - rel[:, :1]) <= 0)
+    bad = not_strictly_convex(rel)  # as validate() takes corners: no fold, no collinear corner
     n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
     area_of = corner_quad_areas(rel)  # quad_areas of each face's points and quads
     start = np.concatenate([[0], np.cumsum(sizes)])

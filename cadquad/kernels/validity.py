@@ -25,6 +25,7 @@ __all__ = [
     "repeated_members",
     "coincident_pair",
     "coincident_sets",
+    "not_strictly_convex",
     "distance_to_boundary",
     "region_euler",
 ]
@@ -164,11 +165,22 @@ def strictly_convex(xy: NDArray[np.float64]) -> bool:
     >>> strictly_convex(np.array([[[0.0, 0], [1, 0], [2, 0], [0, 1]]]))  # a triangle
     False
     """
+    return not not_strictly_convex(xy).any()
+
+
+def not_strictly_convex(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Per 2-D quad of ``xy`` (M, 4, 2): whether :func:`problems`' corner checks refuse it
+    (a corner's cross product not positive, or its sine under ``TOL.corner_sine``).
+
+    Examples
+    --------
+    >>> not_strictly_convex(np.array([[[0.0, 0], [1, 0], [1, 1], [0, 1]], [[0, 0], [1, 0], [2, 0], [0, 1]]]))
+    array([False,  True])
+    """
     cross = corner_cross(xy - xy[:, :1])
-    return not (
-        row_any(cross <= 0).any()
-        or _flat_corners(cross, edge_lengths(xy), np.ones(len(xy), bool), np.arange(len(xy)))
-    )
+    lengths = edge_lengths(xy)
+    sine = np.abs(cross) / np.maximum(lengths[:, _PREV] * lengths, TOL.divisor)
+    return row_any(cross <= 0) | row_any(sine < TOL.corner_sine)
 
 
 def _flat_corners(
