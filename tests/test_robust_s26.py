@@ -75,7 +75,7 @@ def test_default_scheme_takes_the_pieces_for_a_sliver_subregion():
 
 
 def test_size_met_far_from_the_origin():
-    """A pieces mesh 13 km from the origin with 0.44 mm edges: its longest edge was 3.4e-9
+    """A pieces mesh 1.3e4 from the origin with edges 4.4e-4 long: its longest edge was 3.4e-9
     of the size over it by the coordinates' own rounding, and mesh() raised
     MeshTooLargeError ("could not meet size") though the user asked only divisions=4."""
     v = _near_duplicate_polygon(np.random.default_rng(0))

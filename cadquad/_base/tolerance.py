@@ -109,7 +109,7 @@ def size_met(longest: float, size: float, reach: float) -> bool:
     """Whether an edge ``longest`` long meets ``size`` in a mesh whose largest coordinate
     is ``reach``: within ``size * (1 + TOL.size)``, plus the rounding of the nodes' own
     coordinates (``TOL.rounding_ulps`` of ``reach``), which far from the origin is more
-    than ``TOL.size`` of a small size (1.6 mm edges 13 m away: 4e-9 of the size).
+    than ``TOL.size`` of a small size (edges 4.4e-4 long 1.3e4 from the origin: 4e-9 of the size).
 
     Examples
     --------
