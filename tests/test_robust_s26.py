@@ -167,3 +167,20 @@ def test_a_cad_face_whose_mesh_has_a_collinear_corner_is_named_not_reported():
         assert "face_0" in str(e) and "not strictly convex" in str(e)
     else:
         m.validate()
+
+
+def test_paper_schemes_refuse_quads_a_few_ulps_long():
+    """fuzz case 2628545459: a quadrilateral 1.1e-7 across 4e7 from the origin (an ulp is
+    7.5e-9 there) at size 2.3e-8: scheme="quads" returned 54 quads, 8 of them flipped by
+    the rounding of their nodes, a mesh validate() rejects."""
+    v = [
+        (28906403.537588056, 40553296.72786572),
+        (28906403.537587963, 40553296.72786581),
+        (28906403.53758805, 40553296.72786586),
+        (28906403.537588086, 40553296.7278658),
+    ]
+    with pytest.raises(DegenerateDomainError, match="ulps of float64"):
+        cadquad.mesh(v, scheme="quads", size=2.3436228804591335e-08)
+    # The same polygon about the origin meshes soundly.
+    c = np.asarray(v) - np.mean(v, axis=0)
+    cadquad.mesh(c, scheme="quads", size=2.3436228804591335e-08).validate()

@@ -48,6 +48,9 @@ class Tolerances:
     #: mesh fails validation (two vertices all but coinciding: the quads at them get a
     #: flat corner), instead of an unknown failure.
     tiny_side: float = 1e-5
+    #: The paper's schemes refuse quads shorter than this many ulps of the polygon's largest
+    #: coordinate: the rounding of their nodes would flip or flatten their corners.
+    element_ulps: float = 256.0
     #: Relative tolerance of :meth:`QuadMesh.validate`'s area check.
     area_check: float = 1e-10
     #: Units in the last place of a mesh's largest coordinate that a node on a slanted side

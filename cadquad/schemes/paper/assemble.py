@@ -84,8 +84,8 @@ def mesh_paper(
             divisions_for_size(plan.corners, tris_for_size, size) if size is not None else DEFAULT_DIVISIONS
         )
     )
-    _refuse_flat(plan.corners, tris_for_size, dom, scheme)
     n = int(n)
+    _refuse_flat(plan.corners, tris_for_size, dom, scheme, n)
     n_nodes, n_quads, n_t6 = plan_counts(len(plan.corners), tris_for_size, n)
     if numbering == "paper":
         n_nodes, n_quads, n_t6 = (n + 1) ** 2 + n * n // 2, 3 * n * n // 2, n * n // 2
@@ -152,7 +152,7 @@ def estimate_bytes(n_nodes: int, n_quads: int, n_t6: int, n: int) -> int:
     return outputs + template
 
 
-def _refuse_flat(corners: np.ndarray, triangles: np.ndarray, dom: Domain, scheme: str) -> None:
+def _refuse_flat(corners: np.ndarray, triangles: np.ndarray, dom: Domain, scheme: str, n: int) -> None:
     """Refuse a decomposition whose quads would have a flat corner, before refining.
 
     Every six-node triangle of a subregion triangle is a similar copy of it, split the
@@ -169,6 +169,16 @@ def _refuse_flat(corners: np.ndarray, triangles: np.ndarray, dom: Domain, scheme
     lengths = edge_lengths(xy)
     sine = np.abs(cross) / np.maximum(np.roll(lengths, 1, axis=1) * lengths, TOL.divisor)
     worst = float(np.where(cross > 0, sine, -1.0).min())
+    # The refined quads are these scaled by 2 / n: far from the origin, one a few ulps long
+    # has corners float64's rounding flips (a polygon 15 ulps across 4e7 out).
+    ulp = float(np.finfo(np.float64).eps) * float(np.abs(dom.vertices).max())
+    shortest = float(lengths.min()) * 2.0 / n
+    if shortest < TOL.element_ulps * ulp:
+        raise DegenerateDomainError(
+            f"scheme {scheme!r}: its quads would be {shortest:.3g} long at n = {n}, under {TOL.element_ulps:g} "
+            f"ulps of float64 this far from the origin ({ulp:.3g} at {np.abs(dom.vertices).max():.3g}), where "
+            "rounding flips their corners; move the polygon nearer the origin, or use fewer divisions"
+        )
     if worst >= TOL.corner_sine:
         return
     side = np.hypot(*(np.roll(dom.vertices, -1, axis=0) - dom.vertices).T)
