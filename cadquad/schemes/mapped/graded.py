@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["plan", "plan_quads", "graded_grid", "MAX_SPLITS"]
+__all__ = ["plan", "plan_quads", "graded_grid", "at_index", "MAX_SPLITS"]
 
 #: The most split lines tried (each sub-patch is a transition patch of its own).
 MAX_SPLITS = 5
@@ -42,6 +42,12 @@ def _along(x: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64
     """Points of the polyline ``x`` at arc-length fractions ``t``."""
     a = _arc(x)
     return np.stack([np.interp(t, a, x[:, 0]), np.interp(t, a, x[:, 1])], axis=1)
+
+
+def at_index(t: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Points of the polyline ``x`` at index fractions ``t`` (node ``i`` at ``i / (len - 1)``)."""
+    f = np.linspace(0.0, 1.0, len(x))
+    return np.stack([np.interp(t, f, x[:, 0]), np.interp(t, f, x[:, 1])], axis=1)
 
 
 def _rule(p: int, q: int) -> bool:
@@ -131,17 +137,12 @@ def coons(
     xl: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """The patch's Coons map at logical points ``uv``, each side by node index fraction."""
-
-    def at(t: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-        f = np.linspace(0.0, 1.0, len(x))
-        return np.stack([np.interp(t, f, x[:, 0]), np.interp(t, f, x[:, 1])], axis=1)
-
     u, v = uv[:, :1], uv[:, 1:]
     return (
-        (1 - v) * at(uv[:, 0], xb)
-        + v * at(uv[:, 0], xt)
-        + (1 - u) * at(uv[:, 1], xl)
-        + u * at(uv[:, 1], xr)
+        (1 - v) * at_index(uv[:, 0], xb)
+        + v * at_index(uv[:, 0], xt)
+        + (1 - u) * at_index(uv[:, 1], xl)
+        + u * at_index(uv[:, 1], xr)
         - ((1 - u) * (1 - v) * xb[0] + u * (1 - v) * xb[-1] + u * v * xt[-1] + (1 - u) * v * xt[0])
     )
 

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad.kernels.geometry import scaled_jacobian
-from cadquad.schemes.mapped.graded import graded_grid, plan_quads
+from cadquad.schemes.mapped.graded import at_index, graded_grid, plan_quads
 
 __all__ = ["patch_counts", "patch_grid", "tfi", "grid_quads", "templates"]
 
@@ -293,12 +293,6 @@ def _aligned(pos: NDArray[np.float64], n: int, reverse: bool) -> NDArray[np.floa
     return np.concatenate([pos[cell] + (pos[cell + 1] - pos[cell]) * j / width[cell], pos[-1:]])
 
 
-def _interp(t: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Points of the polyline ``x`` at index fractions ``t`` (node ``i`` at ``i / (len - 1)``)."""
-    f = np.linspace(0.0, 1.0, len(x))
-    return np.stack([np.interp(t, f, x[:, 0]), np.interp(t, f, x[:, 1])], axis=1)
-
-
 def patch_grid(
     ids: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]],
     xy: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
@@ -351,7 +345,7 @@ def patch_grid(
     def offset(side: NDArray[np.float64], t: NDArray[np.float64], start, end) -> NDArray[np.float64]:  # noqa: ANN001
         """Points at index fractions ``t`` of ``side``, moved by the pieces ``start`` and
         ``end`` blended along it: a line one piece of the crossing sides inside."""
-        return _interp(t, side) + (1 - t[:, None]) * start + t[:, None] * end
+        return at_index(t, side) + (1 - t[:, None]) * start + t[:, None] * end
 
     # The row's line: one piece of the left and right sides below the top (the bottom
     # itself when they have one piece), its nodes under the top's as the row's cells
