@@ -40,7 +40,7 @@ from cadquad.schemes.pieces.boundary import (
 from cadquad.schemes.pieces.layered import mesh_layered
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
-from cadquad.schemes.pieces.sides import check_halvable, refuse_tiny_side
+from cadquad.schemes.pieces.sides import check_halvable, refuse_tiny_side, sizes_at
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
@@ -481,7 +481,7 @@ def mesh_with_rows(
     # sizes of 1e-3 spent minutes finding that out).
     xy = np.concatenate(rings)
     part = shapely.Polygon(rings[0], rings[1:])
-    width, deep = 2.0 * part.area / max(part.length, TOL.divisor), float(np.median(_sizes_at(size, xy)))
+    width, deep = 2.0 * part.area / max(part.length, TOL.divisor), float(np.median(sizes_at(size, xy)))
     if width < deep:
         notes.append(
             f"no rows: the part is {width:.3g} wide on average (2 area / perimeter), a row {deep:.3g} deep"
@@ -568,8 +568,3 @@ def default_size(region: shapely.Polygon | shapely.MultiPolygon) -> float:
     """Size used when none is given: a twentieth of the bounding box's diagonal."""
     x0, y0, x1, y1 = region.bounds
     return math.hypot(x1 - x0, y1 - y0) / 20.0
-
-
-def _sizes_at(size: float | Field, xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The size at points ``xy``: a constant or the field's values."""
-    return size(xy) if isinstance(size, Field) else np.full(len(xy), float(size))

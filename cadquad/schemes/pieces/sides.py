@@ -11,7 +11,7 @@ from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import Field
 from cadquad.errors import DegenerateDomainError
 
-__all__ = ["check_halvable", "refuse_tiny_side"]
+__all__ = ["check_halvable", "refuse_tiny_side", "sizes_at"]
 
 
 def check_halvable(region: shapely.Polygon | shapely.MultiPolygon) -> None:
@@ -51,9 +51,7 @@ def refuse_tiny_side(
     for p, part in enumerate(rings):  # a loop over rings: their sides are vectorized
         for r, ring in enumerate(part):
             length = np.hypot(*np.diff(ring, axis=0).T)
-            local = (
-                size(0.5 * (ring[1:] + ring[:-1])) if isinstance(size, Field) else np.full(len(length), size)
-            )
+            local = sizes_at(size, 0.5 * (ring[1:] + ring[:-1]))
             i = int(np.argmin(length / local))
             if length[i] < TOL.tiny_side * local[i]:
                 x, y = ring[i]
@@ -62,3 +60,8 @@ def refuse_tiny_side(
                     f"{length[i]:.3g} long, {length[i] / local[i]:.2g} of the size: the pieces cannot make "
                     f"quads at it without a flat corner ({problems[0]}); remove one of its two vertices"
                 )
+
+
+def sizes_at(size: float | Field, xy: np.ndarray) -> np.ndarray:
+    """The size at points ``xy``: a constant's, or the field's values."""
+    return size(xy) if isinstance(size, Field) else np.full(len(xy), float(size))
