@@ -4,7 +4,9 @@ numpy 2.4 reduces ``a.min(axis=1)`` over a short last axis (a quad's 4 corners, 
 edge's 2 nodes) 10-40 x slower than the same ufunc applied column by column once there
 are a few hundred rows (120 us against 3 us for 5,000 edges). These fold the columns
 left to right, as the reduction does, so the values are the same to the bit (a minimum
-or maximum is exact; signed zeros and NaN come out as the reduction gives them).
+or maximum is exact, NaN comes out as the reduction gives it; where a row holds both zeros
+and its extreme is zero, the fold gives the zero a left-to-right order does, which numpy's own
+reduction, in another order, need not).
 """
 
 from __future__ import annotations
