@@ -72,9 +72,9 @@ def mesh_layered(
     meshes the face without rows).
     """
 
-    def attempt(avoid: dict[tuple[int, int], frozenset[int]]) -> Any:
+    def attempt(avoid: dict[tuple[int, int], frozenset[int]], how: PiecesParams = params) -> Any:
         try:
-            made = _layered(loops, size, rows, smooth, merge, params, closure, avoid)
+            made = _layered(loops, size, rows, smooth, merge, how, closure, avoid)
         except DomainError:  # (the region inside those rows cannot be meshed)
             return None
         return made if made[0] is not None else None
@@ -119,6 +119,14 @@ def mesh_layered(
             said.append(
                 f"{name}: row {k + 1} {how} (a quad at an end or in a gap under SJ {params.layer_min_sj:g})"
             )
+    if out is not None:
+        # A worst quad below layer_regrade_below: the region inside meshed again, its
+        # lattice graded down to the rings' own segments; kept only where its worst is higher.
+        worst = float(scaled_jacobian(out.points[out.quads]).min())
+        if worst < params.layer_regrade_below:
+            again = attempt(avoid, replace(params, min_refined=params.layer_min_refined))
+            if again is not None and float(scaled_jacobian(again[0].points[again[0].quads]).min()) > worst:
+                out, notes = again[0], again[1]
     return out, [*notes, *dict.fromkeys(said)]
 
 

@@ -153,6 +153,16 @@ class PiecesParams:
     layer_lift: float = 1.15
     #: ... and the two beside it this many depths along the boundary.
     layer_spread: float = 0.577
+    #: Where the worst quad of a face with rows is below this, the region inside the rows
+    #: is meshed again with its lattice graded down to the innermost rings' own segments
+    #: (:attr:`min_refined` taken as :attr:`layer_min_refined`), and kept where its worst
+    #: is higher: the worst quads sat where the pieces met a ring much finer than the size
+    #: (a lattice node joined to several ring segments). Only then, for the count: graded
+    #: so on every face, ``benchmarks/layers_quality.py``'s regions got 21-35 % more quads
+    #: (docs/graded.md). 0: never.
+    layer_regrade_below: float = 0.5
+    #: ... the inner region's :attr:`min_refined` then (0: graded down to any segment).
+    layer_min_refined: float = 0.0
 
     # -- topological clean-up of the band's quads (:mod:`cadquad.kernels.cleanup`) ---------
 
