@@ -16,7 +16,13 @@ mean scaled Jacobian (``cadquad.quality``); the irregular interior nodes (not in
 exactly four quads); and the loops whose rows were cut short (``info.fallbacks``), with
 how many of them keep a last row part-way along the loop.
 
-Run: ``python benchmarks/layers_quality.py [--rows 1 2 3] [--picture docs/layers_plate.png]``.
+``--plates N`` (default 45; 0 skips it) then meshes N seeded random plates with holes
+(``layers_default.random_case``'s plates: 1-5 circular, rectangular and slot holes, random
+sizes; ``--seed``) with ``layers=0`` and each ``K``, and prints per ``K`` on how many the
+worst quad falls below ``layers=0``'s (and by how much), the mean of the worst and of the
+mean scaled Jacobian, the quads, the least straight-side share and the CPU time.
+
+Run: ``python benchmarks/layers_quality.py [--rows 1 2 3] [--plates 45] [--picture docs/layers_plate.png]``.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -196,10 +203,47 @@ def calibrated_gmsh(spec: tuple, target: int, h: float) -> tuple[QuadMesh, int]:
     return best, failed
 
 
+def random_plates(n: int, seed: int, rows: list[int]) -> None:
+    """The ``--plates`` section: ``n`` seeded random plates with holes, ``layers=0`` against each of ``rows``."""
+    from layers_default import random_case  # (it imports this module: here, not at the top)
+
+    rng = np.random.default_rng(seed)
+    cases, i = [], 0
+    while len(cases) < n:  # every third case of random_case is a plate with holes
+        c = random_case(rng, i)
+        if i % 3 == 0 and c is not None:
+            cases.append(c)
+        i += 1
+    got: dict[int, list[tuple[Measured, float]]] = {k: [] for k in [0, *rows]}
+    for c in cases:  # a loop over the plates
+        for k in got:  # a loop over the row counts
+            t0 = time.process_time()
+            m = cadquad.mesh(c.region, size=c.spec[3], layers=k)
+            t = time.process_time() - t0
+            m.validate()
+            got[k].append((measure(m, c.region), t))
+    print(f"\n{n} random plates with holes (seed {seed}), against layers=0:\n")
+    print(
+        "| layers | worst below layers=0's | by > 0.02 | most | mean of worst | least worst | mean of mean | quads | least share at 90 +- 20 | CPU s |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    w0 = np.array([r.min_sj for r, _ in got[0]])
+    for k, res in got.items():  # a loop over the row counts
+        w = np.array([r.min_sj for r, _ in res])
+        drop = w0 - w
+        print(
+            f"| {k} | {int((drop > 1e-9).sum())} | {int((drop > 0.02).sum())} | {max(float(drop.max()), 0.0):.3f} | "
+            f"{w.mean():.3f} | {w.min():.3f} | {np.mean([r.mean_sj for r, _ in res]):.3f} | "
+            f"{sum(r.quads for r, _ in res)} | {min(r.square_share for r, _ in res):.3f} | {sum(t for _, t in res):.1f} |"
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--picture", help="write the first plate before / after here (matplotlib)")
+    ap.add_argument("--plates", type=int, default=45, help="seeded random plates with holes (0: none)")
+    ap.add_argument("--seed", type=int, default=2027)
     args = ap.parse_args(argv)
     print(
         "| region | mesher | quads | straight-side quads at 90 +- 20 | worst SJ | mean SJ | irregular interior | loops cut (part-way) |"
@@ -236,6 +280,8 @@ def main(argv: list[str] | None = None) -> int:
             ax.set_title(f"{label}: {len(shown[label].quads)} quads")
         fig.tight_layout(rect=(0, 0, 1, 0.95))
         fig.savefig(args.picture, dpi=100)
+    if args.plates:
+        random_plates(args.plates, args.seed, args.rows)
     return 0
 
 

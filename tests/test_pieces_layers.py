@@ -201,7 +201,12 @@ def test_a_hole_near_the_outline_keeps_the_rows_part_way():
         d = rng.uniform(0.2, 0.9) * h
         x = rng.uniform(r + 1, w - r - 1)
         region = shapely.box(0, 0, w, hgt).difference(shapely.Point(x, r + d).buffer(r, quad_segs=8))
-        m = mesh_rows(region, h, 2)
+        # (Without the regrade of layer_regrade_below: it meshes the pieces in the gaps
+        # again, graded to the outline's segments, which raised the worst quad on 5 of
+        # these 12 and made the outline's quads square on 6 of them, not 8: this test is
+        # about the rows that end part-way.)
+        no_regrade = replace(DEFAULT, rows=2, layer_regrade_below=0.0)
+        m = mesh_pieces(as_region(region), size=h, params=no_regrade)
         m.validate()
         assert longest_edge(m) <= h * (1 + 1e-9)
         assert abs(m.area - region.area) <= 1e-9 * region.area
@@ -221,3 +226,35 @@ def test_a_hole_near_the_outline_keeps_the_rows_part_way():
         better += square > _square_at_outline(mesh_rows(region, h, 0), region)
     assert kept >= 9, kept
     assert better > kept / 2, (better, kept)
+
+
+def test_the_regrade_inside_the_rows_never_lowers_the_worst_quad():
+    # Seeded plates with 1-3 holes whose 64-gons' facets are a fifth to a third of the
+    # size: the pieces inside one row meet rings much finer than the size. Where the worst
+    # quad is under layer_regrade_below, the region inside is meshed again graded to the
+    # rings' segments and kept only where its worst is higher: never lower than without,
+    # higher on some, and every mesh valid.
+    from cadquad.kernels.geometry import scaled_jacobian
+
+    rng = np.random.default_rng(14)
+    raised = 0
+    for _case in range(6):
+        w, hgt, h = rng.uniform(8, 12), rng.uniform(6, 8), rng.uniform(0.35, 0.45)
+        holes = []
+        for _ in range(int(rng.integers(1, 4))):  # rejection sampling of the holes
+            r = rng.uniform(0.7, 1.3)
+            disc = shapely.Point(rng.uniform(r + 1, w - r - 1), rng.uniform(r + 1, hgt - r - 1)).buffer(r, 16)
+            if all(disc.distance(o) > 1.0 for o in holes):
+                holes.append(disc)
+        region = shapely.box(0, 0, w, hgt).difference(shapely.union_all(holes))
+        worst = {}
+        for below in (0.0, 0.5):  # without the regrade, and as by default
+            m = mesh_pieces(
+                as_region(region), size=h, params=replace(DEFAULT, rows=1, layer_regrade_below=below)
+            )
+            m.validate()
+            assert longest_edge(m) <= h * (1 + 1e-9)
+            worst[below] = float(scaled_jacobian(m.points[m.quads]).min())
+        assert worst[0.5] >= worst[0.0], worst
+        raised += worst[0.5] > worst[0.0]
+    assert raised >= 1, raised
