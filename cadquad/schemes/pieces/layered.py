@@ -16,6 +16,13 @@ old node after the step's one quad: its corner there the old ring's, 180 degrees
 straight facet), the rows are made again with that end moved to another node; where it
 leaves one in a gap (an old corner there a midpoint of the pieces), with that loop's row
 not part-way. A result made again is kept only where its worst quad is better.
+
+Where the worst quad is still below
+:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_regrade_below`, the region inside
+is meshed again with its lattice graded down to the rings' own segments
+(:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_min_refined`), kept where its
+worst is higher: a ring much finer than the size otherwise met lattice nodes joined to
+several of its segments (docs/graded.md).
 """
 
 from __future__ import annotations
