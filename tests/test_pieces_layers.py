@@ -202,7 +202,7 @@ def test_a_hole_near_the_outline_keeps_the_rows_part_way():
         x = rng.uniform(r + 1, w - r - 1)
         region = shapely.box(0, 0, w, hgt).difference(shapely.Point(x, r + d).buffer(r, quad_segs=8))
         # (Without the regrade of layer_regrade_below: it meshes the pieces in the gaps
-        # again, graded to the outline's segments, which raised the worst quad on 5 of
+        # again, graded to the outline's segments, which raised the worst quad on 6 of
         # these 12 and made the outline's quads square on 6 of them, not 8: this test is
         # about the rows that end part-way.)
         no_regrade = replace(DEFAULT, rows=2, layer_regrade_below=0.0)

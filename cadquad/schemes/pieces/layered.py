@@ -20,8 +20,9 @@ not part-way. A result made again is kept only where its worst quad is better.
 Where the worst quad is still below
 :attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_regrade_below`, the region inside
 is meshed again with its lattice graded down to the rings' own segments
-(:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_min_refined`), kept where its
-worst is higher: a ring much finer than the size otherwise met lattice nodes joined to
+(:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_min_refined`, at each grading of
+:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_regradings` in turn while the worst
+stays below), each kept where its worst is higher: a ring much finer than the size otherwise met lattice nodes joined to
 several of its segments (docs/graded.md).
 """
 
@@ -130,10 +131,13 @@ def mesh_layered(
         # A worst quad below layer_regrade_below: the region inside meshed again, its
         # lattice graded down to the rings' own segments; kept only where its worst is higher.
         worst = float(scaled_jacobian(out.points[out.quads]).min())
-        if worst < params.layer_regrade_below:
-            again = attempt(avoid, replace(params, min_refined=params.layer_min_refined))
+        for grading in params.layer_regradings:  # a loop over the tries, steeper first
+            if worst >= params.layer_regrade_below:
+                break
+            again = attempt(avoid, replace(params, min_refined=params.layer_min_refined, grading=grading))
             if again is not None and float(scaled_jacobian(again[0].points[again[0].quads]).min()) > worst:
                 out, notes = again[0], again[1]
+                worst = float(scaled_jacobian(out.points[out.quads]).min())
     return out, [*notes, *dict.fromkeys(said)]
 
 

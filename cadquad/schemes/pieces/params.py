@@ -161,8 +161,13 @@ class PiecesParams:
     #: so on every face, ``benchmarks/layers_quality.py``'s regions got 21-35 % more quads
     #: (docs/graded.md). 0: never.
     layer_regrade_below: float = 0.5
-    #: ... the inner region's :attr:`min_refined` then (0: graded down to any segment).
+    #: ... the inner region's :attr:`min_refined` then (0: graded down to any segment) ...
     layer_min_refined: float = 0.0
+    #: ... and its :attr:`grading`, each in turn while the worst stays below
+    #: :attr:`layer_regrade_below`: the steeper first, for the count (0.75 alone left the
+    #: plate with 4 holes at ``layers=3`` 0.461, under its 0.477 without rows; 0.5 alone
+    #: made 10-30 % more quads there and on the bracket, docs/graded.md).
+    layer_regradings: tuple[float, ...] = (0.75, 0.5)
 
     # -- topological clean-up of the band's quads (:mod:`cadquad.kernels.cleanup`) ---------
 
