@@ -16,6 +16,14 @@ old node after the step's one quad: its corner there the old ring's, 180 degrees
 straight facet), the rows are made again with that end moved to another node; where it
 leaves one in a gap (an old corner there a midpoint of the pieces), with that loop's row
 not part-way. A result made again is kept only where its worst quad is better.
+
+Where the worst quad is still below
+:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_regrade_below`, the region inside
+is meshed again with its lattice graded down to the rings' own segments
+(:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_min_refined`, at each grading of
+:attr:`~cadquad.schemes.pieces.params.PiecesParams.layer_regradings` in turn while the worst
+stays below), each kept where its worst is higher: a ring much finer than the size otherwise met lattice nodes joined to
+several of its segments (docs/graded.md).
 """
 
 from __future__ import annotations
@@ -72,9 +80,9 @@ def mesh_layered(
     meshes the face without rows).
     """
 
-    def attempt(avoid: dict[tuple[int, int], frozenset[int]]) -> Any:
+    def attempt(avoid: dict[tuple[int, int], frozenset[int]], how: PiecesParams = params) -> Any:
         try:
-            made = _layered(loops, size, rows, smooth, merge, params, closure, avoid)
+            made = _layered(loops, size, rows, smooth, merge, how, closure, avoid)
         except DomainError:  # (the region inside those rows cannot be meshed)
             return None
         return made if made[0] is not None else None
@@ -119,6 +127,17 @@ def mesh_layered(
             said.append(
                 f"{name}: row {k + 1} {how} (a quad at an end or in a gap under SJ {params.layer_min_sj:g})"
             )
+    if out is not None:
+        # A worst quad below layer_regrade_below: the region inside meshed again, its
+        # lattice graded down to the rings' own segments; kept only where its worst is higher.
+        worst = float(scaled_jacobian(out.points[out.quads]).min())
+        for grading in params.layer_regradings:  # a loop over the tries, steeper first
+            if worst >= params.layer_regrade_below:
+                break
+            again = attempt(avoid, replace(params, min_refined=params.layer_min_refined, grading=grading))
+            if again is not None and float(scaled_jacobian(again[0].points[again[0].quads]).min()) > worst:
+                out, notes = again[0], again[1]
+                worst = float(scaled_jacobian(out.points[out.quads]).min())
     return out, [*notes, *dict.fromkeys(said)]
 
 
