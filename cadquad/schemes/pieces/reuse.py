@@ -12,17 +12,18 @@ grid candidates 71.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.values import FaceMesh
 
-__all__ = ["once", "mesh_loops_once"]
+__all__ = ["once", "mesh_loops_once", "Turned"]
 
 
 def once(memo: dict[Any, Any] | None, fn: Callable[..., Any], *args: Any, **options: Any) -> Any:
@@ -53,10 +54,151 @@ def mesh_loops_once(
     **options: Any,
 ) -> FaceMesh:
     """:func:`~cadquad.schemes.pieces.loops.mesh_loops` ``(loops, size, **options)`` by
-    :func:`once`; a graded size (a :class:`Field`, made per face) is meshed every time."""
+    :func:`once`; a graded size (a :class:`Field`, made per face) is meshed every time.
+
+    A face whose loops are another's turned by a multiple of 90 degrees and moved (in
+    the unit box :func:`~cadquad.schemes.pieces.loops.mesh_loops` works in; each loop
+    started at any of its nodes, the holes in any order) gets that face's mesh turned
+    and moved onto its own boundary (:func:`_congruent`): the 16 leads of a package on
+    its four sides, a block's pockets facing four ways. Its boundary nodes are its own,
+    exactly; the others are the first face's, turned (exact) and scaled back. Its
+    :attr:`~cadquad.schemes.pieces.values.FaceMesh.turned` says how, so that its worst
+    quads are raised as the first face's are (:func:`~cadquad.schemes.pieces.improve.improve_faces`),
+    not by a search of their own that may end lower."""
     if isinstance(size, Field):
         return mesh_loops(loops, size, **options)
-    return once(memo, mesh_loops, loops, size, **options)
+    if memo is None or options.get("shared"):  # touching loops: their nodes' numbering is its own
+        return once(memo, mesh_loops, loops, size, **options)
+    key = (
+        mesh_loops.__module__,
+        mesh_loops.__qualname__,
+        _key((loops, size)),
+        _key(tuple(sorted(options.items()))),
+    )
+    if key in memo:  # the same bits: once's own entry
+        return _copy(memo[key])
+    form = _Form.of(loops)
+    similar = ("congruent", form.key, size, key[3])
+    if similar in memo:
+        first, fm, source = memo[similar]
+        moved = _congruent(fm, source, first, form, loops)
+        if moved is not None:
+            memo[key] = _copy(moved)
+            return moved
+    out = once(memo, mesh_loops, loops, size, **options)
+    # once's own copy (never handed out) to turn, and the face's own mesh: the one whose
+    # raised worst quads the turned faces take (cadquad.schemes.pieces.improve).
+    memo.setdefault(similar, (form, memo[key], out))
+    return out
+
+
+#: The grid (in the unit box) the loops are rounded to for :class:`_Form`'s key: it only
+#: finds candidates; :func:`_congruent` then checks the match to ``TOL.length``.
+_BIN = 1e-7
+
+
+@dataclass(frozen=True)
+class _Form:
+    """A face's loops up to quarter turns, moves, each loop's first node and the holes'
+    order: ``key`` is equal for faces that are one another's so (on the :data:`_BIN` grid)."""
+
+    key: Any
+    shift: NDArray[np.float64]  # the unit box, as mesh_loops takes it: centre ...
+    unit: float  # ... and largest extent
+    turn: int  # quarter turns (counter-clockwise) taking the unit loops to the key's
+    starts: tuple[int, ...]  # each loop's node the key starts it at
+    order: tuple[int, ...]  # the loops in the key's order: the outer one, then the holes
+    counts: tuple[int, ...]  # each loop's coarse nodes
+
+    @classmethod
+    def of(cls, loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> _Form:
+        allc = np.concatenate([c for c, _ in loops])
+        lo, hi = allc.min(axis=0), allc.max(axis=0)
+        shift, unit = 0.5 * (lo + hi), float(np.max(hi - lo)) or 1.0
+        best: tuple[Any, ...] = ()
+        for turn in range(4):  # a loop over the quarter turns
+            parts = []
+            for c, _ in loops:  # and over the face's loops
+                q = np.round(_turned((c - shift) / unit, turn) / _BIN).astype(np.int64)
+                s = int(np.lexsort((q[:, 1], q[:, 0]))[0])  # the lowest node first
+                parts.append((np.roll(q, -s, axis=0).tobytes(), s))
+            order = (0, *sorted(range(1, len(parts)), key=lambda r: parts[r][0]))
+            key = tuple(parts[r][0] for r in order)
+            if not best or key < best[0]:
+                best = (key, turn, tuple(s for _, s in parts), order)
+        key, turn, starts, order = best
+        return cls(key, shift, unit, turn, starts, order, tuple(len(c) for c, _ in loops))
+
+
+def _turned(uv: NDArray[np.float64], turn: int) -> NDArray[np.float64]:
+    """``uv`` (n, 2) turned ``turn`` quarter turns counter-clockwise about the origin:
+    negations and swaps, exact."""
+    x, y = uv[:, 0], uv[:, 1]
+    return np.column_stack([(x, -y, -x, y)[turn % 4], (y, x, -y, -x)[turn % 4]])
+
+
+@dataclass(frozen=True)
+class Turned:
+    """How a face's mesh is another's (``source``, the mesh that face was given) turned by
+    quarter turns and moved: :meth:`points` turns any points of ``source``'s onto it."""
+
+    source: FaceMesh
+    to: NDArray[np.int64]  # source's node -> this face's
+    given: NDArray[np.float64]  # this face's boundary nodes, exactly
+    turn: int  # quarter turns, counter-clockwise, in the unit boxes
+    shift: tuple[NDArray[np.float64], NDArray[np.float64]]  # the unit boxes' centres: source's, this face's
+    unit: tuple[float, float]  # and their extents
+
+    def points(self, source_points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``source_points`` (source's nodes, say after its worst quads were raised) turned
+        and moved onto this face, its boundary nodes exactly as given."""
+        out = np.empty_like(source_points)
+        unit = _turned((source_points - self.shift[0]) / self.unit[0], self.turn)
+        out[self.to] = self.shift[1] + self.unit[1] * unit
+        out[: len(self.given)] = self.given
+        return out
+
+
+def _congruent(
+    fm: FaceMesh,
+    source: FaceMesh,
+    first: _Form,
+    form: _Form,
+    loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+) -> FaceMesh | None:
+    """``fm`` (the mesh of the loops ``first`` describes; ``source``: the same mesh as that
+    face was given it) turned and moved onto ``loops``
+    (described by ``form``, the same key), its boundary nodes renumbered to theirs and put
+    exactly where ``loops`` has them; ``None`` when a boundary node of ``loops``, coarse or
+    midpoint, is more than ``TOL.length`` (in the unit box) from ``fm``'s turned onto it."""
+    nb = sum(form.counts)
+    if fm.n_boundary != 2 * nb or fm.coarse_node is not None:
+        return None
+    starts = np.cumsum((0, *first.counts))
+    perm = []  # the coarse node of fm each coarse node of loops is
+    for r, (m, s) in enumerate(zip(form.counts, form.starts, strict=True)):  # a loop over loops
+        p = first.order[form.order.index(r)]
+        perm.append(starts[p] + (np.arange(m) - s + first.starts[p]) % m)
+    perm = np.concatenate(perm)
+    turn = (first.turn - form.turn) % 4
+    coarse = np.concatenate([c for c, _ in loops])
+    mids = np.concatenate([m for _, m in loops])
+    given = np.concatenate([coarse, mids])
+    theirs = _turned((fm.points[np.concatenate([perm, nb + perm])] - first.shift) / first.unit, turn)
+    if float(np.abs(theirs - (given - form.shift) / form.unit).max()) > TOL.length:
+        return None
+    to = np.arange(len(fm.points))  # fm's node -> this face's
+    to[perm], to[nb + perm] = np.arange(nb), nb + np.arange(nb)
+    how = Turned(source, to, given, turn, (first.shift, form.shift), (first.unit, form.unit))
+    p = fm.pieces  # in the unit box: turned only, the coarse nodes renumbered
+    pto = np.arange(len(p.points))
+    pto[perm] = np.arange(nb)
+    pp = np.empty_like(p.points)
+    pp[pto] = _turned(p.points, turn)
+    pieces = replace(p, points=pp, triangles=pto[p.triangles], quads=pto[p.quads], pentagons=pto[p.pentagons])
+    return replace(
+        fm, points=how.points(fm.points), quads=to[fm.quads], pieces=pieces, band=fm.band.copy(), turned=how
+    )
 
 
 def _key(value: Any) -> Any:

@@ -11,6 +11,7 @@ segments the triangulation lost (:class:`BentSegments`: which curved ones bulge 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,6 +87,10 @@ class FaceMesh:
     #: With ``shared=True``: the node of each of the caller's coarse nodes (loops that
     #: touch give the touching point once); ``None`` when each is its own node, in order.
     coarse_node: NDArray[np.int64] | None = None
+    #: A face meshed as another's turned and moved (a
+    #: :class:`~cadquad.schemes.pieces.reuse.Turned`: that face's mesh, and how);
+    #: ``None`` for a face meshed on its own.
+    turned: Any = None
 
 
 def loop_of_segment(segments: NDArray[np.int64]) -> NDArray[np.int64]:
