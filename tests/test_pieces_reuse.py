@@ -249,26 +249,35 @@ def test_seeded_random_faces_turned_and_moved_get_valid_meshes(monkeypatch):
     assert len(calls) == 6  # each random face meshed once, its turned copy not
 
 
-def test_a_turned_face_takes_its_sources_raised_worst_quads_turned():
+def test_turned_faces_end_with_the_best_of_their_worst_quad_searches():
+    from dataclasses import replace
+
     from cadquad.kernels.geometry import scaled_jacobian
     from cadquad.schemes.pieces.improve import improve_faces
+
+    def worst(points, fm) -> float:
+        return float(scaled_jacobian(points[fm.quads]).min())
 
     memo: dict = {}
     loops = _two_holes()
     first = mesh_loops_once(memo, loops, 0.35, **OPTIONS)
     at = np.array([-7.0, 3.5])
-    placed = _placed(loops, 1, at, (2, 4, 1), (2, 1))
-    copy = mesh_loops_once(memo, placed, 0.35, **OPTIONS)
-    assert copy.turned is not None and copy.turned.source is first
-    raised = improve_faces([first, copy], 0.35)
-    inner = slice(first.n_boundary, None)
-    assert not np.array_equal(raised[0], first.points)  # the search moved some nodes
-    assert np.allclose(raised[1][inner], _turn(raised[0][inner], 1) + at, rtol=0, atol=1e-12)
-    assert raised[1][: copy.n_boundary].tobytes() == copy.points[: copy.n_boundary].tobytes()
-    worst = [float(scaled_jacobian(p[f.quads]).min()) for p, f in zip(raised, (first, copy), strict=True)]
-    assert worst[1] == pytest.approx(worst[0], abs=1e-9)
-    # Without its source among the faces, a turned face is raised on its own.
-    alone = improve_faces([copy], 0.35)[0]
-    assert float(scaled_jacobian(alone[copy.quads]).min()) > float(
-        scaled_jacobian(copy.points[copy.quads]).min()
-    )
+    copies = [
+        mesh_loops_once(memo, _placed(loops, k, at * k, starts, (2, 1)), 0.35, **OPTIONS)
+        for k, starts in [(1, (2, 4, 1)), (2, (5, 0, 3)), (3, (1, 1, 1))]
+    ]
+    assert all(c.turned is not None and c.turned.source is first for c in copies)
+    faces = [first, *copies]
+    # The same searches, each face on its own (what the faces would end with unpaired).
+    alone = improve_faces([replace(f, turned=None) for f in faces], 0.35)
+    raised = improve_faces(faces, 0.35)
+    best = max(worst(p, f) for p, f in zip(alone, faces, strict=True))
+    assert best > worst(first.points, first)  # the searches raised the worst quad
+    for p, f, k in zip(raised, faces, range(4), strict=True):
+        assert worst(p, f) == pytest.approx(best, abs=1e-9)
+        assert p[: f.n_boundary].tobytes() == f.points[: f.n_boundary].tobytes()  # the boundary stays
+        inner = slice(f.n_boundary, None)
+        assert np.allclose(p[inner], _turn(raised[0][inner], k) + at * k, rtol=0, atol=1e-12)
+    # Without its source among the faces, a turned face is still raised.
+    lone = improve_faces([copies[0]], 0.35)[0]
+    assert worst(lone, copies[0]) > worst(copies[0].points, copies[0])

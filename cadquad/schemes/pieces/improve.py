@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad.kernels import topology
+from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.kernels.smoothing import improve_worst
 from cadquad.schemes.pieces.values import FaceMesh
 
@@ -21,22 +22,13 @@ def improve_faces(faces: list[FaceMesh], size: float | NDArray[np.float64]) -> l
     """Each face's points after :func:`~cadquad.kernels.smoothing.improve_worst` on its band, all
     faces in one call (so its rounds are paid once, not once per face). The band's
     own boundary (the face's boundary, and where the band meets the lattice cells)
-    stays put. A face meshed as another's turned (:attr:`FaceMesh.turned`), that face among
-    ``faces``, gets that face's points as raised, turned onto it. ``size``: the longest edge allowed, one number, or one per band quad of
+    stays put. Faces meshed as one face's turned (:attr:`FaceMesh.turned`) end with the best
+    of their searches, turned onto each (:func:`_best_of_turned`). ``size``: the longest edge allowed, one number, or one per band quad of
     the faces in turn (a graded size,
     :func:`~cadquad.schemes.pieces.loops.band_edge_caps`). A face without a band gets its
     own ``points`` back, not a copy (nothing of it moves)."""
     out = [f.points for f in faces]  # a face without a band: its own points, unchanged
-    # A face meshed as another's turned (cadquad.schemes.pieces.reuse) whose source is
-    # here takes the source's nodes as raised, turned: the same worst quads, not another
-    # search's, which may end lower.
-    index = {id(f): k for k, f in enumerate(faces)}
-    like = {
-        k: index[id(f.turned.source)]
-        for k, f in enumerate(faces)
-        if f.turned is not None and id(f.turned.source) in index and len(f.band) and np.ndim(size) == 0
-    }  # (a graded size's caps run face by face: such faces are never turned copies)
-    work = [k for k, f in enumerate(faces) if len(f.band) and k not in like]
+    work = [k for k, f in enumerate(faces) if len(f.band)]
     if not work:
         return out
     for k in work:
@@ -57,6 +49,29 @@ def improve_faces(faces: list[FaceMesh], size: float | NDArray[np.float64]) -> l
     moved = improve_worst(band_points, band_quads, free, max_edge=size, group=np.concatenate(group))
     for k, nodes, lo in zip(work, nodes_of, np.cumsum([0] + [len(n) for n in nodes_of])[:-1], strict=True):
         out[k][nodes] = moved[lo : lo + len(nodes)]
-    for k, j in like.items():  # a loop over faces
-        out[k] = faces[k].turned.points(out[j])
+    _best_of_turned(faces, out)
     return out
+
+
+def _best_of_turned(faces: list[FaceMesh], out: list[NDArray[np.float64]]) -> None:
+    """Faces meshed as one face's turned (:attr:`FaceMesh.turned`, cadquad.schemes.pieces.reuse)
+    all take, turned onto each, the raised nodes of the one among them (the source too, if
+    in ``faces``) whose worst quad ended highest: their searches started alike, so each
+    gets the best of them, not its own, which may end lower. (Each searched still: the
+    searches' rounds stop when none of the faces moves, so fewer faces would stop sooner.)"""
+    index = {id(f): k for k, f in enumerate(faces)}
+    like: dict[int, list[int]] = {}  # a source mesh (by id) -> the faces turned from it
+    for k, f in enumerate(faces):  # a loop over faces
+        if f.turned is not None and len(f.band):
+            like.setdefault(id(f.turned.source), []).append(k)
+    for source, copies in like.items():  # a loop over the faces repeated
+        j = index.get(source)
+        members = copies if j is None else [j, *copies]
+        worst = [float(scaled_jacobian(out[k][faces[k].quads[faces[k].band]]).min()) for k in members]
+        b = members[int(np.argmax(worst))]  # the first of equals: the source, if it is one
+        best = out[b] if b == j else faces[b].turned.back(out[b])  # the source's nodes, so raised
+        for k in members:
+            if k != b and k != j:
+                out[k] = faces[k].turned.points(best)
+            elif k == j and b != j:
+                out[k] = best

@@ -63,8 +63,8 @@ def mesh_loops_once(
     its four sides, a block's pockets facing four ways. Its boundary nodes are its own,
     exactly; the others are the first face's, turned (exact) and scaled back. Its
     :attr:`~cadquad.schemes.pieces.values.FaceMesh.turned` says how, so that its worst
-    quads are raised as the first face's are (:func:`~cadquad.schemes.pieces.improve.improve_faces`),
-    not by a search of their own that may end lower."""
+    quads end as the best of their searches
+    (:func:`~cadquad.schemes.pieces.improve.improve_faces`), not each its own, which may end lower."""
     if isinstance(size, Field):
         return mesh_loops(loops, size, **options)
     if memo is None or options.get("shared"):  # touching loops: their nodes' numbering is its own
@@ -156,6 +156,15 @@ class Turned:
         unit = _turned((source_points - self.shift[0]) / self.unit[0], self.turn)
         out[self.to] = self.shift[1] + self.unit[1] * unit
         out[: len(self.given)] = self.given
+        return out
+
+    def back(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """This face's ``points`` turned back onto ``source`` (:meth:`points` undone), its
+        boundary nodes exactly as ``source`` has them."""
+        unit = _turned((points[self.to] - self.shift[1]) / self.unit[1], -self.turn)
+        out = self.shift[0] + self.unit[0] * unit
+        nb = len(self.given)
+        out[:nb] = self.source.points[:nb]
         return out
 
 
