@@ -115,19 +115,25 @@ class _Form:
         allc = np.concatenate([c for c, _ in loops])
         lo, hi = allc.min(axis=0), allc.max(axis=0)
         shift, unit = 0.5 * (lo + hi), float(np.max(hi - lo)) or 1.0
+        # Each loop on the grid, in all four turns at once: (4, n, 2), then started at its
+        # lowest node (x, then y) in each turn; rounding is symmetric, so a turn of the
+        # rounded nodes is the rounding of the turned ones.
+        parts, starts = [], []
+        for c, _ in loops:  # a loop over the face's loops
+            x, y = np.round((c - shift) / (unit * _BIN)).astype(np.int64).T
+            q = np.stack([np.stack(xy, axis=1) for xy in ((x, y), (-y, x), (-x, -y), (y, -x))])
+            s = (q[:, :, 0] * (1 << 32) + q[:, :, 1]).argmin(axis=1)  # the unit box is 1e7 wide
+            rolled = q[np.arange(4)[:, None], (np.arange(len(c)) + s[:, None]) % len(c)]
+            parts.append([r.tobytes() for r in rolled])
+            starts.append(s)
         best: tuple[Any, ...] = ()
         for turn in range(4):  # a loop over the quarter turns
-            parts = []
-            for c, _ in loops:  # and over the face's loops
-                q = np.round(_turned((c - shift) / unit, turn) / _BIN).astype(np.int64)
-                s = int(np.lexsort((q[:, 1], q[:, 0]))[0])  # the lowest node first
-                parts.append((np.roll(q, -s, axis=0).tobytes(), s))
-            order = (0, *sorted(range(1, len(parts)), key=lambda r: parts[r][0]))
-            key = tuple(parts[r][0] for r in order)
+            order = (0, *sorted(range(1, len(parts)), key=lambda r: parts[r][turn]))
+            key = tuple(parts[r][turn] for r in order)
             if not best or key < best[0]:
-                best = (key, turn, tuple(s for _, s in parts), order)
-        key, turn, starts, order = best
-        return cls(key, shift, unit, turn, starts, order, tuple(len(c) for c, _ in loops))
+                best = (key, turn, tuple(int(s[turn]) for s in starts), order)
+        key, turn, first, order = best
+        return cls(key, shift, unit, turn, first, order, tuple(len(c) for c, _ in loops))
 
 
 def _turned(uv: NDArray[np.float64], turn: int) -> NDArray[np.float64]:
