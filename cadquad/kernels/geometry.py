@@ -128,7 +128,13 @@ def edge_lengths(xy: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.sqrt(sq)
 
 
-def scaled_jacobian_of(alpha: Any, lengths: Any, *, degenerate: float = -1.0) -> NDArray[np.float64]:
+#: Each corner's previous one around a quad (corner ``k`` lies between edges ``k - 1`` and ``k``).
+_PREV_CORNER = np.array([3, 0, 1, 2])
+
+
+def scaled_jacobian_of(
+    alpha: Any, lengths: Any, *, degenerate: float = -1.0, corners_first: bool = False
+) -> NDArray[np.float64]:
     """The scaled Jacobian ``min_k alpha_k / (|L_{k-1}| |L_k|)`` from corner areas and edge lengths.
 
     The one definition: :func:`scaled_jacobian` computes its corners' values with it,
@@ -147,6 +153,10 @@ def scaled_jacobian_of(alpha: Any, lengths: Any, *, degenerate: float = -1.0) ->
         ranks such a quad below every proper one (what the meshers need when they compare
         quads); :func:`cadquad.quality` passes ``0``, Verdict's value. NaN coordinates
         give NaN.
+    corners_first : bool
+        ``alpha`` and ``lengths`` are (4, ...) arrays, corner first: the same values to the
+        bit (a minimum is exact, folded corner by corner as here), in a few calls over
+        all four corners at once, for the many small sets of the smoothing's back-off.
 
     Examples
     --------
@@ -155,6 +165,13 @@ def scaled_jacobian_of(alpha: Any, lengths: Any, *, degenerate: float = -1.0) ->
     >>> scaled_jacobian_of(np.array([0.0, 1, 1, 0]), np.array([1.0, 1, 0, 1])).tolist()
     -1.0
     """
+    if corners_first:  # (4, ...) arrays: each step once over all four corners (few calls)
+        alpha, lengths = np.asarray(alpha), np.asarray(lengths)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = lengths[_PREV_CORNER] * lengths
+            r = alpha / d
+        out = np.minimum.reduce(r)
+        return out if d.all() else np.where(np.logical_or.reduce(d == 0), degenerate, out)
     if isinstance(alpha, np.ndarray):
         alpha = [alpha[..., k] for k in range(4)]
     if isinstance(lengths, np.ndarray):

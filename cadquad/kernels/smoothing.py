@@ -55,6 +55,10 @@ DEFAULT_SMOOTHING = "centroid"
 #: No quad is let down to a scaled Jacobian below this unless it already was that bad.
 NEAR_DEGENERATE = 1e-6
 
+#: Each corner's next and previous one around a quad (gathers: np.roll's values, cheaper).
+_NEXT_CORNER = np.array([1, 2, 3, 0])
+_PREV_CORNER = np.array([3, 0, 1, 2])
+
 
 @dataclass(frozen=True)
 class SmoothReport:
@@ -88,6 +92,17 @@ class _Topology:
         self.order, self.counts, self.starts = topology.incidence(q, n)
         self.has_quads = self.counts > 0
         self.quad_of_slot = self.order // 4
+        self.corners = np.ascontiguousarray(q.T)  # (4, M): each corner's nodes, contiguous
+        self.ring = np.ascontiguousarray(q[:, _RING].T)  # (6, M): see _judge_ring
+        # Each node's quads as one row (padded with len(q), past the last quad), for the
+        # back-off's many small look-ups: one gather instead of expanding CSR ranges. Not
+        # when a node of very many quads would make the table large (a fan's centre).
+        width = int(self.counts.max(initial=0))
+        self.quads_at = None
+        if n * width <= 4 * q.size:
+            col = np.arange(q.size) - np.repeat(self.starts, self.counts)
+            self.quads_at = np.full((n, width), len(q), dtype=np.int64)
+            self.quads_at[np.repeat(np.arange(n), self.counts), col] = self.quad_of_slot
         self.edges, edge_counts = topology.edge_table(q, n)
         boundary = np.zeros(n, dtype=bool)
         boundary[self.edges[edge_counts == 1].ravel()] = True
@@ -117,6 +132,13 @@ class _Topology:
                 self.prev[inner] = nodes[:-2]
                 self.next[inner] = nodes[2:]
 
+    def quads_of(self, nodes: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The quads holding any of ``nodes`` (repeats allowed), once each, sorted."""
+        if self.quads_at is None:
+            return topology.distinct(self.quad_of_slot[_slots(nodes, self.counts, self.starts)[0]])
+        at = topology.distinct(self.quads_at[nodes])
+        return at[:-1] if len(at) and at[-1] == len(self.quads) else at
+
     def node_min(self, per_quad: NDArray[np.float64]) -> NDArray[np.float64]:
         """Minimum over each node's quads (inf for nodes without quads)."""
         vals = per_quad[self.quad_of_slot]
@@ -136,18 +158,20 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
         np.add.at(s, e[:, 1], p[e[:, 0]])
         deg = np.bincount(e.ravel(), minlength=n)
         return s / np.maximum(deg, 1)[:, None]
-    xy = p[q]
     if method == "centroid":
-        c = (xy[:, 0] + xy[:, 1] + xy[:, 2] + xy[:, 3]) / 4  # xy.mean(axis=1) to the bit, faster
-        d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
-        area = np.abs(0.5 * (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
-        wx, wy = area * c[:, 0], area * c[:, 1]
+        qt = topo.corners  # (4, M): gathers from the coordinates' columns, not rows of (N, 2)
+        x, y = p[:, 0][qt], p[:, 1][qt]
+        cx = (x[0] + x[1] + x[2] + x[3]) / 4  # xy.mean(axis=1) to the bit, faster
+        cy = (y[0] + y[1] + y[2] + y[3]) / 4
+        area = np.abs(0.5 * ((x[2] - x[0]) * (y[3] - y[1]) - (y[2] - y[0]) * (x[3] - x[1])))
+        wx, wy = area * cx, area * cy
         sx, sy, sw = np.zeros(n), np.zeros(n), np.zeros(n)
         for k in range(4):  # a loop over the four corners, not over quads
-            sx += np.bincount(q[:, k], weights=wx, minlength=n)
-            sy += np.bincount(q[:, k], weights=wy, minlength=n)
-            sw += np.bincount(q[:, k], weights=area, minlength=n)
+            sx += np.bincount(qt[k], weights=wx, minlength=n)
+            sy += np.bincount(qt[k], weights=wy, minlength=n)
+            sw += np.bincount(qt[k], weights=area, minlength=n)
         return np.column_stack([sx, sy]) / np.maximum(sw, TOL.divisor)[:, None]
+    xy = p[q]
     # "condition": gradient of sum over corners of kappa^2, kappa = (|e1|^2 + |e2|^2) / (2 J).
     e1 = np.roll(xy, -1, axis=1) - xy  # corner -> next
     e2 = np.roll(xy, 1, axis=1) - xy  # corner -> previous
@@ -184,17 +208,30 @@ def _judge(
     xy: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The scaled Jacobian, shortest and longest edge of quads ``xy`` (M, 4, 2): the values
-    of :func:`scaled_jacobian` and :func:`edge_lengths` to the bit, from one set of edges
-    (the back-off loop calls this hundreds of times per sweep on a few dozen quads)."""
-    x = [xy[:, k, 0] for k in range(4)]  # corner by corner, as scaled_jacobian: no gathers
-    y = [xy[:, k, 1] for k in range(4)]
-    ex = [x[(k + 1) % 4] - x[k] for k in range(4)]
-    ey = [y[(k + 1) % 4] - y[k] for k in range(4)]
-    ln = [np.sqrt(ex[k] * ex[k] + ey[k] * ey[k]) for k in range(4)]
-    alpha = [ex[k - 1] * ey[k] - ey[k - 1] * ex[k] for k in range(4)]
-    shortest = np.minimum(np.minimum(ln[0], ln[1]), np.minimum(ln[2], ln[3]))
-    longest = np.maximum(np.maximum(ln[0], ln[1]), np.maximum(ln[2], ln[3]))
-    return np.asarray(scaled_jacobian_of(alpha, ln)), shortest, longest
+    of :func:`scaled_jacobian` and :func:`edge_lengths` to the bit (the same operations
+    on each corner), from one set of edges (see :func:`_judge_ring`)."""
+    return _judge_ring(np.ascontiguousarray(xy[:, _RING, 0].T), np.ascontiguousarray(xy[:, _RING, 1].T))
+
+
+#: A quad's corners as a ring from its last: edge ``j`` of the ring, from ring node ``j``
+#: to ``j + 1``, is the quad's edge ``j - 1`` (``L_3, L_0, .., L_3``), so each corner's two
+#: edges are two slices, no gathers.
+_RING = np.array([3, 0, 1, 2, 3, 0])
+
+
+def _judge_ring(
+    x: NDArray[np.float64], y: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_judge` of quads given as the coordinates of their :data:`_RING` of corners,
+    (6, M) each, corner first and contiguous: each step is one call over the four corners
+    (the back-off loop calls this hundreds of times per sweep on a few dozen quads, where
+    the number of calls is the cost)."""
+    ex, ey = x[1:] - x[:-1], y[1:] - y[:-1]  # L_3, L_0, L_1, L_2, L_3
+    ln = np.sqrt(ex * ex + ey * ey)
+    alpha = ex[:-1] * ey[1:] - ey[:-1] * ex[1:]  # corner k between edges k - 1 and k
+    lengths = ln[1:]
+    sj = scaled_jacobian_of(alpha, lengths, corners_first=True)
+    return sj, np.minimum.reduce(lengths), np.maximum.reduce(lengths)
 
 
 def _convex(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -213,21 +250,16 @@ def _convex(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
 
 
 def _too_bad(
-    at: NDArray[np.int64] | slice,
-    new_sj: NDArray[np.float64],
-    limit: NDArray[np.float64],
-    new_len: NDArray[np.float64],
-    len0: NDArray[np.float64],
-    new_max: NDArray[np.float64],
-    cap: NDArray[np.float64] | None,
+    sj: NDArray[np.float64],
+    shortest: NDArray[np.float64],
+    longest: NDArray[np.float64],
+    bounds: NDArray[np.float64],
 ) -> NDArray[np.bool_]:
-    """Which quads ``at`` a sweep's move may not keep: worse than allowed, or an edge
-    shrunk below a quarter of its original length (scaled Jacobians do not see size: this
-    keeps quads from collapsing), or grown beyond the size asked for."""
-    bad = (new_sj[at] < limit[at]) | (new_len[at] < 0.25 * len0[at])
-    if cap is not None:
-        bad |= new_max[at] > cap[at]
-    return bad
+    """Which quads a sweep's move may not keep: worse than allowed (``bounds[0]``), or an
+    edge shrunk below a quarter of its original length (``bounds[1]``; scaled Jacobians do
+    not see size: this keeps quads from collapsing), or grown beyond the size asked for
+    (``bounds[2]``, inf without one)."""
+    return (sj < bounds[0]) | (shortest < bounds[1]) | (longest > bounds[2])
 
 
 def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -276,12 +308,16 @@ def smooth(
         raise ParameterError("smoothing works on 2-D meshes (points of shape (N, 2))")
     topo = _Topology(p, quads, sides)
     p0 = p.copy()
-    sj, len0, max0 = _judge(p0[quads])
+    ring = topo.ring
+    sj, len0, max0 = _judge_ring(p0[:, 0][ring], p0[:, 1][ring])
     before_min, before_mean = float(sj.min()), float(sj.mean())
     e = topo.edges
     h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
     movable = topo.free | topo.slide
-    cap = None if max_edge is None else np.maximum(max0, max_edge)
+    # What a moved quad is held to (see _too_bad): row 0, its limit, is set each sweep.
+    bounds = np.empty((3, len(quads)))
+    bounds[1] = 0.25 * len0
+    bounds[2] = np.inf if max_edge is None else np.maximum(max0, max_edge)
     s_idx = topo.slide
     gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
     gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
@@ -308,7 +344,8 @@ def smooth(
         # shrinking, so it ends; with every node back the mesh is the old one).
         floor = float(sj.min())
         moving = movable & row_any(cand != p)
-        new_sj, new_len, new_max = _judge(cand[quads])
+        cand_x, cand_y = cand[:, 0], cand[:, 1]  # views: they see the put-backs below
+        new_sj, new_len, new_max = _judge_ring(cand_x[ring], cand_y[ring])
         # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
         # to a near-degenerate 1e-6 unless it already was that bad.
         limit = np.minimum(sj, max(floor, NEAR_DEGENERATE))
@@ -316,18 +353,21 @@ def smooth(
         # put back can change, so only those are tested again (a bad quad has all its
         # moved nodes put back, so it is among them). Each round costs what the wave of
         # put-back nodes touches, not the mesh: at 300k quads there are hundreds of rounds.
-        bad = np.flatnonzero(_too_bad(slice(None), new_sj, limit, new_len, len0, new_max, cap))
+        bounds[0] = limit
+        bad = np.flatnonzero(_too_bad(new_sj, new_len, new_max, bounds))
         while len(bad):
-            back = topology.distinct(quads[bad])
+            back = quads[bad].ravel()  # a node twice is put back once: no need to sort
             back = back[moving[back]]
             if not len(back):  # cannot happen: a worse quad has a moved node
                 cand, new_sj = p.copy(), sj
                 break
             cand[back] = p[back]
             moving[back] = False
-            touched = topology.distinct(topo.quad_of_slot[_slots(back, topo.counts, topo.starts)[0]])
-            new_sj[touched], new_len[touched], new_max[touched] = _judge(cand[quads[touched]])
-            bad = touched[_too_bad(touched, new_sj, limit, new_len, len0, new_max, cap)]
+            touched = topo.quads_of(back)
+            at = np.take(ring, touched, axis=1)  # C order (ring[:, touched] is not: slower sums)
+            sj_t, short_t, long_t = _judge_ring(cand_x[at], cand_y[at])
+            new_sj[touched] = sj_t  # (the lengths are only ever tested here)
+            bad = touched[_too_bad(sj_t, short_t, long_t, bounds[:, touched])]
         step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
         gain = float(new_sj.mean() - sj.mean())
         p, sj = cand, new_sj
@@ -413,10 +453,6 @@ def improve_worst(
         None if group is None else group[rq],
     )
     return p
-
-
-#: Each corner's next one around a quad (a gather: np.roll's values, cheaper).
-_NEXT_CORNER = np.array([1, 2, 3, 0])
 
 
 def _improve_region(
