@@ -171,8 +171,10 @@ def boundary_ring(quads: NDArray[np.int64], n_points: int) -> NDArray[np.int64]:
     """
     e = sides(quads)
     key = np.minimum(e[:, 0], e[:, 1]) * np.int64(n_points) + np.maximum(e[:, 0], e[:, 1])
-    _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
-    directed = e[cnt[inv.ravel()] == 1]
+    # The sides whose edge is held once: the once-held keys (a sort, not the argsort that
+    # return_inverse costs: a third of the time on a 300k-quad grid), looked up.
+    ukey, cnt = np.unique(key, return_counts=True)
+    directed = e[find(ukey[cnt == 1], key)[1]]
     nodes = distinct(directed[:, 0])
     succ = np.searchsorted(nodes, directed[np.argsort(directed[:, 0]), 1])  # index of the next node
     m = len(nodes)

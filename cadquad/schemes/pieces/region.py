@@ -185,9 +185,17 @@ def _estimate(region: Any, size: float) -> tuple[int, int]:
 
 
 def longest_edge(m: QuadMesh) -> float:
-    """The length of the mesh's longest edge."""
-    e = m.points[m.edges[:, 0]] - m.points[m.edges[:, 1]]
-    return float(np.sqrt((e * e).sum(axis=1).max())) if len(e) else 0.0
+    """The length of the mesh's longest edge: the longest side of its quads (the same
+    value to the bit as over :attr:`QuadMesh.edges`, without sorting the edges: the size
+    loop asks this of each grid it makes, 300k quads and more)."""
+    if not len(m.quads):
+        return 0.0
+    x, y = m.points[:, 0][m.quads.T], m.points[:, 1][m.quads.T]  # (4, M): corner by corner
+    ex, ey = x[_NEXT_CORNER] - x, y[_NEXT_CORNER] - y
+    return float(np.sqrt(np.maximum.reduce(ex * ex + ey * ey, axis=None)))
+
+
+_NEXT_CORNER = np.array([1, 2, 3, 0])
 
 
 def mesh_region(
