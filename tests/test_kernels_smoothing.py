@@ -53,9 +53,10 @@ def test_improve_worst_raises_the_worst_quad_and_keeps_fixed_nodes():
     assert np.array_equal(improve_worst(good, Q, free), good)
 
 
-def _smooth_oracle(points, quads, max_edge, sweeps=30, tol=1e-4):
+def _smooth_oracle(points, quads, max_edge, sweeps=30, tol=1e-4, reach=True):
     """The back-off as first written: after each put-back, every quad of the mesh is
-    tested again (no sliding nodes). Returns the points and the most rounds in a sweep."""
+    tested again (no sliding nodes); with ``reach``, the moves first shortened to the size
+    as :func:`smooth` does. Returns the points and the most rounds in a sweep."""
     from cadquad.kernels import smoothing as sm
     from cadquad.kernels.geometry import edge_lengths
 
@@ -69,6 +70,8 @@ def _smooth_oracle(points, quads, max_edge, sweeps=30, tol=1e-4):
     most = 0
     for _ in range(sweeps):
         cand = np.where(topo.free[:, None], sm._propose(p, topo, "centroid"), p)
+        if reach:
+            cand = sm._Reach(topo, cap).shorten(p, cand, edge_lengths(p[quads]).max(axis=1))
         moving = topo.free & np.any(cand != p, axis=1)
         limit = np.minimum(sj, max(float(sj.min()), sm.NEAR_DEGENERATE))
         rounds = 0
@@ -93,10 +96,15 @@ def _smooth_oracle(points, quads, max_edge, sweeps=30, tol=1e-4):
     return p, most
 
 
-@pytest.mark.parametrize("name, per", [("eight_sided", 2000.0), ("six_sided", 700.0), ("moin", 300.0)])
-def test_back_off_retesting_only_touched_quads_matches_retesting_the_whole_mesh(name, per):
-    # Sized mapped meshes whose edges sit near the size: putting one node back stretches
-    # its neighbour's edge past the cap, a wave of put-backs many rounds long.
+@pytest.mark.parametrize(
+    "name, per, size_wave",
+    [("eight_sided", 2000.0, True), ("six_sided", 700.0, True), ("moin", 300.0, False)],
+)
+def test_back_off_retesting_only_touched_quads_matches_retesting_the_whole_mesh(name, per, size_wave):
+    # Sized mapped meshes whose edges sit near the size. Unshortened, putting one node
+    # back stretches its neighbour's edge past the size: a wave of put-backs many rounds
+    # long. Shortened to the size, none of those; moin's wave (of scaled Jacobians below
+    # the limit) stays and exercises the incremental re-test.
     import cadquad
 
     area = cadquad.mesh(name, divisions=2, smooth=False).area
@@ -104,11 +112,48 @@ def test_back_off_retesting_only_touched_quads_matches_retesting_the_whole_mesh(
     m = cadquad.mesh(name, size=h, scheme="mapped", smooth=False)
     want, most = _smooth_oracle(m.points, m.quads, h)
     got, report = smooth(m.points, m.quads, max_edge=h)
-    assert most >= 3  # the wave is there: the incremental re-test is exercised
     assert np.array_equal(got, want)  # bit for bit
+    _, most_unshortened = _smooth_oracle(m.points, m.quads, h, reach=False)
+    if size_wave:
+        assert most == 0 and most_unshortened >= 10
+    else:
+        assert most >= 3
     lengths = np.hypot(*(got[np.roll(m.quads, -1, axis=1)] - got[m.quads]).transpose(2, 0, 1))
     assert lengths.max() <= h
     assert report.min_sj_after >= report.min_sj_before
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_shortened_moves_keep_every_edge_within_the_size_with_either_end_moved_alone(seed):
+    from cadquad.kernels import smoothing as sm
+    from cadquad.kernels.geometry import edge_lengths
+
+    rng = np.random.default_rng(seed)
+    k = 12
+    ij = np.stack(np.meshgrid(np.arange(k + 1.0), np.arange(k + 1.0)), axis=-1).reshape(-1, 2)
+    inside = (ij > 0).all(axis=1) & (ij < k).all(axis=1)
+    p = ij + np.where(inside[:, None], rng.uniform(-0.2, 0.2, ij.shape), 0.0)
+    c = np.arange((k + 1) ** 2).reshape(k + 1, k + 1)[:k, :k].ravel()
+    q = np.column_stack([c, c + 1, c + k + 2, c + k + 1])
+    topo = sm._Topology(p, q, None)
+    lengths = edge_lengths(p[q])
+    cap = np.maximum(lengths.max(axis=1), rng.uniform(1.0, 1.4))
+    cand = np.where(topo.free[:, None], p + rng.normal(0, 0.3, p.shape), p)
+    out = sm._Reach(topo, cap).shorten(p, cand, lengths.max(axis=1))
+    d, moved = cand - p, out - p
+    has = (d != 0).all(axis=1)
+    s = moved[has, 0] / d[has, 0]  # each node's fraction of its move
+    assert np.allclose(moved[has], s[:, None] * d[has], atol=1e-12)  # along its move
+    assert s.min() >= 0 and s.max() <= 1
+    assert s.min() < 1  # some moves were too long: the test bites
+
+    def length(u, v):  # as the smoothing measures it (hypot may differ by an ulp)
+        return np.sqrt(((u - v) ** 2).sum(axis=1))
+
+    for k0 in range(4):  # every side, one end moved and the other where it stood
+        a, b = q[:, k0], q[:, (k0 + 1) % 4]
+        assert (length(out[a], p[b]) <= cap).all()
+        assert (length(p[a], out[b]) <= cap).all()
 
 
 def test_corner_by_corner_helpers_equal_the_geometry_kernels_to_the_bit():

@@ -1,6 +1,7 @@
 """Smoothing that never inverts: move nodes to improve the quads, reject what hurts.
 
-Arrays in, arrays out: :func:`smooth` and :func:`improve_worst` take points and quads
+Arrays in, arrays out: :func:`smooth` and :func:`improve_worst` (in
+:mod:`cadquad.kernels.worst`) take points and quads
 (and which nodes may move), never a mesh value; :meth:`cadquad.QuadMesh.smoothed` and
 the pieces mesher call them.
 
@@ -11,6 +12,12 @@ would. A quad whose nodes all stayed is unchanged, so no quad ever inverts and t
 mesh's worst scaled Jacobian never decreases. Sweeps stop when the mean scaled
 Jacobian gains less than ``tol / 10`` or no node moves more than ``tol`` mean
 edge lengths.
+
+With a size (``max_edge``), each node's move is first shortened so that none of its
+edges, to where the neighbour stands now, grows past the size (:class:`_Reach`). A put-
+back node then never stretches a neighbour's edge past the size, which otherwise set off
+a wave of put-backs along every strip of edges near the size, one quad a round, again
+every sweep (1049 rounds at 3k quads, 2479 at 300k), and froze those strips.
 
 Free nodes: interior nodes, and boundary nodes on the inside of a straight side
 (``sides``: the node chains of the polygon's sides, in order), which slide along it (at most 30% of the smaller original gap to a neighbour on
@@ -41,11 +48,11 @@ from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
 from cadquad.kernels import topology
 from cadquad.kernels.geometry import (
-    edge_lengths,
     scaled_jacobian,
     scaled_jacobian_of,
 )
-from cadquad.kernels.rows import row_any, row_max, row_min
+from cadquad.kernels.rows import row_any
+from cadquad.kernels.worst import improve_worst  # its own module; named here too, with the smoothing
 
 __all__ = ["smooth", "improve_worst", "SmoothReport", "SMOOTHING_METHODS", "DEFAULT_SMOOTHING"]
 
@@ -135,7 +142,9 @@ class _Topology:
     def quads_of(self, nodes: NDArray[np.int64]) -> NDArray[np.int64]:
         """The quads holding any of ``nodes`` (repeats allowed), once each, sorted."""
         if self.quads_at is None:
-            return topology.distinct(self.quad_of_slot[_slots(nodes, self.counts, self.starts)[0]])
+            return topology.distinct(
+                self.quad_of_slot[topology.incidence_slots(nodes, self.counts, self.starts)[0]]
+            )
         at = topology.distinct(self.quads_at[nodes])
         return at[:-1] if len(at) and at[-1] == len(self.quads) else at
 
@@ -145,6 +154,67 @@ class _Topology:
         out = np.full(len(self.starts), np.inf)
         idx = np.flatnonzero(self.has_quads)
         out[idx] = np.minimum.reduceat(vals, self.starts[idx])
+        return out
+
+
+class _Reach:
+    """Moves shortened to the size: node ``a``'s move ``d`` becomes ``s d`` with ``s`` the
+    largest in [0, 1] for which ``|p_a + s d - p_b| <= cap`` holds for every edge ``ab``
+    of its quads (each quad's own cap, a hair inside), ``p_b`` where ``b`` stands now.
+    Every edge is then within the cap with either end moved alone, so the back-off's
+    put-backs (one end back, the other moved) never stretch one past it; both ends moved
+    is what the back-off still tests. A node slides along its side by the same fraction."""
+
+    def __init__(self, topo: _Topology, quad_cap: NDArray[np.float64]) -> None:
+        self.corners = topo.corners
+        self.cap = quad_cap * (1 - 1e-9)  # a little inside, so that rounding does not tip the test
+        self.free, self.slide = topo.free, topo.slide
+        self.end_a, self.end_b = topo.end_a, topo.end_b
+
+    def shorten(
+        self, p: NDArray[np.float64], cand: NDArray[np.float64], longest: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``cand`` (the proposals) with the moves shortened; ``longest``: each quad's
+        longest edge at ``p``."""
+        d = cand - p
+        dx, dy = d[:, 0], d[:, 1]
+        step = np.sqrt(dx * dx + dy * dy)
+        # Only a quad whose longest edge and its nodes' longest move add up past the size
+        # can have an edge stretched past it by one end's move.
+        reach = np.maximum.reduce(step[self.corners])
+        risky = np.flatnonzero(longest + reach > self.cap)
+        if not len(risky):
+            return cand
+        c = self.corners[:, risky]
+        src = np.concatenate([c, c[_NEXT_CORNER]]).ravel()  # each side, from both ends
+        dst = np.concatenate([c[_NEXT_CORNER], c]).ravel()
+        cap2 = np.tile(self.cap[risky], 8) ** 2
+        px, py = p[:, 0], p[:, 1]
+        wx, wy = px[src] - px[dst], py[src] - py[dst]
+        ax, ay = dx[src], dy[src]
+        wd = wx * ax + wy * ay
+        d2 = ax * ax + ay * ay
+        # |w + s a|^2 <= cap^2 for s in [0, root] (w, where the edge is now, is within it).
+        with np.errstate(divide="ignore", invalid="ignore"):
+            root = (-wd + np.sqrt(np.maximum(wd * wd - d2 * (wx * wx + wy * wy - cap2), 0.0))) / d2
+        root = np.where(d2 > 0, np.maximum(root, 0.0), np.inf)
+        scale = np.ones(len(p))
+        np.minimum.at(scale, src, root)
+        short = np.flatnonzero(scale < 1)
+        if not len(short):
+            return cand
+        out = cand.copy()
+        sc = scale[short]
+        free = self.free[short]
+        f = short[free]
+        out[f] = p[f] + sc[free, None] * d[f]
+        sl = short[~free & self.slide[short]]
+        if len(sl):  # along the side, from its ends: no drift off it
+            ab = self.end_b[sl] - self.end_a[sl]
+            norm = (ab * ab).sum(axis=1)
+            u_p = ((p[sl] - self.end_a[sl]) * ab).sum(axis=1) / norm
+            u_c = ((cand[sl] - self.end_a[sl]) * ab).sum(axis=1) / norm
+            out[sl] = self.end_a[sl] + (u_p + sc[~free & self.slide[short]] * (u_c - u_p))[:, None] * ab
         return out
 
 
@@ -262,10 +332,6 @@ def _too_bad(
     return (sj < bounds[0]) | (shortest < bounds[1]) | (longest > bounds[2])
 
 
-def _shortest_edge(xy: NDArray[np.float64]) -> NDArray[np.float64]:
-    return row_min(edge_lengths(xy))
-
-
 def smooth(
     points: ArrayLike,
     quads: ArrayLike,
@@ -322,6 +388,8 @@ def smooth(
     gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
     gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
     slide_room = 0.3 * np.minimum(gap_prev, gap_next)
+    reach = None if max_edge is None else _Reach(topo, bounds[2])
+    longest = max0.copy()  # each quad's longest edge where its nodes are now
     done = 0
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
         _progress.report("smoothing", done, sweeps)
@@ -339,6 +407,8 @@ def smooth(
             ab = topo.end_b[s] - topo.end_a[s]
             u = ((p0[s] - topo.end_a[s]) * ab).sum(axis=1) / (ab * ab).sum(axis=1) + t / np.hypot(*ab.T)
             cand[s] = topo.end_a[s] + u[:, None] * ab
+        if reach is not None:
+            cand = reach.shorten(p, cand, longest)
         # A quad may get worse, but never below the mesh's current worst: otherwise
         # its moved nodes go back (and the check repeats, the set of kept nodes only
         # shrinking, so it ends; with every node back the mesh is the old one).
@@ -359,18 +429,19 @@ def smooth(
             back = quads[bad].ravel()  # a node twice is put back once: no need to sort
             back = back[moving[back]]
             if not len(back):  # cannot happen: a worse quad has a moved node
-                cand, new_sj = p.copy(), sj
+                cand, new_sj, new_max = p.copy(), sj, longest
                 break
             cand[back] = p[back]
             moving[back] = False
             touched = topo.quads_of(back)
             at = np.take(ring, touched, axis=1)  # C order (ring[:, touched] is not: slower sums)
             sj_t, short_t, long_t = _judge_ring(cand_x[at], cand_y[at])
-            new_sj[touched] = sj_t  # (the lengths are only ever tested here)
+            new_sj[touched] = sj_t
+            new_max[touched] = long_t
             bad = touched[_too_bad(sj_t, short_t, long_t, bounds[:, touched])]
         step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
         gain = float(new_sj.mean() - sj.mean())
-        p, sj = cand, new_sj
+        p, sj, longest = cand, new_sj, new_max
         if step < tol * h or gain < tol * 0.1:
             break
     # Last guard: corner cross products about each quad's own node (the accurate ones)
@@ -381,221 +452,3 @@ def smooth(
     p.flags.writeable = False
     report = SmoothReport(method, done, before_min, float(sj.min()), before_mean, float(sj.mean()), moved)
     return p, report
-
-
-#: :func:`improve_worst` works each round on the quads within this much of the worst.
-WORST_BAND = 0.15
-
-#: :func:`improve_worst` works on the quads within this many rings of the bad ones.
-WORST_RINGS = 3
-
-#: A node whose move helped tries a step this much longer next round (up to 0.4 of
-#: its shortest edge); one whose moves did not, half as long.
-WORST_GROW = 1.5
-
-#: :func:`improve_worst` stops when every node's step is below this fraction of its
-#: shortest edge.
-WORST_MIN_STEP = 1e-3
-
-
-def improve_worst(
-    points: NDArray[np.float64],
-    quads: NDArray[np.int64],
-    free: NDArray[np.bool_],
-    *,
-    below: float = 0.75,
-    rounds: int = 150,
-    max_edge: float | None = None,
-    group: NDArray[np.int64] | None = None,
-) -> NDArray[np.float64]:
-    """Raise the worst scaled Jacobians by moving free nodes of quads below ``below``.
-
-    Each round takes the free nodes of the bad quads, keeps an independent set of them
-    (no two in one quad, so their moves do not interact), tries eight moves of each (a
-    step of a fifth of its shortest edge, longer after a move that helped, shorter
-    when nothing helps), and keeps the
-    move that most raises the smallest scaled Jacobian of the node's quads. A move is
-    kept only if it raises that minimum, so no quad drops below the worst it helped,
-    and never if it makes an edge longer than ``max_edge`` (or shorter than a quarter
-    of the node's shortest edge at the start).
-
-    Only the quads within :data:`WORST_RINGS` rings of those below ``below`` take part
-    (a node that is also in a quad outside them stays), so the rounds cost what the bad
-    region holds, not the whole mesh. ``group`` (one label per quad, in any order:
-    say the face each quad belongs to) makes "the worst" each group's own, so one call
-    serves many faces at once.
-    Vectorized over the nodes of a round; the loop is over rounds.
-    """
-    p = np.array(points, dtype=np.float64)
-    sj = scaled_jacobian(p[quads])
-    region = sj < below
-    if not region.any():
-        return p
-    n = len(p)
-    for _ in range(WORST_RINGS):
-        near = np.zeros(n, dtype=bool)
-        near[quads[region].ravel()] = True
-        region = row_any(near[quads])
-    rq = np.flatnonzero(region)
-    nodes, local = np.unique(quads[rq], return_inverse=True)
-    local = local.reshape(-1, 4)
-    inside = (
-        np.bincount(local.ravel(), minlength=len(nodes)) == np.bincount(quads.ravel(), minlength=n)[nodes]
-    )
-    p[nodes] = _improve_region(
-        p[nodes],
-        local,
-        free[nodes] & inside,
-        sj[rq],
-        below,
-        rounds,
-        max_edge if np.ndim(max_edge) == 0 else np.asarray(max_edge)[rq],  # per quad: a graded size
-        None if group is None else group[rq],
-    )
-    return p
-
-
-def _improve_region(
-    p: NDArray[np.float64],
-    quads: NDArray[np.int64],
-    free: NDArray[np.bool_],
-    sj: NDArray[np.float64],
-    below: float,
-    rounds: int,
-    max_edge: float | None,
-    group: NDArray[np.int64] | None,
-) -> NDArray[np.float64]:
-    """:func:`improve_worst`'s rounds on one region (``sj``: its quads' values)."""
-    n = len(p)
-    order, counts, starts = topology.incidence(quads, n)
-    quad_of_slot = order // 4
-    # Each slot's quad from the slot's corner on: a (moves), b, c (opposite), d.
-    ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
-    angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
-    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
-    dir_x, dir_y = dirs[:, 0, None], dirs[:, 1, None]  # (8, 1): once, not per round
-    scale = np.full(n, 0.2)
-    rng = np.random.default_rng(0)
-    # No side may end shorter than a quarter of the node's shortest side at the start
-    # (against the current one, sides could shrink a little every round, to nothing).
-    floor = np.full(n, np.inf)
-    np.minimum.at(floor, quads, _shortest_edge(p[quads])[:, None])
-    floor *= 0.25
-    # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
-    # each group's are contiguous), adding any that a move brings below.
-    cand = np.flatnonzero(sj < below)
-    in_cand = sj < below  # cand as a mask, for adding quads in order at no sort
-    pri = np.full(n, -1.0)
-    mark = np.zeros(n, dtype=bool)
-    idle = 0
-    # Each quad's group as 0, 1, ... (one group: no per-group minimum to take).
-    gid = np.zeros(len(quads), dtype=np.int64) if group is None else np.unique(group, return_inverse=True)[1]
-    n_groups = int(gid.max(initial=0)) + 1
-    # The longest side allowed, once (max_edge: a number, or one per quad).
-    limit = per_quad = None
-    if max_edge is not None:
-        limit = max_edge * (1 + TOL.exact)
-        per_quad = None if np.ndim(max_edge) == 0 else limit
-    stamp = np.empty(len(quads), dtype=np.int64)  # scratch: which moved slot wrote a quad
-    for _ in range(rounds):
-        low_c = sj[cand]
-        drop = low_c >= below
-        if drop.any():
-            in_cand[cand[drop]] = False
-            cand, low_c = cand[~drop], low_c[~drop]
-        if not len(cand):
-            break
-        # The worst first: quads within a band above the current minimum (each group's).
-        if n_groups == 1:
-            worst = low_c.min()
-        else:  # a scatter of minima: fewer calls than finding runs, and any order works
-            g = gid[cand]
-            group_worst = np.full(n_groups, np.inf)
-            np.minimum.at(group_worst, g, low_c)
-            worst = group_worst[g]
-        bad = cand[low_c < worst + WORST_BAND]
-        mark[quads[bad]] = True
-        nodes = np.flatnonzero(mark)  # the bad quads' nodes, once each (sorted)
-        mark[nodes] = False
-        nodes = nodes[free[nodes]]
-        if not len(nodes):
-            break
-        # Independent set: a node goes if its random priority beats every other
-        # candidate's in each of its quads (slots are grouped by node: reduceat).
-        slot, owner, grp = _slots(nodes, counts, starts)
-        sq = quad_of_slot[slot]
-        draw = rng.random(len(nodes))
-        pri[nodes] = draw
-        beats = draw[owner] >= row_max(pri[quads[sq]])
-        keep = np.logical_and.reduceat(beats, grp)
-        pri[nodes] = -1.0
-        nodes = nodes[keep]
-        # The kept nodes' slots: a subset of the ones above, in the same order.
-        held = keep[owner]
-        slot, owner = slot[held], (np.cumsum(keep) - 1)[owner[held]]
-        cnt = counts[nodes]
-        grp = np.cumsum(cnt) - cnt
-        sq = quad_of_slot[slot]
-        # x and y apart (contiguous arrays, no (..., 2) strides): norm2's and cross2's
-        # arithmetic written out, so the same bits.
-        ring = p[ring_of_slot[slot].T]  # (4, S, 2): a, b, c, d
-        (ax, bx, cx, dx), (ay, by, cy, dy) = ring[..., 0], ring[..., 1]
-        bcx, bcy, cdx, cdy = cx - bx, cy - by, dx - cx, dy - cy
-        ux, uy, vx, vy = bx - ax, by - ay, ax - dx, ay - dy
-        l_bc, l_cd = np.sqrt(bcx * bcx + bcy * bcy), np.sqrt(cdx * cdx + cdy * cdy)
-        l_ab0, l_da0 = np.sqrt(ux * ux + uy * uy), np.sqrt(vx * vx + vy * vy)
-        shortest = np.minimum.reduceat(np.minimum(np.minimum(l_ab0, l_da0), np.minimum(l_bc, l_cd)), grp)
-        best = np.minimum.reduceat(sj[sq], grp)
-        sc = scale[nodes]
-        step = sc * shortest
-        # The eight trial positions of a at once, (8, S); only the three corners next
-        # to a and its two sides change (the scaled Jacobian, corner by corner).
-        st = step[owner]
-        atx, aty = ax + st * dir_x, ay + st * dir_y
-        dax, day, abx, aby = atx - dx, aty - dy, bx - atx, by - aty
-        l_da, l_ab = np.sqrt(dax * dax + day * day), np.sqrt(abx * abx + aby * aby)
-        # The trial quads' scaled Jacobians, corners a, b, c, d between edges da, ab, bc, cd.
-        val = scaled_jacobian_of(
-            [dax * aby - day * abx, abx * bcy - aby * bcx, bcx * cdy - bcy * cdx, cdx * day - cdy * dax],
-            [l_ab, l_bc, l_cd, l_da],
-        )  # (8, S)
-        ok_len = np.minimum(l_da, l_ab) >= floor[nodes][owner]
-        if limit is not None:
-            ok_len &= np.maximum(np.maximum(l_da, l_ab), np.maximum(l_bc, l_cd)) <= (
-                limit if per_quad is None else per_quad[sq]
-            )
-        low = np.minimum.reduceat(np.where(ok_len, val, -np.inf), grp, axis=1)  # (8, nodes)
-        k_best = low.argmax(axis=0)
-        moved = low.max(axis=0) > best + TOL.jacobian  # the maximum is low[k_best]
-        p[nodes[moved]] += step[moved, None] * dirs[k_best[moved]]
-        # Nothing helped: try closer next time; a move helped: further.
-        sc = np.where(moved, np.minimum(sc * WORST_GROW, 0.4), sc * 0.5)
-        scale[nodes] = sc
-        hit = np.flatnonzero(moved[owner])  # the slots of the nodes that moved
-        touched = sq[hit]
-        stamp[touched] = hit
-        if (stamp[touched] == hit).all():
-            # One moved node per quad (the independent set): a moved quad's new value
-            # is its trial value, the same arithmetic as scaled_jacobian, so the same bits.
-            sj[touched] = val[k_best[owner[hit]], hit]
-        else:  # two in one quad (tied priorities): recompute
-            sj[touched] = scaled_jacobian(p[quads[touched]])
-        fresh = touched[(sj[touched] < below) & ~in_cand[touched]]
-        if len(fresh):
-            in_cand[fresh] = True
-            cand = np.flatnonzero(in_cand)
-        idle = 0 if moved.any() else idle + 1
-        if idle >= 3 or float(sc.max(initial=0.0)) < WORST_MIN_STEP:
-            break
-    return p
-
-
-def _slots(
-    nodes: NDArray[np.int64], counts: NDArray[np.int64], starts: NDArray[np.int64]
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """The CSR slots of ``nodes`` (each node's quads, contiguous), the node each slot
-    belongs to (as an index into ``nodes``), and where each node's slots start."""
-    cnt = counts[nodes]
-    group = np.cumsum(cnt) - cnt
-    slot = np.repeat(starts[nodes], cnt) + (np.arange(int(cnt.sum())) - np.repeat(group, cnt))
-    return slot, np.repeat(np.arange(len(nodes)), cnt), group

@@ -22,6 +22,7 @@ __all__ = [
     "unique_pairs",
     "boundary_ring",
     "incidence",
+    "incidence_slots",
 ]
 
 
@@ -206,3 +207,23 @@ def incidence(
     counts = np.bincount(flat, minlength=n_points)
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     return order, counts, starts
+
+
+def incidence_slots(
+    nodes: NDArray[np.int64], counts: NDArray[np.int64], starts: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The slots (into :func:`incidence`'s ``order``) of ``nodes``' cells, each node's
+    contiguous, the node each slot belongs to (as an index into ``nodes``), and where
+    each node's slots start.
+
+    Examples
+    --------
+    >>> order, counts, starts = incidence(np.array([[0, 1, 2, 3], [1, 4, 5, 2]]), 6)
+    >>> slot, owner, first = incidence_slots(np.array([1, 4]), counts, starts)
+    >>> (order[slot] // 4).tolist(), owner.tolist(), first.tolist()
+    ([0, 1, 1], [0, 0, 1], [0, 2])
+    """
+    cnt = counts[nodes]
+    group = np.cumsum(cnt) - cnt
+    slot = np.repeat(starts[nodes], cnt) + (np.arange(int(cnt.sum())) - np.repeat(group, cnt))
+    return slot, np.repeat(np.arange(len(nodes)), cnt), group
