@@ -29,11 +29,14 @@ Run from the repository root (the machine may be shared: times are noisy, read r
     python benchmarks/mapped_vs_blossom.py --random 0 --layouts   # the layout search's CPU time
     python benchmarks/mapped_vs_blossom.py --no-transitions   # before transition patches
     python benchmarks/mapped_vs_blossom.py --gmsh --limit-gmsh 60   # Blossom on 60 random polygons
+    python benchmarks/mapped_vs_blossom.py --save before.json     # on the old code, then on the new:
+    python benchmarks/mapped_vs_blossom.py --against before.json  # per-domain quality deltas
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 import time
@@ -354,6 +357,38 @@ def speed(names: list[str], targets: tuple[int, ...], b: Blossom, repeats: int =
     return lines
 
 
+def per_domain(r: Result) -> dict | None:
+    if not r.quads:
+        return None
+    return dict(scheme=r.scheme, quads=r.quads, sj_min=r.sj_min, sj_mean=r.sj_mean, edge=r.edge_ratio)
+
+
+def against(before: dict, results: list[Result]) -> list[str]:
+    """Per-domain worst / mean scaled Jacobian deltas of ``results`` against a ``--save``
+    file of another run (the code before a change), mapped and the rest apart."""
+    lines = [f"== against {len(before)} domains of a saved run (deltas: now - then)"]
+    pairs = [(before.get(r.domain.name), per_domain(r)) for r in results]
+    pairs = [(a, b) for a, b in pairs if a and b]
+    changed = sum(a["scheme"] != b["scheme"] or a["quads"] != b["quads"] for a, b in pairs)
+    lines.append(f"{len(pairs)} meshed in both; {changed} with another scheme or count")
+    for label, keep in (
+        ("mapped", lambda a: a["scheme"] == "mapped"),
+        ("others", lambda a: a["scheme"] != "mapped"),
+    ):
+        sel = [(a, b) for a, b in pairs if keep(a)]
+        if not sel:
+            continue
+        for key, name in (("sj_min", "worst"), ("sj_mean", "mean")):
+            d = np.array([b[key] - a[key] for a, b in sel])
+            then, now = np.mean([a[key] for a, _ in sel]), np.mean([b[key] for _, b in sel])
+            lines.append(
+                f"{label} ({len(sel)}) {name} SJ average {then:.4f} -> {now:.4f}; per domain up on "
+                f"{(d > 0).sum()}, down on {(d < 0).sum()} ({(d < -0.01).sum()} by over 0.01), "
+                f"min {d.min():+.4f}, max {d.max():+.4f}"
+            )
+    return lines
+
+
 def smoothing(ds: list[Domain], sweeps: tuple[int, ...] = (1, 2, 3, 5, 10, 30)) -> list[str]:
     """What smoothing buys the mapped meshes (those made without fallback): the worst and
     mean scaled Jacobian unsmoothed and after a fixed number of sweeps (30: the default,
@@ -452,6 +487,10 @@ def main(argv: list[str] | None = None) -> int:
         "--limit-gmsh", type=int, default=None, help="only the first N random polygons (with --gmsh)"
     )
     ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
+    ap.add_argument(
+        "--save", type=Path, help="write each domain's scheme, count and quality to this JSON file"
+    )
+    ap.add_argument("--against", type=Path, help="per-domain quality deltas against a --save file (the A/B)")
     args = ap.parse_args(argv)
     if args.no_transitions:  # the counts as before transition patches: every patch's opposite counts tied
         from cadquad.schemes.mapped import layouts as mapped_layouts
@@ -490,6 +529,10 @@ def main(argv: list[str] | None = None) -> int:
         if sub:
             ok = sum(r.scheme == "mapped" and not r.rules for r in sub)
             print(f"  {fam:14s} mapped {ok}/{len(sub)}")
+    if args.save:
+        args.save.write_text(json.dumps({r.domain.name: per_domain(r) for r in results}))
+    if args.against:
+        print("\n".join(against(json.loads(args.against.read_text()), results)))
     if args.smoothing:
         print("\n".join(smoothing(ds)))
     if args.layouts:

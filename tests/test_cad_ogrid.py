@@ -10,6 +10,7 @@ O-grid, a graded size) meshed by the pieces with why.
 """
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -186,12 +187,13 @@ def test_skewed_ogrid_goes_to_the_pieces_with_why():
 
 def test_an_ogrid_worse_than_its_cut_angles_allow_goes_to_the_pieces():
     # A 12 x 8 plate: the cuts meet the long sides at 34 degrees at least, the patches'
-    # worst quad about its sine (0.59 against the pieces' 0.74), below 0.65: the pieces.
+    # worst quad near its sine (0.61 smoothed, against the pieces' 0.74), below 0.65: the pieces.
     m = quiet_mesh(plate(12.0, 8.0, 2.5), size=0.5)
     m.validate()
     assert face_names(m, "ogrid") == [] and len(m.cad.unmapped) == 2
     for why in m.cad.unmapped:
-        assert "not an O-grid: its patches' worst quad has a scaled Jacobian of 0.5" in why
+        found = re.search(r"not an O-grid: its patches' worst quad has a scaled Jacobian of ([0-9.]+)", why)
+        assert found and 0.5 < float(found.group(1)) < 0.65
         assert "(at least 0.65; its cuts meet its loops at 3" in why
     assert quality_min(m) > 0.65  # the pieces do better
 
