@@ -177,7 +177,12 @@ def clean_region(
             few, loc = np.unique(sub[near], return_inverse=True)
             # The zone's own boundary stays: the band's boundary nodes are on it.
             moved[few] = smoothing.smooth(
-                moved[few], loc.reshape(-1, 4), method=method, sweeps=sweeps, max_edge=caps[near]
+                moved[few],
+                loc.reshape(-1, 4),
+                method=method,
+                sweeps=sweeps,
+                max_edge=caps[near],
+                shorten=False,
             )[0]
     p = points.copy()
     p[nodes] = moved

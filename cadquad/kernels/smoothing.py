@@ -341,11 +341,13 @@ def smooth(
     sweeps: int = 30,
     tol: float = 1e-4,
     max_edge: float | None = None,
+    shorten: bool = True,
 ) -> tuple[NDArray[np.float64], SmoothReport]:
     """Smooth the quads' nodes (see the module docstring); return the new (read-only)
     points and a report. Stop after ``sweeps`` sweeps or when the largest accepted move is
     below ``tol`` times the mean edge length. With ``max_edge``, no move makes an edge
-    longer than that (or longer than it was).
+    longer than that (or longer than it was); ``shorten`` (with ``max_edge``) first cuts each
+    move to the size (:class:`_Reach`), else the back-off alone holds the size.
 
     Parameters
     ----------
@@ -388,7 +390,7 @@ def smooth(
     gap_prev = np.hypot(*(p0[topo.prev[s_idx]] - p0[s_idx]).T)
     gap_next = np.hypot(*(p0[topo.next[s_idx]] - p0[s_idx]).T)
     slide_room = 0.3 * np.minimum(gap_prev, gap_next)
-    reach = None if max_edge is None else _Reach(topo, bounds[2])
+    reach = None if max_edge is None or not shorten else _Reach(topo, bounds[2])
     longest = max0.copy()  # each quad's longest edge where its nodes are now
     done = 0
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)

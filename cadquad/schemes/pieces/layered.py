@@ -225,7 +225,7 @@ def _layered(
         method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
         cap = band_edge_caps(out, size, params) if graded else float(size)  # type: ignore[arg-type]
         moved, _report = smoothing.smooth(
-            all_points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
+            all_points[nodes], local.reshape(-1, 4), method=method, max_edge=cap, shorten=params.shorten_moves
         )
         all_points = all_points.copy()
         all_points[nodes] = moved

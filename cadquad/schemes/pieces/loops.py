@@ -302,7 +302,7 @@ def _mesh_unit_loops(
             method = smooth if isinstance(smooth, str) else smoothing.DEFAULT_SMOOTHING
             cap = params.graded_stretch * _quad_caps(points, sub, size) if graded else size
             moved, _report = smoothing.smooth(
-                points[nodes], local.reshape(-1, 4), method=method, max_edge=cap
+                points[nodes], local.reshape(-1, 4), method=method, max_edge=cap, shorten=params.shorten_moves
             )
             points[nodes] = moved
             if params.cleanup:  # fewer irregular nodes (cadquad.kernels.cleanup)

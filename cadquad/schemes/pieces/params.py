@@ -169,6 +169,13 @@ class PiecesParams:
     #: made 10-30 % more quads there and on the bracket, docs/graded.md).
     layer_regradings: tuple[float, ...] = (0.75, 0.5)
 
+    #: Smoothing's moves cut to the size before its back-off (``smoothing.smooth``'s
+    #: ``shorten``, on for the structured meshes). Off here, measured (session 27): on the
+    #: 217 random polygons the pieces mesh it raised the mean (0.9110 -> 0.9142) but moved the
+    #: worst quad both ways (down by over 0.01 on 28, up on 30); on the CAD corpus's 72
+    #: meshes the worst fell on 8 by over 0.005 (``slit_face`` at /80 by 0.071), rose on 12.
+    shorten_moves: bool = False
+
     # -- topological clean-up of the band's quads (:mod:`cadquad.kernels.cleanup`) ---------
 
     #: After smoothing (before the worst quads are raised), edge swaps, diagonal collapses,
