@@ -176,14 +176,8 @@ def clean_region(
         if len(near):
             few, loc = np.unique(sub[near], return_inverse=True)
             # The zone's own boundary stays: the band's boundary nodes are on it.
-            moved[few] = smoothing.smooth(
-                moved[few],
-                loc.reshape(-1, 4),
-                method=method,
-                sweeps=sweeps,
-                max_edge=caps[near],
-                shorten=False,
-            )[0]
+            opts = {"method": method, "sweeps": sweeps, "max_edge": caps[near], "shorten": False}
+            moved[few] = smoothing.smooth(moved[few], loc.reshape(-1, 4), **opts)[0]
     p = points.copy()
     p[nodes] = moved
     q = np.concatenate([quads[~inside], nodes[sub]])
