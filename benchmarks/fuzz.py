@@ -49,6 +49,7 @@ from cadquad.errors import CadquadError
 SCHEMES = (None, "mapped", "quads", "fan", "pieces", "triangles")
 KINDS = ("polygon", "cad", "write", "cli")
 REFUSED: collections.Counter = collections.Counter()  # clear errors: fine, counted
+LEFT_OUT: collections.Counter = collections.Counter()  # checks a tool cannot run, and why
 VERBOSE = False
 LAST = ""
 CASE_SECONDS = 120  # a case running longer is reported as a hang (not a test: a sweep)
@@ -388,12 +389,47 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
             if not ok or len(tm.faces) != 2 * len(m.quads):
                 raise Failure(f"trimesh {ext}", f"{what}: {len(tm.vertices)} v, {len(tm.faces)} f")
     extent = float(np.ptp(m.points, axis=0).max())
-    # ccx's own limits, not the deck's: shell normals under an absolute size refused
-    # (gen3dnor, parts a few mm across in metres), and equilibrium to 1e-5 only far from
-    # the origin (1e5 across, 1e11 away): such parts are left out.
-    in_range = 1e-2 <= extent <= 1e6 and float(np.abs(m.points).max()) <= 1e3 * extent
+    # ccx's own limit, not the deck's: equilibrium to 1e-5 only far from the origin (1e5
+    # across, 1e11 away): such parts are left out. (Its absolute limit on an element's
+    # Jacobian is checked exactly in _ccx: ccx_jacobian_too_small.)
+    in_range = extent <= 1e6 and float(np.abs(m.points).max()) <= 1e3 * extent
     if rng.random() < 0.3 and in_range and m.element_type in ("quad", "quad8") and len(m.quads) < 20000:
         _ccx(m, what, tmp)
+
+
+def _node_derivatives(n: int) -> np.ndarray:
+    """d(shape function)/d(xi, eta) of ccx's 4- and 8-node quads at each of the element's
+    own nodes: [node where evaluated, shape function, xi or eta]."""
+    xi = np.array([-1, 1, 1, -1, 0, 1, 0, -1], float)[:n]
+    et = np.array([-1, -1, 1, 1, -1, 0, 1, 0], float)[:n]
+    x, e = xi[:, None], et[:, None]  # where evaluated (rows); xi, et: which function (columns)
+    if n == 4:
+        return np.stack([xi * (1 + e * et) / 4, et * (1 + x * xi) / 4], axis=2)
+    d = np.zeros((8, 8, 2))
+    c = slice(0, 4)
+    d[:, c, 0] = xi[c] * (1 + e * et[c]) * (2 * x * xi[c] + e * et[c]) / 4
+    d[:, c, 1] = et[c] * (1 + x * xi[c]) * (x * xi[c] + 2 * e * et[c]) / 4
+    ns = np.array([4, 6])  # midside nodes on eta = -+1
+    d[:, ns, 0] = -x * (1 + e * et[ns])
+    d[:, ns, 1] = et[ns] * (1 - x**2) / 2
+    ew = np.array([5, 7])  # midside nodes on xi = +-1
+    d[:, ew, 0] = xi[ew] * (1 - e**2) / 2
+    d[:, ew, 1] = -e * (1 + x * xi[ew])
+    return d
+
+
+def ccx_jacobian_too_small(m: cadquad.QuadMesh) -> bool:
+    """Whether ccx 2.20 refuses a shell deck of the mesh whatever its content: gen3dnor
+    estimates each shell node's normal and stops ("size of estimated shell normal ... is
+    smaller than 1.e-10") where the cross product of an element's d(x)/d(xi) and
+    d(x)/d(eta) at one of its nodes is under 1e-10 in absolute terms, an area
+    (norshell4/norshell8): a quad a few micrometres on a side in metres. A limit of ccx,
+    not of the deck (plane elements have their normal given, and are not checked)."""
+    cells = np.asarray(m.cells[1])
+    x = _lift(m.points)[cells]  # (elements, nodes, 3)
+    d = _node_derivatives(cells.shape[1])
+    t = np.einsum("kjd,ejc->ekdc", d, x)  # tangents at each node: (elements, node, xi|eta, 3)
+    return bool(np.linalg.norm(np.cross(t[:, :, 0], t[:, :, 1]), axis=2).min() < 1e-10)
 
 
 def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
@@ -420,6 +456,9 @@ def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
     text = deck.read_text()
     kind = text.split("*ELEMENT, TYPE=", 1)[1].split(",", 1)[0]
     shell = kind.startswith("S")
+    if shell and ccx_jacobian_too_small(m):
+        LEFT_OUT["ccx: a shell's Jacobian under its absolute 1e-10"] += 1
+        return
     t = float(np.ptp(m.points, axis=0).max()) / 50
     # Translations only: ccx's shell knots report part of a held rotation's reaction apart.
     dofs = "1, 3" if shell else "1, 2"
@@ -622,6 +661,8 @@ def main(argv=None) -> int:
         bad = {k: v for (kk, k), v in failed.items() if kk == kind}
         print(f"  {kind:8s} {tried[kind]:5d} cases, {sum(bad.values()):4d} failures  {dict(bad) or ''}")
     print(f"  refused with a CadquadError (not failures): {dict(REFUSED)}")
+    if LEFT_OUT:
+        print(f"  checks left out, a tool's own limit (not failures): {dict(LEFT_OUT)}")
     return 1 if failed else 0
 
 
