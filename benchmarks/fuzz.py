@@ -391,21 +391,24 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
     extent = float(np.ptp(m.points, axis=0).max())
     # ccx's own limit, not the deck's: equilibrium to 1e-5 only far from the origin (1e5
     # across, 1e11 away): such parts are left out. (Its absolute limit on an element's
-    # Jacobian is checked exactly in _ccx: ccx_jacobian_too_small.)
+    # Jacobian is checked exactly in _ccx: ccx_limit.)
     in_range = extent <= 1e6 and float(np.abs(m.points).max()) <= 1e3 * extent
     if rng.random() < 0.3 and in_range and m.element_type in ("quad", "quad8") and len(m.quads) < 20000:
         _ccx(m, what, tmp)
 
 
-def _node_derivatives(n: int) -> np.ndarray:
-    """d(shape function)/d(xi, eta) of ccx's 4- and 8-node quads at each of the element's
-    own nodes: [node where evaluated, shape function, xi or eta]."""
-    xi = np.array([-1, 1, 1, -1, 0, 1, 0, -1], float)[:n]
-    et = np.array([-1, -1, 1, 1, -1, 0, 1, 0], float)[:n]
-    x, e = xi[:, None], et[:, None]  # where evaluated (rows); xi, et: which function (columns)
+_XI = np.array([-1, 1, 1, -1, 0, 1, 0, -1], float)
+_ET = np.array([-1, -1, 1, 1, -1, 0, 1, 0], float)
+
+
+def _derivatives(n: int, x: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """d(shape function)/d(xi, eta) of ccx's 4- and 8-node quads at the points (x, e):
+    [point, shape function, xi or eta]."""
+    x, e = np.asarray(x, float)[:, None], np.asarray(e, float)[:, None]
+    xi, et = _XI[:n], _ET[:n]
     if n == 4:
         return np.stack([xi * (1 + e * et) / 4, et * (1 + x * xi) / 4], axis=2)
-    d = np.zeros((8, 8, 2))
+    d = np.zeros((len(x), 8, 2))
     c = slice(0, 4)
     d[:, c, 0] = xi[c] * (1 + e * et[c]) * (2 * x * xi[c] + e * et[c]) / 4
     d[:, c, 1] = et[c] * (1 + x * xi[c]) * (x * xi[c] + 2 * e * et[c]) / 4
@@ -418,18 +421,37 @@ def _node_derivatives(n: int) -> np.ndarray:
     return d
 
 
-def ccx_jacobian_too_small(m: cadquad.QuadMesh) -> bool:
-    """Whether ccx 2.20 refuses a shell deck of the mesh whatever its content: gen3dnor
-    estimates each shell node's normal and stops ("size of estimated shell normal ... is
-    smaller than 1.e-10") where the cross product of an element's d(x)/d(xi) and
-    d(x)/d(eta) at one of its nodes is under 1e-10 in absolute terms, an area
-    (norshell4/norshell8): a quad a few micrometres on a side in metres. A limit of ccx,
-    not of the deck (plane elements have their normal given, and are not checked)."""
+def _areas(m: cadquad.QuadMesh, x: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """|d(x)/d(xi) x d(x)/d(eta)| of every element at the points (x, e): (elements, points)."""
     cells = np.asarray(m.cells[1])
-    x = _lift(m.points)[cells]  # (elements, nodes, 3)
-    d = _node_derivatives(cells.shape[1])
-    t = np.einsum("kjd,ejc->ekdc", d, x)  # tangents at each node: (elements, node, xi|eta, 3)
-    return bool(np.linalg.norm(np.cross(t[:, :, 0], t[:, :, 1]), axis=2).min() < 1e-10)
+    t = np.einsum("kjd,ejc->ekdc", _derivatives(cells.shape[1], x, e), _lift(m.points)[cells])
+    return np.linalg.norm(np.cross(t[:, :, 0], t[:, :, 1]), axis=2)
+
+
+def ccx_limit(m: cadquad.QuadMesh, element: str, thickness: float) -> str | None:
+    """Which of ccx 2.20's absolute limits refuses the deck whatever its content, or None.
+
+    - gen3dnor estimates each shell node's normal and stops ("size of estimated shell
+      normal ... is smaller than 1.e-10") where an element's |d(x)/d(xi) x d(x)/d(eta)|
+      at one of its nodes, an area, is under 1e-10 (norshell4/norshell8): a quad a few
+      micrometres on a side in metres. Plane elements have their normal given.
+    - e_c3d stops ("nonpositive jacobian") where the expanded solid's Jacobian at an
+      integration point is under 1e-20: that area times half the thickness, the
+      expansion being flat (plane elements; shells of planar faces), at the 2 x 2 points
+      of C3D8 / C3D8I / C3D20R (CPS4, S4, S8) or the 3 x 3 of C3D20 (CPS8).
+    """
+    n = np.asarray(m.cells[1]).shape[1]
+    if element.startswith("S") and _areas(m, _XI[:n], _ET[:n]).min() < 1e-10:
+        return "gen3dnor: a shell's Jacobian at a node under 1e-10"
+    g = (
+        np.array([-1, 1]) / np.sqrt(3)
+        if n == 4 or element.startswith("S")
+        else np.sqrt(0.6) * np.array([-1, 0, 1])
+    )
+    x, e = np.meshgrid(g, g)
+    if _areas(m, x.ravel(), e.ravel()).min() * thickness / 2 < 1e-20:
+        return "e_c3d: an expanded element's Jacobian under 1e-20"
+    return None
 
 
 def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
@@ -456,10 +478,11 @@ def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
     text = deck.read_text()
     kind = text.split("*ELEMENT, TYPE=", 1)[1].split(",", 1)[0]
     shell = kind.startswith("S")
-    if shell and ccx_jacobian_too_small(m):
-        LEFT_OUT["ccx: a shell's Jacobian under its absolute 1e-10"] += 1
-        return
     t = float(np.ptp(m.points, axis=0).max()) / 50
+    limit = ccx_limit(m, kind, t)
+    if limit:
+        LEFT_OUT[f"ccx {limit}"] += 1
+        return
     # Translations only: ccx's shell knots report part of a held rotation's reaction apart.
     dofs = "1, 3" if shell else "1, 2"
     # ccx's RF leaves out a load put straight on a held node: count the others.

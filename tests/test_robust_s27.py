@@ -44,31 +44,40 @@ def _solve(m: cadquad.QuadMesh, tmp: Path, exe: str) -> subprocess.CompletedProc
 
 
 @pytest.mark.parametrize("element", ["quad", "quad8"])
-@pytest.mark.parametrize("side", [1.9e-5, 2.1e-5])
-@pytest.mark.parametrize("z", [0.0, 1.0])
-def test_the_sweep_names_ccx_absolute_shell_jacobian_limit_exactly(ccx, tmp_path, element, side, z):
-    """A square meshed 2 x 2, each quad ``side`` long: its Jacobian at a corner is
-    side**2 / 4 (the quad8's at a midside node too), 1e-10 at side 2e-5. Lifted to z = 1
-    it is written as shells, which ccx refuses exactly where the sweep says; in the x-y
-    plane it is written as plane stress, whose normal ccx does not estimate: solved at
-    both sizes."""
+@pytest.mark.parametrize(
+    ("side", "z", "limit"),
+    [
+        (1.9e-5, 1.0, "gen3dnor"),  # shells: each quad's Jacobian side**2 / 4 under 1e-10
+        (2.1e-5, 1.0, None),
+        (1.9e-5, 0.0, None),  # plane stress: no shell normal to estimate
+        (1.2e-6, 0.0, "e_c3d"),  # the expanded solid's side**2 / 4 * thickness / 2 under 1e-20
+        (1.35e-6, 0.0, None),
+    ],
+)
+def test_the_sweep_names_ccx_absolute_limits_exactly(ccx, tmp_path, element, side, z, limit):
+    """A square meshed 2 x 2, each quad ``side`` long (its Jacobian side**2 / 4 at every
+    point, the quad8's too), thickness 2 * side / 50. Lifted to z = 1 it is written as
+    shells, else as plane stress. ccx refuses the deck exactly where the sweep says it
+    will (each limit just under and just over), and solves it elsewhere."""
     m = cadquad.mesh([(0, 0), (2 * side, 0), (2 * side, 2 * side), (0, 2 * side)], divisions=2)
     if element == "quad8":
         m = m.second_order("quad8")
     if z:
         m = dataclasses.replace(m, points=np.column_stack([m.points, np.full(len(m.points), z)]))
-    too_small = fuzz.ccx_jacobian_too_small(m)
-    assert too_small == (side < 2e-5)
+    kind = ("S" if z else "CPS") + ("4" if element == "quad" else "8")
+    said = fuzz.ccx_limit(m, kind, 2 * side / 50)
+    assert (said or "").split(":")[0] == (limit or "")
     r = _solve(m, tmp_path, ccx)
-    refused = r.returncode == 201 and "gen3dnor: size of estimated" in r.stdout
-    assert refused == (too_small and z != 0), r.stdout[-500:]
-    if not refused:
+    if limit:
+        assert r.returncode == 201 and f"ERROR in {limit}" in r.stdout, r.stdout[-500:]
+    else:
         assert r.returncode == 0 and "ERROR" not in r.stdout, r.stdout[-500:]
 
 
-def test_node_derivatives_are_the_shape_functions():
+def test_shape_derivatives_are_the_shape_functions():
     """The table the check uses: each row sums to zero (the shape functions sum to one) and
-    matches central differences of the 4- and 8-node shape functions at the nodes."""
+    matches central differences of the 4- and 8-node shape functions, at the nodes and at
+    random points."""
     xi = np.array([-1, 1, 1, -1, 0, 1, 0, -1.0])
     et = np.array([-1, -1, 1, 1, -1, 0, 1, 0.0])
 
@@ -79,13 +88,16 @@ def test_node_derivatives_are_the_shape_functions():
         mid = np.where(xi[4:] == 0, (1 - x * x) * (1 + e * et[4:]), (1 + x * xi[4:]) * (1 - e * e)) / 2
         return np.concatenate([c, mid])
 
+    rng = np.random.default_rng(27)
+    x = np.concatenate([xi, rng.uniform(-1, 1, 20)])
+    e = np.concatenate([et, rng.uniform(-1, 1, 20)])
     h = 1e-6
     for n in (4, 8):
-        d = fuzz._node_derivatives(n)
+        d = fuzz._derivatives(n, x, e)
         assert np.abs(d.sum(axis=1)).max() < 1e-12
-        for k in range(n):
-            x, e = xi[k], et[k]
-            assert np.allclose(shapes(n, x, e), np.eye(n)[k], atol=1e-12)
-            fx = (shapes(n, x + h, e) - shapes(n, x - h, e)) / (2 * h)
-            fe = (shapes(n, x, e + h) - shapes(n, x, e - h)) / (2 * h)
+        for k in range(len(x)):
+            if k < n:
+                assert np.allclose(shapes(n, x[k], e[k]), np.eye(n)[k], atol=1e-12)
+            fx = (shapes(n, x[k] + h, e[k]) - shapes(n, x[k] - h, e[k])) / (2 * h)
+            fe = (shapes(n, x[k], e[k] + h) - shapes(n, x[k], e[k] - h)) / (2 * h)
             assert np.allclose(d[k, :, 0], fx, atol=1e-8) and np.allclose(d[k, :, 1], fe, atol=1e-8)
