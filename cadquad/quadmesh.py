@@ -19,12 +19,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.errors import InvalidMeshError, ParameterError
 from cadquad.kernels import higher, renumber, topology, validity
 from cadquad.kernels import smoothing as _smoothing
 from cadquad.kernels.geometry import quad_areas, quad_areas_3d
 
-__all__ = ["QuadMesh", "MeshInfo", "Fallback", "ELEMENT_NODES", "repeated_set_members"]
+__all__ = ["QuadMesh", "MeshInfo", "Fallback", "ELEMENT_NODES", "repeated_set_members", "CHORD_RULE"]
+
+#: The name of the one fallback of :meth:`QuadMesh.second_order` in ``info.fallbacks``: a
+#: curved edge's mid-edge node left on the chord, where on the curve it would fold a quad.
+CHORD_RULE = "curve-chord"
 
 #: Element types (meshio's names) and their node counts.
 ELEMENT_NODES = {"quad": 4, "quad8": 8, "quad9": 9, "triangle6": 6}
@@ -350,7 +355,7 @@ class QuadMesh:
                 )
             return replace(self, element_type="triangle6", elements=self.triangles6[:, :6])
         curved = self.cad is not None and len(self.cad.curve_edges)
-        points, elements, point_sets = higher.second_order(
+        points, elements, point_sets, straight = higher.second_order(
             self.points,
             self.quads,
             self.edges,
@@ -359,14 +364,38 @@ class QuadMesh:
             self.cad.curve_edges if curved else None,
             self.cad.curve_points if curved else None,
         )
-        cad = self.cad
+        cad, info = self.cad, self.info
         pairs = getattr(cad, "crack_pairs", None)
         if pairs is not None and len(pairs):  # each crack piece's two mid-edge nodes coincide too
-            cad = replace(
-                cad, crack_pairs=np.concatenate([pairs, _mid_pairs(self.edges, pairs, len(self.points))])
+            mids = _mid_pairs(self.edges, pairs, len(self.points))
+            apart = mids[(points[mids[:, 0]] != points[mids[:, 1]]).any(axis=1)]
+            if len(apart):  # one of the two was left on the chord (a fold): so is the other
+                ends = self.edges[apart - len(self.points)]
+                points[apart] = 0.5 * (points[ends[..., 0]] + points[ends[..., 1]])
+            cad = replace(cad, crack_pairs=np.concatenate([pairs, mids]))
+        if len(straight):
+            a, b = (int(i) for i in straight[0])
+            info = replace(
+                info,
+                fallbacks=(
+                    *info.fallbacks,
+                    Fallback(
+                        str(self.scheme),
+                        str(self.scheme),
+                        f"second order ({CHORD_RULE}): {len(straight)} mid-edge node(s) of curved edges "
+                        f"left on the chord, the first between nodes {a} and {b}: on the curve they "
+                        f"would fold their quad (a scaled Jacobian under {TOL.corner_sine:g})",
+                    ),
+                ),
             )
         return replace(
-            self, points=points, point_sets=point_sets, element_type=kind, elements=elements, cad=cad
+            self,
+            points=points,
+            point_sets=point_sets,
+            element_type=kind,
+            elements=elements,
+            cad=cad,
+            info=info,
         )
 
     def smoothed(self, method: str | None = None, **options: Any) -> QuadMesh:

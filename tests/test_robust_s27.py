@@ -101,3 +101,92 @@ def test_shape_derivatives_are_the_shape_functions():
             fx = (shapes(n, x[k] + h, e[k]) - shapes(n, x[k] - h, e[k])) / (2 * h)
             fe = (shapes(n, x[k], e[k] + h) - shapes(n, x[k], e[k] - h)) / (2 * h)
             assert np.allclose(d[k, :, 0], fx, atol=1e-8) and np.allclose(d[k, :, 1], fe, atol=1e-8)
+
+
+# fuzz case 2703483249: a chamfered box 0.9 across with a hole 2.3e-3 from a side, graded
+# (Refine near two edges); its quad8 deck: ccx "nonpositive jacobian" in 2 elements. Thin
+# quads along the circle: the mid-edge node put on the arc bulged across the quad and
+# folded it (scaled Jacobian -0.67), though validate() took the mesh (it checked the
+# corners only). Reduced to the top face.
+LX, LY = 0.2781116894307148, 0.8324021257298351
+HOLE_R, HOLE_AT = 0.04433473644771351, (0.09239227371346498, 0.25416854360414054)
+
+
+def _holed_face(r=HOLE_R, at=HOLE_AT, lx=LX, ly=LY):
+    import build123d as bd
+
+    return (bd.Rectangle(lx, ly) - bd.Pos(*at) * bd.Circle(r)).faces()[0]
+
+
+def _signed_jacobians(m):
+    """The Q8 / Q9 Jacobian determinant at the element's nodes, computed here apart from
+    the library: 8-node serendipity derivatives (a Q9's centre node left out: its corners
+    and mid-edge nodes are those of a Q8 with the same edges)."""
+    cells = np.asarray(m.cells[1])[:, :8]
+    d = fuzz._derivatives(8, fuzz._XI, fuzz._ET)
+    t = np.einsum("kjd,ejc->ekdc", d, m.points[cells][..., :2])
+    return t[..., 0, 0] * t[..., 1, 1] - t[..., 0, 1] * t[..., 1, 0]
+
+
+@pytest.mark.parametrize("kind", ["quad8", "quad9"])
+def test_second_order_leaves_a_folding_curve_mid_node_on_the_chord(kind):
+    from cadquad.errors import InvalidMeshError
+
+    face = _holed_face()
+    m = cadquad.mesh(face, size=cadquad.Refine(near=[face.edges()[1]], size=0.9021 / 150))
+    q = m.second_order(kind)
+    q.validate()
+    if kind == "quad8":
+        assert _signed_jacobians(q).min() > 0
+    notes = [f.why for f in q.info.fallbacks if "curve-chord" in f.why]
+    assert len(notes) == 1 and notes[0].startswith("second order (curve-chord): 2 mid-edge node(s)")
+    # Every other mid-edge node of the arc is on it; the two on their chords.
+    edges = m.edges
+    mid = len(m.points) + np.searchsorted(
+        edges[:, 0] * len(m.points) + edges[:, 1], np.sort(m.cad.curve_edges, axis=1) @ [len(m.points), 1]
+    )
+    radius = np.hypot(*(q.points[mid, :2] - HOLE_AT).T)
+    on_arc = np.abs(radius - HOLE_R) < 1e-12 * HOLE_R
+    assert (~on_arc).sum() == 2
+    ends = np.sort(m.cad.curve_edges, axis=1)[~on_arc]
+    assert np.allclose(q.points[mid[~on_arc]], q.points[ends].mean(axis=1), rtol=0, atol=1e-15)
+    # Put back on the arc, as before: folded, and validate() says so.
+    bent = q.points.copy()
+    bent[mid[~on_arc]] = m.cad.curve_points[~on_arc][:, : bent.shape[1]]
+    with pytest.raises(InvalidMeshError, match=r"2 second-order element\(s\) folded by a curved edge"):
+        dataclasses.replace(q, points=bent).validate()
+
+
+def test_the_chord_mid_nodes_deck_solves_in_ccx(ccx, tmp_path):  # noqa: ARG001
+    face = _holed_face()
+    m = cadquad.mesh(face, size=cadquad.Refine(near=[face.edges()[1]], size=0.9021 / 150))
+    fuzz._ccx(m.second_order("quad8"), "holed face", tmp_path)  # raises fuzz.Failure if ccx does
+
+
+def test_second_order_on_random_holed_faces_never_folds():
+    """Faces nobody tuned on: a hole a random gap from a side, graded near a random side.
+    Each second-order mesh validates (the Jacobian at every node and Gauss point of each
+    curved element positive), and each curved mid-edge node is on the circle unless the
+    fallback lists it."""
+    rng = np.random.default_rng(2707)
+    for _ in range(6):  # a loop over cases
+        lx, ly = rng.uniform(0.2, 1.0, 2)
+        r = rng.uniform(0.05, 0.3) * min(lx, ly)
+        gap = 10.0 ** rng.uniform(-3, -1.5) * min(lx, ly)
+        at = (lx / 2 - r - gap, rng.uniform(-0.3, 0.3) * ly)
+        face = _holed_face(r, at, lx, ly)
+        side = face.edges()[int(rng.integers(4))]
+        m = cadquad.mesh(
+            face, size=cadquad.Refine(near=[side], size=float(rng.uniform(0.005, 0.03)) * max(lx, ly))
+        )
+        for kind in ("quad8", "quad9"):
+            q = m.second_order(kind)
+            q.validate()
+            assert _signed_jacobians(q).min() > 0
+            n = len(m.points)
+            mid = n + np.searchsorted(
+                m.edges[:, 0] * n + m.edges[:, 1], np.sort(m.cad.curve_edges, axis=1) @ [n, 1]
+            )
+            off = np.abs(np.hypot(*(q.points[mid, :2] - at).T) - r) > 1e-12 * r
+            notes = [f.why for f in q.info.fallbacks if "curve-chord" in f.why]
+            assert off.sum() == (int(notes[0].split(": ")[1].split()[0]) if notes else 0)

@@ -13,9 +13,17 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cadquad._base.tolerance import TOL
 from cadquad.kernels import topology
 
-__all__ = ["second_order", "SECOND_ORDER_KINDS", "edge_midpoint_lookup", "midpoints_of"]
+__all__ = [
+    "second_order",
+    "SECOND_ORDER_KINDS",
+    "edge_midpoint_lookup",
+    "midpoints_of",
+    "scaled_jacobians",
+    "folded",
+]
 
 SECOND_ORDER_KINDS = ("quad8", "quad9", "triangle6")
 
@@ -53,13 +61,17 @@ def second_order(
         The corners, then one node per edge, then (Q9) the quads' centres.
     elements : (M, 8 | 9) int64
     point_sets : dict of str to int64 arrays
+    straight : (K, 2) int64
+        The curved edges whose mid-edge node was left on the chord: on the curve it
+        would fold a quad (a scaled Jacobian under ``TOL.corner_sine``, see
+        :func:`scaled_jacobians`).
 
     Examples
     --------
     >>> p = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]])
     >>> q = np.array([[0, 1, 2, 3]])
     >>> e = topology.edge_table(q, 4)[0]
-    >>> pts, el, sets = second_order(p, q, e, "quad8", {"bottom": [0, 1]})
+    >>> pts, el, sets, straight = second_order(p, q, e, "quad8", {"bottom": [0, 1]})
     >>> el.tolist(), sets["bottom"].tolist(), pts[4].tolist()
     ([[0, 1, 2, 3, 4, 6, 7, 5]], [0, 4, 1], [0.5, 0.0])
     """
@@ -80,6 +92,9 @@ def second_order(
         elements.append((n + len(edges) + np.arange(len(q), dtype=np.int64))[:, None])
     out_points = np.concatenate(parts)
     conn = np.concatenate(elements, axis=1)
+    straight = np.zeros((0, 2), dtype=np.int64)
+    if curve_edges is not None and len(curve_edges):
+        straight = _straighten_folds(out_points, conn, edges, edge_of_side, edge_key, curve_edges, n)
 
     lookup = edge_midpoint_lookup(edge_key, n + np.arange(len(edges), dtype=np.int64), n)
     out_sets = {}
@@ -103,7 +118,96 @@ def second_order(
             if kind == "quad9":
                 extra.append(n + len(edges) + np.flatnonzero(inside[q].all(axis=1)))
             out_sets[name] = np.concatenate([nodes.astype(np.int64, copy=False), *extra])
-    return out_points, conn, out_sets
+    return out_points, conn, out_sets, straight
+
+
+def _straighten_folds(
+    points: NDArray[np.float64],
+    conn: NDArray[np.int64],
+    edges: NDArray[np.int64],
+    edge_of_side: NDArray[np.int64],
+    edge_key: NDArray[np.int64],
+    curve_edges: NDArray[np.int64],
+    n: int,
+) -> NDArray[np.int64]:
+    """Put back on the chord (in place) the mid-edge node of each curved edge of a quad the
+    curve folds: where the element's scaled Jacobian at a node or a Gauss point falls under
+    ``TOL.corner_sine``, as on a thin quad along a curve that bulges across it. In rounds,
+    as a straightened edge changes its other quad too; a quad whose edges are all chords is
+    its linear quad, valid. Returns the straightened edges (node pairs)."""
+    curved = np.searchsorted(edge_key, topology.edge_keys(curve_edges, n))
+    done = np.zeros(len(edges), dtype=bool)
+    near = np.isin(edge_of_side, curved).any(axis=1)
+    for _ in range(len(curved) + 1):  # rounds, each straightens at least one edge
+        idx = np.flatnonzero(near)
+        bad = idx[scaled_jacobians(points, conn[idx]).min(axis=1) < TOL.corner_sine]
+        fix = np.setdiff1d(np.intersect1d(edge_of_side[bad].ravel(), curved), np.flatnonzero(done))
+        if not fix.size:
+            break
+        done[fix] = True
+        points[n + fix] = 0.5 * (points[edges[fix, 0]] + points[edges[fix, 1]])
+    return edges[done]
+
+
+#: Where :func:`scaled_jacobians` samples a second-order quad: its nine nodes' (xi, eta)
+#: (corners, mid-edge nodes, centre) and the 3 x 3 Gauss points.
+_G = np.sqrt(0.6) * np.array([-1.0, 0.0, 1.0])
+_SAMPLES = np.concatenate(
+    [
+        np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [0, -1], [1, 0], [0, 1], [-1, 0], [0, 0]], dtype=float),
+        np.stack(np.meshgrid(_G, _G), axis=-1).reshape(-1, 2),
+    ]
+)
+
+
+def _shape_derivatives(k: int) -> NDArray[np.float64]:
+    """d(N_j)/d(xi, eta) of the 8-node (serendipity) or 9-node (Lagrange) quad at the
+    samples: (samples, k, 2)."""
+    x, e = _SAMPLES[:, :1], _SAMPLES[:, 1:]
+    xi, et = _SAMPLES[:k, 0], _SAMPLES[:k, 1]
+    if k == 9:  # products of the 1-D quadratics through -1, 0, 1
+
+        def lagrange(t, at):
+            return np.where(at < 0, t * (t - 1) / 2, np.where(at > 0, t * (t + 1) / 2, 1 - t * t))
+
+        def slope(t, at):
+            return np.where(at < 0, t - 0.5, np.where(at > 0, t + 0.5, -2 * t))
+
+        return np.stack([slope(x, xi) * lagrange(e, et), lagrange(x, xi) * slope(e, et)], axis=2)
+    c, ns, ew = slice(0, 4), slice(4, 8, 2), slice(5, 8, 2)
+    d = np.zeros((len(_SAMPLES), 8, 2))
+    d[:, c, 0] = xi[c] * (1 + e * et[c]) * (2 * x * xi[c] + e * et[c]) / 4
+    d[:, c, 1] = et[c] * (1 + x * xi[c]) * (x * xi[c] + 2 * e * et[c]) / 4
+    d[:, ns, 0] = -x * (1 + e * et[ns])  # mid-edge nodes on eta = -1, +1
+    d[:, ns, 1] = et[ns] * (1 - x * x) / 2
+    d[:, ew, 0] = xi[ew] * (1 - e * e) / 2  # on xi = +1, -1
+    d[:, ew, 1] = -e * (1 + x * xi[ew])
+    return d
+
+
+def scaled_jacobians(points: NDArray[np.float64], elements: NDArray[np.int64]) -> NDArray[np.float64]:
+    """The scaled Jacobian ``det J / (|dx/dxi| |dx/deta|)`` of each Q8 or Q9 element at
+    its nodes and its 3 x 3 Gauss points: (M, 18); 1 on a square, negative where the
+    element folds. In 3-D, signed about the normal of the element's corner quad (its
+    diagonals' cross product).
+
+    Examples
+    --------
+    >>> p = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0], [1, 0.5], [0.5, 1], [0, 0.5]])
+    >>> bool(np.allclose(scaled_jacobians(p, np.arange(8)[None]), 1))
+    True
+    >>> p[4] = [0.5, 1.2]  # the bottom mid-edge node pulled across the top edge
+    >>> bool(scaled_jacobians(p, np.arange(8)[None]).min() < 0)
+    True
+    """
+    x = points[elements]
+    t = np.einsum("skd,mkc->msdc", _shape_derivatives(elements.shape[1]), x)  # (M, S, 2, dim)
+    t = t / np.maximum(np.linalg.norm(t, axis=-1, keepdims=True), np.finfo(float).tiny)
+    if x.shape[-1] == 2:
+        return t[..., 0, 0] * t[..., 1, 1] - t[..., 0, 1] * t[..., 1, 0]
+    normal = np.cross(x[:, 2] - x[:, 0], x[:, 3] - x[:, 1])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), np.finfo(float).tiny)
+    return np.einsum("msc,mc->ms", np.cross(t[..., 0, :], t[..., 1, :]), normal)
 
 
 def _consecutive_are_edges(nodes: NDArray[np.int64], edge_key: NDArray[np.int64], n: int) -> bool:
@@ -143,3 +247,17 @@ def midpoints_of(
         mid = conn[:, 4:8]
     key, first = np.unique(topology.edge_keys(corners, n_points).ravel(), return_index=True)
     return key, mid.ravel()[first]
+
+
+def folded(
+    points: NDArray[np.float64], elements: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """The Q8 / Q9 elements with a mid-edge node off its chord (a curved edge) whose scaled
+    Jacobian somewhere falls under ``TOL.corner_sine`` (:func:`scaled_jacobians`), and
+    that minimum; an element of straight edges is its linear quad, checked as such."""
+    ends = elements[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 4, 2)
+    chord = 0.5 * (points[ends[..., 0]] + points[ends[..., 1]])
+    idx = np.flatnonzero((points[elements[:, 4:8]] != chord).any(axis=(1, 2)))
+    low = scaled_jacobians(points, elements[idx]).min(axis=1)
+    bad = low < TOL.corner_sine
+    return idx[bad], low[bad]

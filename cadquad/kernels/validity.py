@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
-from cadquad.kernels import topology
+from cadquad.kernels import higher, topology
 from cadquad.kernels.geometry import corner_cross, edge_lengths, quad_areas, quad_areas_3d, signed_area
 from cadquad.kernels.rows import row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
@@ -116,7 +116,7 @@ def problems(
             )
         ]
     out: list[str] = []
-    out += _node_problems(p, used, cracks=cracks)
+    out += _node_problems(p, used, cracks=cracks) + _curved_problems(p, used)
     scale = model_scale(p) if n else 1.0
     xy = p[q]
     cross = corner_cross(xy - xy[:, :1])
@@ -231,6 +231,18 @@ def _cover_problems(
     return out
 
 
+def _curved_problems(p: NDArray[np.float64], used: NDArray[np.int64]) -> list[str]:
+    """Q8 / Q9 elements a curved edge folds (:func:`cadquad.kernels.higher.folded`)."""
+    bad, low = higher.folded(p, used) if used.shape[1] in (8, 9) else ((), ())
+    if not len(bad):
+        return []
+    w = int(np.argmin(low))
+    return [
+        f"{len(bad)} second-order element(s) folded by a curved edge, worst element {bad[w]} "
+        f"(scaled Jacobian {low[w]:.3g}, under {TOL.corner_sine:g})"
+    ]
+
+
 def _node_problems(
     p: NDArray[np.float64],
     used: NDArray[np.int64],
@@ -299,6 +311,7 @@ def _problems_3d(
     up to its area (within the chord tolerance's share for curved edges)."""
     out: list[str] = []
     out += _node_problems(p, used, () if conformed else [nodes for nodes, _ in bodies], cracks)
+    out += _curved_problems(p, used)
     shared = np.zeros(len(q), dtype=bool)
     if bodies:
         out += _body_problems(q, len(p), [cells for _, cells in bodies], shared)
