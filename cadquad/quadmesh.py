@@ -334,6 +334,10 @@ class QuadMesh:
         """This mesh with second-order elements: ``"quad8"``, ``"quad9"`` or the paper's
         six-node triangles ``"triangle6"`` (see :mod:`cadquad.kernels.higher`).
 
+        Mid-edge nodes of edges along CAD curves go on the curve, but for one that would
+        fold its quad there: it stays on the chord, counted in ``info.fallbacks``
+        (rule :data:`CHORD_RULE`).
+
         Examples
         --------
         >>> import cadquad
@@ -463,7 +467,8 @@ class QuadMesh:
         nodes; every quad strictly convex and counter-clockwise (all four corner
         cross products positive) with no corner collinear (its sine, the scaled
         Jacobian there, at least ``TOL.corner_sine``, 1e-6: not a triangle convex by
-        rounding only); every edge in one or two quads, and no edge twice
+        rounding only); every second-order element with a curved edge not folded (its
+        scaled Jacobian at least that at its nodes and 3 x 3 Gauss points); every edge in one or two quads, and no edge twice
         in the same direction; the quads' areas sum to the polygon's; Euler
         characteristic ``V - E + F = 1`` (for a region: its parts, less its holes,
         less ``k - 1`` for each point where ``k`` parts touch); every boundary node on

@@ -11,7 +11,7 @@ Q = np.array([[0, 1, 4, 3], [1, 2, 5, 4]])
 
 def test_quad8_puts_one_node_on_every_edge_shared_edges_once():
     edges = topology.edge_table(Q, 6)[0]
-    pts, el, sets = higher.second_order(P, Q, edges, "quad8", {"bottom": [0, 1, 2]})
+    pts, el, sets, _ = higher.second_order(P, Q, edges, "quad8", {"bottom": [0, 1, 2]})
     assert el.shape == (2, 8) and len(pts) == 6 + 7  # 7 edges, the middle one shared
     # Quad 0's side 1 (nodes 1 -> 4) and quad 1's side 3 (4 -> 1) share their mid-edge node.
     assert el[0, 5] == el[1, 7]
@@ -23,10 +23,10 @@ def test_quad8_puts_one_node_on_every_edge_shared_edges_once():
 
 def test_quad9_adds_the_centres_and_curves_move_mid_nodes():
     edges = topology.edge_table(Q, 6)[0]
-    pts, el, _ = higher.second_order(P, Q, edges, "quad9", {})
+    pts, el, _, _ = higher.second_order(P, Q, edges, "quad9", {})
     assert el.shape == (2, 9) and pts[el[:, 8]].tolist() == [[0.5, 0.5], [1.5, 0.5]]
     curve = np.array([[0, 1]])
-    pts, el, _ = higher.second_order(
+    pts, el, _, _ = higher.second_order(
         P, Q, edges, "quad8", {}, curve_edges=curve, curve_points=np.array([[0.5, -0.1]])
     )
     assert pts[el[0, 4]].tolist() == [0.5, -0.1]  # on the curve, not the chord
@@ -35,7 +35,7 @@ def test_quad9_adds_the_centres_and_curves_move_mid_nodes():
 def test_sets_that_are_not_chains_get_the_nodes_between_their_nodes():
     edges = topology.edge_table(Q, 6)[0]
     sets = {"bottom": [2, 0, 1], "left_quad": [4, 0, 3, 1], "apart": [0, 2]}
-    pts, el, out = higher.second_order(P, Q, edges, "quad9", sets)
+    pts, el, out, _ = higher.second_order(P, Q, edges, "quad9", sets)
     assert out["bottom"][:3].tolist() == [2, 0, 1]  # its own nodes first, as given
     assert sorted(map(tuple, pts[out["bottom"][3:]].tolist())) == [(0.5, 0.0), (1.5, 0.0)]
     # A whole quad: its four mid-edge nodes and (quad9) its centre.
@@ -46,7 +46,7 @@ def test_sets_that_are_not_chains_get_the_nodes_between_their_nodes():
 
 def test_midpoints_of_recovers_the_mid_edge_nodes():
     edges = topology.edge_table(Q, 6)[0]
-    _, el, _ = higher.second_order(P, Q, edges, "quad8", {})
+    _, el, _, _ = higher.second_order(P, Q, edges, "quad8", {})
     key, mid = higher.midpoints_of("quad8", el, 13)
     look = higher.edge_midpoint_lookup(key, mid, 13)
     assert look(np.array([4]), np.array([1])).tolist() == [el[0, 5]]

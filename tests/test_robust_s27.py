@@ -190,3 +190,20 @@ def test_second_order_on_random_holed_faces_never_folds():
             off = np.abs(np.hypot(*(q.points[mid, :2] - at).T) - r) > 1e-12 * r
             notes = [f.why for f in q.info.fallbacks if "curve-chord" in f.why]
             assert off.sum() == (int(notes[0].split(": ")[1].split()[0]) if notes else 0)
+
+
+def test_the_kernel_straightens_only_the_folding_curve():
+    """Two unit squares side by side; the bottom edge of the first is a curve. A curve
+    point 0.1 below stays (it folds nothing); one 1.2 above, across the top edge, folds
+    the quad and is put back on the chord, and returned."""
+    from cadquad.kernels import higher, topology
+
+    p = np.array([[0.0, 0], [1, 0], [2, 0], [2, 1], [1, 1], [0, 1]])
+    q = np.array([[0, 1, 4, 5], [1, 2, 3, 4]])
+    edges = topology.edge_table(q, 6)[0]
+    curve = np.array([[0, 1]])
+    for at, folds in (([0.5, -0.1], False), ([0.5, 1.2], True)):
+        pts, el, _, straight = higher.second_order(p, q, edges, "quad8", {}, curve, np.array([at]))
+        assert pts[el[0, 4]].tolist() == ([0.5, 0.0] if folds else at)
+        assert straight.tolist() == ([[0, 1]] if folds else [])
+        assert higher.scaled_jacobians(pts, el).min() > 0.5
