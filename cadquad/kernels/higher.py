@@ -258,6 +258,7 @@ def folded(
     ends = elements[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 4, 2)
     chord = 0.5 * (points[ends[..., 0]] + points[ends[..., 1]])
     idx = np.flatnonzero((points[elements[:, 4:8]] != chord).any(axis=(1, 2)))
-    low = scaled_jacobians(points, elements[idx]).min(axis=1)
+    chunks = np.array_split(idx, max(1, len(idx) // 20000))  # (M, 18, 2, d) floats each
+    low = np.concatenate([scaled_jacobians(points, elements[c]).min(axis=1) for c in chunks])
     bad = low < TOL.corner_sine
     return idx[bad], low[bad]
