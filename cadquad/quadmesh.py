@@ -368,7 +368,7 @@ class QuadMesh:
             self.cad.curve_edges if curved else None,
             self.cad.curve_points if curved else None,
         )
-        cad, info = self.cad, self.info
+        cad, info, apart = self.cad, self.info, ()
         pairs = getattr(cad, "crack_pairs", None)
         if pairs is not None and len(pairs):  # each crack piece's two mid-edge nodes coincide too
             mids = _mid_pairs(self.edges, pairs, len(self.points))
@@ -377,7 +377,7 @@ class QuadMesh:
                 ends = self.edges[apart - len(self.points)]
                 points[apart] = 0.5 * (points[ends[..., 0]] + points[ends[..., 1]])
             cad = replace(cad, crack_pairs=np.concatenate([pairs, mids]))
-        if len(straight):
+        if len(straight):  # (with each twin across a crack moved too)
             a, b = (int(i) for i in straight[0])
             info = replace(
                 info,
@@ -386,7 +386,7 @@ class QuadMesh:
                     Fallback(
                         str(self.scheme),
                         str(self.scheme),
-                        f"second order ({CHORD_RULE}): {len(straight)} mid-edge node(s) of curved edges "
+                        f"second order ({CHORD_RULE}): {len(straight) + len(apart)} mid-edge node(s) of curved edges "
                         f"left on the chord, the first between nodes {a} and {b}: on the curve they "
                         f"would fold their quad (a scaled Jacobian under {TOL.corner_sine:g})",
                     ),

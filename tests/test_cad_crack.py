@@ -315,6 +315,33 @@ def test_a_curved_slit_and_its_second_order_nodes():
     assert on_arc.sum() == len(e)  # one mid-edge node per side per piece, none merged
 
 
+def test_a_mid_node_that_would_fold_one_side_of_a_crack_leaves_both_on_the_chord():
+    # The curved slit again, with the curve point of a piece on the slit (both sides')
+    # pushed 200 times its sagitta to either side: each time it folds the quad on the side
+    # it goes into, so second_order leaves that side's node on the chord; its twin across
+    # the crack (same place, the other side's quad, not folded) must follow, else the
+    # declared mid-edge pair would be apart and validate() would refuse the mesh.
+    v = np.array([[0, 0, 0], [10, 0, 0], [10, 10, 0], [0, 10, 0], [0, 5, 0], [0, 0, 0]], dtype=float)
+    v[5] = (5 * np.cos(np.radians(-30)), 10 + 5 * np.sin(np.radians(-30)), 0)
+    edges = [*SQ_EDGES[:4], arc(v, 4, 5, (0, 10, 0), 5.0, -np.pi / 2, -np.pi / 6), SQ_EDGES[5]]
+    m = mesh_topology(shape([flat(100.0, ((0, 1, 2, 3, 4, 4, 5),))], edges, v), size=0.7)
+    ce, cp = m.cad.curve_edges, m.cad.curve_points
+    i = int(np.flatnonzero(np.isin(ce, m.point_sets["edge_4"]).all(axis=1))[1])
+    chord = m.points[ce[i]].mean(axis=0)
+    folds = 0
+    for push in (200.0, -200.0):
+        bent = cp.copy()
+        twins = (cp == cp[i]).all(axis=1)  # the piece's two sides: one curve point each
+        assert twins.sum() == 2
+        bent[twins] = chord + push * (cp[i] - chord)
+        q8 = replace(m, cad=replace(m.cad, curve_points=bent)).second_order("quad8")
+        q8.validate()  # the crack's mid-edge pairs coincide, no quad folded
+        notes = [f.why for f in q8.info.fallbacks if "curve-chord" in f.why]
+        folds += bool(notes)
+        assert not notes or ": 2 mid-edge node(s)" in notes[0]  # the folding side's and its twin
+    assert folds == 2
+
+
 def test_a_slit_another_face_holds_is_refused_by_name():
     # A fin standing on the slit (a face in the plane y = 5 with the slit as its base):
     # which side of the crack it joins is not known, so the slit face is left out,
