@@ -207,3 +207,65 @@ def test_the_kernel_straightens_only_the_folding_curve():
         assert pts[el[0, 4]].tolist() == ([0.5, 0.0] if folds else at)
         assert straight.tolist() == ([[0, 1]] if folds else [])
         assert higher.scaled_jacobians(pts, el).min() > 0.5
+
+
+# fuzz case 2709140541 (a hang over 120 s on the loaded sweep): an extruded random 200-gon
+# 798 across at size 16. Its two caps' triangulations never recovered their boundaries;
+# each of 7 rounds doubled the caps' edges, which the 200 side faces share, and after
+# the caps were given up the sides kept them: 2.55 million quads 0.11 by 15.5, 2.9 GB.
+
+
+def _fake_faces(fails_below):
+    """Faces 0 and 1 share edge 7; face 0 misses it at every count (given up), face 1 at
+    counts under ``fails_below``. Returns what mesh_faces needs and the calls made."""
+    from cadquad.schemes.pieces.values import MissingSegments
+
+    calls = []
+
+    def mesh_one(i, disc, plan):
+        calls.append((i, disc[7]))
+        if i == 0 or disc[7] < fails_below:
+            exc = MissingSegments(np.zeros(1, dtype=np.int64))
+            exc.edges = {7}
+            raise exc
+        return f"face {i} on {disc[7]}"
+
+    holders = {7: [0, 1], 8: [0], 9: [1]}
+    return mesh_one, (lambda counts, plan: dict(counts)), holders, calls
+
+
+def test_edges_divided_finer_only_for_a_face_given_up_go_back():
+    from cadquad.cad import recovery
+
+    mesh_one, discretize, holders, calls = _fake_faces(fails_below=0)
+    counts, why = {7: 3, 8: 3, 9: 3}, {}
+    meshes, disc, _ = recovery.mesh_faces([0, 1], counts, None, holders, why, 1.0, mesh_one, discretize, None)
+    assert list(why) == [0] and "128 times finer" in why[0]
+    assert counts[7] == 3 and disc[7] == 3 and meshes == {1: "face 1 on 3"}
+    assert calls[-1] == (1, 3)  # face 1 meshed again on the edge as it was
+
+
+def test_edges_a_kept_face_asked_for_stay_finer():
+    from cadquad.cad import recovery
+
+    mesh_one, discretize, holders, _ = _fake_faces(fails_below=6)  # face 1 needs edge 7 at 6
+    counts, why = {7: 3, 8: 3, 9: 3}, {}
+    meshes, disc, _ = recovery.mesh_faces([0, 1], counts, None, holders, why, 1.0, mesh_one, discretize, None)
+    assert list(why) == [0] and counts[7] == 3 * 2**7 and meshes == {1: f"face 1 on {3 * 2**7}"}
+
+
+def test_a_part_whose_caps_are_given_up_keeps_its_sides_as_they_mesh_alone():
+    import warnings
+
+    part, _ = fuzz.random_part(np.random.default_rng(2709140541))
+    size = float(part.bounding_box().diagonal) / 50
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = cadquad.mesh(part, size=size)
+    m.validate()
+    assert len(m.cad.failed) == 2 and all("128 times finer" in str(f) for f in m.cad.failed)
+    assert len(m.quads) < 40_000  # 2,550,024 before
+    biggest = max(m.cell_sets.values(), key=len)
+    q = m.points[m.quads[biggest]]
+    sides = np.linalg.norm(q - np.roll(q, -1, axis=1), axis=2)
+    assert (sides.max(axis=1) / sides.min(axis=1)).max() < 4  # were 0.11 by 15.5

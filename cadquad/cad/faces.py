@@ -21,6 +21,7 @@ from cadquad._base.tolerance import TOL
 from cadquad.cad import crack as _crack
 from cadquad.cad import intervals as _intervals
 from cadquad.cad import ogrid_mesh as _ogrid_mesh
+from cadquad.cad import recovery as _recovery
 from cadquad.cad.assemble import area_slack, assemble
 from cadquad.cad.discretization import Discretization
 from cadquad.cad.graded import GradedEdges, face_field
@@ -33,7 +34,6 @@ from cadquad.cad.topology import (
 )
 from cadquad.domains.sizing import Field, cad_size_field
 from cadquad.errors import (
-    CadquadError,
     DegenerateDomainError,
     DomainError,
     InvalidMeshError,
@@ -43,21 +43,15 @@ from cadquad.errors import (
 from cadquad.kernels.geometry import edge_lengths, signed_area
 from cadquad.quadmesh import QuadMesh
 
+RECOVERY_ATTEMPTS = _recovery.RECOVERY_ATTEMPTS
+_Overlong = _recovery.Overlong
+_reason = _recovery.reason
+
 #: Largest turn of a curved edge over one coarse segment (two mesh edges), degrees.
 MAX_TURN_DEG = 30.0
 
 #: Default chord tolerance, as a fraction of ``size``.
 DEFAULT_CHORD = 1.0 / 50.0
-
-#: How many times the edges whose segments the triangulation misses are divided finer
-#: (each time twice as fine) before their face is given up.
-RECOVERY_ATTEMPTS = 7
-
-
-def _reason(i: int, exc: Exception) -> str:
-    """Why face ``i`` could not be meshed, named once."""
-    msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-    return msg if msg.startswith(f"face_{i}:") else f"face_{i}: {msg}"
 
 
 def _face_problems(
@@ -146,7 +140,6 @@ def mesh_topology(
         ``layers-cut`` notes in ``info.fallbacks``, naming the face.
     """
     from cadquad.schemes.pieces.improve import improve_faces
-    from cadquad.schemes.pieces.values import CrossingSegments, MissingSegments
 
     _check_scheme(scheme)
     if not topo.faces:
@@ -231,55 +224,27 @@ def mesh_topology(
     for i in meshable:
         for j in {j for loop in face_loops[i] for j, _ in loop}:
             holders.setdefault(j, []).append(i)
-    face_meshes: dict[int, _FaceResult] = {}
     samples: dict[tuple[int, int], NDArray[np.float64]] = {}  # an edge's nodes, by edge and count
     memo: dict = {}  # faces repeated exactly (a package's leads): their pieces made once
-    todo = meshable
-    for attempt in range(RECOVERY_ATTEMPTS + 1):
+
+    def discretize(counts: dict[int, int], plan: Any) -> Discretization:
         if plan:  # the O-grid holes' edges divided at their cuts' ends
             _ogrid_mesh.fill(topo, plan.ogrids, plan.split, samples)
-        disc = Discretization(topo, counts, samples, divide)
-        missed: dict[int, set[int]] = {}
-        overlong: dict[int, float] = {}
-        crossed: dict[int, str] = {}
-        for done, i in enumerate(todo):
-            _progress.report("meshing faces", done, len(todo))
-            face_meshes.pop(i, None)
-            try:
-                face_meshes[i] = _mesh_face(
-                    topo.faces[i], i, face_loops[i], disc, size, scheme, smooth, plan, layers, memo
-                )
-            except MissingSegments as exc:
-                missed[i] = exc.edges  # type: ignore[attr-defined]
-                if isinstance(exc, CrossingSegments):  # chords crossing: said so if it stays
-                    crossed[i] = str(exc)
-            except _Overlong as exc:  # recovered as a missed segment: its edges divided finer
-                missed[i], overlong[i] = exc.edges, exc.longest
-            except CadquadError as exc:  # this face cannot be meshed: the others still are
-                why[i] = _reason(i, exc)
-        if not missed:
-            break
-        if attempt == RECOVERY_ATTEMPTS:
-            for i, edges in missed.items():
-                why[i] = (
-                    f"face_{i}: its pieces keep an edge of {overlong[i]:.6g}, over size={size:.6g}, "
-                    f"after dividing edges {sorted(edges)} {2**RECOVERY_ATTEMPTS} times finer"
-                    if i in overlong
-                    else f"face_{i}: {crossed[i]} after dividing edges {sorted(edges)} {2**RECOVERY_ATTEMPTS} times finer"
-                    if i in crossed
-                    else f"face_{i}: the triangulation did not recover its boundary along edges "
-                    f"{sorted(edges)} after dividing them {2**RECOVERY_ATTEMPTS} times finer"
-                )
-            break
-        # Other boundary nodes hide these edges' segments from the triangulation: divide
-        # them finer and mesh again the faces holding them (only those: the others keep
-        # their meshes, their edges unchanged).
-        finer = set().union(*missed.values())
-        for j in finer:
-            counts[j] *= 2
-        if plan:  # the mappable faces' sides matched again, on the doubled counts
-            plan, finer = _intervals.reassign(topo, meshable, face_loops, counts, finer, size)
-        todo = sorted({i for j in finer for i in holders[j] if i not in why})
+        return Discretization(topo, counts, samples, divide)
+
+    face_meshes, disc, plan = _recovery.mesh_faces(
+        meshable,
+        counts,
+        plan,
+        holders,
+        why,
+        size,
+        lambda i, d, p: _mesh_face(topo.faces[i], i, face_loops[i], d, size, scheme, smooth, p, layers, memo),
+        discretize,
+        lambda c, changed, on: _intervals.reassign(
+            topo, meshable if on is None else on, face_loops, c, changed, size
+        ),
+    )
     # The worst quads of every face raised in one pass, then each face lifted to 3-D.
     _progress.report("raising the worst quads", 0, 1)
     done_faces = [i for i in meshable if i in face_meshes]
@@ -567,16 +532,6 @@ def _mesh_face(
     if not isinstance(size, Field):
         _check_face_size(fm, size, face.tolerance, np.concatenate([c for c, _ in loops2d]), seg_edge)
     return _FaceResult(fm, frame, loops, tuple(flips), z, o, scheme, unmapped, tuple(notes))
-
-
-class _Overlong(Exception):
-    """A face's pieces left an edge over the size (interior nodes that would have hidden
-    a boundary segment were dropped near a corner): the CAD edges near it, to be divided
-    finer as for a missed segment, and the longest edge."""
-
-    def __init__(self, edges: set[int], longest: float):
-        super().__init__(f"an edge of {longest:.6g}")
-        self.edges, self.longest = edges, longest
 
 
 def _check_face_size(
