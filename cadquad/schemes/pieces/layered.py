@@ -117,7 +117,7 @@ def mesh_layered(
             name = "the outer loop" if r == 0 else f"hole {r - 1}"
             how = "is not made part-way" if len(trial[r, k]) == worse[r, k][1] else "ends elsewhere"
             said.append(
-                f"{name}: row {k + 1} {how} (a quad at an end or in a gap under SJ {params.layer_min_sj:g})"
+                f"{name}: row {k + 1} of its rows {how} (a quad at an end or in a gap under SJ {params.layer_min_sj:g})"
             )
     return out, [*notes, *dict.fromkeys(said)]
 
