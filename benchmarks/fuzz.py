@@ -49,6 +49,7 @@ from cadquad.errors import CadquadError
 SCHEMES = (None, "mapped", "quads", "fan", "pieces", "triangles")
 KINDS = ("polygon", "cad", "write", "cli")
 REFUSED: collections.Counter = collections.Counter()  # clear errors: fine, counted
+LEFT_OUT: collections.Counter = collections.Counter()  # checks a tool cannot run, and why
 VERBOSE = False
 LAST = ""
 CASE_SECONDS = 120  # a case running longer is reported as a hang (not a test: a sweep)
@@ -388,12 +389,69 @@ def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Pat
             if not ok or len(tm.faces) != 2 * len(m.quads):
                 raise Failure(f"trimesh {ext}", f"{what}: {len(tm.vertices)} v, {len(tm.faces)} f")
     extent = float(np.ptp(m.points, axis=0).max())
-    # ccx's own limits, not the deck's: shell normals under an absolute size refused
-    # (gen3dnor, parts a few mm across in metres), and equilibrium to 1e-5 only far from
-    # the origin (1e5 across, 1e11 away): such parts are left out.
-    in_range = 1e-2 <= extent <= 1e6 and float(np.abs(m.points).max()) <= 1e3 * extent
+    # ccx's own limit, not the deck's: equilibrium to 1e-5 only far from the origin (1e5
+    # across, 1e11 away): such parts are left out. (Its absolute limit on an element's
+    # Jacobian is checked exactly in _ccx: ccx_limit.)
+    in_range = extent <= 1e6 and float(np.abs(m.points).max()) <= 1e3 * extent
     if rng.random() < 0.3 and in_range and m.element_type in ("quad", "quad8") and len(m.quads) < 20000:
         _ccx(m, what, tmp)
+
+
+_XI = np.array([-1, 1, 1, -1, 0, 1, 0, -1], float)
+_ET = np.array([-1, -1, 1, 1, -1, 0, 1, 0], float)
+
+
+def _derivatives(n: int, x: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """d(shape function)/d(xi, eta) of ccx's 4- and 8-node quads at the points (x, e):
+    [point, shape function, xi or eta]."""
+    x, e = np.asarray(x, float)[:, None], np.asarray(e, float)[:, None]
+    xi, et = _XI[:n], _ET[:n]
+    if n == 4:
+        return np.stack([xi * (1 + e * et) / 4, et * (1 + x * xi) / 4], axis=2)
+    d = np.zeros((len(x), 8, 2))
+    c = slice(0, 4)
+    d[:, c, 0] = xi[c] * (1 + e * et[c]) * (2 * x * xi[c] + e * et[c]) / 4
+    d[:, c, 1] = et[c] * (1 + x * xi[c]) * (x * xi[c] + 2 * e * et[c]) / 4
+    ns = np.array([4, 6])  # midside nodes on eta = -+1
+    d[:, ns, 0] = -x * (1 + e * et[ns])
+    d[:, ns, 1] = et[ns] * (1 - x**2) / 2
+    ew = np.array([5, 7])  # midside nodes on xi = +-1
+    d[:, ew, 0] = xi[ew] * (1 - e**2) / 2
+    d[:, ew, 1] = -e * (1 + x * xi[ew])
+    return d
+
+
+def _areas(m: cadquad.QuadMesh, x: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """|d(x)/d(xi) x d(x)/d(eta)| of every element at the points (x, e): (elements, points)."""
+    cells = np.asarray(m.cells[1])
+    t = np.einsum("kjd,ejc->ekdc", _derivatives(cells.shape[1], x, e), _lift(m.points)[cells])
+    return np.linalg.norm(np.cross(t[:, :, 0], t[:, :, 1]), axis=2)
+
+
+def ccx_limit(m: cadquad.QuadMesh, element: str, thickness: float) -> str | None:
+    """Which of ccx 2.20's absolute limits refuses the deck whatever its content, or None.
+
+    - gen3dnor estimates each shell node's normal and stops ("size of estimated shell
+      normal ... is smaller than 1.e-10") where an element's |d(x)/d(xi) x d(x)/d(eta)|
+      at one of its nodes, an area, is under 1e-10 (norshell4/norshell8): a quad a few
+      micrometres on a side in metres. Plane elements have their normal given.
+    - e_c3d stops ("nonpositive jacobian") where the expanded solid's Jacobian at an
+      integration point is under 1e-20: that area times half the thickness, the
+      expansion being flat (plane elements; shells of planar faces), at the 2 x 2 points
+      of C3D8 / C3D8I / C3D20R (CPS4, S4, S8) or the 3 x 3 of C3D20 (CPS8).
+    """
+    n = np.asarray(m.cells[1]).shape[1]
+    if element.startswith("S") and _areas(m, _XI[:n], _ET[:n]).min() < 1e-10:
+        return "gen3dnor: a shell's Jacobian at a node under 1e-10"
+    g = (
+        np.array([-1, 1]) / np.sqrt(3)
+        if n == 4 or element.startswith("S")
+        else np.sqrt(0.6) * np.array([-1, 0, 1])
+    )
+    x, e = np.meshgrid(g, g)
+    if _areas(m, x.ravel(), e.ravel()).min() * thickness / 2 < 1e-20:
+        return "e_c3d: an expanded element's Jacobian under 1e-20"
+    return None
 
 
 def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
@@ -421,6 +479,10 @@ def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
     kind = text.split("*ELEMENT, TYPE=", 1)[1].split(",", 1)[0]
     shell = kind.startswith("S")
     t = float(np.ptp(m.points, axis=0).max()) / 50
+    limit = ccx_limit(m, kind, t)
+    if limit:
+        LEFT_OUT[f"ccx {limit}"] += 1
+        return
     # Translations only: ccx's shell knots report part of a held rotation's reaction apart.
     dofs = "1, 3" if shell else "1, 2"
     # ccx's RF leaves out a load put straight on a held node: count the others.
@@ -622,6 +684,8 @@ def main(argv=None) -> int:
         bad = {k: v for (kk, k), v in failed.items() if kk == kind}
         print(f"  {kind:8s} {tried[kind]:5d} cases, {sum(bad.values()):4d} failures  {dict(bad) or ''}")
     print(f"  refused with a CadquadError (not failures): {dict(REFUSED)}")
+    if LEFT_OUT:
+        print(f"  checks left out, a tool's own limit (not failures): {dict(LEFT_OUT)}")
     return 1 if failed else 0
 
 
