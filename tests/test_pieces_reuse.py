@@ -40,6 +40,18 @@ def _arrays(fm) -> list[np.ndarray]:
 OPTIONS = {"smooth": True, "merge": True, "improve": False, "shared": False}
 
 
+def _count_mesh_loops(monkeypatch) -> list:
+    """A list that gets one entry per face :func:`mesh_loops` meshes from now on."""
+    calls: list = []
+
+    def counted(*args, **options):
+        calls.append(1)
+        return mesh_loops(*args, **options)
+
+    monkeypatch.setattr(reuse, "mesh_loops", counted)
+    return calls
+
+
 def test_a_repeated_face_gets_the_same_mesh_bit_for_bit_and_its_own_arrays():
     memo: dict = {}
     first = mesh_loops_once(memo, _loops(), 0.35, **OPTIONS)
@@ -154,13 +166,7 @@ def _two_holes() -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def test_a_face_turned_and_moved_gets_the_first_ones_mesh_turned(monkeypatch):
-    calls = []
-
-    def counted(*args, **options):  # mesh_loops, counting the faces it meshes
-        calls.append(1)
-        return mesh_loops(*args, **options)
-
-    monkeypatch.setattr(reuse, "mesh_loops", counted)
+    calls = _count_mesh_loops(monkeypatch)
     memo: dict = {}
     loops = _two_holes()
     first = mesh_loops_once(memo, loops, 0.35, **OPTIONS)
@@ -183,13 +189,7 @@ def test_a_face_turned_and_moved_gets_the_first_ones_mesh_turned(monkeypatch):
 
 
 def test_a_face_close_to_a_turned_one_but_not_it_is_meshed_afresh(monkeypatch):
-    calls = []
-
-    def counted(*args, **options):
-        calls.append(1)
-        return mesh_loops(*args, **options)
-
-    monkeypatch.setattr(reuse, "mesh_loops", counted)
+    calls = _count_mesh_loops(monkeypatch)
     memo: dict = {}
     loops = _loops()
     mesh_loops_once(memo, loops, 0.35, **OPTIONS)
@@ -207,13 +207,7 @@ def test_a_face_close_to_a_turned_one_but_not_it_is_meshed_afresh(monkeypatch):
 
 
 def test_seeded_random_faces_turned_and_moved_get_valid_meshes(monkeypatch):
-    calls = []
-
-    def counted(*args, **options):
-        calls.append(1)
-        return mesh_loops(*args, **options)
-
-    monkeypatch.setattr(reuse, "mesh_loops", counted)
+    calls = _count_mesh_loops(monkeypatch)
     rng = np.random.default_rng(2027)
     for _ in range(6):  # a loop over random faces
         n = int(rng.integers(6, 11))
