@@ -269,3 +269,37 @@ def test_a_part_whose_caps_are_given_up_keeps_its_sides_as_they_mesh_alone():
     q = m.points[m.quads[biggest]]
     sides = np.linalg.norm(q - np.roll(q, -1, axis=1), axis=2)
     assert (sides.max(axis=1) / sides.min(axis=1)).max() < 4  # were 0.11 by 15.5
+
+
+# fuzz case 2714262842: a random 200-gon (size 0.0388) with a 0.0323 deg spike at vertex 164.
+# No division recovers its boundary there; the pairing across narrow gaps passed its cap
+# (16 times the even division's 533 nodes) on its first try, yet paired on for three more
+# tries, each dearer than the last: the same DomainError after 11 s of CPU instead of 4.
+
+
+def test_a_hair_thin_spike_is_refused_once_pairing_passes_its_cap(monkeypatch):
+    import warnings
+
+    from cadquad.schemes.pieces import region
+    from cadquad.schemes.pieces.params import DEFAULT
+
+    rng = np.random.default_rng(2714262842)
+    domain, poly, _ = fuzz.random_polygon(rng)
+    opts = fuzz.random_options(rng, poly)
+    assert opts["scheme"] == "pieces" and len(domain) == 200  # the case as the sweep drew it
+    rounds = []  # boundary nodes going into each pairing round
+
+    def counted(rings, loops, *args):
+        rounds.append(sum(len(c) for c, _ in loops))
+        return paired_loops(rings, loops, *args)
+
+    paired_loops = region.paired_loops
+    monkeypatch.setattr(region, "paired_loops", counted)
+    with warnings.catch_warnings(), pytest.raises(cadquad.errors.DomainError) as err:
+        warnings.simplefilter("ignore")
+        cadquad.mesh(domain, **opts)
+    msg = str(err.value)
+    assert "sharp corner at vertex 164 of the exterior" in msg and "0.0323 deg" in msg
+    cap = DEFAULT.pairing_nodes * rounds[0]
+    assert f"over the {cap} allowed" in msg and "\n" not in msg
+    assert len(rounds) >= 2 and all(n <= cap for n in rounds)  # no round from past the cap (were 3 of 5)

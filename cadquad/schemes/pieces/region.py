@@ -459,6 +459,16 @@ def _mesh_part(
         fm = attempt(loops, sides, check=True)
         if fm:
             return fm, loops, sides, report[2], ""
+        n_nodes = sum(len(c) for c, _ in loops)
+        if n_nodes > cap:
+            # Past the cap (PiecesParams.pairing_nodes) a boundary that still keeps
+            # segments out is refused: each further try paired past it again, a round
+            # dearer than the last (a 0.03 deg spike: 11 s of CPU for the same error).
+            tried += (
+                f" (stopped at {n_nodes} boundary nodes, over the {cap} allowed:"
+                f" {params.pairing_nodes} times the even division's)"
+            )
+            break
         if fm is False or not added:
             # A broken mesh (nodes paired too closely), or nothing left to pair (the
             # interior nodes or Qhull keep the segments out): no use pairing more.
