@@ -75,10 +75,7 @@ def triangulate(
             if not missing.size:
                 break
             # Interior nodes inside a missed segment's diametral circle go, and again.
-            far = np.ones(len(state.inner), dtype=bool)
-            for s in missing:  # a loop over the (few) missed segments
-                far &= np.hypot(*(state.inner - mid[s]).T) >= half[s]
-            far |= state.deep
+            far = _outside_circles(state.inner, mid[missing], half[missing]) | state.deep
             if far.all():
                 break
             state = drop_nodes(state, far)
@@ -99,6 +96,24 @@ def triangulate(
             return PlanarPieces(pts, tri, direct_quads, len(direct_quads)), state
         # An edge of the deep cells is not a Delaunay edge: triangulate every node.
         state = no_direct(state)
+
+
+def _outside_circles(
+    p: NDArray[np.float64], centre: NDArray[np.float64], radius: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """Whether each point of ``p`` is at least ``radius`` from every ``centre`` (a missed
+    segment's diametral circle). The candidates within a hair more, from a tree, then
+    the distances as ``np.hypot`` gives them: the same to the bit as testing every point
+    against every circle, which a spike's thousands of missed segments made seconds."""
+    if not len(p) or not len(centre):
+        return np.ones(len(p), dtype=bool)
+    ci, pi = shapely.STRtree(shapely.points(p)).query(
+        shapely.points(centre), predicate="dwithin", distance=radius * (1.0 + 1e-6)
+    )
+    inside = np.hypot(*(p[pi] - centre[ci]).T) < radius[ci]
+    out = np.ones(len(p), dtype=bool)
+    out[pi[inside]] = False
+    return out
 
 
 def _staircase_recovered(tri: NDArray[np.int64], outer: NDArray[np.int64], n_points: int) -> bool:
