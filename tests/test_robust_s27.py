@@ -303,3 +303,36 @@ def test_a_hair_thin_spike_is_refused_once_pairing_passes_its_cap(monkeypatch):
     cap = DEFAULT.pairing_nodes * rounds[0]
     assert f"over the {cap} allowed" in msg and "\n" not in msg
     assert len(rounds) >= 2 and all(n <= cap for n in rounds)  # no round from past the cap (were 3 of 5)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_outside_circles_is_the_loop_over_circles(seed):
+    """The tree's mask of interior nodes clear of missed segments' diametral circles is the
+    loop's (every point against every circle) to the bit, at any scale and offset, with
+    points exactly on a circle (kept: at least the radius away)."""
+    from cadquad.schemes.pieces.band import _outside_circles
+
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** rng.uniform(-8, 8)
+    off = rng.uniform(-1, 1, 2) * 10.0 ** rng.uniform(0, 6) * scale
+    p = rng.uniform(0, 1, (int(rng.integers(50, 400)), 2)) * scale + off
+    c = rng.uniform(0, 1, (int(rng.integers(10, 60)), 2)) * scale + off
+    r = rng.uniform(0, 0.08, len(c)) * scale
+    d = np.hypot(*(p[:, None, :] - c[None, :, :]).transpose(2, 0, 1))  # (points, circles)
+    half = len(c) // 2
+    r[:half] = d[:, :half].min(axis=0)  # the nearest point exactly on the circle
+    c, r = np.vstack([c, p[:1]]), np.r_[r, 0.01 * scale]  # and one point inside
+    loop = np.ones(len(p), dtype=bool)
+    for s in range(len(c)):  # the oracle: a loop over the circles
+        loop &= np.hypot(*(p - c[s]).T) >= r[s]
+    got = _outside_circles(p, c, r)
+    assert got.tolist() == loop.tolist()
+    assert not loop.all() and loop.any()  # both kinds of point, so the comparison can fail
+
+
+def test_outside_circles_keeps_points_on_a_circle():
+    from cadquad.schemes.pieces.band import _outside_circles
+
+    p = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0], [3.0, 3.0]])
+    got = _outside_circles(p, np.array([[0.5, 0.0]]), np.array([0.5]))
+    assert got.tolist() == [True, True, False, True]  # the ends on the circle stay, the centre goes
