@@ -336,3 +336,29 @@ def test_outside_circles_keeps_points_on_a_circle():
     p = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0], [3.0, 3.0]])
     got = _outside_circles(p, np.array([[0.5, 0.0]]), np.array([0.5]))
     assert got.tolist() == [True, True, False, True]  # the ends on the circle stay, the centre goes
+
+
+SPECK = [  # fuzz 2724306885: a pentagon 4.5e-8 across, 4e6 from the origin (an ulp there is 4.7e-10)
+    [3309844.8341902466, -2306521.96280839],
+    [3309844.83419025, -2306521.962808381],
+    [3309844.8341902606, -2306521.9628083655],
+    [3309844.834190286, -2306521.962808354],
+    [3309844.8341903007, -2306521.9628083548],
+]
+
+
+def test_a_size_of_a_few_ulps_far_out_is_refused_by_name():
+    """A size 2.3 ulps long near a vertex: the triangles' quads there had corners rounding
+    turned (cross products of 1e-19 of both signs), and the error said "please report it"."""
+    size = cadquad.Refine(near=np.array([SPECK[0]]), size=1.0848786529778536e-09, growth=2.0)
+    with pytest.raises(
+        cadquad.errors.DegenerateDomainError, match="ulps of float64 this far from the origin"
+    ):
+        cadquad.mesh(SPECK, scheme="triangles", size=size)
+
+
+def test_the_ulp_refusal_leaves_valid_meshes_far_out_alone():
+    """The same pentagon at a size of some hundred ulps meshes, valid (the check runs only on
+    a mesh that failed validation)."""
+    m = cadquad.mesh(SPECK, scheme="pieces", size=4e-8)
+    assert not m._problems()

@@ -40,7 +40,7 @@ from cadquad.schemes.pieces.boundary import (
 from cadquad.schemes.pieces.layered import mesh_layered
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
-from cadquad.schemes.pieces.sides import check_halvable, refuse_tiny_side, sizes_at
+from cadquad.schemes.pieces.sides import check_halvable, refuse_tiny_side, refuse_ulp_sized, sizes_at
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
@@ -104,6 +104,7 @@ def mesh_pieces(
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         refuse_tiny_side(region, float(size), problems)
+        refuse_ulp_sized(out.points, out.edges, problems)
         raise InvalidMeshError(
             f"cadquad could not mesh this region validly at size={float(size):g} (please report it); "
             + "; ".join(problems)
@@ -142,6 +143,7 @@ def _mesh_graded(
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         refuse_tiny_side(region, size, problems)
+        refuse_ulp_sized(out.points, out.edges, problems)
         raise InvalidMeshError(
             "cadquad could not mesh this region validly with the size field (please report it); "
             + "; ".join(problems)

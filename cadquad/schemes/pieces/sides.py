@@ -1,5 +1,6 @@
 """The pieces scheme's checks of a region's sides: too short to halve (refused before
-meshing), too short to mesh (named when the mesh fails validation)."""
+meshing), too short to mesh, and elements a few ulps long (named when the mesh fails
+validation)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import Field
 from cadquad.errors import DegenerateDomainError
 
-__all__ = ["check_halvable", "refuse_tiny_side", "sizes_at"]
+__all__ = ["check_halvable", "refuse_tiny_side", "refuse_ulp_sized", "sizes_at"]
 
 
 def check_halvable(region: shapely.Polygon | shapely.MultiPolygon) -> None:
@@ -60,6 +61,24 @@ def refuse_tiny_side(
                     f"{length[i]:.3g} long, {length[i] / local[i]:.2g} of the size: the pieces cannot make "
                     f"quads at it without a flat corner ({problems[0]}); remove one of its two vertices"
                 )
+
+
+def refuse_ulp_sized(points: np.ndarray, edges: np.ndarray, problems: list[str]) -> None:
+    """When the pieces' mesh is not valid and its shortest edge is under ``TOL.element_ulps``
+    ulps of its largest coordinate, a :class:`DegenerateDomainError` naming the numbers: far
+    from the origin a size a few ulps long leaves float64 no room to keep quads' corners
+    turning the right way (as the paper's schemes refuse such quads before meshing)."""
+    if not len(edges):
+        return
+    reach = float(np.abs(points).max(initial=0.0))
+    ulp = float(np.finfo(np.float64).eps) * reach
+    shortest = float(np.hypot(*(points[edges[:, 0]] - points[edges[:, 1]]).T).min())
+    if shortest < TOL.element_ulps * ulp:
+        raise DegenerateDomainError(
+            f"the mesh's edges come down to {shortest:.3g} long, under {TOL.element_ulps:g} ulps of float64 "
+            f"this far from the origin ({ulp:.3g} at {reach:.3g}), where rounding turns quads' corners "
+            f"({problems[0]}); move the region nearer the origin, or use a larger size"
+        )
 
 
 def sizes_at(size: float | Field, xy: np.ndarray) -> np.ndarray:
