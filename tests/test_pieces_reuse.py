@@ -20,16 +20,19 @@ def _loops() -> list[tuple[np.ndarray, np.ndarray]]:
     nodes and segment midpoints (a loop over the polygon's sides)."""
     outer = np.array([[0, 0], [4, 0], [4, 1.5], [1.5, 1.5], [1.5, 3], [0, 3]], dtype=np.float64)
     hole = np.array([[0.4, 0.4], [0.4, 0.9], [0.9, 0.9], [0.9, 0.4]], dtype=np.float64)
-    out = []
-    for corners in (outer, hole):
-        # Each side in pieces of at most 0.25, so any size from 0.125 up may mesh it.
-        nxt = np.roll(corners, -1, axis=0)
-        k = np.ceil(np.linalg.norm(nxt - corners, axis=1) / 0.25).astype(int)
-        c = np.concatenate(
-            [a + np.arange(n)[:, None] / n * (b - a) for a, b, n in zip(corners, nxt, k, strict=True)]
-        )
-        out.append((c, 0.5 * (c + np.roll(c, -1, axis=0))))
-    return out
+    # Each side in pieces of at most 0.25, so any size from 0.125 up may mesh it.
+    return [_divided(corners, 0.25) for corners in (outer, hole)]
+
+
+def _divided(corners: np.ndarray, piece: float) -> tuple[np.ndarray, np.ndarray]:
+    """A loop's coarse nodes (each side in pieces of at most ``piece``) and their segments'
+    midpoints (a loop over the polygon's sides)."""
+    nxt = np.roll(corners, -1, axis=0)
+    k = np.ceil(np.linalg.norm(nxt - corners, axis=1) / piece).astype(int)
+    c = np.concatenate(
+        [a + np.arange(n)[:, None] / n * (b - a) for a, b, n in zip(corners, nxt, k, strict=True)]
+    )
+    return c, 0.5 * (c + np.roll(c, -1, axis=0))
 
 
 def _arrays(fm) -> list[np.ndarray]:
@@ -217,14 +220,7 @@ def test_seeded_random_faces_turned_and_moved_get_valid_meshes(monkeypatch):
         hole = 0.8 * np.array(
             [[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=np.float64
         )  # cw, 2 clear of every side
-        loops = []
-        for poly in (corners, hole):
-            nxt = np.roll(poly, -1, axis=0)
-            k = np.ceil(np.linalg.norm(nxt - poly, axis=1) / 0.4).astype(int)
-            c = np.concatenate(
-                [a + np.arange(m)[:, None] / m * (b - a) for a, b, m in zip(poly, nxt, k, strict=True)]
-            )
-            loops.append((c, 0.5 * (c + np.roll(c, -1, axis=0))))
+        loops = [_divided(poly, 0.4) for poly in (corners, hole)]
         memo: dict = {}
         first = mesh_loops_once(memo, loops, 0.3, **OPTIONS)
         _check_valid(first, loops)
