@@ -273,6 +273,14 @@ def quantiles(a: list[float]) -> str:
     return " / ".join(f"{x:.2f}" for x in q) + " (min / median / p90 / p99 / max)"
 
 
+def low_quantiles(a: list[float]) -> str:
+    """The low tail (for worst-element qualities): min / p1 / p10 / median."""
+    if not a:
+        return "-"
+    q = np.quantile(a, [0.0, 0.01, 0.1, 0.5])
+    return " / ".join(f"{x:.3f}" for x in q) + " (min / p1 / p10 / median)"
+
+
 def summary(results: list[Result], label: str) -> list[str]:
     n = len(results)
     if not n:
@@ -297,6 +305,11 @@ def summary(results: list[Result], label: str) -> list[str]:
     lines.append(f"mapped longest edge / h:   {quantiles([r.edge_ratio for r in mapped])}")
     allcr = [r.count_ratio for r in results if r.quads]
     lines.append(f"all count / (area/h^2):    {quantiles(allcr)}")
+    allw = [r.sj_min for r in results if r.quads]  # every final mesh: the fallbacks' quality too
+    lines.append(
+        f"all worst SJ:              {low_quantiles(allw)}; under 0.3: {sum(w < 0.3 for w in allw)}, "
+        f"under 0.5: {sum(w < 0.5 for w in allw)}"
+    )
     with_b = [r for r in results if r.blossom]
     if with_b:
         for capped in (False, True):
