@@ -253,18 +253,48 @@ def mesh_topology(
     for i, pts in zip(done_faces, raised, strict=True):
         if pts is not face_meshes[i].mesh.points:  # a face with a band: its nodes moved
             face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
-    for i, bad in _face_problems(topo, done_faces, face_meshes, chord).items():
-        why[i] = f"face_{i}: {bad}"  # never half a face: the whole face is left out
-        del face_meshes[i]
-    failed = tuple(why[i] for i in sorted(why))
-    if failed:
+    # The part is assembled and checked once: validate()'s checks of every face at once
+    # (its convexity, area and distinct nodes, face by face). Only if they fail are the
+    # faces checked one by one in their own planes (_face_problems: the same invariants),
+    # the bad ones left out and the rest assembled and checked again; the per-face pass
+    # costs a seventh of a call at 250k quads, and a valid part never needs it.
+    checked = False
+
+    def leave_out_bad_faces() -> bool:
+        """Check each face in its own plane; leave out the bad ones (why: the check's words)."""
+        nonlocal checked
+        checked = True
+        bad_faces = _face_problems(topo, [i for i in done_faces if i in face_meshes], face_meshes, chord)
+        for i, bad in bad_faces.items():
+            why[i] = f"face_{i}: {bad}"  # never half a face: the whole face is left out
+            del face_meshes[i]
+        return bool(bad_faces)
+
+    def refuse() -> None:
+        """Raise if no face is left, or with ``strict`` any face is out (all faces' reasons)."""
         if strict or len(why) == len(planar):
+            if not checked:
+                leave_out_bad_faces()
+            failed = tuple(why[i] for i in sorted(why))
             raise DomainError(
                 f"{len(failed)} of {len(planar)} planar face(s) could not be meshed"
                 + (" (strict=True)" if strict and len(why) < len(planar) else "")
                 + ": "
                 + "; ".join(failed)
             )
+
+    if why:
+        refuse()
+    out, disc, problems = _assembled(
+        topo, planar, face_meshes, disc, samples, divide, skipped, why, chord, scheme
+    )
+    if problems and leave_out_bad_faces():
+        refuse()
+        out, disc, problems = _assembled(
+            topo, planar, face_meshes, disc, samples, divide, skipped, why, chord, scheme
+        )
+    if why:
+        failed = tuple(why[i] for i in sorted(why))
         warnings.warn(
             f"{len(failed)} of {len(planar)} planar face(s) not meshed (the others are): "
             + "; ".join(failed),
@@ -272,11 +302,6 @@ def mesh_topology(
             stacklevel=3,
         )
     planar = [i for i in planar if i in face_meshes]
-    kept = {j for i in planar for loop in face_loops[i] for j, _ in loop}
-    if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
-        disc = Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
-    out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
-    out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
     # Each quad's sides directly: no global edge table needed.
     longest = float(edge_lengths(out.points[out.quads]).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
@@ -288,13 +313,37 @@ def mesh_topology(
         divide.check(out.points, out.edges, slack)
     elif longest > size * (1 + TOL.size) + slack:
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
-    problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects: say which faces failed
         raise InvalidMeshError(
             f"cadquad could not mesh every face validly {'with the size field' if graded else f'at size={size:g}'} "
             "(please report the part); " + "; ".join(problems)
         )
     return out
+
+
+def _assembled(
+    topo: Topology,
+    planar: list[int],
+    face_meshes: dict[int, _FaceResult],
+    disc: Discretization,
+    samples: dict,
+    divide: GradedEdges | None,
+    skipped: list[str],
+    why: dict[int, str],
+    chord: float,
+    scheme: str,
+) -> tuple[QuadMesh, Discretization, list[str]]:
+    """The faces of ``planar`` meshed (in ``face_meshes``) assembled into the part, slits
+    unzipped, with the edges' division it uses (the edges of left-out faces only dropped)
+    and what :meth:`QuadMesh.validate` rejects in it."""
+    planar = [i for i in planar if i in face_meshes]
+    kept = {j for i in planar for loop in face_meshes[i].loops for j, _ in loop}
+    if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
+        disc = Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
+    failed = tuple(why[i] for i in sorted(why))
+    out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
+    out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
+    return out, disc, out._problems()
 
 
 def _check_memory(

@@ -343,7 +343,9 @@ def _problems_3d(
         # A quad two solids share belongs to a face of each, their normals opposite.
         bad = ~ccw & ~(shared[cells] & row_all(cross < 0))
         ccw_once[cells[ccw]] = True
-        out += _flat_corners(cross, edge_lengths(p[qc]), ~bad, cells)
+        # The sides' lengths from the same components (edge_lengths' sums, so the same bits).
+        lengths = np.sqrt(ex * ex + ey * ey + ez * ez)
+        out += _flat_corners(cross, lengths, ~bad, cells)
         in_face[cells] = True
         start = np.concatenate([[0], np.cumsum(sizes)])
         n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
