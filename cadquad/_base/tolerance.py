@@ -136,5 +136,10 @@ def model_scale(points: ArrayLike) -> float:
     3.0
     """
     p = np.asarray(points, dtype=np.float64)
-    span = p.max(axis=0) - p.min(axis=0)
+    # Column by column: numpy's p.max(axis=0) on (N, 3) costs 30 x more (the same bits;
+    # cadquad.kernels.rows.column_max says why, a layer up).
+    if p.ndim == 2:
+        span = np.array([c.max() - c.min() for c in p.T])  # a loop over the coordinates
+    else:
+        span = p.max(axis=0) - p.min(axis=0)
     return float(np.linalg.norm(span)) or 1.0

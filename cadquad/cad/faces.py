@@ -41,6 +41,7 @@ from cadquad.errors import (
     ParameterError,
 )
 from cadquad.kernels.geometry import edge_lengths, signed_area
+from cadquad.kernels.rows import row_sum
 from cadquad.quadmesh import QuadMesh
 
 RECOVERY_ATTEMPTS = _recovery.RECOVERY_ATTEMPTS
@@ -253,11 +254,9 @@ def mesh_topology(
     for i, pts in zip(done_faces, raised, strict=True):
         if pts is not face_meshes[i].mesh.points:  # a face with a band: its nodes moved
             face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
-    # The part is assembled and checked once: validate()'s checks of every face at once
-    # (its convexity, area and distinct nodes, face by face). Only if they fail are the
-    # faces checked one by one in their own planes (_face_problems: the same invariants),
-    # the bad ones left out and the rest assembled and checked again; the per-face pass
-    # costs a seventh of a call at 250k quads, and a valid part never needs it.
+    # The part assembled and checked once (validate(): every face's convexity, area, nodes).
+    # Only if that fails is each face checked in its own plane (_face_problems), the bad ones
+    # left out, the rest assembled again: a seventh of a call at 250k quads, rarely needed.
     checked = False
 
     def leave_out_bad_faces() -> bool:
@@ -333,9 +332,8 @@ def _assembled(
     chord: float,
     scheme: str,
 ) -> tuple[QuadMesh, Discretization, list[str]]:
-    """The faces of ``planar`` meshed (in ``face_meshes``) assembled into the part, slits
-    unzipped, with the edges' division it uses (the edges of left-out faces only dropped)
-    and what :meth:`QuadMesh.validate` rejects in it."""
+    """The meshed faces of ``planar`` assembled, slits unzipped; the edges' division used (the
+    edges of left-out faces only dropped); what :meth:`QuadMesh.validate` rejects in it."""
     planar = [i for i in planar if i in face_meshes]
     kept = {j for i in planar for loop in face_meshes[i].loops for j, _ in loop}
     if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
@@ -591,7 +589,7 @@ def _check_face_size(
     the face's edges if none is that near."""
     p = fm.points[fm.quads]
     d = np.roll(p, -1, axis=1) - p
-    length = np.sqrt((d**2).sum(axis=-1))
+    length = np.sqrt(row_sum(d**2))
     over = length > size * (1 + TOL.size) + 2.0 * tolerance
     if not over.any():
         return

@@ -1,4 +1,5 @@
-"""Reductions along each row of a short last axis, column by column.
+"""Reductions along each row of a short last axis, column by column, and down the few
+columns of a long (N, k) array, one column at a time.
 
 numpy 2.4 reduces ``a.min(axis=1)`` over a short last axis (a quad's 4 corners, an
 edge's 2 nodes) 10-40 x slower than the same ufunc applied column by column once there
@@ -6,7 +7,13 @@ are a few hundred rows (120 us against 3 us for 5,000 edges). These fold the col
 left to right, as the reduction does, so the values are the same to the bit (a minimum
 or maximum is exact, NaN comes out as the reduction gives it; where a row holds both zeros
 and its extreme is zero, the fold gives the zero a left-to-right order does, which numpy's own
-reduction, in another order, need not).
+reduction, in another order, need not). A sum over a short last axis is folded left to right
+by numpy too (``a[..., 0] + a[..., 1] + ...``, checked on seeded shapes from (1, 2) to
+(2000, 4, 2)): :func:`row_sum` gives its bits.
+
+Down the columns it is worse: ``p.min(axis=0)`` of (N, 2 | 3) points costs 1 ms at 5,000
+points and 24 ms at 130,000, the columns' own minima 9 us and 0.7 ms (numpy 2.4.6, this
+machine): :func:`column_min` and :func:`column_max` take them, exact, so the same bits.
 """
 
 from __future__ import annotations
@@ -14,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["row_min", "row_max", "row_any", "row_all"]
+__all__ = ["row_min", "row_max", "row_any", "row_all", "row_sum", "column_min", "column_max"]
 
 
 def _fold(ufunc: np.ufunc, a: NDArray) -> NDArray:
@@ -66,3 +73,37 @@ def row_all(a: NDArray[np.bool_]) -> NDArray[np.bool_]:
     [True, False]
     """
     return _fold(np.logical_and, a)
+
+
+def row_sum(a: NDArray) -> NDArray:
+    """``a.sum(axis=-1)`` over a short last axis, column by column, left to right (the
+    order numpy's reduction adds them in: the same bits).
+
+    Examples
+    --------
+    >>> row_sum(np.array([[3.0, 1, 2], [0, 5, -1]])).tolist()
+    [6.0, 4.0]
+    """
+    return _fold(np.add, a)
+
+
+def column_min(a: NDArray) -> NDArray:
+    """``a.min(axis=0)`` of an (N, k) array with few columns, one column at a time.
+
+    Examples
+    --------
+    >>> column_min(np.array([[3.0, 1], [0, 5], [2, -1]])).tolist()
+    [0.0, -1.0]
+    """
+    return np.array([c.min() for c in a.T])  # a loop over the (few) columns
+
+
+def column_max(a: NDArray) -> NDArray:
+    """``a.max(axis=0)`` of an (N, k) array with few columns, one column at a time.
+
+    Examples
+    --------
+    >>> column_max(np.array([[3.0, 1], [0, 5], [2, -1]])).tolist()
+    [3.0, 5.0]
+    """
+    return np.array([c.max() for c in a.T])  # a loop over the (few) columns

@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cadquad.kernels.rows import column_max, column_min
+
 __all__ = ["ORDINARY", "unit_exponent", "scaled", "scaled_geometry", "scaled_reason", "TINY"]
 
 #: Domains whose bounding box is from ``2**-ORDINARY`` to ``2**ORDINARY`` across (about
@@ -55,7 +57,7 @@ def unit_exponent(coords: ArrayLike) -> int:
         return 0
     e = math.frexp(big)[1]  # big in [2**(e - 1), 2**e)
     u = np.ldexp(c, -e)  # |u| < 1: the span below cannot overflow
-    span = float((u.max(axis=0) - u.min(axis=0)).max())
+    span = float((column_max(u) - column_min(u)).max())
     if span == 0.0:
         return 0
     extent = e + math.frexp(span)[1]  # the span in [2**(extent - 1), 2**extent)

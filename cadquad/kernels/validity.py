@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.kernels import higher, topology
 from cadquad.kernels.geometry import corner_cross, edge_lengths, quad_areas, quad_areas_3d, signed_area
-from cadquad.kernels.rows import row_all, row_any
+from cadquad.kernels.rows import column_min, row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 
 __all__ = [
@@ -343,8 +343,7 @@ def _problems_3d(
         # A quad two solids share belongs to a face of each, their normals opposite.
         bad = ~ccw & ~(shared[cells] & row_all(cross < 0))
         ccw_once[cells[ccw]] = True
-        # The sides' lengths from the same components (edge_lengths' sums, so the same bits).
-        lengths = np.sqrt(ex * ex + ey * ey + ez * ez)
+        lengths = np.sqrt(ex * ex + ey * ey + ez * ez)  # edge_lengths' sums, on the same components
         out += _flat_corners(cross, lengths, ~bad, cells)
         in_face[cells] = True
         start = np.concatenate([[0], np.cumsum(sizes)])
@@ -486,7 +485,7 @@ def coincident_pair(p: NDArray[np.float64], eps: float) -> tuple[int, int] | Non
     if len(p) < 2:
         return None
     h = 2.0 * eps
-    ref = p.min(axis=0)
+    ref = column_min(p)
     d = p.shape[1]
     shifts = np.array(np.meshgrid(*[[0.0, 0.5]] * d, indexing="ij")).reshape(d, -1).T
     u = (p - ref) / h

@@ -17,7 +17,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from cadquad.kernels.rows import row_all
+from cadquad.kernels.rows import column_max, column_min, row_all
 from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.lattice import Interior, drop_nodes, interior, no_direct
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
@@ -141,7 +141,7 @@ def _delaunay_inside(
     else:
         # Four far corners keep the domain's boundary off the convex hull, where Qhull
         # would leave flat triangles along runs of collinear boundary nodes.
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        lo, hi = column_min(pts), column_max(pts)
         c, r = 0.5 * (lo + hi), 2.0 * float(np.max(hi - lo))
         far = c + r * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
         qh = Delaunay(np.vstack([pts, far]), qhull_options="Qc Q12 Qt", incremental=True)

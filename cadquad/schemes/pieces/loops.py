@@ -41,7 +41,7 @@ from cadquad.errors import DomainError
 from cadquad.kernels import smoothing, topology
 from cadquad.kernels.cleanup import clean_region
 from cadquad.kernels.geometry import corner_cross
-from cadquad.kernels.rows import row_any, row_min
+from cadquad.kernels.rows import column_max, column_min, row_any, row_min
 from cadquad.schemes.pieces.band import triangulate
 from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
 from cadquad.schemes.pieces.improve import improve_faces
@@ -101,8 +101,9 @@ def mesh_loops(
     # Work in unit coordinates: Qhull's and the clearance tests' tolerances are then
     # the same for a part in metres or micrometres.
     allc = np.concatenate([c for c, _ in loops])
-    shift = 0.5 * (allc.min(axis=0) + allc.max(axis=0))
-    unit = float(np.max(allc.max(axis=0) - allc.min(axis=0))) or 1.0
+    lo, hi = column_min(allc), column_max(allc)
+    shift = 0.5 * (lo + hi)
+    unit = float(np.max(hi - lo)) or 1.0
     loops = [((c - shift) / unit, (m - shift) / unit) for c, m in loops]
     node = _shared_nodes(allc) if shared else None
     unit_size = size.local(shift, unit) if isinstance(size, Field) else size / unit
@@ -159,7 +160,7 @@ def _largest(size: Field, coarse: NDArray[np.float64]) -> tuple[float, float]:
     """A graded size's largest value over the face (the lattice's coarsest spacing is
     twice that) and its smallest: at the boundary nodes and on a 33 x 33 grid over their
     box."""
-    lo, hi = coarse.min(axis=0), coarse.max(axis=0)
+    lo, hi = column_min(coarse), column_max(coarse)
     t = np.linspace(0.0, 1.0, 33)
     gx, gy = np.meshgrid(lo[0] + t * (hi[0] - lo[0]), lo[1] + t * (hi[1] - lo[1]), indexing="ij")
     v = size(np.vstack([coarse, np.column_stack([gx.ravel(), gy.ravel()])]))

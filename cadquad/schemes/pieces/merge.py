@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
 from cadquad.kernels.geometry import scaled_jacobian
-from cadquad.kernels.rows import row_all, row_any, row_max, row_min
+from cadquad.kernels.rows import row_all, row_any, row_max, row_min, row_sum
 from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import PlanarPieces
@@ -119,7 +119,7 @@ def _corner_angles(p: NDArray[np.float64]) -> NDArray[np.float64]:
     k = p.shape[1]
     nxt, prv = (np.arange(k) + 1) % k, (np.arange(k) - 1) % k
     u, v = p[:, nxt] - p, p[:, prv] - p
-    return np.arctan2(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0], (u * v).sum(axis=-1))
+    return np.arctan2(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0], row_sum(u * v))
 
 
 def _split_quads(points: NDArray[np.float64], polys: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -141,7 +141,7 @@ def _split_quality(
     (:func:`_split_quads`)."""
     k = polys.shape[1]
     q = _split_quads(points, polys)
-    longest = row_max(np.sqrt(((q[:, [1, 2, 3, 0]] - q) ** 2).sum(axis=-1)))
+    longest = row_max(np.sqrt(row_sum((q[:, [1, 2, 3, 0]] - q) ** 2)))
     return row_min(scaled_jacobian(q).reshape(-1, k)), row_max(longest.reshape(-1, k))
 
 

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.domains.sizing import Field
+from cadquad.kernels.rows import column_max, column_min
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.values import FaceMesh
 
@@ -113,7 +114,7 @@ class _Form:
     @classmethod
     def of(cls, loops: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> _Form:
         allc = np.concatenate([c for c, _ in loops])
-        lo, hi = allc.min(axis=0), allc.max(axis=0)
+        lo, hi = column_min(allc), column_max(allc)
         shift, unit = 0.5 * (lo + hi), float(np.max(hi - lo)) or 1.0
         # Each loop on the grid, in all four turns at once: (4, n, 2), then started at its
         # lowest node (x, then y) in each turn; rounding is symmetric, so a turn of the

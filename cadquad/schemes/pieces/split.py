@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.rows import row_max
+from cadquad.kernels.rows import row_max, row_sum
 from cadquad.kernels.topology import distinct, edge_keys, sides, unique_pairs
 from cadquad.schemes.pieces.values import PlanarPieces
 
@@ -99,7 +99,7 @@ def overlong_piece_centres(
     or a callable on points: the size at each edge's midpoint)."""
     xy = points[quads]
     nxt = xy[:, [1, 2, 3, 0]]  # np.roll(xy, -1, axis=1), cheaper
-    length = np.sqrt(((nxt - xy) ** 2).sum(axis=-1))
+    length = np.sqrt(row_sum((nxt - xy) ** 2))
     if callable(size):  # a graded size: each edge against the size at its midpoint
         length = length / size(0.5 * (xy + nxt).reshape(-1, 2)).reshape(-1, 4)
         # The size changes along a piece: its halves can miss their own midpoints' sizes by
