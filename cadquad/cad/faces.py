@@ -284,12 +284,10 @@ def mesh_topology(
 
     if why:
         refuse()
-    out, disc, problems = _assembled(
-        topo, planar, face_meshes, disc, samples, divide, skipped, why, chord, scheme
-    )
+    out, problems = _assembled(topo, planar, face_meshes, disc, samples, divide, skipped, why, chord, scheme)
     if problems and leave_out_bad_faces():
         refuse()
-        out, disc, problems = _assembled(
+        out, problems = _assembled(
             topo, planar, face_meshes, disc, samples, divide, skipped, why, chord, scheme
         )
     if why:
@@ -331,9 +329,9 @@ def _assembled(
     why: dict[int, str],
     chord: float,
     scheme: str,
-) -> tuple[QuadMesh, Discretization, list[str]]:
-    """The meshed faces of ``planar`` assembled, slits unzipped; the edges' division used (the
-    edges of left-out faces only dropped); what :meth:`QuadMesh.validate` rejects in it."""
+) -> tuple[QuadMesh, list[str]]:
+    """The meshed faces of ``planar`` assembled on ``disc`` (the edges of left-out faces only
+    dropped), slits unzipped, and what :meth:`QuadMesh.validate` rejects in it."""
     planar = [i for i in planar if i in face_meshes]
     kept = {j for i in planar for loop in face_meshes[i].loops for j, _ in loop}
     if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
@@ -341,7 +339,7 @@ def _assembled(
     failed = tuple(why[i] for i in sorted(why))
     out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
     out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
-    return out, disc, out._problems()
+    return out, out._problems()
 
 
 def _check_memory(
@@ -455,7 +453,8 @@ class _FaceResult:
     @property
     def points(self) -> NDArray[np.float64]:
         """(n_inner, 3): the face's own new nodes, lifted to 3-D."""
-        return self.origin + self.mesh.points[self.mesh.n_boundary :] @ self.frame.T
+        # frame.T contiguous: BLAS's same product, the same bits, at half the cost (250k quads).
+        return self.origin + self.mesh.points[self.mesh.n_boundary :] @ np.ascontiguousarray(self.frame.T)
 
 
 def _loop_nodes(

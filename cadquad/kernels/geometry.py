@@ -258,12 +258,10 @@ def quad_areas_3d(points: NDArray[np.float64], quads: NDArray[np.int64]) -> NDAr
         (c[:, 2] - c[:, 0], c[:, 3] - c[:, 1]) for c in (points[:, k][quads] - ref[k] for k in range(3))
     )
     # np.cross's arithmetic written out (the same bits, without its copies of the inputs),
-    # into an (M, 3) array as np.cross gives it, so the norm sums in the same order.
-    c = np.empty((len(quads), 3))
-    c[:, 0] = ay * bz - az * by
-    c[:, 1] = az * bx - ax * bz
-    c[:, 2] = ax * by - ay * bx
-    return 0.5 * np.linalg.norm(c, axis=1)
+    # and np.linalg.norm's sum of squares left to right, as its reduction over the three adds
+    # them (kernels/rows.py: the same bits, without the reduction's cost on a short axis).
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    return 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz)
 
 
 def cross2(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
