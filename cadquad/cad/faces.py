@@ -42,6 +42,7 @@ from cadquad.errors import (
 )
 from cadquad.kernels.geometry import edge_lengths, signed_area
 from cadquad.kernels.rows import row_sum
+from cadquad.kernels.topology import distinct
 from cadquad.quadmesh import QuadMesh
 
 RECOVERY_ATTEMPTS = _recovery.RECOVERY_ATTEMPTS
@@ -524,7 +525,7 @@ def _mesh_face(
     # Loops touching at a vertex (tangent holes, a hole touching the outline) give that
     # vertex in both: one node, meshed as such.
     c, unmapped = np.concatenate(coarse), ""
-    shared = len(np.unique(c)) < len(c)
+    shared = len(distinct(c)) < len(c)  # distinct: np.unique's values by a sort, faster
     if shared:  # the same vertex: the same coordinates, exactly (as mesh_loops asks)
         _, first, inv = np.unique(c, return_index=True, return_inverse=True)
         uv = np.concatenate([u for u, _ in loops2d])[first][inv]
