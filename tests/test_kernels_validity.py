@@ -106,3 +106,27 @@ def test_row_reductions_are_numpy_reductions_to_the_bit():
         assert np.array_equal(row_min(i), i.min(axis=1)) and np.array_equal(row_max(i), i.max(axis=1))
         b = rng.random((400, k)) < 0.3
         assert np.array_equal(row_any(b), b.any(axis=1)) and np.array_equal(row_all(b), b.all(axis=1))
+
+
+def test_column_reductions_and_row_sum_are_numpy_reductions_to_the_bit():
+    """column_min / column_max against ``a.min(axis=0)`` / ``a.max(axis=0)`` (every bit but a
+    zero's sign where a column's extreme is zero and it holds both zeros) and row_sum against
+    ``a.sum(axis=-1)`` (every bit), on seeded shapes and values from 1e-8 to 1e8."""
+    from cadquad.kernels.rows import column_max, column_min, row_sum
+
+    rng = np.random.default_rng(17)
+    for shape in [(1, 2), (3, 3), (40, 2), (1000, 3), (5000, 2)]:
+        a = rng.normal(size=shape) * 10.0 ** rng.integers(-8, 8, size=shape)
+        a[rng.random(shape) < 0.05] = 0.0
+        a[rng.random(shape) < 0.05] = -0.0
+        for mine, numpy_form in ((column_min, np.min), (column_max, np.max)):
+            got, want = mine(a), numpy_form(a, axis=0)
+            assert got.dtype == want.dtype and got.shape == want.shape
+            signed = want != 0
+            assert np.array_equal(got[signed].view(np.int64), want[signed].view(np.int64))
+            assert np.all(got[~signed] == 0)
+        i = rng.integers(-50, 50, shape)
+        assert np.array_equal(column_min(i), i.min(axis=0)) and np.array_equal(column_max(i), i.max(axis=0))
+    for shape in [(1, 2), (7, 3), (300, 4), (2000, 4, 2), (50, 4, 3), (20, 5, 4)]:
+        a = rng.normal(size=shape) * 10.0 ** rng.integers(-8, 8, size=shape)
+        assert np.array_equal(row_sum(a).view(np.int64), a.sum(axis=-1).view(np.int64))

@@ -13,7 +13,9 @@ by numpy too (``a[..., 0] + a[..., 1] + ...``, checked on seeded shapes from (1,
 
 Down the columns it is worse: ``p.min(axis=0)`` of (N, 2 | 3) points costs 1 ms at 5,000
 points and 24 ms at 130,000, the columns' own minima 9 us and 0.7 ms (numpy 2.4.6, this
-machine): :func:`column_min` and :func:`column_max` take them, exact, so the same bits.
+machine): :func:`column_min` and :func:`column_max` take them, exact, so the same values (the
+same bits but which zero comes out of a column whose extreme is zero and holds both: used
+where that cannot change a result, as a span or a box's centre).
 """
 
 from __future__ import annotations

@@ -29,7 +29,6 @@ from cadquad.errors import (
     ParameterError,
 )
 from cadquad.kernels import validity
-from cadquad.kernels.rows import column_min
 from cadquad.quadmesh import Fallback, MeshInfo, QuadMesh
 from cadquad.schemes.pieces.boundary import (
     matched_loop,
@@ -220,7 +219,7 @@ def mesh_region(
     cell_sets: dict[str, NDArray[np.int64]] = {}
     offset = n_quads = 0
     coords = shapely.get_coordinates(region)
-    origin = column_min(coords)
+    origin = coords.min(axis=0)
     given = ring_arrays(region)
     # Where rings touch, the point is a vertex of each (so a node of each), shared: by
     # one node within a part, and merged across parts below.
