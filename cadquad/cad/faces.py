@@ -41,6 +41,8 @@ from cadquad.errors import (
     ParameterError,
 )
 from cadquad.kernels.geometry import edge_lengths, signed_area
+from cadquad.kernels.rows import row_sum
+from cadquad.kernels.topology import distinct
 from cadquad.quadmesh import QuadMesh
 
 RECOVERY_ATTEMPTS = _recovery.RECOVERY_ATTEMPTS
@@ -253,18 +255,44 @@ def mesh_topology(
     for i, pts in zip(done_faces, raised, strict=True):
         if pts is not face_meshes[i].mesh.points:  # a face with a band: its nodes moved
             face_meshes[i] = replace(face_meshes[i], mesh=replace(face_meshes[i].mesh, points=pts))
-    for i, bad in _face_problems(topo, done_faces, face_meshes, chord).items():
-        why[i] = f"face_{i}: {bad}"  # never half a face: the whole face is left out
-        del face_meshes[i]
-    failed = tuple(why[i] for i in sorted(why))
-    if failed:
+    # The part assembled and checked once (validate(): every face's convexity, area, nodes).
+    # Only if that fails is each face checked in its own plane (_face_problems), the bad ones
+    # left out, the rest assembled again: a seventh of a call at 250k quads, rarely needed.
+    checked = False
+
+    def leave_out_bad_faces() -> bool:
+        """Check each face in its own plane; leave out the bad ones (why: the check's words)."""
+        nonlocal checked
+        checked = True
+        bad_faces = _face_problems(topo, [i for i in done_faces if i in face_meshes], face_meshes, chord)
+        for i, bad in bad_faces.items():
+            why[i] = f"face_{i}: {bad}"  # never half a face: the whole face is left out
+            del face_meshes[i]
+        return bool(bad_faces)
+
+    def refuse() -> None:
+        """Raise if no face is left, or with ``strict`` any face is out (all faces' reasons)."""
         if strict or len(why) == len(planar):
+            if not checked:
+                leave_out_bad_faces()
+            failed = tuple(why[i] for i in sorted(why))
             raise DomainError(
                 f"{len(failed)} of {len(planar)} planar face(s) could not be meshed"
                 + (" (strict=True)" if strict and len(why) < len(planar) else "")
                 + ": "
                 + "; ".join(failed)
             )
+
+    if why:
+        refuse()
+    out, problems = _assembled(topo, planar, face_meshes, disc, samples, divide, skipped, why, chord, scheme)
+    if problems and leave_out_bad_faces():
+        refuse()
+        out, problems = _assembled(
+            topo, planar, face_meshes, disc, samples, divide, skipped, why, chord, scheme
+        )
+    if why:
+        failed = tuple(why[i] for i in sorted(why))
         warnings.warn(
             f"{len(failed)} of {len(planar)} planar face(s) not meshed (the others are): "
             + "; ".join(failed),
@@ -272,11 +300,6 @@ def mesh_topology(
             stacklevel=3,
         )
     planar = [i for i in planar if i in face_meshes]
-    kept = {j for i in planar for loop in face_loops[i] for j, _ in loop}
-    if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
-        disc = Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
-    out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
-    out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
     # Each quad's sides directly: no global edge table needed.
     longest = float(edge_lengths(out.points[out.quads]).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
@@ -288,13 +311,36 @@ def mesh_topology(
         divide.check(out.points, out.edges, slack)
     elif longest > size * (1 + TOL.size) + slack:
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest:.6g}")
-    problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects: say which faces failed
         raise InvalidMeshError(
             f"cadquad could not mesh every face validly {'with the size field' if graded else f'at size={size:g}'} "
             "(please report the part); " + "; ".join(problems)
         )
     return out
+
+
+def _assembled(
+    topo: Topology,
+    planar: list[int],
+    face_meshes: dict[int, _FaceResult],
+    disc: Discretization,
+    samples: dict,
+    divide: GradedEdges | None,
+    skipped: list[str],
+    why: dict[int, str],
+    chord: float,
+    scheme: str,
+) -> tuple[QuadMesh, list[str]]:
+    """The meshed faces of ``planar`` assembled on ``disc`` (the edges of left-out faces only
+    dropped), slits unzipped, and what :meth:`QuadMesh.validate` rejects in it."""
+    planar = [i for i in planar if i in face_meshes]
+    kept = {j for i in planar for loop in face_meshes[i].loops for j, _ in loop}
+    if len(kept) < len(disc.counts):  # edges of left-out faces only: not in the mesh
+        disc = Discretization(topo, {j: c for j, c in disc.counts.items() if j in kept}, samples, divide)
+    failed = tuple(why[i] for i in sorted(why))
+    out = assemble(topo, planar, face_meshes, disc, skipped, failed, chord, scheme)
+    out = _crack.unzip(out, planar, face_meshes, disc, _loop_nodes)  # slits' nodes doubled
+    return out, out._problems()
 
 
 def _check_memory(
@@ -408,7 +454,8 @@ class _FaceResult:
     @property
     def points(self) -> NDArray[np.float64]:
         """(n_inner, 3): the face's own new nodes, lifted to 3-D."""
-        return self.origin + self.mesh.points[self.mesh.n_boundary :] @ self.frame.T
+        # frame.T contiguous: BLAS's same product, the same bits, at half the cost (250k quads).
+        return self.origin + self.mesh.points[self.mesh.n_boundary :] @ np.ascontiguousarray(self.frame.T)
 
 
 def _loop_nodes(
@@ -478,7 +525,7 @@ def _mesh_face(
     # Loops touching at a vertex (tangent holes, a hole touching the outline) give that
     # vertex in both: one node, meshed as such.
     c, unmapped = np.concatenate(coarse), ""
-    shared = len(np.unique(c)) < len(c)
+    shared = len(distinct(c)) < len(c)  # distinct: np.unique's values by a sort, faster
     if shared:  # the same vertex: the same coordinates, exactly (as mesh_loops asks)
         _, first, inv = np.unique(c, return_index=True, return_inverse=True)
         uv = np.concatenate([u for u, _ in loops2d])[first][inv]
@@ -542,7 +589,7 @@ def _check_face_size(
     the face's edges if none is that near."""
     p = fm.points[fm.quads]
     d = np.roll(p, -1, axis=1) - p
-    length = np.sqrt((d**2).sum(axis=-1))
+    length = np.sqrt(row_sum(d**2))
     over = length > size * (1 + TOL.size) + 2.0 * tolerance
     if not over.any():
         return
