@@ -40,7 +40,13 @@ from cadquad.schemes.pieces.boundary import (
 from cadquad.schemes.pieces.layered import mesh_layered
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
-from cadquad.schemes.pieces.sides import check_halvable, refuse_tiny_side, refuse_ulp_sized, sizes_at
+from cadquad.schemes.pieces.sides import (
+    check_halvable,
+    refuse_narrow_gap,
+    refuse_tiny_side,
+    refuse_ulp_sized,
+    sizes_at,
+)
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
@@ -104,6 +110,7 @@ def mesh_pieces(
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         refuse_tiny_side(region, float(size), problems)
+        refuse_narrow_gap(region, float(size), problems)
         refuse_ulp_sized(out.points, out.edges, problems)
         raise InvalidMeshError(
             f"cadquad could not mesh this region validly at size={float(size):g} (please report it); "
@@ -143,6 +150,7 @@ def _mesh_graded(
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         refuse_tiny_side(region, size, problems)
+        refuse_narrow_gap(region, size, problems)
         refuse_ulp_sized(out.points, out.edges, problems)
         raise InvalidMeshError(
             "cadquad could not mesh this region validly with the size field (please report it); "

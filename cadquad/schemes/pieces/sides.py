@@ -1,6 +1,6 @@
 """The pieces scheme's checks of a region's sides: too short to halve (refused before
-meshing), too short to mesh, and elements a few ulps long (named when the mesh fails
-validation)."""
+meshing), too short to mesh, too near another side, and elements a few ulps long (named
+when the mesh fails validation)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import shapely
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import Field
-from cadquad.errors import DegenerateDomainError
+from cadquad.errors import DegenerateDomainError, DomainError
 
-__all__ = ["check_halvable", "refuse_tiny_side", "refuse_ulp_sized", "sizes_at"]
+__all__ = ["check_halvable", "refuse_tiny_side", "refuse_narrow_gap", "refuse_ulp_sized", "sizes_at"]
 
 
 def check_halvable(region: shapely.Polygon | shapely.MultiPolygon) -> None:
@@ -61,6 +61,46 @@ def refuse_tiny_side(
                     f"{length[i]:.3g} long, {length[i] / local[i]:.2g} of the size: the pieces cannot make "
                     f"quads at it without a flat corner ({problems[0]}); remove one of its two vertices"
                 )
+
+
+def refuse_narrow_gap(
+    region: shapely.Polygon | shapely.MultiPolygon, size: float | Field, problems: list[str]
+) -> None:
+    """When the pieces' mesh is not valid and a vertex comes within ``TOL.tiny_side`` times
+    the size of a side without touching it (another ring's, or a far side of its own: the
+    two sides of a slit), a :class:`DomainError` naming the gap, instead of the "please
+    report it" of an unknown failure: the quads across the gap get a flat corner, or their
+    midpoints coincide with their corners. Rings touching exactly are not a gap."""
+    rings = ring_arrays(region)
+    flat = [(p, r, ring) for p, part in enumerate(rings) for r, ring in enumerate(part)]
+    n_side = np.array([len(ring) - 1 for _, _, ring in flat])
+    ring_of = np.repeat(np.arange(len(flat)), n_side)
+    index = np.concatenate([np.arange(n) for n in n_side])
+    a = np.concatenate([ring[:-1] for _, _, ring in flat])
+    b = np.concatenate([ring[1:] for _, _, ring in flat])
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    points = shapely.points(a)  # vertex i of a ring starts its side i
+    local = sizes_at(size, a)
+    vi, si = shapely.STRtree(lines).query(points, predicate="dwithin", distance=TOL.tiny_side * local)
+    n = n_side[ring_of[vi]]
+    own = (ring_of[vi] == ring_of[si]) & ((index[si] == index[vi]) | (index[si] == (index[vi] - 1) % n))
+    vi, si = vi[~own], si[~own]
+    d = shapely.distance(points[vi], lines[si])
+    keep = d > 0.0  # a vertex on the side: the rings touch there, the mesh shares a node
+    vi, si, d = vi[keep], si[keep], d[keep]
+    if not len(vi):
+        return
+    k = int(np.argmin(d / local[vi]))
+    v, s = int(vi[k]), int(si[k])
+    x, y = a[v]
+    vertex_ring = ring_name(*flat[ring_of[v]][:2], len(rings))
+    side_ring = ring_name(*flat[ring_of[s]][:2], len(rings))
+    raise DomainError(
+        f"{vertex_ring} vertex {int(index[v])} at (x={x:.6g}, y={y:.6g}) is {d[k]:.3g} from side "
+        f"{int(index[s])} of {side_ring}, {d[k] / local[v]:.2g} of the size: the pieces cannot make quads "
+        f"across so narrow a gap ({problems[0]}); widen it to at least {TOL.tiny_side * local[v]:.3g}, "
+        "or close it (make the two touch)"
+    )
 
 
 def refuse_ulp_sized(points: np.ndarray, edges: np.ndarray, problems: list[str]) -> None:

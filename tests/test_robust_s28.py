@@ -1,0 +1,79 @@
+"""Session 28's sweep (``benchmarks/fuzz.py``, seeds 2801-2816, and the kinds it gained): what it found, each tested."""
+
+import numpy as np
+import pytest
+import shapely
+
+import cadquad
+from cadquad.errors import DomainError
+
+# Narrow gaps: a vertex a hair from a side it does not touch (two holes, a hole and the
+# outline, the tip of a notch and the far side of its own ring). Wider than the region's
+# tolerance (1e-10 of its size) they were taken as input, but the pieces' quads across the
+# gap got a flat corner (or, under twice the tolerance, midpoints one with their ends) and
+# the call raised InvalidMeshError "please report it". Now a DomainError names the gap.
+OUTER = shapely.box(0, 0, 4, 4)
+
+
+def _two_circles(gap):
+    c1 = shapely.Point(1.5, 2).buffer(0.5)
+    c2 = shapely.Point(2.5 + gap, 2).buffer(0.5)
+    return shapely.Polygon(OUTER.exterior.coords, [c1.exterior.coords, c2.exterior.coords])
+
+
+def _hole_at_outline(gap):
+    return shapely.Polygon(OUTER.exterior.coords, [[(gap, 2), (1, 1.5), (1, 2.5)]])
+
+
+def _notch_tip(gap):
+    return [(0, 0), (4, 0), (4, 1.9), (gap, 2), (4, 2.1), (4, 4), (0, 4)]
+
+
+@pytest.mark.parametrize(
+    ("make", "gap", "opts"),
+    [
+        (_two_circles, 1e-9, {"size": 0.2}),  # under twice the tolerance: midpoints coincide
+        (_two_circles, 1e-9, {"size": 0.2, "scheme": "triangles"}),
+        (_two_circles, 1e-9, {"size": 0.2, "layers": 1}),
+        (_two_circles, 1e-9, {"size": cadquad.Refine(near=(2, 2), size=0.05)}),
+        (_hole_at_outline, 1e-9, {"size": 0.2}),
+        (_notch_tip, 1e-8, {"size": 0.2}),  # flat corners across the gap
+        (_notch_tip, 1e-7, {"size": 0.2}),
+    ],
+)
+def test_a_narrow_gap_is_named_not_please_report_it(make, gap, opts):
+    with pytest.raises(DomainError, match=r"narrow a gap") as got:
+        cadquad.mesh(make(gap), **opts)
+    msg = str(got.value)
+    assert f"is {gap:.3g} from side" in msg and "please report" not in msg
+    assert "widen it to at least" in msg
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_gaps_either_mesh_validly_or_are_named(seed):
+    """Seeded: a triangle hole a random gap (3e-10 .. 1e-4 across 4) from the outline or from
+    a square hole, or a notch whose tip comes that near the far side; a random size. Never
+    InvalidMeshError: a refusal names the gap (or what the triangulation could not recover
+    across it); a mesh validates and has the region's area."""
+    rng = np.random.default_rng(2800 + seed)
+    gap = 10.0 ** rng.uniform(-9.5, -4)
+    size = float(rng.choice([0.1, 0.2, 0.5]))
+    y = rng.uniform(1.2, 2.8)
+    u = rng.random()
+    if u < 1 / 3:
+        hole = [(gap, y), (1, y - 0.5), (1, y + 0.5)]
+        region = shapely.Polygon(OUTER.exterior.coords, [hole])
+    elif u < 2 / 3:
+        w = rng.uniform(0.02, 0.3)
+        region = shapely.Polygon([(0, 0), (4, 0), (4, y - w), (gap, y), (4, y + w), (4, 4), (0, 4)])
+    else:
+        square = [(1, 1), (2, 1), (2, 3), (1, 3)]
+        region = shapely.Polygon(OUTER.exterior.coords, [square, [(2 + gap, y), (3, y - 0.5), (3, y + 0.5)]])
+    try:
+        m = cadquad.mesh(region, size=size)
+    except DomainError as e:
+        named = ("narrow a gap", "times narrower than", "closer than the tolerance", "the sharp corner at")
+        assert any(n in str(e) for n in named), str(e)
+        return
+    m.validate()
+    assert abs(m.area - region.area) <= 1e-9 * region.area
