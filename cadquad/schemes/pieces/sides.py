@@ -67,10 +67,11 @@ def refuse_narrow_gap(
     region: shapely.Polygon | shapely.MultiPolygon, size: float | Field, problems: list[str]
 ) -> None:
     """When the pieces' mesh is not valid and a vertex comes within ``TOL.tiny_side`` times
-    the size of a side without touching it (another ring's, or a far side of its own: the
-    two sides of a slit), a :class:`DomainError` naming the gap, instead of the "please
-    report it" of an unknown failure: the quads across the gap get a flat corner, or their
-    midpoints coincide with their corners. Rings touching exactly are not a gap."""
+    the size of a side of its part without touching it (another ring's, or a far side of
+    its own: the two sides of a slit), a :class:`DomainError` naming the gap, instead of
+    the "please report it" of an unknown failure: the quads across the gap get a flat
+    corner, or their midpoints coincide with their corners. Rings touching exactly are not
+    a gap; nor are two parts (each is meshed on its own)."""
     rings = ring_arrays(region)
     flat = [(p, r, ring) for p, part in enumerate(rings) for r, ring in enumerate(part)]
     n_side = np.array([len(ring) - 1 for _, _, ring in flat])
@@ -84,7 +85,9 @@ def refuse_narrow_gap(
     vi, si = shapely.STRtree(lines).query(points, predicate="dwithin", distance=TOL.tiny_side * local)
     n = n_side[ring_of[vi]]
     own = (ring_of[vi] == ring_of[si]) & ((index[si] == index[vi]) | (index[si] == (index[vi] - 1) % n))
-    vi, si = vi[~own], si[~own]
+    part = np.array([p for p, _, _ in flat])
+    apart = part[ring_of[vi]] != part[ring_of[si]]  # parts are meshed each on its own: no quad across
+    vi, si = vi[~own & ~apart], si[~own & ~apart]
     d = shapely.distance(points[vi], lines[si])
     keep = d > 0.0  # a vertex on the side: the rings touch there, the mesh shares a node
     vi, si, d = vi[keep], si[keep], d[keep]
