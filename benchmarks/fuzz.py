@@ -11,13 +11,17 @@ Each case is one of four kinds:
   graded or with layers, sometimes through a STEP file;
 - ``write``: a mesh from the first two kinds written to every format with a reader and
   read back (``cadquad.read``, meshio, trimesh), and ``.inp`` solved by ``ccx``;
-- ``cli``: ``cadquad mesh`` on bad arguments and files.
+- ``cli``: ``cadquad mesh`` on bad arguments and files;
+- ``wide`` and ``cadwide`` (``_fuzz_wide.py``): what the others never make: rings that
+  nearly touch or touch exactly, near-duplicate vertices off the side, 1e-200 .. 1e200
+  scales, CAD faces with tiny edges, tiny fillets, holes nearly touching; ``Refine`` near
+  the gap, rows, and each mesh's second-order kind validated too.
 
 A case fails when ``mesh()`` raises anything but a :class:`cadquad.CadquadError`, returns
 a mesh ``validate()`` rejects or whose area is not the domain's, a read-back differs, or
 the CLI does not exit 2 with one line on stderr and no output file. ::
 
-    python benchmarks/fuzz.py --seed 1 --count 300 [--kinds polygon,cad,write,cli] [-v]
+    python benchmarks/fuzz.py --seed 1 --count 300 [--kinds polygon,cad,write,cli,wide,cadwide] [-v]
 
 It prints each failure with the seed that reproduces it (``--case``) and a summary:
 cases per kind and failures by kind.
@@ -27,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import dataclasses
 import os
 import signal
 import subprocess
@@ -45,9 +50,13 @@ import cadquad
 from cadquad._base.tolerance import size_met
 from cadquad.domains import sizing
 from cadquad.errors import CadquadError
+from cadquad.kernels.scale import scaled_geometry, unit_exponent
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _fuzz_wide  # noqa: E402
 
 SCHEMES = (None, "mapped", "quads", "fan", "pieces", "triangles")
-KINDS = ("polygon", "cad", "write", "cli")
+KINDS = ("polygon", "cad", "write", "cli", "wide", "cadwide")  # new kinds last: old seeds stay
 REFUSED: collections.Counter = collections.Counter()  # clear errors: fine, counted
 LEFT_OUT: collections.Counter = collections.Counter()  # checks a tool cannot run, and why
 VERBOSE = False
@@ -206,6 +215,63 @@ def _check_promises(m: cadquad.QuadMesh, opts: dict, poly: shapely.Polygon, what
             "edge over size",
             f"{what}: scheme {m.scheme}: an edge {length[i]:.6g} long, {over[i]:.4f} x the size {limit[i]:.6g}",
         )
+
+
+def check_second(m: cadquad.QuadMesh, kind: str | None, poly: shapely.Polygon | None, what: str) -> None:
+    """``m.second_order(kind)`` validates (curved Q8 / Q9 at their nodes and Gauss points)
+    and covers the polygon; ``"triangle6"`` of a mesh without six-node triangles is refused
+    by name."""
+    if kind is None:
+        return
+    try:
+        m2 = m.second_order(kind)
+    except CadquadError as e:
+        if kind == "triangle6" and m.triangles6 is None:
+            return
+        raise Failure(f"second_order {kind} refused", f"{what}: {str(e)[:200]}") from None
+    except Exception as e:  # noqa: BLE001
+        raise Failure(f"second_order {kind} crash", f"{what}: {type(e).__name__}: {e}"[:400]) from None
+    _check(m2, poly if kind != "triangle6" else None, f"{what}, {kind}")
+
+
+def _at_unit(m: cadquad.QuadMesh, poly: shapely.Polygon) -> tuple[cadquad.QuadMesh, shapely.Polygon | None]:
+    """The mesh and polygon scaled (exactly, by a power of two) to about one across, and the
+    polygon only if valid: at 1e200 GEOS's predicates and the areas overflow. The mesh
+    itself is validated as it is."""
+    e = unit_exponent(shapely.get_coordinates(poly))
+    if not e:
+        return m, poly if poly.is_valid else None
+    work = scaled_geometry(poly, e)
+    unit = dataclasses.replace(m, points=np.ldexp(m.points, e), region=scaled_geometry(m.region, e))
+    return unit, work if work.is_valid else None
+
+
+def run_wide(rng: np.random.Generator) -> tuple[str, cadquad.QuadMesh | None]:
+    domain, poly, note, opts, second = _fuzz_wide.wide_polygon(rng)
+    what = f"wide: {note}, {_show(opts)}" + (f", then {second}" if second else "")
+    m = _mesh(domain, what, **opts)
+    if m is not None:
+        _check(m, None, what)
+        unit, valid = _at_unit(m, poly)
+        _check(unit, valid, what)
+        if unit is m:  # the size promises at the user's scale (a Refine is not scaled)
+            _check_promises(m, opts, poly, what)
+        check_second(m, second, None, what)
+        if valid is not None and second not in (None, "triangle6"):
+            _check(*_at_unit(m.second_order(second), poly), f"{what}, {second}")
+    return what, m
+
+
+def run_cadwide(rng: np.random.Generator) -> tuple[str, cadquad.QuadMesh | None]:
+    shape, note, opts, second = _fuzz_wide.wide_part(rng)
+    what = f"cadwide: {note}, {_show(opts)}" + (f", then {second}" if second else "")
+    m = _mesh(shape, what, **opts)
+    if m is not None:
+        _check(m, None, what)
+        if m.cad is not None and getattr(m.cad, "failed", None) and not all(str(f) for f in m.cad.failed):
+            raise Failure("cad failed face without reason", what)
+        check_second(m, second, None, what)
+    return what, m
 
 
 # -- CAD ---------------------------------------------------------------------------------
@@ -639,6 +705,10 @@ def run_case(kind: str, seed: int, tmp: Path) -> str:
         if m is not None and len(m.quads) < 200_000:
             run_write(m, what, rng, tmp)
         return what
+    if kind == "wide":
+        return run_wide(rng)[0]
+    if kind == "cadwide":
+        return run_cadwide(rng)[0]
     return run_cli(rng, tmp)
 
 
