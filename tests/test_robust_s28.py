@@ -77,3 +77,34 @@ def test_gaps_either_mesh_validly_or_are_named(seed):
         return
     m.validate()
     assert abs(m.area - region.area) <= 1e-9 * region.area
+
+
+# A size above 1.3e154 on an ordinary domain: the pieces' memory estimate squared it
+# (Python floats raise OverflowError on ** where they overflow) and mesh() crashed, the CLI
+# with "internal error (please report it)". Found by hand widening the sweep's sizes.
+@pytest.mark.parametrize("size", [1e200, 1e308, float(np.finfo(np.float64).max)])
+@pytest.mark.parametrize("scheme", [None, "pieces", "triangles"])
+@pytest.mark.parametrize("domain", ["six_sided", [(0, 0), (2, 0), (2, 1), (1, 0.5), (0, 1)]])
+def test_a_size_far_beyond_the_domain_meshes_as_the_coarsest(domain, scheme, size):
+    """Any size over the domain's diameter asks for the same, coarsest, mesh."""
+    m = cadquad.mesh(domain, size=size, scheme=scheme)
+    m.validate()
+    coarsest = cadquad.mesh(domain, size=100.0, scheme=scheme)
+    assert m.scheme == coarsest.scheme and np.array_equal(m.quads, coarsest.quads)
+    assert np.array_equal(m.points, coarsest.points)
+
+
+def test_the_cli_takes_a_huge_size(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = tmp_path / "m.inp"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))  # this checkout's cadquad
+    cmd = ["mesh", "six_sided", "--size", "1e308", "-o", str(out), "--no-picture"]
+    r = subprocess.run(
+        [sys.executable, "-m", "cadquad", *cmd], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert r.returncode == 0, r.stderr
+    assert len(cadquad.read(out).quads) == len(cadquad.mesh("six_sided", size=100.0).quads)

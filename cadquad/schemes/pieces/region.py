@@ -184,7 +184,7 @@ def graded_count(region: Any, size: Field, cells: int = 256) -> float:
 
 def _estimate(region: Any, size: float) -> tuple[int, int]:
     """Nodes and quads of a general mesh, about (area / size^2 and the boundary's share)."""
-    per_area = region.area / size**2
+    per_area = region.area / size / size  # not size**2: a size over 1.3e154 overflows that
     per_length = region.length / size
     if not math.isfinite(per_area) or per_area > 1e12:
         raise MeshTooLargeError(
