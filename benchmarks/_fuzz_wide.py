@@ -4,7 +4,8 @@
   outline, a notch's tip and its own far side: gaps 1e-10 .. 1e-2 of the size of the
   domain), near-duplicate vertices off the side (1e-16 .. 1e-6), scales 1e-200 .. 1e200
   and offsets up to 1e10 times the domain's size; with a ``Refine`` near a hole, a gap or
-  a line, rows (``layers`` 1-3) and a second-order kind to check too.
+  a line, rows (``layers`` 1-3), a size far beyond the domain (up to 1.8e308), and a
+  second-order kind to check too.
 - :func:`wide_part`: build123d plates whose holes nearly touch each other or the outline,
   faces with a tiny edge (1e-7 .. 1e-2 of the part), tiny fillets and chamfers; graded by
   ``Refine`` near edges, with rows, and a second-order kind.
@@ -143,6 +144,8 @@ def wide_polygon(rng: np.random.Generator):
     if rng.random() < 0.2:
         opts["smooth"] = [True, False, "laplace", "condition"][int(rng.integers(4))]
     second = SECOND[int(rng.integers(3))] if rng.random() < 0.6 else None
+    if rng.random() < 0.05 and "size" in opts:  # far beyond the domain, up to float64's largest
+        opts["size"] = min(diam * 10.0 ** rng.uniform(1, 320), float(np.finfo(np.float64).max))
     return domain, poly, f"{note}, scale {scale:.3g}", opts, second
 
 
