@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.errors import InvalidMeshError, ParameterError
+from cadquad.errors import DegenerateDomainError, InvalidMeshError, ParameterError
 from cadquad.kernels import higher, renumber, topology, validity
 from cadquad.kernels import smoothing as _smoothing
 from cadquad.kernels.geometry import quad_areas, quad_areas_3d
@@ -368,6 +368,14 @@ class QuadMesh:
             self.cad.curve_edges if curved else None,
             self.cad.curve_points if curved else None,
         )
+        short = higher.coinciding_midpoint(points, self.edges, len(self.points))
+        if short is not None:  # never a mesh validate() rejects: the two would be one node
+            a, b = (int(i) for i in self.edges[short])
+            raise DegenerateDomainError(
+                f"edge {a}-{b} is {float(np.linalg.norm(self.points[b] - self.points[a])):.3g} long: its mid-edge "
+                f"node would coincide with its ends (nodes closer than {TOL.length:g} of the mesh's size in x and y "
+                "are one): a side of the domain that short cannot take second-order elements; remove a vertex of it"
+            )
         cad, info, apart = self.cad, self.info, ()
         pairs = getattr(cad, "crack_pairs", None)
         if pairs is not None and len(pairs):  # each crack piece's two mid-edge nodes coincide too

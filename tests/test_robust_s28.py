@@ -108,3 +108,23 @@ def test_the_cli_takes_a_huge_size(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert len(cadquad.read(out).quads) == len(cadquad.mesh("six_sided", size=100.0).quads)
+
+
+# fuzz case 2804071764 (kind wide): a polygon with a side 1.24e-9 long (a near-duplicate
+# vertex, 2.2 times the coincidence tolerance 5.65e-10 of its size): the pieces halve it
+# and their mesh is valid, but second_order() put mid-edge nodes 3.1e-10 from the ends and
+# returned a mesh validate() rejects ("nodes 9 and 163 coincide"). Now refused by name.
+@pytest.mark.parametrize("kind", ["quad8", "quad9"])
+@pytest.mark.parametrize("scheme", ["pieces", "triangles"])
+@pytest.mark.parametrize("side", [1.2e-9, 1.5e-9, 2.0e-9, 2.3e-9, 3e-9])
+def test_second_order_of_a_side_too_short_to_halve_twice_is_refused(kind, scheme, side):
+    """A 4 x 4 square with its top side split ``side`` from a corner: the coincidence
+    tolerance is 1e-10 of the diagonal (5.66e-10); the pieces halve the short side, so
+    second order quarters it. Under four tolerances it is refused, else it validates."""
+    m = cadquad.mesh([(0, 0), (4, 0), (4, 4), (side, 4), (0, 4)], size=0.5, scheme=scheme)
+    m.validate()
+    if side < 4 * 1e-10 * np.hypot(4, 4):
+        with pytest.raises(cadquad.errors.DegenerateDomainError, match="mid-edge node would coincide"):
+            m.second_order(kind)
+    else:
+        m.second_order(kind).validate()

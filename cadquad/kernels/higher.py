@@ -13,7 +13,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cadquad._base.tolerance import TOL
+from cadquad._base.tolerance import TOL, model_scale
 from cadquad.kernels import topology
 
 __all__ = [
@@ -23,6 +23,7 @@ __all__ = [
     "midpoints_of",
     "scaled_jacobians",
     "folded",
+    "coinciding_midpoint",
 ]
 
 SECOND_ORDER_KINDS = ("quad8", "quad9", "triangle6")
@@ -262,3 +263,19 @@ def folded(
     low = np.concatenate([scaled_jacobians(points, elements[c]).min(axis=1) for c in chunks])
     bad = low < TOL.corner_sine
     return idx[bad], low[bad]
+
+
+def coinciding_midpoint(points: NDArray[np.float64], edges: NDArray[np.int64], n: int) -> int | None:
+    """The first of ``edges`` (of the first ``n`` of ``points``; its mid-edge node is
+    ``points[n + k]``) whose mid-edge node is one node with an end by
+    :meth:`~cadquad.QuadMesh.validate`'s rule (closer than ``TOL.length`` times the model's
+    size in every coordinate): an edge under twice that in x and in y; ``None`` if none."""
+    if not len(edges):
+        return None
+    eps = TOL.length * model_scale(points)
+    mid = points[n : n + len(edges)]
+    near = (np.abs(mid - points[edges[:, 0]]) < eps).all(axis=1) | (
+        np.abs(mid - points[edges[:, 1]]) < eps
+    ).all(axis=1)
+    bad = np.flatnonzero(near)
+    return int(bad[0]) if bad.size else None
