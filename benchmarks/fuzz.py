@@ -217,21 +217,27 @@ def _check_promises(m: cadquad.QuadMesh, opts: dict, poly: shapely.Polygon, what
         )
 
 
-def check_second(m: cadquad.QuadMesh, kind: str | None, poly: shapely.Polygon | None, what: str) -> None:
+def check_second(
+    m: cadquad.QuadMesh, kind: str | None, poly: shapely.Polygon | None, what: str
+) -> cadquad.QuadMesh | None:
     """``m.second_order(kind)`` validates (curved Q8 / Q9 at their nodes and Gauss points)
     and covers the polygon; ``"triangle6"`` of a mesh without six-node triangles is refused
-    by name."""
+    by name, and so is an edge too short for a mid-edge node apart from its ends."""
     if kind is None:
-        return
+        return None
     try:
         m2 = m.second_order(kind)
+    except cadquad.errors.DegenerateDomainError as e:  # an edge too short for a mid-edge node: named
+        REFUSED[f"second_order {type(e).__name__}"] += 1
+        return None
     except CadquadError as e:
         if kind == "triangle6" and m.triangles6 is None:
-            return
+            return None
         raise Failure(f"second_order {kind} refused", f"{what}: {str(e)[:200]}") from None
     except Exception as e:  # noqa: BLE001
         raise Failure(f"second_order {kind} crash", f"{what}: {type(e).__name__}: {e}"[:400]) from None
     _check(m2, poly if kind != "triangle6" else None, f"{what}, {kind}")
+    return m2
 
 
 def _at_unit(m: cadquad.QuadMesh, poly: shapely.Polygon) -> tuple[cadquad.QuadMesh, shapely.Polygon | None]:
@@ -256,9 +262,9 @@ def run_wide(rng: np.random.Generator) -> tuple[str, cadquad.QuadMesh | None]:
         _check(unit, valid, what)
         if unit is m:  # the size promises at the user's scale (a Refine is not scaled)
             _check_promises(m, opts, poly, what)
-        check_second(m, second, None, what)
-        if valid is not None and second not in (None, "triangle6"):
-            _check(*_at_unit(m.second_order(second), poly), f"{what}, {second}")
+        m2 = check_second(m, second, None, what)
+        if m2 is not None and valid is not None and second != "triangle6":
+            _check(*_at_unit(m2, poly), f"{what}, {second}")
     return what, m
 
 

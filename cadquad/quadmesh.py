@@ -374,7 +374,7 @@ class QuadMesh:
             raise DegenerateDomainError(
                 f"edge {a}-{b} is {float(np.linalg.norm(self.points[b] - self.points[a])):.3g} long: its mid-edge "
                 f"node would coincide with its ends (nodes closer than {TOL.length:g} of the mesh's size in x and y "
-                "are one): a side of the domain that short cannot take second-order elements; remove a vertex of it"
+                "are one): no second-order elements there; the domain has a side or a gap about that small"
             )
         cad, info, apart = self.cad, self.info, ()
         pairs = getattr(cad, "crack_pairs", None)
