@@ -40,7 +40,13 @@ from cadquad.schemes.pieces.boundary import (
 from cadquad.schemes.pieces.layered import mesh_layered
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
-from cadquad.schemes.pieces.sides import check_halvable, refuse_tiny_side, refuse_ulp_sized, sizes_at
+from cadquad.schemes.pieces.sides import (
+    check_halvable,
+    refuse_narrow_gap,
+    refuse_tiny_side,
+    refuse_ulp_sized,
+    sizes_at,
+)
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
@@ -104,6 +110,7 @@ def mesh_pieces(
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         refuse_tiny_side(region, float(size), problems)
+        refuse_narrow_gap(region, float(size), problems)
         refuse_ulp_sized(out.points, out.edges, problems)
         raise InvalidMeshError(
             f"cadquad could not mesh this region validly at size={float(size):g} (please report it); "
@@ -143,6 +150,7 @@ def _mesh_graded(
     problems = out._problems()
     if problems:  # never hand out a mesh that validate() rejects
         refuse_tiny_side(region, size, problems)
+        refuse_narrow_gap(region, size, problems)
         refuse_ulp_sized(out.points, out.edges, problems)
         raise InvalidMeshError(
             "cadquad could not mesh this region validly with the size field (please report it); "
@@ -176,7 +184,7 @@ def graded_count(region: Any, size: Field, cells: int = 256) -> float:
 
 def _estimate(region: Any, size: float) -> tuple[int, int]:
     """Nodes and quads of a general mesh, about (area / size^2 and the boundary's share)."""
-    per_area = region.area / size**2
+    per_area = region.area / size / size  # not size**2: a size over 1.3e154 overflows that
     per_length = region.length / size
     if not math.isfinite(per_area) or per_area > 1e12:
         raise MeshTooLargeError(
