@@ -481,6 +481,39 @@ def test_the_local_cluster_wakes_its_event_loop_rarely():
     assert dask.config.get("distributed.worker.profile.enabled")
 
 
+@pytest.mark.parametrize("dashboard", [False, True])
+def test_a_busy_dashboard_port_prints_nothing(dashboard):
+    """Dask's default port 8787 is often another cluster's (a notebook's): the local
+    cluster then warned 'Port 8787 is already in use' on stderr, even under ``quiet``
+    (seen as a failure of the CLI's quiet test beside other runs). Without a dashboard
+    it takes any free port; with one, the port Dask moves to is the one reported."""
+    import socket
+    import warnings
+
+    from cadquad._batch._cluster import connect
+    from cadquad._batch._cluster import dashboard as link
+
+    holder = socket.socket()
+    try:
+        holder.bind(("0.0.0.0", 8787))
+        holder.listen()
+    except OSError:
+        pass  # held already: by another cluster, as in the case this is about
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            with connect(None, 1, dashboard=dashboard) as (client, _local):
+                port = client.cluster.scheduler.http_server.port
+                shown = link(client)
+            shown_warnings = [str(w.message) for w in caught if not issubclass(w.category, ResourceWarning)]
+            assert shown_warnings == []  # (a ResourceWarning is not shown by default)
+        assert port != 8787
+        if dashboard and shown is not None:  # bokeh installed: its link names the port used
+            assert f":{port}/" in shown, shown
+    finally:
+        holder.close()
+
+
 @pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="reads /proc (Linux)")
 def test_helpers_do_not_hold_the_callers_pipes(tmp_path):
     """A pipe the caller has open when a helper forks (a subprocess it runs, say) must not

@@ -7,6 +7,7 @@ import logging
 import os
 import sys
 import time
+import warnings
 from collections.abc import Iterator
 from typing import Any, TextIO
 
@@ -64,7 +65,9 @@ def connect(scheduler: Any, workers: int | None, dashboard: bool = True) -> Iter
                     n_workers=workers or usable_cores(),
                     threads_per_worker=1,
                     processes=False,
-                    dashboard_address=":8787" if dashboard else None,
+                    # Without a dashboard its HTTP server (health checks) takes any free
+                    # port, not Dask's default 8787, which another cluster often holds.
+                    dashboard_address=":8787" if dashboard else ":0",
                     # No memory monitor (ten looks a second at this process's size): the
                     # meshing's memory is the helpers', which it does not see.
                     memory_limit=0,
@@ -102,13 +105,18 @@ def connect(scheduler: Any, workers: int | None, dashboard: bool = True) -> Iter
 
 @contextlib.contextmanager
 def _dask_quiet() -> Iterator[None]:
-    """Dask's own log lines (a busy dashboard port, a slow event loop) are not the batch's
-    results, which are rows; they would break the progress bar: errors only, meanwhile."""
+    """Dask's own log lines (a slow event loop) and warnings (port 8787 held by another
+    cluster, so the dashboard moved: the bar names its real address; making a worker's
+    scratch directory took over a second) are not the batch's results, which are rows;
+    they would break the progress bar and ``--quiet``: errors only, meanwhile."""
     logger = logging.getLogger("distributed")
     level = logger.level
     logger.setLevel(logging.ERROR)
     try:
-        yield
+        with warnings.catch_warnings():
+            for message in (r"Port \d+ is already in use", "Creating scratch directories"):
+                warnings.filterwarnings("ignore", message=message, category=UserWarning)
+            yield
     finally:
         logger.setLevel(level)
 
