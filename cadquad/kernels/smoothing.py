@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 from cadquad._base import progress as _progress
 from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
-from cadquad.kernels import topology
+from cadquad.kernels import compiled, topology
 from cadquad.kernels.geometry import (
     scaled_jacobian,
     scaled_jacobian_of,
@@ -78,11 +79,13 @@ class SmoothReport:
     mean_sj_before: float
     mean_sj_after: float
     moved: int
+    #: Which sweep ran, ``"numpy"`` or ``"numba"`` (:mod:`cadquad.kernels.compiled`): the same bits.
+    kernel: str = "numpy"
 
     def __str__(self) -> str:
         return (
-            f"{self.method} smoothing, {self.sweeps} sweeps, {self.moved} nodes moved: scaled Jacobian "
-            f"min {self.min_sj_before:.4f} -> {self.min_sj_after:.4f}, mean {self.mean_sj_before:.4f} -> "
+            f"{self.method} smoothing ({self.kernel}), {self.sweeps} sweeps, {self.moved} nodes moved: scaled "
+            f"Jacobian min {self.min_sj_before:.4f} -> {self.min_sj_after:.4f}, mean {self.mean_sj_before:.4f} -> "
             f"{self.mean_sj_after:.4f}"
         )
 
@@ -138,6 +141,7 @@ class _Topology:
                 self.end_a[inner_ok], self.end_b[inner_ok] = a, b
                 self.prev[inner] = nodes[:-2]
                 self.next[inner] = nodes[2:]
+        self.sliding = np.flatnonzero(self.slide)
 
     def quads_of(self, nodes: NDArray[np.int64]) -> NDArray[np.int64]:
         """The quads holding any of ``nodes`` (repeats allowed), once each, sorted."""
@@ -332,6 +336,100 @@ def _too_bad(
     return (sj < bounds[0]) | (shortest < bounds[1]) | (longest > bounds[2])
 
 
+@dataclass(frozen=True)
+class _Sweep:
+    """What every sweep of one :func:`smooth` call holds fixed."""
+
+    topo: _Topology
+    p0: NDArray[np.float64]  # the points before smoothing
+    slide_room: NDArray[np.float64]  # each sliding node's largest slide from where it started
+    reach: _Reach | None  # the moves' shortening to the size, if any
+    movable: NDArray[np.bool_]
+    bounds: NDArray[np.float64]  # (3, M), see _too_bad; row 0 is set by each sweep
+
+
+def _settle(
+    p: NDArray[np.float64],
+    target: NDArray[np.float64],
+    sj: NDArray[np.float64],
+    longest: NDArray[np.float64],
+    level: float,
+    sw: _Sweep,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """One sweep after the proposals ``target``: the new points, their quads' scaled
+    Jacobians and longest edges. ``level``: the mesh's worst before the sweep (or
+    :data:`NEAR_DEGENERATE`), below which no quad may fall. The numpy path, the reference
+    of the compiled one (:mod:`cadquad.kernels._sweep_nb`)."""
+    topo, p0, quads, ring, bounds = sw.topo, sw.p0, sw.topo.quads, sw.topo.ring, sw.bounds
+    cand = np.where(topo.free[:, None], target, p)
+    if topo.slide.any():
+        s = topo.slide
+        # Slide along the side, at most 30% of the smaller original gap to a side
+        # neighbour away from where the node started (scaled Jacobians do not see
+        # size, so this is what keeps boundary elements from collapsing).
+        t = ((target[s] - p0[s]) * topo.dir[s]).sum(axis=1)
+        t = np.clip(t, -sw.slide_room, sw.slide_room)
+        # Place the node as A + u (B - A) from the side's own ends, so it stays on the
+        # side to rounding, not drifting off it sweep by sweep.
+        ab = topo.end_b[s] - topo.end_a[s]
+        u = ((p0[s] - topo.end_a[s]) * ab).sum(axis=1) / (ab * ab).sum(axis=1) + t / np.hypot(*ab.T)
+        cand[s] = topo.end_a[s] + u[:, None] * ab
+    if sw.reach is not None:
+        cand = sw.reach.shorten(p, cand, longest)
+    # A quad may get worse, but never below the mesh's current worst: otherwise
+    # its moved nodes go back (and the check repeats, the set of kept nodes only
+    # shrinking, so it ends; with every node back the mesh is the old one).
+    moving = sw.movable & row_any(cand != p)
+    cand_x, cand_y = cand[:, 0], cand[:, 1]  # views: they see the put-backs below
+    new_sj, new_len, new_max = _judge_ring(cand_x[ring], cand_y[ring])
+    # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
+    # to a near-degenerate 1e-6 unless it already was that bad.
+    # The whole mesh is tested once; after that only the quads around the nodes just
+    # put back can change, so only those are tested again (a bad quad has all its
+    # moved nodes put back, so it is among them). Each round costs what the wave of
+    # put-back nodes touches, not the mesh: at 300k quads there are hundreds of rounds.
+    bounds[0] = np.minimum(sj, level)
+    bad = np.flatnonzero(_too_bad(new_sj, new_len, new_max, bounds))
+    while len(bad):
+        back = quads[bad].ravel()  # a node twice is put back once: no need to sort
+        back = back[moving[back]]
+        if not len(back):  # cannot happen: a worse quad has a moved node
+            return p.copy(), sj, longest
+        cand[back] = p[back]
+        moving[back] = False
+        touched = topo.quads_of(back)
+        at = np.take(ring, touched, axis=1)  # C order (ring[:, touched] is not: slower sums)
+        sj_t, short_t, long_t = _judge_ring(cand_x[at], cand_y[at])
+        new_sj[touched] = sj_t
+        new_max[touched] = long_t
+        bad = touched[_too_bad(sj_t, short_t, long_t, bounds[:, touched])]
+    return cand, new_sj, new_max
+
+
+def _settle_compiled(
+    kern: ModuleType,
+    p: NDArray[np.float64],
+    method: str,
+    sj: NDArray[np.float64],
+    longest: NDArray[np.float64],
+    level: float,
+    sw: _Sweep,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_settle` of :func:`_propose`'s proposals, compiled (the same bits)."""
+    topo, b = sw.topo, sw.bounds
+    if method == "centroid":
+        target = kern.propose_centroid(p, topo.corners, TOL.divisor)
+    else:
+        target = _propose(p, topo, method)
+    reach = sw.reach
+    cand, new_sj, new_max, ok = kern.settle(
+        p, target, sj, longest, topo.corners, topo.free, topo.slide, topo.sliding, sw.p0, topo.dir,
+        topo.end_a, topo.end_b, sw.slide_room, sw.movable, reach is not None,
+        b[2] if reach is None else reach.cap, b[1], b[2], level, topo.starts, topo.counts, topo.quad_of_slot,
+    )  # fmt: skip
+    return (cand, new_sj, new_max) if ok else (p.copy(), sj, longest)
+
+
 def smooth(
     points: ArrayLike,
     quads: ArrayLike,
@@ -392,56 +490,19 @@ def smooth(
     slide_room = 0.3 * np.minimum(gap_prev, gap_next)
     reach = None if max_edge is None or not shorten else _Reach(topo, bounds[2])
     longest = max0.copy()  # each quad's longest edge where its nodes are now
+    sweep = _Sweep(topo, p0, slide_room, reach, movable, bounds)
+    kern = compiled.sweep_kernels()
     done = 0
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
         _progress.report("smoothing", done, sweeps)
-        target = _propose(p, topo, method)
-        cand = np.where(topo.free[:, None], target, p)
-        if topo.slide.any():
-            s = topo.slide
-            # Slide along the side, at most 30% of the smaller original gap to a side
-            # neighbour away from where the node started (scaled Jacobians do not see
-            # size, so this is what keeps boundary elements from collapsing).
-            t = ((target[s] - p0[s]) * topo.dir[s]).sum(axis=1)
-            t = np.clip(t, -slide_room, slide_room)
-            # Place the node as A + u (B - A) from the side's own ends, so it stays on the
-            # side to rounding, not drifting off it sweep by sweep.
-            ab = topo.end_b[s] - topo.end_a[s]
-            u = ((p0[s] - topo.end_a[s]) * ab).sum(axis=1) / (ab * ab).sum(axis=1) + t / np.hypot(*ab.T)
-            cand[s] = topo.end_a[s] + u[:, None] * ab
-        if reach is not None:
-            cand = reach.shorten(p, cand, longest)
-        # A quad may get worse, but never below the mesh's current worst: otherwise
-        # its moved nodes go back (and the check repeats, the set of kept nodes only
-        # shrinking, so it ends; with every node back the mesh is the old one).
-        floor = float(sj.min())
-        moving = movable & row_any(cand != p)
-        cand_x, cand_y = cand[:, 0], cand[:, 1]  # views: they see the put-backs below
-        new_sj, new_len, new_max = _judge_ring(cand_x[ring], cand_y[ring])
-        # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
-        # to a near-degenerate 1e-6 unless it already was that bad.
-        limit = np.minimum(sj, max(floor, NEAR_DEGENERATE))
-        # The whole mesh is tested once; after that only the quads around the nodes just
-        # put back can change, so only those are tested again (a bad quad has all its
-        # moved nodes put back, so it is among them). Each round costs what the wave of
-        # put-back nodes touches, not the mesh: at 300k quads there are hundreds of rounds.
-        bounds[0] = limit
-        bad = np.flatnonzero(_too_bad(new_sj, new_len, new_max, bounds))
-        while len(bad):
-            back = quads[bad].ravel()  # a node twice is put back once: no need to sort
-            back = back[moving[back]]
-            if not len(back):  # cannot happen: a worse quad has a moved node
-                cand, new_sj, new_max = p.copy(), sj, longest
-                break
-            cand[back] = p[back]
-            moving[back] = False
-            touched = topo.quads_of(back)
-            at = np.take(ring, touched, axis=1)  # C order (ring[:, touched] is not: slower sums)
-            sj_t, short_t, long_t = _judge_ring(cand_x[at], cand_y[at])
-            new_sj[touched] = sj_t
-            new_max[touched] = long_t
-            bad = touched[_too_bad(sj_t, short_t, long_t, bounds[:, touched])]
-        step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
+        # A quad may get worse, but never below the mesh's current worst (see _settle).
+        level = max(float(sj.min()), NEAR_DEGENERATE)
+        if kern is None:
+            cand, new_sj, new_max = _settle(p, _propose(p, topo, method), sj, longest, level, sweep)
+            step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
+        else:
+            cand, new_sj, new_max = _settle_compiled(kern, p, method, sj, longest, level, sweep)
+            step = kern.largest_move(cand, p)
         gain = float(new_sj.mean() - sj.mean())
         p, sj, longest = cand, new_sj, new_max
         if step < tol * h or gain < tol * 0.1:
@@ -452,5 +513,8 @@ def smooth(
         p, sj = p0, scaled_jacobian(p0[quads])
     moved = int(np.count_nonzero(row_any(p != p0)))
     p.flags.writeable = False
-    report = SmoothReport(method, done, before_min, float(sj.min()), before_mean, float(sj.mean()), moved)
+    report = SmoothReport(
+        method, done, before_min, float(sj.min()), before_mean, float(sj.mean()), moved,
+        "numpy" if kern is None else "numba",
+    )  # fmt: skip
     return p, report

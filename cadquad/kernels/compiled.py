@@ -1,0 +1,80 @@
+"""Which smoothing sweep runs: compiled (numba) or numpy. One rule, read at each call:
+
+- ``CADQUAD_KERNELS`` unset, empty or ``auto``: numba when it imports (``pip install
+  'cadquad[fast]'``), else numpy;
+- ``CADQUAD_KERNELS=numpy``: numpy;
+- ``CADQUAD_KERNELS=numba``: numba, or :class:`~cadquad.errors.MissingDependencyError`.
+
+Both give the same points to the bit (``tests/test_kernels_compiled.py``): the numpy path
+is the reference, the compiled one (:mod:`cadquad.kernels._sweep_nb`) does its operations
+in its order. So the choice changes time, never a mesh; each smoothing's report names the
+one that ran (:attr:`cadquad.kernels.smoothing.SmoothReport.kernel`), and :func:`backend`
+says which one the next call takes. numba is imported on the first smoothing, not with
+``import cadquad`` (it takes about 0.3 s); a numba that is installed but fails to import
+falls back to numpy with a :class:`RuntimeWarning` naming the error, once.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import os
+import warnings
+from types import ModuleType
+
+from cadquad.errors import MissingDependencyError, ParameterError
+
+__all__ = ["backend", "sweep_kernels", "ENV", "CHOICES"]
+
+ENV = "CADQUAD_KERNELS"
+CHOICES = ("auto", "numpy", "numba")
+
+_loaded: list[ModuleType | None] = []  # the compiled kernels once imported (None: numba is not there)
+
+
+def _choice() -> str:
+    value = os.environ.get(ENV, "").strip().lower() or "auto"
+    if value not in CHOICES:
+        raise ParameterError(f"{ENV}={os.environ[ENV]!r} is not one of: {', '.join(CHOICES)}")
+    return value
+
+
+def _import() -> ModuleType | None:
+    if not _loaded:
+        module = None
+        if importlib.util.find_spec("numba") is not None:
+            try:
+                module = importlib.import_module("cadquad.kernels._sweep_nb")
+            except ImportError as exc:  # installed but broken (say, built for another numpy)
+                warnings.warn(
+                    f"numba is installed but does not import ({exc}); smoothing runs in numpy",
+                    RuntimeWarning,
+                    stacklevel=4,
+                )
+        _loaded.append(module)
+    return _loaded[0]
+
+
+def sweep_kernels() -> ModuleType | None:
+    """The compiled sweep's module, or None for the numpy path (see the rule above)."""
+    choice = _choice()
+    if choice == "numpy":
+        return None
+    module = _import()
+    if module is None and choice == "numba":
+        raise MissingDependencyError(
+            f"{ENV}=numba, but numba is not installed or does not import: pip install 'cadquad[fast]'"
+        )
+    return module
+
+
+def backend() -> str:
+    """``"numba"`` or ``"numpy"``: which sweep the next smoothing runs (imports numba if
+    the rule picks it).
+
+    Examples
+    --------
+    >>> backend() in ("numba", "numpy")
+    True
+    """
+    return "numpy" if sweep_kernels() is None else "numba"

@@ -1,0 +1,164 @@
+"""The compiled smoothing sweep (:mod:`cadquad.kernels._sweep_nb`) against the numpy one,
+the reference: the same points to the bit and the same report, on seeded random grids
+(holes, unused and pinned nodes, collapsed quads, sliding sides, every method, with and
+without a size, scalar and per quad, shortened or not), random mapped and pieces meshes,
+and CAD faces; and the rule that picks one (:mod:`cadquad.kernels.compiled`)."""
+
+import dataclasses
+import importlib.util
+
+import numpy as np
+import pytest
+
+import cadquad
+from cadquad.errors import MissingDependencyError, ParameterError
+from cadquad.kernels import compiled
+from cadquad.kernels.smoothing import SMOOTHING_METHODS, smooth
+
+from helpers import shoelace
+
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed (cadquad[fast])")
+
+
+def _both(monkeypatch, run):
+    """``run()`` with the numpy sweep, then with the compiled one."""
+    out = []
+    for kernel in ("numpy", "numba"):
+        monkeypatch.setenv(compiled.ENV, kernel)
+        out.append(run())
+    return out
+
+
+def _same_bits(a, b):
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def _same_report(a, b):
+    """Every field but the kernel's name; NaN equal to NaN."""
+    fa, fb = dataclasses.asdict(a), dataclasses.asdict(b)
+    assert (fa.pop("kernel"), fb.pop("kernel")) == ("numpy", "numba")
+    return all(_same_bits(fa[k], fb[k]) if isinstance(fa[k], float) else fa[k] == fb[k] for k in fa)
+
+
+def _random_grid(seed):
+    """A jittered k x w grid, scaled and moved far off at random, with quads dropped (holes
+    and notches: their nodes pinned, some unused), sometimes a collapsed edge, and the four
+    sides as sliding chains."""
+    rng = np.random.default_rng(seed)
+    k, w = (int(x) for x in rng.integers(4, 14, 2))
+    ij = np.stack(np.meshgrid(np.arange(k + 1.0), np.arange(w + 1.0), indexing="ij"), axis=-1).reshape(-1, 2)
+    inside = (ij > 0).all(axis=1) & (ij < [k, w]).all(axis=1)
+    p = ij + np.where(inside[:, None], rng.uniform(-0.3, 0.3, ij.shape), 0.0)
+    c = (np.arange(k)[:, None] * (w + 1) + np.arange(w)).ravel()
+    q = np.column_stack([c, c + w + 1, c + w + 2, c + 1])  # counter-clockwise
+    q = q[rng.random(len(q)) > rng.uniform(0.0, 0.2)]
+    if seed % 4 == 3:  # an edge of length zero: a degenerate quad (scaled Jacobian -1)
+        i = int(rng.integers(len(q)))
+        p[q[i, 1]] = p[q[i, 0]]
+    scale, off = 10.0 ** rng.uniform(-4, 4), rng.uniform(-1e3, 1e3, 2)
+    p = p * scale + off * scale
+    grid = np.arange((k + 1) * (w + 1)).reshape(k + 1, w + 1)
+    sides = [grid[:, 0], grid[-1, :], grid[::-1, -1], grid[0, ::-1]]
+    return p, q, sides, rng, scale
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", range(12))
+def test_compiled_sweep_gives_the_numpy_sweeps_bits_on_random_grids(monkeypatch, seed):
+    p, q, sides, rng, scale = _random_grid(seed)
+    edge = scale * float(rng.uniform(0.9, 1.3))
+    per_quad = edge * rng.uniform(0.8, 1.4, len(q))
+    cases = [
+        {},
+        {"sides": sides},
+        {"sides": sides, "max_edge": edge},
+        {"max_edge": per_quad},
+        {"sides": sides, "max_edge": per_quad, "shorten": False},
+        {"sides": sides, "max_edge": edge, "sweeps": 3, "tol": 0.0},
+    ]
+    for opts in cases:
+        for method in SMOOTHING_METHODS:
+            with np.errstate(all="ignore"):  # the condition number's overflow on the collapsed quad
+                (pa, ra), (pb, rb) = _both(monkeypatch, lambda: smooth(p, q, method=method, **opts))  # noqa: B023
+            assert _same_bits(pa, pb), (method, opts)
+            assert _same_report(ra, rb), (ra, rb)
+            assert ra.min_sj_after >= ra.min_sj_before or np.isnan(ra.min_sj_before)
+
+
+def _random_polygon(rng, convex):
+    n = int(rng.integers(4, 9))
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    r = np.ones(n) if convex else rng.uniform(0.45, 1.0, n)
+    v = np.column_stack([r * np.cos(t), r * np.sin(t)]) * rng.uniform(0.5, 50)
+    return v
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", range(8))
+def test_compiled_sweep_gives_the_numpy_meshes_mapped_and_pieces(monkeypatch, seed):
+    rng = np.random.default_rng(1000 + seed)
+    for convex in (True, False):
+        v = _random_polygon(rng, convex)
+        size = float(np.sqrt(shoelace(v) / rng.uniform(150, 900)))
+        try:
+            a, b = _both(monkeypatch, lambda: cadquad.mesh(v, size=size))  # noqa: B023
+        except cadquad.CadquadError:  # a polygon no scheme takes: nothing to compare
+            continue
+        assert a.scheme == b.scheme and np.array_equal(a.quads, b.quads)
+        assert _same_bits(a.points, b.points), (seed, convex, a.scheme)
+        if a.smoothing is not None:
+            assert _same_report(a.smoothing, b.smoothing)
+
+
+@needs_numba
+@pytest.mark.filterwarnings("ignore::cadquad.cad.topology.NonPlanarFaceWarning")
+def test_compiled_sweep_gives_the_numpy_meshes_of_cad_faces(monkeypatch):
+    bd = pytest.importorskip("build123d")
+    rng = np.random.default_rng(5)
+    parts = [bd.Box(10, 8, 1) - bd.Cylinder(2, 1)]  # two O-grid faces (condition smoothing)
+    for _ in range(2):  # plates with off-centre holes: the pieces
+        w, d = float(rng.uniform(20, 30)), float(rng.uniform(12, 18))
+        plate = bd.Box(w, d, 2)
+        for x, y in rng.uniform(-0.3, 0.3, (2, 2)) * [w, d]:
+            plate = plate - bd.Pos(float(x), float(y), 0) * bd.Cylinder(float(rng.uniform(1, 2)), 2)
+        parts.append(plate)
+    for part in parts:
+        a, b = _both(monkeypatch, lambda: cadquad.mesh(part, size=1.1))  # noqa: B023
+        assert np.array_equal(a.quads, b.quads)
+        assert _same_bits(a.points, b.points)
+
+
+@needs_numba
+def test_each_compiled_kernel_is_compiled_once(monkeypatch):
+    # The smoothing hands the kernels its own fresh arrays: one type signature each, so
+    # no call compiles again (a read-only or strided argument would add one).
+    from cadquad.kernels import _sweep_nb
+
+    monkeypatch.setenv(compiled.ENV, "numba")
+    p, q, sides, rng, scale = _random_grid(1)
+    smooth(p, q, sides=sides, max_edge=scale)
+    smooth(np.asarray(p, dtype=np.float32), q.astype(np.int32), max_edge=scale, method="laplace")
+    m = cadquad.mesh("eight_sided", size=0.2)
+    smooth(m.points, m.quads, sides=list(m.point_sets.values()))  # read-only arrays of a mesh
+    for kernel in (_sweep_nb.settle, _sweep_nb.propose_centroid, _sweep_nb.largest_move):
+        assert len(kernel.signatures) == 1, kernel.signatures
+
+
+def test_the_rule_that_picks_the_sweep(monkeypatch):
+    p, q, _, _, _ = _random_grid(0)
+    monkeypatch.setenv(compiled.ENV, "numpy")
+    assert compiled.backend() == "numpy" and smooth(p, q)[1].kernel == "numpy"
+    assert "(numpy)" in str(smooth(p, q)[1])
+    monkeypatch.setenv(compiled.ENV, "numba")
+    if HAVE_NUMBA:
+        assert compiled.backend() == "numba" and smooth(p, q)[1].kernel == "numba"
+    else:
+        with pytest.raises(MissingDependencyError, match=r"cadquad\[fast\]"):
+            smooth(p, q)
+    monkeypatch.delenv(compiled.ENV)
+    assert compiled.backend() == ("numba" if HAVE_NUMBA else "numpy")
+    monkeypatch.setenv(compiled.ENV, "fortran")
+    with pytest.raises(ParameterError, match="CADQUAD_KERNELS='fortran' is not one of: auto, numpy, numba"):
+        smooth(p, q)
