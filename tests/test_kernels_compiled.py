@@ -162,3 +162,32 @@ def test_the_rule_that_picks_the_sweep(monkeypatch):
     monkeypatch.setenv(compiled.ENV, "fortran")
     with pytest.raises(ParameterError, match="CADQUAD_KERNELS='fortran' is not one of: auto, numpy, numba"):
         smooth(p, q)
+
+
+@needs_numba
+def test_compiled_judge_and_turn_check_equal_the_numpy_helpers_on_odd_quads():
+    from cadquad.kernels import _sweep_nb
+    from cadquad.kernels import smoothing as sm
+
+    rng = np.random.default_rng(11)
+    m = 3000
+    xy = rng.normal(size=(m, 4, 2)) * 10.0 ** rng.uniform(-6, 6, size=(m, 1, 1)) + rng.normal(size=(m, 1, 2))
+    xy[::9, 2] = xy[::9, 1]  # zero-length edges
+    xy[::13, 3] = xy[::13, 1]  # flat corners
+    xy[::97, 0, 0] = np.nan
+    xy[::101, 1, 1] = 1e300  # products that overflow
+    p = xy.reshape(-1, 2)
+    corners = np.ascontiguousarray(np.arange(4 * m).reshape(m, 4).T)
+    with np.errstate(all="ignore"):
+        want = sm._judge(xy)
+    got = _sweep_nb.judge(p[:, 0].copy(), p[:, 1].copy(), corners)
+    for a, b in zip(want, got, strict=True):
+        assert _same_bits(a, b)
+    convex = sm._convex(xy)
+    assert 0 < convex.sum() < m
+    # turned(p0, p): a quad convex at p0 and not at p; quad i against quad j's corners.
+    other = np.roll(xy, 1, axis=0).reshape(-1, 2)
+    one = np.ascontiguousarray(np.arange(4).reshape(4, 1))
+    for i in range(0, m, 7):  # a loop over a sample of quads, each a mesh of its own
+        a, b = xy[i], other[4 * i : 4 * i + 4]
+        assert _sweep_nb.turned(a, b, one) == bool(convex[i] and not sm._convex(b[None])[0])

@@ -21,21 +21,21 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["propose_centroid", "judge", "settle", "largest_move"]
+__all__ = ["propose_centroid", "judge", "settle", "largest_move", "turned"]
 
 _JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
 @numba.njit(**_JIT)
 def _min(a, b):  # type: ignore[no-untyped-def]
-    """``np.minimum(a, b)``: NaN if either is."""
-    return a if (a <= b or a != a) else b
+    """``np.minimum(a, b)``: NaN if either is; ``b`` on a tie (so ``-0.0`` or ``0.0``, as numpy)."""
+    return a if (a < b or a != a) else b
 
 
 @numba.njit(**_JIT)
 def _max(a, b):  # type: ignore[no-untyped-def]
-    """``np.maximum(a, b)``: NaN if either is."""
-    return a if (a >= b or a != a) else b
+    """``np.maximum(a, b)``: NaN if either is; ``b`` on a tie."""
+    return a if (a > b or a != a) else b
 
 
 @numba.njit(**_JIT)
@@ -263,3 +263,32 @@ def largest_move(cand, p):  # type: ignore[no-untyped-def]
         h = math.hypot(cand[j, 0] - p[j, 0], cand[j, 1] - p[j, 1])
         out = h if j == 0 else _max(out, h)
     return out
+
+
+@numba.njit(**_JIT)
+def _convex(p, corners, i):  # type: ignore[no-untyped-def]
+    """``smoothing._convex`` of quad ``i``: every corner cross product, about its first node, positive."""
+    c0, c1, c2, c3 = corners[0, i], corners[1, i], corners[2, i], corners[3, i]
+    x0, y0 = p[c0, 0] - p[c0, 0], p[c0, 1] - p[c0, 1]
+    x1, y1 = p[c1, 0] - p[c0, 0], p[c1, 1] - p[c0, 1]
+    x2, y2 = p[c2, 0] - p[c0, 0], p[c2, 1] - p[c0, 1]
+    x3, y3 = p[c3, 0] - p[c0, 0], p[c3, 1] - p[c0, 1]
+    ex0, ey0 = x1 - x0, y1 - y0
+    ex1, ey1 = x2 - x1, y2 - y1
+    ex2, ey2 = x3 - x2, y3 - y2
+    ex3, ey3 = x0 - x3, y0 - y3
+    return (
+        ex3 * ey0 - ey3 * ex0 > 0
+        and ex0 * ey1 - ey0 * ex1 > 0
+        and ex1 * ey2 - ey1 * ex2 > 0
+        and ex2 * ey3 - ey2 * ex3 > 0
+    )
+
+
+@numba.njit(**_JIT)
+def turned(p0, p, corners):  # type: ignore[no-untyped-def]
+    """``np.any(_convex(p0[quads]) & ~_convex(p[quads]))``: a quad convex before, not after."""
+    for i in range(corners.shape[1]):
+        if _convex(p0, corners, i) and not _convex(p, corners, i):
+            return True
+    return False

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from types import ModuleType
 
 import numpy as np
@@ -103,16 +104,6 @@ class _Topology:
         self.has_quads = self.counts > 0
         self.quad_of_slot = self.order // 4
         self.corners = np.ascontiguousarray(q.T)  # (4, M): each corner's nodes, contiguous
-        self.ring = np.ascontiguousarray(q[:, _RING].T)  # (6, M): see _judge_ring
-        # Each node's quads as one row (padded with len(q), past the last quad), for the
-        # back-off's many small look-ups: one gather instead of expanding CSR ranges. Not
-        # when a node of very many quads would make the table large (a fan's centre).
-        width = int(self.counts.max(initial=0))
-        self.quads_at = None
-        if n * width <= 4 * q.size:
-            col = np.arange(q.size) - np.repeat(self.starts, self.counts)
-            self.quads_at = np.full((n, width), len(q), dtype=np.int64)
-            self.quads_at[np.repeat(np.arange(n), self.counts), col] = self.quad_of_slot
         self.edges, edge_counts = topology.edge_table(q, n)
         boundary = np.zeros(n, dtype=bool)
         boundary[self.edges[edge_counts == 1].ravel()] = True
@@ -142,6 +133,26 @@ class _Topology:
                 self.prev[inner] = nodes[:-2]
                 self.next[inner] = nodes[2:]
         self.sliding = np.flatnonzero(self.slide)
+
+    @cached_property
+    def ring(self) -> NDArray[np.int64]:
+        """(6, M): each quad's corners as :data:`_RING`, for :func:`_judge_ring`."""
+        return np.ascontiguousarray(self.quads[:, _RING].T)
+
+    @cached_property
+    def quads_at(self) -> NDArray[np.int64] | None:
+        """Each node's quads as one row (padded with len(q), past the last quad), for the
+        back-off's many small look-ups: one gather instead of expanding CSR ranges. Not
+        when a node of very many quads would make the table large (a fan's centre). Only
+        the numpy back-off asks for it."""
+        n, q = len(self.counts), self.quads
+        width = int(self.counts.max(initial=0))
+        if n * width > 4 * q.size:
+            return None
+        col = np.arange(q.size) - np.repeat(self.starts, self.counts)
+        out = np.full((n, width), len(q), dtype=np.int64)
+        out[np.repeat(np.arange(n), self.counts), col] = self.quad_of_slot
+        return out
 
     def quads_of(self, nodes: NDArray[np.int64]) -> NDArray[np.int64]:
         """The quads holding any of ``nodes`` (repeats allowed), once each, sorted."""
@@ -475,7 +486,11 @@ def smooth(
     topo = _Topology(p, quads, sides)
     p0 = p.copy()
     ring = topo.ring
-    sj, len0, max0 = _judge_ring(p0[:, 0][ring], p0[:, 1][ring])
+    kern = compiled.sweep_kernels()
+    if kern is None:
+        sj, len0, max0 = _judge_ring(p0[:, 0][ring], p0[:, 1][ring])
+    else:
+        sj, len0, max0 = kern.judge(p0[:, 0].copy(), p0[:, 1].copy(), topo.corners)
     before_min, before_mean = float(sj.min()), float(sj.mean())
     e = topo.edges
     h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
@@ -491,7 +506,6 @@ def smooth(
     reach = None if max_edge is None or not shorten else _Reach(topo, bounds[2])
     longest = max0.copy()  # each quad's longest edge where its nodes are now
     sweep = _Sweep(topo, p0, slide_room, reach, movable, bounds)
-    kern = compiled.sweep_kernels()
     done = 0
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
         _progress.report("smoothing", done, sweeps)
@@ -509,7 +523,10 @@ def smooth(
             break
     # Last guard: corner cross products about each quad's own node (the accurate ones)
     # must stay positive wherever they were; otherwise keep the mesh as it was.
-    if np.any(_convex(p0[quads]) & ~_convex(p[quads])):
+    turned = (
+        np.any(_convex(p0[quads]) & ~_convex(p[quads])) if kern is None else kern.turned(p0, p, topo.corners)
+    )
+    if turned:
         p, sj = p0, scaled_jacobian(p0[quads])
     moved = int(np.count_nonzero(row_any(p != p0)))
     p.flags.writeable = False
