@@ -11,7 +11,8 @@ in its order. So the choice changes time, never a mesh; each smoothing's report 
 one that ran (:attr:`cadquad.kernels.smoothing.SmoothReport.kernel`), and :func:`backend`
 says which one the next call takes. numba is imported on the first smoothing, not with
 ``import cadquad`` (it takes about 0.3 s); a numba that is installed but fails to import
-falls back to numpy with a :class:`RuntimeWarning` naming the error, once.
+(or cannot cache its code) falls back to numpy with a :class:`RuntimeWarning` naming the
+error, once.
 """
 
 from __future__ import annotations
@@ -45,9 +46,11 @@ def _import() -> ModuleType | None:
         if importlib.util.find_spec("numba") is not None:
             try:
                 module = importlib.import_module("cadquad.kernels._sweep_nb")
-            except ImportError as exc:  # installed but broken (say, built for another numpy)
+            # Installed but broken (built for another numpy: ImportError), or no folder
+            # to cache the machine code in (numba's RuntimeError at decoration).
+            except (ImportError, RuntimeError, OSError) as exc:
                 warnings.warn(
-                    f"numba is installed but does not import ({exc}); smoothing runs in numpy",
+                    f"numba is installed but cannot be used ({type(exc).__name__}: {exc}); smoothing runs in numpy",
                     RuntimeWarning,
                     stacklevel=4,
                 )
