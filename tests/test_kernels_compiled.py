@@ -142,7 +142,10 @@ def test_each_compiled_kernel_is_compiled_once(monkeypatch):
     smooth(np.asarray(p, dtype=np.float32), q.astype(np.int32), max_edge=scale, method="laplace")
     m = cadquad.mesh("eight_sided", size=0.2)
     smooth(m.points, m.quads, sides=list(m.point_sets.values()))  # read-only arrays of a mesh
-    for kernel in (_sweep_nb.settle, _sweep_nb.propose_centroid, _sweep_nb.largest_move):
+    smooth(m.points, m.quads, max_edge=0.2, method="condition")
+    smooth(m.points, m.quads[:, [1, 2, 3, 0]], method="laplace")  # strided
+    kernels = [getattr(_sweep_nb, name) for name in _sweep_nb.__all__]
+    for kernel in kernels:
         assert len(kernel.signatures) == 1, kernel.signatures
 
 

@@ -21,7 +21,15 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["propose_centroid", "judge", "settle", "largest_move", "turned"]
+__all__ = [
+    "propose_centroid",
+    "propose_laplace",
+    "propose_condition",
+    "judge",
+    "settle",
+    "largest_move",
+    "turned",
+]
 
 _JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -292,3 +300,80 @@ def turned(p0, p, corners):  # type: ignore[no-untyped-def]
         if _convex(p0, corners, i) and not _convex(p, corners, i):
             return True
     return False
+
+
+@numba.njit(**_JIT)
+def propose_laplace(p, edges):  # type: ignore[no-untyped-def]
+    """``smoothing._propose(p, topo, "laplace")``: the mean of each node's edge neighbours
+    (``np.add.at`` adds in edge order, the second ends' then the first ends')."""
+    n = p.shape[0]
+    s = np.zeros((n, 2))
+    deg = np.zeros(n, dtype=np.int64)
+    for e in range(edges.shape[0]):
+        a, b = edges[e, 0], edges[e, 1]
+        s[a, 0] += p[b, 0]
+        s[a, 1] += p[b, 1]
+    for e in range(edges.shape[0]):
+        a, b = edges[e, 0], edges[e, 1]
+        s[b, 0] += p[a, 0]
+        s[b, 1] += p[a, 1]
+        deg[a] += 1
+        deg[b] += 1
+    out = np.empty((n, 2))
+    for j in range(n):
+        d = float(max(deg[j], 1))
+        out[j, 0], out[j, 1] = s[j, 0] / d, s[j, 1] / d
+    return out
+
+
+@numba.njit(**_JIT)
+def propose_condition(p, corners, divisor):  # type: ignore[no-untyped-def]
+    """``smoothing._propose(p, topo, "condition")``: a step down the gradient of the corner
+    condition numbers; the sums per node in ``np.bincount``'s order (quad by quad, corner by
+    corner), the three parts of the gradient added in turn."""
+    n, m = p.shape[0], corners.shape[1]
+    g = np.empty((m, 4, 6))  # each corner's g1, g2, -(g1 + g2)
+    ln2 = np.empty((m, 4))
+    kmax2 = np.empty(m)
+    for i in range(m):
+        km = 0.0
+        for k in range(4):
+            a, nx, pv = corners[k, i], corners[(k + 1) % 4, i], corners[(k + 3) % 4, i]
+            e1x, e1y = p[nx, 0] - p[a, 0], p[nx, 1] - p[a, 1]
+            e2x, e2y = p[pv, 0] - p[a, 0], p[pv, 1] - p[a, 1]
+            j = _max(e1x * e2y - e1y * e2x, divisor)
+            kap = (e1x * e1x + e2x * e2x + (e1y * e1y + e2y * e2y)) / (2 * j)
+            c = 2 * kap / j
+            g1x, g1y = c * (e1x - kap * e2y), c * (e1y - kap * -e2x)
+            g2x, g2y = c * (e2x - kap * -e1y), c * (e2y - kap * e1x)
+            g[i, k, 0], g[i, k, 1], g[i, k, 2], g[i, k, 3] = g1x, g1y, g2x, g2y
+            g[i, k, 4], g[i, k, 5] = -(g1x + g2x), -(g1y + g2y)
+            h = math.hypot(p[a, 0] - p[nx, 0], p[a, 1] - p[nx, 1])
+            ln2[i, k] = h * h
+            km = kap if k == 0 else _max(km, kap)
+        kmax2[i] = km * km
+    gx, gy = np.zeros(n), np.zeros(n)
+    bx, by = np.empty(n), np.empty(n)
+    for part in range(3):  # g1 at the next corner's node, g2 at the previous one's, the rest at its own
+        bx[:] = 0.0
+        by[:] = 0.0
+        for i in range(m):
+            for k in range(4):
+                v = corners[(k + 1) % 4 if part == 0 else ((k + 3) % 4 if part == 1 else k), i]
+                bx[v] += g[i, k, 2 * part]
+                by[v] += g[i, k, 2 * part + 1]
+        for v in range(n):
+            gx[v] += bx[v]
+            gy[v] += by[v]
+    h2, cnt, den = np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n)
+    for i in range(m):
+        for k in range(4):
+            v = corners[k, i]
+            h2[v] += ln2[i, k]
+            cnt[v] += 1
+            den[v] += kmax2[i]
+    out = np.empty((n, 2))
+    for v in range(n):
+        step = 0.05 * (h2[v] / float(max(cnt[v], 1))) / _max(den[v], divisor)
+        out[v, 0], out[v, 1] = p[v, 0] - step * gx[v], p[v, 1] - step * gy[v]
+    return out

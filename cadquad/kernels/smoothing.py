@@ -430,8 +430,10 @@ def _settle_compiled(
     topo, b = sw.topo, sw.bounds
     if method == "centroid":
         target = kern.propose_centroid(p, topo.corners, TOL.divisor)
+    elif method == "laplace":
+        target = kern.propose_laplace(p, topo.edges)
     else:
-        target = _propose(p, topo, method)
+        target = kern.propose_condition(p, topo.corners, TOL.divisor)
     reach = sw.reach
     cand, new_sj, new_max, ok = kern.settle(
         p, target, sj, longest, topo.corners, topo.free, topo.slide, topo.sliding, sw.p0, topo.dir,
