@@ -350,7 +350,8 @@ def speed(names: list[str], targets: tuple[int, ...], b: Blossom, repeats: int =
             c_ratio = (c_b / max(g["quads"], 1)) / (c_cq / len(m.quads))
             stages = ", ".join(f"{s} {t:.3f}s" for s, t in m.info.timings if s in ("mesh", "smooth"))
             lines.append(
-                f"{name} ~{target}: cadquad {len(m.quads)} quads {t_cq:.3f}s ({m.scheme}; last run {stages}); "
+                f"{name} ~{target}: cadquad {len(m.quads)} quads {t_cq:.3f}s ({m.scheme}, "
+                f"{getattr(m.smoothing, 'kernel', 'numpy')} sweep; last run {stages}); "
                 f"Blossom {g['quads']} quads {t_b:.3f}s; per-quad time ratio Blossom / cadquad {ratio:.1f}x; "
                 f"CPU (cadquad: the whole mesh() call) {c_cq:.3f}s / {c_b:.3f}s, ratio {c_ratio:.1f}x"
             )

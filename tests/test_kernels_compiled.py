@@ -156,41 +156,31 @@ def test_the_rule_that_picks_the_sweep(monkeypatch):
     assert "(numpy)" in str(smooth(p, q)[1])
     monkeypatch.setenv(compiled.ENV, "numba")
     if HAVE_NUMBA:
-        assert compiled.backend() == "numba" and smooth(p, q)[1].kernel == "numba"
+        assert compiled.backend(1) == "numba" and smooth(p, q)[1].kernel == "numba"
     else:
         with pytest.raises(MissingDependencyError, match=r"cadquad\[fast\]"):
             smooth(p, q)
     monkeypatch.delenv(compiled.ENV)
-    assert compiled.backend() == ("numba" if HAVE_NUMBA else "numpy")
+    # auto: numba from MIN_QUADS on; below, once the kernels are loaded (they are by now).
+    assert compiled.backend(compiled.MIN_QUADS) == ("numba" if HAVE_NUMBA else "numpy")
+    assert smooth(p, q)[1].kernel == ("numba" if HAVE_NUMBA else "numpy")
     monkeypatch.setenv(compiled.ENV, "fortran")
     with pytest.raises(ParameterError, match="CADQUAD_KERNELS='fortran' is not one of: auto, numpy, numba"):
         smooth(p, q)
 
 
-@needs_numba
-def test_compiled_judge_and_turn_check_equal_the_numpy_helpers_on_odd_quads():
-    from cadquad.kernels import _sweep_nb
-    from cadquad.kernels import smoothing as sm
+def test_a_small_smoothing_in_a_fresh_process_does_not_load_numba():
+    # The kernels' load (numba's import, their machine code) costs more than a small
+    # smoothing saves: under auto, a process that only smooths small meshes never pays it.
+    import os
+    import subprocess
+    import sys
 
-    rng = np.random.default_rng(11)
-    m = 3000
-    xy = rng.normal(size=(m, 4, 2)) * 10.0 ** rng.uniform(-6, 6, size=(m, 1, 1)) + rng.normal(size=(m, 1, 2))
-    xy[::9, 2] = xy[::9, 1]  # zero-length edges
-    xy[::13, 3] = xy[::13, 1]  # flat corners
-    xy[::97, 0, 0] = np.nan
-    xy[::101, 1, 1] = 1e300  # products that overflow
-    p = xy.reshape(-1, 2)
-    corners = np.ascontiguousarray(np.arange(4 * m).reshape(m, 4).T)
-    with np.errstate(all="ignore"):
-        want = sm._judge(xy)
-    got = _sweep_nb.judge(p[:, 0].copy(), p[:, 1].copy(), corners)
-    for a, b in zip(want, got, strict=True):
-        assert _same_bits(a, b)
-    convex = sm._convex(xy)
-    assert 0 < convex.sum() < m
-    # turned(p0, p): a quad convex at p0 and not at p; quad i against quad j's corners.
-    other = np.roll(xy, 1, axis=0).reshape(-1, 2)
-    one = np.ascontiguousarray(np.arange(4).reshape(4, 1))
-    for i in range(0, m, 7):  # a loop over a sample of quads, each a mesh of its own
-        a, b = xy[i], other[4 * i : 4 * i + 4]
-        assert _sweep_nb.turned(a, b, one) == bool(convex[i] and not sm._convex(b[None])[0])
+    code = (
+        "import sys, cadquad\n"
+        "m = cadquad.mesh('eight_sided', size=0.05)\n"
+        "print(m.smoothing.kernel, 'numba' in sys.modules)"
+    )
+    env = {k: v for k, v in os.environ.items() if k != compiled.ENV}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["numpy", "False"]

@@ -1,7 +1,8 @@
 """Which smoothing sweep runs: compiled (numba) or numpy. One rule, read at each call:
 
 - ``CADQUAD_KERNELS`` unset, empty or ``auto``: numba when it imports (``pip install
-  'cadquad[fast]'``), else numpy;
+  'cadquad[fast]'``) and either the smoothing has at least :data:`MIN_QUADS` quads or the
+  compiled kernels are already loaded in this process; else numpy;
 - ``CADQUAD_KERNELS=numpy``: numpy;
 - ``CADQUAD_KERNELS=numba``: numba, or :class:`~cadquad.errors.MissingDependencyError`.
 
@@ -9,10 +10,14 @@ Both give the same points to the bit (``tests/test_kernels_compiled.py``): the n
 is the reference, the compiled one (:mod:`cadquad.kernels._sweep_nb`) does its operations
 in its order. So the choice changes time, never a mesh; each smoothing's report names the
 one that ran (:attr:`cadquad.kernels.smoothing.SmoothReport.kernel`), and :func:`backend`
-says which one the next call takes. numba is imported on the first smoothing, not with
-``import cadquad`` (it takes about 0.3 s); a numba that is installed but fails to import
-(or cannot cache its code) falls back to numpy with a :class:`RuntimeWarning` naming the
-error, once.
+says which one a call of a given size takes. Why the size: a process pays once to load
+the kernels (numba's import and its cached machine code, about 0.7 s of CPU on the shared
+2-core machine; about 6 s the first time ever, when numba compiles them), and the sweep
+saves about 4 microseconds per quad per call (300k quads: 2.0 s -> 0.8 s), so one call
+in a fresh process gains that back from about 100-200k quads on; small meshes (the
+command line on a part, the faces of CAD parts) stay in numpy until something large has
+loaded the kernels. A numba that is installed but fails to import (or cannot cache its
+code) falls back to numpy with a :class:`RuntimeWarning` naming the error, once.
 """
 
 from __future__ import annotations
@@ -25,10 +30,13 @@ from types import ModuleType
 
 from cadquad.errors import MissingDependencyError, ParameterError
 
-__all__ = ["backend", "sweep_kernels", "ENV", "CHOICES"]
+__all__ = ["backend", "sweep_kernels", "ENV", "CHOICES", "MIN_QUADS"]
 
 ENV = "CADQUAD_KERNELS"
 CHOICES = ("auto", "numpy", "numba")
+
+#: The smallest smoothing (in quads) that loads the compiled kernels under ``auto``.
+MIN_QUADS = 100_000
 
 _loaded: list[ModuleType | None] = []  # the compiled kernels once imported (None: numba is not there)
 
@@ -58,10 +66,11 @@ def _import() -> ModuleType | None:
     return _loaded[0]
 
 
-def sweep_kernels() -> ModuleType | None:
-    """The compiled sweep's module, or None for the numpy path (see the rule above)."""
+def sweep_kernels(quads: int) -> ModuleType | None:
+    """The compiled sweep's module for a smoothing of ``quads`` quads, or None for the
+    numpy path (see the rule above)."""
     choice = _choice()
-    if choice == "numpy":
+    if choice == "numpy" or (choice == "auto" and quads < MIN_QUADS and not _loaded):
         return None
     module = _import()
     if module is None and choice == "numba":
@@ -71,13 +80,13 @@ def sweep_kernels() -> ModuleType | None:
     return module
 
 
-def backend() -> str:
-    """``"numba"`` or ``"numpy"``: which sweep the next smoothing runs (imports numba if
-    the rule picks it).
+def backend(quads: int = MIN_QUADS) -> str:
+    """``"numba"`` or ``"numpy"``: which sweep a smoothing of ``quads`` quads runs now
+    (imports numba if the rule picks it).
 
     Examples
     --------
     >>> backend() in ("numba", "numpy")
     True
     """
-    return "numpy" if sweep_kernels() is None else "numba"
+    return "numpy" if sweep_kernels(quads) is None else "numba"

@@ -488,7 +488,7 @@ def smooth(
     topo = _Topology(p, quads, sides)
     p0 = p.copy()
     ring = topo.ring
-    kern = compiled.sweep_kernels()
+    kern = compiled.sweep_kernels(len(quads))
     if kern is None:
         sj, len0, max0 = _judge_ring(p0[:, 0][ring], p0[:, 1][ring])
     else:
