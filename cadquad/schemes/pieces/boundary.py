@@ -19,8 +19,18 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.domains.region import Contacts, contacts
 from cadquad.domains.sizing import Field
+from cadquad.schemes.pieces.sides import sizes_at
 
-__all__ = ["with_touch_points", "ring_loop", "matched_loop", "paired_loops", "sharp_corners"]
+__all__ = [
+    "with_touch_points",
+    "ring_loop",
+    "matched_loop",
+    "paired_loops",
+    "sharp_corners",
+    "flat_vertex_mids",
+    "half_sides",
+    "untouched",
+]
 
 
 def with_touch_points(
@@ -299,3 +309,125 @@ def sharp_corners(ring: NDArray[np.float64], limit: float) -> tuple[NDArray[np.f
     cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
     angle = np.degrees(np.arctan2(np.abs(cross), -(e_in * e_out).sum(axis=1)))
     return angle, angle < limit
+
+
+def flat_vertex_mids(
+    coarse: NDArray[np.float64],
+    mid: NDArray[np.float64],
+    side: NDArray[np.int64],
+    size: float | Field,
+    flat: float,
+    short: float,
+    movable: NDArray[np.bool_] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """A ring's division (:func:`ring_loop`) with each flat vertex beside a very short
+    segment made the midpoint node of one segment joining its two neighbours.
+
+    A coarse segment much shorter than the next (a side a fraction of the size long) has
+    its triangles' apex far off: the triangle is a sliver, whose split has a corner of a
+    degree or less, or which joins the quad beside it as a pentagon with the vertex's
+    whole near-180-degree angle in one quad. A vertex of at least ``flat`` degrees (either
+    way) at the end of a segment under ``short`` times the one on its other side is made
+    that pair's midpoint instead: the triangulation sees the chord joining their far ends,
+    and the split gives the vertex two quads, one on each side of the edge it starts. The
+    pairs are taken shortest first, no segment in two. Where the longer segment's half
+    would be longer than the size, its own midpoint becomes a coarse node (each of its
+    halves a new segment). Segment ``i`` still joins coarse node ``i`` to ``i + 1``; its
+    side (the returned array) is the side its first half lies on, and a midpoint that is
+    a vertex ends that side (:func:`half_sides`).
+    """
+    m = len(coarse)
+    if m < 3:
+        return coarse, mid, side
+    nxt = np.roll(np.arange(m), -1)
+    length = np.hypot(*(coarse[nxt] - coarse).T)
+    # Pair j: segments j and j + 1, about coarse node j + 1, a vertex of the ring.
+    node = nxt
+    first = np.r_[True, side[1:] != side[:-1]]  # the coarse nodes at the ring's vertices
+    is_vertex = first[node]
+    if movable is not None:  # not a point another ring touches (a coarse node of both)
+        at = np.zeros(m, dtype=bool)
+        at[first] = movable[side[first]]
+        is_vertex &= at[node]
+    e_in, e_out = coarse[node] - coarse, coarse[nxt[node]] - coarse[node]
+    cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    turn = np.degrees(np.abs(np.arctan2(cross, (e_in * e_out).sum(axis=1))))  # at node nxt[j]
+    lo, hi = np.minimum(length, length[nxt]), np.maximum(length, length[nxt])
+    prv = np.roll(np.arange(m), 1)
+    level = turn <= 180.0 - flat  # at node nxt[j]
+    # Not where the short segment's far end has a short segment beyond too (a corner or a
+    # flat vertex between two short sides): that end's own layer node already sits near,
+    # and with the vertex a midpoint its quad would have two corners a hair apart
+    # (measured on tests/test_pieces_flat.py's polygons: docs/graded.md).
+    first_short = length <= length[nxt]
+    beyond = np.where(first_short, length[prv], length[nxt[nxt]])
+    crowded = beyond < short * (length + length[nxt])
+    cand = is_vertex & level & (lo < short * hi) & ~crowded
+    if not cand.any():
+        return coarse, mid, side
+    # Non-overlapping pairs, the shortest first: rounds of pairs shorter than both
+    # neighbouring candidates (a locally dominant matching on the cycle of pairs).
+    weight = np.where(cand, -(lo / hi), -np.inf)
+    take = np.zeros(m, dtype=bool)
+    alive = cand.copy()
+    while alive.any():  # rounds
+        w = np.where(alive, weight + 1e-12 * np.arange(m), -np.inf)
+        win = alive & (w > w[prv]) & (w > w[nxt])
+        take |= win
+        alive &= ~(win | win[prv] | win[nxt])
+    j = np.flatnonzero(take)
+    k = nxt[j]
+    # The ring as a sequence of boundary nodes: coarse node i at key 2 i, midpoint i at 2 i + 1.
+    keys = np.r_[2.0 * np.arange(m), 2.0 * np.arange(m) + 1.0]
+    pts = np.r_[coarse, mid]
+    is_coarse = np.r_[np.ones(m, dtype=bool), np.zeros(m, dtype=bool)]
+    sd = np.r_[side, side]
+    keep = np.ones(2 * m, dtype=bool)
+    before = length[j] >= length[k]  # the longer segment is the first
+    longer = np.where(before, length[j], length[k])
+    half_at = np.where(before[:, None], 0.5 * (coarse[j] + mid[j]), 0.5 * (mid[k] + coarse[nxt[k]]))
+    split = longer > sizes_at(size, half_at) * (1.0 + TOL.size)
+    is_coarse[k] = False  # the vertex: a midpoint now
+    # Without a split, both old midpoints go; with one, the longer's midpoint becomes a
+    # coarse node and a new midpoint halves its outer part.
+    drop_j = ~(split & before)
+    drop_k = ~(split & ~before)
+    keep[m + j[drop_j]] = False
+    keep[m + k[drop_k]] = False
+    is_coarse[m + j[~drop_j]] = True
+    is_coarse[m + k[~drop_k]] = True
+    sb, sa = split & before, split & ~before
+    new_keys = np.r_[2.0 * j[sb] + 0.5, 2.0 * k[sa] + 1.5]
+    new_pts = np.r_[0.5 * (coarse[j[sb]] + mid[j[sb]]), 0.5 * (mid[k[sa]] + coarse[nxt[k[sa]]])]
+    keys = np.r_[keys[keep], new_keys]
+    pts = np.r_[pts[keep], new_pts]
+    is_coarse = np.r_[is_coarse[keep], np.zeros(len(new_keys), dtype=bool)]
+    sd = np.r_[sd[keep], side[j[sb]], side[k[sa]]]
+    order = np.argsort(keys, kind="stable")
+    pts, is_coarse, sd = pts[order], is_coarse[order], sd[order]
+    # Start at a coarse node (vertex 0 may be a midpoint now): the sequence alternates.
+    start = int(np.argmax(is_coarse))
+    pts, is_coarse, sd = np.roll(pts, -start, axis=0), np.roll(is_coarse, -start), np.roll(sd, -start)
+    return pts[is_coarse], pts[~is_coarse], sd[is_coarse]
+
+
+def half_sides(
+    ring: NDArray[np.float64], mid: NDArray[np.float64], side: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """The side of each half of a ring's segments (``2 m``: half ``2 i`` from coarse node ``i``
+    to midpoint ``i``, half ``2 i + 1`` on to coarse node ``i + 1``): the segment's own, but
+    after a midpoint that is the vertex ending its side (:func:`flat_vertex_mids`, at
+    exactly its coordinates), the next side."""
+    v = ring[:-1] if np.array_equal(ring[0], ring[-1]) else ring
+    half = np.repeat(side, 2)
+    half[1::2] += (mid == v[(side + 1) % len(v)]).all(axis=1)
+    return half % len(v)
+
+
+def untouched(rings: list[NDArray[np.float64]]) -> list[NDArray[np.bool_]]:
+    """For each ring, which of its vertices no other ring has at exactly the same
+    coordinates (a touching point: a coarse node of both, never a midpoint)."""
+    v = np.concatenate([r[:-1] for r in rings]) + 0.0
+    _, inv, count = np.unique(v, axis=0, return_inverse=True, return_counts=True)
+    alone = count[inv.ravel()] == 1
+    return np.split(alone, np.cumsum([len(r) - 1 for r in rings])[:-1])

@@ -100,6 +100,15 @@ def corner_nodes(pieces: PlanarPieces, max_angle: float, *, count: int) -> NDArr
     other way (a node where two loops touch has two, and is left out); its angle is the
     sum of its pieces' angles there.
     """
+    boundary, at, total = _boundary_angles(pieces)
+    return boundary & (at == count) & (total <= np.radians(max_angle))
+
+
+def _boundary_angles(
+    pieces: PlanarPieces,
+) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.float64]]:
+    """Which nodes are on the boundary (:func:`corner_nodes`), in how many pieces each
+    node is, and the sum of its pieces' angles there (radians), each (N,)."""
     pts = pieces.points
     n = np.int64(len(pts))
     groups = [g for g in (pieces.triangles, pieces.quads, pieces.pentagons) if len(g)]
@@ -111,7 +120,7 @@ def corner_nodes(pieces: PlanarPieces, max_angle: float, *, count: int) -> NDArr
     angle = np.concatenate([_corner_angles(pts[g]).ravel() for g in groups])
     total = np.bincount(nodes, weights=angle, minlength=len(pts))
     at = np.bincount(nodes, minlength=len(pts))
-    return (leaving == 1) & (at == count) & (total <= np.radians(max_angle))
+    return leaving == 1, at, total
 
 
 def _corner_angles(p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -188,7 +197,13 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])
     # A graded size (a callable): the size at the pentagon's centre.
     limit = size(xy.mean(axis=1)) if callable(size) else size
-    gain = np.where(convex & (longest <= limit * (1 + TOL.size)), new - old, -np.inf)
+    # Not a pentagon holding a boundary node's whole angle where that is flat: its quad
+    # there would keep the angle between the node's two boundary midpoints, which no
+    # smoothing moves (a pair's merge refuses it by its scaled Jacobian).
+    boundary, at, total = _boundary_angles(pieces)
+    whole = boundary & (at == 2) & (total > np.radians(params.lone_corner_max))
+    lone = whole[pent[:, 0]] | whole[pent[:, 3]]
+    gain = np.where(convex & ~lone & (longest <= limit * (1 + TOL.size)), new - old, -np.inf)
     ok = gain > params.absorb_gain
     if not ok.any():
         return pieces

@@ -98,6 +98,10 @@ class PiecesParams:
     #: mean up on 28 of 36 parts, but the worst quad down on 8 (docs/graded.md, "Fewer
     #: triangles left over").
     augment_min_sj: float | None = None
+    #: A triangle joins no quadrilateral as a pentagon that would hold alone a boundary
+    #: node's whole angle above this (degrees): the quad there keeps it, between the node's
+    #: boundary midpoints, whatever the smoothing does.
+    lone_corner_max: float = 150.0
     #: Rounds in which triangles left over by the pair merge join a neighbouring
     #: quadrilateral as a pentagon (split into five quads) where that splits better ...
     absorb_rounds: int = 1
@@ -125,6 +129,12 @@ class PiecesParams:
     #: sliver a few 1e-5 wide, ``tests/test_pieces_regions.py``, needs about 5x): a boundary that
     #: still keeps segments out then is refused, not meshed for minutes.
     pairing_nodes: int = 16
+    #: A ring vertex turning at most 180 minus this (degrees) ...
+    flat_vertex: float = 160.0
+    #: ... at the end of a coarse segment under this many times the one on its other side is
+    #: the midpoint node of one segment joining the two
+    #: (:func:`~cadquad.schemes.pieces.boundary.flat_vertex_mids`; 0: never).
+    flat_short: float = 0.25
     #: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
     #: Delaunay test loses its triangles there.
     tiny_loop: float = 0.01

@@ -31,10 +31,13 @@ from cadquad.errors import (
 from cadquad.kernels import validity
 from cadquad.quadmesh import Fallback, MeshInfo, QuadMesh
 from cadquad.schemes.pieces.boundary import (
+    flat_vertex_mids,
+    half_sides,
     matched_loop,
     paired_loops,
     ring_loop,
     sharp_corners,
+    untouched,
     with_touch_points,
 )
 from cadquad.schemes.pieces.layered import mesh_layered
@@ -243,17 +246,19 @@ def mesh_region(
         first_mid = fm.n_boundary - nb  # the midpoints follow the (distinct) coarse nodes
         prefix = f"part{p}_" if n_parts > 1 else ""
         base = 0
-        for r, ((coarse, _mid), side) in enumerate(zip(loops, sides, strict=True)):
+        for r, ((coarse, mid), side) in enumerate(zip(loops, sides, strict=True)):
             m = len(coarse)
             # Boundary nodes along the ring: coarse node i, midpoint i, coarse node i + 1 ...
             ids = np.empty(2 * m, dtype=np.int64)
             ids[0::2] = node[base + np.arange(m)]
             ids[1::2] = first_mid + base + np.arange(m)
-            user_side = side_of[p][r][side]  # a touching point splits a side in two: one set
+            # Each half segment's side (half k joins ids[k] to ids[k + 1]); a touching point
+            # splits a side in two: one set.
+            user_side = side_of[p][r][half_sides(rings[r], mid, side)]
             for s in range(len(given[p][r]) - 1):
-                seg = np.flatnonzero(user_side == s)
-                lo, hi = 2 * seg[0], 2 * seg[-1] + 2
-                nodes = np.concatenate([ids, ids[:1]])[lo : hi + 1]
+                mine = user_side == s
+                lo = int(np.flatnonzero(mine & ~np.roll(mine, 1))[0])  # its first half (it may wrap)
+                nodes = np.concatenate([ids, ids])[lo : lo + int(mine.sum()) + 1]
                 name = f"side_{s}" if r == 0 else f"hole{r - 1}_side_{s}"
                 point_sets[prefix + name] = nodes + offset
             base += m
@@ -406,10 +411,12 @@ def _mesh_part(
             return None
         return fm if not check or _face_valid(fm, rings) else False
 
+    movable = untouched(rings)
     for _attempt in range(8):
         loops, sides = [], []
-        for ring, factor in zip(rings, factors, strict=True):
-            coarse, mid, side = ring_loop(ring, size, factor)
+        for ring, factor, free in zip(rings, factors, movable, strict=True):
+            division = ring_loop(ring, size, factor)
+            coarse, mid, side = flat_vertex_mids(*division, size, params.flat_vertex, params.flat_short, free)
             loops.append((coarse, mid))
             sides.append(side)
         fm = attempt(loops, sides, check=False)
