@@ -197,15 +197,18 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])
     # A graded size (a callable): the size at the pentagon's centre.
     limit = size(xy.mean(axis=1)) if callable(size) else size
+    gain = np.where(convex & (longest <= limit * (1 + TOL.size)), new - old, -np.inf)
+    ok = gain > params.absorb_gain
+    if not ok.any():
+        return pieces
+    t, q, pent, gain = t[ok], q[ok], pent[ok], gain[ok]
     # Not a pentagon holding a boundary node's whole angle where that is flat: its quad
     # there would keep the angle between the node's two boundary midpoints, which no
     # smoothing moves (a pair's merge refuses it by its scaled Jacobian). Unless the
     # triangle's corners are all on the boundary: then its own split keeps its shape too.
     boundary, at, total = _boundary_angles(pieces)
     whole = boundary & (at == 2) & (total > np.radians(params.lone_corner_max))
-    lone = (whole[pent[:, 0]] | whole[pent[:, 3]]) & ~row_all(boundary[tri[t]])
-    gain = np.where(convex & ~lone & (longest <= limit * (1 + TOL.size)), new - old, -np.inf)
-    ok = gain > params.absorb_gain
+    ok = ~((whole[pent[:, 0]] | whole[pent[:, 3]]) & ~row_all(boundary[tri[t]]))
     if not ok.any():
         return pieces
     t, q, pent, gain = t[ok], q[ok], pent[ok], gain[ok]
