@@ -358,7 +358,7 @@ def flat_vertex_mids(
     # Not where the short segment's far end has a short segment beyond too (a corner or a
     # flat vertex between two short sides): that end's own layer node already sits near,
     # and with the vertex a midpoint its quad would have two corners a hair apart
-    # (measured on tests/test_pieces_flat.py's polygons: docs/graded.md).
+    # (measured on tests/test_pieces_flat.py's polygons: docs/mapped.md).
     first_short = length <= length[nxt]
     beyond = np.where(first_short, length[prv], length[nxt[nxt]])
     crowded = beyond < short * (length + length[nxt])
