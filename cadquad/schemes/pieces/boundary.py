@@ -318,6 +318,7 @@ def flat_vertex_mids(
     size: float | Field,
     flat: float,
     short: float,
+    floor: float = 0.0,
     movable: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
     """A ring's division (:func:`ring_loop`) with each flat vertex beside a very short
@@ -362,7 +363,9 @@ def flat_vertex_mids(
     first_short = length <= length[nxt]
     beyond = np.where(first_short, length[prv], length[nxt[nxt]])
     crowded = beyond < short * (length + length[nxt])
-    cand = is_vertex & level & (lo < short * hi) & ~crowded
+    # Nor a side under ``floor`` sizes: near-duplicate vertices stay as they were (their
+    # quads' corners there come down to rounding; the pieces name such a side if they fail).
+    cand = is_vertex & level & (lo < short * hi) & ~crowded & (lo >= floor * sizes_at(size, coarse[node]))
     if not cand.any():
         return coarse, mid, side
     # Non-overlapping pairs, the shortest first: rounds of pairs shorter than both

@@ -131,10 +131,12 @@ class PiecesParams:
     pairing_nodes: int = 16
     #: A ring vertex turning at most 180 minus this (degrees) ...
     flat_vertex: float = 160.0
-    #: ... at the end of a coarse segment under this many times the one on its other side is
-    #: the midpoint node of one segment joining the two
-    #: (:func:`~cadquad.schemes.pieces.boundary.flat_vertex_mids`; 0: never).
-    flat_short: float = 0.25
+    #: ... at the end of a coarse segment under the first of these times the one on its other
+    #: side, and at least the second times the size, is the midpoint node of one segment
+    #: joining the two (:func:`~cadquad.schemes.pieces.boundary.flat_vertex_mids`; (0, 0):
+    #: never). Under 1e-3 sizes (near-duplicate vertices, ``tests/test_robust_s26.py``) the
+    #: quad at the short side's far end got a corner of sine 6e-8 or an edge 1.4 % over the size.
+    flat_short: tuple[float, float] = (0.25, 1e-3)
     #: A hole (or part) smaller across than this fraction of the size is a tiny one: Qhull's
     #: Delaunay test loses its triangles there.
     tiny_loop: float = 0.01

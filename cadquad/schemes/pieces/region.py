@@ -416,7 +416,9 @@ def _mesh_part(
         loops, sides = [], []
         for ring, factor, free in zip(rings, factors, movable, strict=True):
             division = ring_loop(ring, size, factor)
-            coarse, mid, side = flat_vertex_mids(*division, size, params.flat_vertex, params.flat_short, free)
+            coarse, mid, side = flat_vertex_mids(
+                *division, size, params.flat_vertex, *params.flat_short, free
+            )
             loops.append((coarse, mid))
             sides.append(side)
         fm = attempt(loops, sides, check=False)
