@@ -8,7 +8,9 @@ coarse, keeps the one whose quads are best and refines only that one.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import itertools
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,7 +18,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.kernels.validity import strictly_convex
-from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
+from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, relaxes, with_divisions
 from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
 __all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
@@ -65,11 +67,12 @@ TRANSITION_MIN_SJ = 0.5
 VERTEX_BLOCK_MIN_SJ = (0.65, 0.9)
 
 
-def _floor(lay: Layout) -> tuple[float, float]:
-    """The least worst and mean scaled Jacobian ``lay`` may have: none unless a rescue."""
+def _floor(lay: Layout, relaxed: bool = False) -> tuple[float, float]:
+    """The least worst and mean scaled Jacobian ``lay`` may have: none unless a rescue
+    (``relaxed``: as it will be with transition patches)."""
     if lay.name.startswith("block@vertices"):  # with templates too: the stricter floor
         return VERTEX_BLOCK_MIN_SJ
-    return (TRANSITION_MIN_SJ, 0.0) if lay.thresholds else (0.0, 0.0)
+    return (TRANSITION_MIN_SJ, 0.0) if relaxed or lay.thresholds else (0.0, 0.0)
 
 
 def _meets(lay: Layout, worst: float, mean: float) -> bool:
@@ -157,6 +160,133 @@ def _valid(xy: NDArray[np.float64], area: float) -> bool:
     return abs(total - area) <= TOL.layout_area * area
 
 
+@dataclass
+class _Candidate:
+    """A coarse layout to score: its index, whether its transition patches are still to be
+    assigned (``relax``), whether it is a tied layout (``plain``, not a rescue), and
+    ``reach``: above any worst scaled Jacobian its grid can have."""
+
+    i: int
+    lay: Layout
+    relax: bool
+    plain: bool
+    reach: float
+
+
+class _Search:
+    """The layout search's bookkeeping: the fine layouts (``pending``: those over the cap
+    whose transition patches are not assigned yet), the coarse candidates, and what the
+    cap refused (``too_fine``; :meth:`least` the fewest quads it refused)."""
+
+    def __init__(
+        self, fine: list[Layout | None] | None, pending: list[int], h: float, coarse: float, cap: float | None
+    ) -> None:
+        self.fine, self.pending, self.h, self.coarse, self.cap = fine, pending, h, coarse, cap
+        self.candidates: list[_Candidate] = []
+        self.too_fine = 0
+        self.refused: dict[int, int] = {}  # coarse layout -> its quads, where the cap refused it
+        self.later: list[tuple[int, Layout, bool]] = []  # coarse layouts of pending fine ones
+
+    def fine_layout(self, i: int) -> Layout | None:
+        """Fine layout ``i``, with its transition patches when it is over the cap."""
+        if i in self.pending:
+            relax_layout(self.fine[i], self.h)
+            self.pending.remove(i)
+        return self.fine[i]
+
+    def over(self, i: int) -> bool:
+        """Whether fine layout ``i`` needs more quads than the cap (or does not apply)."""
+        if self.fine is None or self.cap is None:
+            return False
+        lay = self.fine_layout(i)
+        return lay is None or layout_counts(lay)[1] > self.cap
+
+    def consider(self, i: int, lay: Layout, partition: bool) -> None:
+        """Coarse layout ``i``: a candidate, or refused by the cap (too many quads at h or even
+        coarse); that of a pending fine layout later (:meth:`settle`): never a tied one."""
+        if i in self.pending:
+            self.later.append((i, lay, partition))
+            return
+        fine = None if self.fine is None else self.fine[i]
+        relax = fine is not None and bool(fine.thresholds)
+        if relax and (self.over(i) or (self.cap is not None and layout_counts(lay)[1] > self.cap)):
+            relax_layout(lay, self.coarse)  # judged as it will be built (its counts decide the cap)
+            relax = False
+        # (Else its transition patches wait until it is scored: they never add quads, so it
+        # stays under the cap, and a rescue is scored only when no tied layout is valid.)
+        if self.over(i) or (self.cap is not None and layout_counts(lay)[1] > self.cap):
+            self.too_fine += 1
+            self.refused[i] = layout_counts(lay)[1]
+            return
+        plain = not partition or fine is None or not any(_floor(fine))
+        self.candidates.append(_Candidate(i, lay, relax, plain, _reach(lay, relax)))
+
+    def settle(self) -> None:
+        """Every pending fine layout relaxed, and its coarse layout considered."""
+        for i in list(self.pending):
+            self.fine_layout(i)
+        later, self.later = self.later, []
+        for i, lay, partition in later:
+            self.consider(i, lay, partition)
+
+    def least(self) -> int:
+        """The fewest quads of a fine layout over the cap, else of the first coarse one
+        refused (after :meth:`settle`)."""
+        over = [
+            layout_counts(lay)[1] for i, lay in enumerate(self.fine or []) if lay is not None and self.over(i)
+        ]
+        return min(over, default=0) or next((self.refused[i] for i in sorted(self.refused)), 0)
+
+
+def _reach(lay: Layout, relax: bool) -> float:
+    """Above the worst scaled Jacobian of ``refine_layout(lay)``, from the layout alone.
+
+    In a patch with opposite counts equal, the quad at each patch corner has its corner
+    there with its two edges along the first segments of the patch's two sides there
+    (the sides' first nodes lie on them): the grid's worst is at most the least sine of
+    those corners, up to the rounding of those nodes (allowed for, with the 1e-9 of the
+    scores' rounding, by a margin). Transition patches (or ``relax``: some may come) and
+    degenerate first segments give no bound (inf)."""
+    if relax or lay.thresholds:
+        return np.inf
+    heads, tails = [], []
+    for a, b, c, d in lay.patches:  # a loop over patches
+        if lay.divisions(a, b) != lay.divisions(d, c) or lay.divisions(b, c) != lay.divisions(a, d):
+            return np.inf  # (a transition patch's grid: templates)
+        for at, one, other in ((a, b, d), (b, c, a), (c, d, b), (d, a, c)):
+            heads.append(lay.polyline(at, one)[:2])
+            tails.append(lay.polyline(at, other)[:2])
+    u, w = np.diff(np.array(heads), axis=1)[:, 0], np.diff(np.array(tails), axis=1)[:, 0]
+    lu, lw = np.hypot(u[:, 0], u[:, 1]), np.hypot(w[:, 0], w[:, 1])
+    shortest = float(np.minimum(lu, lw).min())
+    if not shortest > 0.0:
+        return np.inf
+    sine = np.abs(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]) / (lu * lw)
+    reach = float(np.abs(np.array(lay.corners)).max())
+    return float(sine.min()) + 1e-8 + 1e3 * np.finfo(np.float64).eps * reach / shortest
+
+
+def _best_first(
+    candidates: list[_Candidate], evaluate: Callable[[_Candidate], tuple[float, float, int] | None]
+) -> Iterator[tuple[tuple[float, float, int], int]]:
+    """The valid candidates' ``(score, index)`` in the order of their scores sorted highest
+    first (equal scores: the lower index first), scoring a candidate (``evaluate``: its
+    score, None when its grid is invalid) only once its :attr:`_Candidate.reach` could
+    place it before the best scored so far: the losers' grids are never built."""
+    pending = sorted(candidates, key=lambda c: (-c.reach, c.i))
+    done: list[tuple[tuple[float, float, int], int]] = []
+    while pending or done:
+        top = max(done, key=lambda c: (c[0], -c[1])) if done else None
+        if pending and (top is None or pending[0].reach >= top[0][0]):
+            c = pending.pop(0)
+            score = evaluate(c)
+            if score is not None:
+                done.append((score, c.i))
+            continue
+        done.remove(top)
+        yield top
+
+
 def mapped_mesh(
     v: NDArray[np.float64],
     points: list[NDArray[np.float64]],
@@ -202,58 +332,66 @@ def mapped_mesh(
             lay = only[choice["layout"]] = lay.untransitioned()  # chosen tied: stays tied
         if lay is not None and (max_quads is None or layout_counts(lay)[1] <= max_quads):
             fine = only
+    pending: list[int] = []
     if n is None and fine is None:
-        fine = build(h, None, relax_over)
-    over = [False] * (len(fine) if fine is not None else 64)
-    if fine is not None and max_quads is not None:
-        over = [lay is None or layout_counts(lay)[1] > max_quads for lay in fine]
+        # Those over the cap get their transition patches (as layouts() would give them)
+        # only when needed, where that makes them rescues (over the cap still, or on a
+        # floor): never tied candidates, which are chosen first.
+        fine = build(h, None)
+        for i, lay in enumerate(fine):
+            if lay is not None and relaxes(lay, relax_over):
+                if RESCUE_ONLY and any(_floor(lay, relaxed=True)):
+                    pending.append(i)
+                else:
+                    relax_layout(lay, h)
+    search = _Search(fine, pending, h, coarse, max_quads)
     scored: list[tuple[tuple[float, float, int], int]] = []
-    kept = choice is not None and "layout" in choice and not over[choice["layout"]]
-    if kept and RESCUE_ONLY and fine is not None:  # chosen tied, it cannot come back with templates
-        kept = bool(fine[choice["layout"]].thresholds) <= bool(choice.get("transitions"))
-    if kept:
-        scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
-    too_fine = 0
-    # The fewest quads of a layout over the cap (what the caller's fallback message names).
-    least = min(
-        (layout_counts(lay)[1] for lay, o in zip(fine or [], over, strict=False) if o and lay is not None),
-        default=0,
-    )
+    if choice is not None and "layout" in choice and not search.over(choice["layout"]):
+        # Chosen tied, it cannot come back with templates.
+        if not (RESCUE_ONLY and fine is not None) or bool(
+            search.fine_layout(choice["layout"]).thresholds
+        ) <= bool(choice.get("transitions")):
+            scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     remembered = bool(scored)
+    partition = RESCUE_ONLY and fine is not None and not remembered
     for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
-        if lay is None:
-            continue
-        if fine is not None and fine[i] is not None and fine[i].thresholds:
-            relax_layout(lay, coarse)  # judged as it will be built
-        else:
-            lay = lay.untransitioned()
-        if over[i] or (max_quads is not None and layout_counts(lay)[1] > max_quads):
-            too_fine += 1  # too many quads at h (or even coarse)
-            least = least or layout_counts(lay)[1]
-            continue
-        pts, quads = refine_layout(lay)
+        if lay is not None:
+            search.consider(i, lay, partition)
+
+    def evaluate(c: _Candidate) -> tuple[float, float, int] | None:
+        if c.relax:
+            relax_layout(c.lay, coarse)  # judged as it will be built
+        pts, quads = refine_layout(c.lay)
         xy = pts[quads]
         if not _valid(xy, area):
-            continue
+            return None
         sj = scaled_jacobian(xy)
         # Best worst element, then best mean, then fewest quads (ties within 1e-9).
-        scored.append(((round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads)), i))
-    if RESCUE_ONLY and fine is not None and not remembered:
+        return (round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads))
+
+    # The candidates best first, as sorting every one's score would give (ties: the lower
+    # index first), each scored only when its bound could put it next.
+    order = iter(scored) if remembered else _best_first([c for c in search.candidates if c.plain], evaluate)
+    first = next(order, None)
+    if first is None and partition:
         # Transition patches and the block at vertices only rescue: candidates with them count
         # when no tied layout is one (a polygon meshed mapped before keeps its mesh), and only
         # on their floor (TRANSITION_MIN_SJ, VERTEX_BLOCK_MIN_SJ) coarse: else the pieces do better.
-        plain = [c for c in scored if fine[c[1]] is None or not any(_floor(fine[c[1]]))]
-        rescue = [c for c in scored if c not in plain and _meets(fine[c[1]], c[0][0], c[0][1])]
-        too_fine += len(scored) - len(plain) - len(rescue) if not plain else 0
-        scored = plain or rescue
-    if not scored:
-        if too_fine:
-            raise LayoutTooFine(least)  # every layout needs more than max_quads
+        search.settle()
+        valid = [(s, c.i) for c in search.candidates if not c.plain and (s := evaluate(c)) is not None]
+        rescue = [(s, i) for s, i in valid if _meets(fine[i], s[0], s[1])]
+        search.too_fine += len(valid) - len(rescue)
+        order = iter(sorted(rescue, key=lambda c: c[0], reverse=True))
+        first = next(order, None)
+    if first is None:
+        search.settle()
+        if search.too_fine:
+            raise LayoutTooFine(search.least())  # every layout needs more than max_quads
         return None
     lays = fine if fine is not None else build(h, n)
     # The best first; one that turns invalid refined (rare: a fold the coarse grid missed)
     # gives way to the next.
-    for _score, i in sorted(scored, key=lambda c: c[0], reverse=True):
+    for _score, i in itertools.chain([first], order):
         chosen = lays[i]
         if chosen is None:
             continue
@@ -270,8 +408,9 @@ def mapped_mesh(
     else:  # every candidate under the cap folds refined: the cap's fallback, if it refused any
         if choice is not None and choice.pop("layout", None) is not None:  # remembered: choose afresh
             return mapped_mesh(v, points, h, n, choice, budget, max_quads)
-        if too_fine:
-            raise LayoutTooFine(least)
+        search.settle()
+        if search.too_fine:
+            raise LayoutTooFine(search.least())
         return None
     if choice is not None:
         choice["layout"] = i
