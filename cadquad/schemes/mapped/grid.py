@@ -185,7 +185,7 @@ class _Search:
         self.candidates: list[_Candidate] = []
         self.too_fine = 0
         self.refused: dict[int, int] = {}  # coarse layout -> its quads, where the cap refused it
-        self.later: list[tuple[int, Layout, bool]] = []  # coarse layouts of pending fine ones
+        self.later: list[tuple[int, bool]] = []  # coarse layouts of pending fine ones, not built yet
 
     def fine_layout(self, i: int) -> Layout | None:
         """Fine layout ``i``, with its transition patches when it is over the cap."""
@@ -203,10 +203,7 @@ class _Search:
 
     def consider(self, i: int, lay: Layout, partition: bool) -> None:
         """Coarse layout ``i``: a candidate, or refused by the cap (too many quads at h or even
-        coarse); that of a pending fine layout later (:meth:`settle`): never a tied one."""
-        if i in self.pending:
-            self.later.append((i, lay, partition))
-            return
+        coarse)."""
         fine = None if self.fine is None else self.fine[i]
         relax = fine is not None and bool(fine.thresholds)
         if relax and (self.over(i) or (self.cap is not None and layout_counts(lay)[1] > self.cap)):
@@ -221,13 +218,17 @@ class _Search:
         plain = not partition or fine is None or not any(_floor(fine))
         self.candidates.append(_Candidate(i, lay, relax, plain, _reach(lay, relax)))
 
-    def settle(self) -> None:
-        """Every pending fine layout relaxed, and its coarse layout considered."""
+    def settle(self, build: Callable[[list[int]], list[Layout | None]]) -> None:
+        """Every pending fine layout relaxed, and its coarse layout (``build``: those of
+        the indices given) considered."""
         for i in list(self.pending):
             self.fine_layout(i)
         later, self.later = self.later, []
-        for i, lay, partition in later:
-            self.consider(i, lay, partition)
+        if later:
+            lays = build([i for i, _ in later])
+            for i, partition in later:
+                if lays[i] is not None:
+                    self.consider(i, lays[i], partition)
 
     def least(self) -> int:
         """The fewest quads of a fine layout over the cap, else of the first coarse one
@@ -314,8 +315,12 @@ def mapped_mesh(
     # the rescue-only rule); the coarse ones only where their fine one has them.
     relax_over = (np.inf if max_quads is None else max_quads) if RESCUE_ONLY else 0.0
 
-    def build(size: float, divisions: int | None, relax: float | None = None) -> list[Layout | None]:
-        lays: list[Layout | None] = list(layouts(v, points, size, sized=divisions is None, relax_over=relax))
+    def build(
+        size: float, divisions: int | None, relax: float | None = None, only: list[int] | None = None
+    ) -> list[Layout | None]:
+        lays: list[Layout | None] = list(
+            layouts(v, points, size, sized=divisions is None, only=only, relax_over=relax)
+        )
         if divisions is not None:
             lays = [None if lay is None else with_divisions(lay, divisions) for lay in lays]
         return lays
@@ -354,9 +359,20 @@ def mapped_mesh(
             scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     remembered = bool(scored)
     partition = RESCUE_ONLY and fine is not None and not remembered
-    for i, lay in enumerate([] if scored else build(coarse, None if n is None else min(n, 8))):
-        if lay is not None:
-            search.consider(i, lay, partition)
+    coarse_n = None if n is None else min(n, 8)
+    if not scored:
+        # The coarse layouts of pending fine ones (never tied candidates) are built when needed.
+        built = build(
+            coarse, coarse_n, only=None if fine is None else [i for i in range(len(fine)) if i not in pending]
+        )
+        for i, lay in enumerate(built):
+            if i in pending:
+                search.later.append((i, partition))
+            elif lay is not None:
+                search.consider(i, lay, partition)
+
+    def later(only: list[int]) -> list[Layout | None]:
+        return build(coarse, coarse_n, only=only)
 
     def evaluate(c: _Candidate) -> tuple[float, float, int] | None:
         if c.relax:
@@ -377,14 +393,14 @@ def mapped_mesh(
         # Transition patches and the block at vertices only rescue: candidates with them count
         # when no tied layout is one (a polygon meshed mapped before keeps its mesh), and only
         # on their floor (TRANSITION_MIN_SJ, VERTEX_BLOCK_MIN_SJ) coarse: else the pieces do better.
-        search.settle()
+        search.settle(later)
         valid = [(s, c.i) for c in search.candidates if not c.plain and (s := evaluate(c)) is not None]
         rescue = [(s, i) for s, i in valid if _meets(fine[i], s[0], s[1])]
         search.too_fine += len(valid) - len(rescue)
         order = iter(sorted(rescue, key=lambda c: c[0], reverse=True))
         first = next(order, None)
     if first is None:
-        search.settle()
+        search.settle(later)
         if search.too_fine:
             raise LayoutTooFine(search.least())  # every layout needs more than max_quads
         return None
@@ -408,7 +424,7 @@ def mapped_mesh(
     else:  # every candidate under the cap folds refined: the cap's fallback, if it refused any
         if choice is not None and choice.pop("layout", None) is not None:  # remembered: choose afresh
             return mapped_mesh(v, points, h, n, choice, budget, max_quads)
-        search.settle()
+        search.settle(later)
         if search.too_fine:
             raise LayoutTooFine(search.least())
         return None

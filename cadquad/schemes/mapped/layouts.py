@@ -24,7 +24,7 @@ one whose quads are best (after smoothing) is kept:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, replace
 from functools import partial
 
@@ -520,7 +520,7 @@ def layouts(
     points: list[NDArray[np.float64]],
     h: float,
     sized: bool = False,
-    only: int | None = None,
+    only: int | Collection[int] | None = None,
     relax_over: float | None = None,
 ) -> list[Layout | None]:
     """Every applicable layout of the convex CCW polygon ``v`` for element size ``h``:
@@ -531,7 +531,7 @@ def layouts(
     :func:`with_divisions`), so the kites' split points may move to suit them.
     ``relax_over``: a sized layout needing more quads than that gets its counts again with
     transition patches allowed (:func:`relax_layout`; None: never).
-    ``only``: build that one of the list alone (the others None; the list is the same
+    ``only``: build that one of the list alone, or those (the others None; the list is the same
     length, which layouts apply is known before any is built)."""
     angles, _ = interior_angles(v)
     ch = Chains(v)
@@ -556,7 +556,8 @@ def layouts(
             makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=True, inner=0.7))
     if sized and (at := vertex_corners(v, angles)) is not None:  # last: the others keep their index
         makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=False, at=at))
-    out = [make() if only is None or i == only else None for i, make in enumerate(makers)]
+    wanted = range(len(makers)) if only is None else {only} if isinstance(only, int) else set(only)
+    out = [make() if i in wanted else None for i, make in enumerate(makers)]
     for lay in out:
         if lay is not None:
             lay.h = h
