@@ -171,28 +171,65 @@ class _Candidate:
     relax: bool
     plain: bool
     reach: float
+    checked: bool = True
 
 
 class _Search:
-    """The layout search's bookkeeping: the fine layouts (``pending``: those over the cap
-    whose transition patches are not assigned yet), the coarse candidates, and what the
-    cap refused (``too_fine``; :meth:`least` the fewest quads it refused)."""
+    """The layout search's bookkeeping: the fine layouts (``unbuilt``: not made yet;
+    ``pending``: over the cap, their transition patches not assigned yet), the coarse
+    candidates, and what the cap refused (``too_fine``; :meth:`least` the fewest quads).
+
+    ``make(size, only)``: the layouts of those indices at that size; ``fresh``: the fine
+    layouts given are as made, without transition patches (else as :func:`layouts` gave them)."""
 
     def __init__(
-        self, fine: list[Layout | None] | None, pending: list[int], h: float, coarse: float, cap: float | None
+        self,
+        fine: list[Layout | None] | None,
+        unbuilt: set[int],
+        h: float,
+        coarse: float,
+        cap: float | None,
+        relax_over: float,
+        make: Callable[[float, list[int]], list[Layout | None]],
+        fresh: bool,
     ) -> None:
-        self.fine, self.pending, self.h, self.coarse, self.cap = fine, pending, h, coarse, cap
+        self.fine, self.unbuilt, self.h, self.coarse, self.cap = fine, unbuilt, h, coarse, cap
+        self.relax_over, self.make = relax_over, make
+        self.pending: list[int] = []
         self.candidates: list[_Candidate] = []
         self.too_fine = 0
         self.refused: dict[int, int] = {}  # coarse layout -> its quads, where the cap refused it
-        self.later: list[tuple[int, bool]] = []  # coarse layouts of pending fine ones, not built yet
+        self.later: list[tuple[int, Layout | None]] = []  # considered once the fine ones settle
+        for i in range(len(fine or [])) if fresh else ():
+            if i not in unbuilt:
+                self._classify(i)
+
+    def made(self, i: int) -> Layout | None:
+        """Fine layout ``i``, made if not yet."""
+        if i in self.unbuilt:
+            self.fine[i] = self.make(self.h, [i])[i]
+            self.unbuilt.discard(i)
+            self._classify(i)
+        return self.fine[i]
+
+    def _classify(self, i: int) -> None:
+        """Fine layout ``i`` over the cap gets its transition patches (as :func:`layouts`
+        would give them) only when needed, where that makes it a rescue (over the cap
+        still, or on a floor): never a tied candidate, which are chosen first."""
+        lay = self.fine[i]
+        if lay is not None and relaxes(lay, self.relax_over):
+            if RESCUE_ONLY and any(_floor(lay, relaxed=True)):
+                self.pending.append(i)
+            else:
+                relax_layout(lay, self.h)
 
     def fine_layout(self, i: int) -> Layout | None:
         """Fine layout ``i``, with its transition patches when it is over the cap."""
+        lay = self.made(i)
         if i in self.pending:
-            relax_layout(self.fine[i], self.h)
+            relax_layout(lay, self.h)
             self.pending.remove(i)
-        return self.fine[i]
+        return lay
 
     def over(self, i: int) -> bool:
         """Whether fine layout ``i`` needs more quads than the cap (or does not apply)."""
@@ -204,7 +241,7 @@ class _Search:
     def consider(self, i: int, lay: Layout, partition: bool) -> None:
         """Coarse layout ``i``: a candidate, or refused by the cap (too many quads at h or even
         coarse)."""
-        fine = None if self.fine is None else self.fine[i]
+        fine = None if self.fine is None else self.fine_layout(i)
         relax = fine is not None and bool(fine.thresholds)
         if relax and (self.over(i) or (self.cap is not None and layout_counts(lay)[1] > self.cap)):
             relax_layout(lay, self.coarse)  # judged as it will be built (its counts decide the cap)
@@ -218,17 +255,50 @@ class _Search:
         plain = not partition or fine is None or not any(_floor(fine))
         self.candidates.append(_Candidate(i, lay, relax, plain, _reach(lay, relax)))
 
-    def settle(self, build: Callable[[list[int]], list[Layout | None]]) -> None:
-        """Every pending fine layout relaxed, and its coarse layout (``build``: those of
-        the indices given) considered."""
+    def provisional(self, i: int, lay: Layout, partition: bool) -> None:
+        """Coarse layout ``i`` as a candidate before its fine layout is made: as
+        :meth:`consider` takes it when that is tied and under the cap (:meth:`checked`
+        says whether it is); else later."""
+        if self.cap is not None and layout_counts(lay)[1] > self.cap:
+            self.later.append((i, lay))
+            return
+        plain = not partition or not any(_floor(lay))
+        self.candidates.append(_Candidate(i, lay, False, plain, _reach(lay, False), checked=False))
+
+    def checked(self, c: _Candidate) -> bool:
+        """Whether candidate ``c`` stands once its fine layout is made: not over the cap and
+        tied (else it is taken as :meth:`consider` takes it, later)."""
+        if c.checked:
+            return True
+        c.checked = True
+        self.made(c.i)
+        if c.i in self.pending or (self.fine[c.i] is not None and self.fine[c.i].thresholds):
+            self.candidates.remove(c)
+            self.later.append((c.i, c.lay))
+            return False
+        if self.over(c.i):
+            self.candidates.remove(c)
+            self.too_fine += 1
+            self.refused[c.i] = layout_counts(c.lay)[1]
+            return False
+        return True
+
+    def settle(self, partition: bool) -> None:
+        """Every fine layout made and relaxed where pending, every candidate checked, and the
+        coarse layouts left for later (made now where not yet) considered."""
+        for c in list(self.candidates):
+            self.checked(c)
+        for i in sorted(self.unbuilt):
+            self.made(i)
         for i in list(self.pending):
             self.fine_layout(i)
         later, self.later = self.later, []
-        if later:
-            lays = build([i for i, _ in later])
-            for i, partition in later:
-                if lays[i] is not None:
-                    self.consider(i, lays[i], partition)
+        todo = [i for i, lay in later if lay is None]
+        lays = self.make(self.coarse, todo) if todo else []
+        for i, lay in later:
+            lay = lays[i] if lay is None else lay
+            if lay is not None:
+                self.consider(i, lay, partition)
 
     def least(self) -> int:
         """The fewest quads of a fine layout over the cap, else of the first coarse one
@@ -337,19 +407,20 @@ def mapped_mesh(
             lay = only[choice["layout"]] = lay.untransitioned()  # chosen tied: stays tied
         if lay is not None and (max_quads is None or layout_counts(lay)[1] <= max_quads):
             fine = only
-    pending: list[int] = []
-    if n is None and fine is None:
-        # Those over the cap get their transition patches (as layouts() would give them)
-        # only when needed, where that makes them rescues (over the cap still, or on a
-        # floor): never tied candidates, which are chosen first.
-        fine = build(h, None)
-        for i, lay in enumerate(fine):
-            if lay is not None and relaxes(lay, relax_over):
-                if RESCUE_ONLY and any(_floor(lay, relaxed=True)):
-                    pending.append(i)
-                else:
-                    relax_layout(lay, h)
-    search = _Search(fine, pending, h, coarse, max_quads)
+
+    def make(size: float, only: list[int]) -> list[Layout | None]:
+        return build(size, None if n is None else min(n, 8), only=only)
+
+    # The first call: the fine layouts made only when a coarse one could win (its bound
+    # above the best scored), or to rescue; all at once where a relaxed one can be a tied
+    # candidate (module constants for comparisons) or a layout is remembered.
+    unbuilt: set[int] = set()
+    fresh = n is None and fine is None
+    if fresh:
+        lazy = RESCUE_ONLY and TRANSITION_MIN_SJ > 0 and any(VERTEX_BLOCK_MIN_SJ)
+        fine = build(h, None, only=[] if lazy else None)
+        unbuilt = set(range(len(fine))) if lazy else set()
+    search = _Search(fine, unbuilt, h, coarse, max_quads, relax_over, make, fresh)
     scored: list[tuple[tuple[float, float, int], int]] = []
     if choice is not None and "layout" in choice and not search.over(choice["layout"]):
         # Chosen tied, it cannot come back with templates.
@@ -359,22 +430,23 @@ def mapped_mesh(
             scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     remembered = bool(scored)
     partition = RESCUE_ONLY and fine is not None and not remembered
-    coarse_n = None if n is None else min(n, 8)
     if not scored:
-        # The coarse layouts of pending fine ones (never tied candidates) are built when needed.
-        built = build(
-            coarse, coarse_n, only=None if fine is None else [i for i in range(len(fine)) if i not in pending]
-        )
-        for i, lay in enumerate(built):
-            if i in pending:
-                search.later.append((i, partition))
-            elif lay is not None:
-                search.consider(i, lay, partition)
-
-    def later(only: list[int]) -> list[Layout | None]:
-        return build(coarse, coarse_n, only=only)
+        if unbuilt:
+            for i, lay in enumerate(build(coarse, None)):
+                if lay is not None:
+                    search.provisional(i, lay, partition)
+        else:  # the coarse layouts of pending fine ones (never tied candidates) when needed
+            pending = search.pending
+            only = None if fine is None else [i for i in range(len(fine)) if i not in pending]
+            for i, lay in enumerate(build(coarse, None if n is None else min(n, 8), only=only)):
+                if i in pending:
+                    search.later.append((i, None))
+                elif lay is not None:
+                    search.consider(i, lay, partition)
 
     def evaluate(c: _Candidate) -> tuple[float, float, int] | None:
+        if not search.checked(c):
+            return None  # over the cap, or a rescue: not a tied candidate after all
         if c.relax:
             relax_layout(c.lay, coarse)  # judged as it will be built
         pts, quads = refine_layout(c.lay)
@@ -393,14 +465,14 @@ def mapped_mesh(
         # Transition patches and the block at vertices only rescue: candidates with them count
         # when no tied layout is one (a polygon meshed mapped before keeps its mesh), and only
         # on their floor (TRANSITION_MIN_SJ, VERTEX_BLOCK_MIN_SJ) coarse: else the pieces do better.
-        search.settle(later)
+        search.settle(partition)
         valid = [(s, c.i) for c in search.candidates if not c.plain and (s := evaluate(c)) is not None]
         rescue = [(s, i) for s, i in valid if _meets(fine[i], s[0], s[1])]
         search.too_fine += len(valid) - len(rescue)
         order = iter(sorted(rescue, key=lambda c: c[0], reverse=True))
         first = next(order, None)
     if first is None:
-        search.settle(later)
+        search.settle(partition)
         if search.too_fine:
             raise LayoutTooFine(search.least())  # every layout needs more than max_quads
         return None
@@ -424,7 +496,7 @@ def mapped_mesh(
     else:  # every candidate under the cap folds refined: the cap's fallback, if it refused any
         if choice is not None and choice.pop("layout", None) is not None:  # remembered: choose afresh
             return mapped_mesh(v, points, h, n, choice, budget, max_quads)
-        search.settle(later)
+        search.settle(partition)
         if search.too_fine:
             raise LayoutTooFine(search.least())
         return None
