@@ -27,6 +27,8 @@ Run from the repository root (the machine may be shared: times are noisy, read r
     python benchmarks/mapped_vs_blossom.py --random 40 --gmsh --list
     python benchmarks/mapped_vs_blossom.py --smoothing        # what smoothing buys, its cost
     python benchmarks/mapped_vs_blossom.py --random 0 --layouts   # the layout search's CPU time
+    python benchmarks/mapped_vs_blossom.py --random 40 --generation --times-save a.json  # one tree,
+    python benchmarks/mapped_vs_blossom.py --random 40 --generation --times-against a.json  # the other
     python benchmarks/mapped_vs_blossom.py --no-transitions   # before transition patches
     python benchmarks/mapped_vs_blossom.py --gmsh --limit-gmsh 60   # Blossom on 60 random polygons
     python benchmarks/mapped_vs_blossom.py --save before.json     # on the old code, then on the new:
@@ -467,6 +469,52 @@ def layout_times(names: list[str], target: int = 3000, repeats: int = 10) -> lis
     return lines
 
 
+def generation_times(ds: list[Domain], target: int = 3000, repeats: int = 5) -> dict[str, list]:
+    """CPU time (best of ``repeats``) of ``cadquad.mesh(v, size=h)`` unsmoothed (generation) and
+    smoothed, at about ``target`` quads, per domain (each model once): name -> [gen, whole, quads, scheme]."""
+    out: dict[str, list] = {}
+    for d in ds:
+        name = d.name.split("@")[0]
+        if name in out:
+            continue
+        h = math.sqrt(polygon_area(d.vertices) / (target / 1.3))
+        row: list = []
+        for smooth in (False, True):
+            best = math.inf
+            for _ in range(repeats):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    c0 = time.process_time()
+                    m = cadquad.mesh(d.vertices, size=h, smooth=smooth)
+                    best = min(best, time.process_time() - c0)
+            row.append(best)
+        out[name] = [*row, len(m.quads), m.scheme]
+    return out
+
+
+def generation_lines(now: dict[str, list], then: dict[str, list] | None) -> list[str]:
+    lines = [f"== generation at ~3k quads, CPU best of 5 (cadquad at {Path(cadquad.__file__).parent})"]
+    for label, keep in (("models", lambda k: "-" not in k), ("random", lambda k: "-" in k)):
+        for scheme in ("mapped", "pieces"):
+            keys = [k for k, r in now.items() if keep(k) and r[3] == scheme]
+            if not keys:
+                continue
+            gen, whole = (sum(now[k][j] for k in keys) for j in (0, 1))
+            line = f"{label} meshed {scheme} ({len(keys)}): generation {gen:.3f}s, whole call {whole:.3f}s"
+            both = [k for k in keys if then and k in then and then[k][2:] == now[k][2:]]
+            if both:
+                g0, w0 = (sum(then[k][j] for k in both) for j in (0, 1))
+                g1, w1 = (sum(now[k][j] for k in both) for j in (0, 1))
+                r = sorted(then[k][0] / now[k][0] for k in both)
+                line += (
+                    f"; against the saved run on {len(both)} alike: generation {g0:.3f}s -> {g1:.3f}s "
+                    f"({g0 / g1:.2f}x, per domain {r[0]:.2f}-{r[-1]:.2f}x, median {r[len(r) // 2]:.2f}x), "
+                    f"whole {w0:.3f}s -> {w1:.3f}s ({w0 / w1:.2f}x)"
+                )
+            lines.append(line)
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--random", type=int, default=300, help="random convex polygons (default 300)")
@@ -478,6 +526,9 @@ def main(argv: list[str] | None = None) -> int:
         "--smoothing", action="store_true", help="what smoothing buys the mapped meshes, and its cost"
     )
     ap.add_argument("--layouts", action="store_true", help="CPU time of the layout search at 3k quads")
+    ap.add_argument("--generation", action="store_true", help="CPU time of every domain's call at 3k quads")
+    ap.add_argument("--times-save", type=Path, help="write --generation's times to this JSON file")
+    ap.add_argument("--times-against", type=Path, help="--generation's times against a --times-save file")
     ap.add_argument(
         "--no-transitions",
         action="store_true",
@@ -537,6 +588,12 @@ def main(argv: list[str] | None = None) -> int:
         print("\n".join(smoothing(ds)))
     if args.layouts:
         print("\n".join(layout_times(["p5_case09_eight_sided", "p5_case05_six_sided"])))
+    if args.generation:
+        now = generation_times(ds)
+        then = json.loads(args.times_against.read_text()) if args.times_against else None
+        print("\n".join(generation_lines(now, then)))
+        if args.times_save:
+            args.times_save.write_text(json.dumps(now))
     if args.speed:
         print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], tuple(args.targets), b)))
     if b is not None:

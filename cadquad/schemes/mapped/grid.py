@@ -286,10 +286,14 @@ class _Search:
     def settle(self, partition: bool) -> None:
         """Every fine layout made and relaxed where pending, every candidate checked, and the
         coarse layouts left for later (made now where not yet) considered."""
+        if self.unbuilt:  # the rest in one call (each call's per-polygon work once)
+            lays = self.make(self.h, sorted(self.unbuilt))
+            for i in sorted(self.unbuilt):
+                self.fine[i] = lays[i]
+                self._classify(i)
+            self.unbuilt.clear()
         for c in list(self.candidates):
             self.checked(c)
-        for i in sorted(self.unbuilt):
-            self.made(i)
         for i in list(self.pending):
             self.fine_layout(i)
         later, self.later = self.later, []
