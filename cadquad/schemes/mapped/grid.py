@@ -18,7 +18,8 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.kernels.validity import strictly_convex
-from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, relaxes, with_divisions
+from cadquad.schemes.mapped import layouts as _layouts
+from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
 from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
 __all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
@@ -79,6 +80,12 @@ def _meets(lay: Layout, worst: float, mean: float) -> bool:
     """Whether a grid of ``lay`` with that worst and mean scaled Jacobian is on its floor."""
     least, least_mean = _floor(lay)
     return worst >= least and mean >= least_mean
+
+
+def relaxes(lay: Layout, relax_over: float) -> bool:
+    """Whether :func:`~cadquad.schemes.mapped.layouts.layouts` gives the sized layout ``lay``
+    transition patches for ``relax_over``: it needs more quads than that."""
+    return _layouts.TRANSITIONS and layout_counts(lay)[1] > relax_over
 
 
 class LayoutTooFine(Exception):

@@ -38,7 +38,7 @@ from cadquad.schemes.mapped.intervals import assign, needed, relaxed
 from cadquad.schemes.mapped.kites import Chains, KiteCounts, kite_counts, widest
 from cadquad.schemes.mapped.transition import CARRY_SMALLER, patch_counts
 
-__all__ = ["Layout", "layouts", "with_divisions", "relax_layout", "relaxes", "FLAT_ANGLE"]
+__all__ = ["Layout", "layouts", "with_divisions", "relax_layout", "FLAT_ANGLE"]
 
 FLAT_ANGLE = 150.0  # degrees: vertices at least this flat sit inside a chain
 
@@ -561,8 +561,8 @@ def layouts(
     for lay in out:
         if lay is not None:
             lay.h = h
-            if sized and relaxes(lay, relax_over):
-                relax_layout(lay, h)
+            if sized and TRANSITIONS and relax_over is not None and _quads(lay) > relax_over:
+                relax_layout(lay, h)  # (grid.py's _relaxes says the same of a layout made unrelaxed)
     return out
 
 
@@ -570,12 +570,6 @@ def layouts(
 #: :mod:`~cadquad.schemes.mapped.transition`) where that saves quads. False: every
 #: patch's opposite counts equal, as before the templates (for comparisons).
 TRANSITIONS = True
-
-
-def relaxes(lay: Layout, relax_over: float | None) -> bool:
-    """Whether :func:`layouts` gives the sized layout ``lay`` transition patches
-    (:func:`relax_layout`) for ``relax_over``: it needs more quads than that."""
-    return TRANSITIONS and relax_over is not None and _quads(lay) > relax_over
 
 
 def relax_layout(lay: Layout, h: float) -> None:
@@ -601,7 +595,6 @@ def with_divisions(lay: Layout, n: int) -> Layout | None:
     along more polygon sides than ``n``."""
     if any(len(lay.sides[key]) - 1 > n for key in lay.sides):
         return None
-    out = Layout(
+    return Layout(
         lay.name, lay.corners, lay.sides, {key: n for key in lay.count}, lay.patches, lay.composite, None
     )
-    return out
