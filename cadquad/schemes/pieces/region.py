@@ -24,7 +24,6 @@ from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import EDGE_SLACK, Field, is_graded, size_field
 from cadquad.errors import (
     DomainError,
-    InvalidMeshError,
     MeshTooLargeError,
     ParameterError,
 )
@@ -43,13 +42,7 @@ from cadquad.schemes.pieces.boundary import (
 from cadquad.schemes.pieces.layered import mesh_layered
 from cadquad.schemes.pieces.loops import mesh_loops
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
-from cadquad.schemes.pieces.sides import (
-    check_halvable,
-    refuse_narrow_gap,
-    refuse_tiny_side,
-    refuse_ulp_sized,
-    sizes_at,
-)
+from cadquad.schemes.pieces.sides import check_halvable, refuse_invalid, sizes_at
 from cadquad.schemes.pieces.values import MissingSegments
 
 __all__ = [
@@ -110,15 +103,7 @@ def mesh_pieces(
     longest = longest_edge(out)
     if not size_met(longest, float(size), float(np.abs(out.points).max(initial=0.0))):
         raise MeshTooLargeError(f"could not meet size={size!r}: the longest edge is {longest!r}")
-    problems = out._problems()
-    if problems:  # never hand out a mesh that validate() rejects
-        refuse_tiny_side(region, float(size), problems)
-        refuse_narrow_gap(region, float(size), problems)
-        refuse_ulp_sized(out.points, out.edges, problems)
-        raise InvalidMeshError(
-            f"cadquad could not mesh this region validly at size={float(size):g} (please report it); "
-            + "; ".join(problems)
-        )
+    refuse_invalid(region, float(size), out, f"at size={float(size):g}")
     return out
 
 
@@ -150,15 +135,7 @@ def _mesh_graded(
             f"could not meet the size field: an edge at ({at[0]:.6g}, {at[1]:.6g}) is {float(ratio[i]):.3g} times "
             f"the size at its midpoint (at most {EDGE_SLACK:g} allowed)"
         )
-    problems = out._problems()
-    if problems:  # never hand out a mesh that validate() rejects
-        refuse_tiny_side(region, size, problems)
-        refuse_narrow_gap(region, size, problems)
-        refuse_ulp_sized(out.points, out.edges, problems)
-        raise InvalidMeshError(
-            "cadquad could not mesh this region validly with the size field (please report it); "
-            + "; ".join(problems)
-        )
+    refuse_invalid(region, size, out, "with the size field")
     return out
 
 

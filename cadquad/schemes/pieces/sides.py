@@ -4,15 +4,24 @@ when the mesh fails validation)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import shapely
 
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.domains.region import ring_arrays, ring_name
 from cadquad.domains.sizing import Field
-from cadquad.errors import DegenerateDomainError, DomainError
+from cadquad.errors import DegenerateDomainError, DomainError, InvalidMeshError
 
-__all__ = ["check_halvable", "refuse_tiny_side", "refuse_narrow_gap", "refuse_ulp_sized", "sizes_at"]
+__all__ = [
+    "check_halvable",
+    "refuse_invalid",
+    "refuse_tiny_side",
+    "refuse_narrow_gap",
+    "refuse_ulp_sized",
+    "sizes_at",
+]
 
 
 def check_halvable(region: shapely.Polygon | shapely.MultiPolygon) -> None:
@@ -121,6 +130,22 @@ def refuse_ulp_sized(points: np.ndarray, edges: np.ndarray, problems: list[str])
             f"the mesh's edges come down to {shortest:.3g} long, under {TOL.element_ulps:g} ulps of float64 "
             f"this far from the origin ({ulp:.3g} at {reach:.3g}), where rounding turns quads' corners "
             f"({problems[0]}); move the region nearer the origin, or use a larger size"
+        )
+
+
+def refuse_invalid(
+    region: shapely.Polygon | shapely.MultiPolygon, size: float | Field, out: Any, what: str
+) -> None:
+    """Never hand out a mesh that ``validate()`` rejects: when ``out`` has problems, the
+    known limits by name (a tiny side, a narrow gap, ulp-sized elements), else an
+    :class:`InvalidMeshError` ("please report it") listing them; ``what``: the size, said."""
+    problems = out._problems()
+    if problems:
+        refuse_tiny_side(region, size, problems)
+        refuse_narrow_gap(region, size, problems)
+        refuse_ulp_sized(out.points, out.edges, problems)
+        raise InvalidMeshError(
+            f"cadquad could not mesh this region validly {what} (please report it); " + "; ".join(problems)
         )
 
 
