@@ -409,6 +409,8 @@ def flat_vertex_mids(
     order = np.argsort(keys, kind="stable")
     pts, is_coarse, sd = pts[order], is_coarse[order], sd[order]
     # Start at a coarse node (vertex 0 may be a midpoint now): the sequence alternates.
+    if int(is_coarse.sum()) < 3:  # a triangle's vertex a midpoint: no ring left
+        return coarse, mid, side
     start = int(np.argmax(is_coarse))
     pts, is_coarse, sd = np.roll(pts, -start, axis=0), np.roll(is_coarse, -start), np.roll(sd, -start)
     return pts[is_coarse], pts[~is_coarse], sd[is_coarse]

@@ -398,15 +398,19 @@ def _mesh_part(
 
     movable = untouched(rings)
     for _attempt in range(8):
-        loops, sides = [], []
+        loops, sides, plain = [], [], []
         for ring, factor, free in zip(rings, factors, movable, strict=True):
-            division = ring_loop(ring, size, factor)
+            plain.append(ring_loop(ring, size, factor))
             coarse, mid, side = flat_vertex_mids(
-                *division, size, params.flat_vertex, *params.flat_short, free
+                *plain[-1], size, params.flat_vertex, *params.flat_short, free
             )
             loops.append((coarse, mid))
             sides.append(side)
-        fm = attempt(loops, sides, check=False)
+        moved = any(c is not p[0] for (c, _), p in zip(loops, plain, strict=True))
+        fm = attempt(loops, sides, check=moved)
+        if fm is False:  # the flat vertices made midpoints gave an invalid mesh: as divided
+            loops, sides = [(c, mid) for c, mid, _ in plain], [side for *_, side in plain]
+            fm = attempt(loops, sides, check=False)
         if fm is not None:
             return fm, loops, sides, report[2], ""
         # Other boundary nodes hide these segments from the triangulation (a narrow gap):
