@@ -127,6 +127,16 @@ class Refine:
             from scipy.spatial import cKDTree
 
             self._tree = cKDTree(self._points)
+        # GEOS's distances lose every digit (NaN, 0) where squares of coordinate differences
+        # under- or overflow (a part 1e-193 across): measured at a power-of-two copy (exact),
+        # its coordinates near 1, and scaled back.
+        self._exponent = 0
+        if self._geometry is not None:
+            reach = float(np.abs(shapely.get_coordinates(self._geometry)).max(initial=0.0))
+            self._exponent = int(np.frexp(reach)[1]) if reach > 0.0 and np.isfinite(reach) else 0
+            if self._exponent:
+                k = -self._exponent
+                self._geometry = shapely.transform(self._geometry, lambda c: np.ldexp(c, k))
 
     def __repr__(self) -> str:
         parts = [f"{len(self._points)} points"] if self._points is not None else []
@@ -149,7 +159,9 @@ class Refine:
             )
             d = np.minimum(d, self._tree.query(q, distance_upper_bound=upper)[0])
         if self._geometry is not None:
-            d = np.minimum(d, shapely.distance(shapely.points(p[:, :2]), self._geometry))
+            k = self._exponent
+            at = shapely.points(np.ldexp(p[:, :2], -k))
+            d = np.minimum(d, np.ldexp(shapely.distance(at, self._geometry), k))
         if self._faces:
             from cadquad.domains.surfaces import nearest
 
