@@ -135,15 +135,17 @@ def test_second_order_of_a_side_too_short_to_halve_twice_is_refused(kind, scheme
 # the field's sizes were NaN: a crash in the lattice's k-d tree, or, on a plainer plate,
 # a mesh of 4 quads returned for a size a twentieth of the part (the size check compared
 # NaN). Refine measures at an exact power-of-two copy near 1: the same mesh at any scale.
+@pytest.mark.parametrize("as_points", [False, True])  # a shapely line (GEOS) or its points (a k-d tree)
 @pytest.mark.parametrize("k", [-640, -300, 0, 500])
-def test_a_refine_gives_the_same_mesh_at_any_power_of_two_scale(k):
+def test_a_refine_gives_the_same_mesh_at_any_power_of_two_scale(k, as_points):
     outer = shapely.box(0, 0, 4, 3).difference(shapely.Point(2, 1.5).buffer(0.5, 16))
     s = 2.0**k
-    line = shapely.LineString([(0, 0), (4, 0)])
-    ref = cadquad.Refine(near=shapely.transform(line, lambda c: c * s), size=0.05 * s, growth=1.1)
+    line = np.column_stack([np.linspace(0, 4, 41), np.zeros(41)])
+    near = (lambda xy: xy) if as_points else shapely.LineString
+    ref = cadquad.Refine(near=near(line * s), size=0.05 * s, growth=1.1)
     d = ref.distance(np.array([[2.0, 1.0], [1.0, 2.5]]) * s)
     assert np.array_equal(d, np.array([1.0, 2.5]) * s)
     m = cadquad.mesh(shapely.transform(outer, lambda c: c * s), size=ref, scheme="pieces")
-    base = cadquad.mesh(outer, size=cadquad.Refine(near=line, size=0.05, growth=1.1), scheme="pieces")
+    base = cadquad.mesh(outer, size=cadquad.Refine(near=near(line), size=0.05, growth=1.1), scheme="pieces")
     assert len(m.quads) == len(base.quads) > 1000
     assert np.array_equal(m.points / s, base.points)

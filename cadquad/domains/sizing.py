@@ -122,21 +122,21 @@ class Refine:
         self.size = _positive("Refine size", size)
         self.growth = _growth(growth)
         self._points, self._geometry, self._faces = _near(near, self.size)
+        # Distances lose every digit (GEOS: NaN; a k-d tree: 0) where squares of coordinate
+        # differences under- or overflow (a part 1e-193 across): both are measured at a
+        # power-of-two copy (exact) whose coordinates are near 1, and scaled back.
+        coords = [shapely.get_coordinates(self._geometry)] if self._geometry is not None else []
+        coords += [self._points] if self._points is not None else []
+        reach = max((float(np.abs(c).max(initial=0.0)) for c in coords), default=0.0)
+        self._exponent = int(np.frexp(reach)[1]) if 0.0 < reach < np.inf else 0
+        k = -self._exponent
         self._tree = None
         if self._points is not None:
             from scipy.spatial import cKDTree
 
-            self._tree = cKDTree(self._points)
-        # GEOS's distances lose every digit (NaN, 0) where squares of coordinate differences
-        # under- or overflow (a part 1e-193 across): measured at a power-of-two copy (exact),
-        # its coordinates near 1, and scaled back.
-        self._exponent = 0
-        if self._geometry is not None:
-            reach = float(np.abs(shapely.get_coordinates(self._geometry)).max(initial=0.0))
-            self._exponent = int(np.frexp(reach)[1]) if reach > 0.0 and np.isfinite(reach) else 0
-            if self._exponent:
-                k = -self._exponent
-                self._geometry = shapely.transform(self._geometry, lambda c: np.ldexp(c, k))
+            self._tree = cKDTree(np.ldexp(self._points, k))
+        if self._geometry is not None and k:
+            self._geometry = shapely.transform(self._geometry, lambda c: np.ldexp(c, k))
 
     def __repr__(self) -> str:
         parts = [f"{len(self._points)} points"] if self._points is not None else []
@@ -150,6 +150,7 @@ class Refine:
         a ring of samples is about as far from many of them)."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, np.shape(points)[-1])
         d = np.full(len(p), np.inf)
+        k = self._exponent
         if self._tree is not None:
             dim = self._points.shape[1]
             q = (
@@ -157,9 +158,9 @@ class Refine:
                 if p.shape[1] >= dim
                 else np.column_stack([p, np.zeros((len(p), dim - p.shape[1]))])
             )
-            d = np.minimum(d, self._tree.query(q, distance_upper_bound=upper)[0])
+            near = self._tree.query(np.ldexp(q, -k), distance_upper_bound=np.ldexp(upper, -k))[0]
+            d = np.minimum(d, np.ldexp(near, k))
         if self._geometry is not None:
-            k = self._exponent
             at = shapely.points(np.ldexp(p[:, :2], -k))
             d = np.minimum(d, np.ldexp(shapely.distance(at, self._geometry), k))
         if self._faces:
