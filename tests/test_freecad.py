@@ -60,6 +60,8 @@ def freecad_env(tmp_path_factory):
         assert r.returncode == 0, r.stdout + r.stderr
         assert re.search(r"^FreeCAD \d+\.\d+\.\d+: Python 3\.\d+, numpy ", r.stdout, flags=re.M), r.stdout
         assert "installed: cadquad" in r.stdout, r.stdout
+        # Debian 12's FreeCAD has numpy 1.24, for which install.sh pins a numba.
+        assert "compiled smoothing: numba==" in r.stdout, r.stdout + r.stderr
     assert (base / "user" / "Mod" / "CadQuad").resolve() == ROOT / "plugins/freecad/CadQuad"
     assert (base / "user" / "QuadMeshSelectedFaces.FCMacro").exists()
     return env
@@ -367,3 +369,9 @@ def test_refine_near_a_bore_and_an_edge(freecad_env):
     assert "'Wire1' is not a sub-shape name" in r["bad_Wire1"]
     assert f"{r['bore']} of area 376.991 sampled every 2.5e-05" in r[f"bad_{r['bore']}"]
     assert "takes over 4,000,000 points" in r[f"bad_{r['bore']}"]
+
+
+def test_compiled_smoothing_runs_inside_freecad(freecad_env):
+    """install.sh's numba imports in FreeCAD's process and gives the numpy path's bits."""
+    out = _run([_exe("freecadcmd"), str(SCRIPTS / "kernel.py")], dict(freecad_env, CADQUAD_KERNELS="numba"))
+    assert _result(out) == {"kernel": "numba", "same": True}

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install the cadquad workbench into FreeCAD (0.20 and later; tested with Debian 12's 0.20.2).
 #
-#   plugins/freecad/install.sh [--venv DIR] [--editable]
+#   plugins/freecad/install.sh [--venv DIR] [--editable] [--no-fast]
 #
 # 1. Makes cadquad and shapely importable from FreeCAD's own Python. FreeCAD runs the
 #    system Python (Debian: python3.11 with Debian's numpy 1.24 and scipy 1.10, no
@@ -9,6 +9,9 @@
 #    cadquad and shapely there, with numpy pinned to the system's version so that
 #    nothing replaces the numpy FreeCAD was built with. Default venv:
 #    ~/.local/share/cadquad/freecad-venv (or $CADQUAD_FREECAD_VENV).
+#    Also the compiled smoothing (cadquad[fast]: numba), in the release built for that
+#    numpy, checked by one compiled smoothing; where none fits, or with --no-fast,
+#    smoothing runs in numpy (the same meshes, slower on large ones).
 # 2. Writes that venv's site-packages folder to <FreeCAD user data>/cadquad-site.txt,
 #    which the workbench's Init.py reads at start-up.
 # 3. Links plugins/freecad/CadQuad into <FreeCAD user data>/Mod, and the macro into
@@ -21,11 +24,13 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
 venv="${CADQUAD_FREECAD_VENV:-$HOME/.local/share/cadquad/freecad-venv}"
 editable=()
+fast=1
 while [ $# -gt 0 ]; do
     case "$1" in
         --venv) venv="$2"; shift 2 ;;
         --editable) editable=(-e); shift ;;
-        -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+        --no-fast) fast=0; shift ;;
+        -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
         *) echo "install.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -66,6 +71,27 @@ if ! "$venv/bin/python" -c 'import scipy, sys; v = tuple(map(int, scipy.__versio
 fi
 "$venv/bin/python" -c 'import numpy, scipy.spatial, shapely, cadquad; cadquad.mesh([(0, 0), (2, 0), (2, 1), (1, 0.5), (0, 1)], size=0.5)' \
     || { echo "install.sh: cadquad does not run on this Python's numpy $npver" >&2; exit 1; }
+# The compiled smoothing: numba and llvmlite pinned to a release for this numpy (no
+# dependencies from pip, as above). Checked by one smoothing that must take the numba path
+# (its first run compiles the kernels into the venv's cache, about 6 s).
+nb=()
+if [ "$fast" = 1 ]; then
+    case "$npver" in
+        1.22.*|1.23.*) nb=("numba==0.58.1" "llvmlite==0.41.1") ;;
+        1.24.*|1.25.*|1.26.*|2.0.*|2.1.*|2.2.*) nb=("numba==0.61.2" "llvmlite==0.44.0") ;;
+        *) echo "install.sh: no numba release pinned for numpy $npver; smoothing runs in numpy" ;;
+    esac
+fi
+fast_msg="compiled smoothing: off (numpy)"
+if [ ${#nb[@]} -gt 0 ]; then
+    if "$venv/bin/python" -m pip install -q --no-deps "${nb[@]}" \
+        && CADQUAD_KERNELS=numba "$venv/bin/python" -c 'import numpy as np, cadquad.kernels.smoothing as s; _, r = s.smooth(np.array([[0, 0], [1, 0], [2, 0], [0, 1], [1.3, 1.2], [2, 1], [0, 2], [1, 2], [2, 2]], float), np.array([[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]])); assert r.kernel == "numba", r'; then
+        fast_msg="compiled smoothing: ${nb[0]}"
+    else
+        echo "install.sh: ${nb[0]} does not run here (above); removing it, smoothing runs in numpy" >&2
+        "$venv/bin/python" -m pip uninstall -q -y numba llvmlite || true
+    fi
+fi
 site_dir="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 
 mkdir -p "$userdata/Mod" "$macrodir"
@@ -81,5 +107,6 @@ if [ -z "$check" ]; then
 fi
 read -r _ cq sh np <<<"$check"
 echo "installed: cadquad $cq, shapely $sh (numpy $np) in $venv"
+echo "$fast_msg"
 echo "workbench: $userdata/Mod/CadQuad -> $here/CadQuad"
 echo "macro:     $macrodir/QuadMeshSelectedFaces.FCMacro"
