@@ -38,7 +38,7 @@ CHOICES = ("auto", "numpy", "numba")
 #: The smallest smoothing (in quads) that loads the compiled kernels under ``auto``.
 MIN_QUADS = 100_000
 
-_loaded: list[ModuleType | None] = []  # the compiled kernels once imported (None: numba is not there)
+_loaded: dict[str, ModuleType | None] = {}  # each compiled module once imported (None: numba is not there)
 
 
 def _choice() -> str:
@@ -48,12 +48,12 @@ def _choice() -> str:
     return value
 
 
-def _import() -> ModuleType | None:
-    if not _loaded:
+def _import(name: str) -> ModuleType | None:
+    if name not in _loaded:
         module = None
         if importlib.util.find_spec("numba") is not None:
             try:
-                module = importlib.import_module("cadquad.kernels._sweep_nb")
+                module = importlib.import_module(f"cadquad.kernels.{name}")
             # Installed but broken (built for another numpy: ImportError), or no folder
             # to cache the machine code in (numba's RuntimeError at decoration).
             except (ImportError, RuntimeError, OSError) as exc:
@@ -62,17 +62,27 @@ def _import() -> ModuleType | None:
                     RuntimeWarning,
                     stacklevel=4,
                 )
-        _loaded.append(module)
-    return _loaded[0]
+        _loaded[name] = module
+    return _loaded[name]
 
 
 def sweep_kernels(quads: int) -> ModuleType | None:
     """The compiled sweep's module for a smoothing of ``quads`` quads, or None for the
     numpy path (see the rule above)."""
+    return _kernels("_sweep_nb", quads >= MIN_QUADS)
+
+
+def worst_kernels(quads: int) -> ModuleType | None:
+    """The compiled worst-quad search's module for a search over ``quads`` quads, or None
+    for the numpy path (see the rule above)."""
+    return _kernels("_worst_nb", quads >= MIN_QUADS)
+
+
+def _kernels(name: str, large: bool) -> ModuleType | None:
     choice = _choice()
-    if choice == "numpy" or (choice == "auto" and quads < MIN_QUADS and not _loaded):
+    if choice == "numpy" or (choice == "auto" and not large and not _loaded):
         return None
-    module = _import()
+    module = _import(name)
     if module is None and choice == "numba":
         raise MissingDependencyError(
             f"{ENV}=numba, but numba is not installed or does not import: pip install 'cadquad[fast]'"

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels import topology
+from cadquad.kernels import compiled, topology
 from cadquad.kernels.geometry import edge_lengths, scaled_jacobian, scaled_jacobian_of
 from cadquad.kernels.rows import row_any, row_max, row_min
 
@@ -101,27 +101,9 @@ def _improve_region(
 ) -> NDArray[np.float64]:
     """:func:`improve_worst`'s rounds on one region (``sj``: its quads' values)."""
     n = len(p)
-    order, counts, starts = topology.incidence(quads, n)
-    quad_of_slot = order // 4
-    # Each slot's quad from the slot's corner on: a (moves), b, c (opposite), d.
-    ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
     angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.column_stack([np.cos(angles), np.sin(angles)])
-    dir_x, dir_y = dirs[:, 0, None], dirs[:, 1, None]  # (8, 1): once, not per round
-    scale = np.full(n, 0.2)
     rng = np.random.default_rng(0)
-    # No side may end shorter than a quarter of the node's shortest side at the start
-    # (against the current one, sides could shrink a little every round, to nothing).
-    floor = np.full(n, np.inf)
-    np.minimum.at(floor, quads, row_min(edge_lengths(p[quads]))[:, None])
-    floor *= 0.25
-    # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
-    # each group's are contiguous), adding any that a move brings below.
-    cand = np.flatnonzero(sj < below)
-    in_cand = sj < below  # cand as a mask, for adding quads in order at no sort
-    pri = np.full(n, -1.0)
-    mark = np.zeros(n, dtype=bool)
-    idle = 0
     # Each quad's group as 0, 1, ... (one group: no per-group minimum to take).
     gid = np.zeros(len(quads), dtype=np.int64) if group is None else np.unique(group, return_inverse=True)[1]
     n_groups = int(gid.max(initial=0)) + 1
@@ -130,6 +112,48 @@ def _improve_region(
     if max_edge is not None:
         limit = max_edge * (1 + TOL.exact)
         per_quad = None if np.ndim(max_edge) == 0 else limit
+    kern = compiled.worst_kernels(len(quads))
+    if kern is not None:  # the same rounds compiled (cadquad.kernels._worst_nb): the same bits
+        caps = np.empty(len(quads))
+        caps[:] = np.inf if limit is None else limit
+        consts = (WORST_BAND, WORST_GROW, WORST_MIN_STEP, TOL.jacobian)
+        return kern.search(
+            p,
+            quads,
+            free,
+            sj,
+            float(below),
+            int(rounds),
+            limit is not None,
+            caps,
+            gid,
+            n_groups,
+            rng,
+            dirs,
+            *consts,
+        )
+    order, counts, starts = topology.incidence(quads, n)
+    # No side may end shorter than a quarter of the node's shortest side at the start
+    # (against the current one, sides could shrink a little every round, to nothing):
+    # each node's quads' shortest sides reduced along the incidence (np.minimum.at over
+    # the 4 M corners costs 8 ms at 14k quads; a minimum is exact, so the same values).
+    floor = np.full(n, np.inf)
+    used = np.flatnonzero(counts)
+    if len(used):
+        floor[used] = np.minimum.reduceat(row_min(edge_lengths(p[quads]))[order // 4], starts[used])
+    floor *= 0.25
+    quad_of_slot = order // 4
+    # Each slot's quad from the slot's corner on: a (moves), b, c (opposite), d.
+    ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
+    dir_x, dir_y = dirs[:, 0, None], dirs[:, 1, None]  # (8, 1): once, not per round
+    scale = np.full(n, 0.2)
+    # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
+    # each group's are contiguous), adding any that a move brings below.
+    cand = np.flatnonzero(sj < below)
+    in_cand = sj < below  # cand as a mask, for adding quads in order at no sort
+    pri = np.full(n, -1.0)
+    mark = np.zeros(n, dtype=bool)
+    idle = 0
     stamp = np.empty(len(quads), dtype=np.int64)  # scratch: which moved slot wrote a quad
     for _ in range(rounds):
         low_c = sj[cand]
