@@ -6,6 +6,8 @@ call it, after :func:`cadquad.kernels.smoothing.smooth` or instead of it.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -112,7 +114,7 @@ def _improve_region(
     if max_edge is not None:
         limit = max_edge * (1 + TOL.exact)
         per_quad = None if np.ndim(max_edge) == 0 else limit
-    kern = compiled.worst_kernels(len(quads))
+    kern = compiled.worst_kernels()
     if kern is not None:  # the same rounds compiled (cadquad.kernels._worst_nb): the same bits
         caps = np.empty(len(quads))
         caps[:] = np.inf if limit is None else limit
@@ -132,16 +134,9 @@ def _improve_region(
             dirs,
             *consts,
         )
+    cpu = time.process_time()  # counted towards loading the compiled kernels (compiled.LOAD_CPU)
     order, counts, starts = topology.incidence(quads, n)
-    # No side may end shorter than a quarter of the node's shortest side at the start
-    # (against the current one, sides could shrink a little every round, to nothing):
-    # each node's quads' shortest sides reduced along the incidence (np.minimum.at over
-    # the 4 M corners costs 8 ms at 14k quads; a minimum is exact, so the same values).
-    floor = np.full(n, np.inf)
-    used = np.flatnonzero(counts)
-    if len(used):
-        floor[used] = np.minimum.reduceat(row_min(edge_lengths(p[quads]))[order // 4], starts[used])
-    floor *= 0.25
+    floor = _side_floor(p, quads, order, counts, starts)
     quad_of_slot = order // 4
     # Each slot's quad from the slot's corner on: a (moves), b, c (opposite), d.
     ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
@@ -245,4 +240,24 @@ def _improve_region(
         idle = 0 if moved.any() else idle + 1
         if idle >= 3 or float(sc.max(initial=0.0)) < WORST_MIN_STEP:
             break
+    compiled.numpy_search_time(time.process_time() - cpu)
     return p
+
+
+def _side_floor(
+    p: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    order: NDArray[np.int64],
+    counts: NDArray[np.int64],
+    starts: NDArray[np.int64],
+) -> NDArray[np.float64]:
+    """The shortest any side of each node may end: a quarter of its quads' shortest side at
+    the start (against the current one, sides could shrink a little every round, to
+    nothing); ``inf`` for a node in no quad. Reduced along the incidence (``order``, ``counts``,
+    ``starts``: :func:`~cadquad.kernels.topology.incidence`), not by ``np.minimum.at`` over
+    the 4 M corners (8 ms at 14k quads); a minimum is exact, so the same values."""
+    floor = np.full(len(p), np.inf)
+    used = np.flatnonzero(counts)
+    if len(used):
+        floor[used] = np.minimum.reduceat(row_min(edge_lengths(p[quads]))[order // 4], starts[used])
+    return floor * 0.25
