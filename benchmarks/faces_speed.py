@@ -414,6 +414,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "read (untimed: " + ", ".join(reads) + "). Gmsh: `generate(2)` + extraction on the planar faces "
         "already imported (" + "; ".join(f"{m}: {GMSH_DETAILS[m]}" for m in methods) + ")."
     )
+    from cadquad.kernels import compiled
+
+    out[-1] += (
+        f" The worst-quad search's kernel ({compiled.ENV}={os.environ.get(compiled.ENV, 'auto') or 'auto'}): "
+        f"{compiled.backend(kernel='worst')} at the end of the run (auto: numpy until the process's numpy searches "
+        f"have cost {compiled.LOAD_CPU:g} s of CPU, then numba; the same meshes)."
+    )
     out += [
         "",
         *report(results, methods),
