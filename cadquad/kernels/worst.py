@@ -60,7 +60,8 @@ def improve_worst(
     region holds, not the whole mesh. ``group`` (one label per quad, in any order:
     say the face each quad belongs to) makes "the worst" each group's own, so one call
     serves many faces at once.
-    Vectorized over the nodes of a round; the loop is over rounds.
+    Vectorized over the nodes of a round, the loop over rounds; or the rounds compiled
+    (:mod:`cadquad.kernels._worst_nb`, the same bits), as :mod:`cadquad.kernels.compiled` picks.
     """
     p = np.array(points, dtype=np.float64)
     sj = scaled_jacobian(p[quads])
