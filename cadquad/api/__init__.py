@@ -471,8 +471,7 @@ def _mesh_convex(
             rec.fallback("no-layout", str(exc))
             return paper(dom, divisions=divisions, size=h, interior_point=interior_point)
 
-    t0 = time.perf_counter()
-    try:
+    def fitted() -> QuadMesh:
         out = generate(1.0)
         if size is not None:
             # The paper's schemes meet the size exactly by construction; a mapped grid may
@@ -485,7 +484,15 @@ def _mesh_convex(
                 if size_met(longest, size, float(abs(out.points).max())):
                     break
                 shrink *= min(0.97, 0.99 * size / longest)  # at least 3% tighter each time
-                out = generate(shrink)
+                try:
+                    out = generate(shrink)
+                except MappedTooFine:
+                    if "layout" not in choice:
+                        raise
+                    # The chosen layout meets the size only over the cap: the others are
+                    # judged again at the size asked (one may meet it untightened).
+                    choice["excluded"] = choice.get("excluded", 0) | 1 << choice.pop("layout")
+                    return fitted()
             else:
                 if scheme != "mapped":
                     raise MeshTooLargeError(
@@ -495,6 +502,11 @@ def _mesh_convex(
                 # paper's scheme meets any size exactly, so it takes over.
                 rec.fallback("size-unmet", f"the longest edge stays {longest:.6g} after 12 tighter grids")
                 out = paper(dom, size=size, interior_point=interior_point)
+        return out
+
+    t0 = time.perf_counter()
+    try:
+        out = fitted()
     except MappedTooFine as exc:
         pieces = REGISTRY[DEFAULT_GENERAL_SCHEME]
         rec.fallback("too-fine", f"it needs {float(exc.args[0]):.0f} quads, over {cap:.0f}")

@@ -383,9 +383,10 @@ def mapped_mesh(
 
     Sides get ``ceil(length / h)`` divisions (tied where patches demand), or all ``n``.
     ``choice`` remembers the chosen layout between calls for the same polygon (the size
-    loop of :func:`cadquad.mesh` calls again with a smaller ``h``). ``budget(nodes, quads)``
-    is called with the chosen layout's counts before its grids are built (it raises to
-    refuse them: too many for memory, or for the caller). Layouts needing more than
+    loop of :func:`cadquad.mesh` calls again with a smaller ``h``); the layouts in the bit
+    mask ``choice["excluded"]`` are never chosen (the size loop's: tightened, over the cap).
+    ``budget(nodes, quads)`` is called with the chosen layout's counts before its grids are
+    built (it raises to refuse them: too many for memory, or for the caller). Layouts needing more than
     ``max_quads`` quads are not built; :class:`LayoutTooFine` says when none is left."""
     # Choose the layout on a coarse version (about 600 quads, or n <= 8), then refine only
     # that one: its quality barely depends on the resolution, its cost does.
@@ -441,15 +442,18 @@ def mapped_mesh(
             scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     remembered = bool(scored)
     partition = RESCUE_ONLY and fine is not None and not remembered
+    excluded = 0 if choice is None else choice.get("excluded", 0)  # a bit mask of layouts
     if not scored:
         if unbuilt:
             for i, lay in enumerate(build(coarse, None)):
-                if lay is not None:
+                if lay is not None and not excluded >> i & 1:
                     search.provisional(i, lay, partition)
         else:  # the coarse layouts of pending fine ones (never tied candidates) when needed
             pending = search.pending
             only = None if fine is None else [i for i in range(len(fine)) if i not in pending]
             for i, lay in enumerate(build(coarse, None if n is None else min(n, 8), only=only)):
+                if excluded >> i & 1:
+                    continue
                 if i in pending:
                     search.later.append((i, None))
                 elif lay is not None:
