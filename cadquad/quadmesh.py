@@ -110,6 +110,8 @@ class MeshInfo:
         Seconds per stage of :func:`cadquad.mesh`.
     cracks : tuple of str
         Each slit of a CAD face meshed as a crack, its nodes doubled (``cad.cracks``).
+    decisions : tuple of str
+        Each choice made by comparing two schemes' meshes, with the figures compared.
     """
 
     scheme: str | None = None
@@ -124,6 +126,7 @@ class MeshInfo:
     smoothing: Any = None
     timings: tuple[tuple[str, float], ...] = ()
     cracks: tuple[str, ...] = ()
+    decisions: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.interior_point is not None:

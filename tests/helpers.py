@@ -99,3 +99,17 @@ def quad_count(k: int, n: int, scheme: str, with_point: bool = False) -> tuple[i
     if not with_point and k == 4 and scheme == "quads":
         return 3 * n * n // 2, (n + 1) ** 2 + n * n // 2
     return 3 * k * n * n // 4, 1 + 3 * k * n * n // 4 + k * n // 2
+
+
+def assert_no_worse_than_the_pieces(m, pieces) -> None:
+    """A mapped mesh kept over the too-fine cap (``info.decisions``) against the pieces' mesh
+    of the same polygon and size: no more quads, a worst scaled Jacobian at least theirs, a
+    mean at most ``KEPT_MEAN`` lower, and the decision's figures those of ``pieces``."""
+    from cadquad.api import KEPT_MEAN
+    from cadquad.kernels.geometry import scaled_jacobian
+
+    assert m.scheme == "mapped" and pieces.scheme == "pieces"
+    a, b = (scaled_jacobian(x.points[x.quads], degenerate=0.0) for x in (m, pieces))
+    assert len(m.quads) <= len(pieces.quads)
+    assert a.min() >= b.min() - 1e-9 and a.mean() >= b.mean() - KEPT_MEAN
+    assert f"against the pieces' {len(pieces.quads)}, {b.min():.4f} / {b.mean():.4f}" in m.info.decisions[0]

@@ -66,9 +66,10 @@ def test_a_polygon_that_folded_is_mapped_at_its_vertices_and_no_worse_than_the_p
     assert len(m.quads) <= MAPPED_BLOWUP * area / HULL_H**2
     ends = m.points[m.edges]
     assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= HULL_H * (1 + TOL.size)
-    monkeypatch.setattr(grid, "VERTEX_BLOCK_MIN_SJ", (2.0, 2.0))  # no rescue: the pieces, as before
-    pieces = cadquad.mesh(HULL, size=HULL_H)
-    assert pieces.scheme == "pieces" and "too-fine" in pieces.info.fallbacks[0].why
+    monkeypatch.setattr(grid, "VERTEX_BLOCK_MIN_SJ", (2.0, 2.0))  # no rescue: over the cap, as before
+    before = cadquad.mesh(HULL, size=HULL_H)
+    assert before.info.decisions or "too-fine" in before.info.fallbacks[0].why
+    pieces = cadquad.mesh(HULL, size=HULL_H, scheme="pieces")
     sj, sj_pieces = (scaled_jacobian(x.points[x.quads]) for x in (m, pieces))
     assert sj.min() >= sj_pieces.min() and sj.mean() >= sj_pieces.mean()
     assert len(m.quads) <= len(pieces.quads)

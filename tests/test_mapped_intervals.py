@@ -16,7 +16,7 @@ from cadquad.api import FALLBACKS, MAPPED_BLOWUP
 from cadquad.schemes.mapped.intervals import assign, needed
 from cadquad.schemes.mapped.layouts import Layout, layouts
 
-from helpers import check_mesh
+from helpers import assert_no_worse_than_the_pieces, check_mesh
 
 
 def _poly(*pts):
@@ -164,7 +164,10 @@ def test_sized_default_mesh_properties(case):
     rules = {f.why.split("(")[-1].split(":")[0] for f in m.info.fallbacks}
     assert rules <= set(FALLBACKS)
     if m.scheme == "mapped":
-        if not m.info.fallbacks:  # the cap held: within MAPPED_BLOWUP x area / h^2
+        if m.info.decisions:  # over the cap, kept: no worse than the pieces' mesh
+            assert m.info.fallbacks == ()
+            assert_no_worse_than_the_pieces(m, cadquad.mesh(v, size=h, scheme="pieces"))
+        elif not m.info.fallbacks:  # the cap held: within MAPPED_BLOWUP x area / h^2
             assert len(m.quads) <= MAPPED_BLOWUP * shapely.Polygon(v).area / h**2 + 1e-9
     else:  # anything else was a recorded fallback, never silent
         assert m.info.fallbacks and m.info.fallbacks[0].from_scheme == "mapped"

@@ -226,11 +226,11 @@ def test_a_polygon_too_fine_for_tied_counts_is_mapped_with_transitions(monkeypat
     h = 0.15929870958291226
     area = shapely.Polygon(THIN).area
     monkeypatch.setattr(layouts, "TRANSITIONS", False)
-    before = cadquad.mesh(THIN, size=h)
-    assert before.scheme == "pieces" and "too-fine" in before.info.fallbacks[0].why
+    before = cadquad.mesh(THIN, size=h)  # tied, over the cap: kept over it, or the pieces
+    assert before.info.decisions or "too-fine" in before.info.fallbacks[0].why
     monkeypatch.setattr(layouts, "TRANSITIONS", True)
     m = cadquad.mesh(THIN, size=h)
-    assert m.scheme == "mapped" and m.info.fallbacks == ()
+    assert m.scheme == "mapped" and m.info.fallbacks == () and m.info.decisions == ()
     m.validate()
     check_mesh(m, THIN)
     assert len(m.quads) <= MAPPED_BLOWUP * area / h**2

@@ -19,7 +19,8 @@ rule           from    to      when
 =============  ======  ======  ===============================================================
 too-fine       mapped  pieces  no scheme asked, a size given, no interior point: the mapped
                                layout would need more than 2 x area / size^2 quads (a very
-                               short side); the pieces grade locally instead
+                               short side) and its mesh is worse than the pieces' (below);
+                               the pieces grade locally instead
 pieces-failed  pieces  mapped  after too-fine: the pieces cannot mesh the polygon either (a
                                sliver): the mapped mesh after all
 no-layout      mapped  quads   no mapped layout gives strictly convex quads covering the
@@ -32,6 +33,15 @@ sliver         quads   pieces  no scheme asked, after no-layout, size-unmet or f
                                subregion of the paper's scheme is a sliver (a side far
                                shorter than the polygon); asked for, it is an error
 =============  ======  ======  ===============================================================
+
+The cap is judged on the counts that meet the size: a layout the size loop must tighten
+over it gives way to the other layouts, judged again at the size asked. Over the cap, the
+mapped mesh is kept when it is no worse than the pieces' mesh
+(:data:`KEPT_MEAN`): the pieces' mesh is made (the fallback's), and where a mapped layout
+needs no more quads than it (counts known before any grid), the mapped mesh is made with
+the pieces' count as its cap; kept when it meets the size with no other fallback, its worst
+scaled Jacobian is at least the pieces' (within 1e-9) and its mean at most :data:`KEPT_MEAN`
+lower, recorded with both meshes' figures in ``mesh.info.decisions``.
 """
 
 from __future__ import annotations
@@ -70,6 +80,7 @@ from cadquad.errors import (
     NonConvexError,
     ParameterError,
 )
+from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 from cadquad.kernels.validity import strictly_convex
 from cadquad.quadmesh import Fallback, QuadMesh
@@ -92,6 +103,7 @@ __all__ = [
     "DEFAULT_SMOOTH",
     "DEFAULT_INTERIOR_POINT",
     "MAPPED_BLOWUP",
+    "KEPT_MEAN",
     "NUMBERINGS",
     "SCHEMES",
 ]
@@ -110,6 +122,10 @@ DEFAULT_GENERAL_SCHEME = "pieces"
 #: When the default mapped scheme gives more than this many times ``area / size^2``
 #: quads (a very short side), the general scheme takes over (rule ``too-fine``).
 MAPPED_BLOWUP = 2.0
+
+#: Over the cap, a mapped mesh with no more quads than the pieces', a worst scaled
+#: Jacobian at least theirs and a mean at most this much lower is kept (``info.decisions``).
+KEPT_MEAN = 0.01
 
 
 @dataclass(frozen=True)
@@ -145,6 +161,7 @@ class _Record:
     def __init__(self, asked: str | None) -> None:
         self.asked = asked
         self.fallbacks: list[Fallback] = []
+        self.decisions: list[str] = []
         self.timings: list[tuple[str, float]] = []
 
     def fallback(self, rule: str, detail: str) -> None:
@@ -297,6 +314,7 @@ def mesh(
             asked=scheme,
             size=None if size is None or is_graded(size) else float(size),
             fallbacks=(*out.info.fallbacks, *rec.fallbacks),  # the layers' notes first
+            decisions=(*out.info.decisions, *rec.decisions),
             timings=tuple(rec.timings),
         ),
     )
@@ -504,35 +522,70 @@ def _mesh_convex(
                 out = paper(dom, size=size, interior_point=interior_point)
         return out
 
+    def finish(out: QuadMesh) -> QuadMesh:
+        if smooth:
+            method = smooth if isinstance(smooth, str) else None
+            with rec.stage("smooth"):
+                out = out.smoothed(method=method, max_edge=None if size is None else float(size))
+        if scheme == "mapped" and not _strictly_convex(out):
+            # Last safety net for extreme slivers (angles of a tenth of a degree), where
+            # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.
+            rec.fallback("flipped", f"a corner of the smoothed {out.scheme} mesh turned or went flat")
+            out = paper(
+                dom, divisions=divisions if size is None else None, size=size, interior_point=interior_point
+            )
+        return out
+
+    def no_worse(p: QuadMesh, least: float) -> QuadMesh | None:
+        """Over the cap: the mapped mesh at most the pieces' ``p`` count, when its quality is no
+        worse (the module docstring); None when not (``least``: the fewest quads over the cap)."""
+        nonlocal cap
+        if not least <= len(p.quads):
+            return None  # every mapped layout needs more quads than the pieces' mesh
+        mark, cap = len(rec.fallbacks), float(len(p.quads))
+        choice.clear()
+        try:
+            with rec.stage("mesh"):
+                m = fitted()
+            m = finish(m)
+        except MappedTooFine:
+            return None
+        if len(rec.fallbacks) > mark or m.scheme != "mapped":  # a fallback on the way: not kept
+            del rec.fallbacks[mark:]
+            return None
+        a, b = (scaled_jacobian(x.points[x.quads], degenerate=0.0) for x in (m, p))
+        if len(m.quads) > len(p.quads) or a.min() < b.min() - 1e-9 or a.mean() < b.mean() - KEPT_MEAN:
+            return None
+        rec.decisions.append(
+            f"mapped kept over the too-fine cap ({too_fine}): {len(m.quads)} quads, worst / mean scaled "
+            f"Jacobian {a.min():.4f} / {a.mean():.4f}, against the pieces' {len(p.quads)}, "
+            f"{b.min():.4f} / {b.mean():.4f}"
+        )
+        return m
+
     t0 = time.perf_counter()
     try:
         out = fitted()
     except MappedTooFine as exc:
         pieces = REGISTRY[DEFAULT_GENERAL_SCHEME]
-        rec.fallback("too-fine", f"it needs {float(exc.args[0]):.0f} quads, over {cap:.0f}")
+        too_fine = f"it needs {float(exc.args[0]):.0f} quads, over {cap:.0f}"
         try:  # the pieces' count stays within 3x of a square's
             out = pieces.mesh(
                 shapely.Polygon(dom.vertices), size=size, numbering=numbering, smooth=pieces.smooth
             )
-            rec.timings.append(("mesh", time.perf_counter() - t0))
-            return out
         except CadquadError as failed:  # a sliver the pieces cannot take either: the mapped mesh after all
+            rec.fallback("too-fine", too_fine)
             rec.fallback("pieces-failed", str(failed).splitlines()[0])
             cap = None
             out = generate(1.0)
+        else:
+            rec.timings.append(("mesh", time.perf_counter() - t0))
+            kept = no_worse(out, float(exc.args[0]))
+            if kept is None:
+                rec.fallback("too-fine", too_fine)
+            return out if kept is None else kept
     rec.timings.append(("mesh", time.perf_counter() - t0))
-    if smooth:
-        method = smooth if isinstance(smooth, str) else None
-        with rec.stage("smooth"):
-            out = out.smoothed(method=method, max_edge=None if size is None else float(size))
-    if scheme == "mapped" and not _strictly_convex(out):
-        # Last safety net for extreme slivers (angles of a tenth of a degree), where
-        # rounding can flip a corner of a nearly flat quad: the paper's scheme, unsmoothed.
-        rec.fallback("flipped", f"a corner of the smoothed {out.scheme} mesh turned or went flat")
-        out = paper(
-            dom, divisions=divisions if size is None else None, size=size, interior_point=interior_point
-        )
-    return out
+    return finish(out)
 
 
 def _strictly_convex(m: QuadMesh) -> bool:

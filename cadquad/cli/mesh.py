@@ -282,6 +282,7 @@ def run(args: argparse.Namespace) -> int:
     # What the mesh's provenance records, shown: a scheme given way, rows cut short, a slit
     # meshed as a crack (its nodes doubled: a user writing a deck must know).
     notes = [f"fallback: {f}" for f in m.info.fallbacks] + [f"crack: {c}" for c in m.info.cracks]
+    notes += [f"decision: {d}" for d in m.info.decisions]
     if args.second_order:
         m = m.second_order(args.second_order)
         notes.append(f"{args.second_order} elements, {len(m.points)} nodes")
