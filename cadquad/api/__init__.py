@@ -36,11 +36,12 @@ sliver         quads   pieces  no scheme asked, after no-layout, size-unmet or f
 
 The cap is judged on the counts that meet the size: a layout the size loop must tighten
 over it gives way to the other layouts, judged again at the size asked. Over the cap, the
-mapped mesh is kept when it is no worse than the pieces' mesh
-(:data:`KEPT_MEAN`): the pieces' mesh is made (the fallback's), and where a mapped layout
-needs no more quads than it (counts known before any grid), the mapped mesh is made with
-the pieces' count as its cap; kept when it meets the size with no other fallback, its worst
-scaled Jacobian is at least the pieces' (within 1e-9) and its mean at most :data:`KEPT_MEAN`
+mapped mesh is kept when it is no worse than the pieces' mesh (:data:`KEPT_MEAN`): the
+pieces' mesh is made (the fallback's), and where a mapped layout needs no more quads than
+it (counts known before any grid) and could win (no corner flat by construction, above a
+rescue's floor: bounds from the layout alone), the mapped mesh is made with the pieces'
+count as its cap; kept when it meets the size with no other fallback, its worst scaled
+Jacobian is at least the pieces' (within 1e-9) and its mean at most :data:`KEPT_MEAN`
 lower, recorded with both meshes' figures in ``mesh.info.decisions``.
 """
 
@@ -538,7 +539,8 @@ def _mesh_convex(
 
     def no_worse(p: QuadMesh, least: float) -> QuadMesh | None:
         """Over the cap: the mapped mesh at most the pieces' ``p`` count, when its quality is no
-        worse (the module docstring); None when not (``least``: the fewest quads over the cap)."""
+        worse (the module docstring); None when not (``least``: the fewest quads of a layout
+        that a larger cap could let win)."""
         nonlocal cap
         if not least <= len(p.quads):
             return None  # every mapped layout needs more quads than the pieces' mesh
@@ -580,7 +582,7 @@ def _mesh_convex(
             out = generate(1.0)
         else:
             rec.timings.append(("mesh", time.perf_counter() - t0))
-            kept = no_worse(out, float(exc.args[0]))
+            kept = no_worse(out, float(exc.args[-1]))  # the fewest quads a larger cap could let win
             if kept is None:
                 rec.fallback("too-fine", too_fine)
             return out if kept is None else kept

@@ -30,7 +30,8 @@ DEFAULT_DIVISIONS_MAPPED = 8
 
 class MappedTooFine(Exception):
     """The mapped layout would need more than the caller's ``max_quads`` quads (a very
-    short side); the caller's fallback decides what meshes the polygon instead."""
+    short side); the caller's fallback decides what meshes the polygon instead. ``args``:
+    those quads, and (from the layout search) the fewest of a layout a larger cap could let win."""
 
 
 class NoMappedLayout(Exception):
@@ -103,7 +104,7 @@ def mesh_mapped(
             local, points, h, None if size is not None else int(n), choice, budget=budget, max_quads=max_quads
         )
     except LayoutTooFine as exc:
-        raise MappedTooFine(exc.args[0] or max_quads) from None
+        raise MappedTooFine(exc.args[0] or max_quads, *exc.args[1:]) from None
     if made is None:  # no structured layout is valid: the caller's fallback decides
         raise NoMappedLayout(f"no mapped layout of the {len(v)}-gon gives strictly convex quads")
     pts, quads, layout, patches = made

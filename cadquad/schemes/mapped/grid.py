@@ -90,7 +90,8 @@ def relaxes(lay: Layout, relax_over: float) -> bool:
 
 class LayoutTooFine(Exception):
     """Every mapped layout needs more quads than the caller allows (or the ones under the
-    cap fold at this size); ``args[0]``: the fewest quads of a layout over the cap."""
+    cap fold at this size); ``args``: the fewest quads of a layout over the cap, and of one
+    that a larger cap could let win (:meth:`_Search.hopeful`)."""
 
 
 def layout_counts(lay: Layout) -> tuple[int, int]:
@@ -319,6 +320,24 @@ class _Search:
         ]
         return min(over, default=0) or next((self.refused[i] for i in sorted(self.refused)), 0)
 
+    def hopeful(self) -> float:
+        """The fewest quads of a fine layout over the cap that a larger cap could let win: the
+        bound :func:`_reach` of its corners (tied: templates do not change the angles at the
+        patch corners) above its floor and ``TOL.corner_sine`` (a flat corner never is; inf: none). Without fine
+        layouts, :meth:`least`."""
+        if self.fine is None:
+            return float(self.least())
+        return min(
+            (
+                float(layout_counts(lay)[1])
+                for i, lay in enumerate(self.fine)
+                if lay is not None
+                and self.over(i)
+                and _reach(lay.untransitioned(), False) > max(_floor(lay)[0], TOL.corner_sine)
+            ),
+            default=np.inf,
+        )
+
 
 def _reach(lay: Layout, relax: bool) -> float:
     """Above the worst scaled Jacobian of ``refine_layout(lay)``, from the layout alone.
@@ -489,7 +508,7 @@ def mapped_mesh(
     if first is None:
         search.settle(partition)
         if search.too_fine:
-            raise LayoutTooFine(search.least())  # every layout needs more than max_quads
+            raise LayoutTooFine(search.least(), search.hopeful())  # every layout needs more than max_quads
         return None
     lays = fine if fine is not None else build(h, n)
     # The best first; one that turns invalid refined (rare: a fold the coarse grid missed)
@@ -513,7 +532,7 @@ def mapped_mesh(
             return mapped_mesh(v, points, h, n, choice, budget, max_quads)
         search.settle(partition)
         if search.too_fine:
-            raise LayoutTooFine(search.least())
+            raise LayoutTooFine(search.least(), search.hopeful())
         return None
     if choice is not None:
         choice["layout"] = i
