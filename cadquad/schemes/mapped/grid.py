@@ -90,7 +90,8 @@ def relaxes(lay: Layout, relax_over: float) -> bool:
 
 class LayoutTooFine(Exception):
     """Every mapped layout needs more quads than the caller allows (or the ones under the
-    cap fold at this size); ``args[0]``: the fewest quads of a layout over the cap."""
+    cap fold at this size); ``args``: the fewest quads of a layout over the cap, and of one
+    that a larger cap could let win (:meth:`_Search.hopeful`)."""
 
 
 def layout_counts(lay: Layout) -> tuple[int, int]:
@@ -319,6 +320,24 @@ class _Search:
         ]
         return min(over, default=0) or next((self.refused[i] for i in sorted(self.refused)), 0)
 
+    def hopeful(self) -> float:
+        """The fewest quads of a fine layout over the cap that a larger cap could let win: the
+        bound :func:`_reach` of its corners (tied: templates do not change the angles at the
+        patch corners) above its floor and ``TOL.corner_sine`` (a flat corner never is; inf: none). Without fine
+        layouts, :meth:`least`."""
+        if self.fine is None:
+            return float(self.least())
+        return min(
+            (
+                float(layout_counts(lay)[1])
+                for i, lay in enumerate(self.fine)
+                if lay is not None
+                and self.over(i)
+                and _reach(lay.untransitioned(), False) > max(_floor(lay)[0], TOL.corner_sine)
+            ),
+            default=np.inf,
+        )
+
 
 def _reach(lay: Layout, relax: bool) -> float:
     """Above the worst scaled Jacobian of ``refine_layout(lay)``, from the layout alone.
@@ -383,9 +402,10 @@ def mapped_mesh(
 
     Sides get ``ceil(length / h)`` divisions (tied where patches demand), or all ``n``.
     ``choice`` remembers the chosen layout between calls for the same polygon (the size
-    loop of :func:`cadquad.mesh` calls again with a smaller ``h``). ``budget(nodes, quads)``
-    is called with the chosen layout's counts before its grids are built (it raises to
-    refuse them: too many for memory, or for the caller). Layouts needing more than
+    loop of :func:`cadquad.mesh` calls again with a smaller ``h``); the layouts in the bit
+    mask ``choice["excluded"]`` are never chosen (the size loop's: tightened, over the cap).
+    ``budget(nodes, quads)`` is called with the chosen layout's counts before its grids are
+    built (it raises to refuse them: too many for memory, or for the caller). Layouts needing more than
     ``max_quads`` quads are not built; :class:`LayoutTooFine` says when none is left."""
     # Choose the layout on a coarse version (about 600 quads, or n <= 8), then refine only
     # that one: its quality barely depends on the resolution, its cost does.
@@ -441,15 +461,18 @@ def mapped_mesh(
             scored.append(((0.0, 0.0, 0), choice["layout"]))  # chosen before, still under the cap
     remembered = bool(scored)
     partition = RESCUE_ONLY and fine is not None and not remembered
+    excluded = 0 if choice is None else choice.get("excluded", 0)  # a bit mask of layouts
     if not scored:
         if unbuilt:
             for i, lay in enumerate(build(coarse, None)):
-                if lay is not None:
+                if lay is not None and not excluded >> i & 1:
                     search.provisional(i, lay, partition)
         else:  # the coarse layouts of pending fine ones (never tied candidates) when needed
             pending = search.pending
             only = None if fine is None else [i for i in range(len(fine)) if i not in pending]
             for i, lay in enumerate(build(coarse, None if n is None else min(n, 8), only=only)):
+                if excluded >> i & 1:
+                    continue
                 if i in pending:
                     search.later.append((i, None))
                 elif lay is not None:
@@ -485,7 +508,7 @@ def mapped_mesh(
     if first is None:
         search.settle(partition)
         if search.too_fine:
-            raise LayoutTooFine(search.least())  # every layout needs more than max_quads
+            raise LayoutTooFine(search.least(), search.hopeful())  # every layout needs more than max_quads
         return None
     lays = fine if fine is not None else build(h, n)
     # The best first; one that turns invalid refined (rare: a fold the coarse grid missed)
@@ -509,7 +532,7 @@ def mapped_mesh(
             return mapped_mesh(v, points, h, n, choice, budget, max_quads)
         search.settle(partition)
         if search.too_fine:
-            raise LayoutTooFine(search.least())
+            raise LayoutTooFine(search.least(), search.hopeful())
         return None
     if choice is not None:
         choice["layout"] = i
