@@ -50,11 +50,11 @@ def test_the_quarter_point_block_of_a_flat_cornered_polygon_never_has_a_valid_gr
     at_vertex = [np.hypot(*(v - c).T).min() < 1e-12 for c in block.corners]
     assert sum(at_vertex) == 1  # the sharpest vertex; the others inside sides
     pts, quads = grid.refine_layout(block)
-    assert not grid._valid(pts[quads], shapely.Polygon(v).area)
+    assert not grid._valid(pts, quads, shapely.Polygon(v).area)
     snapped = next(lay for lay in lays if lay.name == "block@vertices").untransitioned()
     assert all(np.hypot(*(v - c).T).min() < 1e-12 for c in snapped.corners)
     pts, quads = grid.refine_layout(snapped)
-    assert grid._valid(pts[quads], shapely.Polygon(v).area)
+    assert grid._valid(pts, quads, shapely.Polygon(v).area)
 
 
 def test_a_polygon_that_folded_is_mapped_at_its_vertices_and_no_worse_than_the_pieces(monkeypatch):

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL, model_scale
-from cadquad.kernels import higher, topology
+from cadquad.kernels import convexity, higher, topology
 from cadquad.kernels.geometry import corner_cross, edge_lengths, quad_areas, quad_areas_3d, signed_area
 from cadquad.kernels.rows import column_min, row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
@@ -165,22 +165,21 @@ def strictly_convex(xy: NDArray[np.float64]) -> bool:
     >>> strictly_convex(np.array([[[0.0, 0], [1, 0], [2, 0], [0, 1]]]))  # a triangle
     False
     """
-    return not not_strictly_convex(xy).any()
+    return convexity.strictly_convex(xy)
 
 
 def not_strictly_convex(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Per 2-D quad of ``xy`` (M, 4, 2): whether :func:`problems`' corner checks refuse it
-    (a corner's cross product not positive, or its sine under ``TOL.corner_sine``).
+    """Per 2-D quad of ``xy`` (M, 4, 2): whether :func:`problems`' corner checks refuse it:
+    ``cross = corner_cross(xy - xy[:, :1])`` not positive at a corner, or its sine
+    ``|cross| / (|L_k-1| |L_k|)`` (:func:`~cadquad.kernels.geometry.edge_lengths`) under
+    ``TOL.corner_sine``; computed in blocks (:mod:`~cadquad.kernels.convexity`).
 
     Examples
     --------
     >>> not_strictly_convex(np.array([[[0.0, 0], [1, 0], [1, 1], [0, 1]], [[0, 0], [1, 0], [2, 0], [0, 1]]]))
     array([False,  True])
     """
-    cross = corner_cross(xy - xy[:, :1])
-    lengths = edge_lengths(xy)
-    sine = np.abs(cross) / np.maximum(lengths[:, _PREV] * lengths, TOL.divisor)
-    return row_any(cross <= 0) | row_any(sine < TOL.corner_sine)
+    return convexity.not_strictly_convex(xy)
 
 
 def _flat_corners(

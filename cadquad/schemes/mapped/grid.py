@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import scaled_jacobian
-from cadquad.kernels.validity import strictly_convex
+from cadquad.kernels.convexity import BLOCK, not_strictly_convex
 from cadquad.schemes.mapped import layouts as _layouts
 from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
 from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
@@ -152,18 +152,26 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     return coords, quads
 
 
-def _valid(xy: NDArray[np.float64], area: float) -> bool:
+def _valid(pts: NDArray[np.float64], quads: NDArray[np.int64], area: float) -> bool:
     """Every quad strictly convex (no collinear corner either) and counter-clockwise with
     no near-zero edge, and together they cover the polygon once: their areas sum to its
-    area (a fold-over would count twice)."""
-    if not strictly_convex(xy):  # as validate() takes it: a collinear corner is no corner
-        return False
-    e = np.roll(xy, -1, axis=1) - xy
-    ln = np.sqrt((e * e).sum(axis=-1))
+    area (a fold-over would count twice).
+
+    Block by block (gathered, checked, their edge lengths and areas kept; a block with a
+    quad not strictly convex ends it): the cache keeps the temporaries of a 300k-quad
+    grid, and the values are those of the whole arrays at once, to the bit."""
+    n = len(quads)
+    ln = np.empty((n, 4))  # the edge lengths (M, 4): their mean is the whole array's
+    cross = np.empty(n)  # twice each quad's area, from its diagonals
+    for a in range(0, n, BLOCK):  # a loop over blocks
+        xy = pts[quads[a : a + BLOCK]]
+        if not_strictly_convex(xy, ln[a : a + BLOCK]).any():  # as validate() takes it
+            return False
+        d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
+        cross[a : a + BLOCK] = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
     if ln.min() <= TOL.layout_edge * ln.mean():  # a near-zero edge: nodes all but coincide
         return False
-    d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
-    total = 0.5 * float(np.sum(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
+    total = 0.5 * float(np.sum(cross))
     return abs(total - area) <= TOL.layout_area * area
 
 
@@ -461,10 +469,9 @@ def mapped_mesh(
         if c.relax:
             relax_layout(c.lay, coarse)  # judged as it will be built
         pts, quads = refine_layout(c.lay)
-        xy = pts[quads]
-        if not _valid(xy, area):
+        if not _valid(pts, quads, area):
             return None
-        sj = scaled_jacobian(xy)
+        sj = scaled_jacobian(pts[quads])
         # Best worst element, then best mean, then fewest quads (ties within 1e-9).
         return (round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads))
 
@@ -499,7 +506,7 @@ def mapped_mesh(
         pts, quads = refine_layout(chosen)
         # Rescues are held to their floor refined too: a thin row can flatten a template
         # quad to a collinear corner that the coarse grid did not show.
-        if _valid(pts[quads], area) and (
+        if _valid(pts, quads, area) and (
             not any(_floor(chosen))
             or _meets(chosen, *(f(scaled_jacobian(pts[quads])) for f in (np.min, np.mean)))
         ):
