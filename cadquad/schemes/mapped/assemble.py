@@ -17,7 +17,6 @@ import numpy as np
 from cadquad._base import memory
 from cadquad.domains.polygon import DEFAULT_INTERIOR_POINT, Domain, resolve_interior_point
 from cadquad.errors import MeshTooLargeError
-from cadquad.kernels import topology
 from cadquad.quadmesh import MeshInfo, QuadMesh
 from cadquad.schemes.mapped.grid import LayoutTooFine, mapped_mesh
 
@@ -106,13 +105,13 @@ def mesh_mapped(
         raise MappedTooFine(exc.args[0] or max_quads) from None
     if made is None:  # no structured layout is valid: the caller's fallback decides
         raise NoMappedLayout(f"no mapped layout of the {len(v)}-gon gives strictly convex quads")
-    pts, quads, layout, patches = made
+    pts, quads, layout, patches, ring = made
     pts = pts + origin
-    # Sides: the boundary in order, by topology (each boundary edge, directed as its
+    # Sides: the boundary in order (the grid's boundary nodes from the layout, as
+    # topology.boundary_ring finds them: each boundary edge, directed as its
     # counter-clockwise quad holds it, gives the next node), cut at the polygon's vertices
     # (every vertex is a node of a mapped mesh: the nearest boundary node to it).
     k = len(v)
-    ring = topology.boundary_ring(quads, len(pts))
     xb = pts[ring]
     vert_pos = np.argmin(np.hypot(*(xb[:, None, :] - v[None]).transpose(2, 0, 1)), axis=0)
     ring = np.roll(ring, -int(vert_pos[0]))  # start at vertex 0

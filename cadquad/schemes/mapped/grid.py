@@ -16,13 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.kernels.convexity import BLOCK, not_strictly_convex
+from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.schemes.mapped import layouts as _layouts
 from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
 from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
-__all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
+__all__ = ["mapped_mesh", "refine_layout", "boundary_nodes", "layout_counts", "LayoutTooFine"]
 
 
 def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -> NDArray[np.float64]:
@@ -110,22 +110,15 @@ def layout_counts(lay: Layout) -> tuple[int, int]:
     return len(lay.corners) + n_side + n_inner, n_quads
 
 
-def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Structured grids on every patch by transfinite interpolation: points and quads."""
-    corners = np.array(lay.corners)
-    nc = len(corners)
-    unique = [(a, b) for (a, b) in lay.sides if a < b]
-    n_nodes, n_quads = layout_counts(lay)
-    coords = np.empty((n_nodes, 2), dtype=np.float64)
-    quads = np.empty((n_quads, 4), dtype=np.int64)
-    coords[:nc] = corners
+def _side_ids(lay: Layout) -> tuple[dict[tuple[int, int], NDArray[np.int64]], int]:
+    """The node ids along every patch side (both directions, composites joined) as
+    :func:`refine_layout` numbers them: the corners first, then each side's inner nodes
+    side by side; and the first id after them (the patches' inner nodes)."""
     ids: dict[tuple[int, int], NDArray[np.int64]] = {}
-    nxt = nc
-    for a, b in unique:
-        inner = _distribute(lay.sides[(a, b)], lay.count[(a, b)], lay.h)[1:-1]
-        coords[nxt : nxt + len(inner)] = inner
-        idx = np.concatenate([[a], np.arange(nxt, nxt + len(inner)), [b]])
-        nxt += len(inner)
+    nxt = len(lay.corners)
+    for a, b in ((a, b) for (a, b) in lay.sides if a < b):
+        idx = np.concatenate([[a], np.arange(nxt, nxt + lay.count[(a, b)] - 1), [b]])
+        nxt += lay.count[(a, b)] - 1
         ids[(a, b)] = idx
         ids[(b, a)] = idx[::-1]
     for key, chain in lay.composite.items():
@@ -133,6 +126,20 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
             [ids[(chain[0], chain[1])]]
             + [ids[(chain[i], chain[i + 1])][1:] for i in range(1, len(chain) - 1)]
         )
+    return ids, nxt
+
+
+def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Structured grids on every patch by transfinite interpolation: points and quads."""
+    corners = np.array(lay.corners)
+    nc = len(corners)
+    n_nodes, n_quads = layout_counts(lay)
+    coords = np.empty((n_nodes, 2), dtype=np.float64)
+    quads = np.empty((n_quads, 4), dtype=np.int64)
+    coords[:nc] = corners
+    ids, nxt = _side_ids(lay)
+    for a, b in ((a, b) for (a, b) in lay.sides if a < b):
+        coords[ids[(a, b)][1:-1]] = _distribute(lay.sides[(a, b)], lay.count[(a, b)], lay.h)[1:-1]
     q_at = 0
     for i, (a, b, c, d) in enumerate(lay.patches):
         bottom, right = ids[(a, b)], ids[(b, c)]
@@ -150,6 +157,34 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         quads[q_at : q_at + len(block)] = block
         q_at += len(block)
     return coords, quads
+
+
+def boundary_nodes(lay: Layout) -> NDArray[np.int64]:
+    """The boundary nodes of :func:`refine_layout`'s grid of ``lay`` counter-clockwise from
+    the smallest, as :func:`cadquad.kernels.topology.boundary_ring` finds them, from the
+    layout: the patch sides (their parts) in one patch only, each as its patch runs it
+    (every node on a patch side is one of that side's; a transition template's extra
+    nodes are inside its patch)."""
+    held: dict[tuple[int, int], int] = {}
+    runs = []
+    for a, b, c, d in lay.patches:  # a loop over patches' sides
+        for p, q in ((a, b), (b, c), (c, d), (d, a)):
+            chain = lay.composite.get((p, q), [p, q])
+            for part in zip(chain[:-1], chain[1:], strict=True):
+                held[(min(part), max(part))] = held.get((min(part), max(part)), 0) + 1
+                runs.append(part)
+    out = {a: (a, b) for a, b in runs if held[(min(a, b), max(a, b))] == 1}
+    ids, _ = _side_ids(lay)
+    start = at = min(out)
+    ring = []
+    while True:  # a loop over the boundary's patch sides
+        part = out[at]
+        ring.append(ids[part][:-1])
+        at = part[1]
+        if at == start:
+            break
+    ring = np.concatenate(ring)
+    return np.roll(ring, -int(np.argmin(ring)))
 
 
 def _valid(pts: NDArray[np.float64], quads: NDArray[np.int64], area: float) -> bool:
@@ -385,9 +420,13 @@ def mapped_mesh(
     choice: dict[str, int] | None = None,
     budget: Callable[[int, int], None] | None = None,
     max_quads: float | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.int64], str, tuple[NDArray[np.float64], ...]] | None:
+) -> (
+    tuple[NDArray[np.float64], NDArray[np.int64], str, tuple[NDArray[np.float64], ...], NDArray[np.int64]]
+    | None
+):
     """The best valid layout's points and quads (worst scaled Jacobian first, then the
-    mean, then the fewest quads), or None when no layout gives strictly convex quads.
+    mean, then the fewest quads), its name, its patches' corners and its boundary nodes
+    (:func:`boundary_nodes`), or None when no layout gives strictly convex quads.
 
     Sides get ``ceil(length / h)`` divisions (tied where patches demand), or all ``n``.
     ``choice`` remembers the chosen layout between calls for the same polygon (the size
@@ -522,4 +561,4 @@ def mapped_mesh(
         choice["layout"] = i
         choice["transitions"] = int(bool(chosen.thresholds))
     patches = tuple(np.array([chosen.corners[i] for i in patch]) for patch in chosen.patches)
-    return pts, quads, chosen.name, patches
+    return pts, quads, chosen.name, patches, boundary_nodes(chosen)
