@@ -11,12 +11,14 @@ same order, so the values (and the verdicts) are the same to the bit.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 
-__all__ = ["not_strictly_convex", "strictly_convex", "BLOCK"]
+__all__ = ["not_strictly_convex", "strictly_convex", "corner_blocks", "refused", "BLOCK"]
 
 #: Quads per block: 8192 quads' corner columns (64 kB each) and their temporaries fit
 #: in a core's L2 cache (measured 2048 / 8192 / 32768: 25 / 17 / 17 ms at 302k quads,
@@ -24,9 +26,29 @@ __all__ = ["not_strictly_convex", "strictly_convex", "BLOCK"]
 BLOCK = 8192
 
 
-def _block(xy: NDArray[np.float64], lengths: NDArray[np.float64] | None) -> NDArray[np.bool_]:
-    """The verdicts of one block (M, 4, 2); its edge lengths written to ``lengths`` (M, 4)."""
-    x, y = [xy[:, k, 0] for k in range(4)], [xy[:, k, 1] for k in range(4)]
+def corner_blocks(
+    points: NDArray[np.float64], quads: NDArray[np.int64]
+) -> Iterator[tuple[int, list[NDArray[np.float64]], list[NDArray[np.float64]]]]:
+    """The quads' corner coordinates, block by block: ``(start, x, y)``, ``x[k]`` and
+    ``y[k]`` corner ``k``'s coordinates of quads ``start .. start + BLOCK`` (gathered from
+    the points' own coordinate columns: a sixth of ``points[quads]``'s CPU at 300k quads).
+
+    Examples
+    --------
+    >>> [(a, x[2].tolist()) for a, x, y in corner_blocks(np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]]), np.array([[0, 1, 2, 3]]))]
+    [(0, [1.0])]
+    """
+    px, py = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
+    for a in range(0, len(quads), BLOCK):  # a loop over blocks
+        q = quads[a : a + BLOCK]
+        yield a, [px[q[:, k]] for k in range(4)], [py[q[:, k]] for k in range(4)]
+
+
+def refused(
+    x: list[NDArray[np.float64]], y: list[NDArray[np.float64]], lengths: NDArray[np.float64] | None = None
+) -> NDArray[np.bool_]:
+    """The verdicts of one block, its corners' coordinates ``x[k]``, ``y[k]`` (each (M,));
+    its edge lengths written to ``lengths`` (M, 4) if given."""
     # Cross products of the corners relative to corner 0 (validity's ``xy - xy[:, :1]``).
     dx, dy = [c - x[0] for c in x], [c - y[0] for c in y]
     ex = [dx[(k + 1) % 4] - dx[k] for k in range(4)]
@@ -44,6 +66,10 @@ def _block(xy: NDArray[np.float64], lengths: NDArray[np.float64] | None) -> NDAr
         flag = (cross <= 0) | (sine < TOL.corner_sine)
         bad = flag if bad is None else bad | flag
     return bad
+
+
+def _block(xy: NDArray[np.float64], lengths: NDArray[np.float64] | None) -> NDArray[np.bool_]:
+    return refused([xy[:, k, 0] for k in range(4)], [xy[:, k, 1] for k in range(4)], lengths)
 
 
 def not_strictly_convex(

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
-from cadquad.kernels.convexity import BLOCK, not_strictly_convex
+from cadquad.kernels.convexity import BLOCK, corner_blocks, refused
 from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.schemes.mapped import layouts as _layouts
 from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
@@ -145,13 +145,16 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         bottom, right = ids[(a, b)], ids[(b, c)]
         top, left = ids[(d, c)], ids[(a, d)]
         xb, xt, xl, xr = coords[bottom], coords[top], coords[left], coords[right]
-        if len(bottom) == len(top) and len(left) == len(right):
-            inner = tfi(xb, xt, xl, xr)
-            block = grid_quads(bottom, top, left, right, nxt)
-        else:  # unequal opposite counts (sized): the transition templates' grid
-            inner, block = patch_grid(
-                (bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i], lay.geometry(i)
-            )
+        if len(bottom) == len(top) and len(left) == len(right):  # made in place
+            mu, mv = len(bottom) - 1, len(left) - 1
+            tfi(xb, xt, xl, xr, out=coords[nxt : nxt + (mu - 1) * (mv - 1)])
+            grid_quads(bottom, top, left, right, nxt, out=quads[q_at : q_at + mu * mv])
+            nxt, q_at = nxt + (mu - 1) * (mv - 1), q_at + mu * mv
+            continue
+        # Unequal opposite counts (sized): the transition templates' grid.
+        inner, block = patch_grid(
+            (bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i], lay.geometry(i)
+        )
         coords[nxt : nxt + len(inner)] = inner
         nxt += len(inner)
         quads[q_at : q_at + len(block)] = block
@@ -198,12 +201,10 @@ def _valid(pts: NDArray[np.float64], quads: NDArray[np.int64], area: float) -> b
     n = len(quads)
     ln = np.empty((n, 4))  # the edge lengths (M, 4): their mean is the whole array's
     cross = np.empty(n)  # twice each quad's area, from its diagonals
-    for a in range(0, n, BLOCK):  # a loop over blocks
-        xy = pts[quads[a : a + BLOCK]]
-        if not_strictly_convex(xy, ln[a : a + BLOCK]).any():  # as validate() takes it
+    for a, x, y in corner_blocks(pts, quads):  # a loop over blocks
+        if refused(x, y, ln[a : a + BLOCK]).any():  # not strictly convex, as validate() takes it
             return False
-        d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
-        cross[a : a + BLOCK] = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+        cross[a : a + BLOCK] = (x[2] - x[0]) * (y[3] - y[1]) - (y[2] - y[0]) * (x[3] - x[1])
     if ln.min() <= TOL.layout_edge * ln.mean():  # a near-zero edge: nodes all but coincide
         return False
     total = 0.5 * float(np.sum(cross))
