@@ -28,6 +28,7 @@ from cadquad.errors import (
     ParameterError,
 )
 from cadquad.kernels import validity
+from cadquad.kernels.convexity import corner_blocks
 from cadquad.quadmesh import Fallback, MeshInfo, QuadMesh
 from cadquad.schemes.pieces.boundary import (
     flat_vertex_mids,
@@ -177,15 +178,16 @@ def _estimate(region: Any, size: float) -> tuple[int, int]:
 def longest_edge(m: QuadMesh) -> float:
     """The length of the mesh's longest edge: the longest side of its quads (the same
     value to the bit as over :attr:`QuadMesh.edges`, without sorting the edges: the size
-    loop asks this of each grid it makes, 300k quads and more)."""
+    loop asks this of each grid it makes, 300k quads and more; block by block, each
+    block's corners gathered from the coordinate columns)."""
     if not len(m.quads):
         return 0.0
-    x, y = m.points[:, 0][m.quads.T], m.points[:, 1][m.quads.T]  # (4, M): corner by corner
-    ex, ey = x[_NEXT_CORNER] - x, y[_NEXT_CORNER] - y
-    return float(np.sqrt(np.maximum.reduce(ex * ex + ey * ey, axis=None)))
-
-
-_NEXT_CORNER = np.array([1, 2, 3, 0])
+    tops = []
+    for _, x, y in corner_blocks(m.points, m.quads):  # a loop over blocks
+        for k in range(4):  # a loop over the four sides
+            ex, ey = x[(k + 1) % 4] - x[k], y[(k + 1) % 4] - y[k]
+            tops.append((ex * ex + ey * ey).max())
+    return float(np.sqrt(np.max(tops)))  # (a NaN anywhere comes out, as the whole array's maximum)
 
 
 def mesh_region(
