@@ -24,7 +24,17 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import scaled_jacobian
 
-__all__ = ["Chains", "KiteCounts", "kite_counts", "widest", "padded"]
+__all__ = [
+    "Chains",
+    "KiteCounts",
+    "kite_counts",
+    "kite_counts_many",
+    "balanced_counts",
+    "split_points",
+    "SPLIT_WINDOW",
+    "widest",
+    "padded",
+]
 
 #: The fractions at which a patch's width across is measured (``_widest``).
 WIDTH_FRACTIONS = np.linspace(0.0, 1.0, 9)
@@ -97,6 +107,12 @@ def _needed(rows: NDArray[np.float64], size: NDArray, h: float) -> NDArray[np.in
 def _along(rows: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """``layouts._along`` of each row at the fractions ``t``: (n, len(t), 2), or None when
     ``numpy.interp`` would have had to take its non-finite branch (degenerate rows)."""
+    out = _along_rows(rows, t)
+    return None if np.isnan(out).any() else out
+
+
+def _along_rows(rows: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`_along` with NaN where a row is degenerate (each row on its own)."""
     seg = _segments(rows)
     cum = np.concatenate([np.zeros((len(rows), 1)), np.cumsum(seg, axis=1)], axis=1)
     length = cum[:, -1]
@@ -112,10 +128,7 @@ def _along(rows: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.floa
         out = slope * (s - lo)[..., None] + p0
     on_break = (lo == s)[..., None]
     at_end = (s >= length[:, None])[..., None]
-    out = np.where(at_end, rows[:, -1:, :], np.where(on_break, p0, out))
-    if np.isnan(out).any():
-        return None
-    return out
+    return np.where(at_end, rows[:, -1:, :], np.where(on_break, p0, out))
 
 
 def padded(polys: list[NDArray[np.float64]]) -> NDArray[np.float64]:
@@ -164,40 +177,129 @@ def kite_counts(
     """The counts interval assignment gives the kites around ``p`` at the vertices
     ``sharp`` with chain ``j`` split at arc length ``xs[j]``, for size ``h`` (None in the
     degenerate case where the per-side code is needed to match it)."""
-    k = len(sharp)
-    prev, nxt = np.arange(k) - 1, (np.arange(k) + 1) % k
-    xm = np.array([x % ch.per for x in xs], dtype=np.float64)
+    return kite_counts_many(ch, [(p, sharp, xs)], h)[0]
+
+
+def kite_counts_many(
+    ch: Chains, kites: list[tuple[NDArray[np.float64], NDArray[np.int64], list[float]]], h: float
+) -> list[KiteCounts | None]:
+    """:func:`kite_counts` of several kites layouts ``(p, sharp, xs)`` of one polygon at
+    once: their kites as the rows of one set of arrays (each row's operations are its
+    own, the padding repeats a row's last point: the counts are those of each alone, to
+    the bit), a few dozen numpy calls for all instead of for each."""
+    k = np.array([len(sharp) for _, sharp, _ in kites])
+    off = np.concatenate([[0], np.cumsum(k)])
+    n = int(off[-1])
+    own = np.repeat(np.arange(len(kites)), k)  # each kite's layout
+    local = np.arange(n) - off[own]
+    prev = off[own] + (local - 1) % k[own]
+    nxt = off[own] + (local + 1) % k[own]
+    sharp = np.concatenate([np.asarray(sh) for _, sh, _ in kites])
+    p = np.repeat(np.array([q for q, _, _ in kites], dtype=np.float64).reshape(-1, 2), k, axis=0)
+    xm = np.array([x % ch.per for _, _, xs in kites for x in xs], dtype=np.float64)
     # Chain j's parts V_j -> X_j (first) and X_j -> V_j+1 (last), in one set of rows.
     rows, size = ch.walks(np.concatenate([ch.cum[sharp], xm]), np.concatenate([xm, ch.cum[sharp[nxt]]]))
-    first, last = (rows[:k], size[:k]), (rows[k:], size[k:])
     x = ch.at(xm)  # X_j (as the corner; a wrapped walk's end may differ in the last bit)
     m = rows.shape[1]
     # For the widths: the spokes P -> X_j, the last parts, and the first parts reversed
     # (V_j <- X_j), as rows of one array (each padded by repeating its last point).
-    back = np.maximum(size[:k, None] - 1 - np.arange(m), 0)
-    spokes = np.empty((k, m, 2))
+    back = np.maximum(size[:n, None] - 1 - np.arange(m), 0)
+    spokes = np.empty((n, m, 2))
     spokes[:, 0] = p
     spokes[:, 1:] = x[:, None]
-    widths = _along(np.concatenate([spokes, rows[k:], rows[np.arange(k)[:, None], back]]), WIDTH_FRACTIONS)
-    if widths is None:
-        return None
-    a_spoke, a_last, a_back = widths[:k], widths[k : 2 * k], widths[2 * k :]
+    widths = _along_rows(
+        np.concatenate([spokes, rows[n:], rows[np.arange(n)[:, None], back]]), WIDTH_FRACTIONS
+    )
+    a_spoke, a_last, a_back = widths[:n], widths[n : 2 * n], widths[2 * n :]
+    nan = np.isnan(widths).reshape(3, n, -1).any(axis=(0, 2))
+    degenerate = np.bincount(own, weights=nan, minlength=len(kites)) > 0
 
     def width(d: NDArray[np.float64]) -> NDArray[np.int64]:
         w = np.hypot(d[..., 0], d[..., 1]).max(axis=1)
-        return np.maximum(1, np.ceil(w / h - TOL.count)).astype(np.int64)
+        with np.errstate(invalid="ignore"):  # (NaN: a degenerate layout's, not returned)
+            return np.maximum(1, np.ceil(w / h - TOL.count)).astype(np.int64)
 
     # Kite j's widths: across spoke j-1 and chain j (between spoke j and X_j-1 V_j), and
     # across X_j-1 V_j and spoke j (between spoke j-1 and X_j V_j).
     across_spoke = width(a_spoke - a_last[prev])
     across_chain = width(a_spoke[prev] - a_back)
-    need = _needed(np.concatenate([spokes, rows]), np.concatenate([np.full(k, 2), size]), h)
+    need = _needed(np.concatenate([spokes, rows]), np.concatenate([np.full(n, 2), size]), h)
     s = np.maximum(
-        np.maximum(np.maximum(need[:k], need[k : 2 * k][nxt]), need[2 * k :][prev]),
+        np.maximum(np.maximum(need[:n], need[n : 2 * n][nxt]), need[2 * n :][prev]),
         np.maximum(across_spoke[nxt], across_chain),
     )
-    corners = np.empty((k, 4, 2))
+    corners = np.empty((n, 4, 2))
     corners[:, 0], corners[:, 1], corners[:, 2], corners[:, 3] = p, x[prev], ch.v[sharp], x
-    quads = int((s[prev] * s).sum())
-    shape = float(scaled_jacobian(corners).min())
-    return KiteCounts(list(xs), s, x, first, last, quads, shape, np.stack([across_spoke, across_chain]))
+    sj = scaled_jacobian(corners)
+    quads = np.bincount(own, weights=s[prev] * s, minlength=len(kites))  # (exact: integers)
+    out: list[KiteCounts | None] = []
+    for i, (_, _, xs) in enumerate(kites):  # a loop over layouts
+        if degenerate[i]:
+            out.append(None)
+            continue
+        a, b = int(off[i]), int(off[i + 1])
+        out.append(
+            KiteCounts(
+                list(xs),
+                s[a:b],
+                x[a:b],
+                (rows[a:b], size[a:b]),
+                (rows[n + a : n + b], size[n + a : n + b]),
+                int(quads[i]),
+                float(sj[a:b].min()),
+                np.stack([across_spoke[a:b], across_chain[a:b]]),
+            )
+        )
+    return out
+
+
+#: How far from a chain's ends its split point ``X`` may move (a fraction of the chain).
+SPLIT_WINDOW = 0.2
+
+
+def split_points(s: list[int], ends: list[tuple[float, float]]) -> list[float]:
+    """Each chain's split point where its two counts' pieces are alike long."""
+    k = len(s)
+    xs = []
+    for j, (s0, s1) in enumerate(ends):
+        f = s[j - 1] / (s[j - 1] + s[(j + 1) % k])
+        xs.append(s0 + (s1 - s0) * float(min(max(f, SPLIT_WINDOW), 1 - SPLIT_WINDOW)))  # np.clip's value
+    return xs
+
+
+def balanced_counts(
+    ch: Chains,
+    kites: list[tuple[NDArray[np.float64], NDArray[np.int64], list[tuple[float, float]], KiteCounts]],
+    h: float,
+) -> list[KiteCounts | None]:
+    """Each kites layout ``(p, sharp, ends, counts)`` with its chains' split points moved
+    to match their counts (``layouts._balanced_kites`` on counts alone: the same rounds,
+    the same choice; None: degenerate chains on the way), the layouts' rounds side by
+    side (:func:`kite_counts_many`: one set of calls a round for all)."""
+    best = [c for *_, c in kites]
+    shape = [c.shape for c in best]
+    now = list(best)
+    active = list(range(len(kites)))
+    for _ in range(6):  # a loop over rounds
+        if not active:
+            break
+        made = kite_counts_many(
+            ch,
+            [
+                (kites[i][0], kites[i][1], split_points([int(c) for c in now[i].s], kites[i][2]))
+                for i in active
+            ],
+            h,
+        )
+        still = []
+        for i, nxt in zip(active, made, strict=True):  # a loop over layouts
+            if nxt is None:
+                best[i] = None
+                continue
+            now[i] = nxt
+            if nxt.quads >= best[i].quads or nxt.shape < min(0.9 * shape[i], 0.5):
+                continue  # no fewer quads, or kites misshapen (a kite's corner nearly flat)
+            best[i] = nxt
+            still.append(i)
+        active = still
+    return best

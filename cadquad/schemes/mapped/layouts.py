@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, replace
 from functools import partial
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,7 +36,14 @@ from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import interior_angles, scaled_jacobian
 from cadquad.schemes.mapped.corners import CLEARLY_SHARP, vertex_corners
 from cadquad.schemes.mapped.intervals import assign, needed, relaxed
-from cadquad.schemes.mapped.kites import Chains, KiteCounts, kite_counts, widest
+from cadquad.schemes.mapped.kites import (
+    Chains,
+    KiteCounts,
+    balanced_counts,
+    kite_counts_many,
+    split_points,
+    widest,
+)
 from cadquad.schemes.mapped.transition import CARRY_SMALLER, patch_counts
 
 __all__ = ["Layout", "layouts", "with_divisions", "relax_layout", "FLAT_ANGLE"]
@@ -240,27 +248,23 @@ def _closest_on(poly: NDArray[np.float64], p: NDArray[np.float64]) -> float:
     return float(seg[:i].sum() + t[i] * seg[i])
 
 
-def _kites(
+def _kites_plan(
     v: NDArray[np.float64],
     p: NDArray[np.float64],
     angles: NDArray[np.float64],
-    h: float,
     flat: float,
     foot: bool,
-    sized: bool = False,
-    ch: Chains | None = None,
-) -> Layout | None:
-    """Kites around ``p`` at the vertices sharper than ``flat`` degrees; ``X`` on each
-    chain at its middle, or (``foot``) at the chain's point nearest ``p``, which makes
-    the kite's corners there right angles (kept at least a fifth of the chain from its ends).
-
-    ``sized``: the counts come from ``h`` (interval assignment), and each ``X`` then moves
-    along its chain so the chain's two counts share it evenly (:func:`_balanced_kites`).
-    ``ch``: the polygon's :class:`~cadquad.schemes.mapped.kites.Chains` (made once per polygon)."""
+    ch: Chains,
+) -> tuple | None:
+    """Kites around ``p`` at the vertices sharper than ``flat`` degrees, before their
+    counts: ``(p, sharp, xs, ends, name)`` (None: fewer than three sharp vertices); ``X`` on
+    each chain (arc lengths ``xs``; ``ends``: the chains') at its middle, or (``foot``) at
+    the chain's point nearest ``p``, which makes the kite's corners there right angles
+    (kept at least a fifth of the chain from its ends). ``ch``: the polygon's
+    :class:`~cadquad.schemes.mapped.kites.Chains`."""
     sharp = np.flatnonzero(angles < flat)
     if len(sharp) < 3:
         return None
-    ch = Chains(v) if ch is None else ch
     cum, per = ch.cum, ch.per
     ends = []
     for j, i in enumerate(sharp):
@@ -272,13 +276,26 @@ def _kites(
         for j, (s0, s1) in enumerate(ends):
             f = s0 + _closest_on(rows[j, : size[j]], p)
             xs[j] = float(min(max(f, s0 + 0.2 * (s1 - s0)), s1 - 0.2 * (s1 - s0)))
-    name = f"kites<{flat:g}{' foot' if foot else ''}"
-    counts = kite_counts(ch, p, sharp, xs, h)
+    return p, sharp, xs, ends, f"kites<{flat:g}{' foot' if foot else ''}"
+
+
+def _kites_made(
+    v: NDArray[np.float64], ch: Chains, plan: tuple, h: float, sized: bool, counts: KiteCounts | None
+) -> Layout:
+    """The kites layout of ``plan`` (:func:`_kites_plan`) with its ``counts`` at the plan's
+    split points (:func:`~cadquad.schemes.mapped.kites.kite_counts`; None: degenerate
+    chains, the per-side code). ``sized``: the counts come from ``h`` (interval
+    assignment), and each ``X`` then moves along its chain so the chain's two counts share
+    it evenly (:func:`_balanced_kites`; ``counts`` a list ``[balanced]`` when done already,
+    as :func:`layouts` does for all its kites layouts at once)."""
+    p, sharp, xs, ends, name = plan
     if counts is None:  # degenerate chains: the per-side code
         lay = _kite_layout(v, p, sharp, xs, h, name)
         return _balanced_kites(v, p, sharp, ends, lay, h) if sized else lay
     if sized:
-        counts = _balanced_counts(ch, p, sharp, ends, counts, h)
+        counts = (
+            counts[0] if isinstance(counts, list) else balanced_counts(ch, [(p, sharp, ends, counts)], h)[0]
+        )
     if counts is None:  # degenerate chains at some split points: the per-side code
         return _balanced_kites(v, p, sharp, ends, _kite_layout(v, p, sharp, xs, h, name), h)
     return _kite_layout(v, p, sharp, counts.xs, h, name, counts)
@@ -333,10 +350,6 @@ def _kite_layout(
     return lay
 
 
-#: How far from a chain's ends its split point ``X`` may move (a fraction of the chain).
-SPLIT_WINDOW = 0.2
-
-
 def _balanced_kites(
     v: NDArray[np.float64],
     p: NDArray[np.float64],
@@ -352,51 +365,19 @@ def _balanced_kites(
     With ``X_j`` where the chain's pieces are all alike long, a chain whose halves needed
     unequal counts no longer forces its shorter half's spoke up; the spokes' lengths
     change with ``X``, so the counts are assigned again (a fixed-point iteration, kept
-    within :data:`SPLIT_WINDOW` of the chain's ends so no kite gets a sliver corner).
-    The layouts built one by one (degenerate chains); :func:`_balanced_counts` otherwise."""
+    within :data:`~cadquad.schemes.mapped.kites.SPLIT_WINDOW` of the chain's ends so no kite gets a sliver corner).
+    The layouts built one by one (degenerate chains); :func:`~cadquad.schemes.mapped.kites.balanced_counts` otherwise."""
     k = len(sharp)
     ip, xc = 0, list(range(1 + k, 1 + 2 * k))
     best, best_q = lay, _quads(lay)
     shape = _patch_shape(lay)
     for _ in range(6):
         s = [lay.count[(ip, xc[j])] for j in range(k)]
-        lay = _kite_layout(v, p, sharp, _split_points(s, ends), h, best.name)
+        lay = _kite_layout(v, p, sharp, split_points(s, ends), h, best.name)
         q = _quads(lay)
         if q >= best_q or _patch_shape(lay) < min(0.9 * shape, 0.5):
             break  # no fewer quads, or kites misshapen (a kite's corner nearly flat)
         best, best_q = lay, q
-    return best
-
-
-def _split_points(s: list[int], ends: list[tuple[float, float]]) -> list[float]:
-    """Each chain's split point where its two counts' pieces are alike long."""
-    k = len(s)
-    xs = []
-    for j, (s0, s1) in enumerate(ends):
-        f = s[j - 1] / (s[j - 1] + s[(j + 1) % k])
-        xs.append(s0 + (s1 - s0) * float(min(max(f, SPLIT_WINDOW), 1 - SPLIT_WINDOW)))  # np.clip's value
-    return xs
-
-
-def _balanced_counts(
-    ch: Chains,
-    p: NDArray[np.float64],
-    sharp: NDArray[np.int64],
-    ends: list[tuple[float, float]],
-    counts: KiteCounts,
-    h: float,
-) -> KiteCounts | None:
-    """:func:`_balanced_kites` on counts alone: the same rounds, the same choice, only the
-    kept split points' layout built afterwards (None: degenerate chains on the way)."""
-    best, shape = counts, counts.shape
-    for _ in range(6):
-        nxt = kite_counts(ch, p, sharp, _split_points([int(c) for c in counts.s], ends), h)
-        if nxt is None:
-            return None
-        counts = nxt
-        if counts.quads >= best.quads or counts.shape < min(0.9 * shape, 0.5):
-            break  # no fewer quads, or kites misshapen (a kite's corner nearly flat)
-        best = counts
     return best
 
 
@@ -535,7 +516,10 @@ def layouts(
     length, which layouts apply is known before any is built)."""
     angles, _ = interior_angles(v)
     ch = Chains(v)
-    makers: list[Callable[[], Layout | None]] = []
+    makers: list[Callable[[], Layout | None] | None] = []
+    kites: dict[
+        int, tuple[NDArray[np.float64], NDArray[np.float64], float, bool]
+    ] = {}  # made together, below
     for p in points:
         seen = set()
         for flat in (125.0, FLAT_ANGLE, 179.0):
@@ -546,7 +530,8 @@ def layouts(
             if len(key) < 3:  # no kites at fewer than three sharp vertices
                 continue
             for foot in (False, True):
-                makers.append(partial(_kites, v, p, angles, h, flat, foot, sized, ch))
+                kites[len(makers)] = (p, angles, flat, foot)
+                makers.append(None)
     if _tips(angles) is not None:
         makers.append(partial(_caps, v, angles, h))
     makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=False))
@@ -557,7 +542,23 @@ def layouts(
     if sized and (at := vertex_corners(v, angles)) is not None:  # last: the others keep their index
         makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=False, at=at))
     wanted = range(len(makers)) if only is None else {only} if isinstance(only, int) else set(only)
-    out = [make() if i in wanted else None for i, make in enumerate(makers)]
+    # The kites layouts' counts all at once (kite_counts_many, balanced_counts: a round's
+    # calls for all of them), then each layout built from its own.
+    plans = {i: _kites_plan(v, *kites[i], ch) for i in kites if i in wanted}
+    made = kite_counts_many(ch, [q[:3] for q in plans.values()], h) if plans else []
+    counts: dict[int, Any] = dict(zip(plans, made, strict=True))
+    if sized and plans:
+        ok = [i for i in plans if counts[i] is not None]
+        balanced = balanced_counts(ch, [(*plans[i][:2], plans[i][3], counts[i]) for i in ok], h)
+        counts.update({i: [c] for i, c in zip(ok, balanced, strict=True)})
+    out = [
+        None
+        if i not in wanted
+        else _kites_made(v, ch, plans[i], h, sized, counts[i])
+        if make is None
+        else make()
+        for i, make in enumerate(makers)
+    ]
     for lay in out:
         if lay is not None:
             lay.h = h
