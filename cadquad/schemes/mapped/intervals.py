@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 
-__all__ = ["needed", "assign", "relaxed", "Constraint"]
+__all__ = ["needed", "needed_rows", "padded", "assign", "relaxed", "Constraint"]
 
 #: One mappability constraint: the sides of the left sum equal those of the right.
 Constraint = tuple[list[tuple[int, int]], list[tuple[int, int]]]
@@ -41,6 +41,25 @@ def needed(poly: NDArray[np.float64], h: float) -> int:
     at least ``ceil(length / h)`` (and one)."""
     seg = np.hypot(*np.diff(poly, axis=0).T)
     return int(np.maximum(1, np.ceil(seg / h - TOL.count)).sum())
+
+
+def padded(polys: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Polylines as the rows of one array, each padded by repeating its last point."""
+    m = max(len(q) for q in polys)
+    rows = np.empty((len(polys), m, 2))
+    for r, q in enumerate(polys):  # a loop over patch sides
+        rows[r, : len(q)] = q
+        rows[r, len(q) :] = q[-1]
+    return rows
+
+
+def needed_rows(rows: NDArray[np.float64], size: NDArray, h: float) -> NDArray[np.int64]:
+    """:func:`needed` of each polyline ``rows[r, :size[r]]`` of :func:`padded` rows, in one
+    set of calls (the padding's segments left out; sums of whole numbers: exact in any order)."""
+    d = rows[:, 1:] - rows[:, :-1]
+    per_seg = np.maximum(1, np.ceil(np.hypot(d[..., 0], d[..., 1]) / h - TOL.count))
+    real = np.arange(rows.shape[1] - 1) < (size - 1)[:, None]
+    return np.where(real, per_seg, 0.0).sum(axis=1).astype(np.int64)
 
 
 def _length(poly: NDArray[np.float64]) -> float:
@@ -83,11 +102,11 @@ def assign(
     """
     keys = sorted({(min(a, b), max(a, b)) for a, b in sides})
     index = {k: i for i, k in enumerate(keys)}
-    lo = np.array([needed(sides[k] if k in sides else sides[k[::-1]], h) for k in keys], dtype=np.int64)
+    polys = [sides[k] if k in sides else sides[k[::-1]] for k in keys]
+    lo = needed_rows(padded(polys), np.array([len(q) for q in polys]), h)
     for (a, b), m in (minimum or {}).items():
         i = index[(min(a, b), max(a, b))]
         lo[i] = max(lo[i], int(m))
-    ideal = np.array([max(1.0, _length(sides[k] if k in sides else sides[k[::-1]]) / h) for k in keys])
 
     def var(key: tuple[int, int]) -> int:
         return index[(min(key), max(key))]
@@ -109,6 +128,7 @@ def assign(
         np.maximum.at(top, roots, lo)
         n = top[roots]
     else:
+        ideal = np.array([max(1.0, _length(q) / h) for q in polys])
         n = _milp(constraints, var, lo, ideal, len(keys))
     out: dict[tuple[int, int], int] = {}
     for k, c in zip(keys, n, strict=True):

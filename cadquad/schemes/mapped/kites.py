@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels.geometry import scaled_jacobian
+from cadquad.schemes.mapped.intervals import needed_rows, padded
 
 __all__ = [
     "Chains",
@@ -30,10 +31,10 @@ __all__ = [
     "kite_counts",
     "kite_counts_many",
     "balanced_counts",
+    "closest_on",
     "split_points",
     "SPLIT_WINDOW",
     "widest",
-    "padded",
 ]
 
 #: The fractions at which a patch's width across is measured (``_widest``).
@@ -97,13 +98,6 @@ def _segments(rows: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.hypot(d[..., 0], d[..., 1])
 
 
-def _needed(rows: NDArray[np.float64], size: NDArray, h: float) -> NDArray[np.int64]:
-    """``intervals.needed`` of each row's polyline (padding segments, of length 0, left out)."""
-    per_seg = np.maximum(1, np.ceil(_segments(rows) / h - TOL.count))
-    real = np.arange(rows.shape[1] - 1) < (size - 1)[:, None]
-    return np.where(real, per_seg, 0.0).sum(axis=1).astype(np.int64)
-
-
 def _along(rows: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """``layouts._along`` of each row at the fractions ``t``: (n, len(t), 2), or None when
     ``numpy.interp`` would have had to take its non-finite branch (degenerate rows)."""
@@ -131,14 +125,18 @@ def _along_rows(rows: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np
     return np.where(at_end, rows[:, -1:, :], np.where(on_break, p0, out))
 
 
-def padded(polys: list[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """Polylines as the rows of one array, each padded by repeating its last point."""
-    m = max(len(q) for q in polys)
-    rows = np.empty((len(polys), m, 2))
-    for r, q in enumerate(polys):  # a loop over patch sides
-        rows[r, : len(q)] = q
-        rows[r, len(q) :] = q[-1]
-    return rows
+def closest_on(rows: NDArray[np.float64], size: NDArray, p: NDArray[np.float64]) -> list[float]:
+    """Arc length along each padded row's polyline (``rows[r, :size[r]]``) of its point
+    closest to ``p``: every segment's closest point in one set of calls, then each row's
+    length to it (its segments before it summed as one sum each: numpy's order, the bits
+    of the row alone)."""
+    a, ab = rows[:, :-1], rows[:, 1:] - rows[:, :-1]
+    t = np.clip(((p - a) * ab).sum(axis=2) / np.maximum((ab * ab).sum(axis=2), TOL.divisor), 0.0, 1.0)
+    c = a + t[..., None] * ab - p
+    d = np.where(np.arange(rows.shape[1] - 1) < (size - 1)[:, None], np.hypot(c[..., 0], c[..., 1]), np.inf)
+    seg = np.hypot(ab[..., 0], ab[..., 1])
+    first = np.argmin(d, axis=1)
+    return [float(seg[r, :i].sum() + t[r, i] * seg[r, i]) for r, i in enumerate(first.tolist())]  # over rows
 
 
 def widest(pairs: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> NDArray[np.float64] | None:
@@ -223,7 +221,7 @@ def kite_counts_many(
     # across X_j-1 V_j and spoke j (between spoke j-1 and X_j V_j).
     across_spoke = width(a_spoke - a_last[prev])
     across_chain = width(a_spoke[prev] - a_back)
-    need = _needed(np.concatenate([spokes, rows]), np.concatenate([np.full(n, 2), size]), h)
+    need = needed_rows(np.concatenate([spokes, rows]), np.concatenate([np.full(n, 2), size]), h)
     s = np.maximum(
         np.maximum(np.maximum(need[:n], need[n : 2 * n][nxt]), need[2 * n :][prev]),
         np.maximum(across_spoke[nxt], across_chain),

@@ -40,6 +40,7 @@ from cadquad.schemes.mapped.kites import (
     Chains,
     KiteCounts,
     balanced_counts,
+    closest_on,
     kite_counts_many,
     split_points,
     widest,
@@ -237,17 +238,6 @@ def _arc(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.concatenate([[0.0], np.cumsum(seg)])
 
 
-def _closest_on(poly: NDArray[np.float64], p: NDArray[np.float64]) -> float:
-    """Arc length along ``poly`` of its point closest to ``p``."""
-    a, b = poly[:-1], poly[1:]
-    ab = b - a
-    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), TOL.divisor), 0.0, 1.0)
-    d = np.hypot(*(a + t[:, None] * ab - p).T)
-    i = int(np.argmin(d))
-    seg = np.hypot(*ab.T)
-    return float(seg[:i].sum() + t[i] * seg[i])
-
-
 def _kites_plan(
     v: NDArray[np.float64],
     p: NDArray[np.float64],
@@ -273,9 +263,8 @@ def _kites_plan(
     xs = [0.5 * (s0 + s1) for s0, s1 in ends]
     if foot:  # every chain's walk at once
         rows, size = ch.walks(np.array([s0 % per for s0, _ in ends]), np.array([s1 % per for _, s1 in ends]))
-        for j, (s0, s1) in enumerate(ends):
-            f = s0 + _closest_on(rows[j, : size[j]], p)
-            xs[j] = float(min(max(f, s0 + 0.2 * (s1 - s0)), s1 - 0.2 * (s1 - s0)))
+        for j, ((s0, s1), at) in enumerate(zip(ends, closest_on(rows, size, p), strict=True)):
+            xs[j] = float(min(max(s0 + at, s0 + 0.2 * (s1 - s0)), s1 - 0.2 * (s1 - s0)))
     return p, sharp, xs, ends, f"kites<{flat:g}{' foot' if foot else ''}"
 
 
