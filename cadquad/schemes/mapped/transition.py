@@ -30,7 +30,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad.kernels.convexity import BLOCK
 from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.schemes.mapped.graded import at_index, graded_grid, plan_quads
 
@@ -65,24 +64,33 @@ def tfi(
     ``(n - 1) x (m - 1)`` nodes row by row, each side parameterized by node index
     (written to ``out``, ((n - 1) (m - 1), 2), when given).
 
-    Made a few rows at a time (about :data:`~cadquad.kernels.convexity.BLOCK` nodes):
-    the same operations on each node, the temporaries in the cache (a third less CPU on
-    a 400 x 400 patch)."""
+    Made a few rows at a time (about :data:`TFI_BLOCK` nodes), each coordinate on its
+    own: the same operations on each node in the same order (the same bits), with inner
+    loops along the rows, not along a last axis of two, and the temporaries in the cache
+    (25 -> 6-8 ms of CPU on a 550 x 550 patch)."""
     mu, mv = len(xb) - 1, len(xl) - 1
-    r = (np.arange(1, mu) / mu)[None, :, None]  # u along bottom / top (by index)
-    s = (np.arange(1, mv) / mv)[:, None, None]  # v along left / right
+    r = (np.arange(1, mu) / mu)[None, :]  # u along bottom / top (by index)
+    s = (np.arange(1, mv) / mv)[:, None]  # v along left / right
     grid = (np.empty(((mv - 1) * (mu - 1), 2)) if out is None else out).reshape(mv - 1, mu - 1, 2)
-    step = max(1, BLOCK // max(mu - 1, 1))
+    step = max(1, TFI_BLOCK // max(mu - 1, 1))
     for i in range(0, mv - 1, step):  # a loop over blocks of rows
-        si, li, ri = s[i : i + step], xl[1:-1][i : i + step, None], xr[1:-1][i : i + step, None]
-        grid[i : i + step] = (
-            (1 - si) * xb[None, 1:-1]
-            + si * xt[None, 1:-1]
-            + (1 - r) * li
-            + r * ri
-            - ((1 - r) * (1 - si) * xb[0] + r * (1 - si) * xb[-1] + r * si * xt[-1] + (1 - r) * si * xt[0])
-        )
+        si = s[i : i + step]
+        w = ((1 - r) * (1 - si), r * (1 - si), r * si, (1 - r) * si)  # the corners' weights
+        for c in range(2):  # a loop over the coordinates
+            li, ri = xl[1:-1, c][i : i + step, None], xr[1:-1, c][i : i + step, None]
+            grid[i : i + step, :, c] = (
+                (1 - si) * xb[None, 1:-1, c]
+                + si * xt[None, 1:-1, c]
+                + (1 - r) * li
+                + r * ri
+                - (w[0] * xb[0, c] + w[1] * xb[-1, c] + w[2] * xt[-1, c] + w[3] * xt[0, c])
+            )
     return grid.reshape(-1, 2)
+
+
+#: Nodes per block of :func:`tfi` (measured 2048 / 16384 / 65536 on a 550 x 550 patch:
+#: 16 / 7.4 / 5.7 ms, the whole patch at once 8.1 ms).
+TFI_BLOCK = 32768
 
 
 def grid_quads(
@@ -102,18 +110,11 @@ def grid_quads(
     grid[1:mv, 1:mu] = np.arange(first, first + (mu - 1) * (mv - 1)).reshape(mv - 1, mu - 1)
     block = np.empty((mu * mv, 4), dtype=np.int64) if out is None else out
     cells = block.reshape(mv, mu, 4)  # (a view: ``out`` is a contiguous run of rows)
-    for k, (rows, cols) in enumerate(_CORNERS):  # a loop over the four corners
-        cells[:, :, k] = grid[rows, cols]
+    step = max(1, TFI_BLOCK // 2 // mu)  # rows of cells at a time: 6 -> 1.8 ms on 550 x 550
+    for j in range(0, mv, step):  # a loop over blocks of rows
+        g, c = grid[j : j + step + 1], cells[j : j + step]
+        c[:, :, 0], c[:, :, 1], c[:, :, 2], c[:, :, 3] = g[:-1, :-1], g[:-1, 1:], g[1:, 1:], g[1:, :-1]
     return block
-
-
-#: Each quad corner's rows and columns of the node grid (corner 0 at the cell's lower left).
-_CORNERS = (
-    (slice(None, -1), slice(None, -1)),
-    (slice(None, -1), slice(1, None)),
-    (slice(1, None), slice(1, None)),
-    (slice(1, None), slice(None, -1)),
-)
 
 
 def templates(fine: int, coarse: int) -> NDArray[np.bool_]:
