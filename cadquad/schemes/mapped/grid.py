@@ -16,13 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
+from cadquad.kernels.convexity import BLOCK, corner_blocks, refused
 from cadquad.kernels.geometry import scaled_jacobian
-from cadquad.kernels.validity import strictly_convex
 from cadquad.schemes.mapped import layouts as _layouts
 from cadquad.schemes.mapped.layouts import Layout, layouts, relax_layout, with_divisions
 from cadquad.schemes.mapped.transition import grid_quads, patch_counts, patch_grid, tfi
 
-__all__ = ["mapped_mesh", "refine_layout", "layout_counts", "LayoutTooFine"]
+__all__ = ["mapped_mesh", "refine_layout", "boundary_nodes", "layout_counts", "LayoutTooFine"]
 
 
 def _distribute(poly: NDArray[np.float64], count: int, h: float | None = None) -> NDArray[np.float64]:
@@ -111,22 +111,15 @@ def layout_counts(lay: Layout) -> tuple[int, int]:
     return len(lay.corners) + n_side + n_inner, n_quads
 
 
-def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Structured grids on every patch by transfinite interpolation: points and quads."""
-    corners = np.array(lay.corners)
-    nc = len(corners)
-    unique = [(a, b) for (a, b) in lay.sides if a < b]
-    n_nodes, n_quads = layout_counts(lay)
-    coords = np.empty((n_nodes, 2), dtype=np.float64)
-    quads = np.empty((n_quads, 4), dtype=np.int64)
-    coords[:nc] = corners
+def _side_ids(lay: Layout) -> tuple[dict[tuple[int, int], NDArray[np.int64]], int]:
+    """The node ids along every patch side (both directions, composites joined) as
+    :func:`refine_layout` numbers them: the corners first, then each side's inner nodes
+    side by side; and the first id after them (the patches' inner nodes)."""
     ids: dict[tuple[int, int], NDArray[np.int64]] = {}
-    nxt = nc
-    for a, b in unique:
-        inner = _distribute(lay.sides[(a, b)], lay.count[(a, b)], lay.h)[1:-1]
-        coords[nxt : nxt + len(inner)] = inner
-        idx = np.concatenate([[a], np.arange(nxt, nxt + len(inner)), [b]])
-        nxt += len(inner)
+    nxt = len(lay.corners)
+    for a, b in ((a, b) for (a, b) in lay.sides if a < b):
+        idx = np.concatenate([[a], np.arange(nxt, nxt + lay.count[(a, b)] - 1), [b]])
+        nxt += lay.count[(a, b)] - 1
         ids[(a, b)] = idx
         ids[(b, a)] = idx[::-1]
     for key, chain in lay.composite.items():
@@ -134,18 +127,35 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
             [ids[(chain[0], chain[1])]]
             + [ids[(chain[i], chain[i + 1])][1:] for i in range(1, len(chain) - 1)]
         )
+    return ids, nxt
+
+
+def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Structured grids on every patch by transfinite interpolation: points and quads."""
+    corners = np.array(lay.corners)
+    nc = len(corners)
+    n_nodes, n_quads = layout_counts(lay)
+    coords = np.empty((n_nodes, 2), dtype=np.float64)
+    quads = np.empty((n_quads, 4), dtype=np.int64)
+    coords[:nc] = corners
+    ids, nxt = _side_ids(lay)
+    for a, b in ((a, b) for (a, b) in lay.sides if a < b):
+        coords[ids[(a, b)][1:-1]] = _distribute(lay.sides[(a, b)], lay.count[(a, b)], lay.h)[1:-1]
     q_at = 0
     for i, (a, b, c, d) in enumerate(lay.patches):
         bottom, right = ids[(a, b)], ids[(b, c)]
         top, left = ids[(d, c)], ids[(a, d)]
         xb, xt, xl, xr = coords[bottom], coords[top], coords[left], coords[right]
-        if len(bottom) == len(top) and len(left) == len(right):
-            inner = tfi(xb, xt, xl, xr)
-            block = grid_quads(bottom, top, left, right, nxt)
-        else:  # unequal opposite counts (sized): the transition templates' grid
-            inner, block = patch_grid(
-                (bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i], lay.geometry(i)
-            )
+        if len(bottom) == len(top) and len(left) == len(right):  # made in place
+            mu, mv = len(bottom) - 1, len(left) - 1
+            tfi(xb, xt, xl, xr, out=coords[nxt : nxt + (mu - 1) * (mv - 1)])
+            grid_quads(bottom, top, left, right, nxt, out=quads[q_at : q_at + mu * mv])
+            nxt, q_at = nxt + (mu - 1) * (mv - 1), q_at + mu * mv
+            continue
+        # Unequal opposite counts (sized): the transition templates' grid.
+        inner, block = patch_grid(
+            (bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i], lay.geometry(i)
+        )
         coords[nxt : nxt + len(inner)] = inner
         nxt += len(inner)
         quads[q_at : q_at + len(block)] = block
@@ -153,18 +163,52 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     return coords, quads
 
 
-def _valid(xy: NDArray[np.float64], area: float) -> bool:
+def boundary_nodes(lay: Layout) -> NDArray[np.int64]:
+    """The boundary nodes of :func:`refine_layout`'s grid of ``lay`` counter-clockwise from
+    the smallest, as :func:`cadquad.kernels.topology.boundary_ring` finds them, from the
+    layout: the patch sides (their parts) in one patch only, each as its patch runs it
+    (every node on a patch side is one of that side's; a transition template's extra
+    nodes are inside its patch)."""
+    held: dict[tuple[int, int], int] = {}
+    runs = []
+    for a, b, c, d in lay.patches:  # a loop over patches' sides
+        for p, q in ((a, b), (b, c), (c, d), (d, a)):
+            chain = lay.composite.get((p, q), [p, q])
+            for part in zip(chain[:-1], chain[1:], strict=True):
+                held[(min(part), max(part))] = held.get((min(part), max(part)), 0) + 1
+                runs.append(part)
+    out = {a: (a, b) for a, b in runs if held[(min(a, b), max(a, b))] == 1}
+    ids, _ = _side_ids(lay)
+    start = at = min(out)
+    ring = []
+    while True:  # a loop over the boundary's patch sides
+        part = out[at]
+        ring.append(ids[part][:-1])
+        at = part[1]
+        if at == start:
+            break
+    ring = np.concatenate(ring)
+    return np.roll(ring, -int(np.argmin(ring)))
+
+
+def _valid(pts: NDArray[np.float64], quads: NDArray[np.int64], area: float) -> bool:
     """Every quad strictly convex (no collinear corner either) and counter-clockwise with
     no near-zero edge, and together they cover the polygon once: their areas sum to its
-    area (a fold-over would count twice)."""
-    if not strictly_convex(xy):  # as validate() takes it: a collinear corner is no corner
-        return False
-    e = np.roll(xy, -1, axis=1) - xy
-    ln = np.sqrt((e * e).sum(axis=-1))
+    area (a fold-over would count twice).
+
+    Block by block (gathered, checked, their edge lengths and areas kept; a block with a
+    quad not strictly convex ends it): the cache keeps the temporaries of a 300k-quad
+    grid, and the values are those of the whole arrays at once, to the bit."""
+    n = len(quads)
+    ln = np.empty((n, 4))  # the edge lengths (M, 4): their mean is the whole array's
+    cross = np.empty(n)  # twice each quad's area, from its diagonals
+    for a, x, y in corner_blocks(pts, quads):  # a loop over blocks
+        if refused(x, y, ln[a : a + BLOCK]).any():  # not strictly convex, as validate() takes it
+            return False
+        cross[a : a + BLOCK] = (x[2] - x[0]) * (y[3] - y[1]) - (y[2] - y[0]) * (x[3] - x[1])
     if ln.min() <= TOL.layout_edge * ln.mean():  # a near-zero edge: nodes all but coincide
         return False
-    d1, d2 = xy[:, 2] - xy[:, 0], xy[:, 3] - xy[:, 1]
-    total = 0.5 * float(np.sum(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]))
+    total = 0.5 * float(np.sum(cross))
     return abs(total - area) <= TOL.layout_area * area
 
 
@@ -396,9 +440,13 @@ def mapped_mesh(
     choice: dict[str, int] | None = None,
     budget: Callable[[int, int], None] | None = None,
     max_quads: float | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.int64], str, tuple[NDArray[np.float64], ...]] | None:
+) -> (
+    tuple[NDArray[np.float64], NDArray[np.int64], str, tuple[NDArray[np.float64], ...], NDArray[np.int64]]
+    | None
+):
     """The best valid layout's points and quads (worst scaled Jacobian first, then the
-    mean, then the fewest quads), or None when no layout gives strictly convex quads.
+    mean, then the fewest quads), its name, its patches' corners and its boundary nodes
+    (:func:`boundary_nodes`), or None when no layout gives strictly convex quads.
 
     Sides get ``ceil(length / h)`` divisions (tied where patches demand), or all ``n``.
     ``choice`` remembers the chosen layout between calls for the same polygon (the size
@@ -484,10 +532,9 @@ def mapped_mesh(
         if c.relax:
             relax_layout(c.lay, coarse)  # judged as it will be built
         pts, quads = refine_layout(c.lay)
-        xy = pts[quads]
-        if not _valid(xy, area):
+        if not _valid(pts, quads, area):
             return None
-        sj = scaled_jacobian(xy)
+        sj = scaled_jacobian(pts[quads])
         # Best worst element, then best mean, then fewest quads (ties within 1e-9).
         return (round(float(sj.min()), 9), round(float(sj.mean()), 9), -len(quads))
 
@@ -522,7 +569,7 @@ def mapped_mesh(
         pts, quads = refine_layout(chosen)
         # Rescues are held to their floor refined too: a thin row can flatten a template
         # quad to a collinear corner that the coarse grid did not show.
-        if _valid(pts[quads], area) and (
+        if _valid(pts, quads, area) and (
             not any(_floor(chosen))
             or _meets(chosen, *(f(scaled_jacobian(pts[quads])) for f in (np.min, np.mean)))
         ):
@@ -538,4 +585,4 @@ def mapped_mesh(
         choice["layout"] = i
         choice["transitions"] = int(bool(chosen.thresholds))
     patches = tuple(np.array([chosen.corners[i] for i in patch]) for patch in chosen.patches)
-    return pts, quads, chosen.name, patches
+    return pts, quads, chosen.name, patches, boundary_nodes(chosen)

@@ -53,21 +53,44 @@ _Side = tuple[NDArray[np.int64], NDArray[np.float64]]
 
 
 def tfi(
-    xb: NDArray[np.float64], xt: NDArray[np.float64], xl: NDArray[np.float64], xr: NDArray[np.float64]
+    xb: NDArray[np.float64],
+    xt: NDArray[np.float64],
+    xl: NDArray[np.float64],
+    xr: NDArray[np.float64],
+    out: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The interior nodes of the transfinite grid on four sides (bottom and top ``m + 1``
     points, left and right ``n + 1``, bottom and left from the same corner): the
-    ``(n - 1) x (m - 1)`` nodes row by row, each side parameterized by node index."""
+    ``(n - 1) x (m - 1)`` nodes row by row, each side parameterized by node index
+    (written to ``out``, ((n - 1) (m - 1), 2), when given).
+
+    Made a few rows at a time (about :data:`TFI_BLOCK` nodes), each coordinate on its
+    own: the same operations on each node in the same order (the same bits), with inner
+    loops along the rows, not along a last axis of two, and the temporaries in the cache
+    (25 -> 6-8 ms of CPU on a 550 x 550 patch)."""
     mu, mv = len(xb) - 1, len(xl) - 1
-    r = (np.arange(1, mu) / mu)[None, :, None]  # u along bottom / top (by index)
-    s = (np.arange(1, mv) / mv)[:, None, None]  # v along left / right
-    return (
-        (1 - s) * xb[None, 1:-1]
-        + s * xt[None, 1:-1]
-        + (1 - r) * xl[1:-1, None]
-        + r * xr[1:-1, None]
-        - ((1 - r) * (1 - s) * xb[0] + r * (1 - s) * xb[-1] + r * s * xt[-1] + (1 - r) * s * xt[0])
-    ).reshape(-1, 2)
+    r = (np.arange(1, mu) / mu)[None, :]  # u along bottom / top (by index)
+    s = (np.arange(1, mv) / mv)[:, None]  # v along left / right
+    grid = (np.empty(((mv - 1) * (mu - 1), 2)) if out is None else out).reshape(mv - 1, mu - 1, 2)
+    step = max(1, TFI_BLOCK // max(mu - 1, 1))
+    for i in range(0, mv - 1, step):  # a loop over blocks of rows
+        si = s[i : i + step]
+        w = ((1 - r) * (1 - si), r * (1 - si), r * si, (1 - r) * si)  # the corners' weights
+        for c in range(2):  # a loop over the coordinates
+            li, ri = xl[1:-1, c][i : i + step, None], xr[1:-1, c][i : i + step, None]
+            grid[i : i + step, :, c] = (
+                (1 - si) * xb[None, 1:-1, c]
+                + si * xt[None, 1:-1, c]
+                + (1 - r) * li
+                + r * ri
+                - (w[0] * xb[0, c] + w[1] * xb[-1, c] + w[2] * xt[-1, c] + w[3] * xt[0, c])
+            )
+    return grid.reshape(-1, 2)
+
+
+#: Nodes per block of :func:`tfi` (measured 2048 / 16384 / 65536 on a 550 x 550 patch:
+#: 16 / 7.4 / 5.7 ms, the whole patch at once 8.1 ms).
+TFI_BLOCK = 32768
 
 
 def grid_quads(
@@ -76,18 +99,21 @@ def grid_quads(
     left: NDArray[np.int64],
     right: NDArray[np.int64],
     first: int,
+    out: NDArray[np.int64] | None = None,
 ) -> NDArray[np.int64]:
     """The quads (counter-clockwise) of a structured grid on four sides' node ids, its
-    interior nodes numbered from ``first`` row by row (as :func:`tfi` makes them)."""
+    interior nodes numbered from ``first`` row by row (as :func:`tfi` makes them; written
+    to ``out``, (m n, 4), when given)."""
     mu, mv = len(bottom) - 1, len(left) - 1
     grid = np.empty((mv + 1, mu + 1), dtype=np.int64)
     grid[0, :], grid[mv, :], grid[:, 0], grid[:, mu] = bottom, top, left, right
     grid[1:mv, 1:mu] = np.arange(first, first + (mu - 1) * (mv - 1)).reshape(mv - 1, mu - 1)
-    block = np.empty((mu * mv, 4), dtype=np.int64)
-    block[:, 0] = grid[:-1, :-1].ravel()
-    block[:, 1] = grid[:-1, 1:].ravel()
-    block[:, 2] = grid[1:, 1:].ravel()
-    block[:, 3] = grid[1:, :-1].ravel()
+    block = np.empty((mu * mv, 4), dtype=np.int64) if out is None else out
+    cells = block.reshape(mv, mu, 4)  # (a view: ``out`` is a contiguous run of rows)
+    step = max(1, TFI_BLOCK // 2 // mu)  # rows of cells at a time: 6 -> 1.8 ms on 550 x 550
+    for j in range(0, mv, step):  # a loop over blocks of rows
+        g, c = grid[j : j + step + 1], cells[j : j + step]
+        c[:, :, 0], c[:, :, 1], c[:, :, 2], c[:, :, 3] = g[:-1, :-1], g[:-1, 1:], g[1:, 1:], g[1:, :-1]
     return block
 
 
