@@ -1,4 +1,4 @@
-"""The too-fine cap with sizes: a layout tightened over the cap gives way to the others,
+"""The too-fine cap with sizes: a layout tightened over the cap is judged as one over it,
 and a mapped mesh over the cap is kept only when no worse than the pieces' mesh."""
 
 import numpy as np
@@ -28,7 +28,7 @@ def _edges_within(m, h):
     assert np.hypot(*(ends[:, 1] - ends[:, 0]).T).max() <= h * (1 + TOL.size)
 
 
-def test_a_layout_tightened_over_the_cap_gives_way_to_one_meeting_the_size(monkeypatch):
+def test_a_layout_tightened_over_the_cap_is_judged_as_one_over_it(monkeypatch):
     calls = []
     mapped_mesh = assemble.mapped_mesh
 
@@ -39,11 +39,33 @@ def test_a_layout_tightened_over_the_cap_gives_way_to_one_meeting_the_size(monke
     monkeypatch.setattr(assemble, "mapped_mesh", spy)
     m = cadquad.mesh(HULL, size=HULL_H)
     assert any(c.get("excluded") for c in calls)  # the first choice was tightened over the cap
-    assert m.scheme == "mapped" and m.info.fallbacks == () and m.info.decisions == ()
+    # Judged as a layout over the cap: kept, no worse than the pieces' mesh, and said so.
+    assert m.scheme == "mapped" and m.info.fallbacks == () and len(m.info.decisions) == 1
     m.validate()
     check_mesh(m, HULL)
-    assert len(m.quads) <= MAPPED_BLOWUP * shapely.Polygon(HULL).area / HULL_H**2
     _edges_within(m, HULL_H)
+    assert_no_worse_than_the_pieces(m, cadquad.mesh(HULL, size=HULL_H, scheme="pieces"))
+
+
+# benchmarks/fingerprints.py's "convex113": its first layout meets the size only over the
+# cap, and the layouts under it (kites, 4,290 quads, worst 0.62) are worse than the pieces'.
+THIN = [
+    (12.4522092343716, 8.326102745389502), (12.321833377145595, 8.331651934550454),
+    (12.02737853880976, 8.584430699114277), (12.016208627507577, 8.831231170225879),
+    (12.029842152009158, 8.872241981839327), (12.060884493117701, 8.934653280417335),
+    (12.802716290817965, 8.775004505472868), (12.805129733585872, 8.701520408314915),
+    (12.719678371574394, 8.47647023865473), (12.633305382335914, 8.3950935102457),
+    (12.536406507955727, 8.345661826678397),
+]  # fmt: skip
+THIN_H = 0.012319715492584973
+
+
+def test_a_layout_in_place_of_one_tightened_over_the_cap_is_no_worse_than_the_pieces():
+    m = cadquad.mesh(THIN, size=THIN_H)
+    p = cadquad.mesh(THIN, size=THIN_H, scheme="pieces")
+    assert m.scheme == "pieces" and [f.to_scheme for f in m.info.fallbacks] == ["pieces"]
+    assert "too-fine" in m.info.fallbacks[0].why and m.info.decisions == ()
+    assert np.array_equal(m.points, p.points) and np.array_equal(m.quads, p.quads)
 
 
 def test_the_equilateral_triangle_is_kept_mapped_over_the_cap():

@@ -35,7 +35,8 @@ sliver         quads   pieces  no scheme asked, after no-layout, size-unmet or f
 =============  ======  ======  ===============================================================
 
 The cap is judged on the counts that meet the size: a layout the size loop must tighten
-over it gives way to the other layouts, judged again at the size asked. Over the cap, the
+over it gives way to the other layouts, judged again at the size asked, and the mesh is
+then kept as one over the cap is (no worse than the pieces'). Over the cap, the
 mapped mesh is kept when it is no worse than the pieces' mesh (:data:`KEPT_MEAN`): the
 pieces' mesh is made (the fallback's), and where a mapped layout needs no more quads than
 it (counts known before any grid) and could win (no corner flat by construction, above a
@@ -505,12 +506,13 @@ def _mesh_convex(
                 shrink *= min(0.97, 0.99 * size / longest)  # at least 3% tighter each time
                 try:
                     out = generate(shrink)
-                except MappedTooFine:
+                except MappedTooFine as over:
                     if "layout" not in choice:
                         raise
                     # The chosen layout meets the size only over the cap: the others are
                     # judged again at the size asked (one may meet it untightened).
                     choice["excluded"] = choice.get("excluded", 0) | 1 << choice.pop("layout")
+                    choice["over"] = int(over.args[0])
                     return fitted()
             else:
                 if scheme != "mapped":
@@ -568,6 +570,8 @@ def _mesh_convex(
     t0 = time.perf_counter()
     try:
         out = fitted()
+        if "over" in choice:  # the first layout was over the cap at the size: judged as over it
+            raise MappedTooFine(choice["over"], 0.0)
     except MappedTooFine as exc:
         pieces = REGISTRY[DEFAULT_GENERAL_SCHEME]
         too_fine = f"it needs {float(exc.args[0]):.0f} quads, over {cap:.0f}"
