@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cadquad.kernels.geometry import scaled_jacobian
+from cadquad.kernels.geometry import corner_cross, scaled_jacobian
 
 __all__ = ["cusp_starts", "open_cusps"]
 
@@ -90,6 +90,8 @@ def open_cusps(
         held = np.flatnonzero(np.isin(quads, free).any(axis=1))
         if not len(free) or (scaled_jacobian(p[quads[held]]) > 0).all():
             continue  # convex already (a sharp corner between straight sides): left as it is
+        if _stuck(p[quads[held]], np.isin(quads[held], free)).any():
+            continue  # a corner no free node moves is not convex: no search can help
         tip = quads[np.flatnonzero((quads == c).any(axis=1))[0]]
         k = int(np.flatnonzero(tip == c)[0])
         a, b = p[tip[(k + 1) % 4]] - p[c], p[tip[(k - 1) % 4]] - p[c]
@@ -131,6 +133,11 @@ def _search(
     box ``half`` (along ``u``, ``v``) about it; a sweep that gains nothing halves the box."""
     q = q.copy()
     score = _score(q[at], cap)
+    # A trial moves one node: only its quads' terms change. Each quad's term and whether its
+    # sides are within its cap are kept, and a trial recomputes those of the moved node's
+    # quads only: the same floats, summed in the same (column-major) order as when every
+    # quad was recomputed, so the same search to the bit at a fraction of the cost.
+    term, fits = _terms(q[at], cap)
     idle = 0
     for _ in range(SWEEPS):
         if idle == IDLE_SWEEPS:  # the box halved this often for nothing: settled
@@ -139,24 +146,51 @@ def _search(
         for f in free:  # a loop over a few nodes
             du = rng.uniform(-1, 1, (CANDIDATES, 1)) * half[0]
             dv = rng.uniform(-1, 1, (CANDIDATES, 1)) * half[1]
-            trial = np.broadcast_to(q, (CANDIDATES, *q.shape)).copy()
-            trial[:, f] += du * u + dv * v
-            got = _score(trial[:, at], cap)
-            near_f = np.hypot(*(trial[:, f, None] - trial).transpose(2, 0, 1))  # (K, local)
+            moved = q[f] + (du * u + dv * v)  # (K, 2)
+            mine = np.flatnonzero((at == f).any(axis=1))
+            xy = np.broadcast_to(q[at[mine]], (CANDIDATES, len(mine), 4, 2)).copy()
+            xy[:, at[mine] == f] = moved[:, None]
+            t, ok = _terms(xy, cap[mine])
+            all_t = np.empty((CANDIDATES, len(term)), order="F")  # the order the sums had
+            all_t[:] = term
+            all_t[:, mine] = t
+            all_ok = np.broadcast_to(fits, (CANDIDATES, len(fits))).copy()
+            all_ok[:, mine] = ok
+            got = np.where(all_ok.all(axis=-1), all_t.sum(axis=-1), -np.inf)
+            near_f = np.hypot(*(moved[:, None] - q[None]).transpose(2, 0, 1))  # (K, local)
             near_f[:, f] = np.inf
             got = np.where(near_f.min(axis=1) > sep, got, -np.inf)
             j = int(got.argmax())
             if got[j] > score:
-                score, q, gained = float(got[j]), trial[j], True
+                score, gained = float(got[j]), True
+                q = q.copy()
+                q[f] = moved[j]
+                term[mine], fits[mine] = t[j], ok[j]
         idle = 0 if gained else idle + 1
         if not gained:
             half = half * 0.5
     return q
 
 
+def _stuck(xy: NDArray[np.float64], moves: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Whether each quad ``xy`` (M, 4, 2) has a corner that is not strictly convex (its cross
+    product ``a_k``, the one :func:`scaled_jacobian` tests, is not positive) whose three
+    nodes (the corner and its two neighbours) all stay where they are (``moves`` (M, 4)
+    false): a flat corner between boundary nodes beside a narrow gap, say. The search's
+    result is kept only if every quad is strictly convex, so it would be thrown away."""
+    held = ~(moves | np.roll(moves, 1, axis=1) | np.roll(moves, -1, axis=1))
+    return ((corner_cross(xy) <= 0) & held).any(axis=1)
+
+
+def _terms(xy: NDArray[np.float64], cap: NDArray[np.float64]) -> tuple[Any, Any]:
+    """Each quad's term of :func:`_score` (its scaled Jacobian up to :data:`GOOD`) and
+    whether its sides are within its ``cap``, shapes (..., M)."""
+    side = np.sqrt(((xy[..., [1, 2, 3, 0], :] - xy) ** 2).sum(axis=-1))  # (..., M, 4)
+    return np.minimum(scaled_jacobian(xy), GOOD), (side <= cap).all(axis=-1)
+
+
 def _score(xy: NDArray[np.float64], cap: NDArray[np.float64]) -> Any:
     """The search's score of quads ``xy`` (..., M, 4, 2): their scaled Jacobians summed,
     each up to :data:`GOOD`; ``-inf`` where a side is longer than its quad's ``cap``."""
-    side = np.sqrt(((xy[..., [1, 2, 3, 0], :] - xy) ** 2).sum(axis=-1))  # (..., M, 4)
-    score = np.minimum(scaled_jacobian(xy), GOOD).sum(axis=-1)
-    return np.where((side <= cap).all(axis=(-2, -1)), score, -np.inf)
+    term, fits = _terms(xy, cap)
+    return np.where(fits.all(axis=-1), term.sum(axis=-1), -np.inf)
