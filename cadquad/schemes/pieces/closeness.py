@@ -17,6 +17,9 @@ from numpy.typing import NDArray
 
 __all__ = ["Sizes", "close_hits", "too_close", "take_back"]
 
+#: Consecutive segments of a ring the closeness query takes as one polyline first.
+CHUNK = 32
+
 #: A size on points ``(k, 2) -> (k,)``.
 Sizes = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
@@ -44,16 +47,12 @@ def close_hits(
     # Each segment asks within its own cap (a pair counts within the smaller of its two):
     # one distance for all, the largest cap, had a graded ring's fine segments ask as far as
     # its coarsest ones, about every fine segment (a 200-gon refined at growth 2: 250 s).
-    if among is None:
-        a, b = shapely.STRtree(lines).query(lines, predicate="dwithin", distance=cap)
-        keep = a < b
-    else:
-        # Only the flagged segments asked about: on a fine ring next to little room, every
-        # segment is near hundreds of others, and asking for all of them costs their square.
-        ask = np.flatnonzero(among)
-        a, b = shapely.STRtree(lines).query(lines[ask], predicate="dwithin", distance=cap[ask])
-        a = ask[a]
-        keep = (a < b) | ~among[b]  # a pair of two flagged segments is found from both: once
+    # Only the flagged segments ask: on a fine ring next to little room, every segment is
+    # near hundreds of others, and asking for all of them costs their square.
+    ask = np.arange(len(lines)) if among is None else np.flatnonzero(among)
+    a, b = _candidates(seg_a, seg_b, which, arc, total, step, cap, ask)
+    # A pair of two asking segments is found from both: once.
+    keep = a < b if among is None else (a < b) | ~among[b]
     a, b = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
     along = np.abs(arc[a] - arc[b])
     along = np.minimum(along, total[a] - along) - np.maximum(step[a], step[b])
@@ -61,7 +60,56 @@ def close_hits(
     near = (which[a] != which[b]) | (along > 2.0 * limit)
     a, b, limit = a[near], b[near], limit[near]
     hit = shapely.distance(lines[a], lines[b]) < limit
-    return a[hit].astype(np.int64), b[hit].astype(np.int64), which.astype(np.int64)
+    a, b = a[hit].astype(np.int64), b[hit].astype(np.int64)
+    order = np.lexsort((b, a))
+    return a[order], b[order], which.astype(np.int64)
+
+
+def _candidates(
+    seg_a: NDArray[np.float64],
+    seg_b: NDArray[np.float64],
+    which: NDArray[np.int64],
+    arc: NDArray[np.float64],
+    total: NDArray[np.float64],
+    step: NDArray[np.float64],
+    cap: NDArray[np.float64],
+    ask: NDArray[np.int64],
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Pairs (asking segment, segment) that hold every pair of :func:`close_hits` (a pair
+    within the smaller cap of its two, not near each other along one ring) and fewer of
+    the others than a query segment by segment: the tree holds runs of :data:`CHUNK`
+    consecutive segments as polylines, and a run of the asking segment's own ring all of
+    whose segments are within twice the smaller cap along it is dropped whole (on a ring
+    divided 64 times finer than the size, a segment is within the gap of hundreds of its
+    neighbours, 11 million pairs for 10,000 segments: 12 s a query)."""
+    n = len(seg_a)
+    lens = np.bincount(which)
+    start = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    per = -(-lens // CHUNK)
+    chunk = np.concatenate([[0], np.cumsum(per)[:-1]])[which] + (np.arange(n) - start[which]) // CHUNK
+    nc = int(per.sum())
+    first = np.searchsorted(chunk, np.arange(nc))
+    last = np.concatenate([first[1:], [n]]) - 1
+    at = np.arange(n) + chunk  # each run's points: its segments' starts, then its last end
+    coords = np.empty((n + nc, 2))
+    index = np.empty(n + nc, dtype=np.int64)
+    coords[at], index[at] = seg_a, chunk
+    coords[last + np.arange(nc) + 1], index[last + np.arange(nc) + 1] = seg_b[last], np.arange(nc)
+    runs = shapely.linestrings(coords, indices=index)
+    lines = shapely.linestrings(np.stack([seg_a[ask], seg_b[ask]], axis=1))
+    # A hair wider than the caps: a superset (the pairs are measured exactly after).
+    i, c = shapely.STRtree(runs).query(lines, predicate="dwithin", distance=cap[ask] * (1 + 1e-9))
+    a = ask[i]
+    x, lo, hi = arc[a], arc[first[c]], arc[last[c]]
+    far = np.maximum(np.abs(x - lo), np.abs(x - hi))
+    near = np.where((lo <= x) & (x <= hi), 0.0, np.minimum(np.abs(x - lo), np.abs(x - hi)))
+    along = np.minimum(far, total[a] - near) - step[a]  # at most any of the run's (close_hits)
+    limit = np.minimum(cap[a], np.minimum.reduceat(cap, first)[c])
+    drop = (which[a] == which[first[c]]) & (along + 1e-9 * total[a] < 2.0 * limit * (1 - 1e-9))
+    a, c = a[~drop], c[~drop]
+    count = last[c] - first[c] + 1
+    offset = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    return np.repeat(a, count), np.repeat(first[c], count) + offset
 
 
 def too_close(
