@@ -160,3 +160,22 @@ def test_close_hits_drop_a_fine_rings_own_neighbours_a_run_at_a_time():
     a, _ = closeness._candidates(seg_a, seg_b, which, arc, total, np.full(4000, step), cap, np.arange(4000))
     assert len(a) < 4 * closeness.CHUNK * 4000 < 200 * 4000
     assert len(closeness.close_hits([ring], lambda xy: np.full(len(xy), 100 * step), 1.0)[0]) == 0
+
+
+# A box 3e-3 across with chamfers 1.3e-8 (cadwide 2907119590): its chamfer edges, under
+# OpenCascade's precision 1e-7, crashed mesh() in GCPnts_AbscissaPoint with OCP's
+# Standard_ConstructionError (the CLI said "internal error"). Now a DegenerateDomainError
+# names the edge, its length and the precision.
+@pytest.mark.parametrize("length", [1.3e-8, 5e-8])
+def test_an_edge_under_opencascades_precision_is_named(length):
+    import build123d as bd
+
+    import cadquad
+    from cadquad.errors import DegenerateDomainError
+
+    box = bd.Box(3e-3, 2e-3, 1e-3)
+    part = bd.chamfer(box.edges().filter_by(bd.Axis.Z), length=length)
+    with pytest.raises(DegenerateDomainError, match=r"long, under OpenCascade's precision 1e-07") as e:
+        cadquad.mesh(part, size=3e-4)
+    shown = float(str(e.value).split(" is ")[1].split(" long")[0])
+    assert length < shown < 2 * length  # a chamfer's edge: its length times sqrt(2)

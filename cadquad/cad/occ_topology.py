@@ -357,6 +357,13 @@ class _EdgeSampler:
 
     def __call__(self, k: int) -> NDArray[np.float64]:
         if self._ends is None:
+            if self.length < _confusion():  # OpenCascade's arc-length search refuses it
+                at = _occ("BRep", "BRep_Tool").Pnt_s(_occ("TopExp", "TopExp").FirstVertex_s(self.edge))
+                raise DegenerateDomainError(
+                    f"an edge ({self.kind.lower()}) starting at ({', '.join(f'{c:.6g}' for c in _xyz(at))})"
+                    f" is {self.length:.3g} long, under OpenCascade's precision {_confusion():.3g}"
+                    " (Precision::Confusion): it cannot be divided; scale the model up or remove the edge"
+                )
             self._ends = _edge_ends(self.edge, self.curve)
         if self.kind == "CIRCLE" and self._circle is None:
             self._circle = _circle_geometry(self.edge, self.curve)
