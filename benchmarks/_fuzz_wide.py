@@ -145,7 +145,11 @@ def wide_polygon(rng: np.random.Generator):
         opts["smooth"] = [True, False, "laplace", "condition"][int(rng.integers(4))]
     second = SECOND[int(rng.integers(3))] if rng.random() < 0.6 else None
     if rng.random() < 0.05 and "size" in opts:  # far beyond the domain, up to float64's largest
-        opts["size"] = min(diam * 10.0 ** rng.uniform(1, 320), float(np.finfo(np.float64).max))
+        # (10.0 ** 320 overflows a Python float: the power in numpy, inf clipped to the largest)
+        with np.errstate(over="ignore"):
+            opts["size"] = float(
+                min(diam * np.float64(10.0) ** rng.uniform(1, 320), np.finfo(np.float64).max)
+            )
     return domain, poly, f"{note}, scale {scale:.3g}", opts, second
 
 
