@@ -534,6 +534,13 @@ def _ccx(m: cadquad.QuadMesh, what: str, tmp: Path) -> None:
         return
     names = list(m.point_sets)
     held = "face_0" if "face_0" in names else names[0]  # a shell held on a face
+    size = float(np.ptp(m.points, axis=0).max())
+    if float(np.ptp(m.points[m.point_sets[held]], axis=0).max()) < 1e-6 * size:
+        # Held on a near-point (a side 3.3e-9 long on a part 1 across, case 2905072071) the
+        # part turns about it almost freely: ccx's reaction came out -6.22 for a load of 4
+        # (the same deck held on a long side: -5.000000 for 5). The solve's limit, not the
+        # deck's: hold it on its widest set.
+        held = max(names, key=lambda n: float(np.ptp(m.points[m.point_sets[n]], axis=0).max()))
     # Pulled: the last set on the held set's piece of mesh (a part whose curved faces were
     # skipped falls into pieces; a load on another one reaches no support).
     q = m.quads
