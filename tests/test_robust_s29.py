@@ -179,3 +179,33 @@ def test_an_edge_under_opencascades_precision_is_named(length):
         cadquad.mesh(part, size=3e-4)
     shown = float(str(e.value).split(" is ")[1].split(" long")[0])
     assert length < shown < 2 * length  # a chamfer's edge: its length times sqrt(2)
+
+
+def _take_back_row_by_row(pairs, proposed):
+    """take_back as it was, a Python loop over every row (one per close segment pair)."""
+    back = set()
+    for a, b in pairs.tolist():
+        if a == b or a not in proposed or b not in proposed:
+            back |= {r for r in (a, b) if r in proposed}
+    left = [(a, b) for a, b in pairs.tolist() if {a, b} <= proposed and not {a, b} & back]
+    while left:
+        count: dict[int, int] = {}
+        for a, b in left:
+            count[a], count[b] = count.get(a, 0) + 1, count.get(b, 0) + 1
+        r = min(count, key=lambda k: (-count[k], k))
+        back.add(r)
+        left = [(a, b) for a, b in left if r not in (a, b)]
+    return sorted(back)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_take_back_on_each_pair_of_rings_once_is_the_row_by_row_cover(seed):
+    """A plate with holes 0.009 apart under rows (cadwide 2907151266) spent 47 s in
+    take_back's loop over one row per close segment pair: the pairs of rings taken once,
+    weighted by their rows, give the same rows taken back (the greedy cover's ties too)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 7))
+    pairs = np.sort(rng.integers(0, n, (int(rng.integers(0, 300)), 2)), axis=1)
+    pairs = np.repeat(pairs, rng.integers(1, 5, len(pairs)), axis=0)  # segment pairs: repeats
+    proposed = {int(r) for r in np.flatnonzero(rng.random(n) < 0.7)}
+    assert closeness.take_back(pairs, proposed) == _take_back_row_by_row(pairs, proposed)

@@ -153,17 +153,25 @@ def take_back(pairs: NDArray[np.int64], proposed: set[int]) -> list[int]:
     and then, pair by pair, the ring in the most pairs (ties: the lower index, the outer
     loop first). One ring of a close pair keeps its row: a hole near the outer loop
     does not cost the outer loop's rows everywhere else, nor its own."""
+    # One row per close pair of segments: each pair of rings once, with how many (a
+    # ring's weight in the cover below is its segment pairs; a Python loop over millions
+    # of rows took 47 s on a plate whose holes are 0.009 apart, cadwide 2907151266).
+    rings, weight = np.unique(np.asarray(pairs, dtype=np.int64).reshape(-1, 2), axis=0, return_counts=True)
     back = set()
-    for a, b in pairs.tolist():  # a loop over close pairs of loops
+    for a, b in rings.tolist():  # a loop over close pairs of loops
         if a == b or a not in proposed or b not in proposed:
             back |= {r for r in (a, b) if r in proposed}
     # (Two rings both not new were as close before: not this row's doing.)
-    left = [(a, b) for a, b in pairs.tolist() if {a, b} <= proposed and not {a, b} & back]
+    left = [
+        (a, b, w)
+        for (a, b), w in zip(rings.tolist(), weight.tolist(), strict=True)
+        if {a, b} <= proposed and not {a, b} & back
+    ]
     while left:  # a greedy cover of the pairs left, the ring in most of them first
         count: dict[int, int] = {}
-        for a, b in left:  # a loop over close pairs of loops
-            count[a], count[b] = count.get(a, 0) + 1, count.get(b, 0) + 1
+        for a, b, w in left:  # a loop over close pairs of loops
+            count[a], count[b] = count.get(a, 0) + w, count.get(b, 0) + w
         r = min(count, key=lambda k: (-count[k], k))
         back.add(r)
-        left = [(a, b) for a, b in left if r not in (a, b)]
+        left = [(a, b, w) for a, b, w in left if r not in (a, b)]
     return sorted(back)
