@@ -14,9 +14,11 @@ units):
 4. **The paper's split, n = 2** (:mod:`~cadquad.schemes.pieces.split`): every piece
    into quads at its centre and edge midpoints; pieces too long for the size get more
    nodes and are made again.
-5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`), with
-   ``params.cleanup`` a topological clean-up of the band's quads
-   (:mod:`cadquad.kernels.cleanup`), then the worst quads raised
+5. **Smoothing** of the band's nodes (:mod:`cadquad.kernels.smoothing`); then, as
+   ``params`` asks, the band's worst quads raised and, none below the worst left,
+   left-over triangles re-paired (:mod:`~cadquad.schemes.pieces.repair`), a topological
+   clean-up (:mod:`cadquad.kernels.cleanup`) and smoothing again
+   (:func:`_after_smoothing`); then the worst quads raised
    (:mod:`~cadquad.schemes.pieces.improve`); boundary nodes stay on the boundary
    exactly, where the caller put them.
 
@@ -47,6 +49,7 @@ from cadquad.schemes.pieces.cusp import cusp_starts, open_cusps
 from cadquad.schemes.pieces.improve import improve_faces
 from cadquad.schemes.pieces.merge import absorb_triangles, merge_pairs
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
+from cadquad.schemes.pieces.repair import raise_band, repair_triangles
 from cadquad.schemes.pieces.split import long_edge_midpoints, overlong_piece_centres, split_pieces
 from cadquad.schemes.pieces.values import (
     BentSegments,
@@ -114,7 +117,8 @@ def mesh_loops(
     points[: len(distinct)] = distinct
     points[len(distinct) : out.n_boundary] = mids_given
     fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band, node)
-    if improve and len(fm.band):
+    raised = bool(smooth) and bool(params.repair or params.cleanup or params.resmooth)  # _after_smoothing ran
+    if improve and len(fm.band) and (params.reraise or not raised):
         fm = replace(
             fm,
             points=improve_faces([fm], band_edge_caps(fm, size, params) if isinstance(size, Field) else size)[
@@ -306,27 +310,68 @@ def _mesh_unit_loops(
                 points[nodes], local.reshape(-1, 4), method=method, max_edge=cap, shorten=params.shorten_moves
             )
             points[nodes] = moved
-            if params.cleanup:  # fewer irregular nodes (cadquad.kernels.cleanup)
-                # The band's worst quads raised first, the operations floored at the
-                # worst left: the face's worst after the last step (which raises the
-                # worst quads again, never lowering them) is no lower than without.
-                points, quads, band = clean_region(
-                    points,
-                    quads,
-                    band,
-                    nb + len(mids),
-                    params.graded_stretch * _quad_caps(points, quads[band], size) if graded else size,
-                    min_sj=params.cleanup_min_sj,
-                    rounds=params.cleanup_rounds,
-                    swaps=params.cleanup_swaps,
-                    sweeps=params.cleanup_sweeps,
-                    method=method,
-                    raise_worst=True,
+            if params.repair or params.cleanup or params.resmooth:
+                points, quads, band = _after_smoothing(
+                    points, quads, band, pieces, nb + len(mids), size, graded, method, params
                 )
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):
         raise BentSegments(bent)
     return FaceMesh(points, quads, nb + len(mids), pieces, band)
+
+
+def _after_smoothing(
+    points: NDArray[np.float64],
+    quads: NDArray[np.int64],
+    band: NDArray[np.int64],
+    pieces: PlanarPieces,
+    n_keep: int,
+    size: float | Field,
+    graded: bool,
+    method: str,
+    params: PiecesParams,
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """The band's worst quads raised, then (each as ``params`` asks) triangle - pair -
+    triangle re-paired (:mod:`~cadquad.schemes.pieces.repair`), the clean-up
+    (:mod:`cadquad.kernels.cleanup`) and smoothing again: none takes a quad below the
+    worst left by the raise, so the face's worst after the last step (which raises the worst
+    quads again, never lowering them) is no lower than without them."""
+
+    def caps_of(q: NDArray[np.int64]) -> Any:
+        return params.graded_stretch * _quad_caps(points, q, size) if graded else float(size)  # type: ignore[arg-type]
+
+    points, floor = raise_band(points, quads, band, n_keep, caps_of(quads))
+    if params.repair:
+        points, quads, band, _ = repair_triangles(
+            points, quads, pieces, n_keep, caps_of(quads), floor, sweeps=params.cleanup_sweeps, method=method
+        )
+    if params.cleanup:  # fewer irregular nodes (cadquad.kernels.cleanup)
+        points, quads, band = clean_region(
+            points,
+            quads,
+            band,
+            n_keep,
+            caps_of(quads[band]),
+            min_sj=params.cleanup_min_sj,
+            floor=floor,
+            rounds=params.cleanup_rounds,
+            swaps=params.cleanup_swaps,
+            sweeps=params.cleanup_sweeps,
+            method=method,
+        )
+    if params.resmooth:
+        # Smoothing never takes a quad below the worst (:func:`cadquad.kernels.smoothing.smooth`):
+        # after the raise, a second smoothing raises the mean, the worst kept.
+        nodes, local = np.unique(quads[band], return_inverse=True)
+        points = points.copy()
+        points[nodes] = smoothing.smooth(
+            points[nodes],
+            local.reshape(-1, 4),
+            method=params.resmooth,
+            max_edge=caps_of(quads[band]),
+            shorten=False,
+        )[0]
+    return points, quads, band
 
 
 def _bent_segments(

@@ -197,6 +197,13 @@ class PiecesParams:
     #: band's worst quads are raised first and no operation goes below the worst left,
     #: so the face's worst does not fall; off by default for its cost (docs/graded.md).
     cleanup: bool = False
+    #: After smoothing (before the clean-up), a triangle - merged pair - triangle re-paired
+    #: as two pairs where their quads end no worse (:mod:`~cadquad.schemes.pieces.repair`).
+    repair: bool = False
+    #: After the worst quads are raised (by the repair or the clean-up), the band smoothed
+    #: again by this method (``None``: not).
+    resmooth: str | None = None
+    reraise: bool = True
     #: An operation may lower its quads' worst scaled Jacobian down to this.
     cleanup_min_sj: float = 0.1
     #: At most this many rounds of operations.
