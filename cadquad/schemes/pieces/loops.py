@@ -117,8 +117,7 @@ def mesh_loops(
     points[: len(distinct)] = distinct
     points[len(distinct) : out.n_boundary] = mids_given
     fm = FaceMesh(points, out.quads, out.n_boundary, out.pieces, out.band, node)
-    raised = bool(smooth) and bool(params.repair or params.cleanup or params.resmooth)  # _after_smoothing ran
-    if improve and len(fm.band) and (params.reraise or not raised):
+    if improve and len(fm.band):
         fm = replace(
             fm,
             points=improve_faces([fm], band_edge_caps(fm, size, params) if isinstance(size, Field) else size)[

@@ -190,20 +190,24 @@ class PiecesParams:
 
     # -- topological clean-up of the band's quads (:mod:`cadquad.kernels.cleanup`) ---------
 
-    #: After smoothing (before the worst quads are raised), edge swaps, diagonal collapses,
-    #: pair merges and doublet removals lower the band's irregular nodes: measured in
-    #: docs/graded.md, "Quality at the boundary" (before smoothing, on the split's rough
-    #: shapes, most merges made quads not convex: 292 -> 270 on a plate, not 253). The
-    #: band's worst quads are raised first and no operation goes below the worst left,
-    #: so the face's worst does not fall; off by default for its cost (docs/graded.md).
-    cleanup: bool = False
-    #: After smoothing (before the clean-up), a triangle - merged pair - triangle re-paired
-    #: as two pairs where their quads end no worse (:mod:`~cadquad.schemes.pieces.repair`).
-    repair: bool = False
-    #: After the worst quads are raised (by the repair or the clean-up), the band smoothed
-    #: again by this method (``None``: not).
-    resmooth: str | None = None
-    reraise: bool = True
+    #: After smoothing, the band's worst quads are raised once (the floor), then these steps
+    #: run, none taking a quad below it: the face's worst after the last raise
+    #: (``improve_faces``, which never lowers a worst) is no lower than without them on a
+    #: one-face region. Measured together on ``benchmarks/pieces_origin.py``'s 33 regions
+    #: (session 29, docs/graded.md "Where the mean is lost"): mean scaled Jacobian 0.922 ->
+    #: 0.932, irregular interior nodes -10 %, the worst up on 26 and down on none, 1.75x the
+    #: CPU time; the CAD corpus's mean 0.918 -> 0.927 at ``--divisions 25``, +24 % CPU.
+    #:
+    #: Edge swaps, diagonal collapses, pair merges and doublet removals lower the band's
+    #: irregular nodes (:mod:`cadquad.kernels.cleanup`; docs/graded.md, "Topological
+    #: clean-up"): 4060 -> 3753 on the 33 regions alone.
+    cleanup: bool = True
+    #: A left-over triangle, a merged pair and a triangle re-paired as two pairs
+    #: (:mod:`~cadquad.schemes.pieces.repair`), before the clean-up: 3753 -> 3646 with it.
+    repair: bool = True
+    #: Then the band smoothed again by this method (``None``: not): the mean 0.9248 ->
+    #: 0.9320 with laplace, 0.9339 with condition (2.2x the CPU time of no steps).
+    resmooth: str | None = "laplace"
     #: An operation may lower its quads' worst scaled Jacobian down to this.
     cleanup_min_sj: float = 0.1
     #: At most this many rounds of operations.
