@@ -22,6 +22,9 @@ from cadquad.kernels.topology import boundary_edges, edge_table
 from cadquad.schemes.pieces.params import DEFAULT
 from cadquad.schemes.pieces.region import mesh_pieces
 
+#: The pieces without the steps after smoothing (the clean-up alone is what is tested).
+PLAIN = replace(DEFAULT, cleanup=False, repair=False, resmooth=None)
+
 
 def grid(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     """A regular grid of nx x ny unit quads; node (i, j) is ``j * (nx + 1) + i``."""
@@ -157,7 +160,7 @@ def random_pieces(seed: int):
         centre = rng.uniform([r + 0.5, r + 0.5], [w - r - 0.5, h - r - 0.5])
         region = region.difference(shapely.Point(*centre).buffer(r, quad_segs=int(rng.integers(4, 12))))
     size = float(rng.uniform(0.25, 0.6))
-    m = mesh_pieces(as_region(region), size=size)
+    m = mesh_pieces(as_region(region), size=size, params=PLAIN)  # raw pieces for the clean-up to work on
     return m, size
 
 
@@ -236,8 +239,8 @@ def test_clean_region_keeps_the_outside(sweeps):
 def test_the_pipeline_with_cleanup_validates_and_loses_irregular_nodes():
     plate = shapely.box(0, 0, 10, 6).difference(shapely.Point(3, 3).buffer(1.0, quad_segs=16))
     plate = plate.difference(shapely.Point(7, 3).buffer(1.5, quad_segs=16))
-    off = mesh_pieces(as_region(plate), size=0.4)
-    on = mesh_pieces(as_region(plate), size=0.4, params=replace(DEFAULT, cleanup=True))
+    off = mesh_pieces(as_region(plate), size=0.4, params=PLAIN)
+    on = mesh_pieces(as_region(plate), size=0.4, params=replace(PLAIN, cleanup=True))
     on.validate()
     assert len(on.quads) < len(off.quads)
     assert irregular(on.quads, len(on.points), np.unique(on.boundary_edges)) < irregular(
@@ -293,8 +296,8 @@ def test_the_worst_quad_never_falls_with_cleanup(seed):
     # The old clean-up (operations down to 0.1, then the worst quads raised) lowered the
     # worst on 5 of these 20 plates (seeds 9, 13, 15, 18, 19; by up to 0.02), 30 of 120.
     plate, size = random_plate(seed)
-    off = mesh_pieces(as_region(plate), size=size)
-    on = mesh_pieces(as_region(plate), size=size, params=replace(DEFAULT, cleanup=True))
+    off = mesh_pieces(as_region(plate), size=size, params=PLAIN)
+    on = mesh_pieces(as_region(plate), size=size, params=replace(PLAIN, cleanup=True))
     on.validate()
     # To rounding: the floor is taken in the face's unit coordinates, the result in the
     # caller's (the same quads' values differ in the 15th digit).
