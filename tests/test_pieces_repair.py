@@ -21,6 +21,8 @@ from cadquad.schemes.pieces.values import PlanarPieces
 
 #: None of the steps after smoothing: the pieces as in session 28.
 PLAIN = replace(DEFAULT, repair=False, cleanup=False, resmooth=None)
+#: All three (off by default: docs/graded.md, "Where the mean is lost").
+ON = replace(DEFAULT, repair=True, cleanup=True, resmooth="laplace")
 
 
 def _strip() -> tuple[np.ndarray, np.ndarray, PlanarPieces, shapely.Polygon]:
@@ -100,7 +102,7 @@ def random_plate(seed: int) -> tuple[shapely.Polygon, float]:
 def test_the_worst_quad_never_falls_and_the_mean_rises(seed):
     plate, size = random_plate(seed)
     off = mesh_pieces(as_region(plate), size=size, params=PLAIN)
-    on = mesh_pieces(as_region(plate), size=size)  # the default: all three steps
+    on = mesh_pieces(as_region(plate), size=size, params=ON)  # all three steps
     on.validate()
     sj_on, sj_off = (scaled_jacobian(m.points[m.quads]) for m in (on, off))
     # To rounding: the floor is taken in the face's unit coordinates.
