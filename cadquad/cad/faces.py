@@ -41,7 +41,7 @@ from cadquad.errors import (
     ParameterError,
 )
 from cadquad.kernels.geometry import edge_lengths, signed_area
-from cadquad.kernels.rows import row_sum
+from cadquad.kernels.rows import gather, row_sum
 from cadquad.kernels.topology import distinct
 from cadquad.quadmesh import QuadMesh
 
@@ -72,7 +72,7 @@ def _face_problems(
         return {}
     meshes = [results[i].mesh for i in faces]
     sizes = np.array([len(m.quads) for m in meshes], dtype=np.int64)
-    rel = np.concatenate([m.points[m.quads] - m.points[0] for m in meshes]).reshape(-1, 4, 2)
+    rel = np.concatenate([gather(m.points, m.quads) - m.points[0] for m in meshes]).reshape(-1, 4, 2)
     bad = not_strictly_convex(rel)  # as validate() takes corners: no fold, no collinear corner
     n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
     area_of = corner_quad_areas(rel)  # quad_areas of each face's points and quads
@@ -301,7 +301,7 @@ def mesh_topology(
         )
     planar = [i for i in planar if i in face_meshes]
     # Each quad's sides directly: no global edge table needed.
-    longest = float(edge_lengths(out.points[out.quads]).max())
+    longest = float(edge_lengths(gather(out.points, out.quads)).max())
     # A vertex may sit its tolerance away from its edges' curves: an edge ending there may
     # be that much longer than the curve's equal pieces.
     slack = 2.0 * max(topo.faces[i].tolerance for i in planar)
@@ -587,7 +587,7 @@ def _check_face_size(
     """Raise :class:`_Overlong` naming the CAD edges within two sizes of every quad edge of
     the face's pieces longer than ``size`` (the part-wide check's rule and slack), all of
     the face's edges if none is that near."""
-    p = fm.points[fm.quads]
+    p = gather(fm.points, fm.quads)
     d = np.roll(p, -1, axis=1) - p
     length = np.sqrt(row_sum(d**2))
     over = length > size * (1 + TOL.size) + 2.0 * tolerance

@@ -16,6 +16,11 @@ points and 24 ms at 130,000, the columns' own minima 9 us and 0.7 ms (numpy 2.4.
 machine): :func:`column_min` and :func:`column_max` take them, exact, so the same values (the
 same bits but which zero comes out of a column whose extreme is zero and holds both: used
 where that cannot change a result, as a span or a box's centre).
+
+Gathering rows is slow too: ``p[quads]`` of (N, 2) points takes 265 us for 4,900 quads and
+24 ms for 250,000, ``np.take(p, quads, axis=0)`` 16 us and 2 ms; ``quads[idx]`` 41 us
+against 4 us (numpy 2.4.6, this machine, a structured mesh's numbering): :func:`gather`
+takes them, the same values (a copy). A 1-D array's gather costs the same either way.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["row_min", "row_max", "row_any", "row_all", "row_sum", "column_min", "column_max"]
+__all__ = ["row_min", "row_max", "row_any", "row_all", "row_sum", "column_min", "column_max", "gather"]
 
 
 def _fold(ufunc: np.ufunc, a: NDArray) -> NDArray:
@@ -109,3 +114,21 @@ def column_max(a: NDArray) -> NDArray:
     [3.0, 5.0]
     """
     return np.array([c.max() for c in a.T])  # a loop over the (few) columns
+
+
+def gather(a: NDArray, index: NDArray[np.integer]) -> NDArray:
+    """``a[index]`` for an integer ``index`` (any shape), by ``np.take`` along the first
+    axis: the same array, 4-12 x faster for the rows of an (N, k) array (module docstring).
+    A boolean mask is not an index here: pass ``np.flatnonzero(mask)``.
+
+    Examples
+    --------
+    >>> p = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]])
+    >>> gather(p, np.array([[0, 1, 2, 3]])).shape
+    (1, 4, 2)
+    >>> gather(p, np.array([3, 0])).tolist()
+    [[0.0, 1.0], [0.0, 0.0]]
+    """
+    if getattr(index, "dtype", None) == np.bool_:  # take would read it as indices 0 and 1
+        raise TypeError("gather takes integer indices, not a boolean mask")
+    return np.take(a, index, axis=0)

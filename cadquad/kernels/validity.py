@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL, model_scale
 from cadquad.kernels import convexity, higher, topology
 from cadquad.kernels.geometry import corner_cross, edge_lengths, quad_areas, quad_areas_3d, signed_area
-from cadquad.kernels.rows import column_min, row_all, row_any
+from cadquad.kernels.rows import column_min, gather, row_all, row_any
 from cadquad.kernels.scale import scaled, scaled_geometry, unit_exponent
 
 __all__ = [
@@ -118,7 +118,7 @@ def problems(
     out: list[str] = []
     out += _node_problems(p, used, cracks=cracks) + _curved_problems(p, used)
     scale = model_scale(p) if n else 1.0
-    xy = p[q]
+    xy = gather(p, q)
     cross = corner_cross(xy - xy[:, :1])
     folded = row_any(cross <= 0)
     bad = np.flatnonzero(folded)
@@ -282,7 +282,7 @@ def _node_problems(
     groups = [g[~copies[g]] for g in groups]
     dup = None
     for g in groups:  # a loop over solids
-        pair = coincident_pair(p[g], eps)
+        pair = coincident_pair(gather(p, g), eps)
         if pair is not None:
             dup = (int(g[pair[0]]), int(g[pair[1]]))
             break
@@ -330,7 +330,7 @@ def _problems_3d(
         # Corner k's cross product L_{k-1} x L_k and its normal component, coordinate by
         # coordinate on (M, 4) arrays: np.cross's arithmetic (a1 b2 - a2 b1, ...) written
         # out, so the same bits, without its copies of (M, 4, 3) arrays and np.roll's.
-        qc = q[cells]
+        qc = gather(q, cells)
         ex, ey, ez = (c[:, _NEXT] - c for c in (p[:, 0][qc], p[:, 1][qc], p[:, 2][qc]))
         ax, ay, az = ex[:, _PREV], ey[:, _PREV], ez[:, _PREV]
         cross = (
@@ -347,7 +347,7 @@ def _problems_3d(
         in_face[cells] = True
         start = np.concatenate([[0], np.cumsum(sizes)])
         n_bad = np.bincount(np.repeat(np.arange(len(faces)), sizes)[bad], minlength=len(faces))
-        quad_area = quad_areas_3d(p, q[cells])
+        quad_area = quad_areas_3d(p, qc)
         got = np.array(
             [quad_area[a:b].sum() for a, b in zip(start[:-1], start[1:], strict=True)]
         )  # per CAD face
@@ -391,10 +391,11 @@ def _body_problems(
     for name, cells in groups:  # a loop over solids
         if not cells.size:
             continue
-        _, cnt = topology.edge_table(q[cells], n)
+        qc = gather(q, cells)
+        _, cnt = topology.edge_table(qc, n)
         if (cnt > 2).any():
             out.append(f"{name}: {int((cnt > 2).sum())} edge(s) shared by more than two of its quads")
-        elif not _orientable(q[cells], n, ~shared[cells]):
+        elif not _orientable(qc, n, ~shared[cells]):
             out.append(
                 f"{name}: its quads are not consistently oriented (an edge used twice in the same "
                 "direction), even with the quads it shares with other solids turned over"

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.kernels import compiled, topology
 from cadquad.kernels.geometry import edge_lengths, scaled_jacobian, scaled_jacobian_of
-from cadquad.kernels.rows import row_any, row_max, row_min
+from cadquad.kernels.rows import gather, row_any, row_min
 
 __all__ = ["improve_worst", "WORST_BAND", "WORST_RINGS", "WORST_GROW", "WORST_MIN_STEP"]
 
@@ -64,23 +64,23 @@ def improve_worst(
     (:mod:`cadquad.kernels._worst_nb`, the same bits), as :mod:`cadquad.kernels.compiled` picks.
     """
     p = np.array(points, dtype=np.float64)
-    sj = scaled_jacobian(p[quads])
+    sj = scaled_jacobian(gather(p, quads))
     region = sj < below
     if not region.any():
         return p
     n = len(p)
     for _ in range(WORST_RINGS):
         near = np.zeros(n, dtype=bool)
-        near[quads[region].ravel()] = True
+        near[gather(quads, np.flatnonzero(region)).ravel()] = True
         region = row_any(near[quads])
     rq = np.flatnonzero(region)
-    nodes, local = np.unique(quads[rq], return_inverse=True)
+    nodes, local = np.unique(gather(quads, rq), return_inverse=True)
     local = local.reshape(-1, 4)
     inside = (
         np.bincount(local.ravel(), minlength=len(nodes)) == np.bincount(quads.ravel(), minlength=n)[nodes]
     )
     p[nodes] = _improve_region(
-        p[nodes],
+        gather(p, nodes),
         local,
         free[nodes] & inside,
         sj[rq],
@@ -141,6 +141,10 @@ def _improve_region(
     quad_of_slot = order // 4
     # Each slot's quad from the slot's corner on: a (moves), b, c (opposite), d.
     ring_of_slot = quads[quad_of_slot[:, None], (order % 4)[:, None] + np.arange(4)[None] & 3]
+    # The same as rows: ring[k] the k-th corner of every slot's quad (contiguous rows to take
+    # from), and the other three nodes of each for the independent set.
+    ring_rows = np.ascontiguousarray(ring_of_slot.T)
+    others = ring_rows[1:]
     dir_x, dir_y = dirs[:, 0, None], dirs[:, 1, None]  # (8, 1): once, not per round
     scale = np.full(n, 0.2)
     # Only quads below `below` can be bad: the rounds look at those alone (sorted, so
@@ -151,24 +155,35 @@ def _improve_region(
     mark = np.zeros(n, dtype=bool)
     idle = 0
     stamp = np.empty(len(quads), dtype=np.int64)  # scratch: which moved slot wrote a quad
+    # Groups numbered in quad order (improve_faces' faces): cand, sorted, is then one run
+    # per group, found again only when cand changes; else a scatter of minima.
+    runs_of_groups = n_groups > 1 and bool((gid[1:] >= gid[:-1]).all())
+    runs = None  # (first, length) of cand's runs while cand stays the same
     for _ in range(rounds):
         low_c = sj[cand]
         drop = low_c >= below
         if drop.any():
             in_cand[cand[drop]] = False
             cand, low_c = cand[~drop], low_c[~drop]
+            runs = None
         if not len(cand):
             break
         # The worst first: quads within a band above the current minimum (each group's).
         if n_groups == 1:
             worst = low_c.min()
-        else:  # a scatter of minima: fewer calls than finding runs, and any order works
+        elif runs_of_groups:  # each group's minimum over its run (exact: the same values)
+            if runs is None:
+                g = gid[cand]
+                first = np.flatnonzero(np.concatenate(([True], g[1:] != g[:-1])))
+                runs = (first, np.diff(np.append(first, len(g))))
+            worst = np.repeat(np.minimum.reduceat(low_c, runs[0]), runs[1])
+        else:  # a scatter of minima: any order works
             g = gid[cand]
             group_worst = np.full(n_groups, np.inf)
             np.minimum.at(group_worst, g, low_c)
             worst = group_worst[g]
         bad = cand[low_c < worst + WORST_BAND]
-        mark[quads[bad]] = True
+        mark[gather(quads, bad)] = True
         nodes = np.flatnonzero(mark)  # the bad quads' nodes, once each (sorted)
         mark[nodes] = False
         nodes = nodes[free[nodes]]
@@ -176,11 +191,12 @@ def _improve_region(
             break
         # Independent set: a node goes if its random priority beats every other
         # candidate's in each of its quads (slots are grouped by node: reduceat).
+        # (Its own priority is one of its quad's: against the other three alone, the same.)
         slot, owner, grp = topology.incidence_slots(nodes, counts, starts)
-        sq = quad_of_slot[slot]
         draw = rng.random(len(nodes))
         pri[nodes] = draw
-        beats = draw[owner] >= row_max(pri[quads[sq]])
+        o = pri[np.take(others, slot, axis=1)]  # (3, S)
+        beats = draw[owner] >= np.maximum(np.maximum(o[0], o[1]), o[2])
         keep = np.logical_and.reduceat(beats, grp)
         pri[nodes] = -1.0
         nodes = nodes[keep]
@@ -192,7 +208,7 @@ def _improve_region(
         sq = quad_of_slot[slot]
         # x and y apart (contiguous arrays, no (..., 2) strides): norm2's and cross2's
         # arithmetic written out, so the same bits.
-        ring = p[ring_of_slot[slot].T]  # (4, S, 2): a, b, c, d
+        ring = gather(p, np.take(ring_rows, slot, axis=1))  # (4, S, 2): a, b, c, d
         (ax, bx, cx, dx), (ay, by, cy, dy) = ring[..., 0], ring[..., 1]
         bcx, bcy, cdx, cdy = cx - bx, cy - by, dx - cx, dy - cy
         ux, uy, vx, vy = bx - ax, by - ay, ax - dx, ay - dy
@@ -233,11 +249,12 @@ def _improve_region(
             # is its trial value, the same arithmetic as scaled_jacobian, so the same bits.
             sj[touched] = val[k_best[owner[hit]], hit]
         else:  # two in one quad (tied priorities): recompute
-            sj[touched] = scaled_jacobian(p[quads[touched]])
+            sj[touched] = scaled_jacobian(gather(p, gather(quads, touched)))
         fresh = touched[(sj[touched] < below) & ~in_cand[touched]]
         if len(fresh):
             in_cand[fresh] = True
             cand = np.flatnonzero(in_cand)
+            runs = None
         idle = 0 if moved.any() else idle + 1
         if idle >= 3 or float(sc.max(initial=0.0)) < WORST_MIN_STEP:
             break
@@ -260,5 +277,5 @@ def _side_floor(
     floor = np.full(len(p), np.inf)
     used = np.flatnonzero(counts)
     if len(used):
-        floor[used] = np.minimum.reduceat(row_min(edge_lengths(p[quads]))[order // 4], starts[used])
+        floor[used] = np.minimum.reduceat(row_min(edge_lengths(gather(p, quads)))[order // 4], starts[used])
     return floor * 0.25
