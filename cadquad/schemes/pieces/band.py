@@ -17,7 +17,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from cadquad.kernels.rows import column_max, column_min, row_all
+from cadquad.kernels.rows import column_max, column_min, gather, row_all
 from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.lattice import Interior, drop_nodes, interior, no_direct
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
@@ -152,15 +152,16 @@ def _delaunay_inside(
     # Qhull's points: the first n0, the four far corners, then the added ones.
     index = np.concatenate([np.arange(n0), np.full(4, -1), n0 + np.arange(qh.npoints - n0 - 4)])
     tri = index[raw]
-    tri = tri[row_all(tri >= 0)]
-    p = pts[tri]
+    # Rows gathered by np.take (kernels.rows.gather): the same arrays, a few times faster.
+    tri = gather(tri, np.flatnonzero(row_all(tri >= 0)))
+    p = gather(pts, tri)
     cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
         p[:, 2, 0] - p[:, 0, 0]
     )
     flip = cross < 0
     tri[flip] = tri[flip][:, [0, 2, 1]]
-    tri = tri[cross != 0]
-    g = pts[tri].mean(axis=1)
+    tri = gather(tri, np.flatnonzero(cross != 0))
+    g = gather(pts, tri).mean(axis=1)
     keep = shapely.contains_xy(polygon, g[:, 0], g[:, 1])
     if state is not None and state.direct_mask is not None:
         i, j = state.lattice.cell_of(g)  # type: ignore[union-attr]
@@ -169,6 +170,6 @@ def _delaunay_inside(
         in_direct = np.zeros(len(g), dtype=bool)
         in_direct[inside] = state.direct_mask[i[inside], j[inside]]
         keep &= ~in_direct
-    tri = tri[keep]
+    tri = gather(tri, np.flatnonzero(keep))
     have = np.sort(edge_keys(sides(tri), len(pts), directed=True))
     return tri, np.flatnonzero(~find(have, edge_keys(segments, len(pts), directed=True))[1])

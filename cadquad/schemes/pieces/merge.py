@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from cadquad._base.tolerance import TOL
 from cadquad.errors import ParameterError
 from cadquad.kernels.geometry import scaled_jacobian
-from cadquad.kernels.rows import row_all, row_any, row_max, row_min, row_sum
+from cadquad.kernels.rows import gather, row_all, row_any, row_max, row_min, row_sum
 from cadquad.kernels.topology import edge_keys, find, sides
 from cadquad.schemes.pieces.params import DEFAULT, PiecesParams
 from cadquad.schemes.pieces.values import PlanarPieces
@@ -68,7 +68,7 @@ def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarP
     a, b = he[cand, 0], he[cand, 1]
     c, d = opp[cand], opp[twin[cand]]
     quad = np.stack([a, d, b, c], axis=1)
-    sj = scaled_jacobian(pts[quad])
+    sj = scaled_jacobian(gather(pts, quad))  # rows by np.take: the same, a few times faster
     corner = corner_nodes(pieces, params.corner_max, count=2)
     first = corner[a] | corner[b]  # the corner's only two pieces are this pair
     floor = (
@@ -77,7 +77,7 @@ def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarP
         else min(params.merge_min_sj, params.augment_min_sj)
     )
     ok = sj >= floor
-    t1, t2, quad, sj, first = t1[ok], t2[ok], quad[ok], sj[ok], first[ok]
+    t1, t2, quad, sj, first = t1[ok], t2[ok], gather(quad, np.flatnonzero(ok)), sj[ok], first[ok]
     # Distinct integer weights: the rank by quality (a corner's pair before all others),
     # ties broken by position, so no two pairs ever tie (a tie could let both take the
     # same triangle).
@@ -89,7 +89,8 @@ def merge_pairs(pieces: PlanarPieces, params: PiecesParams = DEFAULT) -> PlanarP
     free = np.ones(nt, dtype=bool)
     free[t1[chosen]] = False
     free[t2[chosen]] = False
-    return PlanarPieces(pts, tri[free], np.concatenate([pieces.quads, quad[chosen]]), pieces.n_direct)
+    kept, merged = gather(tri, np.flatnonzero(free)), gather(quad, np.flatnonzero(chosen))
+    return PlanarPieces(pts, kept, np.concatenate([pieces.quads, merged]), pieces.n_direct)
 
 
 def corner_nodes(pieces: PlanarPieces, max_angle: float, *, count: int) -> NDArray[np.bool_]:
@@ -117,7 +118,7 @@ def _boundary_angles(
     open_side = ~find(key, edge_keys(he[:, ::-1], n, directed=True))[1]
     leaving = np.bincount(he[open_side, 0], minlength=len(pts))
     nodes = np.concatenate([g.ravel() for g in groups])
-    angle = np.concatenate([_corner_angles(pts[g]).ravel() for g in groups])
+    angle = np.concatenate([_corner_angles(gather(pts, g)).ravel() for g in groups])
     total = np.bincount(nodes, weights=angle, minlength=len(pts))
     at = np.bincount(nodes, minlength=len(pts))
     return leaving == 1, at, total
@@ -135,7 +136,7 @@ def _split_quads(points: NDArray[np.float64], polys: NDArray[np.int64]) -> NDArr
     """The n = 2 split of each convex k-gon (straight-edge midpoints), as
     :func:`split_pieces` would make it: (M * k, 4, 2), the k quads of each in turn."""
     k = polys.shape[1]
-    p = points[polys]  # (M, k, 2)
+    p = gather(points, polys)  # (M, k, 2)
     centre = p.mean(axis=1)
     nxt, prv = (np.arange(k) + 1) % k, (np.arange(k) - 1) % k  # gathers: np.roll's values, cheaper
     mid = 0.5 * (p + p[:, nxt])  # mid[:, j]: the edge j -> j + 1
@@ -171,8 +172,9 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     b = tri[:, [1, 2, 0]].ravel()
     c = tri[:, [2, 0, 1]].ravel()
     q_idx = np.repeat(merged, 4)
-    qa = qd[merged].ravel()
-    qb = qd[merged][:, [1, 2, 3, 0]].ravel()
+    qm = gather(qd, merged)
+    qa = qm.ravel()
+    qb = qm[:, [1, 2, 3, 0]].ravel()
     pos = np.repeat(np.arange(4)[None, :], len(merged), axis=0).ravel()
     qkey = qb * n + qa  # as the triangle would run it
     order = np.argsort(qkey)
@@ -182,19 +184,19 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     t = t_idx[hit]
     slot = order[at[hit]]
     q, i = q_idx[slot], pos[slot]
-    quad = qd[q]
+    quad = gather(qd, q)
     rows = np.arange(len(q))
     # The pentagon a, x, y, b, c: the quad from a round to b, then the triangle's corner.
     pent = np.stack(
         [quad[rows, (i + 1) % 4], quad[rows, (i + 2) % 4], quad[rows, (i + 3) % 4], quad[rows, i], c[hit]],
         axis=1,
     )
-    xy = pts[pent]
+    xy = gather(pts, pent)
     e = xy[:, [1, 2, 3, 4, 0]] - xy  # np.roll's values by gathers, cheaper
     prev = e[:, [4, 0, 1, 2, 3]]
     convex = row_all((prev[..., 0] * e[..., 1] - prev[..., 1] * e[..., 0]) > 0)
     new, longest = _split_quality(pts, pent)
-    old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, qd[q])[0])
+    old = np.minimum(_split_quality(pts, tri)[0][t], _split_quality(pts, quad)[0])
     # A graded size (a callable): the size at the pentagon's centre.
     limit = size(xy.mean(axis=1)) if callable(size) else size
     gain = np.where(convex & (longest <= limit * (1 + TOL.size)), new - old, -np.inf)
@@ -223,7 +225,10 @@ def absorb_triangles(pieces: PlanarPieces, size: Any, params: PiecesParams = DEF
     keep_t[t[take]] = False
     keep_q = np.ones(len(qd), dtype=bool)
     keep_q[q[take]] = False  # never a direct cell: only merged quads were candidates
-    return PlanarPieces(pts, tri[keep_t], qd[keep_q], nd, np.concatenate([pieces.pentagons, pent[take]]))
+    kept = (gather(tri, np.flatnonzero(keep_t)), gather(qd, np.flatnonzero(keep_q)))
+    return PlanarPieces(
+        pts, *kept, nd, np.concatenate([pieces.pentagons, gather(pent, np.flatnonzero(take))])
+    )
 
 
 def _dominant(
