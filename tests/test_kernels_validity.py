@@ -130,3 +130,23 @@ def test_column_reductions_and_row_sum_are_numpy_reductions_to_the_bit():
     for shape in [(1, 2), (7, 3), (300, 4), (2000, 4, 2), (50, 4, 3), (20, 5, 4)]:
         a = rng.normal(size=shape) * 10.0 ** rng.integers(-8, 8, size=shape)
         assert np.array_equal(row_sum(a).view(np.int64), a.sum(axis=-1).view(np.int64))
+
+
+def test_gather_is_fancy_indexing_to_the_bit():
+    """gather against ``a[index]`` on seeded (N,), (N, 2), (N, 3) and (M, 4) arrays, with
+    index arrays of several shapes (negative indices too), and a boolean mask refused
+    (``np.take`` would read it as the indices 0 and 1)."""
+    from cadquad.kernels.rows import gather
+
+    rng = np.random.default_rng(23)
+    for shape in [(1,), (50,), (7, 2), (400, 3), (300, 4)]:
+        a = rng.normal(size=shape) * 10.0 ** rng.integers(-8, 8, size=shape)
+        if len(shape) == 2 and shape[1] == 4:
+            a = rng.integers(0, 10**6, size=shape)
+        for ishape in [(0,), (5,), (30, 4), (6, 7, 3)]:
+            index = rng.integers(-shape[0], shape[0], size=ishape)
+            got, want = gather(a, index), a[index]
+            assert got.dtype == want.dtype and got.shape == want.shape and got.flags.c_contiguous
+            assert np.array_equal(got.view(np.uint8), want.view(np.uint8))
+    with pytest.raises(TypeError, match="boolean mask"):
+        gather(np.zeros((3, 2)), np.array([True, False, True]))
