@@ -154,7 +154,12 @@ def refine_layout(lay: Layout) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
             continue
         # Unequal opposite counts (sized): the transition templates' grid.
         inner, block = patch_grid(
-            (bottom, right, top, left), (xb, xr, xt, xl), nxt, lay.thresholds[i], lay.geometry(i)
+            (bottom, right, top, left),
+            (xb, xr, xt, xl),
+            nxt,
+            lay.thresholds[i],
+            lay.geometry(i),
+            inset=lay.inset,
         )
         coords[nxt : nxt + len(inner)] = inner
         nxt += len(inner)

@@ -75,6 +75,8 @@ class Layout:
     thresholds: list[tuple[int, int]] = field(default_factory=list)
     #: With transition patches, the counts with every patch's opposite counts tied.
     tied: dict[tuple[int, int], int] = field(default_factory=dict)
+    #: One-piece-deep transition patches keep templates out of their rows' end cells.
+    inset: bool = False
 
     def untransitioned(self) -> Layout:
         """This layout with its tied counts (no transition patches)."""
@@ -530,6 +532,11 @@ def layouts(
             makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=True, inner=0.7))
     if sized and (at := vertex_corners(v, angles)) is not None:  # last: the others keep their index
         makers.append(partial(_block_or_ogrid, v, points[0], angles, h, ogrid=False, at=at))
+    if sized and len(v) >= 5:  # the O-grid whose ring steps its counts down (:mod:`~.ring`: off)
+        from cadquad.schemes.mapped import ring  # (it imports this module)
+
+        if ring.BANDS:
+            makers.append(partial(ring.banded_ogrid, v, points[0], h))
     wanted = range(len(makers)) if only is None else {only} if isinstance(only, int) else set(only)
     # The kites layouts' counts all at once (kite_counts_many, balanced_counts: a round's
     # calls for all of them), then each layout built from its own.
@@ -566,6 +573,8 @@ def relax_layout(lay: Layout, h: float) -> None:
     """The layout's counts assigned again with transition patches allowed (both ways:
     carrying the larger counts, and with dense sides' opposites raised so the smaller
     can be carried), the fewest quads kept (the tied counts when none needs fewer)."""
+    if lay.name.startswith("ogrid@bands"):  # made with its own transition counts
+        return
     tied = dict(lay.count)
     best, best_q = (tied, []), _quads(lay)
     for dense in (False,) if CARRY_SMALLER == np.inf else (False, True):

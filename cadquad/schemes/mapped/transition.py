@@ -117,11 +117,15 @@ def grid_quads(
     return block
 
 
-def templates(fine: int, coarse: int) -> NDArray[np.bool_]:
+def templates(fine: int, coarse: int, inset: bool = False) -> NDArray[np.bool_]:
     """Which of a row's ``coarse`` cells are 3-to-1 templates (``(fine - coarse) / 2`` of
     them), spread evenly: the cell where the running share ``k t / coarse`` passes a
-    half-integer (Bresenham), so two are never side by side while ``t <= coarse / 2``."""
+    half-integer (Bresenham), so two are never side by side while ``t <= coarse / 2``.
+    ``inset``: never the first or last cell (where the row meets a patch corner), when
+    the others hold them."""
     t = (fine - coarse) // 2
+    if inset and coarse > 2 and t <= coarse - 2:
+        return np.concatenate([[False], templates(fine - 2, coarse - 2), [False]])
     k = np.arange(coarse + 1)
     mark = (k * t + coarse // 2) // coarse
     return np.diff(mark) > 0
@@ -267,7 +271,9 @@ def _placed(f0, f1, f2, f3, t0, t1, c1, c2):  # noqa: ANN001, ANN202
     return p1[k, best], p2[k, best]
 
 
-def _row(fine: _Side, coarse: _Side, first: int) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+def _row(
+    fine: _Side, coarse: _Side, first: int, inset: bool = False
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """A template row between a fine polyline and a coarse one (same direction, the coarse
     on the left of it), each as node ids and points: the new nodes' points (two per
     template, half-way between the fine node and the coarse side's third, numbered from
@@ -275,7 +281,7 @@ def _row(fine: _Side, coarse: _Side, first: int) -> tuple[NDArray[np.float64], N
     f, fuv = fine
     top, tuv = coarse
     c = len(top) - 1
-    is_t = templates(len(f) - 1, c)
+    is_t = templates(len(f) - 1, c, inset)
     width = 1 + 2 * is_t
     s = np.cumsum(width) - width  # each cell's first fine node
     k = np.arange(c)
@@ -286,7 +292,7 @@ def _row(fine: _Side, coarse: _Side, first: int) -> tuple[NDArray[np.float64], N
     c2 = c1 + 1
     uv1 = 0.5 * (fuv[st + 1] + (2.0 * tuv[kt] + tuv[kt + 1]) / 3.0)
     uv2 = 0.5 * (fuv[st + 2] + (tuv[kt] + 2.0 * tuv[kt + 1]) / 3.0)
-    if PLACE_TEMPLATES and len(kt):
+    if (PLACE_TEMPLATES or inset) and len(kt):  # (a band row: placed, docs/mapped.md)
         uv1, uv2 = _placed(fuv[st], fuv[st + 1], fuv[st + 2], fuv[st + 3], tuv[kt], tuv[kt + 1], uv1, uv2)
     uv = np.empty((2 * len(kt), 2))
     uv[0::2], uv[1::2] = uv1, uv2
@@ -326,6 +332,7 @@ def patch_grid(
     thresholds: tuple[int, int],
     geometry: tuple | None = None,
     graded: bool = True,
+    inset: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """The transition grid of one patch: its new (interior) nodes' points, numbered from
     ``first``, and its quads (counter-clockwise, as the patch).
@@ -345,6 +352,9 @@ def patch_grid(
         As :func:`patch_counts` was given it.
     graded : bool
         False: one template row (and column), never split (:data:`GRADED` off for this patch).
+    inset : bool
+        A patch one piece deep (its row alone): no template in the row's end cells
+        (:func:`templates`), the templates' inner nodes placed (as :data:`PLACE_TEMPLATES`).
     """
     counts = tuple(len(i) - 1 for i in ids)
     turn, mirror = _plan(counts, thresholds)
@@ -383,7 +393,7 @@ def patch_grid(
         inner = add(offset(xt, u, xl[d - 1] - xl[d], xr[b - 1] - xr[b]))
         fine = (np.concatenate([[il[d - 1]], inner, [ir[b - 1]]]), np.vstack([xl[d - 1], new[-1], xr[b - 1]]))
     if a > c:
-        xy, q = _row(fine, (it, xt), nxt)
+        xy, q = _row(fine, (it, xt), nxt, inset and d == 1)
     else:  # the top is the finer: the row's coarse line is the one below (reversed: on its left)
         xy, q = _row((it[::-1], xt[::-1]), (fine[0][::-1], fine[1][::-1]), nxt)
     add(xy)
