@@ -30,6 +30,7 @@ Run from the repository root (the machine may be shared: times are noisy, read r
     python benchmarks/mapped_vs_blossom.py --random 40 --generation --times-save a.json  # one tree,
     python benchmarks/mapped_vs_blossom.py --random 40 --generation --times-against a.json  # the other
     python benchmarks/mapped_vs_blossom.py --no-transitions   # before transition patches
+    python benchmarks/mapped_vs_blossom.py --bands --list     # with the ogrid@bands layout on
     python benchmarks/mapped_vs_blossom.py --gmsh --limit-gmsh 60   # Blossom on 60 random polygons
     python benchmarks/mapped_vs_blossom.py --save before.json     # on the old code, then on the new:
     python benchmarks/mapped_vs_blossom.py --against before.json  # per-domain quality deltas
@@ -549,6 +550,9 @@ def main(argv: list[str] | None = None) -> int:
         help="no transition patches (opposite counts tied, as before)",
     )
     ap.add_argument(
+        "--bands", action="store_true", help="the ogrid@bands layout on (ring.BANDS, off by default)"
+    )
+    ap.add_argument(
         "--limit-gmsh", type=int, default=None, help="only the first N random polygons (with --gmsh)"
     )
     ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
@@ -561,6 +565,10 @@ def main(argv: list[str] | None = None) -> int:
         from cadquad.schemes.mapped import layouts as mapped_layouts
 
         mapped_layouts.TRANSITIONS = False
+    if args.bands:  # the O-grid whose ring steps its counts down (a rescue, off by default)
+        from cadquad.schemes.mapped import ring
+
+        ring.BANDS = True
     ds = domains(args.random, args.seed)
     if args.limit_gmsh is not None:  # Blossom on the models and the first N random polygons only
         keep = [d for d in ds if "@" in d.name]
