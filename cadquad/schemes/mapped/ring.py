@@ -8,8 +8,8 @@ the block. Here the ring is two layers around the block ``Q``:
 - an *outer ring* of four patches from the boundary chains to the quadrilateral ``R``
   (tied: each chain's count ``N_j`` on ``R``'s side ``j``, rows across it enough for its
   widest chord, the chains' bulge over their chords);
-- a *band* of four patches between ``R`` and ``Q``, one piece deep (about the size, at
-  most half the ring's depth at the corners): each a row of 3-to-1 templates
+- a *band* of four patches between ``R`` and ``Q``, one piece deep (:data:`BAND_DEPTH` of
+  the size along the bisectors at the corners, at most half the ring's depth): each a row of 3-to-1 templates
   (:mod:`~cadquad.schemes.mapped.transition`) joining ``N_j`` to the block's count
   ``M_j``, as the block needs (its sides' lengths and widths over the size), of ``N_j``'s
   parity, ``N_j <= 2 M_j`` so no two templates are side by side (:data:`BAND_RATIO`);
@@ -20,8 +20,8 @@ of the polygon's principal frame (its second moments of area: ``(+-s1 cos a, +-s
 ``s`` the principal radii of gyration, ``a`` the one of :data:`TURNS` whose chains bulge
 least over their chords) at a distance from the boundary a fraction of ``P``'s
 (:data:`RING_DEPTH`), and its outer one ``C_j`` where the bisector of the block's outside
-angle at ``Q_j`` meets the boundary (the ring patches' corners there about 135 degrees). Like every layout with templates
-it only rescues (:data:`~cadquad.schemes.mapped.grid.RESCUE_ONLY`), on its floor
+angle at ``Q_j`` meets the boundary (the ring patches' corners there about 135 degrees).
+Like every layout with templates it only rescues (:data:`~cadquad.schemes.mapped.grid.RESCUE_ONLY`), on its floor
 (:data:`~cadquad.schemes.mapped.grid.TRANSITION_MIN_SJ`).
 """
 
@@ -36,9 +36,9 @@ from cadquad.schemes.mapped.transition import templates
 __all__ = ["ring_corners", "banded_ogrid", "BANDS", "RING_DEPTH", "TURNS", "BAND_RATIO", "BAND_DEPTH"]
 
 #: The layout among the sized ones (a rescue). Off, as measured (docs/mapped.md): on the
-#: random polygons of ``benchmarks/mapped_vs_blossom.py`` it never reaches its floor (its
-#: template rows' worst scaled Jacobian 0.2 to 0.57 against the floor's 0.5 and the pieces'
-#: 0.6 to 0.7), so no mesh changes and the layout search only does more.
+#: random polygons of ``benchmarks/mapped_vs_blossom.py`` it is never taken (on the 50
+#: many-sided ones its worst scaled Jacobian is 0.35 to 0.51 unsmoothed, against the
+#: template floor's 0.5 and the pieces' 0.6 to 0.7), so no mesh changes with it on.
 BANDS = False
 
 #: The ring's depth at the corners ``Q_j``: a fraction of ``P``'s distance to the nearest side.
@@ -76,9 +76,9 @@ def ring_corners(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """The arc-length positions (4,) of the outer corners ``C_j`` (CCW, the first the
     least) and the inner corners ``Q_j`` (4, 2) at ``depth`` (a fraction of ``P``'s
-    distance to the nearest side) from the boundary around ``p`` in the convex CCW polygon ``v``;
-    ``shaped``: the rays along ``(+-s1, +-s2)``, else ``(+-1, +-1)`` in the principal
-    frame. None when two outer corners fall on one point."""
+    distance to the nearest side) from the boundary around ``p`` in the convex CCW polygon
+    ``v``, the rays along ``(+-s1 cos turn, +-s2 sin turn)`` in its principal frame
+    (:func:`_frame`). None when two outer corners fall on one point."""
     e = np.roll(v, -1, axis=0) - v
     ln = np.hypot(e[:, 0], e[:, 1])
     n = np.stack([e[:, 1], -e[:, 0]], axis=1) / ln[:, None]  # outward unit normals (CCW)
@@ -204,7 +204,7 @@ def banded_ogrid(v: NDArray[np.float64], p: NDArray[np.float64], h: float):  # n
     ring = [(ri[j], ri[(j + 1) % 4]) for j in range(4)]
     block = [(qi[j], qi[(j + 1) % 4]) for j in range(4)]
     if any(lay.count[(qi[j], ri[j])] != 1 for j in range(4)):
-        return None  # (a band piece longer than the size: never, beta < h)
+        return None  # (a band piece longer than the size: never, its reach is under h)
     least = [int(np.ceil(float(np.hypot(*(r[(j + 1) % 4] - r[j]))) / h - TOL.count)) for j in range(4)]
     if not _stepped(lay, block, ring, least):  # ... then stepped down from the ring's
         return None
@@ -213,8 +213,9 @@ def banded_ogrid(v: NDArray[np.float64], p: NDArray[np.float64], h: float):  # n
     for j in range(4):  # the ring sides' nodes over the block's, as the band's row joins them
         n, m = lay.count[ring[j]], lay.count[block[j]]
         width = 1 + 2 * templates(n, m, inset=True)
-        f = (np.repeat(np.arange(m), width) + np.concatenate([np.arange(w) / w for w in width])) / m
-        f = np.append(f, 1.0)
+        cell = np.repeat(np.arange(m), width)  # each fine piece's cell: 1 or 3 pieces under it
+        piece = np.arange(n) - (np.cumsum(width) - width)[cell]
+        f = np.append((cell + piece / width[cell]) / m, 1.0)
         lay.side(*ring[j], r[j] + f[:, None] * (r[(j + 1) % 4] - r[j]))
     lay.thresholds = [(1, 1)] * len(lay.patches)
     lay.inset = True
