@@ -196,6 +196,26 @@ def test_a_small_smoothing_in_a_fresh_process_does_not_load_numba():
     assert out.stdout.split() == ["numpy", "False"]
 
 
+def test_small_smoothings_load_the_compiled_sweep_once_their_numpy_sweeps_cost_load_cpu():
+    # auto: a process smoothing many small meshes counts its numpy sweeps' CPU; from
+    # LOAD_CPU on its smoothings take the compiled sweep (the same points to the bit).
+    code = (
+        "import sys, cadquad\n"
+        "from cadquad.kernels import compiled\n"
+        "a = cadquad.mesh('eight_sided', size=0.05)\n"
+        "spent = compiled._sweep_cpu[0]\n"
+        "print(a.smoothing.kernel, 'numba' in sys.modules, 0 < spent < compiled.LOAD_CPU)\n"
+        "compiled.numpy_sweep_time(compiled.LOAD_CPU)\n"
+        "spent = compiled._sweep_cpu[0]\n"
+        "b = cadquad.mesh('eight_sided', size=0.05)\n"
+        "print(b.smoothing.kernel, (a.points == b.points).all(), compiled._sweep_cpu[0] == spent)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != compiled.ENV}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    kernel = "numba" if HAVE_NUMBA else "numpy"
+    assert out.stdout.split() == ["numpy", "False", "True", kernel, "True", str(HAVE_NUMBA)]
+
+
 # --------------------------------------------------------------------------- the worst-quad search
 
 

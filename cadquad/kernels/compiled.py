@@ -3,8 +3,9 @@ One rule, read at each call:
 
 - ``CADQUAD_KERNELS`` unset, empty or ``auto``: numba when it imports (``pip install
   'cadquad[fast]'``) and the compiled kernels are already loaded in this process, or loading
-  them pays: a smoothing of at least :data:`MIN_QUADS` quads, or a worst-quad search once this
-  process has spent :data:`LOAD_CPU` seconds of CPU in the numpy one; else numpy;
+  them pays: a smoothing of at least :data:`MIN_QUADS` quads, or a smoothing (a worst-quad
+  search) once this process has spent :data:`LOAD_CPU` seconds of CPU in numpy sweeps (numpy
+  worst-quad searches); else numpy;
 - ``CADQUAD_KERNELS=numpy``: numpy;
 - ``CADQUAD_KERNELS=numba``: numba, or :class:`~cadquad.errors.MissingDependencyError`.
 
@@ -17,7 +18,9 @@ call takes. Why: a process pays once to load the kernels (numba's import, 0.3-0.
 on the shared 2-core machine, and the first kernel's cached machine code, 0.5-0.8 s more, each
 further kernel 0.07-0.09 s; about 10 s the first time ever, when numba compiles them). The
 sweep saves about 4 microseconds per quad per call (300k quads: 2.0 s -> 0.8 s), so one call
-gains the load back from about 100-200k quads on. The worst-quad search saves 50-80 ms of its
+gains the load back from about 100-200k quads on; smaller smoothings (3k quads: 30-55 ms of
+numpy sweeps, 8-12 ms compiled) pay it back only many at a time, so they load it once this
+process's numpy sweeps have cost as much as loading would. The worst-quad search saves 50-80 ms of its
 60-100 ms on a CAD part at 5k quads (300-350 ms at 200k): no one call pays the load, but a
 process meshing part after part does, so it loads once the numpy searches have cost it as
 much as loading would (then it has lost at most that, however many parts follow). A numba
@@ -40,6 +43,7 @@ __all__ = [
     "sweep_kernels",
     "worst_kernels",
     "numpy_search_time",
+    "numpy_sweep_time",
     "ENV",
     "CHOICES",
     "MIN_QUADS",
@@ -52,13 +56,14 @@ CHOICES = ("auto", "numpy", "numba")
 #: The smallest smoothing (in quads) that loads the compiled kernels under ``auto``.
 MIN_QUADS = 100_000
 
-#: The CPU time (s) of numpy worst-quad searches after which ``auto`` loads the compiled
-#: kernels: about what loading them costs (numba's import and the cached machine code).
+#: The CPU time (s) of numpy sweeps (numpy worst-quad searches) after which ``auto`` loads the
+#: compiled kernels: about what loading them costs (numba's import and the cached machine code).
 LOAD_CPU = 1.0
 
 _loaded: dict[str, ModuleType] = {}  # each compiled module, once imported
 _failed: list[bool] = []  # numba missing or broken: tried once, numpy from then on
 _search_cpu = [0.0]  # the CPU time this process has spent in numpy worst-quad searches
+_sweep_cpu = [0.0]  # ... and in numpy smoothing sweeps
 
 
 def _choice() -> str:
@@ -102,7 +107,7 @@ def _kernels(name: str, pays: bool) -> ModuleType | None:
 def sweep_kernels(quads: int) -> ModuleType | None:
     """The compiled sweep's module for a smoothing of ``quads`` quads, or None for the
     numpy path (see the rule above)."""
-    return _kernels("_sweep_nb", quads >= MIN_QUADS)
+    return _kernels("_sweep_nb", quads >= MIN_QUADS or _sweep_cpu[0] >= LOAD_CPU)
 
 
 def worst_kernels() -> ModuleType | None:
@@ -113,6 +118,11 @@ def worst_kernels() -> ModuleType | None:
 def numpy_search_time(seconds: float) -> None:
     """Count ``seconds`` of CPU that a numpy worst-quad search just took (see the rule above)."""
     _search_cpu[0] += seconds
+
+
+def numpy_sweep_time(seconds: float) -> None:
+    """Count ``seconds`` of CPU that a smoothing's numpy sweeps just took (see the rule above)."""
+    _sweep_cpu[0] += seconds
 
 
 def backend(quads: int = MIN_QUADS, *, kernel: str = "sweep") -> str:

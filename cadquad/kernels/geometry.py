@@ -133,7 +133,12 @@ _PREV_CORNER = np.array([3, 0, 1, 2])
 
 
 def scaled_jacobian_of(
-    alpha: Any, lengths: Any, *, degenerate: float = -1.0, corners_first: bool = False
+    alpha: Any,
+    lengths: Any,
+    *,
+    degenerate: float = -1.0,
+    corners_first: bool = False,
+    scratch: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The scaled Jacobian ``min_k alpha_k / (|L_{k-1}| |L_k|)`` from corner areas and edge lengths.
 
@@ -157,6 +162,10 @@ def scaled_jacobian_of(
         ``alpha`` and ``lengths`` are (4, ...) arrays, corner first: the same values to the
         bit (a minimum is exact, folded corner by corner as here), in a few calls over
         all four corners at once, for the many small sets of the smoothing's back-off.
+    scratch : (2, 4, ...) float64, optional
+        With ``corners_first``: room for the two (4, ...) temporaries, the same values
+        (for the smoothing's sweeps, which judge every quad 30 times: fresh temporaries of
+        100 KB and more cost page faults there).
 
     Examples
     --------
@@ -168,8 +177,12 @@ def scaled_jacobian_of(
     if corners_first:  # (4, ...) arrays: each step once over all four corners (few calls)
         alpha, lengths = np.asarray(alpha), np.asarray(lengths)
         with np.errstate(divide="ignore", invalid="ignore"):
-            d = lengths[_PREV_CORNER] * lengths
-            r = alpha / d
+            if scratch is None:
+                d = lengths[_PREV_CORNER] * lengths
+                r = alpha / d
+            else:  # mode="clip": the same gather, unbuffered (the indices are in range)
+                d = np.take(lengths, _PREV_CORNER, axis=0, out=scratch[0], mode="clip")
+                r = np.divide(alpha, np.multiply(d, lengths, out=d), out=scratch[1])
         out = np.minimum.reduce(r)
         return out if d.all() else np.where(np.logical_or.reduce(d == 0), degenerate, out)
     if isinstance(alpha, np.ndarray):

@@ -37,6 +37,7 @@ Proposals (``method``):
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -185,6 +186,7 @@ class _Reach:
         self.cap = quad_cap * (1 - 1e-9)  # a little inside, so that rounding does not tip the test
         self.free, self.slide = topo.free, topo.slide
         self.end_a, self.end_b = topo.end_a, topo.end_b
+        self.at = np.empty(self.corners.shape)  # each quad's corners' moves, kept across the sweeps
 
     def shorten(
         self, p: NDArray[np.float64], cand: NDArray[np.float64], longest: NDArray[np.float64]
@@ -196,7 +198,7 @@ class _Reach:
         step = np.sqrt(dx * dx + dy * dy)
         # Only a quad whose longest edge and its nodes' longest move add up past the size
         # can have an edge stretched past it by one end's move.
-        reach = np.maximum.reduce(step[self.corners])
+        reach = np.maximum.reduce(np.take(step, self.corners, out=self.at, mode="clip"))
         risky = np.flatnonzero(longest + reach > self.cap)
         if not len(risky):
             return cand
@@ -233,7 +235,9 @@ class _Reach:
         return out
 
 
-def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np.float64]:
+def _propose(
+    p: NDArray[np.float64], topo: _Topology, method: str, judge: _Judge | None = None
+) -> NDArray[np.float64]:
     q = topo.quads
     n = len(p)
     if method == "laplace":
@@ -245,7 +249,11 @@ def _propose(p: NDArray[np.float64], topo: _Topology, method: str) -> NDArray[np
         return s / np.maximum(deg, 1)[:, None]
     if method == "centroid":
         qt = topo.corners  # (4, M): gathers from the coordinates' columns, not rows of (N, 2)
-        x, y = p[:, 0][qt], p[:, 1][qt]
+        if judge is None:
+            x, y = p[:, 0][qt], p[:, 1][qt]
+        else:  # into the judge's buffers (free until it judges): no fresh (4, M) arrays
+            x = np.take(p[:, 0], qt, out=judge.x[:4], mode="clip")
+            y = np.take(p[:, 1], qt, out=judge.y[:4], mode="clip")
         cx = (x[0] + x[1] + x[2] + x[3]) / 4  # xy.mean(axis=1) to the bit, faster
         cy = (y[0] + y[1] + y[2] + y[3]) / 4
         area = np.abs(0.5 * ((x[2] - x[0]) * (y[3] - y[1]) - (y[2] - y[0]) * (x[3] - x[1])))
@@ -319,6 +327,38 @@ def _judge_ring(
     return sj, np.minimum.reduce(lengths), np.maximum.reduce(lengths)
 
 
+class _Judge:
+    """:func:`_judge_ring` of every quad at ``xs``'s points, in buffers kept across one
+    :func:`smooth` call's sweeps: the same operations, the same bits. Each sweep judges every
+    quad; its fresh (6, M) and (5, M) temporaries (100-150 KB at 3k quads, about 20 a sweep)
+    cost page faults as the C allocator hands the heap's top back and takes it again: at 3k
+    quads that was 0.4-0.5 ms of a 0.6 ms judge."""
+
+    def __init__(self, ring: NDArray[np.int64]) -> None:
+        m = ring.shape[1]
+        self.ring = ring
+        self.x, self.y = np.empty((6, m)), np.empty((6, m))
+        self.ex, self.ey, self.ln, self.t5 = (np.empty((5, m)) for _ in range(4))
+        self.alpha, self.t4 = np.empty((4, m)), np.empty((4, m))
+        self.scratch = np.empty((2, 4, m))
+
+    def __call__(
+        self, xs: NDArray[np.float64], ys: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        # mode="clip": the gathers unbuffered (every index is in range), the same values.
+        x = np.take(xs, self.ring, out=self.x, mode="clip")
+        y = np.take(ys, self.ring, out=self.y, mode="clip")
+        ex = np.subtract(x[1:], x[:-1], out=self.ex)
+        ey = np.subtract(y[1:], y[:-1], out=self.ey)
+        ln = np.add(np.multiply(ex, ex, out=self.ln), np.multiply(ey, ey, out=self.t5), out=self.ln)
+        ln = np.sqrt(ln, out=ln)
+        alpha = np.multiply(ex[:-1], ey[1:], out=self.alpha)
+        alpha = np.subtract(alpha, np.multiply(ey[:-1], ex[1:], out=self.t4), out=alpha)
+        lengths = ln[1:]
+        sj = scaled_jacobian_of(alpha, lengths, corners_first=True, scratch=self.scratch)
+        return sj, np.minimum.reduce(lengths), np.maximum.reduce(lengths)
+
+
 def _convex(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Whether every corner cross product of each quad ``xy`` (M, 4, 2), taken about its
     own first node, is positive: ``corner_cross(xy - xy[:, :1]).min(axis=1) > 0`` to the
@@ -357,6 +397,7 @@ class _Sweep:
     reach: _Reach | None  # the moves' shortening to the size, if any
     movable: NDArray[np.bool_]
     bounds: NDArray[np.float64]  # (3, M), see _too_bad; row 0 is set by each sweep
+    judge: _Judge | None  # every quad judged, in kept buffers (the numpy path)
 
 
 def _settle(
@@ -392,7 +433,7 @@ def _settle(
     # shrinking, so it ends; with every node back the mesh is the old one).
     moving = sw.movable & row_any(cand != p)
     cand_x, cand_y = cand[:, 0], cand[:, 1]  # views: they see the put-backs below
-    new_sj, new_len, new_max = _judge_ring(cand_x[ring], cand_y[ring])
+    new_sj, new_len, new_max = sw.judge(cand_x, cand_y)  # type: ignore[misc]
     # Exactly, no slack: "never lowers" holds to the last bit; and no quad is let down
     # to a near-degenerate 1e-6 unless it already was that bad.
     # The whole mesh is tested once; after that only the quads around the nodes just
@@ -489,8 +530,9 @@ def smooth(
     p0 = p.copy()
     ring = topo.ring
     kern = compiled.sweep_kernels(len(quads))
-    if kern is None:
-        sj, len0, max0 = _judge_ring(p0[:, 0][ring], p0[:, 1][ring])
+    judge = _Judge(ring) if kern is None else None
+    if judge is not None:
+        sj, len0, max0 = judge(p0[:, 0], p0[:, 1])
     else:
         sj, len0, max0 = kern.judge(p0[:, 0].copy(), p0[:, 1].copy(), topo.corners)
     before_min, before_mean = float(sj.min()), float(sj.mean())
@@ -507,14 +549,15 @@ def smooth(
     slide_room = 0.3 * np.minimum(gap_prev, gap_next)
     reach = None if max_edge is None or not shorten else _Reach(topo, bounds[2])
     longest = max0.copy()  # each quad's longest edge where its nodes are now
-    sweep = _Sweep(topo, p0, slide_room, reach, movable, bounds)
+    sweep = _Sweep(topo, p0, slide_room, reach, movable, bounds, judge)
     done = 0
+    cpu = time.process_time()  # the numpy sweeps' CPU counts towards loading the compiled ones
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
         _progress.report("smoothing", done, sweeps)
         # A quad may get worse, but never below the mesh's current worst (see _settle).
         level = max(float(sj.min()), NEAR_DEGENERATE)
         if kern is None:
-            cand, new_sj, new_max = _settle(p, _propose(p, topo, method), sj, longest, level, sweep)
+            cand, new_sj, new_max = _settle(p, _propose(p, topo, method, judge), sj, longest, level, sweep)
             step = float(np.max(np.hypot(*(cand - p).T))) if len(p) else 0.0
         else:
             cand, new_sj, new_max = _settle_compiled(kern, p, method, sj, longest, level, sweep)
@@ -523,6 +566,8 @@ def smooth(
         p, sj, longest = cand, new_sj, new_max
         if step < tol * h or gain < tol * 0.1:
             break
+    if kern is None:
+        compiled.numpy_sweep_time(time.process_time() - cpu)
     # Last guard: corner cross products about each quad's own node (the accurate ones)
     # must stay positive wherever they were; otherwise keep the mesh as it was.
     turned = (
