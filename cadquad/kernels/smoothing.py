@@ -387,6 +387,20 @@ def _too_bad(
     return (sj < bounds[0]) | (shortest < bounds[1]) | (longest > bounds[2])
 
 
+class _Slides:
+    """What the numpy sweep's sliding holds fixed, per sliding node (in ``topo.sliding``'s
+    order): where it started, its side's direction, ends and length, how far it may go, and
+    where it started as a fraction of its side (``u0``): each sweep's own values, once."""
+
+    def __init__(self, topo: _Topology, p0: NDArray[np.float64], room: NDArray[np.float64]) -> None:
+        s = self.nodes = topo.sliding
+        self.p0, self.dir, self.end_a = p0[s], topo.dir[s], topo.end_a[s]
+        self.room, self.low = room, -room
+        ab = self.ab = topo.end_b[s] - self.end_a
+        self.u0 = ((self.p0 - self.end_a) * ab).sum(axis=1) / (ab * ab).sum(axis=1)
+        self.span = np.hypot(*ab.T)
+
+
 @dataclass(frozen=True)
 class _Sweep:
     """What every sweep of one :func:`smooth` call holds fixed."""
@@ -398,6 +412,7 @@ class _Sweep:
     movable: NDArray[np.bool_]
     bounds: NDArray[np.float64]  # (3, M), see _too_bad; row 0 is set by each sweep
     judge: _Judge | None  # every quad judged, in kept buffers (the numpy path)
+    slides: _Slides  # the sliding's fixed values (the numpy path)
 
 
 def _settle(
@@ -412,20 +427,18 @@ def _settle(
     Jacobians and longest edges. ``level``: the mesh's worst before the sweep (or
     :data:`NEAR_DEGENERATE`), below which no quad may fall. The numpy path, the reference
     of the compiled one (:mod:`cadquad.kernels._sweep_nb`)."""
-    topo, p0, quads, ring, bounds = sw.topo, sw.p0, sw.topo.quads, sw.topo.ring, sw.bounds
+    topo, quads, ring, bounds = sw.topo, sw.topo.quads, sw.topo.ring, sw.bounds
     cand = np.where(topo.free[:, None], target, p)
-    if topo.slide.any():
-        s = topo.slide
+    if len(sw.slides.nodes):
+        sl = sw.slides
         # Slide along the side, at most 30% of the smaller original gap to a side
         # neighbour away from where the node started (scaled Jacobians do not see
         # size, so this is what keeps boundary elements from collapsing).
-        t = ((target[s] - p0[s]) * topo.dir[s]).sum(axis=1)
-        t = np.clip(t, -sw.slide_room, sw.slide_room)
+        t = ((target[sl.nodes] - sl.p0) * sl.dir).sum(axis=1)
+        t = np.clip(t, sl.low, sl.room)
         # Place the node as A + u (B - A) from the side's own ends, so it stays on the
         # side to rounding, not drifting off it sweep by sweep.
-        ab = topo.end_b[s] - topo.end_a[s]
-        u = ((p0[s] - topo.end_a[s]) * ab).sum(axis=1) / (ab * ab).sum(axis=1) + t / np.hypot(*ab.T)
-        cand[s] = topo.end_a[s] + u[:, None] * ab
+        cand[sl.nodes] = sl.end_a + (sl.u0 + t / sl.span)[:, None] * sl.ab
     if sw.reach is not None:
         cand = sw.reach.shorten(p, cand, longest)
     # A quad may get worse, but never below the mesh's current worst: otherwise
@@ -440,7 +453,7 @@ def _settle(
     # put back can change, so only those are tested again (a bad quad has all its
     # moved nodes put back, so it is among them). Each round costs what the wave of
     # put-back nodes touches, not the mesh: at 300k quads there are hundreds of rounds.
-    bounds[0] = np.minimum(sj, level)
+    np.minimum(sj, level, out=bounds[0])
     bad = np.flatnonzero(_too_bad(new_sj, new_len, new_max, bounds))
     while len(bad):
         back = quads[bad].ravel()  # a node twice is put back once: no need to sort
@@ -535,7 +548,8 @@ def smooth(
         sj, len0, max0 = judge(p0[:, 0], p0[:, 1])
     else:
         sj, len0, max0 = kern.judge(p0[:, 0].copy(), p0[:, 1].copy(), topo.corners)
-    before_min, before_mean = float(sj.min()), float(sj.mean())
+    mean = sj.mean()  # each sweep's mean, kept for the next one's gain
+    before_min, before_mean = float(sj.min()), float(mean)
     e = topo.edges
     h = float(np.mean(np.hypot(*(p[e[:, 0]] - p[e[:, 1]]).T))) if len(e) else 1.0
     movable = topo.free | topo.slide
@@ -549,7 +563,7 @@ def smooth(
     slide_room = 0.3 * np.minimum(gap_prev, gap_next)
     reach = None if max_edge is None or not shorten else _Reach(topo, bounds[2])
     longest = max0.copy()  # each quad's longest edge where its nodes are now
-    sweep = _Sweep(topo, p0, slide_room, reach, movable, bounds, judge)
+    sweep = _Sweep(topo, p0, slide_room, reach, movable, bounds, judge, _Slides(topo, p0, slide_room))
     done = 0
     cpu = time.process_time()  # the numpy sweeps' CPU counts towards loading the compiled ones
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
@@ -562,8 +576,9 @@ def smooth(
         else:
             cand, new_sj, new_max = _settle_compiled(kern, p, method, sj, longest, level, sweep)
             step = kern.largest_move(cand, p)
-        gain = float(new_sj.mean() - sj.mean())
-        p, sj, longest = cand, new_sj, new_max
+        new_mean = new_sj.mean()
+        gain = float(new_mean - mean)
+        p, sj, longest, mean = cand, new_sj, new_max, new_mean
         if step < tol * h or gain < tol * 0.1:
             break
     if kern is None:
