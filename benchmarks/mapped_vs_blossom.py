@@ -24,6 +24,7 @@ Run from the repository root (the machine may be shared: times are noisy, read r
 
     python benchmarks/mapped_vs_blossom.py                    # cadquad only, 300 random
     python benchmarks/mapped_vs_blossom.py --gmsh --speed     # the issue's table
+    python benchmarks/mapped_vs_blossom.py --speed --speed-only --targets 3000   # in a fresh process
     python benchmarks/mapped_vs_blossom.py --random 40 --gmsh --list
     python benchmarks/mapped_vs_blossom.py --smoothing        # what smoothing buys, its cost
     python benchmarks/mapped_vs_blossom.py --random 0 --layouts   # the layout search's CPU time
@@ -553,6 +554,17 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--targets", type=int, nargs="+", default=[3000, 300000], help="--speed's quad counts")
     ap.add_argument(
+        "--speed-only",
+        action="store_true",
+        help="--speed in a fresh process: no summary domains meshed first (else the models' 39 meshes are)",
+    )
+    ap.add_argument(
+        "--speed-names",
+        nargs="+",
+        default=["p5_case09_eight_sided", "p5_case05_six_sided"],
+        help="--speed's models, in order",
+    )
+    ap.add_argument(
         "--save", type=Path, help="write each domain's scheme, count and quality to this JSON file"
     )
     ap.add_argument("--against", type=Path, help="per-domain quality deltas against a --save file (the A/B)")
@@ -561,7 +573,7 @@ def main(argv: list[str] | None = None) -> int:
         from cadquad.schemes.mapped import layouts as mapped_layouts
 
         mapped_layouts.TRANSITIONS = False
-    ds = domains(args.random, args.seed)
+    ds = [] if args.speed_only else domains(args.random, args.seed)
     if args.limit_gmsh is not None:  # Blossom on the models and the first N random polygons only
         keep = [d for d in ds if "@" in d.name]
         ds = keep + [d for d in ds if "@" not in d.name][: args.limit_gmsh]
@@ -609,7 +621,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.times_save:
             args.times_save.write_text(json.dumps(now))
     if args.speed:
-        print("\n".join(speed(["p5_case09_eight_sided", "p5_case05_six_sided"], tuple(args.targets), b)))
+        print("\n".join(speed(args.speed_names, tuple(args.targets), b)))
     if b is not None:
         b.gmsh.finalize()
     return 0
