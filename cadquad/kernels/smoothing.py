@@ -332,7 +332,7 @@ class _Judge:
     :func:`smooth` call's sweeps: the same operations, the same bits. Each sweep judges every
     quad; its fresh (6, M) and (5, M) temporaries (100-150 KB at 3k quads, about 20 a sweep)
     cost page faults as the C allocator hands the heap's top back and takes it again: at 3k
-    quads that was 0.4-0.5 ms of a 0.6 ms judge."""
+    quads that was 0.35-0.45 ms of a 0.5-0.65 ms judge."""
 
     def __init__(self, ring: NDArray[np.int64]) -> None:
         m = ring.shape[1]
