@@ -25,9 +25,11 @@ PLAIN = replace(DEFAULT, repair=False, cleanup=False, resmooth=None)
 ON = replace(DEFAULT, repair=True, cleanup=True, resmooth="laplace")
 
 
-def _strip() -> tuple[np.ndarray, np.ndarray, PlanarPieces, shapely.Polygon]:
-    """A unit square between two triangles (on its left and right sides), split."""
-    pts = np.array([[0.0, 0], [1, 0], [1.6, 0.5], [1, 1], [0, 1], [-0.6, 0.5]])
+def _strip(apex: float = 0.3) -> tuple[np.ndarray, np.ndarray, PlanarPieces, shapely.Polygon]:
+    """A unit square between two triangles (on its left and right sides), split. The square's
+    corners are 121-degree boundary corners (ideally in one quad, as the change leaves two of
+    them; with 140-degree ones, ideally in two, the change is refused)."""
+    pts = np.array([[0.0, 0], [1, 0], [1 + apex, 0.5], [1, 1], [0, 1], [-apex, 0.5]])
     pieces = PlanarPieces(
         pts,
         np.array([[1, 2, 3], [4, 5, 0]]),
@@ -52,6 +54,16 @@ def test_a_triangle_pair_triangle_becomes_two_pairs():
     valence = np.bincount(q.ravel(), minlength=len(p))
     assert (valence[12:] == 4).all()
     assert np.array_equal(p[:12], points[:12])  # the boundary where it was
+
+
+def test_no_boundary_corner_left_with_fewer_quads_than_its_angle_asks():
+    # 140-degree corners (ideally in two quads, as the split has them): the change would
+    # leave two of them in one quad each, a 140-degree quad corner. Refused, whatever the floor.
+    points, quads, pieces, _ = _strip(apex=0.6)
+    p, q, _, done = repair_triangles(points, quads, pieces, 12, 10.0, floor=-1.0)
+    assert done == 0 and p is points and q is quads
+    valence = np.bincount(q.ravel(), minlength=len(p))
+    assert (valence[[0, 1, 3, 4]] == 2).all()
 
 
 def test_no_change_below_the_floor_nor_past_the_cap():

@@ -244,6 +244,7 @@ def test_turned_faces_end_with_the_best_of_their_worst_quad_searches():
 
     from cadquad.kernels.geometry import scaled_jacobian
     from cadquad.schemes.pieces.improve import improve_faces
+    from cadquad.schemes.pieces.params import DEFAULT
 
     def worst(points, fm) -> float:
         return float(scaled_jacobian(points[fm.quads]).min())
@@ -268,6 +269,13 @@ def test_turned_faces_end_with_the_best_of_their_worst_quad_searches():
         assert p[: f.n_boundary].tobytes() == f.points[: f.n_boundary].tobytes()  # the boundary stays
         inner = slice(f.n_boundary, None)
         assert np.allclose(p[inner], _turn(raised[0][inner], k) + at * k, rtol=0, atol=1e-12)
-    # Without its source among the faces, a turned face is still raised.
-    lone = improve_faces([copies[0]], 0.35)[0]
-    assert worst(lone, copies[0]) > worst(copies[0].points, copies[0])
+    # Without its source among the faces, a turned face is still raised. On faces meshed
+    # without the steps after smoothing: with them (the default) the band's worst quads of
+    # this small face are raised already (``repair.raise_band``) and the search ties.
+    off = replace(DEFAULT, repair=False, cleanup=False, resmooth=None)
+    memo_off: dict = {}
+    mesh_loops_once(memo_off, loops, 0.35, params=off, **OPTIONS)
+    copy = mesh_loops_once(memo_off, _placed(loops, 1, at, (2, 4, 1), (2, 1)), 0.35, params=off, **OPTIONS)
+    assert copy.turned is not None
+    lone = improve_faces([copy], 0.35)[0]
+    assert worst(lone, copy) > worst(copy.points, copy)

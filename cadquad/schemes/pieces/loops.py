@@ -309,13 +309,17 @@ def _mesh_unit_loops(
                 points[nodes], local.reshape(-1, 4), method=method, max_edge=cap, shorten=params.shorten_moves
             )
             points[nodes] = moved
-            if params.repair or params.cleanup or params.resmooth:
-                points, quads, band = _after_smoothing(
-                    points, quads, band, pieces, nb + len(mids), size, graded, method, params
-                )
+    # Judged on the smoothed split, before the steps after it: their raise can make such a
+    # quad convex, and the segment (too coarse for the face) would stay with a worst near 0
+    # (the horn plate's 0-degree tips at /16: 0.013 where they are refused as crossing).
     bent = _bent_segments(points, quads, coarse, segments, mids, loop, params)
     if len(bent):
         raise BentSegments(bent)
+    # Not without merging: "triangles" is the plain three-quad split, every piece a triangle.
+    if len(band) and merge and (params.repair or params.cleanup or params.resmooth):
+        points, quads, band = _after_smoothing(
+            points, quads, band, pieces, nb + len(mids), size, graded, method, params
+        )
     return FaceMesh(points, quads, nb + len(mids), pieces, band)
 
 

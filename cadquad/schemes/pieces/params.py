@@ -204,13 +204,13 @@ class PiecesParams:
     #: Edge swaps, diagonal collapses, pair merges and doublet removals lower the band's
     #: irregular nodes (:mod:`cadquad.kernels.cleanup`; docs/graded.md, "Topological
     #: clean-up"): 4060 -> 3753 on the 33 regions alone.
-    cleanup: bool = False
+    cleanup: bool = True
     #: A left-over triangle, a merged pair and a triangle re-paired as two pairs
     #: (:mod:`~cadquad.schemes.pieces.repair`), before the clean-up: 3753 -> 3646 with it.
-    repair: bool = False
+    repair: bool = True
     #: Then the band smoothed again by this method (``None``: not): the mean 0.9248 ->
     #: 0.9320 with laplace, 0.9339 with condition (2.2x the CPU time of no steps).
-    resmooth: str | None = None
+    resmooth: str | None = "laplace"
     #: An operation may lower its quads' worst scaled Jacobian down to this.
     cleanup_min_sj: float = 0.1
     #: At most this many rounds of operations.

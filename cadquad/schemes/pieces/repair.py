@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from cadquad._base.tolerance import TOL
 from cadquad.kernels import smoothing
+from cadquad.kernels.cleanup import ideal_valence
 from cadquad.kernels.geometry import scaled_jacobian
 from cadquad.kernels.rows import row_max, row_min
 from cadquad.kernels.topology import find
@@ -153,11 +154,31 @@ def repair_triangles(
     ok = (worst > TOL.jacobian) & (worst >= floor) & (row_max(edge.reshape(len(kk), -1)) <= limit)
     if not ok.any():
         return unchanged
+    # A boundary node's quads change with it (a corner of the quadrilateral off the diagonal
+    # loses one): none may end further from its ideal count (the right angles in its angle,
+    # as the clean-up counts them). Else a flat vertex, given two quads by the split, kept one.
+    ideal = np.where(
+        np.arange(len(points)) < n_keep, ideal_valence(points, quads, np.arange(len(points)) < n_keep), 0
+    )
+    valence = np.bincount(quads.ravel(), minlength=len(points))
+    old_n, new_n = quads[old_rows].reshape(len(kk), -1), new_q.reshape(len(kk), -1)
+    ok &= _valence_kept(old_n, new_n, ok, valence, ideal, n_keep)
+    if not ok.any():
+        return unchanged
     idx = np.flatnonzero(ok)
     weight = np.empty(len(idx), dtype=np.int64)
     weight[np.lexsort((-idx, worst[idx]))] = np.arange(1, len(idx) + 1)
     members = np.stack([t1[idx], t2[idx], t + kk[idx]], axis=1)
     take = idx[_dominant(members, weight, np.ones(len(idx), dtype=bool), t + nq)]
+    for _ in range(len(take)):  # rounds: changes taken together may not worsen a node either
+        both = np.zeros(len(kk), dtype=bool)
+        both[take] = True
+        keep = _valence_kept(old_n, new_n, both, valence, ideal, n_keep, together=True)[take]
+        if keep.all():
+            break
+        take = take[keep]
+    if not len(take):
+        return unchanged
     gone = np.zeros(len(quads), dtype=bool)
     gone[old_rows[take].ravel()] = True
     out_q = np.concatenate([quads[~gone], new_q[take].reshape(-1, 4)])
@@ -170,6 +191,36 @@ def repair_triangles(
     used[:n_keep] = True
     rank = np.cumsum(used) - 1
     return p[used], rank[out_q], np.flatnonzero(~out_cell), len(take)
+
+
+def _valence_kept(old_n, new_n, on, valence, ideal, n_keep, together=False):  # type: ignore[no-untyped-def]
+    """(K,) bool: for each change ``on``, none of its boundary nodes (``< n_keep``) ends
+    further from ``ideal`` than it is (``valence``); ``old_n`` / ``new_n``: the nodes of
+    its old / new quads (K, 40) / (K, 32), a node once per quad. ``together``: the changes
+    ``on`` applied at once, each failing where a node it changes ends worse."""
+    rows = np.flatnonzero(on)
+    o, w = old_n[rows], new_n[rows]
+    cand = np.concatenate([np.repeat(rows, o.shape[1]), np.repeat(rows, w.shape[1])])
+    node = np.concatenate([o.ravel(), w.ravel()])
+    step = np.concatenate([np.full(o.size, -1), np.full(w.size, 1)])
+    at = node < n_keep
+    cand, node, step = cand[at], node[at], step[at]
+    out = np.ones(len(on), dtype=bool)
+    if not len(node):
+        return out
+    if together:  # every change's steps summed per node
+        delta = np.bincount(node, weights=step, minlength=len(valence)).astype(np.int64)
+        new_v = valence + delta
+        worse = np.abs(new_v - ideal) > np.abs(valence - ideal)
+        hit = worse[node] & (delta[node] != 0)
+        out[cand[hit]] = False
+        return out
+    key, inv = np.unique(cand * np.int64(len(valence)) + node, return_inverse=True)
+    delta = np.bincount(inv.ravel(), weights=step).astype(np.int64)
+    c, v = key // len(valence), key % len(valence)
+    worse = np.abs(valence[v] + delta - ideal[v]) > np.abs(valence[v] - ideal[v])
+    out[c[worse]] = False
+    return out
 
 
 def _pair_quads(tri, corner, mids, tt, side, diag, new_mid, centre):  # type: ignore[no-untyped-def]
