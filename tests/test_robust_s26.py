@@ -85,7 +85,10 @@ def test_size_met_far_from_the_origin():
     assert m.scheme == "pieces"
 
 
-def test_pieces_name_a_tiny_side_they_cannot_mesh():
+@pytest.mark.parametrize(
+    "opts", [{"divisions": 4}, {"size": cadquad.Refine(near=[(0.0, 0.0)], size=0.05, growth=1.3)}]
+)
+def test_pieces_name_a_tiny_side_they_cannot_mesh(opts):
     """Two vertices 1.2e-8 of the polygon apart on a thin pentagon: the pieces' quads there
     had corners of sine 2.5e-8 and the error said "please report it"; now it names the side."""
     v = _near_duplicate_polygon(np.random.default_rng(23))
@@ -93,22 +96,7 @@ def test_pieces_name_a_tiny_side_they_cannot_mesh():
     with pytest.raises(
         DegenerateDomainError, match=r"side \d+ from .* long, [\d.e-]+ of the size.*remove one"
     ):
-        cadquad.mesh(v, scheme="pieces", divisions=4)
-
-
-def test_pieces_mesh_a_tiny_side_their_raise_clears():
-    """The same pentagon, graded towards the tiny side: the pieces' steps after smoothing raise
-    the band's worst quads before anything else (``repair.raise_band``), which opens the collinear
-    corners there (sine 1.9e-7 before: refused as above). The mesh is then valid, its quads at the
-    side's ends convex, and nothing is refused."""
-    v = _near_duplicate_polygon(np.random.default_rng(23))
-    v = (v - v.mean(axis=0)) / np.ptp(v[:, 0])
-    m = cadquad.mesh(v, scheme="pieces", size=cadquad.Refine(near=[(0.0, 0.0)], size=0.05, growth=1.3))
-    m.validate()
-    sides = np.hypot(*np.diff(np.vstack([v, v[:1]]), axis=0).T)
-    assert sides.min() < 1e-7  # the tiny side is there
-    at = np.isin(m.quads, np.flatnonzero(np.hypot(*(m.points - v[np.argmin(sides)]).T) < 1e-6)).any(axis=1)
-    assert at.any() and cadquad.quality(m).scaled_jacobian[at].min() > 1e-6
+        cadquad.mesh(v, scheme="pieces", **opts)
 
 
 @pytest.mark.parametrize("scheme", ["pieces", "triangles"])

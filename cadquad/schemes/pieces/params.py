@@ -196,21 +196,25 @@ class PiecesParams:
     #: one-face region. Measured together on ``benchmarks/pieces_origin.py``'s 33 regions
     #: (session 29, docs/graded.md "Where the mean is lost"): mean scaled Jacobian 0.922 ->
     #: 0.932, irregular interior nodes -10 %, the worst up on 26 and down on none, 1.75x the
-    #: CPU time; the CAD corpus's mean 0.918 -> 0.927 at ``--divisions 25``, +24 % CPU. Off by
-    #: default: the cost (issue 14 asks the faces 3x faster than Blossom at 5k) and one part
-    #: whose worst falls by 0.032 (``bolt_plate_stack``); ``PiecesParams(cleanup=True,
-    #: repair=True, resmooth="laplace")`` turns them on.
+    #: CPU time; the CAD corpus's mean 0.918 -> 0.927 at ``--divisions 25``. Session 30 fixed
+    #: what they broke in the suite (the bent-segment check now before them, none without
+    #: merging, no boundary node left further from its ideal count) and cut the clean-up's
+    #: rounds: the corpus then 0.9184 -> 0.9263 (worst 0.490 -> 0.503, down on 3 by at most
+    #: 0.0055, ``bolt_plate_stack``), irregular -12 %, but still +13 % CPU at ``--divisions
+    #: 25`` (the steps 11-13 % of the corpus's CPU at 25 and 80), over the +8 % allowed against
+    #: issue 14's speed goal: off by default. ``PiecesParams(cleanup=True, repair=True,
+    #: resmooth="laplace")`` turns them on.
     #:
     #: Edge swaps, diagonal collapses, pair merges and doublet removals lower the band's
     #: irregular nodes (:mod:`cadquad.kernels.cleanup`; docs/graded.md, "Topological
     #: clean-up"): 4060 -> 3753 on the 33 regions alone.
-    cleanup: bool = True
+    cleanup: bool = False
     #: A left-over triangle, a merged pair and a triangle re-paired as two pairs
     #: (:mod:`~cadquad.schemes.pieces.repair`), before the clean-up: 3753 -> 3646 with it.
-    repair: bool = True
+    repair: bool = False
     #: Then the band smoothed again by this method (``None``: not): the mean 0.9248 ->
     #: 0.9320 with laplace, 0.9339 with condition (2.2x the CPU time of no steps).
-    resmooth: str | None = "laplace"
+    resmooth: str | None = None
     #: An operation may lower its quads' worst scaled Jacobian down to this.
     cleanup_min_sj: float = 0.1
     #: At most this many rounds of operations.
