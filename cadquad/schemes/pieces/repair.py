@@ -11,7 +11,9 @@ after smoothing: the ten quads of the three pieces become the eight of the two n
 their outer nodes where smoothing put them, the three new nodes (the pairs' centres, the
 diagonal's midpoint) placed by a few Laplace steps. A change is taken only if its eight
 quads are strictly convex, no edge is longer than the cap and their worst scaled
-Jacobian is at least ``floor``; where changes overlap the best (by their worst) wins. Then
+Jacobian is at least ``floor``, and no boundary node ends further from its ideal count of
+quads (:func:`cadquad.kernels.cleanup.ideal_valence`: a flat vertex keeps its two); where
+changes overlap the best (by their worst) wins. Then
 the quads about each change are smoothed, which never lowers their worst
 (:func:`cadquad.kernels.smoothing.smooth`). (Asking too that their mean be at least the
 ten's, before that smoothing, left 9 changes on the 33 regions of
