@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import cadquad
+from cadquad.cad import FaceNotMeshedWarning
 from cadquad.schemes.pieces.loops import crossing_segments
 
 build123d = pytest.importorskip("build123d")
@@ -118,7 +119,7 @@ def test_a_crossing_that_stays_is_named_as_such():
 
     path = CORPUS / "horn_plate.step"
     h = describe(path).diagonal / 16
-    with pytest.warns(cadquad.cad.FaceNotMeshedWarning, match="cross each other"):
+    with pytest.warns(FaceNotMeshedWarning, match="cross each other"):
         m = cadquad.mesh(str(path), size=h)
     assert m.cad.failed and all("cross each other" in f for f in m.cad.failed)
     m.validate()
