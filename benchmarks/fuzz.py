@@ -395,8 +395,9 @@ def _lift(p):
 def run_write(m: cadquad.QuadMesh, what: str, rng: np.random.Generator, tmp: Path) -> None:
     import meshio
 
-    if rng.random() < 0.3:
-        m = m.second_order(["quad8", "quad9"][int(rng.integers(2))])
+    if rng.random() < 0.3:  # (an edge too short for a mid-edge node is refused by name: first order then)
+        m2 = check_second(m, ["quad8", "quad9"][int(rng.integers(2))], None, what)
+        m = m if m2 is None else m2
     for ext in READ_BACK:
         if m.element_type == "quad9" and ext == "med" or m.element_type != "quad" and ext == "obj":
             continue
