@@ -242,7 +242,7 @@ def test_edges_divided_finer_only_for_a_face_given_up_go_back():
     meshes, disc, _ = recovery.mesh_faces([0, 1], counts, None, holders, why, 1.0, mesh_one, discretize, None)
     assert list(why) == [0] and "128 times finer" in why[0]
     assert counts[7] == 3 and disc[7] == 3 and meshes == {1: "face 1 on 3"}
-    assert calls[-1] == (1, 3)  # face 1 meshed again on the edge as it was
+    assert [c for c in calls if c[0] == 1] == [(1, 3)]  # face 1 kept its mesh on the edge as it was
 
 
 def test_edges_a_kept_face_asked_for_stay_finer():

@@ -1,7 +1,8 @@
 """The boundary recovery of CAD faces, in rounds: the edges whose segments a face's
 triangulation misses (or whose pieces leave an edge over the size) are divided twice as
-finely and the faces holding them meshed again, up to :data:`RECOVERY_ATTEMPTS` times;
-a face still missing segments then is given up. What only given-up faces asked for is
+finely and the faces that missed them meshed again, up to :data:`RECOVERY_ATTEMPTS` times;
+a face still missing segments then is given up. The other faces holding such an edge are
+meshed once, on the counts the rounds end with. What only given-up faces asked for is
 undone: their edges' counts go back and the faces kept are meshed on them again, or keep
 their meshes where that fails (fuzz case 2709140541: an extruded 200-gon 798 across, whose
 two caps were given up after 7 doublings, left its 200 side faces 128 times finer along
@@ -63,15 +64,27 @@ def mesh_faces(
     base = dict(counts)
     asked: dict[int, set[int]] = {}  # the faces each edge was divided finer for
     meshes: dict[int, Any] = {}
-    missed: dict[int, set[int]] = {}
-    for attempt in range(RECOVERY_ATTEMPTS + 1):
-        disc = discretize(counts, plan)
-        missed, overlong, crossed = {}, {}, {}
-        for done, i in enumerate(todo):
-            _progress.report("meshing faces", done, len(todo))
+    edges_of: dict[int, set[int]] = {}  # each face's edges
+    for j, faces in holders.items():
+        for i in faces:
+            edges_of.setdefault(i, set()).add(j)
+    made_on: dict[int, dict[int, int]] = {}  # the counts of its edges each face's mesh was made on
+
+    def stale(i: int, on: dict[int, int]) -> bool:
+        return made_on.get(i) != {j: on[j] for j in edges_of.get(i, ())}
+
+    def run(faces: Sequence[int], disc: Any, plan: Any, on: dict[int, int]) -> tuple[dict, dict, dict]:
+        """Mesh ``faces`` on ``disc``: the edges of those that missed segments, the longest
+        edge of those overlong, the words of those whose chords cross."""
+        missed: dict[int, set[int]] = {}
+        overlong: dict[int, float] = {}
+        crossed: dict[int, str] = {}
+        for done, i in enumerate(faces):
+            _progress.report("meshing faces", done, len(faces))
             meshes.pop(i, None)
             try:
                 meshes[i] = mesh_one(i, disc, plan)
+                made_on[i] = {j: on[j] for j in edges_of.get(i, ())}
             except MissingSegments as exc:
                 missed[i] = exc.edges  # type: ignore[attr-defined]
                 if isinstance(exc, CrossingSegments):  # chords crossing: said so if it stays
@@ -80,9 +93,25 @@ def mesh_faces(
                 missed[i], overlong[i] = exc.edges, exc.longest
             except CadquadError as exc:  # this face cannot be meshed: the others still are
                 why[i] = reason(i, exc)
+        return missed, overlong, crossed
+
+    # Only the faces that missed segments are meshed again each round; the others holding
+    # an edge divided finer wait for the counts those recover on (or are given up with),
+    # and are meshed once on them: an extruded 200-gon whose caps were given up had its
+    # 200 sides meshed in each of 7 rounds, 953 meshings (fuzz case 2807103450).
+    waiting: set[int] = set()
+    missed: dict[int, set[int]] = {}
+    doublings = 0
+    while True:  # a loop over rounds
+        disc = discretize(counts, plan)
+        missed, overlong, crossed = run(todo, disc, plan, counts)
         if not missed:
+            todo = sorted(waiting - why.keys())
+            waiting = set()
+            if todo:  # the faces that waited, on the counts the others recovered on
+                continue
             break
-        if attempt == RECOVERY_ATTEMPTS:
+        if doublings == RECOVERY_ATTEMPTS:
             times = 2**RECOVERY_ATTEMPTS
             for i, edges in missed.items():
                 why[i] = (
@@ -96,8 +125,7 @@ def mesh_faces(
                 )
             break
         # Other boundary nodes hide these edges' segments from the triangulation: divide
-        # them finer and mesh again the faces holding them (only those: the others keep
-        # their meshes, their edges unchanged).
+        # them finer and mesh again the faces that missed them.
         for i, edges in missed.items():
             for j in edges:
                 asked.setdefault(j, set()).add(i)
@@ -106,22 +134,32 @@ def mesh_faces(
             counts[j] *= 2
         if plan:  # the mappable faces' sides matched again, on the doubled counts
             plan, finer = reassign(counts, finer, None)
-        todo = sorted({i for j in finer for i in holders[j] if i not in why})
+        doublings += 1
+        held = {i for j in finer for i in holders[j] if i not in why}
+        todo = sorted(held & missed.keys())
+        waiting |= held - missed.keys()
+    kept = sorted(i for i in meshes if i not in why)
     back = {j for j, by in asked.items() if by <= why.keys() and counts[j] != base[j]}
-    if not missed or not back:
-        return meshes, disc, plan
-    # Edges divided finer only for faces now given up: back to their counts for the rest.
-    trial = {**counts, **{j: base[j] for j in back}}
-    kept = sorted({i for i in meshes if i not in why})
-    trial_plan, changed = reassign(trial, back, kept) if plan else (plan, back)
-    again = sorted({i for j in changed for i in holders[j] if i in meshes and i not in why})
-    trial_disc = discretize(trial, trial_plan)
-    redone = {}
-    for i in again:  # a loop over faces
+    if missed and back:
+        # Edges divided finer only for faces now given up: back to their counts for the rest.
+        trial = {**counts, **{j: base[j] for j in back}}
+        trial_plan, _changed = reassign(trial, back, kept) if plan else (plan, back)
+        trial_disc = discretize(trial, trial_plan)
+        before = dict(meshes), dict(made_on)
         try:
-            redone[i] = mesh_one(i, trial_disc, trial_plan)
+            for i in [i for i in kept if stale(i, trial)]:  # a loop over faces
+                meshes[i] = mesh_one(i, trial_disc, trial_plan)
+                made_on[i] = {j: trial[j] for j in edges_of.get(i, ())}
         except (MissingSegments, Overlong, CadquadError):
-            return meshes, disc, plan  # as they were: finer, but meshed
-    counts.update(trial)
-    meshes.update(redone)
-    return meshes, trial_disc, trial_plan
+            meshes.clear()
+            meshes.update(before[0])
+            made_on.clear()
+            made_on.update(before[1])
+        else:
+            counts.update(trial)
+            return meshes, trial_disc, trial_plan
+    # The faces kept that waited while others were given up: on the final counts.
+    late, _, _ = run([i for i in kept if stale(i, counts)], disc, plan, counts)
+    for i, edges in late.items():
+        why[i] = f"face_{i}: the triangulation did not recover its boundary along edges {sorted(edges)}"
+    return meshes, disc, plan
