@@ -501,6 +501,47 @@ def _areas(m: cadquad.QuadMesh, x: np.ndarray, e: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.cross(t[:, :, 0], t[:, :, 1]), axis=2)
 
 
+def _expanded_s4_jacobian(m: cadquad.QuadMesh, thickness: float) -> float:
+    """The least Jacobian of ccx's C3D8 expansion of S4 shells at its 2 x 2 x 2 points: each
+    node moved +- thickness / 2 along the mean of the normals of its elements within 20 deg
+    of the element's own (gen3dnor averages those: cos 20 deg = 0.939693), corner normals
+    taken as the element's (its diagonals' cross product)."""
+    cells = np.asarray(m.cells[1])[:, :4]
+    x = _lift(m.points)[cells]  # (elements, 4, 3)
+    n = np.cross(x[:, 2] - x[:, 0], x[:, 3] - x[:, 1])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    node, elem = cells.ravel(), np.repeat(np.arange(len(cells)), 4)
+    order = np.argsort(node, kind="stable")
+    node, elem = node[order], elem[order]
+    start = np.searchsorted(node, node)  # each incidence's group (its node's) first
+    count = np.bincount(node, minlength=len(m.points))[node]
+    mean = np.zeros((len(node), 3))
+    for r in range(int(count.max())):  # a loop over the elements a node has, at most 8 or so
+        has = r < count
+        other = elem[np.minimum(start + r, len(elem) - 1)]
+        near = has & (np.einsum("ij,ij->i", n[other], n[elem]) > 0.939693)
+        mean[near] += n[other[near]]
+    mean /= np.linalg.norm(mean, axis=1)[:, None]
+    nodal = np.empty_like(mean)
+    nodal[order] = mean
+    nodal = nodal.reshape(-1, 4, 3)
+    brick = np.concatenate([x - 0.5 * thickness * nodal, x + 0.5 * thickness * nodal], axis=1)
+    g = np.array([-1.0, 1.0]) / np.sqrt(3.0)
+    sx = np.array([-1, 1, 1, -1, -1, 1, 1, -1], float)
+    sy = np.array([-1, -1, 1, 1, -1, -1, 1, 1], float)
+    sz = np.array([-1, -1, -1, -1, 1, 1, 1, 1], float)
+    least = np.inf
+    for a in g:  # a loop over the 8 integration points
+        for b in g:
+            for c in g:
+                dx = sx * (1 + b * sy) * (1 + c * sz) / 8
+                dy = sy * (1 + a * sx) * (1 + c * sz) / 8
+                dz = sz * (1 + a * sx) * (1 + b * sy) / 8
+                jac = np.stack([dx @ brick, dy @ brick, dz @ brick], axis=1)  # (elements, 3, 3)
+                least = min(least, float(np.linalg.det(jac).min()))
+    return least
+
+
 def ccx_limit(m: cadquad.QuadMesh, element: str, thickness: float) -> str | None:
     """Which of ccx 2.20's absolute limits refuses the deck whatever its content, or None.
 
@@ -524,6 +565,8 @@ def ccx_limit(m: cadquad.QuadMesh, element: str, thickness: float) -> str | None
     x, e = np.meshgrid(g, g)
     if _areas(m, x.ravel(), e.ravel()).min() * thickness / 2 < 1e-20:
         return "e_c3d: an expanded element's Jacobian under 1e-20"
+    if element == "S4" and _expanded_s4_jacobian(m, thickness) < 1e-20:
+        return "e_c3d: an S4 expanded along averaged normals turns inside out"
     return None
 
 
