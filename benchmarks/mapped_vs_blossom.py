@@ -44,7 +44,7 @@ import sys
 import time
 import warnings
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -172,7 +172,7 @@ class Result:
     sj_mean: float = math.nan
     seconds: float = math.nan
     capped: bool = False
-    blossom: dict = field(default_factory=dict)
+    blossom: dict | None = None  # None: not run; {}: Blossom failed at every size tried
 
 
 def longest(points: np.ndarray, quads: np.ndarray) -> float:
@@ -219,19 +219,22 @@ class Blossom:
         o.setNumber("Mesh.Algorithm", 8)
         o.setNumber("Mesh.RecombineAll", 1)
         o.setNumber("Mesh.RecombinationAlgorithm", 3)
-        for attempt in range(8):  # full-quad needs an even boundary count: nudge h until Gmsh has one
-            try:
-                t0, c0 = time.perf_counter(), time.process_time()
-                gmsh.model.mesh.generate(2)
-                dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-                break
-            except Exception:
-                if attempt == 7:
-                    return {"h": h, "quads": 0, "failed": True}
-                gmsh.model.mesh.clear()
-                h *= 0.97
-                o.setNumber("Mesh.MeshSizeMin", h)
-                o.setNumber("Mesh.MeshSizeMax", h)
+        # Full-quad meshes at twice the size and splits each quad into four, so every
+        # curve needs an even number of segments ("1D mesh cannot be divided by 2"
+        # otherwise). Gmsh gives each curve an even count except a curve shorter than
+        # about 0.7 h, which gets one; those (the odd ones) get one segment more.
+        gmsh.model.mesh.generate(1)
+        counts = [len(gmsh.model.mesh.getElements(1, line)[1][0]) for line in lines]
+        odd = [(line, c) for line, c in zip(lines, counts, strict=True) if c % 2]
+        gmsh.model.mesh.clear()
+        for line, c in odd:
+            gmsh.model.mesh.setTransfiniteCurve(line, c + 2)  # c + 1 segments
+        try:
+            t0, c0 = time.perf_counter(), time.process_time()
+            gmsh.model.mesh.generate(2)
+            dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+        except Exception as exc:  # noqa: BLE001 - Gmsh raises a bare Exception
+            return {"h": h, "quads": 0, "failed": str(exc)[:120], "bumped": len(odd)}
         tags, xyz, _ = gmsh.model.mesh.getNodes()
         tags = np.asarray(tags, dtype=np.int64)
         xy = np.asarray(xyz).reshape(-1, 3)[:, :2]
@@ -256,6 +259,7 @@ class Blossom:
             "seconds": dt,
             "cpu": cpu,
             "edge": longest(xy, q),
+            "bumped": len(odd),
         }
 
     def matched(self, v: np.ndarray, target: int) -> dict:
@@ -312,19 +316,26 @@ def summary(results: list[Result], label: str) -> list[str]:
         f"all worst SJ:              {low_quantiles(allw)}; under 0.3: {sum(w < 0.3 for w in allw)}, "
         f"under 0.5: {sum(w < 0.5 for w in allw)}"
     )
-    with_b = [r for r in results if r.blossom]
-    if with_b:
+    tried = [r for r in results if r.blossom is not None and r.quads]
+    with_b = [r for r in tried if r.blossom]
+    if tried:
+        bumped = sum(r.blossom.get("bumped", 0) > 0 for r in with_b)
+        lines.append(
+            f"Blossom meshed {len(with_b)} of {len(tried)} (short curves given 2 segments on {bumped})"
+        )
+    for group, keep in (("mapped", lambda r: r.scheme == "mapped" and not r.rules), ("all", lambda r: True)):
         for capped in (False, True):
-            sub = [r for r in with_b if r.capped == capped]
+            sub = [r for r in with_b if r.capped == capped and keep(r)]
             if not sub:
                 continue
             dmin = np.array([r.sj_min - r.blossom["sj_min"] for r in sub])
             dmean = np.array([r.sj_mean - r.blossom["sj_mean"] for r in sub])
-            ok = np.sum((dmin >= -1e-9) & (dmean >= -0.01))
+            worst_ok, mean_ok = dmin >= -1e-9, dmean >= -0.01
             what = "corner-capped" if capped else "not capped"
             lines.append(
-                f"vs Blossom, {what} ({len(sub)}): worst SJ delta {quantiles(list(dmin))}; "
-                f"mean SJ delta {quantiles(list(dmean))}; goal (worst >= , mean >= -0.01) met on {ok}"
+                f"vs Blossom, {group}, {what} ({len(sub)}): worst SJ delta {quantiles(list(dmin))}; "
+                f"mean SJ delta {quantiles(list(dmean))}; worst >= on {worst_ok.sum()}, mean >= -0.01 on "
+                f"{mean_ok.sum()}, both on {(worst_ok & mean_ok).sum()}"
             )
             cnt = np.array([r.quads / max(r.blossom["quads"], 1) for r in sub])
             lines.append(f"  count cadquad / Blossom: {quantiles(list(cnt))}")
@@ -578,7 +589,11 @@ def main(argv: list[str] | None = None) -> int:
                 f"{d.name:34s} k={len(d.vertices):3d} amin={min_angle(d.vertices):6.1f} {r.scheme or r.error:8s} "
                 f"{','.join(r.rules):18s} q={r.quads:6d} cnt={r.count_ratio:5.2f} edge={r.edge_ratio:5.3f} "
                 f"sj={r.sj_min:.3f}/{r.sj_mean:.3f}"
-                + (f" | B q={bl['quads']} sj={bl['sj_min']:.3f}/{bl['sj_mean']:.3f}" if bl else ""),
+                + (
+                    f" | B q={bl['quads']} sj={bl['sj_min']:.3f}/{bl['sj_mean']:.3f} bumped={bl['bumped']}"
+                    if bl
+                    else " | B failed"
+                ),
                 flush=True,
             )
     if b is not None:
@@ -593,7 +608,9 @@ def main(argv: list[str] | None = None) -> int:
         sub = [r for r in rand if r.domain.name.startswith(fam + "-")]
         if sub:
             ok = sum(r.scheme == "mapped" and not r.rules for r in sub)
-            print(f"  {fam:14s} mapped {ok}/{len(sub)}")
+            tried = [r for r in sub if r.blossom is not None]
+            blossom = f", Blossom meshed {sum(bool(r.blossom) for r in tried)}/{len(tried)}" if tried else ""
+            print(f"  {fam:14s} mapped {ok}/{len(sub)}{blossom}")
     if args.save:
         args.save.write_text(json.dumps({r.domain.name: per_domain(r) for r in results}))
     if args.against:
