@@ -4,7 +4,14 @@ Per domain, ``cadquad.mesh(polygon, size=h)`` (the default scheme, smoothing on)
 with ``--gmsh``, Gmsh 4.15 through its Python API (``geo`` kernel, one thread,
 Frontal-Delaunay for quads ``Mesh.Algorithm = 8``, ``Mesh.RecombineAll = 1``, Blossom
 full-quad ``Mesh.RecombinationAlgorithm = 3``, uniform size calibrated so its quad
-count is within 10 % of cadquad's). The domains: every bundled convex model and
+count is within 10 % of cadquad's where it can be). Full-quad meshes at twice the size
+and splits each quad into four, so it refuses a boundary curve with an odd number of
+segments ("1D mesh cannot be divided by 2"); Gmsh's own 1-D mesh gives every curve an
+even count but one segment to a curve shorter than about 0.7 h, whatever h is. So the
+harness meshes the curves first, prescribes ``c + 1`` segments
+(``setTransfiniteCurve``) on each curve Gmsh gave an odd count ``c`` (in practice
+1 -> 2), keeps Gmsh's counts on the others, and meshes; many short sides floor
+Blossom's count (2 segments each) above cadquad's. The domains: every bundled convex model and
 ``--random`` seeded random convex polygons of six families (round, thin down to 10:1,
 many-sided, near-triangles, collinear vertices, hulls of random points); ``h`` gives
 between 30 and 3000 times ``area / h^2`` (log-uniform, seeded).
@@ -287,6 +294,21 @@ def low_quantiles(a: list[float]) -> str:
     return " / ".join(f"{x:.3f}" for x in q) + " (min / p1 / p10 / median)"
 
 
+def goal(sub: list[Result]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Issue 13's criterion on domains Blossom meshed: the worst and mean scaled Jacobian
+    deltas (cadquad - Blossom) and where worst >= Blossom's, mean >= Blossom's - 0.01."""
+    dmin = np.array([r.sj_min - r.blossom["sj_min"] for r in sub])
+    dmean = np.array([r.sj_mean - r.blossom["sj_mean"] for r in sub])
+    return dmin, dmean, dmin >= -1e-9, dmean >= -0.01
+
+
+def goal_counts(sub: list[Result]) -> str:
+    if not sub:
+        return "0"
+    _, _, w, m = goal(sub)
+    return f"{len(sub)}: worst >= {w.sum()}, mean >= -0.01 {m.sum()}, both {(w & m).sum()}"
+
+
 def summary(results: list[Result], label: str) -> list[str]:
     n = len(results)
     if not n:
@@ -320,17 +342,17 @@ def summary(results: list[Result], label: str) -> list[str]:
     with_b = [r for r in tried if r.blossom]
     if tried:
         bumped = sum(r.blossom.get("bumped", 0) > 0 for r in with_b)
+        off = sum(abs(r.quads / r.blossom["quads"] - 1) > 0.1 for r in with_b)
         lines.append(
-            f"Blossom meshed {len(with_b)} of {len(tried)} (short curves given 2 segments on {bumped})"
+            f"Blossom meshed {len(with_b)} of {len(tried)} (short curves given 2 segments on {bumped}; "
+            f"triangles left {sum(r.blossom['tri'] for r in with_b)}; count off cadquad's by over 10 % on {off})"
         )
     for group, keep in (("mapped", lambda r: r.scheme == "mapped" and not r.rules), ("all", lambda r: True)):
         for capped in (False, True):
             sub = [r for r in with_b if r.capped == capped and keep(r)]
             if not sub:
                 continue
-            dmin = np.array([r.sj_min - r.blossom["sj_min"] for r in sub])
-            dmean = np.array([r.sj_mean - r.blossom["sj_mean"] for r in sub])
-            worst_ok, mean_ok = dmin >= -1e-9, dmean >= -0.01
+            dmin, dmean, worst_ok, mean_ok = goal(sub)
             what = "corner-capped" if capped else "not capped"
             lines.append(
                 f"vs Blossom, {group}, {what} ({len(sub)}): worst SJ delta {quantiles(list(dmin))}; "
@@ -611,6 +633,14 @@ def main(argv: list[str] | None = None) -> int:
             tried = [r for r in sub if r.blossom is not None]
             blossom = f", Blossom meshed {sum(bool(r.blossom) for r in tried)}/{len(tried)}" if tried else ""
             print(f"  {fam:14s} mapped {ok}/{len(sub)}{blossom}")
+            with_b = [r for r in tried if r.blossom]
+            if with_b:
+                mapped = [r for r in with_b if r.scheme == "mapped" and not r.rules]
+                for what, part in (("mapped", mapped), ("all", with_b)):
+                    print(
+                        f"    vs Blossom, {what}: not capped {goal_counts([r for r in part if not r.capped])}; "
+                        f"capped {goal_counts([r for r in part if r.capped])}"
+                    )
     if args.save:
         args.save.write_text(json.dumps({r.domain.name: per_domain(r) for r in results}))
     if args.against:
