@@ -4,7 +4,14 @@ Per domain, ``cadquad.mesh(polygon, size=h)`` (the default scheme, smoothing on)
 with ``--gmsh``, Gmsh 4.15 through its Python API (``geo`` kernel, one thread,
 Frontal-Delaunay for quads ``Mesh.Algorithm = 8``, ``Mesh.RecombineAll = 1``, Blossom
 full-quad ``Mesh.RecombinationAlgorithm = 3``, uniform size calibrated so its quad
-count is within 10 % of cadquad's). The domains: every bundled convex model and
+count is within 10 % of cadquad's where it can be). Full-quad meshes at twice the size
+and splits each quad into four, so it refuses a boundary curve with an odd number of
+segments ("1D mesh cannot be divided by 2"); Gmsh's own 1-D mesh gives every curve an
+even count but one segment to a curve shorter than about 0.7 h, whatever h is. So the
+harness meshes the curves first, prescribes ``c + 1`` segments
+(``setTransfiniteCurve``) on each curve Gmsh gave an odd count ``c`` (in practice
+1 -> 2), keeps Gmsh's counts on the others, and meshes; many short sides floor
+Blossom's count (2 segments each) above cadquad's. The domains: every bundled convex model and
 ``--random`` seeded random convex polygons of six families (round, thin down to 10:1,
 many-sided, near-triangles, collinear vertices, hulls of random points); ``h`` gives
 between 30 and 3000 times ``area / h^2`` (log-uniform, seeded).
@@ -46,7 +53,7 @@ import sys
 import time
 import warnings
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -174,7 +181,7 @@ class Result:
     sj_mean: float = math.nan
     seconds: float = math.nan
     capped: bool = False
-    blossom: dict = field(default_factory=dict)
+    blossom: dict | None = None  # None: not run; {}: Blossom failed at every size tried
 
 
 def longest(points: np.ndarray, quads: np.ndarray) -> float:
@@ -221,19 +228,22 @@ class Blossom:
         o.setNumber("Mesh.Algorithm", 8)
         o.setNumber("Mesh.RecombineAll", 1)
         o.setNumber("Mesh.RecombinationAlgorithm", 3)
-        for attempt in range(8):  # full-quad needs an even boundary count: nudge h until Gmsh has one
-            try:
-                t0, c0 = time.perf_counter(), time.process_time()
-                gmsh.model.mesh.generate(2)
-                dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-                break
-            except Exception:
-                if attempt == 7:
-                    return {"h": h, "quads": 0, "failed": True}
-                gmsh.model.mesh.clear()
-                h *= 0.97
-                o.setNumber("Mesh.MeshSizeMin", h)
-                o.setNumber("Mesh.MeshSizeMax", h)
+        # Full-quad meshes at twice the size and splits each quad into four, so every
+        # curve needs an even number of segments ("1D mesh cannot be divided by 2"
+        # otherwise). Gmsh gives each curve an even count except a curve shorter than
+        # about 0.7 h, which gets one; those (the odd ones) get one segment more.
+        gmsh.model.mesh.generate(1)
+        counts = [len(gmsh.model.mesh.getElements(1, line)[1][0]) for line in lines]
+        odd = [(line, c) for line, c in zip(lines, counts, strict=True) if c % 2]
+        gmsh.model.mesh.clear()
+        for line, c in odd:
+            gmsh.model.mesh.setTransfiniteCurve(line, c + 2)  # c + 1 segments
+        try:
+            t0, c0 = time.perf_counter(), time.process_time()
+            gmsh.model.mesh.generate(2)
+            dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+        except Exception as exc:  # noqa: BLE001 - Gmsh raises a bare Exception
+            return {"h": h, "quads": 0, "failed": str(exc)[:120], "bumped": len(odd)}
         tags, xyz, _ = gmsh.model.mesh.getNodes()
         tags = np.asarray(tags, dtype=np.int64)
         xy = np.asarray(xyz).reshape(-1, 3)[:, :2]
@@ -258,6 +268,7 @@ class Blossom:
             "seconds": dt,
             "cpu": cpu,
             "edge": longest(xy, q),
+            "bumped": len(odd),
         }
 
     def matched(self, v: np.ndarray, target: int) -> dict:
@@ -283,6 +294,21 @@ def low_quantiles(a: list[float]) -> str:
         return "-"
     q = np.quantile(a, [0.0, 0.01, 0.1, 0.5])
     return " / ".join(f"{x:.3f}" for x in q) + " (min / p1 / p10 / median)"
+
+
+def goal(sub: list[Result]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Issue 13's criterion on domains Blossom meshed: the worst and mean scaled Jacobian
+    deltas (cadquad - Blossom) and where worst >= Blossom's, mean >= Blossom's - 0.01."""
+    dmin = np.array([r.sj_min - r.blossom["sj_min"] for r in sub])
+    dmean = np.array([r.sj_mean - r.blossom["sj_mean"] for r in sub])
+    return dmin, dmean, dmin >= -1e-9, dmean >= -0.01
+
+
+def goal_counts(sub: list[Result]) -> str:
+    if not sub:
+        return "0"
+    _, _, w, m = goal(sub)
+    return f"{len(sub)}: worst >= {w.sum()}, mean >= -0.01 {m.sum()}, both {(w & m).sum()}"
 
 
 def summary(results: list[Result], label: str) -> list[str]:
@@ -314,19 +340,26 @@ def summary(results: list[Result], label: str) -> list[str]:
         f"all worst SJ:              {low_quantiles(allw)}; under 0.3: {sum(w < 0.3 for w in allw)}, "
         f"under 0.5: {sum(w < 0.5 for w in allw)}"
     )
-    with_b = [r for r in results if r.blossom]
-    if with_b:
+    tried = [r for r in results if r.blossom is not None and r.quads]
+    with_b = [r for r in tried if r.blossom]
+    if tried:
+        bumped = sum(r.blossom.get("bumped", 0) > 0 for r in with_b)
+        off = sum(abs(r.quads / r.blossom["quads"] - 1) > 0.1 for r in with_b)
+        lines.append(
+            f"Blossom meshed {len(with_b)} of {len(tried)} (short curves given 2 segments on {bumped}; "
+            f"triangles left {sum(r.blossom['tri'] for r in with_b)}; count off cadquad's by over 10 % on {off})"
+        )
+    for group, keep in (("mapped", lambda r: r.scheme == "mapped" and not r.rules), ("all", lambda r: True)):
         for capped in (False, True):
-            sub = [r for r in with_b if r.capped == capped]
+            sub = [r for r in with_b if r.capped == capped and keep(r)]
             if not sub:
                 continue
-            dmin = np.array([r.sj_min - r.blossom["sj_min"] for r in sub])
-            dmean = np.array([r.sj_mean - r.blossom["sj_mean"] for r in sub])
-            ok = np.sum((dmin >= -1e-9) & (dmean >= -0.01))
+            dmin, dmean, worst_ok, mean_ok = goal(sub)
             what = "corner-capped" if capped else "not capped"
             lines.append(
-                f"vs Blossom, {what} ({len(sub)}): worst SJ delta {quantiles(list(dmin))}; "
-                f"mean SJ delta {quantiles(list(dmean))}; goal (worst >= , mean >= -0.01) met on {ok}"
+                f"vs Blossom, {group}, {what} ({len(sub)}): worst SJ delta {quantiles(list(dmin))}; "
+                f"mean SJ delta {quantiles(list(dmean))}; worst >= on {worst_ok.sum()}, mean >= -0.01 on "
+                f"{mean_ok.sum()}, both on {(worst_ok & mean_ok).sum()}"
             )
             cnt = np.array([r.quads / max(r.blossom["quads"], 1) for r in sub])
             lines.append(f"  count cadquad / Blossom: {quantiles(list(cnt))}")
@@ -598,7 +631,11 @@ def main(argv: list[str] | None = None) -> int:
                 f"{d.name:34s} k={len(d.vertices):3d} amin={min_angle(d.vertices):6.1f} {r.scheme or r.error:8s} "
                 f"{','.join(r.rules):18s} q={r.quads:6d} cnt={r.count_ratio:5.2f} edge={r.edge_ratio:5.3f} "
                 f"sj={r.sj_min:.3f}/{r.sj_mean:.3f}"
-                + (f" | B q={bl['quads']} sj={bl['sj_min']:.3f}/{bl['sj_mean']:.3f}" if bl else ""),
+                + (
+                    f" | B q={bl['quads']} sj={bl['sj_min']:.3f}/{bl['sj_mean']:.3f} bumped={bl['bumped']}"
+                    if bl
+                    else " | B failed"
+                ),
                 flush=True,
             )
     if b is not None:
@@ -613,7 +650,17 @@ def main(argv: list[str] | None = None) -> int:
         sub = [r for r in rand if r.domain.name.startswith(fam + "-")]
         if sub:
             ok = sum(r.scheme == "mapped" and not r.rules for r in sub)
-            print(f"  {fam:14s} mapped {ok}/{len(sub)}")
+            tried = [r for r in sub if r.blossom is not None]
+            blossom = f", Blossom meshed {sum(bool(r.blossom) for r in tried)}/{len(tried)}" if tried else ""
+            print(f"  {fam:14s} mapped {ok}/{len(sub)}{blossom}")
+            with_b = [r for r in tried if r.blossom]
+            if with_b:
+                mapped = [r for r in with_b if r.scheme == "mapped" and not r.rules]
+                for what, part in (("mapped", mapped), ("all", with_b)):
+                    print(
+                        f"    vs Blossom, {what}: not capped {goal_counts([r for r in part if not r.capped])}; "
+                        f"capped {goal_counts([r for r in part if r.capped])}"
+                    )
     if args.save:
         args.save.write_text(json.dumps({r.domain.name: per_domain(r) for r in results}))
     if args.against:
