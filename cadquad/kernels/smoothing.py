@@ -407,12 +407,11 @@ class _Sweep:
 
     topo: _Topology
     p0: NDArray[np.float64]  # the points before smoothing
-    slide_room: NDArray[np.float64]  # each sliding node's largest slide from where it started
     reach: _Reach | None  # the moves' shortening to the size, if any
     movable: NDArray[np.bool_]
     bounds: NDArray[np.float64]  # (3, M), see _too_bad; row 0 is set by each sweep
     judge: _Judge | None  # every quad judged, in kept buffers (the numpy path)
-    slides: _Slides  # the sliding's fixed values (the numpy path)
+    slides: _Slides  # the sliding's fixed values (its room also read by the compiled path)
 
 
 def _settle(
@@ -491,7 +490,7 @@ def _settle_compiled(
     reach = sw.reach
     cand, new_sj, new_max, ok = kern.settle(
         p, target, sj, longest, topo.corners, topo.free, topo.slide, topo.sliding, sw.p0, topo.dir,
-        topo.end_a, topo.end_b, sw.slide_room, sw.movable, reach is not None,
+        topo.end_a, topo.end_b, sw.slides.room, sw.movable, reach is not None,
         b[2] if reach is None else reach.cap, b[1], b[2], level, topo.starts, topo.counts, topo.quad_of_slot,
     )  # fmt: skip
     return (cand, new_sj, new_max) if ok else (p.copy(), sj, longest)
@@ -563,7 +562,7 @@ def smooth(
     slide_room = 0.3 * np.minimum(gap_prev, gap_next)
     reach = None if max_edge is None or not shorten else _Reach(topo, bounds[2])
     longest = max0.copy()  # each quad's longest edge where its nodes are now
-    sweep = _Sweep(topo, p0, slide_room, reach, movable, bounds, judge, _Slides(topo, p0, slide_room))
+    sweep = _Sweep(topo, p0, reach, movable, bounds, judge, _Slides(topo, p0, slide_room))
     done = 0
     cpu = time.process_time()  # the numpy sweeps' CPU counts towards loading the compiled ones
     for done in range(1, sweeps + 1):  # noqa: B007  (the count is reported)
